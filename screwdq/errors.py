@@ -1,0 +1,5 @@
+"""The one exception type for bad input (SPEC §10)."""
+
+
+class InputError(ValueError):
+    """Bad input: a one-line message naming the problem.  The CLI exits with status 2."""

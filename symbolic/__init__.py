@@ -1,0 +1,1 @@
+"""screwdq.symbolic — the math: DQ algebra, screw chains, laws; knows no robot."""

@@ -1,0 +1,105 @@
+"""Pinocchio as the outside reference for a screw table's chain (SPEC §8).
+
+Maps our joint vector (n entries, home = 0) to Pinocchio's configuration
+(continuous joints as cos/sin, every other joint at neutral) and returns the
+frame pose, the WORLD / LOCAL_WORLD_ALIGNED Jacobians and the WORLD Jacobian
+time variation, all re-expressed in the chain's base frame and with the
+angular rows first, so they compare directly with ours.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from screwdq.errors import InputError
+from screwdq.models.screw_table import ScrewTable
+from screwdq.models.urdf_import import frame_id, load_pinocchio_model
+
+
+def se3_to_dq(M: "pin.SE3") -> np.ndarray:
+    """UDQ ``[r; ½ t r]`` of a Pinocchio SE3, using Eigen's quaternion product."""
+    r = pin.Quaternion(M.rotation)
+    r.normalize()
+    t = pin.Quaternion(0.0, *M.translation)
+    d = t * r
+    rc = r.coeffs()  # [x, y, z, w]
+    dc = d.coeffs()
+    return np.r_[rc[3], rc[:3], 0.5 * dc[3], 0.5 * dc[:3]]
+
+
+def dq_to_se3(x) -> "pin.SE3":
+    """SE3 of a UDQ ``[r; d]`` with ``t = 2 d r*`` evaluated by Eigen's quaternion product."""
+    x = np.asarray(x, dtype=float)
+    r = pin.Quaternion(x[0], x[1], x[2], x[3])
+    d = pin.Quaternion(x[4], x[5], x[6], x[7])
+    t = (d * r.conjugate()).coeffs()[:3] * 2.0
+    rn = pin.Quaternion(r)
+    rn.normalize()
+    return pin.SE3(rn.matrix(), t)
+
+
+def pose_error(x, y) -> float:
+    """Distance between two UDQs up to the sign ambiguity ``x ≡ −x``."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    return float(min(np.max(np.abs(x - y)), np.max(np.abs(x + y))))
+
+
+def _swap(J: np.ndarray) -> np.ndarray:
+    """Pinocchio's ``[linear; angular]`` rows to our ``[angular; linear]``."""
+    return np.vstack([J[3:], J[:3]])
+
+
+class PinocchioChain:
+    """Pinocchio evaluation of the chain ``table.base → table.tip`` of ``table.source``."""
+
+    def __init__(self, table: ScrewTable):
+        if not table.source or not table.source.lower().endswith(".urdf"):
+            raise InputError(f"{table.name}: no URDF source to compare against")
+        self.table = table
+        self.model = load_pinocchio_model(table.source)
+        self.data = self.model.createData()
+        self.base = frame_id(self.model, table.base, table.source)
+        self.tip = frame_id(self.model, table.tip, table.source)
+        self._joints = []
+        for j in table.joints:
+            if not self.model.existJointName(j.name):
+                raise InputError(f"{table.name}: joint {j.name!r} not in {table.source}")
+            jm = self.model.joints[self.model.getJointId(j.name)]
+            self._joints.append((jm.idx_q, jm.nq, jm.idx_v))
+        q0 = pin.neutral(self.model)
+        pin.framesForwardKinematics(self.model, self.data, q0)
+        oMb = self.data.oMf[self.base]
+        self.bMo = oMb.inverse()
+        R = self.bMo.rotation
+        self._rot6 = np.block([[R, np.zeros((3, 3))], [np.zeros((3, 3)), R]])
+        self._act = self.bMo.toActionMatrix()
+
+    def configuration(self, q, dq=None):
+        qp = pin.neutral(self.model)
+        vp = np.zeros(self.model.nv)
+        for k, (iq, nq, iv) in enumerate(self._joints):
+            if nq == 2:
+                qp[iq], qp[iq + 1] = np.cos(q[k]), np.sin(q[k])
+            else:
+                qp[iq] = q[k]
+            if dq is not None:
+                vp[iv] = dq[k]
+        return qp, vp
+
+    def _cols(self):
+        return [iv for (_, _, iv) in self._joints]
+
+    def evaluate(self, q, dq):
+        """Pose UDQ, screw Jacobian, conventional Jacobian, J̇ — ours' conventions."""
+        m, d = self.model, self.data
+        qp, vp = self.configuration(q, dq)
+        pin.computeJointJacobians(m, d, qp)
+        pin.framesForwardKinematics(m, d, qp)
+        pin.computeJointJacobiansTimeVariation(m, d, qp, vp)
+        cols = self._cols()
+        pose = se3_to_dq(self.bMo * d.oMf[self.tip])
+        Jw = pin.getFrameJacobian(m, d, self.tip, pin.WORLD)[:, cols]
+        Jl = pin.getFrameJacobian(m, d, self.tip, pin.LOCAL_WORLD_ALIGNED)[:, cols]
+        Jd = pin.getFrameJacobianTimeVariation(m, d, self.tip, pin.WORLD)[:, cols]
+        return (pose, _swap(self._act @ Jw), _swap(self._rot6 @ Jl), _swap(self._act @ Jd))
