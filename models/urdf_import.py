@@ -43,12 +43,45 @@ def baxter_urdf() -> str:
     return path
 
 
+def check_urdf_tree(urdf_path: str) -> None:
+    """InputError unless the URDF's joints form a tree (one parent per link, one root).
+
+    Checked on the XML before Pinocchio sees it, so a closed loop is named as such.
+    """
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.parse(urdf_path).getroot()
+    except ET.ParseError as exc:
+        raise InputError(f"malformed URDF {urdf_path}: {exc}") from None
+    if root.tag != "robot":
+        raise InputError(f"{urdf_path} is not a URDF (root element <{root.tag}>, expected <robot>)")
+    links = [l.get("name") for l in root.findall("link")]
+    if not links:
+        raise InputError(f"URDF {urdf_path} defines no links")
+    parents: dict[str, str] = {}
+    for j in root.findall("joint"):
+        p, c = j.find("parent"), j.find("child")
+        if p is None or c is None:
+            raise InputError(f"URDF {urdf_path}: joint {j.get('name')!r} lacks a parent or child")
+        child = c.get("link")
+        if child in parents:
+            raise InputError(f"URDF {urdf_path} has a closed kinematic loop: link {child!r} has "
+                             f"parents {parents[child]!r} and {p.get('link')!r}")
+        parents[child] = p.get("link")
+    roots = [l for l in links if l not in parents]
+    if len(roots) != 1:
+        what = "no root link (closed kinematic loop)" if not roots else f"several root links {roots}"
+        raise InputError(f"URDF {urdf_path} is not a tree: {what}")
+
+
 def load_pinocchio_model(urdf_path: str):
     """Parse a URDF with Pinocchio; a one-line InputError for every failure."""
     import pinocchio as pin
 
     if not os.path.isfile(urdf_path):
         raise InputError(f"URDF not found: {urdf_path}")
+    check_urdf_tree(urdf_path)
     try:
         return pin.buildModelFromUrdf(urdf_path)
     except Exception as exc:  # pinocchio raises ValueError/RuntimeError with long texts
