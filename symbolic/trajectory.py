@@ -1,0 +1,98 @@
+"""Screw trajectories, thesis (2.38) and (4.42)–(4.43).
+
+A task is a screw displacement ``θ̂(t) = θ(t) + ε d(t)`` along one Plücker line
+``ŝ = l + ε m``.  The line is given in a frame F (pose ``x_F`` in the base
+frame, e.g. the initial absolute frame, or the right VS-tip frame for a
+relative task) and moved to the reference frame by the adjoint (A.50).  The
+set-points are the pose ``x_d(t) = exp(θ̂(t)/2 ŝ) x_0`` (A.36), the twist
+``ξ_d = [θ̇ l; θ̇ m + ḋ l]`` and its derivative ``ξ̇_d = [θ̈ l; θ̈ m + d̈ l]``
+(the axis is fixed in the reference frame), all ``[ω; v_o]``.
+"""
+from __future__ import annotations
+
+import casadi as ca
+
+from ._types import as_casadi, column
+from .dual_quaternion import adjoint, dq_mul
+from .screw import exp_screw
+
+
+def _clamp_time(t, t_f):
+    t = as_casadi(t)
+    return ca.fmin(ca.fmax(t, 0), t_f)
+
+
+def linear_profile(theta_f, d_f, t, t_f):
+    """Linear screw profile (2.38): ``θ̂(t) = θ̂_f t / t_f``; returns ``[θ, d, θ̇, ḋ, θ̈, d̈]``.
+
+    ``t`` is clamped to ``[0, t_f]`` (the set-point holds after the end; the rate is
+    then zero).
+
+    >>> show(linear_profile(0.8, 0.2, 2.0, 8.0))
+    [0.2, 0.05, 0.1, 0.025, 0, 0]
+    >>> show(linear_profile(0.8, 0.2, 9.0, 8.0))
+    [0.8, 0.2, 0, 0, 0, 0]
+    """
+    tc = _clamp_time(t, t_f)
+    s = tc / t_f
+    moving = ca.if_else(as_casadi(t) < t_f, 1, 0) * ca.if_else(as_casadi(t) >= 0, 1, 0)
+    return ca.vertcat(theta_f * s, d_f * s, moving * theta_f / t_f, moving * d_f / t_f, 0, 0)
+
+
+def cubic_coefficients(p_i, p_f, v_i, v_f, t_f):
+    """Cubic coefficients (4.43) for one dual component: ``[a0, a1, a2, a3]``.
+
+    >>> show(cubic_coefficients(0, 50, 0, 0, 10))
+    [0, 0, 1.5, -0.1]
+    """
+    a2 = (-3 * (p_i - p_f) - (2 * v_i + v_f) * t_f) / t_f ** 2
+    a3 = (2 * (p_i - p_f) + (v_i + v_f) * t_f) / t_f ** 3
+    return ca.vertcat(p_i, v_i, a2, a3)
+
+
+def cubic_profile(theta_f, d_f, t, t_f, theta_i=0, d_i=0, dtheta_i=0, dd_i=0, dtheta_f=0, dd_f=0):
+    """Cubic screw profile (4.42)–(4.43); returns ``[θ, d, θ̇, ḋ, θ̈, d̈]`` at time ``t``.
+
+    Boundary conditions on both the angle θ and the distance d.  Outside
+    ``[0, t_f]`` the end point holds still (rates zero).  Fig. 4.2's example: 0 → 50 in 10 s.
+
+    >>> show(cubic_profile(50, 0, 5.0, 10.0))
+    [25, 0, 7.5, 0, 0, 0]
+    >>> show(cubic_profile(50, 0, 12.0, 10.0))
+    [50, 0, 0, 0, 0, 0]
+    """
+    tc = _clamp_time(t, t_f)
+    t = as_casadi(t)
+    moving = ca.if_else(t < t_f, 1, 0) * ca.if_else(t >= 0, 1, 0)
+    out_p, out_v, out_a = [], [], []
+    for p_i, p_f, v_i, v_f in ((theta_i, theta_f, dtheta_i, dtheta_f), (d_i, d_f, dd_i, dd_f)):
+        a = cubic_coefficients(p_i, p_f, v_i, v_f, t_f)
+        out_p.append(a[0] + tc * (a[1] + tc * (a[2] + tc * a[3])))
+        out_v.append(moving * (a[1] + tc * (2 * a[2] + 3 * tc * a[3])))
+        out_a.append(moving * (2 * a[2] + 6 * tc * a[3]))
+    return ca.vertcat(*out_p, *out_v, *out_a)
+
+
+def screw_setpoint(line_in_frame, frame_pose, x0, profile):
+    """Pose, twist and twist-rate set-points of a screw task: ``[x_d(8); ξ_d(6); ξ̇_d(6)]``.
+
+    ``line_in_frame`` is the task's Plücker line ``[l; m]`` in frame F, ``frame_pose``
+    the UDQ of F in the reference frame, ``x0`` the initial pose, ``profile`` the
+    6-vector of :func:`linear_profile` or :func:`cubic_profile`.
+    ``x_d = exp(θ̂/2 ŝ) x0`` with ``ŝ = Ad_{x_F}(ŝ_F)`` (A.36, A.50).
+
+    >>> z_line = [0, 0, 1, 0, 0, 0]
+    >>> out = screw_setpoint(z_line, [1, 0, 0, 0, 0, 0, 0, 0], [1, 0, 0, 0, 0, 0, 0, 0],
+    ...                      linear_profile(0, 0.2, 4.0, 8.0))
+    >>> show(out[0:8])          # 0.1 m up: d = ½ t = 0.05 on z
+    [1, 0, 0, 0, 0, 0, 0, 0.05]
+    >>> show(out[8:14])         # v_o = 0.025 m/s on z
+    [0, 0, 0, 0, 0, 0.025]
+    """
+    s = adjoint(frame_pose, column(line_in_frame, 6, "task line"))
+    l, m = s[0:3], s[3:6]
+    p = column(profile, 6, "profile")
+    x_d = dq_mul(exp_screw(p[0], p[1], l, m), column(x0, 8, "initial pose"))
+    twist = ca.vertcat(p[2] * l, p[2] * m + p[3] * l)
+    twist_rate = ca.vertcat(p[4] * l, p[4] * m + p[5] * l)
+    return ca.vertcat(x_d, twist, twist_rate)

@@ -1,0 +1,61 @@
+"""OSQP redundancy solve: equals the damped pseudo-inverse when no limit is active; limits; fallback."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from screwdq.errors import InputError
+from screwdq.runtime.redundancy import RedundancySolver, damped_least_squares
+
+
+def test_equals_damped_pseudo_inverse_without_active_limits():
+    rng = np.random.default_rng(0)
+    n, mu = 14, 0.05
+    s = RedundancySolver(n, -3 * np.ones(n), 3 * np.ones(n), 2 * np.ones(n), 0.01, mu=mu)
+    for _ in range(100):
+        J = rng.normal(size=(12, n))
+        xi = 0.1 * rng.normal(size=12)
+        r = s.solve(J, xi, rng.uniform(-1, 1, n))
+        assert r.active == 0 and not r.fallback
+        # independent reference: Jᵀ (J Jᵀ + μ² I)⁻¹ ξ
+        ref = J.T @ np.linalg.solve(J @ J.T + mu ** 2 * np.eye(12), xi)
+        assert np.abs(r.dq - ref).max() < 1e-8
+
+
+def test_posture_term_and_limits():
+    rng = np.random.default_rng(1)
+    n = 7
+    s = RedundancySolver(n, -np.ones(n), np.ones(n), 0.5 * np.ones(n), 0.01, mu=0.01, w=0.1)
+    J = rng.normal(size=(6, n))
+    xi = rng.normal(size=6) * 0.01
+    null = rng.normal(size=n) * 0.01
+    r = s.solve(J, xi, np.zeros(n), null)
+    assert np.abs(r.dq - damped_least_squares(J, xi, 0.01, 0.1, null)).max() < 1e-8
+    # a large task twist saturates the velocity limits
+    r = s.solve(J, 100 * xi, np.zeros(n))
+    assert r.active > 0 and np.all(np.abs(r.dq) <= 0.5 + 1e-9)
+    # next to a position limit, one step ahead stays inside
+    q = np.r_[0.999, np.zeros(n - 1)]
+    r = s.solve(np.eye(n)[:6], np.r_[1.0, np.zeros(5)], q)
+    assert q[0] + 0.01 * r.dq[0] <= 1.0 + 1e-9 and not r.fallback
+
+
+def test_infeasible_falls_back_flagged():
+    n = 3
+    s = RedundancySolver(n, -np.ones(n), np.ones(n), np.ones(n), 0.01)
+    J = np.eye(n)
+    r = s.solve(J, np.ones(n), np.array([2.0, 0, 0]))   # joint 0 already past its upper limit
+    assert r.fallback and "infeasible" in r.reason
+    assert np.allclose(r.dq, damped_least_squares(J, np.ones(n), s.mu))
+    r = s.solve(J, np.ones(n), np.zeros(n))              # and recovers
+    assert not r.fallback
+
+
+def test_bad_input():
+    s = RedundancySolver(3, -np.ones(3), np.ones(3), np.ones(3), 0.01)
+    with pytest.raises(InputError, match="m×3"):
+        s.solve(np.eye(4), np.ones(4), np.zeros(3))
+    with pytest.raises(InputError, match="NaN"):
+        s.solve(np.eye(3), np.r_[np.nan, 0, 0], np.zeros(3))
+    with pytest.raises(InputError, match="positive"):
+        RedundancySolver(3, -np.ones(3), np.ones(3), np.ones(3), 0.0)
