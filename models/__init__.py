@@ -2,7 +2,9 @@
 
 ``load(name_or_path, base=None, tip=None)`` returns a :class:`ChainModel` for a
 built-in name (``baxter_right``, ``baxter_left``), a screw-table YAML file, or
-a URDF file with ``base`` and ``tip`` links.
+a URDF file with ``base`` and ``tip`` links.  ``dual_arm(ref, tool, sticks=None)``
+returns a :class:`DualArmModel` (cooperative task space, thesis chapter 2) of two
+chains sharing a base; ``load_dual(name)`` a built-in one (``baxter_dual``).
 """
 from __future__ import annotations
 
@@ -12,6 +14,7 @@ from functools import lru_cache
 from screwdq.errors import InputError
 
 from .chain_model import ChainModel
+from .dual_arm import DualArmModel, dual_arm
 from .screw_table import ScrewTable, read_table
 from .urdf_import import baxter_urdf, table_from_urdf
 
@@ -30,7 +33,15 @@ BUILTIN = {
     "test_chain": (_data("test_chain.urdf"), "base_link", "tool"),
 }
 
-__all__ = ["BUILTIN", "ChainModel", "ScrewTable", "builtin_table", "load", "load_table"]
+#: Built-in dual arms: name → (reference chain, tool chain).  ``test_dual`` pairs
+#: the test chain (prismatic joint) as reference with Baxter's left arm as tool.
+BUILTIN_DUAL = {
+    "baxter_dual": ("baxter_right", "baxter_left"),
+    "test_dual": ("test_chain", "baxter_left"),
+}
+
+__all__ = ["BUILTIN", "BUILTIN_DUAL", "ChainModel", "DualArmModel", "ScrewTable", "builtin_table",
+           "dual_arm", "load", "load_dual", "load_table"]
 
 
 @lru_cache(maxsize=None)
@@ -63,6 +74,18 @@ def load_table(name_or_path: str, base: str | None = None, tip: str | None = Non
     raise InputError(f"unknown model {name_or_path!r} (built-in: {', '.join(BUILTIN)}; or a .urdf/.yaml path)")
 
 
-def load(name_or_path, base: str | None = None, tip: str | None = None) -> ChainModel:
-    """A :class:`ChainModel` from a built-in name, a screw-table YAML, or a URDF + base/tip."""
-    return ChainModel(load_table(name_or_path, base, tip))
+def load(name_or_path, base: str | None = None, tip: str | None = None,
+         backend: str = "casadi") -> ChainModel:
+    """A :class:`ChainModel` from a built-in name, a screw-table YAML, or a URDF + base/tip.
+
+    ``backend="c"`` evaluates through the generated C (compiled on first use).
+    """
+    return ChainModel(load_table(name_or_path, base, tip), backend=backend)
+
+
+def load_dual(name: str, sticks=None) -> DualArmModel:
+    """A built-in :class:`DualArmModel` (``baxter_dual``: ref = right arm, tool = left arm)."""
+    if name not in BUILTIN_DUAL:
+        raise InputError(f"unknown dual-arm model {name!r} (built-in: {', '.join(BUILTIN_DUAL)})")
+    ref, tool = BUILTIN_DUAL[name]
+    return dual_arm(ref, tool, sticks, name=name)

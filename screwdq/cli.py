@@ -36,6 +36,79 @@ def _cmd_model(args) -> int:
     return 0
 
 
+def _cmd_generate(args) -> int:
+    from screwdq import codegen
+
+    status = codegen.generate([args.model] if args.model else None, args.out, check=args.check)
+    if args.check and status:
+        print("generated code is stale: run `screwdq generate`", file=sys.stderr)
+    return status
+
+
+def format_counts(records: list[dict]) -> str:
+    """The ``screwdq count`` table: generic chains beside Table 2.1, then every model."""
+    from screwdq.codegen import thesis_fk, thesis_jacobian
+
+    by = {(r["model"], r["function"], r["mode"]): r for r in records}
+
+    def cell(r):
+        return f"{r['mul']:>5} {r['add']:>5} {r['trig']:>3}"
+
+    def th(c):
+        return f"{c['mul']:>5} {c['add']:>5} {c['trig']:>3}"
+
+    hdr = "  mul   add trig"
+    lines = ["Generic all-revolute chains (screws and home pose are run-time inputs) vs thesis "
+             "Table 2.1 (DQwScrew).",
+             "'x0 = 1': the thesis' scope (n exponentials, n-1 products; A.5.2 leaves out the "
+             "product with the home pose x0);",
+             "'with x0': the generated generic functions, home pose a run-time input (one DQ "
+             "product more).",
+             "",
+             f"{'':>3} | {'FK, x0 = 1':^16}| {'FK, with x0':^16}| {'thesis FK':^16}|"
+             f" {'FK+J, x0 = 1':^16}| {'FK+J, with x0':^16}| {'thesis FK+J':^16}",
+             f"{'n':>3} |" + (f" {hdr} |" * 6).rstrip("|")]
+    ok = True
+    ns = sorted({r["n"] for r in records if r["model"].startswith("generic_n")})
+    for n in ns:
+        m = f"generic_n{n}"
+        a, b = by[(m, "fk", "generic_home_identity")], by[(m, "fk", "generic")]
+        c, d = by[(m, "fk_jacobian", "generic_home_identity")], by[(m, "fk_jacobian", "generic")]
+        tf, tj = thesis_fk(n), thesis_jacobian(n)
+        ok &= a["mul"] <= tf["mul"] and c["mul"] <= tj["mul"] and a["add"] <= tf["add"] \
+            and c["add"] <= tj["add"]
+        lines.append(f"{n:>3} | {cell(a)} | {cell(b)} | {th(tf)} | {cell(c)} | {cell(d)} | {th(tj)}")
+    if ns:
+        lines.append(f"thesis scope (x0 = 1): FK and FK+J at or below Table 2.1 for every n: "
+                     f"{'yes' if ok else 'NO'}")
+    lines += ["", f"{'model':<14} {'mode':<12} {'function':<22} {'n':>2} {'mul':>5} {'add':>5} "
+                  f"{'trig':>4} {'sqrt':>4} {'other':>5}"]
+    for r in records:
+        if r["model"].startswith("generic_n"):
+            continue
+        lines.append(f"{r['model']:<14} {r['mode']:<12} {r['function']:<22} {r['n']:>2} {r['mul']:>5} "
+                     f"{r['add']:>5} {r['trig']:>4} {r['sqrt']:>4} {r['other']:>5}")
+    for side in ("baxter_right", "baxter_left"):
+        r = by.get((side, "fk_jacobian", "specialised"))
+        if r:
+            lines.append(f"{side} specialised FK+J: {r['mul']} mults (target <= 400; thesis generic "
+                         f"n = 7: {thesis_jacobian(7)['mul']})")
+    return "\n".join(lines)
+
+
+def _cmd_count(args) -> int:
+    import json
+
+    from screwdq import codegen
+
+    recs = codegen.count_records(10)
+    if args.json:
+        print(json.dumps(recs, indent=1))
+    else:
+        print(format_counts(recs))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="screwdq", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -45,6 +118,17 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--samples", type=int, default=1000, help="configurations per check (default 1000)")
     v.add_argument("--json", metavar="FILE", help="write the machine-readable report here")
     v.set_defaults(func=_cmd_verify)
+
+    g = sub.add_parser("generate", help="write the generated C (per model: .c, .h, manifest, build files)")
+    g.add_argument("--model", help="one target: a built-in model or a screw-table YAML (default: every built-in model)")
+    g.add_argument("--out", metavar="DIR", help="output folder (default: generated/ of the source tree)")
+    g.add_argument("--check", action="store_true",
+                   help="write nothing; exit 1 when the files on disk differ from a fresh generation")
+    g.set_defaults(func=_cmd_generate)
+
+    c = sub.add_parser("count", help="operation counts of the generated functions beside Table 2.1")
+    c.add_argument("--json", action="store_true", help="print a JSON list of records instead")
+    c.set_defaults(func=_cmd_count)
 
     m = sub.add_parser("model", help="screw table (YAML) of a serial chain of a URDF")
     m.add_argument("--urdf", required=True, metavar="FILE")

@@ -109,7 +109,7 @@ def dq_from_rotation_translation(r, t):
     """
     r = column(r, 4, "quaternion")
     t = column(t, 3, "translation")
-    return ca.vertcat(r, quat_mul(ca.vertcat(0, t), r) / 2)
+    return ca.vertcat(r, quat_mul(ca.vertcat(0, t / 2), r))
 
 
 def dq_translation(x):
@@ -162,10 +162,24 @@ def adjoint(x, s):
     [0, 0, 1, 1, 0, 0]
     """
     x = column(x, 8, "dual quaternion")
+    return line_transform_rt(quat_to_rotation_matrix(x[0:4]), dq_translation(x), s)
+
+
+def line_transform_rt(R, t, s):
+    """The adjoint (A.50) of the pose with rotation matrix ``R`` and translation ``t``.
+
+    ``[a; b] ↦ [R a; R b + t × R a]`` — what :func:`adjoint` evaluates, for callers
+    that already hold ``R`` and ``t`` (the chain recursion of
+    :func:`~screwdq.symbolic.chain.kinematics`).
+
+    >>> show(line_transform_rt(ca.DM.eye(3), [0, 1, 0], [0, 0, 1, 0, 0, 0]))
+    [0, 0, 1, 1, 0, 0]
+    """
     s = column(s, 6, "dual vector")
-    R = quat_to_rotation_matrix(x[0:4])
+    t = column(t, 3, "translation")
+    R = ca.DM(R) if not isinstance(R, (ca.SX, ca.MX, ca.DM)) else R
     a = ca.mtimes(R, s[0:3])
-    b = ca.mtimes(R, s[3:6]) + cross(dq_translation(x), a)
+    b = ca.mtimes(R, s[3:6]) + cross(t, a)
     return ca.vertcat(a, b)
 
 

@@ -11,10 +11,12 @@ import time
 from screwdq import models
 
 from .checks import Check
+from .cts import check_dual_arm
 from .kinematics import check_against_pinocchio, check_finite_differences
 from .thesis_tables import check_table_2_3, check_table_2_4
 
-DEFAULT_MODELS = ("baxter_right", "baxter_left", "test_chain")
+#: Single chains, then the dual arms (names in ``models.BUILTIN_DUAL``: the CTS checks).
+DEFAULT_MODELS = ("baxter_right", "baxter_left", "test_chain", "baxter_dual", "test_dual")
 
 
 def run_verify(model_names=DEFAULT_MODELS, samples: int = 1000, seed: int = 0, progress=None) -> dict:
@@ -23,7 +25,9 @@ def run_verify(model_names=DEFAULT_MODELS, samples: int = 1000, seed: int = 0, p
     checks: list[Check] = []
     findings: list[dict] = []
     t0 = time.perf_counter()
-    chains = [models.load(name) for name in model_names]  # bad names fail before any work
+    # bad names fail before any work
+    chains = [models.load(name) for name in model_names if name not in models.BUILTIN_DUAL]
+    duals = [models.load_dual(name) for name in model_names if name in models.BUILTIN_DUAL]
     for m in chains:
         say(f"{m.name}: kinematics vs Pinocchio ({samples} configurations)")
         checks += check_against_pinocchio(m, samples, seed)
@@ -41,6 +45,11 @@ def run_verify(model_names=DEFAULT_MODELS, samples: int = 1000, seed: int = 0, p
                          "evidence": f"Table 2.3 axis norms deviate from 1 by up to {dev:.2g}; after "
                                      f"normalising, axes agree with the URDF to "
                                      f"{max(c.max_error for c in t23 if c.name.endswith('axes')):.2g}"})
+    for d in duals:
+        say(f"{d.name}: cooperative task space vs Pinocchio and finite differences ({samples} samples)")
+        c, f = check_dual_arm(d, samples, seed)
+        checks += c
+        findings += f
     return {"checks": [c.to_dict() for c in checks], "findings": findings,
             "passed": all(c.passed for c in checks), "seconds": time.perf_counter() - t0,
             "samples": samples}
@@ -48,13 +57,20 @@ def run_verify(model_names=DEFAULT_MODELS, samples: int = 1000, seed: int = 0, p
 
 def format_summary(report: dict) -> str:
     """A readable table: one line per check, then the errata findings."""
-    lines = [f"{'model':<13} {'check':<46} {'max error':>10} {'tol':>8}  result"]
+    w = max([46] + [len(c["name"]) for c in report["checks"]])
+    lines = [f"{'model':<13} {'check':<{w}} {'max error':>10} {'tol':>8}  result"]
     for c in report["checks"]:
         err = c["max_error"]
-        lines.append(f"{c['model']:<13} {c['name']:<46} {err:>10.2e} {c['tolerance']:>8.0e}  "
+        lines.append(f"{c['model']:<13} {c['name']:<{w}} {err:>10.2e} {c['tolerance']:>8.0e}  "
                      f"{'pass' if c['passed'] else 'FAIL'}")
     for f in report["findings"]:
-        lines.append(f"{f['erratum']}: {f['status']} — {f['evidence']}")
+        where = f" ({f['model']})" if f.get("model") else ""
+        lines.append(f"{f['erratum']}{where}: {f['status']} — {f['evidence']}")
+        for row in f.get("gap_table", []):
+            lines.append(f"    θ_rel = {row['theta_deg']:>5g}°: (2.33) − exact, angular rows "
+                         f"{row['max_gap_angular']:.3e} (bound ½tan(θ/4) = "
+                         f"{row['bound_half_tan_theta_over_4']:.3e}), linear rows "
+                         f"{row['max_gap_linear']:.3e}; exact vs FD {row['exact_vs_fd']:.1e}")
     n_fail = sum(not c["passed"] for c in report["checks"])
     lines.append(f"{len(report['checks']) - n_fail} passed, {n_fail} failed "
                  f"({report['samples']} samples per check, {report['seconds']:.1f} s)")

@@ -1,0 +1,397 @@
+"""C emission: named CasADi SX Functions → one C99 library (``.c``, ``.h``, build files).
+
+The arithmetic comes from ``casadi.CodeGenerator`` unchanged; this module only
+adds what an embedded user needs around it: one symbol prefix, a documented
+header (shapes, order, units, conventions), a simple wrapper per function that
+checks its input and output for NaN/Inf and returns a status, CMake and Make
+files, and ``example.c``.  The CasADi part is patched in three mechanical ways
+(helpers made ``static``, unused parameters cast to ``void``, CasADi's
+unprefixed ``_casadi_*`` symbols renamed) so that it compiles under
+``gcc -std=c99 -Wall -Wextra -Werror -pedantic`` without any CasADi header or
+library, and several generated libraries link into one program.
+
+Every file is produced as text by pure functions of the entries (no dates, no
+paths, no random state), so two generations give identical bytes.
+"""
+from __future__ import annotations
+
+import json
+import os
+import re
+import tempfile
+from dataclasses import dataclass, field
+
+import casadi as ca
+
+from screwdq import __version__
+from screwdq.errors import InputError
+
+from .ops import count_ops
+
+#: C status codes returned by the ``*_eval`` wrappers.
+STATUS = {0: "ok", 1: "non-finite input (NaN or Inf)", 2: "non-finite output"}
+
+CONVENTIONS = (
+    "Conventions (SPEC section 2): quaternion [w, x, y, z] (scalar first); dual quaternion\n"
+    "(DQ) 8-vector [primary(4); dual(4)], pose x = r + eps 1/2 t r (t in m); dual vector /\n"
+    "twist 6-vector [angular(3); linear(3)], twist [omega (rad/s); v_o (m/s)] with v_o the\n"
+    "velocity of the body point at the base origin (spatial twist); joint screw [l; m],\n"
+    "unit axis l, moment m = p x l (m).  Joint positions q in rad (revolute) or m\n"
+    "(prismatic), measured from the home configuration, in model joint order.\n"
+    "Matrices are stored column-major (as CasADi emits them): entry (i, j) of an\n"
+    "r-by-c matrix M is M[i + r*j]; a 6-by-n Jacobian is n consecutive 6-vectors."
+)
+
+
+@dataclass
+class Entry:
+    """One function to emit: C name suffix, SX Function, one-line doc, argument meanings.
+
+    ``meaning`` maps input/output names of ``function`` to a description
+    (units, convention); shapes are read from the Function.  ``mode`` and
+    ``n`` go to the manifest (``None`` when they do not apply).
+    """
+
+    name: str
+    function: ca.Function
+    doc: str
+    meaning: dict = field(default_factory=dict)
+    mode: str | None = None
+    n: int | None = None
+    extra: dict = field(default_factory=dict)
+
+    @classmethod
+    def of(cls, item) -> "Entry":
+        """Accept an :class:`Entry` or a plain ``(name, function, doc[, meaning])`` tuple."""
+        if isinstance(item, cls):
+            return item
+        if isinstance(item, (tuple, list)) and 3 <= len(item) <= 4:
+            return cls(*item)
+        raise InputError(f"code-generation entry must be (name, casadi.Function, doc), got {item!r}")
+
+
+def c_identifier(name: str) -> str:
+    """A C identifier from a model or function name (``baxter-right`` → ``baxter_right``).
+
+    >>> c_identifier("baxter-right.v2")
+    'baxter_right_v2'
+    """
+    s = re.sub(r"[^0-9A-Za-z_]", "_", str(name))
+    if not s or s[0].isdigit():
+        s = "m_" + s
+    return s
+
+
+def _shape(f: ca.Function, i: int, out: bool) -> tuple[int, int]:
+    sp = f.sparsity_out(i) if out else f.sparsity_in(i)
+    if not sp.is_dense():
+        raise InputError(f"{f.name()}: {'output' if out else 'input'} {i} is sparse; only dense arguments are supported")
+    return sp.size1(), sp.size2()
+
+
+def _args(f: ca.Function, meaning: dict, out: bool) -> list[dict]:
+    n = f.n_out() if out else f.n_in()
+    res = []
+    for i in range(n):
+        name = f.name_out(i) if out else f.name_in(i)
+        r, c = _shape(f, i, out)
+        res.append({"name": name, "shape": [r, c], "meaning": meaning.get(name, "")})
+    return res
+
+
+def _shape_text(shape) -> str:
+    r, c = shape
+    return f"{r}" if c == 1 else f"{r}x{c}, column-major"
+
+
+def _wrap(text: str, indent: str, width: int = 92) -> list[str]:
+    words, lines, cur = text.split(), [], ""
+    for w in words:
+        if cur and len(cur) + 1 + len(w) > width:
+            lines.append(cur)
+            cur = w
+        else:
+            cur = f"{cur} {w}" if cur else w
+    if cur:
+        lines.append(cur)
+    return [indent + ln for ln in lines] or [indent]
+
+
+# -- the CasADi part -------------------------------------------------------------------
+def casadi_source(entries: list[Entry], prefix: str) -> str:
+    """The C of all entries from ``casadi.CodeGenerator``, patched for strict C99."""
+    cg = ca.CodeGenerator(f"{prefix}.c", {
+        "with_header": False, "casadi_real": "double", "casadi_int": "int", "main": False,
+        "mex": False, "with_mem": False, "verbose": False, "cpp": False, "with_export": True,
+        "include_math": True,
+    })
+    for e in entries:
+        cg.add(e.function)
+    text = cg.dump()
+    # Helpers CasADi defines with external linkage: make them file-local.
+    text = re.sub(r"^casadi_real (casadi_\w+)\(", r"static casadi_real \1(", text, flags=re.M)
+    text = re.sub(r"^casadi_int (casadi_\w+)\(", r"static casadi_int \1(", text, flags=re.M)
+    # Unused parameters of the CasADi calling convention.
+    text = re.sub(r"^(static int casadi_f\d+\(const casadi_real\*\* arg, casadi_real\*\* res, "
+                  r"casadi_int\* iw, casadi_real\* w, int mem\) \{)$",
+                  r"\1\n  (void)arg; (void)res; (void)iw; (void)w; (void)mem;", text, flags=re.M)
+    text = re.sub(r"^(CASADI_SYMBOL_EXPORT void \w+_release\(int mem\) \{)$", r"\1\n  (void)mem;",
+                  text, flags=re.M)
+    # CasADi's own version/size queries carry no prefix: give them ours.
+    text = re.sub(r"\b_casadi_(version|int_size|real_size)\b", rf"{prefix}_casadi_\1", text)
+    return text
+
+
+def _rename(f: ca.Function, name: str) -> ca.Function:
+    """Same SX graph under a new name (codegen uses the Function name as C symbol)."""
+    sx_in = f.sx_in()
+    return ca.Function(name, sx_in, f.call(sx_in), f.name_in(), f.name_out(), {"cse": True})
+
+
+# -- header ----------------------------------------------------------------------------
+def header_source(lib: str, prefix: str, entries: list[Entry], title: str, notes: str) -> str:
+    guard = f"{prefix.upper()}_H"
+    L = [f"/* {prefix}.h -- {title}",
+         f" * Generated by screwdq {__version__} with CasADi {ca.__version__}; do not edit",
+         " * (regenerate with `screwdq generate`).",
+         " *"]
+    for ln in (notes.strip().splitlines() if notes.strip() else []):
+        L.append(" * " + ln if ln else " *")
+    if notes.strip():
+        L.append(" *")
+    for ln in CONVENTIONS.splitlines():
+        L.append(" * " + ln)
+    L += [" *",
+          " * Two call styles per function FN:",
+          f" *  - {prefix}_FN_eval(inputs..., outputs...): plain arrays; returns 0 on success,",
+          " *    1 if an input holds NaN/Inf (outputs untouched), 2 if an output is not finite.",
+          f" *  - {prefix}_FN(arg, res, iw, w, mem): CasADi calling convention; arg/res are arrays",
+          f" *    of {prefix}_FN_SZ_ARG / _SZ_RES pointers, iw/w caller-owned work arrays of",
+          " *    _SZ_IW ints / _SZ_W doubles (may be NULL when 0); returns 0.",
+          " * No heap allocation, no writable global state: every function is reentrant.",
+          " */",
+          f"#ifndef {guard}",
+          f"#define {guard}",
+          "",
+          "#ifdef __cplusplus",
+          'extern "C" {',
+          "#endif",
+          ""]
+    for e in entries:
+        f = e.function
+        sym = f"{prefix}_{e.name}"
+        ins, outs = _args(f, e.meaning, False), _args(f, e.meaning, True)
+        c = count_ops(f)
+        L.append(f"/* {sym}: {e.doc}")
+        L.append(f" *   operations: {c['mul']} mul, {c['add']} add, {c['trig']} trig, "
+                 f"{c['sqrt']} sqrt, {c['other']} other")
+        for kind, args in (("in ", ins), ("out", outs)):
+            for a in args:
+                L.append(f" *   {kind} {a['name']} [{_shape_text(a['shape'])}]:")
+                L += _wrap(a["meaning"] or "-", " *       ")
+        L.append(" */")
+        params = [f"const double {a['name']}[{a['shape'][0] * a['shape'][1]}]" for a in ins] + \
+                 [f"double {a['name']}_out[{a['shape'][0] * a['shape'][1]}]" for a in outs]
+        L.append(f"int {sym}_eval({', '.join(params)});")
+        L.append(f"int {sym}(const double** arg, double** res, int* iw, double* w, int mem);")
+        L.append(f"int {sym}_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);")
+        L.append(f"int {sym}_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);")
+        L.append(f"int {sym}_n_in(void);")
+        L.append(f"int {sym}_n_out(void);")
+        L.append(f"const char* {sym}_name_in(int i);")
+        L.append(f"const char* {sym}_name_out(int i);")
+        L.append(f"const int* {sym}_sparsity_in(int i);")
+        L.append(f"const int* {sym}_sparsity_out(int i);")
+        L.append(f"double {sym}_default_in(int i);")
+        L.append(f"int {sym}_checkout(void);")
+        L.append(f"void {sym}_release(int mem);")
+        L.append(f"void {sym}_incref(void);")
+        L.append(f"void {sym}_decref(void);")
+        L.append(f"#define {sym}_SZ_ARG {f.sz_arg()}")
+        L.append(f"#define {sym}_SZ_RES {f.sz_res()}")
+        L.append(f"#define {sym}_SZ_IW {f.sz_iw()}")
+        L.append(f"#define {sym}_SZ_W {f.sz_w()}")
+        L.append("")
+    L += [f"void {prefix}_casadi_version(int* major, int* minor, int* patch);",
+          f"int {prefix}_casadi_int_size(void);",
+          f"int {prefix}_casadi_real_size(void);",
+          "",
+          "#ifdef __cplusplus",
+          '} /* extern "C" */',
+          "#endif",
+          "",
+          f"#endif /* {guard} */",
+          ""]
+    return "\n".join(L)
+
+
+def wrapper_source(prefix: str, entries: list[Entry]) -> str:
+    """The ``*_eval`` wrappers: stack work arrays, NaN/Inf checks, status codes."""
+    L = ["", "/* ---- plain-array wrappers (screwdq) ---- */", "",
+         f"static int {prefix}_all_finite(const double* v, int n) {{",
+         "  int i;",
+         "  for (i = 0; i < n; ++i) if (!isfinite(v[i])) return 0;",
+         "  return 1;",
+         "}", ""]
+    for e in entries:
+        f = e.function
+        sym = f"{prefix}_{e.name}"
+        ins, outs = _args(f, e.meaning, False), _args(f, e.meaning, True)
+        params = [f"const double {a['name']}[{a['shape'][0] * a['shape'][1]}]" for a in ins] + \
+                 [f"double {a['name']}_out[{a['shape'][0] * a['shape'][1]}]" for a in outs]
+        L.append(f"int {sym}_eval({', '.join(params)}) {{")
+        L.append(f"  const double* arg[{sym}_SZ_ARG + 1];")
+        L.append(f"  double* res[{sym}_SZ_RES + 1];")
+        L.append(f"  int iw[{sym}_SZ_IW + 1];")
+        L.append(f"  double w[{sym}_SZ_W + 1];")
+        for i, a in enumerate(ins):
+            L.append(f"  if (!{prefix}_all_finite({a['name']}, {a['shape'][0] * a['shape'][1]})) return 1;")
+        for i, a in enumerate(ins):
+            L.append(f"  arg[{i}] = {a['name']};")
+        for i, a in enumerate(outs):
+            L.append(f"  res[{i}] = {a['name']}_out;")
+        L.append(f"  if ({sym}(arg, res, iw, w, 0) != 0) return 2;")
+        for a in outs:
+            L.append(f"  if (!{prefix}_all_finite({a['name']}_out, {a['shape'][0] * a['shape'][1]})) return 2;")
+        L.append("  return 0;")
+        L.append("}")
+        L.append("")
+    return "\n".join(L)
+
+
+def c_source(prefix: str, entries: list[Entry], title: str) -> str:
+    body = casadi_source(entries, prefix)
+    head = (f"/* {prefix}.c -- {title}\n"
+            f" * Generated by screwdq {__version__}; the arithmetic below is CasADi's code\n"
+            " * generator output (C99, no CasADi runtime needed).  Documentation: "
+            f"{prefix}.h. */\n"
+            f'#include "{prefix}.h"\n')
+    return head + body + wrapper_source(prefix, entries)
+
+
+# -- build files -----------------------------------------------------------------------
+CFLAGS = "-std=c99 -Wall -Wextra -Werror -pedantic -O2"
+
+
+def cmake_source(prefix: str, example: bool) -> str:
+    L = ["cmake_minimum_required(VERSION 3.10)",
+         f"project({prefix} C)",
+         "set(CMAKE_C_STANDARD 99)",
+         "set(CMAKE_C_STANDARD_REQUIRED ON)",
+         "set(CMAKE_C_EXTENSIONS OFF)",
+         f"add_library({prefix} {prefix}.c)",
+         f"target_include_directories({prefix} PUBLIC ${{CMAKE_CURRENT_SOURCE_DIR}})",
+         "if(NOT MSVC)",
+         f"  target_compile_options({prefix} PRIVATE -Wall -Wextra -Werror -pedantic)",
+         f"  target_link_libraries({prefix} PUBLIC m)",
+         "endif()"]
+    if example:
+        L += [f"add_executable({prefix}_example example.c)",
+              f"target_link_libraries({prefix}_example PRIVATE {prefix})"]
+    return "\n".join(L) + "\n"
+
+
+def make_source(prefix: str, example: bool) -> str:
+    tgt = f"lib{prefix}.a" + (f" {prefix}_example" if example else "")
+    L = ["# Build the generated library (and example) with any C99 compiler: `make`.",
+         "CC ?= cc",
+         f"CFLAGS ?= {CFLAGS}",
+         "",
+         f"all: {tgt}",
+         "",
+         f"{prefix}.o: {prefix}.c {prefix}.h",
+         f"\t$(CC) $(CFLAGS) -c {prefix}.c -o {prefix}.o",
+         "",
+         f"lib{prefix}.a: {prefix}.o",
+         f"\t$(AR) rcs lib{prefix}.a {prefix}.o",
+         ""]
+    if example:
+        L += [f"{prefix}_example: example.c lib{prefix}.a",
+              f"\t$(CC) $(CFLAGS) example.c -L. -l{prefix} -lm -o {prefix}_example",
+              ""]
+    L += ["clean:",
+          f"\trm -f {prefix}.o lib{prefix}.a {prefix}_example",
+          "",
+          ".PHONY: all clean",
+          ""]
+    return "\n".join(L)
+
+
+# -- files and manifest ----------------------------------------------------------------
+def library_files(lib: str, entries, title: str = "", notes: str = "", manifest_extra=None,
+                  example: str | None = None) -> dict[str, bytes]:
+    """All files of one generated library, ``{filename: bytes}`` (nothing written).
+
+    ``lib`` names the library (a model); the prefix of every C symbol is
+    ``sdq_<lib>``.  ``entries``: :class:`Entry` objects or ``(name, Function, doc)``
+    tuples, any SX Function with dense arguments.  ``example``: C source of
+    ``example.c`` (optional).
+    """
+    entries = [Entry.of(e) for e in entries]
+    names = [e.name for e in entries]
+    if len(set(names)) != len(names):
+        raise InputError(f"{lib}: duplicate function names {sorted({n for n in names if names.count(n) > 1})}")
+    for e in entries:
+        if not isinstance(e.function, ca.Function) or not e.function.is_a("SXFunction"):
+            raise InputError(f"{lib}/{e.name}: expected an SX casadi.Function")
+        if c_identifier(e.name) != e.name:
+            raise InputError(f"{lib}: function name {e.name!r} is not a C identifier")
+    lib_id = c_identifier(lib)
+    prefix = f"sdq_{lib_id}"
+    # Rename the Functions to their C symbols (CasADi names the C functions after them).
+    entries = [Entry(e.name, _rename(e.function, f"{prefix}_{e.name}"), e.doc, e.meaning, e.mode, e.n,
+                     e.extra) for e in entries]
+    title = title or f"generated kinematics of {lib}"
+    files = {
+        f"{prefix}.h": header_source(lib, prefix, entries, title, notes),
+        f"{prefix}.c": c_source(prefix, entries, title),
+        "CMakeLists.txt": cmake_source(prefix, example is not None),
+        "Makefile": make_source(prefix, example is not None),
+    }
+    if example is not None:
+        files["example.c"] = example
+    records = []
+    for e in entries:
+        rec = {"function": e.name, "symbol": f"{prefix}_{e.name}", "doc": e.doc,
+               "mode": e.mode, "n": e.n, "counts": count_ops(e.function),
+               "inputs": _args(e.function, e.meaning, False),
+               "outputs": _args(e.function, e.meaning, True)}
+        rec.update(e.extra)
+        records.append(rec)
+    manifest = {"library": lib, "prefix": prefix, "generator": f"screwdq {__version__}",
+                "casadi_version": ca.__version__, "status_codes": {str(k): v for k, v in STATUS.items()},
+                "conventions": CONVENTIONS.replace("\n", " "), "files": sorted(files) + ["manifest.json"],
+                "functions": records}
+    manifest.update(manifest_extra or {})
+    files["manifest.json"] = json.dumps(manifest, indent=1, sort_keys=True) + "\n"
+    return {k: v.encode("utf-8") for k, v in files.items()}
+
+
+def write_atomic(path: str, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file in the same folder and a rename."""
+    folder = os.path.dirname(os.path.abspath(path))
+    os.makedirs(folder, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def stale_files(folder: str, files: dict[str, bytes]) -> list[str]:
+    """Names of ``files`` missing from ``folder`` or differing from it byte for byte."""
+    bad = []
+    for name, data in sorted(files.items()):
+        p = os.path.join(folder, name)
+        try:
+            with open(p, "rb") as fh:
+                if fh.read() != data:
+                    bad.append(name)
+        except OSError:
+            bad.append(name)
+    return bad

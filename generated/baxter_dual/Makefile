@@ -1,0 +1,16 @@
+# Build the generated library (and example) with any C99 compiler: `make`.
+CC ?= cc
+CFLAGS ?= -std=c99 -Wall -Wextra -Werror -pedantic -O2
+
+all: libsdq_baxter_dual.a
+
+sdq_baxter_dual.o: sdq_baxter_dual.c sdq_baxter_dual.h
+	$(CC) $(CFLAGS) -c sdq_baxter_dual.c -o sdq_baxter_dual.o
+
+libsdq_baxter_dual.a: sdq_baxter_dual.o
+	$(AR) rcs libsdq_baxter_dual.a sdq_baxter_dual.o
+
+clean:
+	rm -f sdq_baxter_dual.o libsdq_baxter_dual.a sdq_baxter_dual_example
+
+.PHONY: all clean

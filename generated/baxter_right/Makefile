@@ -1,0 +1,19 @@
+# Build the generated library (and example) with any C99 compiler: `make`.
+CC ?= cc
+CFLAGS ?= -std=c99 -Wall -Wextra -Werror -pedantic -O2
+
+all: libsdq_baxter_right.a sdq_baxter_right_example
+
+sdq_baxter_right.o: sdq_baxter_right.c sdq_baxter_right.h
+	$(CC) $(CFLAGS) -c sdq_baxter_right.c -o sdq_baxter_right.o
+
+libsdq_baxter_right.a: sdq_baxter_right.o
+	$(AR) rcs libsdq_baxter_right.a sdq_baxter_right.o
+
+sdq_baxter_right_example: example.c libsdq_baxter_right.a
+	$(CC) $(CFLAGS) example.c -L. -lsdq_baxter_right -lm -o sdq_baxter_right_example
+
+clean:
+	rm -f sdq_baxter_right.o libsdq_baxter_right.a sdq_baxter_right_example
+
+.PHONY: all clean

@@ -1,0 +1,333 @@
+"""Two serial chains sharing a base: the cooperative task space of chapter 2 (SPEC §11).
+
+:class:`DualArmModel` pairs a reference chain (Baxter's right arm) and a tool
+chain (the left arm) with CasADi ``Function`` objects built from
+:func:`screwdq.symbolic.cts.dual_arm_cts`, the chains' constants folded in
+(specialised graphs, like :class:`~screwdq.models.chain_model.ChainModel`).
+Every function takes ``(q, stick_r, stick_t)``: ``q = [q_ref; q_tool]`` and the
+two virtual sticks (UDQs from each EE to its stick tip, in the EE frame) are
+inputs, so the sticks may change every control cycle (chapter 5) without
+rebuilding anything.  The Python methods pass the model's current sticks
+(:meth:`DualArmModel.set_sticks`) unless ``sticks=`` is given.
+
+>>> arm = dual_arm("baxter_right", "baxter_left")
+>>> arm.n
+14
+>>> show(arm.relative_pose(np.zeros(14))[0:4])
+[0.707105, -0.707108, 0, 0]
+"""
+from __future__ import annotations
+
+from functools import cached_property
+
+import casadi as ca
+import numpy as np
+
+from screwdq.errors import InputError
+from screwdq.symbolic import cts
+from screwdq.symbolic import kinematic_control as kc
+
+from .chain_model import ChainModel
+
+IDENTITY = np.array([1.0, 0, 0, 0, 0, 0, 0, 0])
+
+#: Outputs of :func:`screwdq.symbolic.cts.dual_arm_cts` made into Functions, with their shapes.
+OUTPUTS = ("x_r", "x_t", "relative_pose", "absolute_pose", "absolute_pose_dqrobotics",
+           "relative_jacobian", "absolute_jacobian", "absolute_jacobian_exact",
+           "conventional_relative_jacobian", "conventional_absolute_jacobian")
+
+CONVENTIONS = ("thesis", "dqrobotics")
+
+_DOCS = {
+    "x_r": "reference stick-tip pose x_r s_r, UDQ in the base frame (A.51, sec. 2.1)",
+    "x_t": "tool stick-tip pose x_t s_t, UDQ in the base frame (A.51, sec. 2.1)",
+    "relative_pose": "relative pose x_r* x_t of the tips, UDQ in the reference-tip frame (2.17)",
+    "absolute_pose": "absolute pose, thesis convention: tip mid-point, q_r q_rel^(1/2) (2.23-2.27)",
+    "absolute_pose_dqrobotics": "absolute pose, DQ Robotics convention x_r (x_r* x_t)^(1/2) (E9)",
+    "relative_jacobian": "relative Jacobian 6xn, twist [w; v_o] in the reference-tip frame (2.19-2.20)",
+    "absolute_jacobian": "absolute Jacobian 6xn as printed (mean angular velocity), base frame (2.33)",
+    "absolute_jacobian_exact": "exact absolute Jacobian 6xn, derivative of (2.23-2.27), base frame (E6)",
+    "conventional_relative_jacobian": "conventional relative Jacobian 6xn [-J_r J_t], [w; v_tip], base (2.35)",
+    "conventional_absolute_jacobian": "conventional absolute Jacobian 6xn 1/2 [J_r J_t], [w; v_tip], base (2.34)",
+}
+
+
+def _unit_dq(x, what: str) -> np.ndarray:
+    try:
+        a = np.asarray(x, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise InputError(f"{what} must be 8 numbers (a unit dual quaternion)") from None
+    if a.shape != (8,):
+        raise InputError(f"{what} must have 8 entries [primary(4), dual(4)], got {a.size}")
+    if not np.all(np.isfinite(a)):
+        raise InputError(f"{what} contains NaN or Inf")
+    r, d = a[:4], a[4:]
+    if abs(r @ r - 1.0) > 1e-9 or abs(r @ d) > 1e-9:
+        raise InputError(f"{what} is not a unit dual quaternion (|r|² − 1 = {r @ r - 1:.3g}, "
+                         f"r·d = {r @ d:.3g})")
+    return a
+
+
+class DualArmModel:
+    """CTS poses and Jacobians of a dual arm at the virtual-stick tips (thesis §2.1–2.4).
+
+    ``relative_pose(q)`` (8,) ``ʳx_t`` (2.17); ``absolute_pose(q, convention)``
+    (8,), ``"thesis"`` (2.23–2.27) or ``"dqrobotics"`` (E9);
+    ``relative_jacobian(q)`` (6, n), twist ``[ω; v_o]`` of the tool tip relative
+    to the reference tip, in the reference-tip frame (2.20);
+    ``absolute_jacobian(q, exact=False)`` (6, n), base-frame ``[ω; v_o]``, (2.33)
+    as printed or the exact derivative (E6); ``conventional_relative_jacobian``
+    (2.35) and ``conventional_absolute_jacobian`` (2.34), base frame,
+    ``[ω; v_tip]``.  ``q = [q_ref; q_tool]``, ``n = n_ref + n_tool``.
+    """
+
+    def __init__(self, ref: ChainModel, tool: ChainModel, sticks=None, name: str | None = None):
+        self.ref = ref
+        self.tool = tool
+        self.name = name or f"{ref.name}+{tool.name}"
+        self._stick_r = IDENTITY.copy()
+        self._stick_t = IDENTITY.copy()
+        if sticks is not None:
+            self.set_sticks(*_stick_pair(sticks))
+
+    def __repr__(self) -> str:
+        return f"DualArmModel({self.name!r}, ref={self.ref.name!r}, tool={self.tool.name!r}, n={self.n})"
+
+    # -- constant data --------------------------------------------------------
+    @property
+    def n_ref(self) -> int:
+        return self.ref.n
+
+    @property
+    def n_tool(self) -> int:
+        return self.tool.n
+
+    @property
+    def n(self) -> int:
+        return self.ref.n + self.tool.n
+
+    @property
+    def joint_names(self) -> list[str]:
+        return list(self.ref.joint_names) + list(self.tool.joint_names)
+
+    @property
+    def lower(self) -> np.ndarray:
+        return np.r_[self.ref.lower, self.tool.lower]
+
+    @property
+    def upper(self) -> np.ndarray:
+        return np.r_[self.ref.upper, self.tool.upper]
+
+    # -- sticks ---------------------------------------------------------------
+    @property
+    def sticks(self) -> tuple[np.ndarray, np.ndarray]:
+        """The current sticks ``(ʳx_rVS, ᵗx_tVS)``; identity = a stick of zero length."""
+        return self._stick_r.copy(), self._stick_t.copy()
+
+    def set_sticks(self, stick_r=None, stick_t=None) -> None:
+        """Replace one or both sticks (unit DQs, EE frame); ``None`` keeps a stick as it is."""
+        if stick_r is not None:
+            self._stick_r = _unit_dq(stick_r, f"{self.name}: reference stick")
+        if stick_t is not None:
+            self._stick_t = _unit_dq(stick_t, f"{self.name}: tool stick")
+
+    def sticks_to_frame(self, q, x_tip) -> tuple[np.ndarray, np.ndarray]:
+        """Sticks putting both tips at the base-frame pose ``x_tip`` at ``q`` (Algorithm 3, lines 3–4)."""
+        x_tip = _unit_dq(x_tip, f"{self.name}: tip pose")
+        x_r, x_t = self.ee_poses(q)
+        return (np.array(cts.virtual_stick(x_r, x_tip)).reshape(8),
+                np.array(cts.virtual_stick(x_t, x_tip)).reshape(8))
+
+    @staticmethod
+    def sticks_from_absolute_relative(x_abs, x_rel) -> tuple[np.ndarray, np.ndarray]:
+        """Algorithm 3: sticks from a desired absolute pose and EE relative pose."""
+        s = np.array(cts.sticks_from_absolute_relative(_unit_dq(x_abs, "absolute pose"),
+                                                       _unit_dq(x_rel, "relative pose"))).reshape(16)
+        return s[:8], s[8:]
+
+    # -- symbolic graphs (specialised: constants folded) ----------------------
+    @cached_property
+    def symbols(self) -> dict:
+        """SX symbols ``q``, ``stick_r``, ``stick_t`` and the specialised output expressions."""
+        q = ca.SX.sym("q", self.n)
+        s_r = ca.SX.sym("stick_r", 8)
+        s_t = ca.SX.sym("stick_t", 8)
+        tr, tt = self.ref.table, self.tool.table
+        out = cts.dual_arm_cts(ca.DM(tr.screws), tr.types, ca.DM(tr.home),
+                               ca.DM(tt.screws), tt.types, ca.DM(tt.home),
+                               q[0:self.n_ref], q[self.n_ref:], s_r, s_t)
+        return {"q": q, "stick_r": s_r, "stick_t": s_t, **out}
+
+    @cached_property
+    def functions(self) -> dict[str, ca.Function]:
+        """Named CasADi Functions ``f(q, stick_r, stick_t)``, one per CTS output (for codegen too)."""
+        s = self.symbols
+        ins = [s["q"], s["stick_r"], s["stick_t"]]
+        names = ["q", "stick_r", "stick_t"]
+        opts = {"cse": True}
+        return {k: ca.Function(f"cts_{k}", ins, [s[k]], names, [k], opts) for k in OUTPUTS}
+
+    @cached_property
+    def control_functions(self) -> dict[str, ca.Function]:
+        """Whole CTS control steps ``f(q, stick_r, stick_t, x_abs_d, x_rel_d, gains) → (J, xi, x_abs, x_rel)``.
+
+        ``cts_step_dq``: (2.33), (2.20), (A.73); ``cts_step_dq_exact``: the same with the
+        exact absolute Jacobian (E6); ``cts_step_conventional``: (2.34), (2.35), (2.36)
+        with the E11 frame change.  ``gains = [λ_abs,o, λ_abs,p, λ_rel,o, λ_rel,p]``.
+        """
+        s = self.symbols
+        x_abs_d = ca.SX.sym("x_abs_d", 8)
+        x_rel_d = ca.SX.sym("x_rel_d", 8)
+        gains = ca.SX.sym("gains", 4)
+        ins = [s["q"], s["stick_r"], s["stick_t"], x_abs_d, x_rel_d, gains]
+        names = ["q", "stick_r", "stick_t", "x_abs_d", "x_rel_d", "gains"]
+        outs = ["J", "xi", "x_abs", "x_rel"]
+        steps = {
+            "cts_step_dq": kc.cts_dq_command(s, x_abs_d, x_rel_d, gains),
+            "cts_step_dq_exact": kc.cts_dq_command(s, x_abs_d, x_rel_d, gains, exact=True),
+            "cts_step_conventional": kc.cts_conventional_command(s, x_abs_d, x_rel_d, gains),
+        }
+        return {k: ca.Function(k, ins, [J, xi, s["absolute_pose"], s["relative_pose"]], names, outs,
+                               {"cse": True}) for k, (J, xi) in steps.items()}
+
+    def control_step(self, kind: str, q, x_abs_d, x_rel_d, gains, sticks=None):
+        """Evaluate a whole control step (see :attr:`control_functions`): ``(J, ξ, x_abs, x_rel)``."""
+        key = f"cts_step_{kind}"
+        if key not in self.control_functions:
+            raise InputError(f"unknown CTS controller {kind!r} (dq, dq_exact, conventional)")
+        s_r, s_t = (self._stick_r, self._stick_t) if sticks is None else (
+            _unit_dq(sticks[0], f"{self.name}: reference stick"),
+            _unit_dq(sticks[1], f"{self.name}: tool stick"))
+        out = self.control_functions[key](self.check_q(q), s_r, s_t,
+                                          _unit_dq(x_abs_d, "desired absolute pose"),
+                                          _unit_dq(x_rel_d, "desired relative pose"),
+                                          np.asarray(gains, dtype=float).reshape(4))
+        J, xi, xa, xr = (np.array(o) for o in out)
+        return J, xi.reshape(-1), xa.reshape(8), xr.reshape(8)
+
+    def codegen_entries(self) -> list[tuple]:
+        """``(name, Function, doc, meaning)`` per CTS output, for :func:`screwdq.codegen.library_files`.
+
+        Plain data (this layer does not import codegen): a dual-arm target is
+        ``codegen.register_target(name, lambda: (model.codegen_entries(), extra, notes, None))``.
+        """
+        ins = {"q": f"joint positions [q_ref ({self.n_ref}); q_tool ({self.n_tool})], rad or m",
+               "stick_r": "reference virtual stick, UDQ EE -> tip in the EE frame (identity: none)",
+               "stick_t": "tool virtual stick, UDQ EE -> tip in the EE frame (identity: none)"}
+        entries = [(k, self.functions[k], _DOCS[k], {**ins, k: _DOCS[k]}) for k in OUTPUTS]
+        step_io = {**ins,
+                   "x_abs_d": "desired absolute pose, UDQ in the base frame",
+                   "x_rel_d": "desired relative pose, UDQ in the reference-tip frame",
+                   "gains": "[lambda_abs_o, lambda_abs_p, lambda_rel_o, lambda_rel_p] (Table 2.5)",
+                   "J": "task Jacobian 12xn: [absolute; relative] rows",
+                   "xi": "task twist command 12: [absolute; relative]",
+                   "x_abs": "current absolute pose (2.23-2.27)", "x_rel": "current relative pose (2.17)"}
+        docs = {"cts_step_dq": "whole DQ CTS control step: (2.33), (2.20), screw law (A.73)",
+                "cts_step_dq_exact": "DQ CTS control step with the exact absolute Jacobian (E6)",
+                "cts_step_conventional": "conventional CTS step: (2.34), (2.35), law (2.36), E11 frame change"}
+        entries += [(k, f, docs[k], step_io) for k, f in self.control_functions.items()]
+        return entries
+
+    # -- numeric evaluation ----------------------------------------------------
+    def check_q(self, q, what: str = "q") -> np.ndarray:
+        """Return ``q`` as a float (n,) array; InputError for a wrong length or NaN/Inf."""
+        try:
+            a = np.asarray(q, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f"{self.name}: {what} must be numbers") from None
+        if a.ndim != 1 or a.shape[0] != self.n:
+            raise InputError(f"{self.name}: {what} must have {self.n} entries "
+                             f"({self.n_ref} reference + {self.n_tool} tool), got shape {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise InputError(f"{self.name}: {what} contains NaN or Inf")
+        return a
+
+    def split(self, q) -> tuple[np.ndarray, np.ndarray]:
+        """``(q_ref, q_tool)`` of a joint vector."""
+        a = self.check_q(q)
+        return a[:self.n_ref], a[self.n_ref:]
+
+    def _eval(self, key, q, sticks):
+        s_r, s_t = (self._stick_r, self._stick_t) if sticks is None else (
+            _unit_dq(sticks[0], f"{self.name}: reference stick"),
+            _unit_dq(sticks[1], f"{self.name}: tool stick"))
+        return np.array(self.functions[key](self.check_q(q), s_r, s_t))
+
+    def ee_poses(self, q) -> tuple[np.ndarray, np.ndarray]:
+        """The two EE poses (A.51), without sticks."""
+        q_r, q_t = self.split(q)
+        return self.ref.fk(q_r), self.tool.fk(q_t)
+
+    def tip_poses(self, q, sticks=None) -> tuple[np.ndarray, np.ndarray]:
+        """The two stick-tip poses ``x_r s_r``, ``x_t s_t`` (§2.1)."""
+        return (self._eval("x_r", q, sticks).reshape(8), self._eval("x_t", q, sticks).reshape(8))
+
+    def relative_pose(self, q, sticks=None) -> np.ndarray:
+        """Relative pose (2.17) ``ʳx_t = x_r* x_t`` of the tips, shape (8,)."""
+        return self._eval("relative_pose", q, sticks).reshape(8)
+
+    def absolute_pose(self, q, convention: str = "thesis", sticks=None) -> np.ndarray:
+        """Absolute pose, shape (8,): ``"thesis"`` (2.23–2.27) or ``"dqrobotics"`` ``x_r (x_r* x_t)^{1/2}`` (E9)."""
+        if convention not in CONVENTIONS:
+            raise InputError(f"unknown absolute-pose convention {convention!r} "
+                             f"(expected one of {', '.join(CONVENTIONS)})")
+        key = "absolute_pose" if convention == "thesis" else "absolute_pose_dqrobotics"
+        return self._eval(key, q, sticks).reshape(8)
+
+    def relative_jacobian(self, q, sticks=None) -> np.ndarray:
+        """Relative Jacobian (2.19–2.20), shape (6, n), in the reference-tip frame."""
+        return self._eval("relative_jacobian", q, sticks)
+
+    def absolute_jacobian(self, q, exact: bool = False, sticks=None) -> np.ndarray:
+        """Absolute Jacobian, shape (6, n), base frame: (2.33) as printed, or exact (E6)."""
+        return self._eval("absolute_jacobian_exact" if exact else "absolute_jacobian", q, sticks)
+
+    def conventional_relative_jacobian(self, q, sticks=None) -> np.ndarray:
+        """Conventional relative Jacobian (2.35), shape (6, n), base frame, ``[ω; v_tip]`` differences."""
+        return self._eval("conventional_relative_jacobian", q, sticks)
+
+    def conventional_absolute_jacobian(self, q, sticks=None) -> np.ndarray:
+        """Conventional absolute Jacobian (2.34), shape (6, n), base frame, ``[ω; v_tip]`` means."""
+        return self._eval("conventional_absolute_jacobian", q, sticks)
+
+    def error_twist_to_base(self, q, e, sticks=None) -> np.ndarray:
+        """Rotate a reference-tip-frame error twist ``[θ l; p_e]`` to the base frame (E11)."""
+        x_r = self.tip_poses(q, sticks)[0]
+        e = np.asarray(e, dtype=float).reshape(-1)
+        if e.shape != (6,) or not np.all(np.isfinite(e)):
+            raise InputError(f"{self.name}: error twist must be 6 finite numbers")
+        return np.array(cts.error_twist_to_base(x_r, e)).reshape(6)
+
+
+def _stick_pair(sticks):
+    if isinstance(sticks, dict):
+        unknown = set(sticks) - {"ref", "tool"}
+        if unknown:
+            raise InputError(f"sticks: unknown keys {sorted(unknown)} (expected 'ref', 'tool')")
+        return sticks.get("ref"), sticks.get("tool")
+    try:
+        s_r, s_t = sticks
+    except (TypeError, ValueError):
+        raise InputError("sticks must be a pair (reference stick, tool stick) or a dict "
+                         "{'ref': ..., 'tool': ...}") from None
+    return s_r, s_t
+
+
+def dual_arm(ref, tool, sticks=None, name: str | None = None) -> DualArmModel:
+    """A :class:`DualArmModel` from two chains (built-in names, table/URDF paths or ChainModels).
+
+    ``ref`` is the reference arm (relative poses are expressed in its tip
+    frame), ``tool`` the tool arm; both chains must share the base frame.
+    ``sticks``: ``None`` (zero length), a pair ``(s_ref, s_tool)`` or a dict
+    ``{"ref": s, "tool": s}`` of unit DQs.
+    """
+    from . import load
+
+    def chain(x, role):
+        if isinstance(x, ChainModel):
+            return x
+        if isinstance(x, DualArmModel):
+            raise InputError(f"{role} arm must be a single chain, got dual-arm model {x.name!r}")
+        return load(x)
+
+    return DualArmModel(chain(ref, "reference"), chain(tool, "tool"), sticks, name)

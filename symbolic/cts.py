@@ -1,0 +1,478 @@
+"""Dual-arm cooperative task space (CTS), thesis chapter 2 (§2.1, §2.3, §2.4.3.1) and §5.2.
+
+Two serial chains share one base frame b: the *reference* arm r (Baxter's right
+arm) and the *tool* arm t (the left arm).  Each end-effector may carry a
+virtual stick (VS, §2.1): a constant-in-the-EE-frame UDQ from the EE to a
+chosen object point; every CTS pose and Jacobian below is taken at the stick
+tips, ``x_r' = x_r s_r`` and ``x_t' = x_t s_t``, so "``x_r``, ``x_t``" below
+mean the tip poses.  A stick is rigidly attached to its EE, so the arm's
+*screw* Jacobian (base-frame spatial twist ``[ω; v_o]``) is the same for EE and
+tip; only the conventional (point-velocity) Jacobian moves with the stick.
+
+Twists are angular first everywhere (E10: (2.14) lists the velocity first).
+The joint vector is ``[q_r; q_t]``.  The functions take CasADi types (or
+array-likes, evaluated as DM) and return the same kind, so with SX inputs
+they build the graphs the code generator emits.
+
+Poses and frames:
+
+* relative pose (2.17) ``ʳx_t = x_r* x_t`` (pose of the tool tip in the
+  reference tip frame);
+* absolute pose, thesis convention (2.23)–(2.27) and Algorithm 2: position the
+  arithmetic mid-point of the tips, orientation ``q_r q_rel^{1/2}``;
+* absolute pose, DQ Robotics convention ``x_r (x_r* x_t)^{1/2}`` (E9): same
+  orientation, position the *screw* mid-point.
+
+Powers are ``x^k = exp(k ln x)`` (:func:`dq_power`) with ``x`` first put in the
+``s_p ≥ 0`` half (two-equilibria rule, §4.3.2.2), so the half rotation is the
+shortest-path one (relative angle ``θ_rel ∈ [0, π]``): the absolute frame is
+then a function of the two frames, not of the signs of their quaternions.
+It is singular only at ``θ_rel = π`` (two half-way frames, 180° apart).
+"""
+from __future__ import annotations
+
+from typing import Sequence
+
+import casadi as ca
+
+from ._types import column, cross
+from .chain import PRISMATIC, REVOLUTE, conventional_jacobian, forward_kinematics, joint_screws
+from .dual_quaternion import (adjoint, dq_conj, dq_from_rotation_translation, dq_mul,
+                              dq_translation)
+from .quaternion import quat_conj, quat_mul, quat_rotate
+from .screw import dq_exp, dq_log
+
+IDENTITY = [1, 0, 0, 0, 0, 0, 0, 0]
+
+
+def _zeros(like, n):
+    return type(like).zeros(n) if isinstance(like, (ca.SX, ca.MX)) else ca.DM.zeros(n)
+
+
+def _cols(screws, types, name):
+    """``screws`` as a 6×n CasADi matrix matching ``types`` (ValueError otherwise)."""
+    if not isinstance(screws, (ca.SX, ca.MX, ca.DM)):
+        screws = ca.DM(screws)
+    if screws.shape != (6, len(types)):
+        raise ValueError(f"{name} must be 6×{len(types)} for {len(types)} joint types, "
+                         f"got {screws.shape}")
+    for t in types:
+        if t not in (REVOLUTE, PRISMATIC):
+            raise ValueError(f"unknown joint type {t!r} (expected {REVOLUTE!r} or {PRISMATIC!r})")
+    return screws
+
+
+# -- virtual sticks (§2.1, Algorithms 2–4) ------------------------------------------
+
+def stick_tip_pose(x_ee, stick):
+    """Pose of a virtual-stick tip (§2.1, Algorithm 3 inverted): ``x_tip = x_ee s``.
+
+    ``s`` is the stick UDQ from the EE frame to the tip frame, expressed in the
+    EE frame (Algorithm 3 outputs ``ʳx_rVS`` and ``ᵗx_tVS``); the identity is a
+    stick of zero length.
+
+    >>> x_ee = [1, 0, 0, 0, 0, 0.5, 0, 0]                    # EE 1 m along x
+    >>> show(stick_tip_pose(x_ee, [0.5**0.5, 0, 0, 0.5**0.5, 0, 0, 0, 0]))
+    [0.707107, 0, 0, 0.707107, 0, 0.353553, -0.353553, 0]
+    """
+    return dq_mul(column(x_ee, 8, "EE pose"), column(stick, 8, "stick"))
+
+
+def virtual_stick(x_ee, x_tip):
+    """Stick UDQ from an EE to a chosen tip frame (Algorithm 3, lines 3–4): ``s = x_ee* x_tip``.
+
+    >>> show(virtual_stick([1, 0, 0, 0, 0, 0.5, 0, 0], [1, 0, 0, 0, 0, 0.5, 0.25, 0]))
+    [1, 0, 0, 0, 0, 0, 0.25, 0]
+    """
+    return dq_mul(dq_conj(column(x_ee, 8, "EE pose")), column(x_tip, 8, "tip pose"))
+
+
+def stick_to_point(x_ee, p):
+    """Stick from an EE to a base-frame point ``p`` (§2.1), tip frame parallel to the EE frame.
+
+    ``s = 1 + ε ½ ᵉᵉp`` with ``ᵉᵉp = q_ee* (p − p_ee) q_ee`` (A.34, A.11).
+
+    >>> x_ee = [0.5**0.5, 0, 0, 0.5**0.5, 0, 0, 0, 0]        # EE turned 90° about z
+    >>> show(stick_to_point(x_ee, [0, 0.2, 0]))                # 0.2 m along the EE's x
+    [1, 0, 0, 0, 0, 0.1, 0, 0]
+    """
+    x_ee = column(x_ee, 8, "EE pose")
+    p = column(p, 3, "point")
+    local = quat_rotate(quat_conj(x_ee[0:4]), p - dq_translation(x_ee))
+    return dq_from_rotation_translation(ca.DM([1, 0, 0, 0]), local)
+
+
+def absolute_pose_in_reference_frame(x_rel):
+    """Algorithm 2 (computeAbsPoseInRefFrame): ``ʳx_abs`` from the relative pose ``ʳx_t``.
+
+    Orientation: half the relative rotation (``θ/2`` about ``l``, as
+    :func:`half_relative_rotation`); position: half the relative position
+    ``p/2`` — the thesis convention (2.23)–(2.24) written in the reference frame.
+
+    >>> x_rel = dq_from_rotation_translation([0, 0, 0, 1], [0.4, 0, 0])   # 180° about z, 0.4 m
+    >>> show(absolute_pose_in_reference_frame(x_rel))
+    [0.707107, 0, 0, 0.707107, 0, 0.070711, -0.070711, 0]
+    """
+    x_rel = column(x_rel, 8, "relative pose")
+    h = half_relative_rotation(ca.DM([1, 0, 0, 0]), x_rel[0:4])
+    return dq_from_rotation_translation(h, dq_translation(x_rel) / 2)
+
+
+def ref_tool_from_absolute_relative(x_abs, x_rel):
+    """Algorithm 4 (getRefToolFromAbsRelative): ``(x_r, x_t)`` from ``x_abs`` and ``ʳx_t``.
+
+    ``x_r = x_abs (ʳx_abs)*`` with ``ʳx_abs`` from Algorithm 2, ``x_t = x_r ʳx_t``;
+    returned stacked as a 16-vector ``[x_r; x_t]``.
+
+    >>> x_rel = dq_from_rotation_translation([1, 0, 0, 0], [0, 0.4, 0])
+    >>> show(ref_tool_from_absolute_relative([1, 0, 0, 0, 0, 0, 0, 0], x_rel))
+    [1, 0, 0, 0, 0, 0, -0.1, 0, 1, 0, 0, 0, 0, 0, 0.1, 0]
+    """
+    x_abs = column(x_abs, 8, "absolute pose")
+    x_rel = column(x_rel, 8, "relative pose")
+    x_r = dq_mul(x_abs, dq_conj(absolute_pose_in_reference_frame(x_rel)))
+    return ca.vertcat(x_r, dq_mul(x_r, x_rel))
+
+
+def sticks_from_absolute_relative(x_abs, x_rel):
+    """Algorithm 3 (computeVSFromAbsoluteRelative): the sticks ``[ʳx_rVS; ᵗx_tVS]`` (16-vector).
+
+    The EE poses come from Algorithm 4, then ``ʳx_rVS = x_r* x_abs`` and
+    ``ᵗx_tVS = x_t* x_abs`` (:func:`virtual_stick`): both stick tips meet at
+    ``x_abs``, so the relative pose of the tips is the identity (§5.2).
+
+    >>> x_rel = dq_from_rotation_translation([1, 0, 0, 0], [0, 0.4, 0])
+    >>> show(sticks_from_absolute_relative([1, 0, 0, 0, 0, 0, 0, 0], x_rel))
+    [1, 0, 0, 0, 0, 0, 0.1, 0, 1, 0, 0, 0, 0, 0, -0.1, 0]
+    """
+    x_abs = column(x_abs, 8, "absolute pose")
+    ee = ref_tool_from_absolute_relative(x_abs, x_rel)
+    return ca.vertcat(virtual_stick(ee[0:8], x_abs), virtual_stick(ee[8:16], x_abs))
+
+
+# -- relative pose and Jacobian (§2.3.1) ------------------------------------------
+
+def relative_pose(x_r, x_t):
+    """Relative pose (2.17): ``ʳx_t = x_r* x_t``, the tool frame in the reference frame.
+
+    >>> x_r = [1, 0, 0, 0, 0, 0, -0.5, 0]                     # y = −1
+    >>> x_t = [1, 0, 0, 0, 0, 0, 0.5, 0]                      # y = +1
+    >>> show(relative_pose(x_r, x_t))                         # tool 2 m along the ref's y
+    [1, 0, 0, 0, 0, 0, 1, 0]
+    """
+    return dq_mul(dq_conj(column(x_r, 8, "reference pose")), column(x_t, 8, "tool pose"))
+
+
+def reference_frame_screws(x_r, screws):
+    """Joint screws in the reference frame (2.19): ``ʳŝ_i = x_r* ᵇŝ_i (x_r*)*`` for each column.
+
+    ``screws`` is a 6×n matrix of base-frame Plücker lines (current joint
+    screws, A.56); the line transform (A.50) by ``x_r* = ʳx_b`` is applied to
+    each column.
+
+    >>> x_r = dq_from_rotation_translation([1, 0, 0, 0], [1, 0, 0])
+    >>> show(reference_frame_screws(x_r, ca.DM([0, 0, 1, 0, 0, 0])))   # z axis seen from x = 1
+    [0, 0, 1, 0, 1, 0]
+    """
+    x_r = column(x_r, 8, "reference pose")
+    if not isinstance(screws, (ca.SX, ca.MX, ca.DM)):
+        screws = ca.DM(screws)
+    if screws.shape[0] != 6:
+        raise ValueError(f"screws must have 6 rows, got shape {screws.shape}")
+    xb = dq_conj(x_r)
+    return ca.horzcat(*[adjoint(xb, screws[:, i]) for i in range(screws.shape[1])])
+
+
+def relative_jacobian(screws_r, types_r: Sequence[str], screws_t, types_t: Sequence[str]):
+    """Relative Jacobian in the reference frame (2.18)–(2.20), 6×(f+g), columns ``[q_r, q_t]``.
+
+    ``screws_r``, ``screws_t``: current joint screws already in the reference
+    frame (:func:`reference_frame_screws`).  The reference arm's joints enter
+    with the negative sense (the inverted chain, §2.3.1)::
+
+        J_rel = [ −ʳL_r   0      ʳL_t  0    ]
+                [ −ʳM_r  −ʳL_r   ʳM_t  ʳL_t ]
+
+    i.e. a revolute column is ``∓[l; m]``, a prismatic one ``∓[0; l]``.  It maps
+    ``[q̇_r; q̇_t]`` to the twist ``[ω; v_o]`` of the tool frame relative to the
+    reference frame, expressed in the reference frame (``ʳx̂̇_t = ½ ξ ʳx_t``).
+
+    >>> S = ca.DM([0, 0, 1, 0, 0, 0])
+    >>> show(relative_jacobian(S, ["revolute"], S, ["prismatic"]))
+    [[0, 0], [0, 0], [-1, 0], [0, 0], [0, 0], [0, 1]]
+    """
+    screws_r = _cols(screws_r, types_r, "reference screws")
+    screws_t = _cols(screws_t, types_t, "tool screws")
+    cols = []
+    for screws, types, sign in ((screws_r, types_r, -1), (screws_t, types_t, 1)):
+        for i, kind in enumerate(types):
+            l, m = screws[0:3, i], screws[3:6, i]
+            if kind == REVOLUTE:
+                cols.append(sign * ca.vertcat(l, m))
+            else:
+                cols.append(ca.vertcat(_zeros(l, 3), sign * l))
+    return ca.horzcat(*cols)
+
+
+# -- absolute pose (§2.3.2) ------------------------------------------------------
+
+def dq_power(x, k):
+    """Power of a UDQ, ``x^k = exp(k ln x)`` (the ``(·)^{1/2}`` of (2.24) and of E9).
+
+    ``x`` is first put in the ``s_p ≥ 0`` half (``x ≡ −x``), so ``x^{1/2}`` is the
+    half of the shortest screw (θ ≤ π).  ``ln`` is :func:`~screwdq.symbolic.screw.dq_log`
+    (``½ θ̂ ŝ``), so ``exp(k ln x)`` is the screw with ``k θ̂`` on the same axis.
+
+    >>> show(dq_power([0, 0, 0, 1, 0, 0, 0, 0], 0.5))          # half of a half turn about z
+    [0.707107, 0, 0, 0.707107, 0, 0, 0, 0]
+    >>> show(dq_power([1, 0, 0, 0, 0, 0.5, 0, 0], 0.5))        # half of 1 m along x
+    [1, 0, 0, 0, 0, 0.25, 0, 0]
+    """
+    x = column(x, 8, "dual quaternion")
+    x = ca.if_else(x[0] < 0, -1.0, 1.0) * x        # one branch, not one per entry
+    return dq_exp(k * dq_log(x))
+
+
+def half_relative_rotation(q_r, q_t):
+    """``q_relP^{1/2}`` of (2.24) with ``q_relP = q_r* q_t`` (2.25): half the relative rotation.
+
+    Evaluated as the primary part of ``[q_rel; 0]^{1/2}`` (:func:`dq_power`,
+    shortest path).
+
+    >>> show(half_relative_rotation([1, 0, 0, 0], [0, 1, 0, 0]))   # half of 180° about x
+    [0.707107, 0.707107, 0, 0]
+    """
+    q_r = column(q_r, 4, "reference quaternion")
+    q_t = column(q_t, 4, "tool quaternion")
+    q_rel = quat_mul(quat_conj(q_r), q_t)
+    return dq_power(ca.vertcat(q_rel, _zeros(q_rel, 4)), 0.5)[0:4]
+
+
+def absolute_position(x_r, x_t):
+    """Absolute position (2.21)–(2.23): ``p_abs = (p_r + p_t)/2``, ``p = 2 q_D q_P*``.
+
+    >>> show(absolute_position([1, 0, 0, 0, 0, 0, -0.5, 0], [1, 0, 0, 0, 0, 0.5, 0.5, 0]))
+    [0.5, 0, 0]
+    """
+    return (dq_translation(column(x_r, 8, "reference pose"))
+            + dq_translation(column(x_t, 8, "tool pose"))) / 2
+
+
+def absolute_pose(x_r, x_t):
+    """Absolute pose, thesis convention (2.23)–(2.27): ``q_absP + ε q_absD``.
+
+    ``q_absP = q_rP q_relP^{1/2}`` (2.24, 2.25) and
+    ``q_absD = ½ (q_rD q_rP* + q_tD q_tP*) q_absP`` (2.27), i.e. position the
+    arithmetic mid-point ``(p_r + p_t)/2`` (2.23) — Algorithm 2's convention.
+
+    >>> x_r = [1, 0, 0, 0, 0, 0, -0.5, 0]                     # at y = −1
+    >>> x_t = [0, 0, 0, 1, 0, 0, 0, 0]                        # at 0, turned 180° about z
+    >>> show(absolute_pose(x_r, x_t))                          # y = −½, turned 90°
+    [0.707107, 0, 0, 0.707107, 0, -0.176777, -0.176777, 0]
+    """
+    x_r = column(x_r, 8, "reference pose")
+    x_t = column(x_t, 8, "tool pose")
+    q_abs = quat_mul(x_r[0:4], half_relative_rotation(x_r[0:4], x_t[0:4]))
+    mid = quat_mul(x_r[4:8], quat_conj(x_r[0:4])) + quat_mul(x_t[4:8], quat_conj(x_t[0:4]))
+    return ca.vertcat(q_abs, quat_mul(mid, q_abs) / 2)
+
+
+def absolute_pose_dqrobotics(x_r, x_t):
+    """Absolute pose, DQ Robotics convention (E9): ``x_r (x_r* x_t)^{1/2}``.
+
+    Same orientation as :func:`absolute_pose`; the position is the *screw*
+    mid-point (half of the relative screw applied to the reference frame).
+    For a relative screw of angle θ whose axis passes at distance ρ from the
+    reference origin, the two positions differ by ``ρ (1 − cos θ/2)``.
+
+    >>> x_r = [1, 0, 0, 0, 0, 0, 0, 0]
+    >>> x_t = dq_from_rotation_translation([0, 0, 0, 1], [2, 0, 0])   # half turn about x = 1
+    >>> show(absolute_pose_dqrobotics(x_r, x_t))               # quarter turn: at (1, −1, 0)
+    [0.707107, 0, 0, 0.707107, 0, 0, -0.707107, 0]
+    """
+    x_r = column(x_r, 8, "reference pose")
+    return dq_mul(x_r, dq_power(relative_pose(x_r, x_t), 0.5))
+
+
+# -- absolute Jacobian (§2.3.2, E6) ----------------------------------------------
+
+def _abs_columns(screws, types, sign, p_self, p_other, p_abs, g, exact):
+    cols = []
+    for i, kind in enumerate(types):
+        l, m = screws[0:3, i], screws[3:6, i]
+        if kind == PRISMATIC:
+            cols.append(ca.vertcat(_zeros(l, 3), 0.5 * l))
+        elif not exact:
+            cols.append(ca.vertcat(0.5 * l, 0.25 * (2 * m + cross(l, p_self - p_other))))
+        else:
+            w = 0.5 * (l + sign * cross(g, l))
+            cols.append(ca.vertcat(w, 0.5 * (m + cross(l, p_self)) + cross(p_abs, w)))
+    return cols
+
+
+def absolute_jacobian(screws_r, types_r: Sequence[str], screws_t, types_t: Sequence[str],
+                      x_r, x_t, exact: bool = False):
+    """Absolute Jacobian: (2.33) as printed, or (``exact=True``) the derivative of (2.23)–(2.27).
+
+    ``screws_r``, ``screws_t``: current base-frame joint screws (A.56); ``x_r``,
+    ``x_t``: the (tip) poses, giving ``p_r``, ``p_t`` (2.21, 2.22).  Maps
+    ``[q̇_r; q̇_t]`` to the base-frame twist ``[ω_abs; v_abs0]`` (2.32).
+
+    Printed (2.33), from the mean angular velocity (2.28)::
+
+        J_abs = [ L_r/2                      0      L_t/2                      0     ]
+                [ (2M_r + L_r×(p_r−p_t))/4   L_r/2  (2M_t + L_t×(p_t−p_r))/4   L_t/2 ]
+
+    Exact (E6): with ``h = q_rel^{1/2}`` and ``g = tan(θ_rel/4) l_rel`` (the
+    base-frame relative axis; ``g = vec(q_abs q_r*) / scal(q_abs q_r*)``),
+    differentiating ``q_abs = q_r h`` with ``ω_rel = (I + R_h) ω_h`` gives
+    ``ω_abs = ½ (ω_r + ω_t) + ½ g × (ω_r − ω_t)``; the mid-point (2.23)
+    differentiates exactly to ``v_abs = ½ (v_r + v_t)``, and
+    ``v_abs0 = v_abs − ω_abs × p_abs`` (2.30).  The two agree when
+    ``ω_t − ω_r`` is parallel to the relative axis (fixed relative axis), in
+    particular at ``θ_rel = 0``; otherwise the angular rows differ by
+    ``½ tan(θ_rel/4) l_rel × (ω_t − ω_r)``.
+
+    >>> S = ca.DM([0, 0, 1, 0, 0, 0])                          # z axis through the origin
+    >>> x_r = [1, 0, 0, 0, 0, 0, -0.5, 0]
+    >>> x_t = [1, 0, 0, 0, 0, 0, 0.5, 0]
+    >>> show(absolute_jacobian(S, ["revolute"], S, ["revolute"], x_r, x_t))
+    [[0, 0], [0, 0], [0.5, 0.5], [0.5, -0.5], [0, 0], [0, 0]]
+    >>> x_t = [0, 0, 0, 1, 0, 0.5, 0, 0]                      # tool turned 180° about z
+    >>> show(absolute_jacobian(S, ["revolute"], S, ["revolute"], x_r, x_t, exact=True))  # axis fixed: same
+    [[0, 0], [0, 0], [0.5, 0.5], [0.5, -0.5], [0, 0], [0, 0]]
+    """
+    screws_r = _cols(screws_r, types_r, "reference screws")
+    screws_t = _cols(screws_t, types_t, "tool screws")
+    x_r = column(x_r, 8, "reference pose")
+    x_t = column(x_t, 8, "tool pose")
+    p_r, p_t = dq_translation(x_r), dq_translation(x_t)
+    p_abs = 0.5 * (p_r + p_t)
+    g = None
+    if exact:
+        k = quat_mul(quat_mul(x_r[0:4], half_relative_rotation(x_r[0:4], x_t[0:4])),
+                     quat_conj(x_r[0:4]))
+        g = k[1:4] / k[0]
+    cols = (_abs_columns(screws_r, types_r, 1, p_r, p_t, p_abs, g, exact)
+            + _abs_columns(screws_t, types_t, -1, p_t, p_r, p_abs, g, exact))
+    return ca.horzcat(*cols)
+
+
+def absolute_jacobian_exact(screws_r, types_r, screws_t, types_t, x_r, x_t):
+    """Exact absolute Jacobian (E6): :func:`absolute_jacobian` with ``exact=True``.
+
+    >>> S = ca.DM([1, 0, 0, 0, 0, 0])                          # x axis through the origin
+    >>> x_t = [0, 0, 1, 0, 0, 0, 0, 0]                         # tool turned 180° about y
+    >>> show(absolute_jacobian_exact(S, ["revolute"], S, ["revolute"], IDENTITY, x_t)[0:3, :])
+    [[0.5, 0.5], [0, 0], [-0.5, 0.5]]
+    """
+    return absolute_jacobian(screws_r, types_r, screws_t, types_t, x_r, x_t, exact=True)
+
+
+# -- conventional baseline (§2.4.3.1, E11) ---------------------------------------
+
+def shift_conventional_jacobian(J_conv, p_from, p_to):
+    """Move a conventional Jacobian ``[ω; v_P]`` to another point of the same body (A.75, A.77).
+
+    ``v_Q = v_P + ω × (p_Q − p_P)``: used to take each arm's KDL-style Jacobian
+    from its EE to its stick tip.
+
+    >>> show(shift_conventional_jacobian(ca.DM([0, 0, 1, 0, 0, 0]), [0, 0, 0], [1, 0, 0]))
+    [0, 0, 1, 0, 1, 0]
+    """
+    if not isinstance(J_conv, (ca.SX, ca.MX, ca.DM)):
+        J_conv = ca.DM(J_conv)
+    d = column(p_to, 3, "point") - column(p_from, 3, "point")
+    return ca.horzcat(*[ca.vertcat(J_conv[0:3, i], J_conv[3:6, i] + cross(J_conv[0:3, i], d))
+                        for i in range(J_conv.shape[1])])
+
+
+def conventional_absolute_jacobian(Jc_r, Jc_t):
+    """Conventional absolute Jacobian (2.34): ``½ [J_right  J_left]`` (KDL-style, base frame).
+
+    Maps ``[q̇_r; q̇_t]`` to ``[ω_abs; v_abs]`` = the means of the two tips'
+    ``[ω; v_tip]`` (angular first here).
+
+    >>> show(conventional_absolute_jacobian(ca.DM([0, 0, 1, 0, 1, 0]), ca.DM([0, 0, 1, 0, -1, 0])))
+    [[0, 0], [0, 0], [0.5, 0.5], [0, 0], [0.5, -0.5], [0, 0]]
+    """
+    return 0.5 * ca.horzcat(Jc_r, Jc_t)
+
+
+def conventional_relative_jacobian(Jc_r, Jc_t):
+    """Conventional relative Jacobian (2.35): ``[J_left  −J_right]``, here ordered ``[−J_r  J_t]``.
+
+    The thesis orders the joints ``[q_left, q_right]``; ours are
+    ``[q_ref, q_tool] = [q_right, q_left]``, hence the column blocks swap.  It
+    maps to the base-frame differences ``[ω_t − ω_r; v_t − v_r]`` and has no
+    wrench-transformation (``ω_r × (p_t − p_r)``) term; it lives in the base
+    frame, so a relative error given in the reference frame must be rotated to
+    the base first (E11, :func:`error_twist_to_base`).
+
+    >>> show(conventional_relative_jacobian(ca.DM([0, 0, 1, 0, 1, 0]), ca.DM([0, 0, 1, 0, -1, 0])))
+    [[0, 0], [0, 0], [-1, 1], [0, 0], [-1, -1], [0, 0]]
+    """
+    return ca.horzcat(-Jc_r, Jc_t)
+
+
+def error_twist_to_base(x_r, e):
+    """Rotate a reference-frame error twist to the base frame (E11, A.50).
+
+    The conventional law (2.36) acts on ``[θ_e l_e; p_e]`` (angle-axis and a
+    position error, both free vectors); for a relative task they are expressed
+    in the reference frame while (2.35) lives in the base frame.  (A.50) with
+    the rotation part of ``x_r``, ``e_b = r_r e r_r*``, rotates both halves by ``R_r``.
+
+    >>> x_r = [0.5**0.5, 0, 0, 0.5**0.5, 0, 0, 0, 0.3]          # 90° about z, z = 0.6
+    >>> show(error_twist_to_base(x_r, [1, 0, 0, 0, 1, 0]))
+    [0, 1, 0, -1, 0, 0]
+    """
+    x_r = column(x_r, 8, "reference pose")
+    rot = ca.vertcat(x_r[0:4], _zeros(x_r, 4))
+    return adjoint(rot, column(e, 6, "error twist"))
+
+
+# -- everything of one dual arm at once -------------------------------------------
+
+def dual_arm_cts(screws_r, types_r, home_r, screws_t, types_t, home_t, q_r, q_t,
+                 stick_r=IDENTITY, stick_t=IDENTITY) -> dict:
+    """All CTS quantities of a dual arm at the stick tips (§2.3, §2.4.3.1), as a dict.
+
+    Keys: ``x_r``, ``x_t`` (tip poses, A.51 then §2.1), ``relative_pose``
+    (2.17), ``absolute_pose`` (2.23–2.27), ``absolute_pose_dqrobotics`` (E9),
+    ``relative_jacobian`` (2.19–2.20), ``absolute_jacobian`` (2.33),
+    ``absolute_jacobian_exact`` (E6), ``conventional_absolute_jacobian`` (2.34),
+    ``conventional_relative_jacobian`` (2.35).  Screws may be symbols (generic)
+    or numbers (specialised).
+
+    >>> S = ca.DM([0, 0, 1, 0, 0, 0]); home = [1, 0, 0, 0, 0, 0.5, 0, 0]
+    >>> c = dual_arm_cts(S, ["revolute"], home, S, ["revolute"], home, [0], [ca.pi])
+    >>> show(c["relative_pose"])                               # tool 2 m behind the ref, turned 180°
+    [0, 0, 0, 1, 0, 0, 1, 0]
+    >>> show(c["absolute_pose"])                               # mid-point at the origin
+    [0.707107, 0, 0, 0.707107, 0, 0, 0, 0]
+    """
+    x_ee_r = forward_kinematics(screws_r, types_r, home_r, q_r)
+    x_ee_t = forward_kinematics(screws_t, types_t, home_t, q_t)
+    x_r = stick_tip_pose(x_ee_r, stick_r)
+    x_t = stick_tip_pose(x_ee_t, stick_t)
+    cur_r = joint_screws(screws_r, types_r, q_r)
+    cur_t = joint_screws(screws_t, types_t, q_t)
+    # The arms' conventional Jacobians (A.68) moved from the EEs to the tips (A.77).
+    Jc_r = shift_conventional_jacobian(conventional_jacobian(screws_r, types_r, home_r, q_r),
+                                       dq_translation(x_ee_r), dq_translation(x_r))
+    Jc_t = shift_conventional_jacobian(conventional_jacobian(screws_t, types_t, home_t, q_t),
+                                       dq_translation(x_ee_t), dq_translation(x_t))
+    return {
+        "x_r": x_r, "x_t": x_t,
+        "relative_pose": relative_pose(x_r, x_t),
+        "absolute_pose": absolute_pose(x_r, x_t),
+        "absolute_pose_dqrobotics": absolute_pose_dqrobotics(x_r, x_t),
+        "relative_jacobian": relative_jacobian(reference_frame_screws(x_r, cur_r), types_r,
+                                               reference_frame_screws(x_r, cur_t), types_t),
+        "absolute_jacobian": absolute_jacobian(cur_r, types_r, cur_t, types_t, x_r, x_t),
+        "absolute_jacobian_exact": absolute_jacobian(cur_r, types_r, cur_t, types_t, x_r, x_t,
+                                                     exact=True),
+        "conventional_absolute_jacobian": conventional_absolute_jacobian(Jc_r, Jc_t),
+        "conventional_relative_jacobian": conventional_relative_jacobian(Jc_r, Jc_t),
+    }

@@ -1,0 +1,463 @@
+"""Dual-arm cooperative task space checked against Pinocchio and finite differences (SPEC §8).
+
+References, independent of :mod:`screwdq.symbolic.cts`:
+
+* Pinocchio: each arm's frame placement and WORLD / LOCAL_WORLD_ALIGNED
+  Jacobians; poses composed with ``pin.SE3``; the relative Jacobian rebuilt as
+  ``Ad((M_r s_r)⁻¹) [−J_r  J_t]`` with Pinocchio's action matrix; the absolute
+  poses from ``log3``/``exp3`` (thesis) and ``log6``/``exp6`` (DQ Robotics).
+* Central finite differences of our own CTS poses, the twist taken by an SE(3)
+  logarithm written here in numpy on rotation matrices (SciPy's rotation
+  vector), so no formula of ours enters the reference.
+
+Findings: E6 (the printed (2.33) against the exact absolute Jacobian, as a
+table over the relative rotation angle), E9 (the two absolute-pose
+conventions) and E11 (the conventional relative Jacobian lives in the base
+frame and has no wrench-transformation term).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+from scipy.spatial.transform import Rotation
+
+from screwdq.models.dual_arm import DualArmModel
+
+from .checks import Check, sample_configurations
+from .pinocchio_ref import PinocchioChain, dq_to_se3
+
+PIN_TOL = 1e-10
+FD_STEP = 1e-6
+FD_TOL = 1e-7
+#: Samples closer than this (rad) to a relative rotation of π are left out of the
+#: absolute-pose checks: there the shortest-path half rotation switches sides.
+PI_MARGIN = 1e-3  # (sampling keeps clear of it; the checks still skip any left)
+#: Relative rotation angles (degrees) of the E6 gap table.
+GAP_ANGLES = (0.0, 1.0, 5.0, 10.0, 20.0, 45.0, 90.0, 135.0, 170.0, 179.0)
+
+
+# -- numpy helpers (the independent side) -------------------------------------
+
+def _quat_matrix(r: np.ndarray) -> np.ndarray:
+    """Rotation matrices (N,3,3) of scalar-first quaternions (N,4), via SciPy."""
+    return Rotation.from_quat(r[:, [1, 2, 3, 0]]).as_matrix()
+
+
+def _poses_Rt(X: np.ndarray):
+    """(N,8) UDQs → rotation matrices (N,3,3) and translations ``t = 2 d r*`` (N,3)."""
+    r, d = X[:, :4], X[:, 4:]
+    s_r, v_r = r[:, 0:1], r[:, 1:]
+    s_d, v_d = d[:, 0:1], d[:, 1:]
+    t = 2 * (s_r * v_d - s_d * v_r - np.cross(v_d, v_r))  # vector part of d r*
+    return _quat_matrix(r), t
+
+
+def _hat(w):
+    z = np.zeros(w.shape[0])
+    return np.stack([np.stack([z, -w[:, 2], w[:, 1]], -1),
+                     np.stack([w[:, 2], z, -w[:, 0]], -1),
+                     np.stack([-w[:, 1], w[:, 0], z], -1)], 1)
+
+
+def _se3_log(R, p):
+    """SE(3) logarithm ``[ω; v]`` (angular first) of (N,3,3), (N,3): ``exp([ω; v]) = (R, p)``."""
+    w = Rotation.from_matrix(R).as_rotvec()
+    th = np.linalg.norm(w, axis=1)
+    small = th < 1e-4
+    ths = np.where(small, 1.0, th)
+    coef = np.where(small, 1 / 12 + th ** 2 / 720,
+                    (1 - (ths / 2) / np.tan(ths / 2)) / ths ** 2)
+    W = _hat(w)
+    Vinv = np.eye(3) - 0.5 * W + coef[:, None, None] * (W @ W)
+    return np.hstack([w, np.einsum("nij,nj->ni", Vinv, p)])
+
+
+def _rel_angle(X_rel: np.ndarray) -> np.ndarray:
+    """Relative rotation angle in [0, π] of (N,8) UDQs."""
+    return Rotation.from_quat(X_rel[:, [1, 2, 3, 0]]).magnitude()
+
+
+def _random_sticks(rng, count, length=0.3):
+    q = rng.normal(size=(count, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    t = rng.uniform(-length, length, size=(count, 3))
+    r = q
+    # d = ½ t r  (pure quaternion times r), written with numpy
+    s, v = r[:, 0:1], r[:, 1:]
+    d = 0.5 * np.hstack([-(t * v).sum(1, keepdims=True), s * t + np.cross(t, v)])
+    return np.hstack([r, d])
+
+
+# -- batched evaluation of the model's CasADi Functions -------------------------
+
+def _batch(model: DualArmModel, key: str, Q, S_r, S_t) -> np.ndarray:
+    """Evaluate output ``key`` on N columns; returns (N, rows, cols) or (N, rows)."""
+    f = model.functions[key]
+    N = Q.shape[0]
+    out = np.array(f.map(N)(Q.T, S_r.T, S_t.T))
+    rows, cols = f.size_out(0)
+    if cols == 1:
+        return out.T
+    return out.reshape(rows, N, cols).transpose(1, 0, 2)
+
+
+def _fd_twists(model: DualArmModel, key: str, Q, S_r, S_t, h=FD_STEP):
+    """Central differences: (N, 6, n) with column i = log(X(q+h eᵢ) X(q−h eᵢ)⁻¹)/(2h)."""
+    N, n = Q.shape
+    E = np.eye(n) * h
+    Qp = (Q[:, None, :] + E[None]).reshape(N * n, n)
+    Qm = (Q[:, None, :] - E[None]).reshape(N * n, n)
+    Sr = np.repeat(S_r, n, axis=0)
+    St = np.repeat(S_t, n, axis=0)
+    Rp, tp = _poses_Rt(_batch(model, key, Qp, Sr, St))
+    Rm, tm = _poses_Rt(_batch(model, key, Qm, Sr, St))
+    R = Rp @ np.transpose(Rm, (0, 2, 1))
+    p = tp - np.einsum("nij,nj->ni", R, tm)
+    xi = _se3_log(R, p) / (2 * h)
+    return xi.reshape(N, n, 6).transpose(0, 2, 1), (Rp, tp, Rm, tm)
+
+
+# -- Pinocchio side ---------------------------------------------------------------
+
+class _PinArm:
+    def __init__(self, chain):
+        self.ref = PinocchioChain(chain.table)
+
+    def evaluate(self, q):
+        r = self.ref
+        m, d = r.model, r.data
+        qp, _ = r.configuration(q)
+        pin.computeJointJacobians(m, d, qp)
+        pin.framesForwardKinematics(m, d, qp)
+        cols = r._cols()
+        M = r.bMo * d.oMf[r.tip]
+        Jw = r._act @ pin.getFrameJacobian(m, d, r.tip, pin.WORLD)[:, cols]   # [v_o; ω], base
+        return M, Jw
+
+
+def _swap(J):
+    return np.vstack([J[3:], J[:3]])
+
+
+def _pin_reference(model: DualArmModel, Q, S_r, S_t):
+    """Per sample: tip SE3s and the Pinocchio-built CTS quantities (ours' conventions)."""
+    A, B = _PinArm(model.ref), _PinArm(model.tool)
+    out = []
+    for q, s_r, s_t in zip(Q, S_r, S_t):
+        Mr, Jr = A.evaluate(q[:model.n_ref])
+        Mt, Jt = B.evaluate(q[model.n_ref:])
+        Mr = Mr * dq_to_se3(s_r)
+        Mt = Mt * dq_to_se3(s_t)
+        Jr, Jt = _swap(Jr), _swap(Jt)              # [ω; v_o]
+        Mrel = Mr.inverse() * Mt
+        act = Mr.inverse().toActionMatrix()        # acts on [v; ω]
+        J_rel = _swap(act @ _swap(np.hstack([-Jr, Jt])))
+        pr, pt = Mr.translation, Mt.translation
+        # point velocities of the tips: v = v_o + ω × p  (LOCAL_WORLD_ALIGNED at the tip)
+        Jc_r = np.vstack([Jr[:3], Jr[3:] + np.cross(Jr[:3].T, pr).T])
+        Jc_t = np.vstack([Jt[:3], Jt[3:] + np.cross(Jt[:3].T, pt).T])
+        p_abs = (pr + pt) / 2
+        w_abs = np.hstack([Jr[:3], Jt[:3]]) / 2
+        v_abs = np.hstack([Jc_r[3:], Jc_t[3:]]) / 2
+        J_abs_printed = np.vstack([w_abs, v_abs - np.cross(w_abs.T, p_abs).T])   # (2.28–2.31)
+        R_abs = Mr.rotation @ pin.exp3(0.5 * pin.log3(Mrel.rotation))
+        M_dqr = Mr * pin.exp6(0.5 * pin.log6(Mrel))
+        out.append(dict(Mr=Mr, Mt=Mt, Mrel=Mrel, J_rel=J_rel, Jc_r=Jc_r, Jc_t=Jc_t,
+                        J_abs_printed=J_abs_printed, R_abs=R_abs, p_abs=p_abs, M_dqr=M_dqr))
+    return out
+
+
+# -- sampling -----------------------------------------------------------------
+
+def dual_samples(model: DualArmModel, count: int, seed: int = 0):
+    """Configurations ``[q_ref, q_tool]`` and sticks: a quarter zero-length, a quarter
+    meeting at the EE mid-point (tips coincide, relative pose = identity), the rest random
+    (tip up to 0.3 m away, random orientation)."""
+    rng = np.random.default_rng(seed + 11)
+    Q = np.hstack([sample_configurations(model.ref.table, count, seed),
+                   sample_configurations(model.tool.table, count, seed + 5)])
+    S_r = _random_sticks(rng, count)
+    S_t = _random_sticks(rng, count)
+    kind = np.arange(count) % 4
+    S_r[kind == 0] = S_t[kind == 0] = np.array([1.0, 0, 0, 0, 0, 0, 0, 0])
+    ident = np.tile([1.0, 0, 0, 0, 0, 0, 0, 0], (count, 1))
+    meet = np.flatnonzero(kind == 1)
+    if meet.size:
+        X_abs = _batch(model, "absolute_pose", Q[meet], ident[meet], ident[meet])
+        for k, x in zip(meet, X_abs):
+            S_r[k], S_t[k] = model.sticks_to_frame(Q[k], x)
+    # Keep clear of a relative rotation of π (the half rotation's two sides): new tool sticks.
+    for _ in range(20):
+        near = np.flatnonzero(_rel_angle(_batch(model, "relative_pose", Q, S_r, S_t))
+                              >= math.pi - PI_MARGIN)
+        if not near.size:
+            break
+        S_t[near] = _random_sticks(rng, near.size)
+    return Q, S_r, S_t
+
+
+def _rotate_tool_sticks(model, Q, S_r, S_t, angles, rng):
+    """Sticks with the tips coinciding, then the tool tip turned by ``angles`` (rad) about random axes."""
+    from screwdq.symbolic.dual_quaternion import dq_mul
+
+    ident = np.tile([1.0, 0, 0, 0, 0, 0, 0, 0], (Q.shape[0], 1))
+    X_abs = _batch(model, "absolute_pose", Q, ident, ident)
+    Sr, St = S_r.copy(), S_t.copy()
+    for k in range(Q.shape[0]):
+        Sr[k], st = model.sticks_to_frame(Q[k], X_abs[k])
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        turn = np.r_[math.cos(angles[k] / 2), math.sin(angles[k] / 2) * axis, 0, 0, 0, 0]
+        St[k] = np.array(dq_mul(st, turn)).reshape(8)
+    return Sr, St
+
+
+# -- the checks ---------------------------------------------------------------
+
+def _max(a) -> float:
+    a = np.asarray(a, dtype=float)
+    return float(np.max(np.abs(a))) if a.size else 0.0
+
+
+def _R_err(R1, R2) -> float:
+    return float(np.max(np.abs(R1 - R2)))
+
+
+def check_dual_arm(model: DualArmModel, samples: int = 1000, seed: int = 0):
+    """All CTS checks of one dual arm; returns ``(checks, findings)``."""
+    name = model.name
+    Q, S_r, S_t = dual_samples(model, samples, seed)
+    N = Q.shape[0]
+    checks: list[Check] = []
+    findings: list[dict] = []
+
+    # Our values, batched.
+    ours = {k: _batch(model, k, Q, S_r, S_t) for k in
+            ("x_r", "x_t", "relative_pose", "absolute_pose", "absolute_pose_dqrobotics",
+             "relative_jacobian", "absolute_jacobian", "absolute_jacobian_exact",
+             "conventional_relative_jacobian", "conventional_absolute_jacobian")}
+    theta = _rel_angle(ours["relative_pose"])
+    ok_pi = theta < math.pi - PI_MARGIN
+    pins = _pin_reference(model, Q, S_r, S_t)
+
+    # --- poses vs Pinocchio
+    R_rel, t_rel = _poses_Rt(ours["relative_pose"])
+    R_abs, t_abs = _poses_Rt(ours["absolute_pose"])
+    R_dqr, t_dqr = _poses_Rt(ours["absolute_pose_dqrobotics"])
+    e_rel = e_abs = e_dqr = 0.0
+    for k, P in enumerate(pins):
+        e_rel = max(e_rel, _R_err(R_rel[k], P["Mrel"].rotation),
+                    _max(t_rel[k] - P["Mrel"].translation))
+        if ok_pi[k]:
+            e_abs = max(e_abs, _R_err(R_abs[k], P["R_abs"]), _max(t_abs[k] - P["p_abs"]))
+            e_dqr = max(e_dqr, _R_err(R_dqr[k], P["M_dqr"].rotation),
+                        _max(t_dqr[k] - P["M_dqr"].translation))
+    n_pi = int(np.sum(ok_pi))
+    note_pi = (f"{N - n_pi} samples within {PI_MARGIN:g} rad of a relative rotation of π "
+               f"left out (half-rotation side switches)" if n_pi < N else "")
+    checks += [
+        Check("relative_pose (2.17) vs pinocchio", name, "pinocchio (M_r s_r)⁻¹ (M_t s_t)", N, e_rel,
+              PIN_TOL, "rotation matrix and translation entries"),
+        Check("absolute_pose thesis (2.23-2.27) vs pinocchio", name,
+              "mid-point; R_r exp3(½ log3(R_rel))", n_pi, e_abs, PIN_TOL, note_pi),
+        Check("absolute_pose dqrobotics (E9) vs pinocchio", name, "M_r exp6(½ log6(M_rel))", n_pi,
+              e_dqr, PIN_TOL, note_pi),
+    ]
+
+    # --- Jacobians vs Pinocchio-built references
+    e_jrel = max(_max(ours["relative_jacobian"][k] - P["J_rel"]) for k, P in enumerate(pins))
+    e_jabs = max(_max(ours["absolute_jacobian"][k] - P["J_abs_printed"]) for k, P in enumerate(pins))
+    e_crel = max(_max(ours["conventional_relative_jacobian"][k] - np.hstack([-P["Jc_r"], P["Jc_t"]]))
+                 for k, P in enumerate(pins))
+    e_cabs = max(_max(ours["conventional_absolute_jacobian"][k] - np.hstack([P["Jc_r"], P["Jc_t"]]) / 2)
+                 for k, P in enumerate(pins))
+    checks += [
+        Check("relative_jacobian (2.20) vs pinocchio + adjoint", name,
+              "Ad((M_r s_r)⁻¹) [−J_r J_t], pinocchio WORLD Jacobians", N, e_jrel, PIN_TOL),
+        Check("absolute_jacobian (2.33) vs its derivation", name,
+              "(2.28)-(2.31) from pinocchio Jacobians: mean ω, v_abs − ω_abs × p_abs", N, e_jabs, PIN_TOL),
+        Check("conventional_relative_jacobian (2.35) vs pinocchio", name,
+              "[−J_r J_t], pinocchio LOCAL_WORLD_ALIGNED at the tips", N, e_crel, PIN_TOL),
+        Check("conventional_absolute_jacobian (2.34) vs pinocchio", name,
+              "½ [J_r J_t], pinocchio LOCAL_WORLD_ALIGNED at the tips", N, e_cabs, PIN_TOL),
+    ]
+
+    # --- finite differences
+    fd_rel, _ = _fd_twists(model, "relative_pose", Q, S_r, S_t)
+    fd_abs, (Rp, tp, Rm, tm) = _fd_twists(model, "absolute_pose", Q, S_r, S_t)
+    h = FD_STEP
+    n = model.n
+    e_fd_rel = _max(ours["relative_jacobian"] - fd_rel)
+    e_fd_abs = _max((ours["absolute_jacobian_exact"] - fd_abs)[ok_pi])
+    gap_fd = _max((ours["absolute_jacobian"] - fd_abs)[ok_pi])
+    # conventional: tip positions and base-frame rotations by differences
+    fd_r, (Rrp, trp, Rrm, trm) = _fd_twists(model, "x_r", Q, S_r, S_t)
+    fd_t, (Rtp, ttp, Rtm, ttm) = _fd_twists(model, "x_t", Q, S_r, S_t)
+    dp_r = ((trp - trm) / (2 * h)).reshape(N, n, 3).transpose(0, 2, 1)
+    dp_t = ((ttp - ttm) / (2 * h)).reshape(N, n, 3).transpose(0, 2, 1)
+    fd_crel = np.concatenate([fd_t[:, :3] - fd_r[:, :3], dp_t - dp_r], axis=1)
+    e_fd_crel = _max(ours["conventional_relative_jacobian"] - fd_crel)
+    dmid = ((tp - tm) / (2 * h)).reshape(N, n, 3).transpose(0, 2, 1)
+    e_fd_cabs = _max((ours["conventional_absolute_jacobian"][:, 3:] - dmid)[ok_pi])
+    note = f"central differences, h = {h:g}, SE(3) log in numpy/SciPy"
+    checks += [
+        Check("relative_jacobian vs finite differences", name, "FD of relative_pose, reference-tip frame",
+              N, e_fd_rel, FD_TOL, note),
+        Check("absolute_jacobian exact (E6) vs finite differences", name, "FD of absolute_pose (thesis)",
+              n_pi, e_fd_abs, FD_TOL, note + ("; " + note_pi if note_pi else "")),
+        Check("conventional_relative_jacobian vs finite differences", name,
+              "FD of base-frame tip differences: ω_t − ω_r, d(p_t − p_r)", N, e_fd_crel, FD_TOL, note),
+        Check("conventional_absolute_jacobian linear rows vs FD", name, "FD of the tip mid-point",
+              n_pi, e_fd_cabs, FD_TOL, note),
+    ]
+
+    # --- E6: printed vs exact, fixed relative axis, and the gap table
+    rng = np.random.default_rng(seed + 23)
+    # (a) q̇ turning the tips about the current relative axis only: gap must vanish.
+    e_fixed = 0.0
+    n_fixed = 0
+    Rr_all, _ = _poses_Rt(ours["x_r"])
+    rotvec = Rotation.from_quat(ours["relative_pose"][:, [1, 2, 3, 0]]).as_rotvec()
+    for k in range(N):
+        if not ok_pi[k] or theta[k] < 1e-9:
+            continue
+        l_b = Rr_all[k] @ (rotvec[k] / theta[k])
+        Jw = ours["absolute_jacobian_exact"][k]
+        A = ours["conventional_relative_jacobian"][k][:3]           # Δω = ω_t − ω_r per q̇
+        dq, *_ = np.linalg.lstsq(A, l_b, rcond=None)
+        if np.linalg.norm(A @ dq - l_b) > 1e-9:
+            continue
+        dq /= max(np.linalg.norm(dq), 1e-12)
+        e_fixed = max(e_fixed, _max((ours["absolute_jacobian"][k] - Jw) @ dq))
+        n_fixed += 1
+    # zero relative rotation (tips meeting): the whole matrices agree
+    meet = np.flatnonzero(theta < 1e-9)
+    e_zero = _max(ours["absolute_jacobian"][meet] - ours["absolute_jacobian_exact"][meet])
+    checks += [
+        Check("absolute_jacobian (2.33) = exact, fixed relative axis", name,
+              "(J_2.33 − J_exact) q̇ for unit q̇ with ω_t − ω_r along the relative axis",
+              n_fixed + meet.size,
+              max(e_fixed, e_zero), PIN_TOL,
+              f"and whole matrices at zero relative rotation ({meet.size} samples)"),
+    ]
+    # (b) gap vs relative rotation angle, sticks turning the tool tip by a chosen angle
+    per = max(1, -(-samples // len(GAP_ANGLES)))
+    table = []
+    n_table = 0
+    for deg in GAP_ANGLES:
+        idx = rng.integers(0, N, per)
+        Qa = Q[idx]
+        Sr, St = _rotate_tool_sticks(model, Qa, S_r[idx], S_t[idx], np.full(per, math.radians(deg)), rng)
+        Jp = _batch(model, "absolute_jacobian", Qa, Sr, St)
+        Je = _batch(model, "absolute_jacobian_exact", Qa, Sr, St)
+        fd, _ = _fd_twists(model, "absolute_pose", Qa, Sr, St)
+        th = _rel_angle(_batch(model, "relative_pose", Qa, Sr, St))
+        gap_w = _max((Jp - Je)[:, :3])
+        gap_v = _max((Jp - Je)[:, 3:])
+        rel = float(np.max(np.linalg.norm(Jp - Je, axis=(1, 2)) / np.linalg.norm(Je, axis=(1, 2))))
+        table.append({"theta_deg": deg, "samples": per,
+                      "max_gap_angular": gap_w,
+                      "bound_half_tan_theta_over_4": 0.5 * math.tan(math.radians(deg) / 4),
+                      "max_gap_linear": gap_v,
+                      "max_relative_gap_frobenius": rel,
+                      "exact_vs_fd": _max(Je - fd),
+                      "theta_check_deg": float(np.degrees(np.max(np.abs(th - math.radians(deg)))))})
+        n_table += per
+    e_fd_table = max(r["exact_vs_fd"] for r in table)
+    bound_ok = max(r["max_gap_angular"] - r["bound_half_tan_theta_over_4"] for r in table)
+    checks += [
+        Check("absolute_jacobian exact vs FD, E6 angle sweep", name,
+              "FD of absolute_pose, tool tip turned 0…179° relative to the reference tip",
+              n_table, e_fd_table, FD_TOL, note, extra={"gap_table": table}),
+        Check("E6 gap within ½ tan(θ_rel/4)", name, "closed-form bound of the angular-row gap",
+              n_table, max(bound_ok, 0.0), 1e-12, "max(gap − bound) over the sweep"),
+    ]
+    # gap on random configurations, binned by relative angle
+    bins = [0, 10, 30, 60, 90, 120, 150, 180]
+    rand_rows = []
+    diff = ours["absolute_jacobian"] - ours["absolute_jacobian_exact"]
+    deg_all = np.degrees(theta)
+    for lo, hi in zip(bins[:-1], bins[1:]):
+        sel = (deg_all >= lo) & (deg_all < hi if hi < 180 else deg_all <= hi)
+        rand_rows.append({"theta_deg": [lo, hi], "samples": int(sel.sum()),
+                          "max_gap_angular": _max(diff[sel][:, :3]) if sel.any() else None,
+                          "max_gap_linear": _max(diff[sel][:, 3:]) if sel.any() else None})
+    findings.append({
+        "erratum": "E6", "status": "confirmed", "model": name,
+        "evidence": (f"(2.33) equals the exact derivative only when ω_t − ω_r lies along the "
+                     f"relative axis (gap {max(e_fixed, e_zero):.1e}); otherwise its angular rows "
+                     f"differ by ½ tan(θ_rel/4) l_rel × (ω_t − ω_r): max entry gap "
+                     + ", ".join(f"{r['max_gap_angular']:.3g} at {r['theta_deg']:g}°"
+                                 for r in table if r["theta_deg"] in (1.0, 10.0, 45.0, 90.0, 179.0))
+                     + f" (rad/s per rad/s); vs FD of the thesis pose on random configurations "
+                       f"(2.33) is off by up to {gap_fd:.3g}, the exact one by {e_fd_abs:.1e}"),
+        "gap_table": table, "random_configurations": rand_rows})
+
+    # --- E9: the two absolute conventions
+    ori = 0.0
+    for k in np.flatnonzero(ok_pi):
+        ori = max(ori, _R_err(R_abs[k], R_dqr[k]))
+    dpos = np.linalg.norm(t_abs - t_dqr, axis=1)[ok_pi]
+    # predicted: ρ (1 − cos θ/2), ρ = distance of the reference tip origin from the relative screw axis
+    pred = []
+    for k in np.flatnonzero(ok_pi):
+        th = theta[k]
+        if th < 1e-6:
+            pred.append(0.0)
+            continue
+        l = rotvec[k] / th
+        p = t_rel[k]                                      # tool origin in the reference-tip frame
+        # axis point c: R c + (p∥ ⟂ part) — solve (I − R) c = p⊥ in the plane ⟂ l
+        p_perp = p - l * (l @ p)
+        c, *_ = np.linalg.lstsq(np.eye(3) - R_rel[k], p_perp, rcond=None)
+        c -= l * (l @ c)
+        pred.append(np.linalg.norm(c) * (1 - math.cos(th / 2)))
+    pred = np.array(pred)
+    e_pred = _max(dpos - pred)
+    checks.append(Check("E9 position gap = ρ (1 − cos θ_rel/2)", name,
+                        "closed form, ρ = distance of the reference tip from the relative screw axis",
+                        n_pi, e_pred, 1e-9, f"orientations agree to {ori:.1e}",
+                        extra={"max_position_difference_m": float(dpos.max()),
+                               "median_position_difference_m": float(np.median(dpos)),
+                               "max_orientation_difference": ori}))
+    ident1 = np.array([1.0, 0, 0, 0, 0, 0, 0, 0])
+    q0 = np.zeros(model.n)
+    home_gap = float(np.linalg.norm(
+        _poses_Rt(model.absolute_pose(q0, "thesis", sticks=(ident1, ident1))[None])[1]
+        - _poses_Rt(model.absolute_pose(q0, "dqrobotics", sticks=(ident1, ident1))[None])[1]))
+    findings.append({
+        "erratum": "E9", "status": "confirmed", "model": name, "home_position_difference_m": home_gap,
+        "evidence": (f"thesis (mid-point) and DQ Robotics (x_r (x_r* x_t)^½, screw mid-point) absolute "
+                     f"poses agree in orientation to {ori:.1e} and differ in position by up to "
+                     f"{dpos.max() * 1000:.1f} mm (median {np.median(dpos) * 1000:.1f} mm) on "
+                     f"{n_pi} configurations, = ρ (1 − cos θ_rel/2) to {e_pred:.1e} m (ρ: distance of "
+                     f"the reference tip from the relative screw axis); {home_gap * 1000:.1f} mm at "
+                     f"q = 0 without sticks; 0 when the tips meet and turn about a common point")})
+
+    # --- E11: conventional relative Jacobian in the base frame, no WTM term
+    e_rot = 0.0
+    wtm = 0.0
+    dist = 0.0
+    for k, P in enumerate(pins):
+        Rr = P["Mr"].rotation
+        Jc = ours["conventional_relative_jacobian"][k]
+        Jr = ours["relative_jacobian"][k]
+        e_rot = max(e_rot, _max(Rr @ Jr[:3] - Jc[:3]))
+        # exact d/dt of ʳp_t is Rᵀ(Δv − ω_r × Δp); (2.35) rotated to the tip frame gives Rᵀ Δv
+        dp = P["Mt"].translation - P["Mr"].translation
+        wr = np.hstack([-ours["conventional_relative_jacobian"][k][:3, :model.n_ref],
+                        np.zeros((3, model.n_tool))])
+        wtm = max(wtm, float(np.max(np.linalg.norm(np.cross(wr.T, dp), axis=1))))
+        dist = max(dist, float(np.linalg.norm(dp)))
+    checks.append(Check("E11 relative angular rows: base = R_r · reference frame", name,
+                        "pinocchio R_r times the angular rows of (2.20) vs (2.35)", N, e_rot, PIN_TOL))
+    findings.append({
+        "erratum": "E11", "status": "confirmed", "model": name,
+        "evidence": (f"(2.35) is the base-frame [ω_t − ω_r; v_t − v_r] (its angular rows are R_r times "
+                     f"those of (2.20), to {e_rot:.1e}); a reference-frame relative error must be "
+                     f"rotated to the base (error_twist_to_base) before it; even then it lacks the "
+                     f"wrench-transformation term ω_r × (p_t − p_r): up to {wtm:.3g} m/s per rad/s "
+                     f"at tip distances up to {dist:.2f} m (zero when the tips coincide)")})
+    return checks, findings
