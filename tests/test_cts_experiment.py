@@ -1,0 +1,67 @@
+"""Chapter-2 experiment runs (short): outputs, and the achieved motion measured in MuJoCo itself."""
+from __future__ import annotations
+
+import json
+import os
+
+import numpy as np
+import pytest
+
+from screwdq.errors import InputError
+from screwdq.runtime import cts_experiment as ce
+
+
+@pytest.fixture(scope="module")
+def abs_run(tmp_path_factory):
+    out = str(tmp_path_factory.mktemp("abs"))
+    scene_log = {}
+    orig = ce.Scene.step
+
+    def step(self):
+        orig(self)
+        scene_log["hands"] = (self.site_pose("right_hand_link"), self.site_pose("left_hand_link"))
+    ce.Scene.step = step
+    try:
+        m = ce.run("cts-abs-translation", "dq", 1.5, out=out, backend=BACKEND)
+    finally:
+        ce.Scene.step = orig
+    return out, m, scene_log
+
+
+BACKEND = os.environ.get("SCREWDQ_TEST_BACKEND", "c")
+
+
+def test_outputs_written(abs_run):
+    out, m, _ = abs_run
+    data = json.load(open(os.path.join(out, "metrics.json")))
+    assert data["experiment"] == "cts-abs-translation" and data["controller"] == "dq"
+    for name in ("abs_dq_components.png", "rel_dq_components.png", "error_norms.png"):
+        assert os.path.getsize(os.path.join(out, name)) > 1000
+
+
+def test_absolute_frame_moved_20cm_in_mujoco(abs_run):
+    """The hands' mid-point, read from MuJoCo's sites, rose 0.20 m; their distance held."""
+    _, m, log = abs_run
+    (R_r, p_r), (R_l, p_l) = log["hands"]
+    mid = (p_r + p_l) / 2
+    start = np.array(ce.MIDPOINT) - np.array([0, 0, 0])  # hands were placed symmetrically about it
+    # the sticks put the tips at the mid-point of the hands at the start: z rose by 0.2 m
+    assert abs(mid[2] - (start[2] + 0.20)) < 5e-3
+    assert abs(mid[0] - start[0]) < 5e-3 and abs(mid[1] - start[1]) < 5e-3
+    assert abs(np.linalg.norm(p_r - p_l) - ce.HAND_GAP) < 5e-3
+    assert m["abs_position_m_rms"] < 0.01 and m["rel_position_m_rms"] < 0.01
+    assert m["qp_fallbacks"] == 0
+
+
+def test_conventional_relative_rotation_runs(tmp_path):
+    m = ce.run("cts-rel-rotation", "conventional", 1.5, out=None, backend=BACKEND)
+    assert m["rel_orientation_rad_rms"] < 0.05 and m["abs_position_m_rms"] < 0.01
+
+
+def test_bad_input():
+    with pytest.raises(InputError, match="unknown experiment"):
+        ce.run("cts-juggling")
+    with pytest.raises(InputError, match="unknown controller"):
+        ce.run("cts-rel-rotation", "pid")
+    with pytest.raises(InputError, match="duration"):
+        ce.run("cts-rel-rotation", "dq", -1.0)
