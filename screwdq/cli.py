@@ -109,6 +109,18 @@ def _cmd_count(args) -> int:
     return 0
 
 
+def _cmd_run(args) -> int:
+    from screwdq.runtime import experiments
+
+    out = args.out or os.path.join("out", args.experiment + (f"-{args.controller}" if args.controller else ""))
+    m = experiments.run(args.experiment, args.controller, args.duration, out)
+    keys = [k for k in m if k.endswith("_rms") or k.endswith("_max")]
+    print(f"{args.experiment} ({m.get('controller', '')}, {m.get('duration_s', '')} s) → {out}/metrics.json")
+    for k in keys:
+        print(f"  {k:<32} {m[k]:.4g}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="screwdq", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -129,6 +141,13 @@ def build_parser() -> argparse.ArgumentParser:
     c = sub.add_parser("count", help="operation counts of the generated functions beside Table 2.1")
     c.add_argument("--json", action="store_true", help="print a JSON list of records instead")
     c.set_defaults(func=_cmd_count)
+
+    r = sub.add_parser("run", help="run an experiment in MuJoCo (writes DIR/metrics.json and PNG plots)")
+    r.add_argument("experiment", metavar="EXPERIMENT")
+    r.add_argument("--controller", help="dq or conventional (default: the experiment's first)")
+    r.add_argument("--duration", type=float, metavar="S", help="task duration in seconds")
+    r.add_argument("--out", metavar="DIR", help="output folder (default out/EXPERIMENT-CONTROLLER)")
+    r.set_defaults(func=_cmd_run)
 
     m = sub.add_parser("model", help="screw table (YAML) of a serial chain of a URDF")
     m.add_argument("--urdf", required=True, metavar="FILE")

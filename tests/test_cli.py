@@ -77,3 +77,17 @@ def test_model_out_not_half_written(tmp_path):
     code, _, _ = run("model", "--urdf", baxter_urdf(), "--base", "base", "--tip", "bad", "--out", str(out))
     assert code == 2 and not out.exists()
     assert not [f for f in os.listdir(tmp_path) if f.startswith(".tmp")]
+
+
+def test_run_command(tmp_path):
+    out = tmp_path / "run"
+    code, stdout, stderr = run("run", "cts-rel-rotation", "--controller", "dq", "--duration", "1.5",
+                               "--out", str(out))
+    assert code == 0, stderr
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["controller"] == "dq" and m["duration_s"] == 1.5
+    assert {"abs_dq_components.png", "rel_dq_components.png", "error_norms.png"} <= set(os.listdir(out))
+    for args in (("run", "cts-nothing"), ("run", "cts-rel-rotation", "--controller", "pid"),
+                 ("run", "cts-rel-rotation", "--duration", "-2")):
+        code, _, stderr = run(*args)
+        assert code == 2 and "error" in stderr.strip().splitlines()[-1]
