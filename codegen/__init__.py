@@ -81,7 +81,12 @@ def _dual_target(name: str) -> Callable:
                  f"({d.n_tool} joints); q = [q_ref; q_tool].\nCooperative task space of thesis "
                  "chapter 2 at the virtual-stick tips (sticks are inputs), and the whole CTS control "
                  "steps (DQ and conventional).")
-        return d.codegen_entries(), extra, notes, None
+        from screwdq.symbolic.trajectory import SETPOINT_MEANINGS, setpoint_functions
+
+        sp = [(k, f, f"screw-task set-point, {'linear (2.38)' if 'linear' in k else 'cubic (4.42-4.43)'} "
+                     "profile: pose, twist, twist rate", SETPOINT_MEANINGS)
+              for k, f in setpoint_functions().items()]
+        return d.codegen_entries() + sp, extra, notes, None
     return build
 
 

@@ -165,9 +165,19 @@ def _servo_gains(joint: str, servo) -> tuple[float, float]:
     return 100.0, 10.0
 
 
-def baxter_mjcf(actuator: str = "position") -> str:
-    """Both Baxter arms (grippers and head locked), URDF inertias, hand-frame sites."""
+def baxter_servo(lag: float = 1.0) -> dict:
+    """Servo gains with the lag ``τ = kv/kp`` scaled by ``lag`` (kp divided, kv kept)."""
+    if not lag > 0:
+        raise InputError(f"servo lag factor must be positive, got {lag}")
+    return {k: (kp / lag, kv) for k, (kp, kv) in BAXTER_SERVO.items()}
+
+
+def baxter_mjcf(actuator: str = "position", servo_lag: float = 1.0) -> str:
+    """Both Baxter arms (grippers and head locked), URDF inertias, hand-frame sites.
+
+    ``servo_lag`` scales the position servos' lag (1 = :data:`BAXTER_SERVO`).
+    """
     from .urdf_import import baxter_urdf
 
-    return mjcf_from_urdf(baxter_urdf(), BAXTER_LOCK, BAXTER_SITES, actuator, BAXTER_SERVO,
+    return mjcf_from_urdf(baxter_urdf(), BAXTER_LOCK, BAXTER_SITES, actuator, baxter_servo(servo_lag),
                           BAXTER_ARMATURE, BAXTER_DAMPING, model_name=f"baxter_{actuator}")

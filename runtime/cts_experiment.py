@@ -26,15 +26,15 @@ from __future__ import annotations
 
 import time
 
-import casadi as ca
 import numpy as np
 
 from screwdq import models
 from screwdq.errors import InputError
-from screwdq.models.mjcf import BAXTER_SERVO, baxter_mjcf
-from screwdq.symbolic import trajectory as traj
+from screwdq.models.mjcf import baxter_mjcf, baxter_servo
+from screwdq.symbolic.trajectory import setpoint_functions
 
 from .output import save_figure, write_metrics
+from .progress import Progress
 from .redundancy import RedundancySolver
 from .sim import Scene
 
@@ -87,16 +87,17 @@ def initial_configuration(dual) -> tuple[np.ndarray, np.ndarray]:
 
 
 class Evaluator:
-    """The control step in generated C (``backend="c"``) or the CasADi VM (``"casadi"``)."""
+    """The control step and the set-points in generated C (``backend="c"``) or the CasADi VM."""
 
     def __init__(self, dual, kind: str, backend: str = "c"):
-        self.kind = f"cts_step_{'dq_exact' if kind == 'dq_exact' else kind}"
+        self.kind = f"cts_step_{kind}"
         self.backend = backend
         if backend == "c":
             from .clib import load_target_library
             self.lib = load_target_library(dual.name)
         elif backend == "casadi":
             self.f = dual.control_functions[self.kind]
+            self.sp = setpoint_functions()["setpoint_linear"]
         else:
             raise InputError(f"unknown backend {backend!r} (c or casadi)")
 
@@ -107,17 +108,24 @@ class Evaluator:
             J, xi, xa, xr = (np.array(o) for o in self.f(q, s_r, s_t, xad, xrd, gains))
         return J, xi.reshape(-1), xa.reshape(8), xr.reshape(8)
 
+    def setpoint(self, line, frame, x0, theta_f, d_f, t, t_f) -> np.ndarray:
+        """Desired pose of the linear screw profile (2.38) at time t."""
+        if self.backend == "c":
+            return self.lib.call("setpoint_linear", line, frame, x0, theta_f, d_f, t, t_f)[0].reshape(8)
+        return np.array(self.sp(line, frame, x0, theta_f, d_f, t, t_f)[0]).reshape(8)
 
-def servo_time_constants(joint_names) -> np.ndarray:
+
+def servo_time_constants(joint_names, lag: float = 1.0) -> np.ndarray:
     """``τ = kv/kp`` of each joint's simulated position servo [s] (first-order lag of the servo)."""
+    servo = baxter_servo(lag)
     out = []
     for name in joint_names:
-        kp, kv = next(g for suffix, g in BAXTER_SERVO.items() if name.endswith(suffix))
+        kp, kv = next(g for suffix, g in servo.items() if name.endswith(suffix))
         out.append(kv / kp)
     return np.array(out)
 
 
-def command_velocity_limits(dual, dt) -> np.ndarray:
+def command_velocity_limits(dual, dt, lag: float = 1.0) -> np.ndarray:
     """Limits on the commanded rate ``q̇`` of ``q_cmd = q + Δt q̇`` (E12 mapping).
 
     A servo with lag τ driven ``Δt q̇`` ahead of the joint moves it at about
@@ -125,20 +133,8 @@ def command_velocity_limits(dual, dt) -> np.ndarray:
     ``v_max τ/Δt`` on the command (never less than ``v_max``).
     """
     v = np.r_[dual.ref.table.velocity_limits, dual.tool.table.velocity_limits]
-    tau = servo_time_constants(dual.joint_names)
+    tau = servo_time_constants(dual.joint_names, lag)
     return v * np.maximum(1.0, tau / dt)
-
-
-def _setpoint_function():
-    t = ca.SX.sym("t")
-    t_f = ca.SX.sym("t_f")
-    line = ca.SX.sym("line", 6)
-    frame = ca.SX.sym("frame", 8)
-    x0 = ca.SX.sym("x0", 8)
-    theta_f = ca.SX.sym("theta_f")
-    d_f = ca.SX.sym("d_f")
-    out = traj.screw_setpoint(line, frame, x0, traj.linear_profile(theta_f, d_f, t, t_f))
-    return ca.Function("setpoint", [line, frame, x0, theta_f, d_f, t, t_f], [out[0:8]])
 
 
 def pose_errors(x_d, x_c) -> tuple[float, float]:
@@ -152,8 +148,14 @@ def pose_errors(x_d, x_c) -> tuple[float, float]:
 
 
 def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str | None = None,
-        backend: str = "c", gains=None, plots: bool = True) -> dict:
-    """Run one experiment; returns the metrics (and writes metrics.json + PNGs into ``out``)."""
+        backend: str = "c", gains=None, plots: bool = True, servo_lag: float = 1.0,
+        noise: float = 0.0, seed: int = 0, progress: bool = False, log: dict | None = None) -> dict:
+    """Run one experiment; returns the metrics (and writes metrics.json + PNGs into ``out``).
+
+    ``servo_lag`` scales the servos' lag τ; ``noise`` is the standard deviation [rad]
+    of white noise on the joint positions the controller reads (encoders); ``log``,
+    if given, receives the per-cycle time series.
+    """
     if experiment not in EXPERIMENTS:
         raise InputError(f"unknown experiment {experiment!r} (known: {', '.join(EXPERIMENTS)})")
     if controller not in CONTROLLERS + ("dq_exact",):
@@ -164,18 +166,21 @@ def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str
     q0, sticks = initial_configuration(dual)
     s_r, s_t = sticks
     dual.set_sticks(s_r, s_t)
-    scene = Scene(baxter_mjcf("position"), {"ref": dual.ref.joint_names, "tool": dual.tool.joint_names},
-                  rate=RATE)
+    if not noise >= 0:
+        raise InputError(f"noise must be a non-negative standard deviation, got {noise}")
+    scene = Scene(baxter_mjcf("position", servo_lag), {"ref": dual.ref.joint_names,
+                                                       "tool": dual.tool.joint_names}, rate=RATE)
+    rng = np.random.default_rng(seed)
     scene.set_state("ref", q0[:7])
     scene.set_state("tool", q0[7:])
     dt = scene.dt
     g = np.asarray(GAINS["dq" if controller.startswith("dq") else controller] if gains is None else gains,
                    dtype=float)
     step = Evaluator(dual, controller, backend)
-    solver = RedundancySolver(dual.n, dual.lower, dual.upper, command_velocity_limits(dual, dt), dt, mu=0.01)
+    solver = RedundancySolver(dual.n, dual.lower, dual.upper, command_velocity_limits(dual, dt, servo_lag),
+                              dt, mu=0.01)
     x_abs0 = dual.absolute_pose(q0)
     x_rel0 = dual.relative_pose(q0)
-    setpoint = _setpoint_function()
     ident = np.r_[1.0, 0, 0, 0, 0, 0, 0, 0]
     if experiment == "cts-abs-translation":
         spec = dict(space="absolute", line=[0, 0, 1, 0, 0, 0], frame=x_abs0, x0=x_abs0, theta=0.0, d=0.20)
@@ -183,14 +188,17 @@ def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str
         spec = dict(space="relative", line=[1, 0, 0, 0, 0, 0], frame=ident, x0=x_rel0,
                     theta=np.deg2rad(40.0), d=0.0)
     n_cycles = int(round((duration + SETTLE) / dt))
-    log = {k: [] for k in ("t", "x_abs", "x_rel", "x_abs_d", "x_rel_d", "q", "step_us", "qp_us")}
+    series = {k: [] for k in ("t", "x_abs", "x_rel", "x_abs_d", "x_rel_d", "q", "step_us", "qp_us")}
     fallbacks = active = 0
+    bar = Progress(n_cycles, f"{experiment} {controller} {duration:g} s", enabled=progress)
     for k in range(n_cycles):
+        bar.update(k)
         t = k * dt
-        x_task = np.array(setpoint(spec["line"], spec["frame"], spec["x0"], spec["theta"], spec["d"],
-                                   t, duration)).reshape(8)
+        x_task = step.setpoint(spec["line"], spec["frame"], spec["x0"], spec["theta"], spec["d"], t, duration)
         xad, xrd = (x_task, x_rel0) if spec["space"] == "absolute" else (x_abs0, x_task)
         q = np.r_[scene.q("ref"), scene.q("tool")]
+        if noise:
+            q = q + rng.normal(0.0, noise, q.shape)
         t0 = time.perf_counter()
         J, xi, xa, xr = step(q, s_r, s_t, xad, xrd, g)
         t1 = time.perf_counter()
@@ -201,12 +209,26 @@ def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str
         q_cmd = q + dt * sol.dq
         scene.command("ref", q_cmd[:7])
         scene.command("tool", q_cmd[7:])
+        # the achieved poses are logged from the true joint positions (not the noisy readings)
+        if noise:
+            qt = np.r_[scene.q("ref"), scene.q("tool")]
+            xa, xr = dual.absolute_pose(qt), dual.relative_pose(qt)
         for key, v in (("t", t), ("x_abs", xa), ("x_rel", xr), ("x_abs_d", xad), ("x_rel_d", xrd),
                        ("q", q), ("step_us", 1e6 * (t1 - t0)), ("qp_us", 1e6 * (t2 - t1))):
-            log[key].append(v)
+            series[key].append(v)
         scene.step()
-    L = {k: np.array(v) for k, v in log.items()}
+    bar.update(n_cycles)
+    if progress:
+        bar.__exit__(None, None, None)
+    L = {k: np.array(v) for k, v in series.items()}
+    L["errors"] = {sp: np.array([pose_errors(d, c) for d, c in zip(L[f"x_{sp}_d"], L[f"x_{sp}"])])
+                   for sp in ("abs", "rel")}
+    if log is not None:
+        log.update(L)
     metrics = _metrics(L, experiment, controller, duration, backend, g, fallbacks, active, n_cycles)
+    metrics.update({"servo_lag_factor": servo_lag, "encoder_noise_rad": noise,
+                    "servo_time_constant_s": float(np.median(servo_time_constants(dual.joint_names,
+                                                                                  servo_lag)))})
     if out:
         write_metrics(out, metrics)
         if plots:
@@ -219,14 +241,11 @@ def _metrics(L, experiment, controller, duration, backend, g, fallbacks, active,
     res = {"experiment": experiment, "controller": controller, "duration_s": duration,
            "rate_hz": RATE, "backend": backend, "gains": g.tolist(), "cycles": n_cycles,
            "qp_fallbacks": int(fallbacks), "cycles_with_active_limits": int(active),
-           "servo_gains_kp_kv": {k: list(v) for k, v in BAXTER_SERVO.items()},
-           "servo_time_constant_s": float(np.median(servo_time_constants(
-               models.load_dual("baxter_dual").joint_names))),
            "effective_gain_note": "q_cmd = q + dt*qdot into position servos of lag tau = kv/kp: the joint "
                                   "moves at ~(dt/tau) qdot, so the effective first-order task gain is "
                                   "lambda*dt/tau (E12); command velocity limits are v_max*tau/dt"}
     for space in ("abs", "rel"):
-        e = np.array([pose_errors(d, c) for d, c in zip(L[f"x_{space}_d"], L[f"x_{space}"])])
+        e = L["errors"][space]
         for j, kind in enumerate(("position_m", "orientation_rad")):
             v = e[moving, j]
             res[f"{space}_{kind}_rms"] = float(np.sqrt(np.mean(v ** 2)))
@@ -256,7 +275,7 @@ def _plots(L, out, experiment, controller, duration):
         save_figure(fig, out, f"{space}_dq_components")
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.5))
     for space in ("abs", "rel"):
-        e = np.array([pose_errors(d, c) for d, c in zip(L[f"x_{space}_d"], L[f"x_{space}"])])
+        e = L["errors"][space]
         axes[0].plot(L["t"], 1e3 * e[:, 0], label=space)
         axes[1].plot(L["t"], e[:, 1], label=space)
     axes[0].set_ylabel("position error [mm]")
@@ -267,3 +286,42 @@ def _plots(L, out, experiment, controller, duration):
         ax.legend()
     fig.suptitle(f"{experiment}, {controller}, {duration:g} s: error norms")
     save_figure(fig, out, "error_norms")
+
+
+def run_durations(experiment: str, controller: str = "dq", durations=DURATIONS, out: str | None = None,
+                  progress: bool = False, **options) -> dict:
+    """The experiment at each duration (Table 2.6: 8, 4.5, 1.5 s), with box plots over durations.
+
+    Writes ``out/<duration>s/`` per run and ``out/metrics.json`` (every run's metrics) plus
+    ``out/boxplots.png``: the distribution of the per-cycle error norms during the motion.
+    """
+    runs, logs = {}, {}
+    for T in durations:
+        logs[T] = {}
+        sub = None if out is None else f"{out}/{T:g}s"
+        runs[f"{T:g}"] = run(experiment, controller, T, out=sub, progress=progress, log=logs[T], **options)
+    metrics = {"experiment": experiment, "controller": controller, "durations_s": list(durations),
+               "runs": runs}
+    if out:
+        write_metrics(out, metrics)
+        _boxplots(logs, out, experiment, controller)
+    return metrics
+
+
+def _boxplots(logs, out, experiment, controller):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 4, figsize=(14, 3.6))
+    Ts = list(logs)
+    panels = [("abs", 0, 1e3, "absolute position error [mm]"), ("abs", 1, 1.0, "absolute orientation error [rad]"),
+              ("rel", 0, 1e3, "relative position error [mm]"), ("rel", 1, 1.0, "relative orientation error [rad]")]
+    for ax, (space, j, scale, title) in zip(axes, panels):
+        data = [scale * logs[T]["errors"][space][logs[T]["t"] <= T, j] for T in Ts]
+        ax.boxplot(data, showfliers=False)
+        ax.set_xticks(range(1, len(Ts) + 1), [f"{T:g} s" for T in Ts])
+        ax.set_title(title, fontsize=9)
+    fig.suptitle(f"{experiment}, {controller}: error distributions over durations")
+    save_figure(fig, out, "boxplots")

@@ -12,23 +12,25 @@ class Experiment:
     name: str
     run: Callable            # run(controller, duration, out, **options) -> metrics dict
     controllers: tuple[str, ...]
-    default_duration: float
+    default_duration: float | None   # None: the runner sweeps its own durations
     summary: str
 
 
 def _cts(name):
-    def run(controller, duration, out, **_):
-        from .cts_experiment import run as cts_run
+    def run(controller, duration, out, progress=True, **options):
+        from .cts_experiment import run as cts_run, run_durations
 
-        return cts_run(name, controller, duration, out=out)
+        if duration is None:   # all three durations of Table 2.6, with box plots
+            return run_durations(name, controller, out=out, progress=progress, **options)
+        return cts_run(name, controller, duration, out=out, progress=progress, **options)
     return run
 
 
 EXPERIMENTS: dict[str, Experiment] = {
     "cts-abs-translation": Experiment("cts-abs-translation", _cts("cts-abs-translation"),
-                                      ("dq", "conventional"), 8.0,
+                                      ("dq", "conventional"), None,
                                       "Table 2.6: absolute frame 0.20 m along its z, relative pose held"),
-    "cts-rel-rotation": Experiment("cts-rel-rotation", _cts("cts-rel-rotation"), ("dq", "conventional"), 8.0,
+    "cts-rel-rotation": Experiment("cts-rel-rotation", _cts("cts-rel-rotation"), ("dq", "conventional"), None,
                                    "Table 2.6: relative pose 40° about x of the right VS tip, absolute held"),
 }
 
@@ -51,6 +53,6 @@ def run(name: str, controller: str | None, duration: float | None, out: str, **o
     if controller not in exp.controllers:
         raise InputError(f"{name}: unknown controller {controller!r} (expected one of {', '.join(exp.controllers)})")
     duration = exp.default_duration if duration is None else float(duration)
-    if not duration > 0:
+    if duration is not None and not duration > 0:
         raise InputError(f"--duration must be positive, got {duration}")
     return exp.run(controller, duration, out, **options)

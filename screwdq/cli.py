@@ -113,11 +113,16 @@ def _cmd_run(args) -> int:
     from screwdq.runtime import experiments
 
     out = args.out or os.path.join("out", args.experiment + (f"-{args.controller}" if args.controller else ""))
-    m = experiments.run(args.experiment, args.controller, args.duration, out)
-    keys = [k for k in m if k.endswith("_rms") or k.endswith("_max")]
-    print(f"{args.experiment} ({m.get('controller', '')}, {m.get('duration_s', '')} s) → {out}/metrics.json")
-    for k in keys:
-        print(f"  {k:<32} {m[k]:.4g}")
+    options = {}
+    if args.servo_lag is not None:
+        options["servo_lag"] = args.servo_lag
+    if args.noise is not None:
+        options["noise"] = args.noise
+    m = experiments.run(args.experiment, args.controller, args.duration, out, **options)
+    print(f"{args.experiment} ({m.get('controller', '')}) → {out}/metrics.json")
+    for label, r in (m["runs"].items() if "runs" in m else [(f"{m.get('duration_s', '')}", m)]):
+        keys = [k for k in r if k.endswith("_rms") or k.endswith("_median")]
+        print(f"  {label} s: " + ", ".join(f"{k} {r[k]:.3g}" for k in keys))
     return 0
 
 
@@ -147,6 +152,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--controller", help="dq or conventional (default: the experiment's first)")
     r.add_argument("--duration", type=float, metavar="S", help="task duration in seconds")
     r.add_argument("--out", metavar="DIR", help="output folder (default out/EXPERIMENT-CONTROLLER)")
+    r.add_argument("--servo-lag", type=float, metavar="X", help="scale the simulated servo lag (CTS runs)")
+    r.add_argument("--noise", type=float, metavar="RAD", help="encoder noise std on the joint readings")
     r.set_defaults(func=_cmd_run)
 
     m = sub.add_parser("model", help="screw table (YAML) of a serial chain of a URDF")

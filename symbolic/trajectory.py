@@ -96,3 +96,44 @@ def screw_setpoint(line_in_frame, frame_pose, x0, profile):
     twist = ca.vertcat(p[2] * l, p[2] * m + p[3] * l)
     twist_rate = ca.vertcat(p[4] * l, p[4] * m + p[5] * l)
     return ca.vertcat(x_d, twist, twist_rate)
+
+
+def setpoint_functions() -> dict:
+    """CasADi Functions of the two screw tasks, for evaluation and code generation.
+
+    ``setpoint_linear(line, frame, x0, theta_f, d_f, t, t_f)`` and
+    ``setpoint_cubic(...)`` (same inputs) → ``(x_d (8), twist_d (6), twist_rate_d (6))``.
+
+    >>> f = setpoint_functions()["setpoint_linear"]
+    >>> show(f([0, 0, 1, 0, 0, 0], [1, 0, 0, 0, 0, 0, 0, 0], [1, 0, 0, 0, 0, 0, 0, 0], 0, 0.2, 8, 8)[0])
+    [1, 0, 0, 0, 0, 0, 0, 0.1]
+    """
+    line = ca.SX.sym("line", 6)
+    frame = ca.SX.sym("frame", 8)
+    x0 = ca.SX.sym("x0", 8)
+    theta_f = ca.SX.sym("theta_f")
+    d_f = ca.SX.sym("d_f")
+    t = ca.SX.sym("t")
+    t_f = ca.SX.sym("t_f")
+    ins = [line, frame, x0, theta_f, d_f, t, t_f]
+    names = ["line", "frame", "x0", "theta_f", "d_f", "t", "t_f"]
+    out = {}
+    for key, prof in (("setpoint_linear", linear_profile(theta_f, d_f, t, t_f)),
+                      ("setpoint_cubic", cubic_profile(theta_f, d_f, t, t_f))):
+        sp = screw_setpoint(line, frame, x0, prof)
+        out[key] = ca.Function(key, ins, [sp[0:8], sp[8:14], sp[14:20]], names,
+                               ["x_d", "twist_d", "twist_rate_d"], {"cse": True})
+    return out
+
+
+#: Meanings of the set-point functions' arguments (for generated headers).
+SETPOINT_MEANINGS = {
+    "line": "task screw axis [l; m] (Pluecker line) in frame F",
+    "frame": "pose of frame F (UDQ) in the reference frame",
+    "x0": "initial pose (UDQ) in the reference frame",
+    "theta_f": "total rotation [rad]", "d_f": "total translation [m]",
+    "t": "time since the start [s]", "t_f": "duration [s]",
+    "x_d": "desired pose exp(theta_hat/2 s) x0 (A.36)",
+    "twist_d": "desired twist [w; v_o] in the reference frame",
+    "twist_rate_d": "desired twist derivative (fixed axis)",
+}
