@@ -1,4 +1,4 @@
-"""MuJoCo's body poses = Pinocchio = our FK, on the converted Baxter MJCF (SPEC §8, issue 5)."""
+"""MuJoCo's body poses = Pinocchio = our generated-C FK, on the converted Baxter MJCF (SPEC §8, issue 5)."""
 from __future__ import annotations
 
 import mujoco
@@ -19,7 +19,7 @@ def check_mujoco_baxter(samples: int = 1000, seed: int = 0) -> list[Check]:
     mj = mujoco.MjModel.from_xml_string(baxter_mjcf("position"))
     data = mujoco.MjData(mj)
     out = []
-    arms = [models.load("baxter_right"), models.load("baxter_left")]
+    arms = [models.load("baxter_right", backend="c"), models.load("baxter_left", backend="c")]
     Qs = [sample_configurations(a.table, samples, seed + k) for k, a in enumerate(arms)]
     refs = [PinocchioChain(a.table) for a in arms]
     adr = [[mj.joint(n).qposadr[0] for n in a.joint_names] for a in arms]
@@ -37,7 +37,7 @@ def check_mujoco_baxter(samples: int = 1000, seed: int = 0) -> list[Check]:
             x_pin = refs[k].evaluate(Qs[k][s], np.zeros(arm.n))[0]
             e_pin[k] = max(e_pin[k], pose_error(x_mj, x_pin))
     for k, arm in enumerate(arms):
-        out.append(Check("MuJoCo site pose vs our fk", arm.name, "MuJoCo mj_kinematics (converted MJCF)",
+        out.append(Check("MuJoCo site pose vs generated-C fk", arm.name, "MuJoCo mj_kinematics (converted MJCF)",
                          samples, e_ours[k], TOL))
         out.append(Check("MuJoCo site pose vs pinocchio", arm.name, "MuJoCo vs pinocchio oMf",
                          samples, e_pin[k], TOL))

@@ -13,6 +13,7 @@ from screwdq import models
 from .checks import Check
 from .cts import check_dual_arm
 from .kinematics import check_against_pinocchio, check_finite_differences
+from .mujoco_check import check_mujoco_baxter
 from .thesis_tables import check_table_2_3, check_table_2_4
 
 #: Single chains, then the dual arms (names in ``models.BUILTIN_DUAL``: the CTS checks).
@@ -45,6 +46,9 @@ def run_verify(model_names=DEFAULT_MODELS, samples: int = 1000, seed: int = 0, p
                          "evidence": f"Table 2.3 axis norms deviate from 1 by up to {dev:.2g}; after "
                                      f"normalising, axes agree with the URDF to "
                                      f"{max(c.max_error for c in t23 if c.name.endswith('axes')):.2g}"})
+    if any(m.name in ("baxter_right", "baxter_left") for m in chains):
+        say(f"MuJoCo Baxter scene vs generated C and Pinocchio ({samples} configurations)")
+        checks += check_mujoco_baxter(samples, seed)
     for d in duals:
         say(f"{d.name}: cooperative task space vs Pinocchio and finite differences ({samples} samples)")
         c, f = check_dual_arm(d, samples, seed)
