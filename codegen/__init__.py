@@ -90,6 +90,21 @@ def _dual_target(name: str) -> Callable:
     return build
 
 
+def _hand_target(name: str) -> Callable:
+    def build():
+        from screwdq.models.ar10 import PARAMS_FILE, hand_functions
+
+        entries = [(k, f, f"AR10 hand: {k.replace('_', ' ')} (thesis chapter 3, models/ar10/ar10.yaml)")
+                   for k, f in hand_functions()]
+        with open(PARAMS_FILE, "rb") as fh:
+            import hashlib
+            digest = hashlib.sha256(fh.read()).hexdigest()
+        notes = ("AR10 hand (index finger with the crossed four-bar, thumb with skew axes) and the hand on "
+                 "Baxter's right wrist;\ndimensions from models/ar10/ar10.yaml (SHA-256 " + digest + ").")
+        return entries, {"model": name, "source_hash": digest}, notes, None
+    return build
+
+
 def _register_builtin():
     from screwdq.models import BUILTIN, BUILTIN_DUAL
 
@@ -98,6 +113,7 @@ def _register_builtin():
     for name in BUILTIN_DUAL:
         if name == "baxter_dual":
             register_target(name, _dual_target(name))
+    register_target("ar10", _hand_target("ar10"))
 
 
 _register_builtin()

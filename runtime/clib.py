@@ -145,3 +145,29 @@ def load_target_library(name: str) -> CLibrary:
     if name not in _LIBS:
         _LIBS[name] = CLibrary(target_files(name))
     return _LIBS[name]
+
+
+class CFunctions:
+    """A ``{name: callable}`` view of a library, shaped like a dict of CasADi Functions.
+
+    Each callable returns one array for a single output, a tuple for several —
+    so code written against ``casadi.Function`` objects runs on the generated C.
+    """
+
+    def __init__(self, lib: CLibrary):
+        self.lib = lib
+
+    def __contains__(self, name) -> bool:
+        return name in self.lib.functions
+
+    def __iter__(self):
+        return iter(self.lib.functions)
+
+    def __getitem__(self, name):
+        if name not in self.lib.functions:
+            raise KeyError(name)
+
+        def call(*inputs):
+            outs = self.lib.call(name, *inputs)
+            return outs[0] if len(outs) == 1 else tuple(outs)
+        return call

@@ -26,7 +26,26 @@ def _cts(name):
     return run
 
 
+def _finger_ik(controller, duration, out, **_):
+    from .hand_experiments import finger_ik
+
+    return finger_ik(out, duration=duration)
+
+
+def _thumb_index(controller, duration, out, position_only=False, **_):
+    from .hand_experiments import thumb_index
+
+    # the 6-D task on a target turned 20° out of the 4-dof image shows the residual;
+    # --position-only removes it (thesis §3.3)
+    return thumb_index(out, duration=duration, position_only=position_only,
+                       rot_offset_deg=20.0 if position_only else 0.0)
+
+
 EXPERIMENTS: dict[str, Experiment] = {
+    "finger-ik": Experiment("finger-ik", _finger_ik, ("dq",), 20.0,
+                            "§3.3: index fingertip IK, λ = 0.1, 0.5, 1 (Table 3.1)"),
+    "thumb-index": Experiment("thumb-index", _thumb_index, ("dq",), 20.0,
+                              "§3.3: index–thumb relative pose, λ = 0.5, 0.6, 0.8 at 2 and 10 Hz (Table 3.2)"),
     "cts-abs-translation": Experiment("cts-abs-translation", _cts("cts-abs-translation"),
                                       ("dq", "conventional"), None,
                                       "Table 2.6: absolute frame 0.20 m along its z, relative pose held"),

@@ -30,6 +30,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
+from screwdq.errors import InputError  # noqa: E402
 from screwdq.models.ar10 import Hand  # noqa: E402
 from screwdq.models.ar10.mjcf import SLIDERS, ar10_mjcf  # noqa: E402
 from screwdq.symbolic import hand as sh  # noqa: E402
@@ -46,6 +47,18 @@ REL_INDEX_START = np.array([0.40, 0.60])        # relative task: start 0.4 rad f
 REL_THUMB_START = np.array([0.40, 0.65])        # (inside the basin of the 6-D Gauss–Newton step)
 PINCH_INDEX = np.array([0.80, 1.00])            # a pinch-like configuration (relative task target)
 PINCH_THUMB = np.array([0.80, 1.05])
+
+
+def make_hand(backend: str = "c") -> Hand:
+    """The AR10 model whose functions run in the generated C (``"c"``) or the CasADi VM."""
+    hand = Hand()
+    if backend == "c":
+        from .clib import CFunctions, load_target_library
+
+        hand.__dict__["functions"] = CFunctions(load_target_library("ar10"))
+    elif backend != "casadi":
+        raise InputError(f"unknown backend {backend!r} (c or casadi)")
+    return hand
 
 
 class HandSim:
@@ -117,7 +130,7 @@ def _translation(x) -> np.ndarray:
 
 def finger_ik(out: str, gains=(0.1, 0.5, 1.0), rate: float = 2.0, duration: float = 20.0,
               command: str = "measured", max_step: float | None = None,
-              slider_speed: float | None = None) -> dict:
+              slider_speed: float | None = None, backend: str = "c") -> dict:
     """Index fingertip IK to a reachable target (§3.3, Figs 3.2–3.3, Table 3.1).
 
     ``command``: ``"measured"`` (default, the thesis' scheme) — the measured
@@ -127,7 +140,7 @@ def finger_ik(out: str, gains=(0.1, 0.5, 1.0), rate: float = 2.0, duration: floa
     when the servo is slower than the tick).  Steps are clamped to
     :data:`MAX_STEP` per joint and tick.
     """
-    hand = Hand()
+    hand = make_hand(backend)
     x_d = hand.index_fk(INDEX_TARGET)
     p_d = _translation(x_d)
     runs = {}
@@ -201,14 +214,15 @@ def _relative_target(hand: Hand, rot_offset_deg: float):
 
 def thumb_index(out: str, gains=(0.5, 0.6, 0.8), rates=(2.0, 10.0), duration: float = 20.0,
                 position_only: bool = False, rot_offset_deg: float = 0.0, command: str = "measured",
-                write: bool = True, max_step: float | None = MAX_STEP, slider_speed: float | None = None) -> dict:
+                write: bool = True, max_step: float | None = MAX_STEP, slider_speed: float | None = None,
+                backend: str = "c") -> dict:
     """Index–thumb relative pose IK (§3.3, Figs 3.4–3.6, Table 3.2), or its position-only task.
 
     ``rot_offset_deg`` ≠ 0 turns the (reachable) target by that angle about the
     thumb-tip x axis (position unchanged): a 6-D target outside the 4-dof image,
     whose residual the position-only task removes.  ``command``: see :func:`finger_ik`.
     """
-    hand = Hand()
+    hand = make_hand(backend)
     F = hand.functions
     x_rd = _relative_target(hand, rot_offset_deg)
     p_rd = _translation(x_rd)

@@ -118,11 +118,16 @@ def _cmd_run(args) -> int:
         options["servo_lag"] = args.servo_lag
     if args.noise is not None:
         options["noise"] = args.noise
+    if args.position_only:
+        options["position_only"] = True
     m = experiments.run(args.experiment, args.controller, args.duration, out, **options)
-    print(f"{args.experiment} ({m.get('controller', '')}) → {out}/metrics.json")
-    for label, r in (m["runs"].items() if "runs" in m else [(f"{m.get('duration_s', '')}", m)]):
-        keys = [k for k in r if k.endswith("_rms") or k.endswith("_median")]
-        print(f"  {label} s: " + ", ".join(f"{k} {r[k]:.3g}" for k in keys))
+    print(f"{args.experiment} → {out}/metrics.json")
+    runs = m.get("runs")
+    if isinstance(runs, dict) and "controller" not in m.get("runs", {}):
+        for label, r in runs.items():
+            if isinstance(r, dict):
+                keys = [k for k in r if isinstance(r[k], float) and (k.endswith("_rms") or "final" in k)]
+                print(f"  {label}: " + ", ".join(f"{k} {r[k]:.3g}" for k in keys[:8]))
     return 0
 
 
@@ -154,6 +159,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", metavar="DIR", help="output folder (default out/EXPERIMENT-CONTROLLER)")
     r.add_argument("--servo-lag", type=float, metavar="X", help="scale the simulated servo lag (CTS runs)")
     r.add_argument("--noise", type=float, metavar="RAD", help="encoder noise std on the joint readings")
+    r.add_argument("--position-only", action="store_true", help="thumb-index: the position-only relative task")
     r.set_defaults(func=_cmd_run)
 
     m = sub.add_parser("model", help="screw table (YAML) of a serial chain of a URDF")

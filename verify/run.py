@@ -17,7 +17,9 @@ from .mujoco_check import check_mujoco_baxter
 from .thesis_tables import check_table_2_3, check_table_2_4
 
 #: Single chains, then the dual arms (names in ``models.BUILTIN_DUAL``: the CTS checks).
-DEFAULT_MODELS = ("baxter_right", "baxter_left", "test_chain", "baxter_dual", "test_dual")
+DEFAULT_MODELS = ("baxter_right", "baxter_left", "test_chain", "baxter_dual", "test_dual", "ar10")
+#: Models that are not chains: the AR10 hand (chapter 3 checks).
+HANDS = ("ar10",)
 
 
 def run_verify(model_names=DEFAULT_MODELS, samples: int = 1000, seed: int = 0, progress=None) -> dict:
@@ -27,7 +29,8 @@ def run_verify(model_names=DEFAULT_MODELS, samples: int = 1000, seed: int = 0, p
     findings: list[dict] = []
     t0 = time.perf_counter()
     # bad names fail before any work
-    chains = [models.load(name) for name in model_names if name not in models.BUILTIN_DUAL]
+    chains = [models.load(name) for name in model_names
+              if name not in models.BUILTIN_DUAL and name not in HANDS]
     duals = [models.load_dual(name) for name in model_names if name in models.BUILTIN_DUAL]
     for m in chains:
         say(f"{m.name}: kinematics vs Pinocchio ({samples} configurations)")
@@ -54,6 +57,12 @@ def run_verify(model_names=DEFAULT_MODELS, samples: int = 1000, seed: int = 0, p
         c, f = check_dual_arm(d, samples, seed)
         checks += c
         findings += f
+    if "ar10" in model_names:
+        from .hand import check_hand, e4_finding
+
+        say(f"ar10 hand: four-bar vs MuJoCo closure, Jacobians vs finite differences ({samples} samples), sympy")
+        checks += check_hand(samples, seed)
+        findings.append(e4_finding(min(samples, 200), seed))
     return {"checks": [c.to_dict() for c in checks], "findings": findings,
             "passed": all(c.passed for c in checks), "seconds": time.perf_counter() - t0,
             "samples": samples}
