@@ -27,7 +27,9 @@ from screwdq.errors import InputError
 from screwdq.symbolic import cts
 from screwdq.symbolic import kinematic_control as kc
 
-from .chain_model import ChainModel
+from screwdq.symbolic.chain import express_in_frame
+
+from .chain_model import ChainModel, snap_constants
 
 IDENTITY = np.array([1.0, 0, 0, 0, 0, 0, 0, 0])
 
@@ -152,10 +154,9 @@ class DualArmModel:
         q = ca.SX.sym("q", self.n)
         s_r = ca.SX.sym("stick_r", 8)
         s_t = ca.SX.sym("stick_t", 8)
-        tr, tt = self.ref.table, self.tool.table
-        out = cts.dual_arm_cts(ca.DM(tr.screws), tr.types, ca.DM(tr.home),
-                               ca.DM(tt.screws), tt.types, ca.DM(tt.home),
-                               q[0:self.n_ref], q[self.n_ref:], s_r, s_t)
+        (S_r, h_r, F_r), (S_t, h_t, F_t) = (_specialised_screws(c) for c in (self.ref, self.tool))
+        out = cts.dual_arm_cts(S_r, self.ref.table.types, h_r, S_t, self.tool.table.types, h_t,
+                               q[0:self.n_ref], q[self.n_ref:], s_r, s_t, F_r, F_t)
         return {"q": q, "stick_r": s_r, "stick_t": s_t, **out}
 
     @cached_property
@@ -297,6 +298,16 @@ class DualArmModel:
         if e.shape != (6,) or not np.all(np.isfinite(e)):
             raise InputError(f"{self.name}: error twist must be 6 finite numbers")
         return np.array(cts.error_twist_to_base(x_r, e)).reshape(6)
+
+
+def _specialised_screws(chain: ChainModel):
+    """Screws, home pose and frame as the chain's specialised graphs fold them (constants snapped)."""
+    S, home = ca.DM(chain.table.screws), ca.DM(chain.table.home)
+    F = None
+    if chain.specialised_frame() == "home":
+        F = home
+        S, home = express_in_frame(S, home, F)
+    return ca.DM(snap_constants(S)), ca.DM(snap_constants(home)), F
 
 
 def _stick_pair(sticks):

@@ -36,7 +36,7 @@ from typing import Sequence
 import casadi as ca
 
 from ._types import column, cross
-from .chain import PRISMATIC, REVOLUTE, conventional_jacobian, forward_kinematics, joint_screws
+from .chain import PRISMATIC, REVOLUTE, kinematics
 from .dual_quaternion import (adjoint, dq_conj, dq_from_rotation_translation, dq_mul,
                               dq_translation)
 from .quaternion import quat_conj, quat_mul, quat_rotate
@@ -371,22 +371,6 @@ def absolute_jacobian_exact(screws_r, types_r, screws_t, types_t, x_r, x_t):
 
 # -- conventional baseline (§2.4.3.1, E11) ---------------------------------------
 
-def shift_conventional_jacobian(J_conv, p_from, p_to):
-    """Move a conventional Jacobian ``[ω; v_P]`` to another point of the same body (A.75, A.77).
-
-    ``v_Q = v_P + ω × (p_Q − p_P)``: used to take each arm's KDL-style Jacobian
-    from its EE to its stick tip.
-
-    >>> show(shift_conventional_jacobian(ca.DM([0, 0, 1, 0, 0, 0]), [0, 0, 0], [1, 0, 0]))
-    [0, 0, 1, 0, 1, 0]
-    """
-    if not isinstance(J_conv, (ca.SX, ca.MX, ca.DM)):
-        J_conv = ca.DM(J_conv)
-    d = column(p_to, 3, "point") - column(p_from, 3, "point")
-    return ca.horzcat(*[ca.vertcat(J_conv[0:3, i], J_conv[3:6, i] + cross(J_conv[0:3, i], d))
-                        for i in range(J_conv.shape[1])])
-
-
 def conventional_absolute_jacobian(Jc_r, Jc_t):
     """Conventional absolute Jacobian (2.34): ``½ [J_right  J_left]`` (KDL-style, base frame).
 
@@ -435,7 +419,7 @@ def error_twist_to_base(x_r, e):
 # -- everything of one dual arm at once -------------------------------------------
 
 def dual_arm_cts(screws_r, types_r, home_r, screws_t, types_t, home_t, q_r, q_t,
-                 stick_r=IDENTITY, stick_t=IDENTITY) -> dict:
+                 stick_r=IDENTITY, stick_t=IDENTITY, frame_r=None, frame_t=None) -> dict:
     """All CTS quantities of a dual arm at the stick tips (§2.3, §2.4.3.1), as a dict.
 
     Keys: ``x_r``, ``x_t`` (tip poses, A.51 then §2.1), ``relative_pose``
@@ -443,7 +427,10 @@ def dual_arm_cts(screws_r, types_r, home_r, screws_t, types_t, home_t, q_r, q_t,
     ``relative_jacobian`` (2.19–2.20), ``absolute_jacobian`` (2.33),
     ``absolute_jacobian_exact`` (E6), ``conventional_absolute_jacobian`` (2.34),
     ``conventional_relative_jacobian`` (2.35).  Screws may be symbols (generic)
-    or numbers (specialised).
+    or numbers (specialised); ``frame_r``/``frame_t`` are the frames the screws
+    are expressed in (:func:`screwdq.symbolic.chain.express_in_frame`; ``None``:
+    the base).  Each arm's pose and current screws come from one pass of
+    :func:`screwdq.symbolic.chain.kinematics`, so all outputs share them.
 
     >>> S = ca.DM([0, 0, 1, 0, 0, 0]); home = [1, 0, 0, 0, 0, 0.5, 0, 0]
     >>> c = dual_arm_cts(S, ["revolute"], home, S, ["revolute"], home, [0], [ca.pi])
@@ -452,17 +439,16 @@ def dual_arm_cts(screws_r, types_r, home_r, screws_t, types_t, home_t, q_r, q_t,
     >>> show(c["absolute_pose"])                               # mid-point at the origin
     [0.707107, 0, 0, 0.707107, 0, 0, 0, 0]
     """
-    x_ee_r = forward_kinematics(screws_r, types_r, home_r, q_r)
-    x_ee_t = forward_kinematics(screws_t, types_t, home_t, q_t)
+    k_r = kinematics(screws_r, types_r, home_r, q_r, frame_r)
+    k_t = kinematics(screws_t, types_t, home_t, q_t, frame_t)
+    x_ee_r, x_ee_t = k_r["x"], k_t["x"]
     x_r = stick_tip_pose(x_ee_r, stick_r)
     x_t = stick_tip_pose(x_ee_t, stick_t)
-    cur_r = joint_screws(screws_r, types_r, q_r)
-    cur_t = joint_screws(screws_t, types_t, q_t)
-    # The arms' conventional Jacobians (A.68) moved from the EEs to the tips (A.77).
-    Jc_r = shift_conventional_jacobian(conventional_jacobian(screws_r, types_r, home_r, q_r),
-                                       dq_translation(x_ee_r), dq_translation(x_r))
-    Jc_t = shift_conventional_jacobian(conventional_jacobian(screws_t, types_t, home_t, q_t),
-                                       dq_translation(x_ee_t), dq_translation(x_t))
+    cur_r, cur_t = k_r["screws"], k_t["screws"]
+    p_r, p_t = dq_translation(x_r), dq_translation(x_t)
+    # The arms' conventional Jacobians (A.68) at the tips: [l; m + l × p_tip] (A.67, A.77).
+    Jc_r = _conventional_at(cur_r, types_r, p_r)
+    Jc_t = _conventional_at(cur_t, types_t, p_t)
     return {
         "x_r": x_r, "x_t": x_t,
         "relative_pose": relative_pose(x_r, x_t),
@@ -476,3 +462,15 @@ def dual_arm_cts(screws_r, types_r, home_r, screws_t, types_t, home_t, q_r, q_t,
         "conventional_absolute_jacobian": conventional_absolute_jacobian(Jc_r, Jc_t),
         "conventional_relative_jacobian": conventional_relative_jacobian(Jc_r, Jc_t),
     }
+
+
+def _conventional_at(cur, types, p):
+    """Conventional Jacobian (A.68) of the point ``p`` from the current screws ``cur``."""
+    cols = []
+    for i, jt in enumerate(types):
+        s = cur[:, i]
+        if jt == PRISMATIC:
+            cols.append(ca.vertcat(_zeros(s, 3), s[0:3]))
+        else:
+            cols.append(ca.vertcat(s[0:3], s[3:6] + cross(s[0:3], p)))
+    return ca.horzcat(*cols)

@@ -30,7 +30,7 @@ extern "C" {
 #endif
 
 /* sdq_baxter_dual_x_r: reference stick-tip pose x_r s_r, UDQ in the base frame (A.51, sec. 2.1)
- *   operations: 383 mul, 274 add, 14 trig, 0 sqrt, 0 other
+ *   operations: 330 mul, 243 add, 14 trig, 0 sqrt, 0 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -58,10 +58,10 @@ void sdq_baxter_dual_x_r_decref(void);
 #define sdq_baxter_dual_x_r_SZ_ARG 3
 #define sdq_baxter_dual_x_r_SZ_RES 1
 #define sdq_baxter_dual_x_r_SZ_IW 0
-#define sdq_baxter_dual_x_r_SZ_W 102
+#define sdq_baxter_dual_x_r_SZ_W 88
 
 /* sdq_baxter_dual_x_t: tool stick-tip pose x_t s_t, UDQ in the base frame (A.51, sec. 2.1)
- *   operations: 383 mul, 274 add, 14 trig, 0 sqrt, 0 other
+ *   operations: 329 mul, 243 add, 14 trig, 0 sqrt, 0 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -89,10 +89,10 @@ void sdq_baxter_dual_x_t_decref(void);
 #define sdq_baxter_dual_x_t_SZ_ARG 3
 #define sdq_baxter_dual_x_t_SZ_RES 1
 #define sdq_baxter_dual_x_t_SZ_IW 0
-#define sdq_baxter_dual_x_t_SZ_W 102
+#define sdq_baxter_dual_x_t_SZ_W 89
 
 /* sdq_baxter_dual_relative_pose: relative pose x_r* x_t of the tips, UDQ in the reference-tip frame (2.17)
- *   operations: 814 mul, 588 add, 28 trig, 0 sqrt, 0 other
+ *   operations: 707 mul, 526 add, 28 trig, 0 sqrt, 0 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -120,10 +120,10 @@ void sdq_baxter_dual_relative_pose_decref(void);
 #define sdq_baxter_dual_relative_pose_SZ_ARG 3
 #define sdq_baxter_dual_relative_pose_SZ_RES 1
 #define sdq_baxter_dual_relative_pose_SZ_IW 0
-#define sdq_baxter_dual_relative_pose_SZ_W 180
+#define sdq_baxter_dual_relative_pose_SZ_W 138
 
 /* sdq_baxter_dual_absolute_pose: absolute pose, thesis convention: tip mid-point, q_r q_rel^(1/2) (2.23-2.27)
- *   operations: 881 mul, 627 add, 31 trig, 2 sqrt, 22 other
+ *   operations: 774 mul, 565 add, 31 trig, 2 sqrt, 22 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -151,10 +151,10 @@ void sdq_baxter_dual_absolute_pose_decref(void);
 #define sdq_baxter_dual_absolute_pose_SZ_ARG 3
 #define sdq_baxter_dual_absolute_pose_SZ_RES 1
 #define sdq_baxter_dual_absolute_pose_SZ_IW 0
-#define sdq_baxter_dual_absolute_pose_SZ_W 185
+#define sdq_baxter_dual_absolute_pose_SZ_W 141
 
 /* sdq_baxter_dual_absolute_pose_dqrobotics: absolute pose, DQ Robotics convention x_r (x_r* x_t)^(1/2) (E9)
- *   operations: 958 mul, 677 add, 31 trig, 2 sqrt, 30 other
+ *   operations: 851 mul, 615 add, 31 trig, 2 sqrt, 30 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -182,10 +182,10 @@ void sdq_baxter_dual_absolute_pose_dqrobotics_decref(void);
 #define sdq_baxter_dual_absolute_pose_dqrobotics_SZ_ARG 3
 #define sdq_baxter_dual_absolute_pose_dqrobotics_SZ_RES 1
 #define sdq_baxter_dual_absolute_pose_dqrobotics_SZ_IW 0
-#define sdq_baxter_dual_absolute_pose_dqrobotics_SZ_W 206
+#define sdq_baxter_dual_absolute_pose_dqrobotics_SZ_W 161
 
 /* sdq_baxter_dual_relative_jacobian: relative Jacobian 6xn, twist [w; v_o] in the reference-tip frame (2.19-2.20)
- *   operations: 1365 mul, 1055 add, 26 trig, 0 sqrt, 0 other
+ *   operations: 1163 mul, 922 add, 26 trig, 0 sqrt, 0 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -213,10 +213,10 @@ void sdq_baxter_dual_relative_jacobian_decref(void);
 #define sdq_baxter_dual_relative_jacobian_SZ_ARG 3
 #define sdq_baxter_dual_relative_jacobian_SZ_RES 1
 #define sdq_baxter_dual_relative_jacobian_SZ_IW 0
-#define sdq_baxter_dual_relative_jacobian_SZ_W 164
+#define sdq_baxter_dual_relative_jacobian_SZ_W 142
 
 /* sdq_baxter_dual_absolute_jacobian: absolute Jacobian 6xn as printed (mean angular velocity), base frame (2.33)
- *   operations: 1540 mul, 1080 add, 28 trig, 0 sqrt, 0 other
+ *   operations: 1101 mul, 764 add, 28 trig, 0 sqrt, 0 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -244,10 +244,10 @@ void sdq_baxter_dual_absolute_jacobian_decref(void);
 #define sdq_baxter_dual_absolute_jacobian_SZ_ARG 3
 #define sdq_baxter_dual_absolute_jacobian_SZ_RES 1
 #define sdq_baxter_dual_absolute_jacobian_SZ_IW 0
-#define sdq_baxter_dual_absolute_jacobian_SZ_W 216
+#define sdq_baxter_dual_absolute_jacobian_SZ_W 213
 
 /* sdq_baxter_dual_absolute_jacobian_exact: exact absolute Jacobian 6xn, derivative of (2.23-2.27), base frame (E6)
- *   operations: 1741 mul, 1284 add, 31 trig, 2 sqrt, 22 other
+ *   operations: 1322 mul, 980 add, 31 trig, 2 sqrt, 22 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -275,10 +275,10 @@ void sdq_baxter_dual_absolute_jacobian_exact_decref(void);
 #define sdq_baxter_dual_absolute_jacobian_exact_SZ_ARG 3
 #define sdq_baxter_dual_absolute_jacobian_exact_SZ_RES 1
 #define sdq_baxter_dual_absolute_jacobian_exact_SZ_IW 0
-#define sdq_baxter_dual_absolute_jacobian_exact_SZ_W 242
+#define sdq_baxter_dual_absolute_jacobian_exact_SZ_W 225
 
 /* sdq_baxter_dual_conventional_relative_jacobian: conventional relative Jacobian 6xn [-J_r J_t], [w; v_tip], base (2.35)
- *   operations: 1658 mul, 1301 add, 28 trig, 0 sqrt, 0 other
+ *   operations: 987 mul, 797 add, 28 trig, 0 sqrt, 0 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -306,10 +306,10 @@ void sdq_baxter_dual_conventional_relative_jacobian_decref(void);
 #define sdq_baxter_dual_conventional_relative_jacobian_SZ_ARG 3
 #define sdq_baxter_dual_conventional_relative_jacobian_SZ_RES 1
 #define sdq_baxter_dual_conventional_relative_jacobian_SZ_IW 0
-#define sdq_baxter_dual_conventional_relative_jacobian_SZ_W 211
+#define sdq_baxter_dual_conventional_relative_jacobian_SZ_W 130
 
 /* sdq_baxter_dual_conventional_absolute_jacobian: conventional absolute Jacobian 6xn 1/2 [J_r J_t], [w; v_tip], base (2.34)
- *   operations: 1732 mul, 1264 add, 28 trig, 0 sqrt, 0 other
+ *   operations: 1065 mul, 758 add, 28 trig, 0 sqrt, 0 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -337,10 +337,10 @@ void sdq_baxter_dual_conventional_absolute_jacobian_decref(void);
 #define sdq_baxter_dual_conventional_absolute_jacobian_SZ_ARG 3
 #define sdq_baxter_dual_conventional_absolute_jacobian_SZ_RES 1
 #define sdq_baxter_dual_conventional_absolute_jacobian_SZ_IW 0
-#define sdq_baxter_dual_conventional_absolute_jacobian_SZ_W 212
+#define sdq_baxter_dual_conventional_absolute_jacobian_SZ_W 131
 
 /* sdq_baxter_dual_cts_step_dq: whole DQ CTS control step: (2.33), (2.20), screw law (A.73)
- *   operations: 2198 mul, 1647 add, 33 trig, 4 sqrt, 90 other
+ *   operations: 1792 mul, 1352 add, 33 trig, 4 sqrt, 90 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -380,10 +380,10 @@ void sdq_baxter_dual_cts_step_dq_decref(void);
 #define sdq_baxter_dual_cts_step_dq_SZ_ARG 6
 #define sdq_baxter_dual_cts_step_dq_SZ_RES 4
 #define sdq_baxter_dual_cts_step_dq_SZ_IW 0
-#define sdq_baxter_dual_cts_step_dq_SZ_W 224
+#define sdq_baxter_dual_cts_step_dq_SZ_W 217
 
 /* sdq_baxter_dual_cts_step_dq_exact: DQ CTS control step with the exact absolute Jacobian (E6)
- *   operations: 2336 mul, 1812 add, 33 trig, 4 sqrt, 90 other
+ *   operations: 1950 mul, 1529 add, 33 trig, 4 sqrt, 90 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -423,10 +423,10 @@ void sdq_baxter_dual_cts_step_dq_exact_decref(void);
 #define sdq_baxter_dual_cts_step_dq_exact_SZ_ARG 6
 #define sdq_baxter_dual_cts_step_dq_exact_SZ_RES 4
 #define sdq_baxter_dual_cts_step_dq_exact_SZ_IW 0
-#define sdq_baxter_dual_cts_step_dq_exact_SZ_W 248
+#define sdq_baxter_dual_cts_step_dq_exact_SZ_W 246
 
 /* sdq_baxter_dual_cts_step_conventional: conventional CTS step: (2.34), (2.35), law (2.36), E11 frame change
- *   operations: 2019 mul, 1518 add, 33 trig, 4 sqrt, 62 other
+ *   operations: 1352 mul, 1014 add, 33 trig, 4 sqrt, 62 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -466,7 +466,7 @@ void sdq_baxter_dual_cts_step_conventional_decref(void);
 #define sdq_baxter_dual_cts_step_conventional_SZ_ARG 6
 #define sdq_baxter_dual_cts_step_conventional_SZ_RES 4
 #define sdq_baxter_dual_cts_step_conventional_SZ_IW 0
-#define sdq_baxter_dual_cts_step_conventional_SZ_W 222
+#define sdq_baxter_dual_cts_step_conventional_SZ_W 142
 
 /* sdq_baxter_dual_setpoint_linear: screw-task set-point, linear (2.38) profile: pose, twist, twist rate
  *   operations: 126 mul, 85 add, 2 trig, 0 sqrt, 8 other
