@@ -131,6 +131,20 @@ def _cmd_run(args) -> int:
     return 0
 
 
+def _cmd_bench(args) -> int:
+    from screwdq.verify.bench import format_table, run_bench
+    from screwdq.verify.run import write_json_atomic
+
+    res = run_bench(quick=args.quick, say=lambda m: print(f"· {m}", file=sys.stderr))
+    print(format_table(res))
+    if args.json:
+        write_json_atomic(args.json, [{k: r[k] for k in ("name", "ours_ns", "pinocchio_ns", "ratio")}
+                                      | {k: v for k, v in r.items()
+                                         if k not in ("name", "ours_ns", "pinocchio_ns", "ratio")}
+                                      for r in res["rows"]])
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="screwdq", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -161,6 +175,11 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--noise", type=float, metavar="RAD", help="encoder noise std on the joint readings")
     r.add_argument("--position-only", action="store_true", help="thumb-index: the position-only relative task")
     r.set_defaults(func=_cmd_run)
+
+    b = sub.add_parser("bench", help="time the generated C against Pinocchio's C++ (one process, one run)")
+    b.add_argument("--json", metavar="FILE", help="write records {name, ours_ns, pinocchio_ns, ratio}")
+    b.add_argument("--quick", action="store_true", help="fewer repeats")
+    b.set_defaults(func=_cmd_bench)
 
     m = sub.add_parser("model", help="screw table (YAML) of a serial chain of a URDF")
     m.add_argument("--urdf", required=True, metavar="FILE")
