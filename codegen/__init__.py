@@ -214,4 +214,18 @@ def count_records(max_n: int = 10, models=None) -> list[dict]:
         for mode in MODES:
             for fname, f in m.graphs(mode).items():
                 rec(name, fname, mode, m.n, f)
+    if models is None:  # the other libraries (dual arm, hand, …): counts from their manifests
+        import json
+
+        for name in TARGETS:
+            if name in M.BUILTIN:
+                continue
+            path = os.path.join(default_out(), c_identifier(name), "manifest.json")
+            if not os.path.isfile(path):
+                continue
+            with open(path) as fh:
+                man = json.load(fh)
+            for r in man["functions"]:
+                recs.append({"model": name, "function": r["function"], "mode": r.get("mode") or "specialised",
+                             "n": r.get("n") or man.get("n") or 0, **{k: r["counts"][k] for k in KINDS}})
     return recs

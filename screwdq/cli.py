@@ -81,12 +81,12 @@ def format_counts(records: list[dict]) -> str:
     if ns:
         lines.append(f"thesis scope (x0 = 1): FK and FK+J at or below Table 2.1 for every n: "
                      f"{'yes' if ok else 'NO'}")
-    lines += ["", f"{'model':<14} {'mode':<12} {'function':<22} {'n':>2} {'mul':>5} {'add':>5} "
+    lines += ["", f"{'model':<14} {'mode':<12} {'function':<32} {'n':>2} {'mul':>5} {'add':>5} "
                   f"{'trig':>4} {'sqrt':>4} {'other':>5}"]
     for r in records:
         if r["model"].startswith("generic_n"):
             continue
-        lines.append(f"{r['model']:<14} {r['mode']:<12} {r['function']:<22} {r['n']:>2} {r['mul']:>5} "
+        lines.append(f"{r['model']:<14} {r['mode']:<12} {r['function']:<32} {r['n']:>2} {r['mul']:>5} "
                      f"{r['add']:>5} {r['trig']:>4} {r['sqrt']:>4} {r['other']:>5}")
     for side in ("baxter_right", "baxter_left"):
         r = by.get((side, "fk_jacobian", "specialised"))
