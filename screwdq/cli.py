@@ -145,6 +145,12 @@ def _cmd_bench(args) -> int:
     return 0
 
 
+def _cmd_report(args) -> int:
+    from screwdq.verify.report import report
+
+    return report(args.out, quick=args.quick)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="screwdq", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -180,6 +186,11 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--json", metavar="FILE", help="write records {name, ours_ns, pinocchio_ns, ratio}")
     b.add_argument("--quick", action="store_true", help="fewer repeats")
     b.set_defaults(func=_cmd_bench)
+
+    rp = sub.add_parser("report", help="verify, count, bench and every experiment into one HTML page")
+    rp.add_argument("--out", default="report", metavar="DIR", help="output folder (default ./report)")
+    rp.add_argument("--quick", action="store_true", help="shortest durations, fewer samples")
+    rp.set_defaults(func=_cmd_report)
 
     m = sub.add_parser("model", help="screw table (YAML) of a serial chain of a URDF")
     m.add_argument("--urdf", required=True, metavar="FILE")

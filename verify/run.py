@@ -93,6 +93,8 @@ def format_summary(report: dict) -> str:
 def write_json_atomic(path: str, obj) -> None:
     """Write JSON to a temporary file beside ``path`` and move it into place."""
     def clean(v):
+        if hasattr(v, "tolist") and not isinstance(v, (str, bytes)):  # numpy arrays and scalars
+            v = v.tolist()
         if isinstance(v, float) and not math.isfinite(v):
             return None
         if isinstance(v, dict):
