@@ -105,11 +105,24 @@ def _hand_target(name: str) -> Callable:
     return build
 
 
+def _control_entries(name: str) -> Callable:
+    def factory():
+        from screwdq import models
+        from screwdq.models.control import MEANINGS, control_functions
+
+        m = models.load(name)
+        return [Entry(k, f, f"{k.replace('_', ' ')}: dynamics / resolved-acceleration control of {name} "
+                            "(thesis chapter 4; models/control.py)", MEANINGS, mode="specialised", n=m.n)
+                for k, f in control_functions(m)]
+    return factory
+
+
 def _register_builtin():
     from screwdq.models import BUILTIN, BUILTIN_DUAL
 
     for name in BUILTIN:
         register_target(name, _chain_target(name))
+        register_functions(name, _control_entries(name))
     for name in BUILTIN_DUAL:
         if name == "baxter_dual":
             register_target(name, _dual_target(name))
@@ -214,18 +227,19 @@ def count_records(max_n: int = 10, models=None) -> list[dict]:
         for mode in MODES:
             for fname, f in m.graphs(mode).items():
                 rec(name, fname, mode, m.n, f)
-    if models is None:  # the other libraries (dual arm, hand, …): counts from their manifests
+    if models is None:  # every other generated function (dynamics, control, dual arm, hand): manifests
         import json
 
+        seen = {(r["model"], r["function"]) for r in recs}
         for name in TARGETS:
-            if name in M.BUILTIN:
-                continue
             path = os.path.join(default_out(), c_identifier(name), "manifest.json")
             if not os.path.isfile(path):
                 continue
             with open(path) as fh:
                 man = json.load(fh)
             for r in man["functions"]:
+                if (name, r["function"]) in seen:
+                    continue
                 recs.append({"model": name, "function": r["function"], "mode": r.get("mode") or "specialised",
                              "n": r.get("n") or man.get("n") or 0, **{k: r["counts"][k] for k in KINDS}})
     return recs

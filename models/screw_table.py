@@ -14,6 +14,10 @@ and the home end-effector pose.  Stored as YAML::
       - {name: j2, type: prismatic, axis: [1, 0, 0], point: [0, 0, 0.3]}
     home: {position: [0.5, 0, 0.3], quaternion_wxyz: [1, 0, 0, 0]}
 
+An optional ``inertias`` list (one ``{mass, com, inertia}`` per joint, base frame
+at home) and ``gravity`` vector give the dynamics (:mod:`screwdq.models.inertia`);
+without them the dynamics are read from the ``source`` URDF.
+
 Axes are normalised on load (erratum E8); a zero or non-finite axis, point or
 pose is an :class:`~screwdq.errors.InputError`.
 """
@@ -127,7 +131,8 @@ class ScrewTable:
         return {"name": self.name, "base": self.base, "tip": self.tip,
                 "source": self.source, "joints": joints,
                 "home": {"position": [float(v) for v in self.home_position],
-                         "quaternion_wxyz": [float(v) for v in self.home_quaternion_wxyz]}}
+                         "quaternion_wxyz": [float(v) for v in self.home_quaternion_wxyz]}} \
+            | (self.extra["dynamics"].to_dict() if "dynamics" in self.extra else {})
 
     def to_yaml(self) -> str:
         return yaml.safe_dump(self.to_dict(), sort_keys=False, default_flow_style=None, width=100)
@@ -228,8 +233,13 @@ def table_from_dict(data, source="") -> ScrewTable:
     if not isinstance(home, dict) or "position" not in home or "quaternion_wxyz" not in home:
         raise InputError(f"screw table {source}: 'home' needs 'position' and 'quaternion_wxyz'")
     name = data.get("name") or (os.path.splitext(os.path.basename(source))[0] if source else "chain")
-    return make_table(name, joints, home["position"], home["quaternion_wxyz"],
-                      data.get("base", "base"), data.get("tip", "tip"), data.get("source", source))
+    table = make_table(name, joints, home["position"], home["quaternion_wxyz"],
+                       data.get("base", "base"), data.get("tip", "tip"), data.get("source", source))
+    if "inertias" in data:  # optional dynamics section (models/inertia.py)
+        from .inertia import dynamics_from_dict
+
+        table.extra["dynamics"] = dynamics_from_dict(data, len(joints), source)
+    return table
 
 
 def read_table(path: str) -> ScrewTable:

@@ -93,6 +93,11 @@ def format_counts(records: list[dict]) -> str:
         if r:
             lines.append(f"{side} specialised FK+J: {r['mul']} mults (target <= 400; thesis generic "
                          f"n = 7: {thesis_jacobian(7)['mul']})")
+    for r in records:
+        if r["function"] == "rnea" and r["n"]:
+            n = r["n"]
+            lines.append(f"{r['model']} RNEA: {r['mul']} mults, {r['add']} adds (Featherstone 93n-69 = "
+                         f"{93 * n - 69}, 81n-66 = {81 * n - 66})")
     return "\n".join(lines)
 
 

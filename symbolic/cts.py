@@ -352,7 +352,9 @@ def absolute_jacobian(screws_r, types_r: Sequence[str], screws_t, types_t: Seque
     if exact:
         k = quat_mul(quat_mul(x_r[0:4], half_relative_rotation(x_r[0:4], x_t[0:4])),
                      quat_conj(x_r[0:4]))
-        g = k[1:4] / k[0]
+        # k[0] = |q_r|² cos(θ_rel/4) ≥ 0.7 |q_r|² > 0 for θ_rel ≤ π; the floor keeps a
+        # degenerate (zero or subnormal, non-unit) reference quaternion finite.
+        g = k[1:4] / ca.fmax(k[0], 1e-300)
     cols = (_abs_columns(screws_r, types_r, 1, p_r, p_t, p_abs, g, exact)
             + _abs_columns(screws_t, types_t, -1, p_t, p_r, p_abs, g, exact))
     return ca.horzcat(*cols)

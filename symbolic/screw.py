@@ -123,7 +123,10 @@ def dq_log(x):
     n = ca.sqrt(dot(vp, vp))
     zero = n <= 0
     theta = 2 * ca.atan2(n, sp)
-    h = ca.if_else(zero, 2 / _safe(sp, sp == 0), theta / _safe(n, zero))
+    # n = 0: the limit θ/n → 2/s_p.  A (non-unit) primary part that is all but zero
+    # (|s_p| < 1e-150, e.g. subnormal entries whose squares underflow) would make 2/s_p
+    # overflow: use 2 there (u = 2 v_p is then tiny and finite).
+    h = ca.if_else(zero, 2 / _safe(sp, ca.fabs(sp) < 1e-150), theta / _safe(n, zero))
     u = h * vp
     t = dq_translation(x)
     f = h * sp / 2

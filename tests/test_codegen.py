@@ -80,7 +80,7 @@ def read(model, name, mode="rb"):
 def test_manifest_counts_equal_the_operators_in_the_c_text(model):
     man = json.loads(read(model, "manifest.json"))
     counted = c_text_counts(read(model, f"sdq_{model}.c", "r"))
-    assert len(counted) == len(man["functions"]) == 10
+    assert len(counted) == len(man["functions"]) >= 10   # 10 kinematics functions + dynamics/control
     for rec in man["functions"]:
         assert counted[rec["symbol"]] == rec["counts"], rec["symbol"]
         assert rec["counts"]["mul"] > 0 or rec["function"] in ("jacobian_dot_generic",)
@@ -105,7 +105,7 @@ def test_manifest_describes_the_model(model):
     assert man["casadi_version"] == ca.__version__
     assert man["prefix"] == f"sdq_{model}"
     recs = {r["function"]: r for r in man["functions"]}
-    assert set(recs) == {f + s for f in ("fk", "jacobian", "conventional_jacobian", "jacobian_dot",
+    assert set(recs) >= {f + s for f in ("fk", "jacobian", "conventional_jacobian", "jacobian_dot",
                                          "fk_jacobian") for s in ("", "_generic")}
     assert recs["fk"]["inputs"] == [{"name": "q", "shape": [m.n, 1], "meaning": recs["fk"]["inputs"][0]["meaning"]}]
     assert recs["fk"]["outputs"][0]["shape"] == [8, 1]
@@ -169,7 +169,7 @@ def test_count_json_records():
     assert {r["function"] for r in spec} >= {"fk", "jacobian", "conventional_jacobian", "jacobian_dot"}
     # the counts are those of the manifest
     man = json.loads(read("baxter_right", "manifest.json"))
-    mrec = {(r["function"], r["mode"]): r["counts"] for r in man["functions"]}
+    mrec = {(r["function"], r["mode"] or "specialised"): r["counts"] for r in man["functions"]}
     for r in spec:
         assert mrec[(r["function"], "specialised")] == {k: r[k] for k in ("mul", "add", "trig", "sqrt", "other")}
 

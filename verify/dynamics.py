@@ -18,7 +18,7 @@ import pinocchio as pin
 
 from screwdq.errors import InputError
 from screwdq.models import ChainModel
-from screwdq.models.dynamics import DynamicsModel
+from screwdq.models.dynamics import ROUND_RIGHT_ANGLES, DynamicsModel
 from screwdq.models.urdf_import import frame_id, load_pinocchio_model
 
 from .checks import Check, sample_configurations
@@ -98,19 +98,40 @@ class PinocchioDynamics:
         return tau, H[np.ix_(c, c)], G, h
 
 
+def dynamics_op_counts(model: ChainModel, spec: DynamicsModel | None = None,
+                       exact: DynamicsModel | None = None) -> dict:
+    """Op counts (CSE on) of RNEA and H: specialised (local frames, rounded), local frames
+    unrounded, and the plain screw form; beside Featherstone's RNEA figure."""
+    spec = spec or DynamicsModel(model)
+    exact = exact or DynamicsModel(model, frames="screw")
+    rounded = DynamicsModel(model, snap=ROUND_RIGHT_ANGLES)
+    return {"rnea": op_counts(spec.functions["rnea"]),
+            "rnea_rounded": op_counts(rounded.functions["rnea"]),
+            "rnea_screw_form": op_counts(exact.functions["rnea"]),
+            "mass_matrix": op_counts(spec.functions["mass_matrix"]),
+            "mass_matrix_rounded": op_counts(rounded.functions["mass_matrix"]),
+            "mass_matrix_screw_form": op_counts(exact.functions["mass_matrix"]),
+            "bias": op_counts(spec.functions["bias"]),
+            "gravity": op_counts(spec.functions["gravity"]),
+            "featherstone_rnea": featherstone_rnea(model.n),
+            "snap": spec.snap, "snap_rounded": ROUND_RIGHT_ANGLES}
+
+
 def check_dynamics(model: ChainModel, samples: int = 1000, seed: int = 0) -> list[Check]:
     """rnea, crba, gravity and nonLinearEffects vs Pinocchio on ``samples`` random (q, q̇, q̈)."""
     ref = PinocchioDynamics(model.table)
     spec = DynamicsModel(model)                        # local frames, constants folded
     exact = DynamicsModel(model, frames="screw")       # screw form, no rounding
+    rounded = DynamicsModel(model, snap=ROUND_RIGHT_ANGLES)
     Q = sample_configurations(model.table, samples, seed)
     rng = np.random.default_rng(seed + 3)
     n = model.n
     names = ("rnea", "crba", "gravity", "nle")
-    err = {(k, which): 0.0 for k in names for which in ("spec", "screw")}
+    variants = ("spec", "screw", "rounded")
+    err = {(k, which): 0.0 for k in names for which in variants}
     consistency = 0.0
     fs = {w: (d.functions["rnea"], d.functions["mass_matrix"], d.functions["gravity"], d.functions["bias"])
-          for w, d in (("spec", spec), ("screw", exact))}
+          for w, d in (("spec", spec), ("screw", exact), ("rounded", rounded))}
     for q in Q:
         dq = rng.normal(0.0, 1.0, n)
         ddq = rng.normal(0.0, 1.0, n)
@@ -124,13 +145,10 @@ def check_dynamics(model: ChainModel, samples: int = 1000, seed: int = 0) -> lis
                 err[k, which] = max(err[k, which], float(np.max(np.abs(a - b))))
             if which == "spec":
                 consistency = max(consistency, float(np.max(np.abs(H_ @ ddq + h_ - t_))))
+    counts = dynamics_op_counts(model, spec, exact)
+    counts["rnea_rounded_max_error"] = err["rnea", "rounded"]
     refs = {"rnea": "pinocchio rnea", "crba": "pinocchio crba (symmetrised)",
             "gravity": "pinocchio computeGeneralizedGravity", "nle": "pinocchio nonLinearEffects"}
-    counts = {"rnea": op_counts(spec.functions["rnea"]),
-              "rnea_screw_form": op_counts(exact.functions["rnea"]),
-              "mass_matrix": op_counts(spec.functions["mass_matrix"]),
-              "mass_matrix_screw_form": op_counts(exact.functions["mass_matrix"]),
-              "featherstone_rnea": featherstone_rnea(n)}
     g_err = float(np.max(np.abs(ref.gravity_base - spec.gravity_vector)))
     out = []
     for k in names:
@@ -139,7 +157,23 @@ def check_dynamics(model: ChainModel, samples: int = 1000, seed: int = 0) -> lis
                          {"op_counts": counts} if k == "rnea" else {}))
         out.append(Check(f"{k} (screw form) vs pinocchio", model.name, refs[k], len(Q), err[k, "screw"],
                          DYN_TOL, "home screws and base-frame inertias, no rounding"))
+        out.append(Check(f"{k} (right angles rounded) vs pinocchio", model.name, refs[k], len(Q),
+                         err[k, "rounded"], DYN_TOL,
+                         f"local frames, constants within {ROUND_RIGHT_ANGLES:g} of 0/±1 rounded"))
     out.append(Check("rnea = H q̈ + C q̇ + G", model.name, "our mass_matrix and bias", len(Q),
                      consistency, DYN_TOL))
     out.append(Check("gravity vector in base frame", model.name, "pinocchio model.gravity", 1, g_err, 1e-12))
     return out
+
+
+def generic_count_table(ns=range(1, 11)) -> list[dict]:
+    """Op counts of the generic screw-form RNEA and CRBA (screws, inertias, gravity as inputs;
+    all joints revolute) for each n, beside Featherstone's RNEA figure."""
+    from screwdq.models.dynamics import generic_dynamics_functions
+
+    rows = []
+    for n in ns:
+        f = generic_dynamics_functions(["revolute"] * n)
+        rows.append({"n": n, "rnea": op_counts(f["rnea"]), "mass_matrix": op_counts(f["mass_matrix"]),
+                     "featherstone_rnea": featherstone_rnea(n)})
+    return rows

@@ -28,7 +28,7 @@ class _DQ:
         self.r, self.d = r, d
 
     def __mul__(self, o):
-        return _DQ(self.r * o.r, self.r * o.d + self.d * o.r)
+        return _DQ(self.r * o.r, self.r * o.d + self.d * o.r).map(sp.expand)
 
     def __add__(self, o):
         return _DQ(self.r + o.r, self.d + o.d)
@@ -263,3 +263,107 @@ def check_closed_loop(lam_p: float = 190.0, lam_v: float = 6.0, duration: float 
     return Check("closed loop obeys (4.40) on the ideal model", "ideal EE", "RK4 + five-point differences",
                  len(T), rel, 1e-7, f"relative to max |2 λ_P ln x_e| = {scale:.3g}; dt = {dt:g}",
                  {"final_error": final, "initial_error": float(np.max(np.abs(E[0])))})
+
+
+def check_rac(models=()) -> tuple[list[Check], list[dict]]:
+    """Every chapter-4 law check: exact identities, our law vs them, the closed loop (4.40) on the
+    ideal model, and (for each chain model given, n ≥ 6) both control steps on Pinocchio's arm."""
+    checks, findings = check_identities()
+    checks.append(check_law_matches_identities())
+    checks.append(check_closed_loop())
+    for m in models:
+        checks.append(check_closed_loop_robot(m, "dq"))
+        good, finding = check_e3(m, duration=1.0)
+        checks.append(good)
+        findings.append(finding)
+    return checks, findings
+
+
+def check_closed_loop_robot(model, controller: str = "dq", duration: float = 1.0, dt: float = 1e-3,
+                            seed: int = 0, printed_e3: bool = False) -> Check:
+    """The whole step — law, (4.6) with J̇ (4.41), (4.7) with our H, C q̇ + G — on Pinocchio's arm.
+
+    Plant: Pinocchio's ``aba`` on the reduced model (independent of our dynamics),
+    RK4 at ``dt``.  With μ → 0 and the posture term in the null space the task error
+    must obey ``ẇ_e + Λ_V w_e + Λ_P e = 0``: (4.40) for the DQ law, the two PD loops
+    of (4.44)–(4.45) for the conventional one.  Residual relative to ``|Λ_P e|``.
+    """
+    import pinocchio as pin
+
+    from screwdq.models.control import TABLE_4_1, rac_step_function
+    from screwdq.symbolic.dual_quaternion import dq_mul
+    from screwdq.symbolic.screw import dq_exp
+    from screwdq.symbolic.trajectory import cubic_profile, screw_setpoint
+
+    from .dynamics import PinocchioDynamics
+
+    from screwdq.errors import InputError
+
+    if model.n < 6:
+        raise InputError(f"{model.name}: the closed-loop check needs n ≥ 6 joints for a 6-D task, got {model.n}")
+    step = rac_step_function(model, controller, printed_e3=printed_e3)
+    ref = PinocchioDynamics(model.table)
+    gains = list(TABLE_4_1[controller])
+    gains[-3] = 1e-8                                           # μ → 0: exact inverse on the task
+    n = model.n
+    rng = np.random.default_rng(seed)
+    # a well-conditioned start (μ → 0 is exact only away from singularities): the best of 100
+    cands = [rng.uniform(model.lower, model.upper) * 0.7 for _ in range(100)]
+    q = max(cands, key=lambda c: np.linalg.svd(model.jacobian(c), compute_uv=False)[-1])
+    q_rest = q.copy()
+    dq = rng.normal(size=n) * 0.1
+    x0 = np.array(model.fk(q)).ravel()
+    tt = ca.SX.sym("t")
+    line = ca.DM([0.0, 0.0, 1.0, 0.1, -0.2, 0.0])              # vertical line near the arm
+    off = dq_exp([0.02, -0.01, 0.03, 0.01, 0.005, -0.004])      # initial error: ~0.07 rad, ~2 cm
+    sp_ = screw_setpoint(line, ca.DM([1, 0, 0, 0, 0, 0, 0, 0]), dq_mul(off, x0),
+                         cubic_profile(0.5, 0.05, tt, 2 * duration))   # still moving at the end
+    f_sp = ca.Function("sp", [tt], [sp_])
+
+    def accel(t, q, dq):
+        s = np.array(f_sp(t)).ravel()
+        tau, _, _, e, w_e = step(q, dq, s[0:8], s[8:14], s[14:20], gains, q_rest)
+        qp, vp = ref._q(q), ref._v(dq)
+        a = pin.aba(ref.model, ref.data, qp, vp, ref._v(np.array(tau).ravel()))[ref.cols]
+        return a, np.array(e).ravel(), np.array(w_e).ravel()
+
+    steps = int(round(duration / dt))
+    E, W = [], []
+    for k in range(steps + 1):
+        t = k * dt
+        a1, e, w = accel(t, q, dq)
+        E.append(e)
+        W.append(w)
+        if k == steps:
+            break
+        a2, _, _ = accel(t + dt / 2, q + dt / 2 * dq, dq + dt / 2 * a1)
+        a3, _, _ = accel(t + dt / 2, q + dt / 2 * (dq + dt / 2 * a1), dq + dt / 2 * a2)
+        a4, _, _ = accel(t + dt, q + dt * (dq + dt / 2 * a2), dq + dt * a3)
+        q = q + dt * (dq + dt / 6 * (a1 + a2 + a3))
+        dq = dq + dt / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
+    E, W = np.array(E), np.array(W)
+    if controller == "dq":
+        lp, lv = np.full(6, gains[0]), np.full(6, gains[1])
+    else:
+        lp = np.r_[np.full(3, gains[2]), np.full(3, gains[0])]
+        lv = np.r_[np.full(3, gains[3]), np.full(3, gains[1])]
+    wdot = (W[:-4] - 8 * W[1:-3] + 8 * W[3:-1] - W[4:]) / (12 * dt)
+    resid = wdot + lv * W[2:-2] + lp * E[2:-2]
+    scale = float(np.max(np.abs(lp * E)))
+    return Check(f"closed loop of rac_{controller}_step on Pinocchio's arm", model.name,
+                 "pinocchio aba plant, RK4 + five-point differences", steps + 1,
+                 float(np.max(np.abs(resid))) / scale, 1e-6,
+                 f"residual of ẇ_e + Λ_V w_e + Λ_P e relative to max |Λ_P e| = {scale:.3g}; dt = {dt:g}",
+                 {"initial_error": float(np.max(np.abs(E[0]))), "final_error": float(np.max(np.abs(E[-1])))})
+
+
+def check_e3(model, duration: float = 0.5) -> tuple[Check, dict]:
+    """Erratum E3: (4.45) as printed (ω_d for ω̇_d) breaks the designed orientation loop; with ω̇_d it holds."""
+    good = check_closed_loop_robot(model, "conventional", duration)
+    bad = check_closed_loop_robot(model, "conventional", duration, printed_e3=True)
+    finding = {"erratum": "E3", "model": model.name,
+               "status": "confirmed" if (good.passed and not bad.passed) else "not confirmed",
+               "evidence": (f"closed-loop residual of the conventional step on Pinocchio's arm: "
+                            f"{good.max_error:.1e} with ω̇_d, {bad.max_error:.1e} with the printed ω_d "
+                            f"(relative to |Λ_P e|)")}
+    return good, finding

@@ -49,6 +49,19 @@ def run_verify(model_names=DEFAULT_MODELS, samples: int = 1000, seed: int = 0, p
                          "evidence": f"Table 2.3 axis norms deviate from 1 by up to {dev:.2g}; after "
                                      f"normalising, axes agree with the URDF to "
                                      f"{max(c.max_error for c in t23 if c.name.endswith('axes')):.2g}"})
+    from .dynamics import check_dynamics
+    from .rac import check_rac
+
+    for m in chains:
+        if m.table.source.lower().endswith(".urdf"):
+            say(f"{m.name}: dynamics (RNEA, CRBA, gravity, nle) vs Pinocchio ({samples} samples)")
+            checks += check_dynamics(m, samples, seed)
+    arms = [m for m in chains if m.name == "baxter_right"]
+    if arms:
+        say("resolved-acceleration laws: sympy identities, closed loop (4.40), E3")
+        c, f = check_rac(arms)
+        checks += c
+        findings += f
     if any(m.name in ("baxter_right", "baxter_left") for m in chains):
         say(f"MuJoCo Baxter scene vs generated C and Pinocchio ({samples} configurations)")
         checks += check_mujoco_baxter(samples, seed)

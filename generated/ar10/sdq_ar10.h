@@ -578,7 +578,7 @@ void sdq_ar10_hand_arm_J_abs_decref(void);
 #define sdq_ar10_hand_arm_J_abs_SZ_W 116
 
 /* sdq_ar10_hand_arm_J_abs_exact: AR10 hand: hand arm J abs exact (thesis chapter 3, models/ar10/ar10.yaml)
- *   operations: 1206 mul, 863 add, 45 trig, 3 sqrt, 22 other
+ *   operations: 1206 mul, 863 add, 45 trig, 3 sqrt, 24 other
  *   in  q [11]:
  *       -
  *   out J_abs_exact [6x11, column-major]:
@@ -632,7 +632,7 @@ void sdq_ar10_hand_arm_J_abs_printed_decref(void);
 #define sdq_ar10_hand_arm_J_abs_printed_SZ_W 162
 
 /* sdq_ar10_hand_arm_x_abs: AR10 hand: hand arm x abs (thesis chapter 3, models/ar10/ar10.yaml)
- *   operations: 669 mul, 470 add, 43 trig, 3 sqrt, 22 other
+ *   operations: 669 mul, 470 add, 43 trig, 3 sqrt, 23 other
  *   in  q [11]:
  *       -
  *   out x_abs [8]:

@@ -123,7 +123,7 @@ void sdq_baxter_dual_relative_pose_decref(void);
 #define sdq_baxter_dual_relative_pose_SZ_W 138
 
 /* sdq_baxter_dual_absolute_pose: absolute pose, thesis convention: tip mid-point, q_r q_rel^(1/2) (2.23-2.27)
- *   operations: 774 mul, 565 add, 31 trig, 2 sqrt, 22 other
+ *   operations: 774 mul, 565 add, 31 trig, 2 sqrt, 23 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -154,7 +154,7 @@ void sdq_baxter_dual_absolute_pose_decref(void);
 #define sdq_baxter_dual_absolute_pose_SZ_W 141
 
 /* sdq_baxter_dual_absolute_pose_dqrobotics: absolute pose, DQ Robotics convention x_r (x_r* x_t)^(1/2) (E9)
- *   operations: 851 mul, 615 add, 31 trig, 2 sqrt, 30 other
+ *   operations: 851 mul, 615 add, 31 trig, 2 sqrt, 31 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -247,7 +247,7 @@ void sdq_baxter_dual_absolute_jacobian_decref(void);
 #define sdq_baxter_dual_absolute_jacobian_SZ_W 213
 
 /* sdq_baxter_dual_absolute_jacobian_exact: exact absolute Jacobian 6xn, derivative of (2.23-2.27), base frame (E6)
- *   operations: 1322 mul, 980 add, 31 trig, 2 sqrt, 22 other
+ *   operations: 1322 mul, 980 add, 31 trig, 2 sqrt, 24 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -340,7 +340,7 @@ void sdq_baxter_dual_conventional_absolute_jacobian_decref(void);
 #define sdq_baxter_dual_conventional_absolute_jacobian_SZ_W 131
 
 /* sdq_baxter_dual_cts_step_dq: whole DQ CTS control step: (2.33), (2.20), screw law (A.73)
- *   operations: 1792 mul, 1352 add, 33 trig, 4 sqrt, 90 other
+ *   operations: 1792 mul, 1352 add, 33 trig, 4 sqrt, 93 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -383,7 +383,7 @@ void sdq_baxter_dual_cts_step_dq_decref(void);
 #define sdq_baxter_dual_cts_step_dq_SZ_W 217
 
 /* sdq_baxter_dual_cts_step_dq_exact: DQ CTS control step with the exact absolute Jacobian (E6)
- *   operations: 1950 mul, 1529 add, 33 trig, 4 sqrt, 90 other
+ *   operations: 1950 mul, 1529 add, 33 trig, 4 sqrt, 94 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -423,10 +423,10 @@ void sdq_baxter_dual_cts_step_dq_exact_decref(void);
 #define sdq_baxter_dual_cts_step_dq_exact_SZ_ARG 6
 #define sdq_baxter_dual_cts_step_dq_exact_SZ_RES 4
 #define sdq_baxter_dual_cts_step_dq_exact_SZ_IW 0
-#define sdq_baxter_dual_cts_step_dq_exact_SZ_W 246
+#define sdq_baxter_dual_cts_step_dq_exact_SZ_W 247
 
 /* sdq_baxter_dual_cts_step_conventional: conventional CTS step: (2.34), (2.35), law (2.36), E11 frame change
- *   operations: 1352 mul, 1014 add, 33 trig, 4 sqrt, 62 other
+ *   operations: 1352 mul, 1014 add, 33 trig, 4 sqrt, 65 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:

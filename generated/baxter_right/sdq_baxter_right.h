@@ -358,6 +358,302 @@ void sdq_baxter_right_fk_jacobian_generic_decref(void);
 #define sdq_baxter_right_fk_jacobian_generic_SZ_IW 0
 #define sdq_baxter_right_fk_jacobian_generic_SZ_W 166
 
+/* sdq_baxter_right_rnea: rnea: dynamics / resolved-acceleration control of baxter_right (thesis chapter 4; models/control.py)
+ *   operations: 576 mul, 489 add, 12 trig, 0 sqrt, 0 other
+ *   in  q [7]:
+ *       joint positions (rad or m), model joint order, from the home configuration
+ *   in  dq [7]:
+ *       joint velocities (rad/s or m/s)
+ *   in  ddq [7]:
+ *       joint accelerations (rad/s^2 or m/s^2)
+ *   out tau [7]:
+ *       joint torques/forces (N m or N), tau = H ddq + C dq + G (4.7)
+ */
+int sdq_baxter_right_rnea_eval(const double q[7], const double dq[7], const double ddq[7], double tau_out[7]);
+int sdq_baxter_right_rnea(const double** arg, double** res, int* iw, double* w, int mem);
+int sdq_baxter_right_rnea_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_right_rnea_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_right_rnea_n_in(void);
+int sdq_baxter_right_rnea_n_out(void);
+const char* sdq_baxter_right_rnea_name_in(int i);
+const char* sdq_baxter_right_rnea_name_out(int i);
+const int* sdq_baxter_right_rnea_sparsity_in(int i);
+const int* sdq_baxter_right_rnea_sparsity_out(int i);
+double sdq_baxter_right_rnea_default_in(int i);
+int sdq_baxter_right_rnea_checkout(void);
+void sdq_baxter_right_rnea_release(int mem);
+void sdq_baxter_right_rnea_incref(void);
+void sdq_baxter_right_rnea_decref(void);
+#define sdq_baxter_right_rnea_SZ_ARG 3
+#define sdq_baxter_right_rnea_SZ_RES 1
+#define sdq_baxter_right_rnea_SZ_IW 0
+#define sdq_baxter_right_rnea_SZ_W 180
+
+/* sdq_baxter_right_mass_matrix: mass matrix: dynamics / resolved-acceleration control of baxter_right (thesis chapter 4; models/control.py)
+ *   operations: 443 mul, 452 add, 12 trig, 0 sqrt, 0 other
+ *   in  q [7]:
+ *       joint positions (rad or m), model joint order, from the home configuration
+ *   out H [7x7, column-major]:
+ *       joint-space inertia matrix n x n (kg m^2), column-major
+ */
+int sdq_baxter_right_mass_matrix_eval(const double q[7], double H_out[49]);
+int sdq_baxter_right_mass_matrix(const double** arg, double** res, int* iw, double* w, int mem);
+int sdq_baxter_right_mass_matrix_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_right_mass_matrix_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_right_mass_matrix_n_in(void);
+int sdq_baxter_right_mass_matrix_n_out(void);
+const char* sdq_baxter_right_mass_matrix_name_in(int i);
+const char* sdq_baxter_right_mass_matrix_name_out(int i);
+const int* sdq_baxter_right_mass_matrix_sparsity_in(int i);
+const int* sdq_baxter_right_mass_matrix_sparsity_out(int i);
+double sdq_baxter_right_mass_matrix_default_in(int i);
+int sdq_baxter_right_mass_matrix_checkout(void);
+void sdq_baxter_right_mass_matrix_release(int mem);
+void sdq_baxter_right_mass_matrix_incref(void);
+void sdq_baxter_right_mass_matrix_decref(void);
+#define sdq_baxter_right_mass_matrix_SZ_ARG 1
+#define sdq_baxter_right_mass_matrix_SZ_RES 1
+#define sdq_baxter_right_mass_matrix_SZ_IW 0
+#define sdq_baxter_right_mass_matrix_SZ_W 90
+
+/* sdq_baxter_right_bias: bias: dynamics / resolved-acceleration control of baxter_right (thesis chapter 4; models/control.py)
+ *   operations: 561 mul, 468 add, 12 trig, 0 sqrt, 0 other
+ *   in  q [7]:
+ *       joint positions (rad or m), model joint order, from the home configuration
+ *   in  dq [7]:
+ *       joint velocities (rad/s or m/s)
+ *   out h [7]:
+ *       bias C dq + G (N m)
+ */
+int sdq_baxter_right_bias_eval(const double q[7], const double dq[7], double h_out[7]);
+int sdq_baxter_right_bias(const double** arg, double** res, int* iw, double* w, int mem);
+int sdq_baxter_right_bias_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_right_bias_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_right_bias_n_in(void);
+int sdq_baxter_right_bias_n_out(void);
+const char* sdq_baxter_right_bias_name_in(int i);
+const char* sdq_baxter_right_bias_name_out(int i);
+const int* sdq_baxter_right_bias_sparsity_in(int i);
+const int* sdq_baxter_right_bias_sparsity_out(int i);
+double sdq_baxter_right_bias_default_in(int i);
+int sdq_baxter_right_bias_checkout(void);
+void sdq_baxter_right_bias_release(int mem);
+void sdq_baxter_right_bias_incref(void);
+void sdq_baxter_right_bias_decref(void);
+#define sdq_baxter_right_bias_SZ_ARG 2
+#define sdq_baxter_right_bias_SZ_RES 1
+#define sdq_baxter_right_bias_SZ_IW 0
+#define sdq_baxter_right_bias_SZ_W 174
+
+/* sdq_baxter_right_gravity: gravity: dynamics / resolved-acceleration control of baxter_right (thesis chapter 4; models/control.py)
+ *   operations: 157 mul, 124 add, 12 trig, 0 sqrt, 0 other
+ *   in  q [7]:
+ *       joint positions (rad or m), model joint order, from the home configuration
+ *   out G [7]:
+ *       gravity torques (N m)
+ */
+int sdq_baxter_right_gravity_eval(const double q[7], double G_out[7]);
+int sdq_baxter_right_gravity(const double** arg, double** res, int* iw, double* w, int mem);
+int sdq_baxter_right_gravity_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_right_gravity_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_right_gravity_n_in(void);
+int sdq_baxter_right_gravity_n_out(void);
+const char* sdq_baxter_right_gravity_name_in(int i);
+const char* sdq_baxter_right_gravity_name_out(int i);
+const int* sdq_baxter_right_gravity_sparsity_in(int i);
+const int* sdq_baxter_right_gravity_sparsity_out(int i);
+double sdq_baxter_right_gravity_default_in(int i);
+int sdq_baxter_right_gravity_checkout(void);
+void sdq_baxter_right_gravity_release(int mem);
+void sdq_baxter_right_gravity_incref(void);
+void sdq_baxter_right_gravity_decref(void);
+#define sdq_baxter_right_gravity_SZ_ARG 1
+#define sdq_baxter_right_gravity_SZ_RES 1
+#define sdq_baxter_right_gravity_SZ_IW 0
+#define sdq_baxter_right_gravity_SZ_W 59
+
+/* sdq_baxter_right_rac_dq_acceleration: rac dq acceleration: dynamics / resolved-acceleration control of baxter_right (thesis chapter 4; models/control.py)
+ *   operations: 198 mul, 179 add, 1 trig, 1 sqrt, 35 other
+ *   in  x_d [8]:
+ *       desired pose UDQ in the base frame
+ *   in  xi_d [6]:
+ *       desired twist [w; v_o] (rad/s; m/s), base frame
+ *   in  xid_d [6]:
+ *       desired twist derivative [dw; dv_o], base frame
+ *   in  x_c [8]:
+ *       current pose UDQ
+ *   in  xi_c [6]:
+ *       current twist [w; v_o]
+ *   in  lam [2]:
+ *       gains (see models/control.py)
+ *   out a_cmd [6]:
+ *       commanded acceleration: DQ spatial [dw; dv_o] (4.39); conventional classical [alpha; a_ee]
+ */
+int sdq_baxter_right_rac_dq_acceleration_eval(const double x_d[8], const double xi_d[6], const double xid_d[6], const double x_c[8], const double xi_c[6], const double lam[2], double a_cmd_out[6]);
+int sdq_baxter_right_rac_dq_acceleration(const double** arg, double** res, int* iw, double* w, int mem);
+int sdq_baxter_right_rac_dq_acceleration_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_right_rac_dq_acceleration_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_right_rac_dq_acceleration_n_in(void);
+int sdq_baxter_right_rac_dq_acceleration_n_out(void);
+const char* sdq_baxter_right_rac_dq_acceleration_name_in(int i);
+const char* sdq_baxter_right_rac_dq_acceleration_name_out(int i);
+const int* sdq_baxter_right_rac_dq_acceleration_sparsity_in(int i);
+const int* sdq_baxter_right_rac_dq_acceleration_sparsity_out(int i);
+double sdq_baxter_right_rac_dq_acceleration_default_in(int i);
+int sdq_baxter_right_rac_dq_acceleration_checkout(void);
+void sdq_baxter_right_rac_dq_acceleration_release(int mem);
+void sdq_baxter_right_rac_dq_acceleration_incref(void);
+void sdq_baxter_right_rac_dq_acceleration_decref(void);
+#define sdq_baxter_right_rac_dq_acceleration_SZ_ARG 6
+#define sdq_baxter_right_rac_dq_acceleration_SZ_RES 1
+#define sdq_baxter_right_rac_dq_acceleration_SZ_IW 0
+#define sdq_baxter_right_rac_dq_acceleration_SZ_W 58
+
+/* sdq_baxter_right_rac_conventional_acceleration: rac conventional acceleration: dynamics / resolved-acceleration control of baxter_right (thesis chapter 4; models/control.py)
+ *   operations: 28 mul, 39 add, 0 trig, 0 sqrt, 8 other
+ *   in  p_d [3]:
+ *       desired position (m)
+ *   in  v_d [3]:
+ *       desired point velocity (m/s)
+ *   in  a_d [3]:
+ *       desired acceleration (m/s^2)
+ *   in  r_d [4]:
+ *       desired orientation quaternion [w, x, y, z]
+ *   in  w_d [3]:
+ *       desired angular velocity (rad/s)
+ *   in  wd_d [3]:
+ *       desired angular acceleration (rad/s^2) (E3)
+ *   in  p_c [3]:
+ *       current position (m)
+ *   in  v_c [3]:
+ *       current point velocity (m/s)
+ *   in  r_c [4]:
+ *       current orientation quaternion
+ *   in  w_c [3]:
+ *       current angular velocity
+ *   in  lam [4]:
+ *       gains (see models/control.py)
+ *   out a_cmd [6]:
+ *       commanded acceleration: DQ spatial [dw; dv_o] (4.39); conventional classical [alpha; a_ee]
+ */
+int sdq_baxter_right_rac_conventional_acceleration_eval(const double p_d[3], const double v_d[3], const double a_d[3], const double r_d[4], const double w_d[3], const double wd_d[3], const double p_c[3], const double v_c[3], const double r_c[4], const double w_c[3], const double lam[4], double a_cmd_out[6]);
+int sdq_baxter_right_rac_conventional_acceleration(const double** arg, double** res, int* iw, double* w, int mem);
+int sdq_baxter_right_rac_conventional_acceleration_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_right_rac_conventional_acceleration_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_right_rac_conventional_acceleration_n_in(void);
+int sdq_baxter_right_rac_conventional_acceleration_n_out(void);
+const char* sdq_baxter_right_rac_conventional_acceleration_name_in(int i);
+const char* sdq_baxter_right_rac_conventional_acceleration_name_out(int i);
+const int* sdq_baxter_right_rac_conventional_acceleration_sparsity_in(int i);
+const int* sdq_baxter_right_rac_conventional_acceleration_sparsity_out(int i);
+double sdq_baxter_right_rac_conventional_acceleration_default_in(int i);
+int sdq_baxter_right_rac_conventional_acceleration_checkout(void);
+void sdq_baxter_right_rac_conventional_acceleration_release(int mem);
+void sdq_baxter_right_rac_conventional_acceleration_incref(void);
+void sdq_baxter_right_rac_conventional_acceleration_decref(void);
+#define sdq_baxter_right_rac_conventional_acceleration_SZ_ARG 11
+#define sdq_baxter_right_rac_conventional_acceleration_SZ_RES 1
+#define sdq_baxter_right_rac_conventional_acceleration_SZ_IW 0
+#define sdq_baxter_right_rac_conventional_acceleration_SZ_W 16
+
+/* sdq_baxter_right_rac_dq_step: rac dq step: dynamics / resolved-acceleration control of baxter_right (thesis chapter 4; models/control.py)
+ *   operations: 2623 mul, 2201 add, 27 trig, 1 sqrt, 35 other
+ *   in  q [7]:
+ *       joint positions (rad or m), model joint order, from the home configuration
+ *   in  dq [7]:
+ *       joint velocities (rad/s or m/s)
+ *   in  x_d [8]:
+ *       desired pose UDQ in the base frame
+ *   in  xi_d [6]:
+ *       desired twist [w; v_o] (rad/s; m/s), base frame
+ *   in  xid_d [6]:
+ *       desired twist derivative [dw; dv_o], base frame
+ *   in  gains [5]:
+ *       DQ: [lambda_P, lambda_V, mu, k_p, k_d]; conventional: [lambda_Pp, lambda_Vp, lambda_Po,
+ *       lambda_Vo, mu, k_p, k_d]
+ *   in  q_rest [7]:
+ *       posture of the null-space term (rad)
+ *   out tau [7]:
+ *       joint torques/forces (N m or N), tau = H ddq + C dq + G (4.7)
+ *   out ddq [7]:
+ *       joint accelerations (rad/s^2 or m/s^2)
+ *   out a_cmd [6]:
+ *       commanded acceleration: DQ spatial [dw; dv_o] (4.39); conventional classical [alpha; a_ee]
+ *   out e [6]:
+ *       pose error: DQ 2 ln x_e = [theta l; theta m + d l]; conventional [quaternion vector error;
+ *       p_e]
+ *   out w_e [6]:
+ *       velocity error: DQ error twist (4.36); conventional [w_e; dp_e]
+ */
+int sdq_baxter_right_rac_dq_step_eval(const double q[7], const double dq[7], const double x_d[8], const double xi_d[6], const double xid_d[6], const double gains[5], const double q_rest[7], double tau_out[7], double ddq_out[7], double a_cmd_out[6], double e_out[6], double w_e_out[6]);
+int sdq_baxter_right_rac_dq_step(const double** arg, double** res, int* iw, double* w, int mem);
+int sdq_baxter_right_rac_dq_step_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_right_rac_dq_step_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_right_rac_dq_step_n_in(void);
+int sdq_baxter_right_rac_dq_step_n_out(void);
+const char* sdq_baxter_right_rac_dq_step_name_in(int i);
+const char* sdq_baxter_right_rac_dq_step_name_out(int i);
+const int* sdq_baxter_right_rac_dq_step_sparsity_in(int i);
+const int* sdq_baxter_right_rac_dq_step_sparsity_out(int i);
+double sdq_baxter_right_rac_dq_step_default_in(int i);
+int sdq_baxter_right_rac_dq_step_checkout(void);
+void sdq_baxter_right_rac_dq_step_release(int mem);
+void sdq_baxter_right_rac_dq_step_incref(void);
+void sdq_baxter_right_rac_dq_step_decref(void);
+#define sdq_baxter_right_rac_dq_step_SZ_ARG 7
+#define sdq_baxter_right_rac_dq_step_SZ_RES 5
+#define sdq_baxter_right_rac_dq_step_SZ_IW 0
+#define sdq_baxter_right_rac_dq_step_SZ_W 318
+
+/* sdq_baxter_right_rac_conventional_step: rac conventional step: dynamics / resolved-acceleration control of baxter_right (thesis chapter 4; models/control.py)
+ *   operations: 2633 mul, 2210 add, 26 trig, 0 sqrt, 8 other
+ *   in  q [7]:
+ *       joint positions (rad or m), model joint order, from the home configuration
+ *   in  dq [7]:
+ *       joint velocities (rad/s or m/s)
+ *   in  x_d [8]:
+ *       desired pose UDQ in the base frame
+ *   in  xi_d [6]:
+ *       desired twist [w; v_o] (rad/s; m/s), base frame
+ *   in  xid_d [6]:
+ *       desired twist derivative [dw; dv_o], base frame
+ *   in  gains [7]:
+ *       DQ: [lambda_P, lambda_V, mu, k_p, k_d]; conventional: [lambda_Pp, lambda_Vp, lambda_Po,
+ *       lambda_Vo, mu, k_p, k_d]
+ *   in  q_rest [7]:
+ *       posture of the null-space term (rad)
+ *   out tau [7]:
+ *       joint torques/forces (N m or N), tau = H ddq + C dq + G (4.7)
+ *   out ddq [7]:
+ *       joint accelerations (rad/s^2 or m/s^2)
+ *   out a_cmd [6]:
+ *       commanded acceleration: DQ spatial [dw; dv_o] (4.39); conventional classical [alpha; a_ee]
+ *   out e [6]:
+ *       pose error: DQ 2 ln x_e = [theta l; theta m + d l]; conventional [quaternion vector error;
+ *       p_e]
+ *   out w_e [6]:
+ *       velocity error: DQ error twist (4.36); conventional [w_e; dp_e]
+ */
+int sdq_baxter_right_rac_conventional_step_eval(const double q[7], const double dq[7], const double x_d[8], const double xi_d[6], const double xid_d[6], const double gains[7], const double q_rest[7], double tau_out[7], double ddq_out[7], double a_cmd_out[6], double e_out[6], double w_e_out[6]);
+int sdq_baxter_right_rac_conventional_step(const double** arg, double** res, int* iw, double* w, int mem);
+int sdq_baxter_right_rac_conventional_step_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_right_rac_conventional_step_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_right_rac_conventional_step_n_in(void);
+int sdq_baxter_right_rac_conventional_step_n_out(void);
+const char* sdq_baxter_right_rac_conventional_step_name_in(int i);
+const char* sdq_baxter_right_rac_conventional_step_name_out(int i);
+const int* sdq_baxter_right_rac_conventional_step_sparsity_in(int i);
+const int* sdq_baxter_right_rac_conventional_step_sparsity_out(int i);
+double sdq_baxter_right_rac_conventional_step_default_in(int i);
+int sdq_baxter_right_rac_conventional_step_checkout(void);
+void sdq_baxter_right_rac_conventional_step_release(int mem);
+void sdq_baxter_right_rac_conventional_step_incref(void);
+void sdq_baxter_right_rac_conventional_step_decref(void);
+#define sdq_baxter_right_rac_conventional_step_SZ_ARG 7
+#define sdq_baxter_right_rac_conventional_step_SZ_RES 5
+#define sdq_baxter_right_rac_conventional_step_SZ_IW 0
+#define sdq_baxter_right_rac_conventional_step_SZ_W 328
+
 void sdq_baxter_right_casadi_version(int* major, int* minor, int* patch);
 int sdq_baxter_right_casadi_int_size(void);
 int sdq_baxter_right_casadi_real_size(void);

@@ -1,0 +1,200 @@
+"""Dynamics of a chain model: τ = H q̈ + C q̇ + G with the robot's constants folded (issue 6).
+
+:class:`DynamicsModel` pairs a :class:`~screwdq.models.chain_model.ChainModel` with
+its link inertias (:mod:`screwdq.models.inertia`) and builds the CasADi Functions
+of :mod:`screwdq.symbolic.dynamics`:
+
+=============  ======================  =======================================
+name           inputs                  output
+=============  ======================  =======================================
+``rnea``       q, dq, ddq  (n each)    τ (n): H q̈ + C q̇ + G
+``mass_matrix`` q                      H (n×n), symmetric
+``bias``       q, dq                   C q̇ + G (n) (Pinocchio's nonLinearEffects)
+``gravity``    q                       G (n)
+``coriolis``   q, dq                   C q̇ (n)
+=============  ======================  =======================================
+
+Units: rad, rad/s, rad/s² (m… for prismatic joints), N m (N).  ``q`` is measured
+from the home configuration like every chain function.
+
+``frames="local"`` (default) runs the algorithm in Denavit–Hartenberg-like link
+frames (:func:`~screwdq.symbolic.dynamics.local_frames`), placement constants
+within ``snap`` of 0/±1 rounded: the cheap specialised graphs.  The default
+``snap`` (1e-13) only removes rounding noise, so the model is the URDF's;
+``snap=ROUND_RIGHT_ANGLES`` (1e-10) also folds Baxter's right angles, which its
+URDF writes as 1.57079632679 (cos = 4.9e-12): ~17 % fewer operations, torques
+moved by up to ~6e-10 N m.  ``frames="screw"`` is the plain screw form on the
+home screws and base-frame inertias — the reference formulation.
+"""
+from __future__ import annotations
+
+from functools import cached_property
+
+import casadi as ca
+import numpy as np
+
+from screwdq.errors import InputError
+from screwdq.symbolic import dynamics as sd
+
+from .inertia import ChainDynamics, dynamics_from_urdf
+
+#: Rounding of the local-frame placement constants: noise only by default.
+SNAP_TOL = 1e-13
+#: Rounding that also folds right angles printed to 12 digits (Baxter's URDF):
+#: moves Baxter's torques by up to ~6e-10 N m (measured against Pinocchio).
+ROUND_RIGHT_ANGLES = 1e-10
+
+#: Functions every dynamics model exports: name → (inputs, outputs).
+FUNCTIONS = {
+    "rnea": (("q", "dq", "ddq"), ("tau",)),
+    "mass_matrix": (("q",), ("H",)),
+    "bias": (("q", "dq"), ("h",)),
+    "gravity": (("q",), ("G",)),
+    "coriolis": (("q", "dq"), ("c",)),
+}
+
+
+def chain_dynamics(table) -> ChainDynamics:
+    """The link inertias of a screw table: its ``inertias`` section, else its source URDF."""
+    dyn = table.extra.get("dynamics")
+    if dyn is not None:
+        return dyn
+    src = table.source or ""
+    if not src.lower().endswith(".urdf"):
+        raise InputError(f"{table.name}: no inertias (add an 'inertias' section or load it from a URDF)")
+    cache = table.extra.setdefault("_dynamics_cache", {})
+    if "urdf" not in cache:
+        cache["urdf"] = dynamics_from_urdf(src, table.base, table.joint_names)
+    return cache["urdf"]
+
+
+class DynamicsModel:
+    """Inverse dynamics, joint-space inertia and bias torques of one chain."""
+
+    def __init__(self, model, dynamics: ChainDynamics | None = None, frames: str = "local",
+                 snap: float = SNAP_TOL):
+        if frames not in ("local", "screw"):
+            raise InputError(f"unknown dynamics frames {frames!r} (expected 'local' or 'screw')")
+        self.model = model
+        self.data = dynamics if dynamics is not None else chain_dynamics(model.table)
+        if self.data.n != model.n:
+            raise InputError(f"{model.name}: {self.data.n} link inertias for {model.n} joints")
+        self.frames = frames
+        self.snap = float(snap) if frames == "local" else 0.0
+
+    @property
+    def n(self) -> int:
+        return self.model.n
+
+    @property
+    def gravity_vector(self) -> np.ndarray:
+        """Gravity in the chain's base frame (m/s²)."""
+        return np.array(self.data.gravity, dtype=float)
+
+    def constants(self):
+        """``(screws, types, inertias, placements)`` the specialised graphs are built from."""
+        S = ca.DM(self.model.table.screws)
+        I = ca.DM(self.data.matrix)
+        types = self.model.table.types
+        if self.frames == "screw":
+            return S, types, I, None
+        Sl, C, Il = sd.local_frames(S, types, I, self.snap)
+        return Sl, types, Il, C
+
+    @cached_property
+    def symbols(self) -> dict:
+        n = self.n
+        q, dq, ddq = ca.SX.sym("q", n), ca.SX.sym("dq", n), ca.SX.sym("ddq", n)
+        return {"q": q, "dq": dq, "ddq": ddq,
+                **dynamics_outputs(*self.constants(), ca.DM(self.gravity_vector), q, dq, ddq)}
+
+    def expressions(self, q, dq):
+        """``(H(q), C q̇ + G)`` built on the caller's symbols (for fused control steps)."""
+        S, types, I, C = self.constants()
+        g = ca.DM(self.gravity_vector)
+        z = type(q).zeros(self.n)
+        return sd.inertia_matrix(S, types, I, q, C), sd.rnea(S, types, I, g, q, dq, z, C)
+
+    @cached_property
+    def functions(self) -> dict[str, ca.Function]:
+        s = self.symbols
+        out = {}
+        for name, (ins, outs) in FUNCTIONS.items():
+            out[name] = ca.Function(name, [s[k] for k in ins], [s[name]], list(ins), list(outs),
+                                    {"cse": True})
+        return out
+
+    def graphs(self, mode: str = "specialised") -> dict[str, ca.Function]:
+        """``{name: casadi.Function}`` for code generation: this model's constants folded
+        (``specialised``), or the screw form with ``S``, ``I``, ``g`` as inputs (``generic``)."""
+        if mode == "generic":
+            return generic_dynamics_functions(self.model.table.types)
+        if mode != "specialised":
+            raise InputError(f"unknown code-generation mode {mode!r} (expected 'generic' or 'specialised')")
+        return self.functions
+
+    # -- numeric evaluation -----------------------------------------------------
+    def _arg(self, v, what):
+        return self.model.check_q(v, what)
+
+    def rnea(self, q, dq, ddq) -> np.ndarray:
+        """Joint torques τ = H q̈ + C q̇ + G, shape (n,)."""
+        f = self.functions["rnea"]
+        return np.array(f(self._arg(q, "q"), self._arg(dq, "dq"), self._arg(ddq, "ddq"))).reshape(self.n)
+
+    def mass_matrix(self, q) -> np.ndarray:
+        """Joint-space inertia H(q), shape (n, n)."""
+        return np.array(self.functions["mass_matrix"](self._arg(q, "q")))
+
+    def bias(self, q, dq) -> np.ndarray:
+        """C(q, q̇) q̇ + G(q), shape (n,)."""
+        return np.array(self.functions["bias"](self._arg(q, "q"), self._arg(dq, "dq"))).reshape(self.n)
+
+    def gravity(self, q) -> np.ndarray:
+        """G(q), shape (n,)."""
+        return np.array(self.functions["gravity"](self._arg(q, "q"))).reshape(self.n)
+
+    def coriolis(self, q, dq) -> np.ndarray:
+        """C(q, q̇) q̇, shape (n,)."""
+        return np.array(self.functions["coriolis"](self._arg(q, "q"), self._arg(dq, "dq"))).reshape(self.n)
+
+
+def dynamics_outputs(S, types, I, placements, g, q, dq, ddq) -> dict:
+    """The expressions of :data:`FUNCTIONS` for one set of inputs (SX or DM)."""
+    z = type(q).zeros(q.shape[0]) if isinstance(q, ca.SX) else ca.DM.zeros(q.shape[0])
+    return {
+        "rnea": sd.rnea(S, types, I, g, q, dq, ddq, placements),
+        "mass_matrix": sd.inertia_matrix(S, types, I, q, placements),
+        "bias": sd.rnea(S, types, I, g, q, dq, z, placements),
+        "gravity": sd.rnea(S, types, I, g, q, z, z, placements),
+        "coriolis": sd.rnea(S, types, I, 0, q, dq, z, placements),
+    }
+
+
+_GENERIC: dict = {}
+
+
+def generic_dynamics_functions(types) -> dict[str, ca.Function]:
+    """Screw-form dynamics with screws ``S`` (6×n), inertias ``I`` (10×n) and gravity ``g`` (3) as inputs."""
+    key = tuple(types)
+    if key not in _GENERIC:
+        n = len(key)
+        q, dq, ddq = ca.SX.sym("q", n), ca.SX.sym("dq", n), ca.SX.sym("ddq", n)
+        S, I, g = ca.SX.sym("S", 6, n), ca.SX.sym("I", 10, n), ca.SX.sym("g", 3)
+        outs = dynamics_outputs(S, list(key), I, None, g, q, dq, ddq)
+        syms = {"q": q, "dq": dq, "ddq": ddq}
+        _GENERIC[key] = {
+            name: ca.Function(name, [syms[k] for k in ins] + [S, I, g], [outs[name]],
+                              list(ins) + ["S", "I", "g"], list(o), {"cse": True})
+            for name, (ins, o) in FUNCTIONS.items()}
+    return _GENERIC[key]
+
+
+def dynamics(model, **kwargs) -> DynamicsModel:
+    """The (cached) :class:`DynamicsModel` of a chain model with default options."""
+    if kwargs:
+        return DynamicsModel(model, **kwargs)
+    cache = model.__dict__.setdefault("_dynamics_model", None)
+    if cache is None:
+        cache = model.__dict__["_dynamics_model"] = DynamicsModel(model)
+    return cache

@@ -1,0 +1,150 @@
+"""Link inertias of a chain, from the URDF through Pinocchio (issue 6, SPEC §3 "Dynamics").
+
+For chain joint i the *link* is every body it moves rigidly: its child link, the
+links hanging from it by fixed joints (Pinocchio's URDF parser lumps those into
+the joint's body), and every sub-tree behind a joint that is not in the chain
+(e.g. Baxter's gripper fingers), locked at neutral — but nothing behind chain
+joint i+1.  Each link's mass, centre of mass and rotational inertia about the
+COM are summed and expressed at the home configuration in the chain's base frame,
+which is what :func:`screwdq.symbolic.dynamics.rnea` takes.  Gravity is Pinocchio's
+``model.gravity`` rotated into the base frame.
+
+In a screw-table YAML file the same data is an optional section::
+
+    gravity: [0, 0, -9.81]
+    inertias:
+      - {mass: 5.7, com: [x, y, z], inertia: [xx, yy, zz, xy, xz, yz]}   # one per joint
+
+(base frame, home configuration, inertia about the COM).
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass
+
+import numpy as np
+
+from screwdq.errors import InputError
+
+
+@dataclass(frozen=True)
+class LinkInertia:
+    """Mass (kg), COM (m) and rotational inertia about the COM (kg m²: xx, yy, zz, xy, xz, yz)."""
+
+    mass: float
+    com: tuple[float, float, float]
+    inertia: tuple[float, float, float, float, float, float]
+
+    @property
+    def vector(self) -> np.ndarray:
+        """The 10-vector of :func:`screwdq.symbolic.dynamics.link_inertia`."""
+        return np.r_[self.mass, self.com, self.inertia]
+
+    @property
+    def matrix(self) -> np.ndarray:
+        xx, yy, zz, xy, xz, yz = self.inertia
+        return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+
+
+@dataclass(frozen=True)
+class ChainDynamics:
+    """Per-joint link inertias and gravity, base frame at the home configuration."""
+
+    inertias: tuple[LinkInertia, ...]
+    gravity: tuple[float, float, float] = (0.0, 0.0, -9.81)
+
+    @property
+    def n(self) -> int:
+        return len(self.inertias)
+
+    @property
+    def matrix(self) -> np.ndarray:
+        """10×n matrix, column i the link-inertia vector of joint i."""
+        return np.array([li.vector for li in self.inertias]).T
+
+    def to_dict(self) -> dict:
+        return {"gravity": [float(v) for v in self.gravity],
+                "inertias": [{"mass": float(li.mass), "com": [float(v) for v in li.com],
+                              "inertia": [float(v) for v in li.inertia]} for li in self.inertias]}
+
+    def digest(self) -> str:
+        return hashlib.sha256(json.dumps(self.to_dict(), sort_keys=True).encode()).hexdigest()
+
+    def scaled(self, factors) -> "ChainDynamics":
+        """Copy with link i's mass and rotational inertia multiplied by ``factors[i]`` (COM kept)."""
+        f = np.broadcast_to(np.asarray(factors, dtype=float), (self.n,))
+        return ChainDynamics(tuple(LinkInertia(li.mass * k, li.com, tuple(np.asarray(li.inertia) * k))
+                                   for li, k in zip(self.inertias, f)), self.gravity)
+
+
+def _finite(value, length, what):
+    try:
+        v = np.asarray(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise InputError(f"{what} must be {length} numbers, got {value!r}") from None
+    if v.shape != (length,):
+        raise InputError(f"{what} must have {length} entries, got {v.size}")
+    if not np.all(np.isfinite(v)):
+        raise InputError(f"{what} contains NaN or Inf")
+    return v
+
+
+def make_link_inertia(mass, com, inertia, what: str = "link") -> LinkInertia:
+    """Validate one link: finite, mass > 0 (or a massless link: all zero), inertia 6 numbers."""
+    m = float(_finite([mass], 1, f"{what} mass")[0])
+    if m < 0:
+        raise InputError(f"{what} mass is negative ({m})")
+    c = _finite(com, 3, f"{what} com")
+    J = _finite(inertia, 6, f"{what} inertia")
+    return LinkInertia(m, tuple(c), tuple(J))
+
+
+def dynamics_from_dict(data: dict, n: int, source: str = "") -> ChainDynamics:
+    """Parse the optional ``gravity``/``inertias`` section of a screw table."""
+    inert = data.get("inertias")
+    if not isinstance(inert, list) or len(inert) != n:
+        raise InputError(f"screw table {source}: 'inertias' must list one link per joint ({n})")
+    links = []
+    for k, d in enumerate(inert):
+        if not isinstance(d, dict) or not {"mass", "com", "inertia"} <= set(d):
+            raise InputError(f"screw table {source}: inertia #{k} needs mass, com and inertia")
+        links.append(make_link_inertia(d["mass"], d["com"], d["inertia"], f"inertia #{k}"))
+    g = _finite(data.get("gravity", [0.0, 0.0, -9.81]), 3, "gravity")
+    return ChainDynamics(tuple(links), tuple(g))
+
+
+def _from_pin(Y, bMo) -> LinkInertia:
+    Yb = bMo.act(Y)
+    J = Yb.inertia
+    return LinkInertia(float(Yb.mass), tuple(Yb.lever),
+                       (J[0, 0], J[1, 1], J[2, 2], J[0, 1], J[0, 2], J[1, 2]))
+
+
+def dynamics_from_urdf(urdf_path: str, base: str, joint_names) -> ChainDynamics:
+    """Link inertias of the chain whose joints are ``joint_names`` (base → tip order)."""
+    import pinocchio as pin
+
+    from .urdf_import import frame_id, load_pinocchio_model
+
+    model = load_pinocchio_model(urdf_path)
+    bf = frame_id(model, base, urdf_path)
+    data = model.createData()
+    q0 = pin.neutral(model)
+    pin.framesForwardKinematics(model, data, q0)
+    bMo = data.oMf[bf].inverse()
+    jids = []
+    for name in joint_names:
+        if not model.existJointName(name):
+            raise InputError(f"joint {name!r} not in {urdf_path}")
+        jids.append(model.getJointId(name))
+    links = []
+    for k, jid in enumerate(jids):
+        nxt = set(model.subtrees[jids[k + 1]]) if k + 1 < len(jids) else set()
+        Y = pin.Inertia.Zero()
+        for j in model.subtrees[jid]:
+            if j not in nxt:
+                Y = Y + data.oMi[j].act(model.inertias[j])
+        links.append(_from_pin(Y, bMo))
+    g = bMo.rotation @ np.asarray(model.gravity.linear)
+    return ChainDynamics(tuple(links), tuple(float(v) for v in g))
