@@ -110,10 +110,16 @@ def _control_entries(name: str) -> Callable:
         from screwdq import models
         from screwdq.models.control import MEANINGS, control_functions
 
+        from screwdq.symbolic.trajectory import SETPOINT_MEANINGS, setpoint_functions
+
         m = models.load(name)
-        return [Entry(k, f, f"{k.replace('_', ' ')}: dynamics / resolved-acceleration control of {name} "
-                            "(thesis chapter 4; models/control.py)", MEANINGS, mode="specialised", n=m.n)
-                for k, f in control_functions(m)]
+        out = [Entry(k, f, f"{k.replace('_', ' ')}: dynamics / resolved-acceleration control of {name} "
+                           "(thesis chapter 4; models/control.py)", MEANINGS, mode="specialised", n=m.n)
+               for k, f in control_functions(m)]
+        out += [Entry(k, f, f"screw-task set-point, {'linear (2.38)' if 'linear' in k else 'cubic (4.42-4.43)'} "
+                            "profile: pose, twist, twist rate", SETPOINT_MEANINGS, mode="specialised", n=m.n)
+                for k, f in setpoint_functions().items()]
+        return out
     return factory
 
 

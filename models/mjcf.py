@@ -175,9 +175,14 @@ def baxter_servo(lag: float = 1.0) -> dict:
 def baxter_mjcf(actuator: str = "position", servo_lag: float = 1.0) -> str:
     """Both Baxter arms (grippers and head locked), URDF inertias, hand-frame sites.
 
-    ``servo_lag`` scales the position servos' lag (1 = :data:`BAXTER_SERVO`).
+    ``servo_lag`` scales the position servos' lag (1 = :data:`BAXTER_SERVO`).  The
+    position-servo variant has rotor armature and joint damping (servo hardware);
+    the torque variant is the URDF's rigid-body model alone (no armature, no
+    damping), so a controller with the URDF dynamics has an exact plant.
     """
     from .urdf_import import baxter_urdf
 
+    servo = actuator == "position"
     return mjcf_from_urdf(baxter_urdf(), BAXTER_LOCK, BAXTER_SITES, actuator, baxter_servo(servo_lag),
-                          BAXTER_ARMATURE, BAXTER_DAMPING, model_name=f"baxter_{actuator}")
+                          BAXTER_ARMATURE if servo else 0.0, BAXTER_DAMPING if servo else 0.0,
+                          model_name=f"baxter_{actuator}")

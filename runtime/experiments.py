@@ -41,7 +41,15 @@ def _thumb_index(controller, duration, out, position_only=False, **_):
                        rot_offset_deg=20.0 if position_only else 0.0)
 
 
+def _rac(controller, duration, out, mismatch=False, progress=True, **_):
+    from .rac_experiment import run as rac_run
+
+    return rac_run(controller, duration, out=out, mismatch=mismatch, progress=progress)
+
+
 EXPERIMENTS: dict[str, Experiment] = {
+    "rac-screw": Experiment("rac-screw", _rac, ("dq", "conventional"), 18.0,
+                            "§4.4: one arm turns π/2 about a base-frame line, torque control at 200 Hz"),
     "finger-ik": Experiment("finger-ik", _finger_ik, ("dq",), 20.0,
                             "§3.3: index fingertip IK, λ = 0.1, 0.5, 1 (Table 3.1)"),
     "thumb-index": Experiment("thumb-index", _thumb_index, ("dq",), 20.0,

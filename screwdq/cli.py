@@ -125,6 +125,8 @@ def _cmd_run(args) -> int:
         options["noise"] = args.noise
     if args.position_only:
         options["position_only"] = True
+    if args.mismatch:
+        options["mismatch"] = True
     m = experiments.run(args.experiment, args.controller, args.duration, out, **options)
     print(f"{args.experiment} → {out}/metrics.json")
     runs = m.get("runs")
@@ -133,6 +135,9 @@ def _cmd_run(args) -> int:
             if isinstance(r, dict):
                 keys = [k for k in r if isinstance(r[k], float) and (k.endswith("_rms") or "final" in k)]
                 print(f"  {label}: " + ", ".join(f"{k} {r[k]:.3g}" for k in keys[:8]))
+    elif "controller" in m:
+        keys = [k for k in m if isinstance(m[k], float) and k.endswith(("_rms", "_max"))]
+        print("  " + ", ".join(f"{k} {m[k]:.3g}" for k in keys))
     return 0
 
 
@@ -185,6 +190,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--servo-lag", type=float, metavar="X", help="scale the simulated servo lag (CTS runs)")
     r.add_argument("--noise", type=float, metavar="RAD", help="encoder noise std on the joint readings")
     r.add_argument("--position-only", action="store_true", help="thumb-index: the position-only relative task")
+    r.add_argument("--mismatch", action="store_true",
+                   help="rac-screw: plant masses/inertias ±10 %% and damping unknown to the controller")
     r.set_defaults(func=_cmd_run)
 
     b = sub.add_parser("bench", help="time the generated C against Pinocchio's C++ (one process, one run)")

@@ -654,6 +654,92 @@ void sdq_baxter_right_rac_conventional_step_decref(void);
 #define sdq_baxter_right_rac_conventional_step_SZ_IW 0
 #define sdq_baxter_right_rac_conventional_step_SZ_W 328
 
+/* sdq_baxter_right_setpoint_linear: screw-task set-point, linear (2.38) profile: pose, twist, twist rate
+ *   operations: 126 mul, 85 add, 2 trig, 0 sqrt, 8 other
+ *   in  line [6]:
+ *       task screw axis [l; m] (Pluecker line) in frame F
+ *   in  frame [8]:
+ *       pose of frame F (UDQ) in the reference frame
+ *   in  x0 [8]:
+ *       initial pose (UDQ) in the reference frame
+ *   in  theta_f [1]:
+ *       total rotation [rad]
+ *   in  d_f [1]:
+ *       total translation [m]
+ *   in  t [1]:
+ *       time since the start [s]
+ *   in  t_f [1]:
+ *       duration [s]
+ *   out x_d [8]:
+ *       desired pose exp(theta_hat/2 s) x0 (A.36)
+ *   out twist_d [6]:
+ *       desired twist [w; v_o] in the reference frame
+ *   out twist_rate_d [6]:
+ *       desired twist derivative (fixed axis)
+ */
+int sdq_baxter_right_setpoint_linear_eval(const double line[6], const double frame[8], const double x0[8], const double theta_f[1], const double d_f[1], const double t[1], const double t_f[1], double x_d_out[8], double twist_d_out[6], double twist_rate_d_out[6]);
+int sdq_baxter_right_setpoint_linear(const double** arg, double** res, int* iw, double* w, int mem);
+int sdq_baxter_right_setpoint_linear_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_right_setpoint_linear_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_right_setpoint_linear_n_in(void);
+int sdq_baxter_right_setpoint_linear_n_out(void);
+const char* sdq_baxter_right_setpoint_linear_name_in(int i);
+const char* sdq_baxter_right_setpoint_linear_name_out(int i);
+const int* sdq_baxter_right_setpoint_linear_sparsity_in(int i);
+const int* sdq_baxter_right_setpoint_linear_sparsity_out(int i);
+double sdq_baxter_right_setpoint_linear_default_in(int i);
+int sdq_baxter_right_setpoint_linear_checkout(void);
+void sdq_baxter_right_setpoint_linear_release(int mem);
+void sdq_baxter_right_setpoint_linear_incref(void);
+void sdq_baxter_right_setpoint_linear_decref(void);
+#define sdq_baxter_right_setpoint_linear_SZ_ARG 7
+#define sdq_baxter_right_setpoint_linear_SZ_RES 3
+#define sdq_baxter_right_setpoint_linear_SZ_IW 0
+#define sdq_baxter_right_setpoint_linear_SZ_W 49
+
+/* sdq_baxter_right_setpoint_cubic: screw-task set-point, cubic (4.42-4.43) profile: pose, twist, twist rate
+ *   operations: 156 mul, 98 add, 2 trig, 0 sqrt, 28 other
+ *   in  line [6]:
+ *       task screw axis [l; m] (Pluecker line) in frame F
+ *   in  frame [8]:
+ *       pose of frame F (UDQ) in the reference frame
+ *   in  x0 [8]:
+ *       initial pose (UDQ) in the reference frame
+ *   in  theta_f [1]:
+ *       total rotation [rad]
+ *   in  d_f [1]:
+ *       total translation [m]
+ *   in  t [1]:
+ *       time since the start [s]
+ *   in  t_f [1]:
+ *       duration [s]
+ *   out x_d [8]:
+ *       desired pose exp(theta_hat/2 s) x0 (A.36)
+ *   out twist_d [6]:
+ *       desired twist [w; v_o] in the reference frame
+ *   out twist_rate_d [6]:
+ *       desired twist derivative (fixed axis)
+ */
+int sdq_baxter_right_setpoint_cubic_eval(const double line[6], const double frame[8], const double x0[8], const double theta_f[1], const double d_f[1], const double t[1], const double t_f[1], double x_d_out[8], double twist_d_out[6], double twist_rate_d_out[6]);
+int sdq_baxter_right_setpoint_cubic(const double** arg, double** res, int* iw, double* w, int mem);
+int sdq_baxter_right_setpoint_cubic_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_right_setpoint_cubic_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_right_setpoint_cubic_n_in(void);
+int sdq_baxter_right_setpoint_cubic_n_out(void);
+const char* sdq_baxter_right_setpoint_cubic_name_in(int i);
+const char* sdq_baxter_right_setpoint_cubic_name_out(int i);
+const int* sdq_baxter_right_setpoint_cubic_sparsity_in(int i);
+const int* sdq_baxter_right_setpoint_cubic_sparsity_out(int i);
+double sdq_baxter_right_setpoint_cubic_default_in(int i);
+int sdq_baxter_right_setpoint_cubic_checkout(void);
+void sdq_baxter_right_setpoint_cubic_release(int mem);
+void sdq_baxter_right_setpoint_cubic_incref(void);
+void sdq_baxter_right_setpoint_cubic_decref(void);
+#define sdq_baxter_right_setpoint_cubic_SZ_ARG 7
+#define sdq_baxter_right_setpoint_cubic_SZ_RES 3
+#define sdq_baxter_right_setpoint_cubic_SZ_IW 0
+#define sdq_baxter_right_setpoint_cubic_SZ_W 52
+
 void sdq_baxter_right_casadi_version(int* major, int* minor, int* patch);
 int sdq_baxter_right_casadi_int_size(void);
 int sdq_baxter_right_casadi_real_size(void);

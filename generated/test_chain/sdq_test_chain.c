@@ -32,6 +32,8 @@
 #define casadi_f15 CASADI_PREFIX(f15)
 #define casadi_f16 CASADI_PREFIX(f16)
 #define casadi_f17 CASADI_PREFIX(f17)
+#define casadi_f18 CASADI_PREFIX(f18)
+#define casadi_f19 CASADI_PREFIX(f19)
 #define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
@@ -41,6 +43,8 @@
 #define casadi_f8 CASADI_PREFIX(f8)
 #define casadi_f9 CASADI_PREFIX(f9)
 #define casadi_fabs CASADI_PREFIX(fabs)
+#define casadi_fmax CASADI_PREFIX(fmax)
+#define casadi_fmin CASADI_PREFIX(fmin)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -50,6 +54,7 @@
 #define casadi_s6 CASADI_PREFIX(s6)
 #define casadi_s7 CASADI_PREFIX(s7)
 #define casadi_s8 CASADI_PREFIX(s8)
+#define casadi_s9 CASADI_PREFIX(s9)
 #define casadi_sq CASADI_PREFIX(sq)
 
 /* Symbol visibility in DLLs */
@@ -78,6 +83,24 @@ static casadi_real casadi_fabs(casadi_real x) {
 #endif
 }
 
+static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x>y ? x : y;
+#else
+  return fmax(x, y);
+#endif
+}
+
+static casadi_real casadi_fmin(casadi_real x, casadi_real y) {
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x<y ? x : y;
+#else
+  return fmin(x, y);
+#endif
+}
+
 /* Configuration this file was compiled with */
 CASADI_SYMBOL_EXPORT void sdq_test_chain_casadi_version(int* major, int* minor, int* patch) {
   *major = 3;
@@ -96,6 +119,7 @@ static const casadi_int casadi_s5[3] = {2, 1, 1};
 static const casadi_int casadi_s6[3] = {3, 1, 1};
 static const casadi_int casadi_s7[3] = {5, 1, 1};
 static const casadi_int casadi_s8[3] = {7, 1, 1};
+static const casadi_int casadi_s9[3] = {1, 1, 1};
 
 /* sdq_test_chain_fk:(q[4])->(x[8]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
@@ -13505,6 +13529,810 @@ CASADI_SYMBOL_EXPORT int sdq_test_chain_rac_conventional_step_work_bytes(casadi_
   return 0;
 }
 
+/* sdq_test_chain_setpoint_linear:(line[6],frame[8],x0[8],theta_f,d_f,t,t_f)->(x_d[8],twist_d[6],twist_rate_d[6]) */
+static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48;
+  a00=arg[3]? arg[3][0] : 0;
+  a01=arg[5]? arg[5][0] : 0;
+  a02=0.;
+  a03=casadi_fmax(a01,a02);
+  a04=arg[6]? arg[6][0] : 0;
+  a03=casadi_fmin(a03,a04);
+  a03=(a03/a04);
+  a05=(a00*a03);
+  a06=2.;
+  a05=(a05/a06);
+  a07=cos(a05);
+  a08=arg[2]? arg[2][0] : 0;
+  a09=(a07*a08);
+  a05=sin(a05);
+  a10=1.;
+  a11=arg[1]? arg[1][2] : 0;
+  a12=(2.*a11);
+  a13=(a11*a12);
+  a14=arg[1]? arg[1][3] : 0;
+  a15=(2.*a14);
+  a16=(a14*a15);
+  a17=(a13+a16);
+  a17=(a10-a17);
+  a18=arg[0]? arg[0][0] : 0;
+  a19=(a17*a18);
+  a20=arg[1]? arg[1][1] : 0;
+  a21=(a20*a12);
+  a22=arg[1]? arg[1][0] : 0;
+  a23=(a22*a15);
+  a24=(a21-a23);
+  a25=arg[0]? arg[0][1] : 0;
+  a26=(a24*a25);
+  a19=(a19+a26);
+  a26=(a20*a15);
+  a12=(a22*a12);
+  a27=(a26+a12);
+  a28=arg[0]? arg[0][2] : 0;
+  a29=(a27*a28);
+  a19=(a19+a29);
+  a29=(a05*a19);
+  a30=arg[2]? arg[2][1] : 0;
+  a31=(a29*a30);
+  a21=(a21+a23);
+  a23=(a21*a18);
+  a32=(2.*a20);
+  a33=(a20*a32);
+  a16=(a33+a16);
+  a16=(a10-a16);
+  a34=(a16*a25);
+  a23=(a23+a34);
+  a15=(a11*a15);
+  a32=(a22*a32);
+  a34=(a15-a32);
+  a35=(a34*a28);
+  a23=(a23+a35);
+  a35=(a05*a23);
+  a36=arg[2]? arg[2][2] : 0;
+  a37=(a35*a36);
+  a31=(a31+a37);
+  a26=(a26-a12);
+  a18=(a26*a18);
+  a15=(a15+a32);
+  a25=(a15*a25);
+  a18=(a18+a25);
+  a33=(a33+a13);
+  a10=(a10-a33);
+  a28=(a10*a28);
+  a18=(a18+a28);
+  a28=(a05*a18);
+  a33=arg[2]? arg[2][3] : 0;
+  a13=(a28*a33);
+  a31=(a31+a13);
+  a09=(a09-a31);
+  if (res[0]!=0) res[0][0]=a09;
+  a09=(a07*a30);
+  a31=(a08*a29);
+  a09=(a09+a31);
+  a31=(a35*a33);
+  a13=(a28*a36);
+  a31=(a31-a13);
+  a09=(a09+a31);
+  if (res[0]!=0) res[0][1]=a09;
+  a09=(a07*a36);
+  a31=(a08*a35);
+  a09=(a09+a31);
+  a31=(a28*a30);
+  a13=(a29*a33);
+  a31=(a31-a13);
+  a09=(a09+a31);
+  if (res[0]!=0) res[0][2]=a09;
+  a09=(a07*a33);
+  a31=(a08*a28);
+  a09=(a09+a31);
+  a31=(a29*a36);
+  a13=(a35*a30);
+  a31=(a31-a13);
+  a09=(a09+a31);
+  if (res[0]!=0) res[0][3]=a09;
+  a09=arg[2]? arg[2][4] : 0;
+  a31=(a07*a09);
+  a13=arg[2]? arg[2][5] : 0;
+  a25=(a29*a13);
+  a32=arg[2]? arg[2][6] : 0;
+  a12=(a35*a32);
+  a25=(a25+a12);
+  a12=arg[2]? arg[2][7] : 0;
+  a37=(a28*a12);
+  a25=(a25+a37);
+  a31=(a31-a25);
+  a25=arg[4]? arg[4][0] : 0;
+  a03=(a25*a03);
+  a03=(a03/a06);
+  a06=(a03*a05);
+  a37=(a06*a08);
+  a03=(a03*a07);
+  a38=(a03*a19);
+  a39=arg[0]? arg[0][3] : 0;
+  a17=(a17*a39);
+  a40=arg[0]? arg[0][4] : 0;
+  a24=(a24*a40);
+  a17=(a17+a24);
+  a24=arg[0]? arg[0][5] : 0;
+  a27=(a27*a24);
+  a17=(a17+a27);
+  a27=arg[1]? arg[1][6] : 0;
+  a41=(a22*a27);
+  a42=arg[1]? arg[1][4] : 0;
+  a43=(a42*a11);
+  a41=(a41-a43);
+  a43=arg[1]? arg[1][5] : 0;
+  a44=(a14*a43);
+  a45=arg[1]? arg[1][7] : 0;
+  a46=(a20*a45);
+  a44=(a44-a46);
+  a41=(a41+a44);
+  a41=(2.*a41);
+  a44=(a41*a18);
+  a46=(a22*a45);
+  a47=(a42*a14);
+  a46=(a46-a47);
+  a47=(a20*a27);
+  a48=(a11*a43);
+  a47=(a47-a48);
+  a46=(a46+a47);
+  a46=(2.*a46);
+  a47=(a46*a23);
+  a44=(a44-a47);
+  a17=(a17+a44);
+  a44=(a05*a17);
+  a38=(a38+a44);
+  a44=(a38*a30);
+  a47=(a03*a23);
+  a21=(a21*a39);
+  a16=(a16*a40);
+  a21=(a21+a16);
+  a34=(a34*a24);
+  a21=(a21+a34);
+  a46=(a46*a19);
+  a22=(a22*a43);
+  a42=(a42*a20);
+  a22=(a22-a42);
+  a11=(a11*a45);
+  a14=(a14*a27);
+  a11=(a11-a14);
+  a22=(a22+a11);
+  a22=(2.*a22);
+  a11=(a22*a18);
+  a46=(a46-a11);
+  a21=(a21+a46);
+  a46=(a05*a21);
+  a47=(a47+a46);
+  a46=(a47*a36);
+  a44=(a44+a46);
+  a03=(a03*a18);
+  a26=(a26*a39);
+  a15=(a15*a40);
+  a26=(a26+a15);
+  a10=(a10*a24);
+  a26=(a26+a10);
+  a22=(a22*a23);
+  a41=(a41*a19);
+  a22=(a22-a41);
+  a26=(a26+a22);
+  a05=(a05*a26);
+  a03=(a03+a05);
+  a05=(a03*a33);
+  a44=(a44+a05);
+  a37=(a37+a44);
+  a31=(a31-a37);
+  if (res[0]!=0) res[0][4]=a31;
+  a31=(a07*a13);
+  a37=(a09*a29);
+  a31=(a31+a37);
+  a37=(a35*a12);
+  a44=(a28*a32);
+  a37=(a37-a44);
+  a31=(a31+a37);
+  a37=(a08*a38);
+  a44=(a06*a30);
+  a37=(a37-a44);
+  a44=(a47*a33);
+  a05=(a03*a36);
+  a44=(a44-a05);
+  a37=(a37+a44);
+  a31=(a31+a37);
+  if (res[0]!=0) res[0][5]=a31;
+  a31=(a07*a32);
+  a37=(a09*a35);
+  a31=(a31+a37);
+  a37=(a28*a13);
+  a44=(a29*a12);
+  a37=(a37-a44);
+  a31=(a31+a37);
+  a37=(a08*a47);
+  a44=(a06*a36);
+  a37=(a37-a44);
+  a44=(a03*a30);
+  a05=(a38*a33);
+  a44=(a44-a05);
+  a37=(a37+a44);
+  a31=(a31+a37);
+  if (res[0]!=0) res[0][6]=a31;
+  a07=(a07*a12);
+  a09=(a09*a28);
+  a07=(a07+a09);
+  a29=(a29*a32);
+  a35=(a35*a13);
+  a29=(a29-a35);
+  a07=(a07+a29);
+  a08=(a08*a03);
+  a06=(a06*a33);
+  a08=(a08-a06);
+  a38=(a38*a36);
+  a47=(a47*a30);
+  a38=(a38-a47);
+  a08=(a08+a38);
+  a07=(a07+a08);
+  if (res[0]!=0) res[0][7]=a07;
+  a07=(a02<=a01);
+  a01=(a01<a04);
+  a00=(a01?a00:0);
+  a00=(a07?a00:0);
+  a00=(a00/a04);
+  a08=(a00*a19);
+  if (res[1]!=0) res[1][0]=a08;
+  a08=(a00*a23);
+  if (res[1]!=0) res[1][1]=a08;
+  a08=(a00*a18);
+  if (res[1]!=0) res[1][2]=a08;
+  a17=(a00*a17);
+  a01=(a01?a25:0);
+  a07=(a07?a01:0);
+  a07=(a07/a04);
+  a19=(a07*a19);
+  a17=(a17+a19);
+  if (res[1]!=0) res[1][3]=a17;
+  a21=(a00*a21);
+  a23=(a07*a23);
+  a21=(a21+a23);
+  if (res[1]!=0) res[1][4]=a21;
+  a00=(a00*a26);
+  a07=(a07*a18);
+  a00=(a00+a07);
+  if (res[1]!=0) res[1][5]=a00;
+  if (res[2]!=0) res[2][0]=a02;
+  if (res[2]!=0) res[2][1]=a02;
+  if (res[2]!=0) res[2][2]=a02;
+  if (res[2]!=0) res[2][3]=a02;
+  if (res[2]!=0) res[2][4]=a02;
+  if (res[2]!=0) res[2][5]=a02;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int sdq_test_chain_setpoint_linear(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f18(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int sdq_test_chain_setpoint_linear_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void sdq_test_chain_setpoint_linear_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void sdq_test_chain_setpoint_linear_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void sdq_test_chain_setpoint_linear_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int sdq_test_chain_setpoint_linear_n_in(void) { return 7;}
+
+CASADI_SYMBOL_EXPORT casadi_int sdq_test_chain_setpoint_linear_n_out(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_real sdq_test_chain_setpoint_linear_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* sdq_test_chain_setpoint_linear_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "line";
+    case 1: return "frame";
+    case 2: return "x0";
+    case 3: return "theta_f";
+    case 4: return "d_f";
+    case 5: return "t";
+    case 6: return "t_f";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* sdq_test_chain_setpoint_linear_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "x_d";
+    case 1: return "twist_d";
+    case 2: return "twist_rate_d";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* sdq_test_chain_setpoint_linear_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s4;
+    case 1: return casadi_s1;
+    case 2: return casadi_s1;
+    case 3: return casadi_s9;
+    case 4: return casadi_s9;
+    case 5: return casadi_s9;
+    case 6: return casadi_s9;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* sdq_test_chain_setpoint_linear_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    case 1: return casadi_s4;
+    case 2: return casadi_s4;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int sdq_test_chain_setpoint_linear_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 7;
+  if (sz_res) *sz_res = 3;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int sdq_test_chain_setpoint_linear_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 7*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* sdq_test_chain_setpoint_cubic:(line[6],frame[8],x0[8],theta_f,d_f,t,t_f)->(x_d[8],twist_d[6],twist_rate_d[6]) */
+static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51;
+  a00=arg[5]? arg[5][0] : 0;
+  a01=0.;
+  a02=casadi_fmax(a00,a01);
+  a03=arg[6]? arg[6][0] : 0;
+  a02=casadi_fmin(a02,a03);
+  a04=arg[3]? arg[3][0] : 0;
+  a05=(-a04);
+  a05=(2.*a05);
+  a06=casadi_sq(a03);
+  a07=(a03*a06);
+  a05=(a05/a07);
+  a08=(a02*a05);
+  a09=-3.;
+  a04=(a09*a04);
+  a04=(a04/a06);
+  a08=(a08-a04);
+  a08=(a02*a08);
+  a08=(a02*a08);
+  a10=2.;
+  a08=(a08/a10);
+  a11=cos(a08);
+  a12=arg[2]? arg[2][0] : 0;
+  a13=(a11*a12);
+  a08=sin(a08);
+  a14=1.;
+  a15=arg[1]? arg[1][2] : 0;
+  a16=(2.*a15);
+  a17=(a15*a16);
+  a18=arg[1]? arg[1][3] : 0;
+  a19=(2.*a18);
+  a20=(a18*a19);
+  a21=(a17+a20);
+  a21=(a14-a21);
+  a22=arg[0]? arg[0][0] : 0;
+  a23=(a21*a22);
+  a24=arg[1]? arg[1][1] : 0;
+  a25=(a24*a16);
+  a26=arg[1]? arg[1][0] : 0;
+  a27=(a26*a19);
+  a28=(a25-a27);
+  a29=arg[0]? arg[0][1] : 0;
+  a30=(a28*a29);
+  a23=(a23+a30);
+  a30=(a24*a19);
+  a16=(a26*a16);
+  a31=(a30+a16);
+  a32=arg[0]? arg[0][2] : 0;
+  a33=(a31*a32);
+  a23=(a23+a33);
+  a33=(a08*a23);
+  a34=arg[2]? arg[2][1] : 0;
+  a35=(a33*a34);
+  a25=(a25+a27);
+  a27=(a25*a22);
+  a36=(2.*a24);
+  a37=(a24*a36);
+  a20=(a37+a20);
+  a20=(a14-a20);
+  a38=(a20*a29);
+  a27=(a27+a38);
+  a19=(a15*a19);
+  a36=(a26*a36);
+  a38=(a19-a36);
+  a39=(a38*a32);
+  a27=(a27+a39);
+  a39=(a08*a27);
+  a40=arg[2]? arg[2][2] : 0;
+  a41=(a39*a40);
+  a35=(a35+a41);
+  a30=(a30-a16);
+  a22=(a30*a22);
+  a19=(a19+a36);
+  a29=(a19*a29);
+  a22=(a22+a29);
+  a37=(a37+a17);
+  a14=(a14-a37);
+  a32=(a14*a32);
+  a22=(a22+a32);
+  a32=(a08*a22);
+  a37=arg[2]? arg[2][3] : 0;
+  a17=(a32*a37);
+  a35=(a35+a17);
+  a13=(a13-a35);
+  if (res[0]!=0) res[0][0]=a13;
+  a13=(a11*a34);
+  a35=(a12*a33);
+  a13=(a13+a35);
+  a35=(a39*a37);
+  a17=(a32*a40);
+  a35=(a35-a17);
+  a13=(a13+a35);
+  if (res[0]!=0) res[0][1]=a13;
+  a13=(a11*a40);
+  a35=(a12*a39);
+  a13=(a13+a35);
+  a35=(a32*a34);
+  a17=(a33*a37);
+  a35=(a35-a17);
+  a13=(a13+a35);
+  if (res[0]!=0) res[0][2]=a13;
+  a13=(a11*a37);
+  a35=(a12*a32);
+  a13=(a13+a35);
+  a35=(a33*a40);
+  a17=(a39*a34);
+  a35=(a35-a17);
+  a13=(a13+a35);
+  if (res[0]!=0) res[0][3]=a13;
+  a13=arg[2]? arg[2][4] : 0;
+  a35=(a11*a13);
+  a17=arg[2]? arg[2][5] : 0;
+  a29=(a33*a17);
+  a36=arg[2]? arg[2][6] : 0;
+  a16=(a39*a36);
+  a29=(a29+a16);
+  a16=arg[2]? arg[2][7] : 0;
+  a41=(a32*a16);
+  a29=(a29+a41);
+  a35=(a35-a29);
+  a29=arg[4]? arg[4][0] : 0;
+  a41=(-a29);
+  a41=(2.*a41);
+  a41=(a41/a07);
+  a07=(a02*a41);
+  a09=(a09*a29);
+  a09=(a09/a06);
+  a07=(a07-a09);
+  a07=(a02*a07);
+  a07=(a02*a07);
+  a07=(a07/a10);
+  a10=(a07*a08);
+  a06=(a10*a12);
+  a07=(a07*a11);
+  a29=(a07*a23);
+  a42=arg[0]? arg[0][3] : 0;
+  a21=(a21*a42);
+  a43=arg[0]? arg[0][4] : 0;
+  a28=(a28*a43);
+  a21=(a21+a28);
+  a28=arg[0]? arg[0][5] : 0;
+  a31=(a31*a28);
+  a21=(a21+a31);
+  a31=arg[1]? arg[1][6] : 0;
+  a44=(a26*a31);
+  a45=arg[1]? arg[1][4] : 0;
+  a46=(a45*a15);
+  a44=(a44-a46);
+  a46=arg[1]? arg[1][5] : 0;
+  a47=(a18*a46);
+  a48=arg[1]? arg[1][7] : 0;
+  a49=(a24*a48);
+  a47=(a47-a49);
+  a44=(a44+a47);
+  a44=(2.*a44);
+  a47=(a44*a22);
+  a49=(a26*a48);
+  a50=(a45*a18);
+  a49=(a49-a50);
+  a50=(a24*a31);
+  a51=(a15*a46);
+  a50=(a50-a51);
+  a49=(a49+a50);
+  a49=(2.*a49);
+  a50=(a49*a27);
+  a47=(a47-a50);
+  a21=(a21+a47);
+  a47=(a08*a21);
+  a29=(a29+a47);
+  a47=(a29*a34);
+  a50=(a07*a27);
+  a25=(a25*a42);
+  a20=(a20*a43);
+  a25=(a25+a20);
+  a38=(a38*a28);
+  a25=(a25+a38);
+  a49=(a49*a23);
+  a26=(a26*a46);
+  a45=(a45*a24);
+  a26=(a26-a45);
+  a15=(a15*a48);
+  a18=(a18*a31);
+  a15=(a15-a18);
+  a26=(a26+a15);
+  a26=(2.*a26);
+  a15=(a26*a22);
+  a49=(a49-a15);
+  a25=(a25+a49);
+  a49=(a08*a25);
+  a50=(a50+a49);
+  a49=(a50*a40);
+  a47=(a47+a49);
+  a07=(a07*a22);
+  a30=(a30*a42);
+  a19=(a19*a43);
+  a30=(a30+a19);
+  a14=(a14*a28);
+  a30=(a30+a14);
+  a26=(a26*a27);
+  a44=(a44*a23);
+  a26=(a26-a44);
+  a30=(a30+a26);
+  a08=(a08*a30);
+  a07=(a07+a08);
+  a08=(a07*a37);
+  a47=(a47+a08);
+  a06=(a06+a47);
+  a35=(a35-a06);
+  if (res[0]!=0) res[0][4]=a35;
+  a35=(a11*a17);
+  a06=(a13*a33);
+  a35=(a35+a06);
+  a06=(a39*a16);
+  a47=(a32*a36);
+  a06=(a06-a47);
+  a35=(a35+a06);
+  a06=(a12*a29);
+  a47=(a10*a34);
+  a06=(a06-a47);
+  a47=(a50*a37);
+  a08=(a07*a40);
+  a47=(a47-a08);
+  a06=(a06+a47);
+  a35=(a35+a06);
+  if (res[0]!=0) res[0][5]=a35;
+  a35=(a11*a36);
+  a06=(a13*a39);
+  a35=(a35+a06);
+  a06=(a32*a17);
+  a47=(a33*a16);
+  a06=(a06-a47);
+  a35=(a35+a06);
+  a06=(a12*a50);
+  a47=(a10*a40);
+  a06=(a06-a47);
+  a47=(a07*a34);
+  a08=(a29*a37);
+  a47=(a47-a08);
+  a06=(a06+a47);
+  a35=(a35+a06);
+  if (res[0]!=0) res[0][6]=a35;
+  a11=(a11*a16);
+  a13=(a13*a32);
+  a11=(a11+a13);
+  a33=(a33*a36);
+  a39=(a39*a17);
+  a33=(a33-a39);
+  a11=(a11+a33);
+  a12=(a12*a07);
+  a10=(a10*a37);
+  a12=(a12-a10);
+  a29=(a29*a40);
+  a50=(a50*a34);
+  a29=(a29-a50);
+  a12=(a12+a29);
+  a11=(a11+a12);
+  if (res[0]!=0) res[0][7]=a11;
+  a01=(a01<=a00);
+  a00=(a00<a03);
+  a04=(-a04);
+  a04=(2.*a04);
+  a03=3.;
+  a03=(a03*a02);
+  a11=(a03*a05);
+  a11=(a04+a11);
+  a11=(a02*a11);
+  a12=(a11*a23);
+  a12=(a00?a12:0);
+  a12=(a01?a12:0);
+  if (res[1]!=0) res[1][0]=a12;
+  a12=(a11*a27);
+  a12=(a00?a12:0);
+  a12=(a01?a12:0);
+  if (res[1]!=0) res[1][1]=a12;
+  a12=(a11*a22);
+  a12=(a00?a12:0);
+  a12=(a01?a12:0);
+  if (res[1]!=0) res[1][2]=a12;
+  a12=(a11*a21);
+  a09=(-a09);
+  a09=(2.*a09);
+  a03=(a03*a41);
+  a03=(a09+a03);
+  a03=(a02*a03);
+  a29=(a03*a23);
+  a12=(a12+a29);
+  a12=(a00?a12:0);
+  a12=(a01?a12:0);
+  if (res[1]!=0) res[1][3]=a12;
+  a12=(a11*a25);
+  a29=(a03*a27);
+  a12=(a12+a29);
+  a12=(a00?a12:0);
+  a12=(a01?a12:0);
+  if (res[1]!=0) res[1][4]=a12;
+  a11=(a11*a30);
+  a03=(a03*a22);
+  a11=(a11+a03);
+  a11=(a00?a11:0);
+  a11=(a01?a11:0);
+  if (res[1]!=0) res[1][5]=a11;
+  a11=6.;
+  a11=(a11*a02);
+  a05=(a11*a05);
+  a04=(a04+a05);
+  a05=(a04*a23);
+  a05=(a00?a05:0);
+  a05=(a01?a05:0);
+  if (res[2]!=0) res[2][0]=a05;
+  a05=(a04*a27);
+  a05=(a00?a05:0);
+  a05=(a01?a05:0);
+  if (res[2]!=0) res[2][1]=a05;
+  a05=(a04*a22);
+  a05=(a00?a05:0);
+  a05=(a01?a05:0);
+  if (res[2]!=0) res[2][2]=a05;
+  a21=(a04*a21);
+  a11=(a11*a41);
+  a09=(a09+a11);
+  a23=(a09*a23);
+  a21=(a21+a23);
+  a21=(a00?a21:0);
+  a21=(a01?a21:0);
+  if (res[2]!=0) res[2][3]=a21;
+  a25=(a04*a25);
+  a27=(a09*a27);
+  a25=(a25+a27);
+  a25=(a00?a25:0);
+  a25=(a01?a25:0);
+  if (res[2]!=0) res[2][4]=a25;
+  a04=(a04*a30);
+  a09=(a09*a22);
+  a04=(a04+a09);
+  a00=(a00?a04:0);
+  a01=(a01?a00:0);
+  if (res[2]!=0) res[2][5]=a01;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int sdq_test_chain_setpoint_cubic(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f19(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int sdq_test_chain_setpoint_cubic_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void sdq_test_chain_setpoint_cubic_release(int mem) {
+  (void)mem;
+}
+
+CASADI_SYMBOL_EXPORT void sdq_test_chain_setpoint_cubic_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void sdq_test_chain_setpoint_cubic_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int sdq_test_chain_setpoint_cubic_n_in(void) { return 7;}
+
+CASADI_SYMBOL_EXPORT casadi_int sdq_test_chain_setpoint_cubic_n_out(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_real sdq_test_chain_setpoint_cubic_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* sdq_test_chain_setpoint_cubic_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "line";
+    case 1: return "frame";
+    case 2: return "x0";
+    case 3: return "theta_f";
+    case 4: return "d_f";
+    case 5: return "t";
+    case 6: return "t_f";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* sdq_test_chain_setpoint_cubic_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "x_d";
+    case 1: return "twist_d";
+    case 2: return "twist_rate_d";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* sdq_test_chain_setpoint_cubic_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s4;
+    case 1: return casadi_s1;
+    case 2: return casadi_s1;
+    case 3: return casadi_s9;
+    case 4: return casadi_s9;
+    case 5: return casadi_s9;
+    case 6: return casadi_s9;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* sdq_test_chain_setpoint_cubic_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    case 1: return casadi_s4;
+    case 2: return casadi_s4;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int sdq_test_chain_setpoint_cubic_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 7;
+  if (sz_res) *sz_res = 3;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int sdq_test_chain_setpoint_cubic_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 7*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
 
 
 /* ---- plain-array wrappers (screwdq) ---- */
@@ -13850,5 +14678,63 @@ int sdq_test_chain_rac_conventional_step_eval(const double q[4], const double dq
   if (!sdq_test_chain_all_finite(a_cmd_out, 6)) return 2;
   if (!sdq_test_chain_all_finite(e_out, 6)) return 2;
   if (!sdq_test_chain_all_finite(w_e_out, 6)) return 2;
+  return 0;
+}
+
+int sdq_test_chain_setpoint_linear_eval(const double line[6], const double frame[8], const double x0[8], const double theta_f[1], const double d_f[1], const double t[1], const double t_f[1], double x_d_out[8], double twist_d_out[6], double twist_rate_d_out[6]) {
+  const double* arg[sdq_test_chain_setpoint_linear_SZ_ARG + 1];
+  double* res[sdq_test_chain_setpoint_linear_SZ_RES + 1];
+  int iw[sdq_test_chain_setpoint_linear_SZ_IW + 1];
+  double w[sdq_test_chain_setpoint_linear_SZ_W + 1];
+  if (!sdq_test_chain_all_finite(line, 6)) return 1;
+  if (!sdq_test_chain_all_finite(frame, 8)) return 1;
+  if (!sdq_test_chain_all_finite(x0, 8)) return 1;
+  if (!sdq_test_chain_all_finite(theta_f, 1)) return 1;
+  if (!sdq_test_chain_all_finite(d_f, 1)) return 1;
+  if (!sdq_test_chain_all_finite(t, 1)) return 1;
+  if (!sdq_test_chain_all_finite(t_f, 1)) return 1;
+  arg[0] = line;
+  arg[1] = frame;
+  arg[2] = x0;
+  arg[3] = theta_f;
+  arg[4] = d_f;
+  arg[5] = t;
+  arg[6] = t_f;
+  res[0] = x_d_out;
+  res[1] = twist_d_out;
+  res[2] = twist_rate_d_out;
+  if (sdq_test_chain_setpoint_linear(arg, res, iw, w, 0) != 0) return 2;
+  if (!sdq_test_chain_all_finite(x_d_out, 8)) return 2;
+  if (!sdq_test_chain_all_finite(twist_d_out, 6)) return 2;
+  if (!sdq_test_chain_all_finite(twist_rate_d_out, 6)) return 2;
+  return 0;
+}
+
+int sdq_test_chain_setpoint_cubic_eval(const double line[6], const double frame[8], const double x0[8], const double theta_f[1], const double d_f[1], const double t[1], const double t_f[1], double x_d_out[8], double twist_d_out[6], double twist_rate_d_out[6]) {
+  const double* arg[sdq_test_chain_setpoint_cubic_SZ_ARG + 1];
+  double* res[sdq_test_chain_setpoint_cubic_SZ_RES + 1];
+  int iw[sdq_test_chain_setpoint_cubic_SZ_IW + 1];
+  double w[sdq_test_chain_setpoint_cubic_SZ_W + 1];
+  if (!sdq_test_chain_all_finite(line, 6)) return 1;
+  if (!sdq_test_chain_all_finite(frame, 8)) return 1;
+  if (!sdq_test_chain_all_finite(x0, 8)) return 1;
+  if (!sdq_test_chain_all_finite(theta_f, 1)) return 1;
+  if (!sdq_test_chain_all_finite(d_f, 1)) return 1;
+  if (!sdq_test_chain_all_finite(t, 1)) return 1;
+  if (!sdq_test_chain_all_finite(t_f, 1)) return 1;
+  arg[0] = line;
+  arg[1] = frame;
+  arg[2] = x0;
+  arg[3] = theta_f;
+  arg[4] = d_f;
+  arg[5] = t;
+  arg[6] = t_f;
+  res[0] = x_d_out;
+  res[1] = twist_d_out;
+  res[2] = twist_rate_d_out;
+  if (sdq_test_chain_setpoint_cubic(arg, res, iw, w, 0) != 0) return 2;
+  if (!sdq_test_chain_all_finite(x_d_out, 8)) return 2;
+  if (!sdq_test_chain_all_finite(twist_d_out, 6)) return 2;
+  if (!sdq_test_chain_all_finite(twist_rate_d_out, 6)) return 2;
   return 0;
 }

@@ -1,0 +1,195 @@
+"""Chapter-4 experiment: resolved-acceleration control of one torque-driven Baxter arm (SPEC §6 row 5).
+
+Task (§4.4): the right hand turns π/2 about a vertical base-frame line 0.25 m
+from it, its x axis (which points at the line) kept pointing at the line — a
+rigid screw motion about that line, so the set-point is ``exp(θ(t)/2 ŝ) x0``
+with the cubic profile (4.42)–(4.43) over 18 s; pose, twist and twist-rate
+set-points come from the generated C (``setpoint_cubic``).  The controllers
+run at 200 Hz on MuJoCo's torque-actuated arm (1 kHz physics), the left arm
+held by a PD + gravity torque: ``dq`` — (4.39), (4.6), (4.7) with Table 4.1's
+190/6; ``conventional`` — (4.44)–(4.45) with ω̇_d (E3), 270/7.5.  The whole
+step (FK, J, J̇, law, damped pseudo-inverse with a null-space posture term,
+H and C q̇ + G) is the generated C ``rac_<controller>_step``.
+
+``mismatch=True`` runs the same controllers on a plant that differs from
+their model: every link mass and rotational inertia scaled by a factor drawn
+in [0.9, 1.1] (seeded) and joint damping of 1 N·m·s/rad the controller does
+not know.
+"""
+from __future__ import annotations
+
+import time
+import xml.etree.ElementTree as ET
+
+import numpy as np
+
+from screwdq import models
+from screwdq.errors import InputError
+from screwdq.models.control import TABLE_4_1
+from screwdq.models.mjcf import baxter_mjcf
+
+from .clib import load_target_library
+from .output import save_figure, write_metrics
+from .progress import Progress
+from .sim import Scene
+
+CONTROLLERS = ("dq", "conventional")
+RATE = 200.0
+DURATION = 18.0
+SETTLE = 1.0
+START = (0.75, -0.50, 0.20)        # hand position at the start [m]
+RADIUS = 0.25                      # distance of the line from the hand [m]
+ANGLE = -np.pi / 2                 # rotation about the (vertical) line
+HOLD_KP, HOLD_KD = 200.0, 20.0     # the other arm's PD hold
+
+
+def perturbed_mjcf(seed: int = 0, spread: float = 0.1, damping: float = 1.0) -> str:
+    """Torque-actuated Baxter with link masses/inertias scaled by U[1−spread, 1+spread] and extra damping."""
+    root = ET.fromstring(baxter_mjcf("motor"))
+    rng = np.random.default_rng(seed)
+    for inertial in root.iter("inertial"):
+        f = rng.uniform(1 - spread, 1 + spread)
+        inertial.set("mass", f"{float(inertial.get('mass')) * f:.12g}")
+        fi = [float(v) * f for v in inertial.get("fullinertia").split()]
+        inertial.set("fullinertia", " ".join(f"{v:.12g}" for v in fi))
+    for joint in root.iter("joint"):
+        if joint.get("type") in ("hinge", "slide"):
+            joint.set("damping", f"{float(joint.get('damping', 0)) + damping:g}")
+    return ET.tostring(root, encoding="unicode")
+
+
+def _task(arm):
+    from .cts_experiment import _ik, _pose
+
+    R = np.column_stack([[0, 1, 0], [1, 0, 0], [0, 0, -1]])   # tool x → +y (at the line), z down
+    x0 = _pose(R, START)
+    q0 = _ik(arm, x0, np.array([0.3, -0.55, 0, 1.2, 0, 0.9, 0]))
+    c = np.array(START) + RADIUS * R[:, 0]
+    line = np.r_[0.0, 0.0, 1.0, np.cross(c, [0.0, 0.0, 1.0])]
+    return q0, x0, line, c
+
+
+def run(controller: str = "dq", duration: float = DURATION, out: str | None = None, mismatch: bool = False,
+        seed: int = 0, progress: bool = False, plots: bool = True) -> dict:
+    """One run; returns metrics (and writes metrics.json + PNGs into ``out``)."""
+    if controller not in CONTROLLERS:
+        raise InputError(f"unknown controller {controller!r} (dq or conventional)")
+    if not (np.isfinite(duration) and duration > 0):
+        raise InputError(f"duration must be a positive number of seconds, got {duration}")
+    arm, other = models.load("baxter_right"), models.load("baxter_left")
+    lib, lib_l = load_target_library("baxter_right"), load_target_library("baxter_left")
+    q0, x0, line, centre = _task(arm)
+    xml = perturbed_mjcf(seed) if mismatch else baxter_mjcf("motor")
+    scene = Scene(xml, {"arm": arm.joint_names, "other": other.joint_names}, rate=RATE)
+    q_other = np.zeros(other.n)
+    q_other[1], q_other[3], q_other[5] = -0.55, 1.2, 0.9
+    scene.set_state("arm", q0)
+    scene.set_state("other", q_other)
+    gains = np.asarray(TABLE_4_1[controller], dtype=float)
+    frame = np.r_[1.0, 0, 0, 0, 0, 0, 0, 0]
+    dt = scene.dt
+    n = int(round((duration + SETTLE) / dt))
+    keys = ("t", "x", "x_d", "xi", "xi_d", "e", "w_e", "tau", "step_us")
+    L = {k: [] for k in keys}
+    sat = 0
+    lim = scene.model.actuator_ctrlrange[scene.arms["arm"].ctrl, 1]
+    bar = Progress(n, f"rac-screw {controller}{' mismatch' if mismatch else ''}", enabled=progress)
+    for k in range(n):
+        bar.update(k)
+        t = k * dt
+        q, dq = scene.q("arm"), scene.dq("arm")
+        t0 = time.perf_counter()
+        x_d, xi_d, xid_d = lib.call("setpoint_cubic", line, frame, x0, ANGLE, 0.0, t, duration)
+        tau, ddq, a, e, w_e = lib.call(f"rac_{controller}_step", q, dq, x_d, xi_d, xid_d, gains, q0)
+        t1 = time.perf_counter()
+        tau = tau.reshape(-1)
+        sat += int(np.any(np.abs(tau) > lim))
+        scene.command("arm", tau)
+        qo, dqo = scene.q("other"), scene.dq("other")
+        g_o = lib_l.call("gravity", qo)[0].reshape(-1)
+        scene.command("other", g_o + HOLD_KP * (q_other - qo) - HOLD_KD * dqo)
+        x = lib.call("fk", q)[0].reshape(8)
+        xi = lib.call("jacobian", q)[0] @ dq
+        for key, v in (("t", t), ("x", x), ("x_d", x_d.reshape(8)), ("xi", xi), ("xi_d", xi_d.reshape(6)),
+                       ("e", e.reshape(-1)), ("w_e", w_e.reshape(-1)), ("tau", tau), ("step_us", 1e6 * (t1 - t0))):
+            L[key].append(v)
+        scene.step()
+    if progress:
+        bar.__exit__(None, None, None)
+    L = {k: np.array(v) for k, v in L.items()}
+    metrics = _metrics(L, controller, duration, mismatch, sat, dt)
+    metrics.update({"line_point_m": centre, "line_direction": [0.0, 0.0, 1.0], "angle_rad": ANGLE,
+                    "gains": gains.tolist(), "plant": "mismatched (masses/inertias ±10 %, +1 N m s/rad damping)"
+                    if mismatch else "exact"})
+    if out:
+        write_metrics(out, metrics)
+        if plots:
+            _plots(L, out, controller, mismatch, centre, duration)
+    return metrics
+
+
+def _pose_err(xd, x):
+    from .cts_experiment import pose_errors
+
+    return np.array([pose_errors(a, b) for a, b in zip(xd, x)])
+
+
+def _metrics(L, controller, duration, mismatch, sat, dt) -> dict:
+    pe = _pose_err(L["x_d"], L["x"])
+    tw = L["xi_d"] - L["xi"]
+    dtau = np.diff(L["tau"], axis=0) / dt
+    m = {"experiment": "rac-screw", "controller": controller, "duration_s": duration, "rate_hz": RATE,
+         "mismatch": bool(mismatch), "cycles": int(len(L["t"])), "torque_saturated_cycles": int(sat)}
+    for j, name in enumerate(("position_m", "orientation_rad")):
+        m[f"{name}_rms"] = float(np.sqrt(np.mean(pe[:, j] ** 2)))
+        m[f"{name}_max"] = float(np.max(pe[:, j]))
+        m[f"{name}_final"] = float(pe[-1, j])
+    m["twist_angular_rms"] = float(np.sqrt(np.mean(np.sum(tw[:, :3] ** 2, axis=1))))
+    m["twist_linear_rms"] = float(np.sqrt(np.mean(np.sum(tw[:, 3:] ** 2, axis=1))))
+    m["torque_rate_rms"] = float(np.sqrt(np.mean(dtau ** 2)))
+    m["torque_rms"] = float(np.sqrt(np.mean(L["tau"] ** 2)))
+    m["control_step_us_median"] = float(np.median(L["step_us"]))
+    return m
+
+
+def _plots(L, out, controller, mismatch, centre, duration):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    tag = f"{controller}{', mismatched plant' if mismatch else ''}"
+    t = L["t"]
+    fig, ax = plt.subplots(2, 1, figsize=(10, 5), sharex=True)
+    ax[0].plot(t, L["e"][:, :3]); ax[0].set_ylabel("pose error, angular part")
+    ax[1].plot(t, L["e"][:, 3:]); ax[1].set_ylabel("pose error, linear part")
+    ax[1].set_xlabel("t [s]"); fig.suptitle(f"rac-screw {tag}: pose error (Fig. 4.4)")
+    save_figure(fig, out, "pose_error")
+    fig, ax = plt.subplots(2, 1, figsize=(10, 5), sharex=True)
+    ax[0].plot(t, L["w_e"][:, :3]); ax[0].set_ylabel("twist error, angular [rad/s]")
+    ax[1].plot(t, L["w_e"][:, 3:]); ax[1].set_ylabel("twist error, linear [m/s]")
+    ax[1].set_xlabel("t [s]"); fig.suptitle(f"rac-screw {tag}: twist error (Fig. 4.5)")
+    save_figure(fig, out, "twist_error")
+    pe = _pose_err(L["x_d"], L["x"])
+    fig, ax = plt.subplots(1, 2, figsize=(11, 3.5))
+    ax[0].plot(t, 1e3 * pe[:, 0]); ax[0].set_ylabel("position error [mm]")
+    ax[1].plot(t, pe[:, 1]); ax[1].set_ylabel("orientation error [rad]")
+    for a in ax:
+        a.axvline(duration, color="gray", ls=":", lw=0.8); a.set_xlabel("t [s]")
+    fig.suptitle(f"rac-screw {tag}: error norms (Fig. 4.6)")
+    save_figure(fig, out, "error_norms")
+    from screwdq.verify.pinocchio_ref import dq_to_se3
+    P = np.array([dq_to_se3(x).translation for x in L["x"]])
+    Pd = np.array([dq_to_se3(x).translation for x in L["x_d"]])
+    fig = plt.figure(figsize=(5, 5))
+    a = fig.add_subplot(111)
+    a.plot(Pd[:, 0], Pd[:, 1], "k--", label="desired"); a.plot(P[:, 0], P[:, 1], label="achieved")
+    a.plot(centre[0], centre[1], "r+", ms=12, label="line")
+    a.set_aspect("equal"); a.set_xlabel("x [m]"); a.set_ylabel("y [m]"); a.legend()
+    fig.suptitle(f"rac-screw {tag}: tracked path (Fig. 4.7)")
+    save_figure(fig, out, "path")
+    fig, ax = plt.subplots(figsize=(10, 4))
+    ax.plot(t, L["tau"]); ax.set_xlabel("t [s]"); ax.set_ylabel("joint torque [N m]")
+    ax.legend([f"j{i + 1}" for i in range(L["tau"].shape[1])], ncol=7, fontsize=8)
+    fig.suptitle(f"rac-screw {tag}: joint torques (Fig. 4.8)")
+    save_figure(fig, out, "torques")
