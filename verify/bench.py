@@ -65,6 +65,10 @@ def _extra_rows(generated: str) -> tuple[list[str], list[str], dict]:
         rows.update({"rnea": (lib, rnea), "mass_matrix": (lib, mass)})
         if lib not in ("baxter_right", "baxter_dual"):
             srcs.append(lib)
+    man = os.path.join(generated, "baxter_right", "manifest.json")
+    if os.path.isfile(man) and any(r["function"] == "rac_dq_step" for r in json.load(open(man))["functions"]):
+        defs.append("SDQ_HAVE_RAC")
+        rows["rac_step"] = ("baxter_right", "rac_dq_step")
     return defs, srcs, rows
 
 

@@ -211,7 +211,44 @@ int main(int argc, char** argv) {
     row("cts_step", ours, pin);
   }
 #ifdef SDQ_HAVE_RAC
-  SDQ_RAC_ROW
+  // ---- whole resolved-acceleration step (FK, J, Jdot, law (4.39), pseudo-inverse, torques) -----
+  {
+    double xd[8], xid[6] = {0, 0, 0.1, 0, 0, 0}, xidd[6] = {0, 0, 0, 0, 0, 0};
+    double gains[5] = {190, 6, 1e-3, 10, 5}, qrest[7], tau[7], ddq[7], acmd[6], e[6], we[6];
+    {
+      Call c0(sdq_baxter_right_fk_work);
+      c0.arg[0] = qa; c0.res[0] = xd;
+      for (int k = 0; k < 7; ++k) { qa[k] = q[k]; qrest[k] = q[k]; }
+      sdq_baxter_right_fk(c0.arg.data(), c0.res.data(), c0.iw.data(), c0.w.data(), 0);
+      xd[7] += 0.005;
+    }
+    Call c(sdq_baxter_right_rac_dq_step_work);
+    c.arg[0] = qa; c.arg[1] = dqa; c.arg[2] = xd; c.arg[3] = xid; c.arg[4] = xidd; c.arg[5] = gains; c.arg[6] = qrest;
+    c.res[0] = tau; c.res[1] = ddq; c.res[2] = acmd; c.res[3] = e; c.res[4] = we;
+    Stats ours = time_it([&](int i) { sync(i); sdq_baxter_right_rac_dq_step(c.arg.data(), c.res.data(), c.iw.data(), c.w.data(), 0); g_sink += tau[0]; }, inner, repeats);
+    pinocchio::forwardKinematics(mr, dr, q);
+    pinocchio::updateFramePlacement(mr, dr, fr);
+    const pinocchio::SE3 Md = dr.oMf[fr] * pinocchio::SE3(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 0.01));
+    Eigen::Matrix<double, 6, 1> xi_d; xi_d << 0, 0, 0, 0, 0, 0.1;   // [v; w], Pinocchio order
+    Eigen::VectorXd qr = q, ddqp(7);
+    Stats pin = time_it([&](int i) {
+      sync(i);
+      pinocchio::computeJointJacobians(mr, dr, q); pinocchio::updateFramePlacement(mr, dr, fr);
+      Jp.setZero(); pinocchio::getFrameJacobian(mr, dr, fr, pinocchio::WORLD, Jp);
+      pinocchio::computeJointJacobiansTimeVariation(mr, dr, q, v);
+      Jdp.setZero(); pinocchio::getFrameJacobianTimeVariation(mr, dr, fr, pinocchio::WORLD, Jdp);
+      const pinocchio::Motion err = pinocchio::log6(Md * dr.oMf[fr].inverse());
+      const Eigen::Matrix<double, 6, 1> xi_c = Jp * v;
+      const Eigen::Matrix<double, 6, 1> acc = 190.0 * err.toVector() + 6.0 * (xi_d - xi_c) - Jdp * v;
+      const Eigen::Matrix<double, 6, 6> A = Jp * Jp.transpose() + 1e-6 * Eigen::Matrix<double, 6, 6>::Identity();
+      const Eigen::Matrix<double, 7, 1> d0 = 10.0 * (qr - q) - 5.0 * v;
+      const Eigen::Matrix<double, 7, 1> x = Jp.transpose() * A.ldlt().solve(acc - Jp * d0) + d0;
+      ddqp = x;
+      pinocchio::rnea(mr, dr, q, v, ddqp);
+      g_sink += dr.tau[0];
+    }, inner, repeats);
+    row("rac_step", ours, pin);
+  }
 #endif
   std::printf("SINK %g\n", (double)g_sink);
   return 0;
