@@ -56,7 +56,7 @@ def rac_step_expressions(model, dyn: DynamicsModel, controller: str, q, dq, x_d,
     where ω̇_d belongs — only to demonstrate erratum E3.
     """
     S, types, home = _chain(model)
-    x_c = sc.forward_kinematics(S, types, home, q)
+    x_c = sc.kinematics(S, types, home, q)["x"]   # the one pass whose screws J and J̇ share (CSE)
     J = sc.screw_jacobian(S, types, q)
     Jdq = ca.mtimes(sc.jacobian_dot(S, types, q, dq), dq)
     xi_c = ca.mtimes(J, dq)

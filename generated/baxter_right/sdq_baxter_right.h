@@ -557,7 +557,7 @@ void sdq_baxter_right_rac_conventional_acceleration_decref(void);
 #define sdq_baxter_right_rac_conventional_acceleration_SZ_W 16
 
 /* sdq_baxter_right_rac_dq_step: rac dq step: dynamics / resolved-acceleration control of baxter_right (thesis chapter 4; models/control.py)
- *   operations: 2623 mul, 2201 add, 27 trig, 1 sqrt, 35 other
+ *   operations: 2481 mul, 2091 add, 27 trig, 1 sqrt, 35 other
  *   in  q [7]:
  *       joint positions (rad or m), model joint order, from the home configuration
  *   in  dq [7]:
@@ -603,10 +603,10 @@ void sdq_baxter_right_rac_dq_step_decref(void);
 #define sdq_baxter_right_rac_dq_step_SZ_ARG 7
 #define sdq_baxter_right_rac_dq_step_SZ_RES 5
 #define sdq_baxter_right_rac_dq_step_SZ_IW 0
-#define sdq_baxter_right_rac_dq_step_SZ_W 318
+#define sdq_baxter_right_rac_dq_step_SZ_W 259
 
 /* sdq_baxter_right_rac_conventional_step: rac conventional step: dynamics / resolved-acceleration control of baxter_right (thesis chapter 4; models/control.py)
- *   operations: 2633 mul, 2210 add, 26 trig, 0 sqrt, 8 other
+ *   operations: 2428 mul, 2055 add, 26 trig, 0 sqrt, 8 other
  *   in  q [7]:
  *       joint positions (rad or m), model joint order, from the home configuration
  *   in  dq [7]:
@@ -652,7 +652,7 @@ void sdq_baxter_right_rac_conventional_step_decref(void);
 #define sdq_baxter_right_rac_conventional_step_SZ_ARG 7
 #define sdq_baxter_right_rac_conventional_step_SZ_RES 5
 #define sdq_baxter_right_rac_conventional_step_SZ_IW 0
-#define sdq_baxter_right_rac_conventional_step_SZ_W 328
+#define sdq_baxter_right_rac_conventional_step_SZ_W 263
 
 /* sdq_baxter_right_setpoint_linear: screw-task set-point, linear (2.38) profile: pose, twist, twist rate
  *   operations: 126 mul, 85 add, 2 trig, 0 sqrt, 8 other

@@ -557,7 +557,7 @@ void sdq_test_chain_rac_conventional_acceleration_decref(void);
 #define sdq_test_chain_rac_conventional_acceleration_SZ_W 16
 
 /* sdq_test_chain_rac_dq_step: rac dq step: dynamics / resolved-acceleration control of test_chain (thesis chapter 4; models/control.py)
- *   operations: 1383 mul, 1107 add, 13 trig, 1 sqrt, 35 other
+ *   operations: 1334 mul, 1068 add, 13 trig, 1 sqrt, 35 other
  *   in  q [4]:
  *       joint positions (rad or m), model joint order, from the home configuration
  *   in  dq [4]:
@@ -603,10 +603,10 @@ void sdq_test_chain_rac_dq_step_decref(void);
 #define sdq_test_chain_rac_dq_step_SZ_ARG 7
 #define sdq_test_chain_rac_dq_step_SZ_RES 5
 #define sdq_test_chain_rac_dq_step_SZ_IW 0
-#define sdq_test_chain_rac_dq_step_SZ_W 203
+#define sdq_test_chain_rac_dq_step_SZ_W 186
 
 /* sdq_test_chain_rac_conventional_step: rac conventional step: dynamics / resolved-acceleration control of test_chain (thesis chapter 4; models/control.py)
- *   operations: 1382 mul, 1096 add, 12 trig, 0 sqrt, 8 other
+ *   operations: 1270 mul, 1012 add, 12 trig, 0 sqrt, 8 other
  *   in  q [4]:
  *       joint positions (rad or m), model joint order, from the home configuration
  *   in  dq [4]:
@@ -652,7 +652,7 @@ void sdq_test_chain_rac_conventional_step_decref(void);
 #define sdq_test_chain_rac_conventional_step_SZ_ARG 7
 #define sdq_test_chain_rac_conventional_step_SZ_RES 5
 #define sdq_test_chain_rac_conventional_step_SZ_IW 0
-#define sdq_test_chain_rac_conventional_step_SZ_W 200
+#define sdq_test_chain_rac_conventional_step_SZ_W 170
 
 /* sdq_test_chain_setpoint_linear: screw-task set-point, linear (2.38) profile: pose, twist, twist rate
  *   operations: 126 mul, 85 add, 2 trig, 0 sqrt, 8 other
