@@ -62,6 +62,16 @@ EXPERIMENTS: dict[str, Experiment] = {
 }
 
 
+def _register_planner():
+    from .planner_experiments import EXPERIMENTS as PLANNER, SUMMARIES, experiment_runner
+
+    for name in PLANNER:
+        EXPERIMENTS[name] = Experiment(name, experiment_runner(name), ("dq",), 8.0, SUMMARIES[name])
+
+
+_register_planner()
+
+
 def register(exp: Experiment) -> None:
     """Add an experiment (later chapters plug in here)."""
     EXPERIMENTS[exp.name] = exp

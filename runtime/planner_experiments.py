@@ -1,0 +1,382 @@
+"""Chapter-5 experiments: foam bending (BC, BOC) and rope shaping (U, S) in MuJoCo (SPEC §6 rows 6–7).
+
+Set-up: Baxter's hands face each other across the object (gripper z axes along
+±y of the base, gripper x down), the object spans the two hand sites.  Every 100 Hz
+cycle the VM planner (Algorithm 1 with E5 corrected,
+:class:`~screwdq.runtime.planner.VMPlanner`) gives the desired absolute pose and
+*recomputes both virtual sticks*; the desired relative pose of the stick tips
+is the identity (§5.2, Figs 5.13–5.14: constant set-points, moving sticks).
+The control step is the generated C ``cts_step_dq`` ((2.33), (2.20), (A.73),
+Table 2.5 λ = 250), redundancy by OSQP, ``q_cmd = q + Δt q̇`` to the position
+servos — exactly the chapter-2 loop (:mod:`screwdq.runtime.cts_experiment`).
+
+* ``foam-bc``: a one-joint VM (revolute) at the foam centre; the absolute frame
+  sits on the joint and takes half of it (Algorithm 1 line 10 with n/2 = ½),
+  total 80° — the relative rotation of 80° at the VS tips with the absolute pose
+  fixed (§5.3.1);
+* ``foam-boc``: the same with the absolute frame and the joint 10 cm off the
+  centre towards the left hand (E14: the thesis text says "centre" twice);
+* ``rope-u``: two revolute VM joints at the thirds of the rope, +45° each, posts
+  at the hinges; the absolute frame on the middle link (line 10) holds still, so
+  the middle third stays between the posts;
+* ``rope-s``: the same with +45° / −45° (posts on opposite sides).
+
+Geometry (a choice of this simulation, not the thesis'): the object's centre is
+:data:`CENTRE`, the VM joint axes are the base x axis (:data:`BEND_AXIS`,
+forward), so the objects bend in the vertical y–z plane and the rope posts are
+horizontal bars; with the hands' gripper x pointing down this keeps every joint
+≥ 0.5 rad inside its limits (bending about the vertical, as the thesis' posts
+suggest, runs Baxter's left wrist w1 into its limit on the S shape).  The foam
+carries gravity; the rope is gravity-compensated (planar task).
+
+Outputs (``out``): ``metrics.json`` — CTS tracking errors at the stick tips
+(absolute: ``x_abs,d`` vs the tips' absolute pose; relative: identity vs the
+tips' relative pose), the EE relative pose vs the planned VM pose, the shape
+error (simulated object nodes vs the planned mechanism polyline, base frame)
+and wall time; PNGs: DQ components, error norms, shape error, the mechanism at
+start/middle/end with the object's nodes.
+"""
+from __future__ import annotations
+
+import time
+
+import mujoco
+import numpy as np
+
+from screwdq import models
+from screwdq.errors import InputError
+from screwdq.models import objects
+
+from .cts_experiment import (GAINS, RATE, Evaluator, _ik, _pose, command_velocity_limits, pose_errors)
+from .output import save_figure, write_metrics
+from .planner import VMPlanner, apply_anchors, plot_mechanism, polyline_distance
+from .progress import Progress
+from .redundancy import RedundancySolver
+from .sim import Scene
+
+EXPERIMENTS = ("foam-bc", "foam-boc", "rope-u", "rope-s")
+SETTLE = 1.0                      # simulated time after the task [s]
+CENTRE = (0.65, 0.0, 0.40)        # object centre in the base frame [m]
+BEND_AXIS = (1.0, 0.0, 0.0)       # VM joint axes (base frame): bending in the vertical y-z plane
+FOAM_LENGTH = 0.40                # hand-site to hand-site [m]
+ROPE_LENGTH = 0.60
+FOAM_BEND_DEG = 80.0
+ROPE_JOINT_DEG = 45.0
+BOC_OFFSET = 0.10                 # E14: absolute frame 10 cm off the centre, towards the left hand
+# gripper z axes at each other, gripper x down: the chapter-2 hand orientation rolled by 90° about
+# the gripper axis.  With the centre and bending plane above, this keeps every joint ≥ 0.5 rad from
+# its limits at the start and at the planned end of all four tasks (the chapter-2 orientation,
+# bending about the vertical, runs the left wrist w1 into its limit on the S shape).
+R_RIGHT = np.column_stack([[0, 0, -1], [-1, 0, 0], [0, 1, 0]])  # gripper z = +y_b, x = −z_b
+R_LEFT = np.column_stack([[0, 0, -1], [1, 0, 0], [0, -1, 0]])   # gripper z = −y_b, x = −z_b
+
+
+def initial_configuration(dual, length: float, centre=CENTRE):
+    """Joint vector with the hand sites ``length`` apart about ``centre``, facing each other."""
+    c = np.asarray(centre, float)
+    e = np.array([0, length / 2, 0])
+    q_r = _ik(dual.ref, _pose(R_RIGHT, c - e), np.array([0.3, -0.55, 0, 1.2, 0, 0.9, 0]))
+    q_t = _ik(dual.tool, _pose(R_LEFT, c + e), np.array([-0.3, -0.55, 0, 1.2, 0, 0.9, 0]))
+    return np.r_[q_r, q_t]
+
+
+def _rot(x):
+    """Rotation matrix and position of a pose UDQ (A.34–A.35)."""
+    from screwdq.symbolic.dual_quaternion import dq_translation
+    from screwdq.symbolic.quaternion import quat_to_rotation_matrix
+
+    x = np.asarray(x, float).reshape(8)
+    return np.array(quat_to_rotation_matrix(x[0:4])), np.array(dq_translation(x)).reshape(3)
+
+
+def task(name: str, dual, q0, duration: float, printed: bool = False) -> tuple[VMPlanner, dict]:
+    """The VM planner of an experiment, and the object-scene parameters."""
+    x_r, x_t = dual.ee_poses(q0)
+    R_r, p_r = _rot(x_r)
+    up_ref = R_r.T @ np.asarray(BEND_AXIS, float)            # the bending axis in the right-EE frame
+    c = np.asarray(CENTRE, float)
+    if name.startswith("foam"):
+        off = BOC_OFFSET if name == "foam-boc" else 0.0
+        frac = 0.5 + off / FOAM_LENGTH
+        point = c + np.array([0, off, 0])
+        # absolute frame (and VS tips) at the bending point, aligned with the base (z up, x forward)
+        x_abs_ref = np.array(dual_conj_mul(x_r, _pose(np.eye(3), point))).reshape(8)
+        pl = VMPlanner(x_r, x_t, [up_ref], ["revolute"], [np.deg2rad(FOAM_BEND_DEG)], duration,
+                       fractions=[frac], x_abs_ref=x_abs_ref, abs_joints=0.5, printed=printed)
+        return pl, {"point": point}
+    if name.startswith("rope"):
+        sign2 = 1.0 if name == "rope-u" else -1.0
+        q_total = np.deg2rad(ROPE_JOINT_DEG) * np.array([1.0, sign2])
+        x_abs_ref = np.array(dual_conj_mul(x_r, _pose(np.eye(3), c))).reshape(8)
+        pl = VMPlanner(x_r, x_t, [up_ref, up_ref], ["revolute", "revolute"], q_total, duration,
+                       x_abs_ref=x_abs_ref, abs_joints=1, printed=printed)
+        return pl, {"q_total": q_total}
+    raise InputError(f"unknown experiment {name!r} (known: {', '.join(EXPERIMENTS)})")
+
+
+def dual_conj_mul(a, b):
+    from screwdq.symbolic.dual_quaternion import dq_conj, dq_mul
+    return dq_mul(dq_conj(a), b)
+
+
+def _posts(planner: VMPlanner, rope_radius: float, post_radius: float, shift: float = 0.0) -> list:
+    """Post axes at the VM hinges, on the concave side of each bend (the side the rope turns to).
+
+    ``shift`` [m] moves each post along the rope away from the centre (a hinge-distance
+    error between the plan and the set-up, as the thesis blames for its 2.5 cm).
+    """
+    plan = planner.variant(printed=False)        # the set-up follows the intended plan
+    M0 = plan.mechanism(0.0)
+    M1 = plan.mechanism(plan.duration)
+    posts = []
+    for i in range(1, planner.n + 1):
+        hinge = M0[i]
+        # concave side: where the far ends go, seen from the hinge (ends swing towards it)
+        end = M1[0] if i == 1 else M1[-1]
+        start = M0[0] if i == 1 else M0[-1]
+        side = end - start
+        for u in (M0[-1] - M0[0], np.asarray(BEND_AXIS, float)):   # off the rope line and the post axis
+            side -= (side @ u) / (u @ u) * u
+        side /= np.linalg.norm(side)
+        along = (M0[-1] - M0[0]) / np.linalg.norm(M0[-1] - M0[0]) * (-1 if i == 1 else 1)
+        posts.append(hinge + side * (rope_radius + post_radius) + shift * along)
+    return posts
+
+
+def run(name: str, out: str | None = None, duration: float = 8.0, backend: str = "c", gains=None,
+        plots: bool = True, servo_lag: float = 1.0, progress: bool = False, foam_count=(9, 3, 3),
+        rope_segments: int = 30, post_shift: float = 0.0, printed: bool = False,
+        log: dict | None = None) -> dict:
+    """Run one chapter-5 experiment (``foam-bc``, ``foam-boc``, ``rope-u``, ``rope-s``); returns the metrics.
+
+    Writes ``out/metrics.json`` (every number finite) and PNG plots when ``out`` is given.
+    ``foam_count``: flex nodes (along, across, up); ``rope_segments``: capsules;
+    ``post_shift`` [m]: rope posts moved outwards from the planned hinges (set-up error);
+    ``printed=True`` drives the robot with Algorithm 1 as printed (E5: the set-points
+    jump to the end state at t = 0), to show what the erratum does.
+    """
+    if name not in EXPERIMENTS:
+        raise InputError(f"unknown experiment {name!r} (known: {', '.join(EXPERIMENTS)})")
+    if not (np.isfinite(duration) and duration > 0):
+        raise InputError(f"duration must be a positive number of seconds, got {duration}")
+    wall0 = time.perf_counter()
+    dual = models.load_dual("baxter_dual")
+    is_foam = name.startswith("foam")
+    length = FOAM_LENGTH if is_foam else ROPE_LENGTH
+    q0 = initial_configuration(dual, length)
+    planner, extra = task(name, dual, q0, duration, printed=printed)
+    x_r0, x_t0 = dual.ee_poses(q0)
+    hands = (_rot(x_r0), _rot(x_t0))
+    if is_foam:
+        obj = objects.foam_scene(hands[0], hands[1], count=foam_count, servo_lag=servo_lag)
+    else:
+        rr, pr = 0.006, 0.012
+        posts = _posts(planner, rr, pr, post_shift)
+        obj = objects.rope_scene(hands[0], hands[1], posts=posts, segments=rope_segments, radius=rr,
+                                 post_radius=pr, post_axis=BEND_AXIS, servo_lag=servo_lag)
+    scene = Scene(obj.xml, {"ref": dual.ref.joint_names, "tool": dual.tool.joint_names}, rate=RATE)
+    apply_anchors(scene.model, obj.anchors)
+    scene.set_state("ref", q0[:7])
+    scene.set_state("tool", q0[7:])
+    node_ids = [mujoco.mj_name2id(scene.model, mujoco.mjtObj.mjOBJ_BODY, b) for b in obj.node_bodies]
+    dt = scene.dt
+    g = np.asarray(GAINS["dq"] if gains is None else gains, dtype=float)
+    step = Evaluator(dual, "dq", backend)
+    solver = RedundancySolver(dual.n, dual.lower, dual.upper, command_velocity_limits(dual, dt, servo_lag),
+                              dt, mu=0.01)
+    n_cycles = int(round((duration + SETTLE) / dt))
+    keys = ("t", "x_abs", "x_rel", "x_abs_d", "x_rel_d", "x_vm", "x_rel_ee", "q", "shape_mean", "shape_max",
+            "step_us", "plan_us")
+    series = {k: [] for k in keys}
+    snaps = {}
+    snap_times = {0.0: 0, duration / 2: int(round(duration / 2 / dt)), duration: int(round(duration / dt))}
+    fallbacks = active = 0
+    bar = Progress(n_cycles, f"{name} {duration:g} s", enabled=progress)
+    for k in range(n_cycles + 1):
+        bar.update(k)
+        t = k * dt
+        q = np.r_[scene.q("ref"), scene.q("tool")]
+        nodes = _object_nodes(scene, obj, node_ids, is_foam)
+        poly = planner.mechanism(t)     # desired EE poses and VM joints, base frame
+        dist = polyline_distance(nodes, poly)
+        for ts, ks in snap_times.items():
+            if k == ks:
+                snaps[ts] = nodes.copy()
+        t0 = time.perf_counter()
+        sp = planner(t)
+        t1 = time.perf_counter()
+        J, xi, xa, xr = step(q, sp["stick_r"], sp["stick_t"], sp["x_abs_d"], sp["x_rel_d"], g)
+        t2 = time.perf_counter()
+        x_ee_r, x_ee_t = dual.ee_poses(q)
+        x_rel_ee = planner.relative(x_ee_r, x_ee_t)
+        for key, v in (("t", t), ("x_abs", xa), ("x_rel", xr), ("x_abs_d", sp["x_abs_d"]),
+                       ("x_rel_d", sp["x_rel_d"]), ("x_vm", sp["x_vm"]), ("x_rel_ee", x_rel_ee), ("q", q),
+                       ("shape_mean", dist.mean()), ("shape_max", dist.max()),
+                       ("step_us", 1e6 * (t2 - t1)), ("plan_us", 1e6 * (t1 - t0))):
+            series[key].append(v)
+        if k == n_cycles:
+            break
+        sol = solver.solve(J, xi, q)
+        fallbacks += sol.fallback
+        active += sol.active > 0
+        q_cmd = q + dt * sol.dq
+        scene.command("ref", q_cmd[:7])
+        scene.command("tool", q_cmd[7:])
+        scene.step()
+    bar.update(n_cycles)
+    if progress:
+        bar.__exit__(None, None, None)
+    L = {k: np.array(v) for k, v in series.items()}
+    L["errors"] = {sp_: np.array([pose_errors(d, c) for d, c in zip(L[f"x_{sp_}_d"], L[f"x_{sp_}"])])
+                   for sp_ in ("abs", "rel")}
+    L["errors"]["vm"] = np.array([pose_errors(d, c) for d, c in zip(L["x_vm"], L["x_rel_ee"])])
+    final_nodes = _object_nodes(scene, obj, node_ids, is_foam)
+    metrics = _metrics(name, L, duration, backend, g, fallbacks, active, n_cycles, planner, obj,
+                       final_nodes)
+    metrics["wall_time_s"] = time.perf_counter() - wall0
+    metrics["object"] = obj.info
+    if not is_foam:
+        metrics["post_shift_m"] = float(post_shift)
+    if log is not None:
+        log.update(L)
+        log["snaps"] = snaps
+        log["final_nodes"] = final_nodes
+    if out:
+        if plots:
+            _plots(L, out, name, duration)
+            snaps[duration] = snaps.get(duration, final_nodes)
+            plot_mechanism(planner, out, "mechanism", f"{name}: planned VM (yellow start, blue middle, "
+                           f"magenta end) and simulated object nodes", objects=snaps,
+                           plane=_view_plane(), markers=obj.info.get("posts"))
+        metrics["wall_time_s"] = time.perf_counter() - wall0
+        write_metrics(out, metrics)
+    return metrics
+
+
+def _view_plane() -> tuple[int, int]:
+    """The two base axes spanning the bending plane (the ones not along :data:`BEND_AXIS`)."""
+    k = int(np.argmax(np.abs(BEND_AXIS)))
+    return tuple(i for i in (1, 2, 0) if i != k)[:2]
+
+
+def _object_nodes(scene, obj, node_ids, is_foam) -> np.ndarray:
+    d = scene.data
+    if is_foam:
+        return objects.foam_centreline(d.flexvert_xpos, obj.info["count"])
+    pts = d.xpos[node_ids]
+    last = node_ids[-1]
+    seg = obj.info["length_m"] / obj.info["segments"]
+    tip = d.xpos[last] + d.xmat[last].reshape(3, 3) @ np.array([seg, 0, 0])
+    return np.vstack([pts, tip])
+
+
+def _bend_angle(nodes) -> float:
+    """Angle [rad] between the first and last segment directions of a centre line."""
+    a = nodes[1] - nodes[0]
+    b = nodes[-1] - nodes[-2]
+    c = np.clip(a @ b / (np.linalg.norm(a) * np.linalg.norm(b)), -1, 1)
+    return float(np.arccos(c))
+
+
+def _metrics(name, L, duration, backend, g, fallbacks, active, n_cycles, planner, obj, final_nodes,
+             ) -> dict:
+    moving = L["t"] <= duration + 1e-9
+    res = {"experiment": name, "controller": "dq", "algorithm_1": "printed (E5)" if planner.printed else
+           "E5 corrected", "duration_s": duration, "rate_hz": RATE,
+           "backend": backend, "gains": g.tolist(), "cycles": n_cycles, "qp_fallbacks": int(fallbacks),
+           "cycles_with_active_limits": int(active),
+           "note": "errors at the VS tips: abs = x_abs_d vs tips' absolute pose (2.23-2.27); rel = identity "
+                   "vs tips' relative pose (2.17); vm = planned VM pose (Algorithm 1 line 9) vs EE relative "
+                   "pose; shape = distance of object nodes (foam centre line / rope joints) to the planned "
+                   "mechanism polyline (desired EE poses and VM joint points), base frame"}
+    for space in ("abs", "rel", "vm"):
+        e = L["errors"][space]
+        for j, kind in enumerate(("position_m", "orientation_rad")):
+            v = e[moving, j]
+            res[f"{space}_{kind}_rms"] = float(np.sqrt(np.mean(v ** 2)))
+            res[f"{space}_{kind}_max"] = float(np.max(v))
+            res[f"{space}_{kind}_final"] = float(e[-1, j])
+    res["shape_error_mean_m_final"] = float(L["shape_mean"][-1])
+    res["shape_error_max_m_final"] = float(L["shape_max"][-1])
+    res["shape_error_mean_m_max_over_time"] = float(np.max(L["shape_mean"]))
+    res["shape_error_max_m_at_task_end"] = float(L["shape_max"][moving][-1])
+    plan_end = planner.mechanism(duration)
+    res["thesis_reference"] = ({"max_position_error_m": 0.007, "max_orientation_error_rad": 0.02,
+                                "source": "§5.3.1, Figs 5.9-5.10 (Baxter, both spaces)"}
+                               if name.startswith("foam") else
+                               {"relative_position_error_m_u_shape": 0.025,
+                                "source": "§5.3.2, Fig. 5.14 (Baxter, U shape)"})
+    if name.startswith("foam"):
+        res["planned_bend_deg"] = float(np.rad2deg(planner.q_total[0]))
+        res["achieved_end_tangent_angle_deg"] = float(np.rad2deg(_bend_angle(final_nodes)))
+    else:
+        res["planned_joint_deg"] = np.rad2deg(planner.q_total).tolist()
+        res["rope_end_to_end_m_final"] = float(np.linalg.norm(final_nodes[-1] - final_nodes[0]))
+        res["planned_end_to_end_m"] = float(np.linalg.norm(plan_end[-1] - plan_end[0]))
+    # E5: the printed Algorithm 1 (lines 9, 10, 12 with totals) vs the corrected one, half-way
+    a, b = planner.variant(printed=False)(duration / 2), planner.variant(printed=True)(duration / 2)
+    p_err, o_err = pose_errors(a["x_vm"], b["x_vm"])
+    res["e5_half_way_vm_position_difference_m"] = p_err
+    res["e5_half_way_vm_rotation_difference_rad"] = o_err
+    res["control_step_us_median"] = float(np.median(L["step_us"]))
+    res["planner_us_median"] = float(np.median(L["plan_us"]))
+    return res
+
+
+def _plots(L, out, name, duration):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels = ["r_w", "r_x", "r_y", "r_z", "d_w", "d_x", "d_y", "d_z"]
+    for space, title in (("abs", "absolute"), ("rel", "relative (VS tips)")):
+        d_key, c_key = {"abs": ("x_abs_d", "x_abs"), "rel": ("x_rel_d", "x_rel"),
+                        "vm": ("x_vm", "x_rel_ee")}[space]
+        fig, axes = plt.subplots(2, 4, figsize=(13, 5), sharex=True)
+        for i, ax in enumerate(axes.ravel()):
+            ax.plot(L["t"], L[d_key][:, i], "k--", lw=1, label="desired")
+            ax.plot(L["t"], L[c_key][:, i], lw=1.2, label="achieved")
+            ax.set_title(labels[i], fontsize=9)
+        axes[0, 0].legend(fontsize=8)
+        fig.suptitle(f"{name}: {title} pose DQ components")
+        save_figure(fig, out, f"{space}_dq_components")
+    fig, axes = plt.subplots(1, 3, figsize=(15, 3.6))
+    for space in ("abs", "rel", "vm"):
+        e = L["errors"][space]
+        axes[0].plot(L["t"], 1e3 * e[:, 0], label=space)
+        axes[1].plot(L["t"], e[:, 1], label=space)
+    axes[2].plot(L["t"], 1e3 * L["shape_mean"], label="mean")
+    axes[2].plot(L["t"], 1e3 * L["shape_max"], label="max")
+    axes[0].set_ylabel("position error [mm]")
+    axes[1].set_ylabel("orientation error [rad]")
+    axes[2].set_ylabel("shape error: node to plan [mm]")
+    for ax in axes:
+        ax.axvline(duration, color="gray", lw=0.8, ls=":")
+        ax.set_xlabel("t [s]")
+        ax.legend()
+    fig.suptitle(f"{name}: tracking error norms and shape error")
+    save_figure(fig, out, "error_norms")
+
+
+def experiment_runner(name: str):
+    """``run(controller, duration, out, **options)`` for :func:`screwdq.runtime.experiments.register`.
+
+    The planner experiments have one controller (``dq``); ``duration=None`` means 8 s.
+    """
+    if name not in EXPERIMENTS:
+        raise InputError(f"unknown experiment {name!r} (known: {', '.join(EXPERIMENTS)})")
+
+    def runner(controller, duration, out, progress=True, **options):
+        return run(name, out=out, duration=8.0 if duration is None else duration, progress=progress,
+                   **options)
+    return runner
+
+
+#: One-line summaries for the ``screwdq run`` registry.
+SUMMARIES = {
+    "foam-bc": "§5.3.1: foam bent 80° (VS-tip relative rotation), absolute frame at the foam centre",
+    "foam-boc": "§5.3.1: the same with the absolute frame 10 cm off the centre (E14)",
+    "rope-u": "§5.3.2: rope wound into a U, two equal 45° VM joints at the thirds, posts",
+    "rope-s": "§5.3.2: rope wound into an S, VM joints +45°/-45° at the thirds, posts",
+}
