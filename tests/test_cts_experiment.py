@@ -53,6 +53,17 @@ def test_absolute_frame_moved_20cm_in_mujoco(abs_run):
     assert m["qp_fallbacks"] == 0
 
 
+def test_fastest_pair_conventional(abs_run):
+    """The 1.5 s pair: the conventional controller on the same task, compared with the DQ run."""
+    _, m_dq, _ = abs_run
+    m = ce.run("cts-abs-translation", "conventional", 1.5, out=None, backend=BACKEND)
+    assert m["abs_position_m_rms"] < 0.01 and m["rel_position_m_rms"] < 0.01
+    # with equal gains the two controllers resolve the same 12-D task on 14 joints identically
+    # to first order (a full-row-rank task is invariant to row transformations of J and e)
+    m_eq = ce.run("cts-abs-translation", "conventional", 1.5, out=None, backend=BACKEND, gains=ce.GAINS["dq"])
+    assert abs(m_eq["abs_position_m_rms"] - m_dq["abs_position_m_rms"]) < 1e-4
+
+
 def test_conventional_relative_rotation_runs(tmp_path):
     m = ce.run("cts-rel-rotation", "conventional", 1.5, out=None, backend=BACKEND)
     assert m["rel_orientation_rad_rms"] < 0.05 and m["abs_position_m_rms"] < 0.01
