@@ -249,6 +249,8 @@ def read_table(path: str) -> ScrewTable:
             data = yaml.safe_load(fh)
     except OSError as exc:
         raise InputError(f"cannot read screw table {path}: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise InputError(f"screw table {path} is not UTF-8 text (expected YAML)") from None
     except yaml.YAMLError as exc:
         line = getattr(getattr(exc, "problem_mark", None), "line", None)
         where = f" (line {line + 1})" if line is not None else ""

@@ -105,7 +105,10 @@ class CLibrary:
         ins = []
         for a, spec in zip(inputs, rec["inputs"]):
             r, c = spec["shape"]
-            v = np.asarray(a, dtype=float)
+            try:
+                v = np.asarray(a, dtype=float)
+            except (TypeError, ValueError):
+                raise InputError(f"{name}: input {spec['name']} must be numbers") from None
             if v.size != r * c:
                 raise InputError(f"{name}: input {spec['name']} must have {r * c} entries, got {v.size}")
             ins.append(np.ascontiguousarray(v.reshape(-1, order="F")))

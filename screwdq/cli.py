@@ -118,6 +118,8 @@ def _cmd_run(args) -> int:
     from screwdq.runtime import experiments
 
     out = args.out or os.path.join("out", args.experiment + (f"-{args.controller}" if args.controller else ""))
+    experiments.get(args.experiment)           # an unknown name is reported first
+    check_output(out, "output folder", True)
     options = {}
     if args.servo_lag is not None:
         options["servo_lag"] = args.servo_lag
@@ -214,9 +216,33 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+#: Output locations each command takes: (argument, is a folder).  Checked before any work.
+OUTPUTS = {"verify": [("json", False)], "generate": [("out", True)], "run": [("out", True)],
+           "bench": [("json", False)], "model": [("out", False)], "report": [("out", True)]}
+
+
+def check_output(path: str, what: str, folder: bool) -> None:
+    """InputError (exit 2, before any work) when ``path`` cannot be written as a file/folder."""
+    target = os.path.abspath(path)
+    if folder and os.path.exists(target) and not os.path.isdir(target):
+        raise InputError(f"{what} {path} exists and is not a folder")
+    if not folder and os.path.isdir(target):
+        raise InputError(f"{what} {path} is a folder, not a file")
+    p = target if folder else os.path.dirname(target)
+    while not os.path.exists(p):
+        p = os.path.dirname(p)
+    if not os.path.isdir(p):
+        raise InputError(f"{what} {path}: {p} is not a folder")
+    if not os.access(p, os.W_OK):
+        raise InputError(f"{what} {path}: folder {p} is not writable")
+
+
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
+        for name, folder in OUTPUTS.get(args.command, []):
+            if getattr(args, name, None):
+                check_output(getattr(args, name), f"--{name}", folder)
         return args.func(args)
     except InputError as exc:
         print(f"screwdq: error: {exc}", file=sys.stderr)

@@ -17,26 +17,40 @@ from .dual_quaternion import adjoint, dq_mul
 from .screw import exp_screw
 
 
-def _clamp_time(t, t_f):
-    t = as_casadi(t)
-    return ca.fmin(ca.fmax(t, 0), t_f)
+#: Floor of the duration in the rate denominators (s): keeps the rates of an absurdly short
+#: task finite (SPEC §10: no NaN/Inf for finite input).
+MIN_DURATION = 1e-100
+
+
+def _phase(t, t_f):
+    """``(τ, moving, T)``: normalised time ``τ = clamp(t/t_f, 0, 1)``, 1 while ``0 ≤ t < t_f``
+    (else 0), and the duration for the rate denominators (``max(t_f, MIN_DURATION)``).
+
+    A duration ``t_f ≤ 0`` is a step at ``t = 0`` (``τ = 0`` before, 1 after, rates zero) —
+    never a division by zero (found by fuzzing the generated C: ``t_f = 0`` gave NaN).
+    """
+    t, t_f = as_casadi(t), as_casadi(t_f)
+    pos = t_f > 0
+    tau = ca.if_else(pos, ca.fmin(ca.fmax(t / ca.if_else(pos, t_f, 1), 0), 1), ca.if_else(t >= 0, 1, 0))
+    moving = ca.if_else(t < t_f, 1, 0) * ca.if_else(t >= 0, 1, 0)
+    return tau, moving, ca.fmax(t_f, MIN_DURATION)
 
 
 def linear_profile(theta_f, d_f, t, t_f):
     """Linear screw profile (2.38): ``θ̂(t) = θ̂_f t / t_f``; returns ``[θ, d, θ̇, ḋ, θ̈, d̈]``.
 
     ``t`` is clamped to ``[0, t_f]`` (the set-point holds after the end; the rate is
-    then zero).
+    then zero).  ``t_f ≤ 0`` is a step to ``θ̂_f`` at ``t = 0``.
 
     >>> show(linear_profile(0.8, 0.2, 2.0, 8.0))
     [0.2, 0.05, 0.1, 0.025, 0, 0]
     >>> show(linear_profile(0.8, 0.2, 9.0, 8.0))
     [0.8, 0.2, 0, 0, 0, 0]
+    >>> show(linear_profile(0.8, 0.2, 1.0, 0.0))        # zero duration: a step
+    [0.8, 0.2, 0, 0, 0, 0]
     """
-    tc = _clamp_time(t, t_f)
-    s = tc / t_f
-    moving = ca.if_else(as_casadi(t) < t_f, 1, 0) * ca.if_else(as_casadi(t) >= 0, 1, 0)
-    return ca.vertcat(theta_f * s, d_f * s, moving * theta_f / t_f, moving * d_f / t_f, 0, 0)
+    tau, moving, T = _phase(t, t_f)
+    return ca.vertcat(theta_f * tau, d_f * tau, moving * theta_f / T, moving * d_f / T, 0, 0)
 
 
 def cubic_coefficients(p_i, p_f, v_i, v_f, t_f):
@@ -55,21 +69,27 @@ def cubic_profile(theta_f, d_f, t, t_f, theta_i=0, d_i=0, dtheta_i=0, dd_i=0, dt
 
     Boundary conditions on both the angle θ and the distance d.  Outside
     ``[0, t_f]`` the end point holds still (rates zero).  Fig. 4.2's example: 0 → 50 in 10 s.
+    Evaluated in normalised time ``τ = t/t_f`` (the coefficients of
+    :func:`cubic_coefficients` times ``t_f^k``), so a short or zero ``t_f`` never divides
+    by zero (``t_f ≤ 0``: a step at ``t = 0``).
 
     >>> show(cubic_profile(50, 0, 5.0, 10.0))
     [25, 0, 7.5, 0, 0, 0]
     >>> show(cubic_profile(50, 0, 12.0, 10.0))
     [50, 0, 0, 0, 0, 0]
+    >>> show(cubic_profile(50, 0, 1.0, 0.0))            # zero duration: a step
+    [50, 0, 0, 0, 0, 0]
     """
-    tc = _clamp_time(t, t_f)
-    t = as_casadi(t)
-    moving = ca.if_else(t < t_f, 1, 0) * ca.if_else(t >= 0, 1, 0)
+    tau, moving, T = _phase(t, t_f)
+    Tp = ca.fmax(as_casadi(t_f), 0)
     out_p, out_v, out_a = [], [], []
     for p_i, p_f, v_i, v_f in ((theta_i, theta_f, dtheta_i, dtheta_f), (d_i, d_f, dd_i, dd_f)):
-        a = cubic_coefficients(p_i, p_f, v_i, v_f, t_f)
-        out_p.append(a[0] + tc * (a[1] + tc * (a[2] + tc * a[3])))
-        out_v.append(moving * (a[1] + tc * (2 * a[2] + 3 * tc * a[3])))
-        out_a.append(moving * (2 * a[2] + 6 * tc * a[3]))
+        delta = p_f - p_i
+        A = 3 * delta - (2 * v_i + v_f) * Tp        # a2 t_f²
+        B = -2 * delta + (v_i + v_f) * Tp           # a3 t_f³
+        out_p.append(p_i + tau * (v_i * Tp + tau * (A + tau * B)))
+        out_v.append(moving * (v_i + tau * (2 * A + 3 * tau * B) / T))
+        out_a.append(moving * (2 * A + 6 * tau * B) / (T * T))
     return ca.vertcat(*out_p, *out_v, *out_a)
 
 

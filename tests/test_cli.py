@@ -24,7 +24,7 @@ def test_verify_passes_and_writes_json(tmp_path):
     code, stdout, _ = run("verify", "--model", "test_chain", "--samples", "30", "--json", str(out))
     assert code == 0, stdout
     rep = json.loads(out.read_text())
-    assert rep["passed"] and len(rep["checks"]) == 7
+    assert rep["passed"] and len(rep["checks"]) >= 7      # kinematics (7) + dynamics vs Pinocchio
     assert all(c["samples"] == 30 for c in rep["checks"])
     assert "0 failed" in stdout
 

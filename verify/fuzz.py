@@ -15,6 +15,14 @@ the C was generated from, and checks
 * NaN/±Inf in any input entry: status 1 and the outputs untouched (the documented
   behaviour of the wrappers, ``generated/*/<prefix>.h``).
 
+Findings (issue 10; fixed in the symbolic layer, the C regenerated): ``dq_log`` took
+``2/s_p`` with a subnormal ``s_p`` (NaN for a degenerate primary part: every CTS power
+and screw error), the exact absolute Jacobian divided ``0/0`` for a degenerate reference
+quaternion, and the screw-task set-points divided by ``t_f`` (NaN at ``t_f = 0``, overflow
+of ``1/t_f³`` for ``t_f ≲ 1e-103``).  The C agrees with CasADi bit for bit on every
+case (same operations, same libm).  Hand functions are fuzzed inside the model's slider
+range: outside it (3.1)/(3.2) have no real solution and the C reports status 2.
+
 ``fuzz_target(name, n_random, seed)`` returns a :class:`FuzzReport`; the tests
 (``tests/test_fuzz_generated.py``) run a bounded fuzz by default and a long one with
 ``-m slow`` (or ``SCREWDQ_FUZZ_N``).
@@ -153,6 +161,10 @@ def angle_vectors(rng, n: int, k: int) -> list[np.ndarray]:
     for b in ANGLE_BASES:
         for o in OFFSETS:
             out.append(np.full(n, b + o))
+    # the fixed set in a random order after the first few, so that a short run (k small)
+    # still reaches every base and offset across the functions of a target
+    head, tail = out[:3], out[3:]
+    out = head + [tail[j] for j in rng.permutation(len(tail))]
     while len(out) < k:
         kind = rng.integers(5)
         if kind == 0:    # every entry near a base, mixed bases
@@ -169,7 +181,7 @@ def angle_vectors(rng, n: int, k: int) -> list[np.ndarray]:
         else:            # ordinary random, wide range
             v = rng.uniform(-4 * math.pi, 4 * math.pi, n)
         out.append(np.asarray(v, float))
-    return out[:max(k, len(out))]
+    return out
 
 
 def random_vectors(rng, n: int, k: int, scale=1.0) -> list[np.ndarray]:
@@ -300,7 +312,7 @@ def cases_for(ctx: Context, rec: dict, f: ca.Function, k: int) -> list[tuple[str
             elif nm == "d_f":
                 v = np.array([rng.choice([0.0, 1e-15, 0.2, -1e3, rng.normal()])])
             elif nm == "t_f":
-                v = np.array([rng.choice([1e-3, 1.5, 8.0, 1e3])])
+                v = np.array([rng.choice([1e-3, 1.5, 8.0, 1e3, 0.0, -1.0, 5e-324, 1e-300, 1e-100])])
             elif nm == "t":
                 v = None  # after t_f
             else:
@@ -312,7 +324,7 @@ def cases_for(ctx: Context, rec: dict, f: ca.Function, k: int) -> list[tuple[str
         if "t" in names:
             tf = float(tup[names.index("t_f")][0]) if "t_f" in names else 1.0
             tup[names.index("t")] = np.array([rng.choice([0.0, tf, tf / 2, -1.0, 2 * tf, tf * (1 - 1e-15),
-                                                         rng.uniform(0, tf)])])
+                                                         rng.uniform(0, max(tf, 0.0))])])
         cases.append((f"random#{i}", tup))
     cases += _structured_cases(ctx, names, shapes, f)
     return cases

@@ -655,7 +655,7 @@ void sdq_baxter_right_rac_conventional_step_decref(void);
 #define sdq_baxter_right_rac_conventional_step_SZ_W 263
 
 /* sdq_baxter_right_setpoint_linear: screw-task set-point, linear (2.38) profile: pose, twist, twist rate
- *   operations: 126 mul, 85 add, 2 trig, 0 sqrt, 8 other
+ *   operations: 126 mul, 87 add, 2 trig, 0 sqrt, 16 other
  *   in  line [6]:
  *       task screw axis [l; m] (Pluecker line) in frame F
  *   in  frame [8]:
@@ -695,10 +695,10 @@ void sdq_baxter_right_setpoint_linear_decref(void);
 #define sdq_baxter_right_setpoint_linear_SZ_ARG 7
 #define sdq_baxter_right_setpoint_linear_SZ_RES 3
 #define sdq_baxter_right_setpoint_linear_SZ_IW 0
-#define sdq_baxter_right_setpoint_linear_SZ_W 49
+#define sdq_baxter_right_setpoint_linear_SZ_W 50
 
 /* sdq_baxter_right_setpoint_cubic: screw-task set-point, cubic (4.42-4.43) profile: pose, twist, twist rate
- *   operations: 156 mul, 98 add, 2 trig, 0 sqrt, 28 other
+ *   operations: 156 mul, 96 add, 2 trig, 0 sqrt, 28 other
  *   in  line [6]:
  *       task screw axis [l; m] (Pluecker line) in frame F
  *   in  frame [8]:
@@ -738,7 +738,7 @@ void sdq_baxter_right_setpoint_cubic_decref(void);
 #define sdq_baxter_right_setpoint_cubic_SZ_ARG 7
 #define sdq_baxter_right_setpoint_cubic_SZ_RES 3
 #define sdq_baxter_right_setpoint_cubic_SZ_IW 0
-#define sdq_baxter_right_setpoint_cubic_SZ_W 52
+#define sdq_baxter_right_setpoint_cubic_SZ_W 53
 
 void sdq_baxter_right_casadi_version(int* major, int* minor, int* patch);
 int sdq_baxter_right_casadi_int_size(void);

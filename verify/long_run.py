@@ -1,0 +1,151 @@
+"""Long runs of the kinematic loop in generated C: unit-DQ constraint drift (issue 10).
+
+A small library generated from the symbolic layer (:func:`loop_library`:
+``step(x, xi, dt) = exp(ξ dt/2) x`` — :func:`~screwdq.symbolic.screw.dq_exp` and
+:func:`~screwdq.symbolic.dual_quaternion.dq_mul` —, the screw law (A.73)
+``law(x_d, x, λ) = λ 2 ln(x_d x*)``, :func:`~screwdq.symbolic.dual_quaternion.dq_normalize`
+and the residuals (A.32)–(A.33)) and the committed ``baxter_dual`` target
+(``setpoint_linear``: ``exp(θ̂/2 ŝ) x0``, a DQ product per cycle) are linked into one C
+program that integrates for N cycles and reports the largest
+``| |r|² − 1 |`` and ``|r·d|`` seen, with and without renormalising every K cycles.
+
+Modes:
+
+* ``open``   — x ← exp(ξ dt/2) x, a constant screw twist (rotation + translation);
+* ``law``    — x ← exp(ξ dt/2) x with ξ = ξ_ff + λ 2 ln(x_d x*) tracking a target x_d that
+  itself moves by exp(ξ_ff dt/2) (the closed kinematic loop of A.73);
+* ``target`` — x ← setpoint_linear(line, 1, x, θ, d, dt, 1).x_d (the generated set-point
+  function of the ``baxter_dual`` library used as a DQ product each cycle).
+"""
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import tempfile
+
+import casadi as ca
+
+from screwdq.codegen import library_files
+
+PROGRAM = r"""
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "sdq_longrun.h"
+#include "sdq_baxter_dual.h"
+
+static void track(const double* x, double* r_max, double* d_max) {
+  double res[2];
+  if (sdq_longrun_residual_eval(x, res) != 0) { fprintf(stderr, "residual status\n"); exit(1); }
+  if (fabs(res[0]) > *r_max) *r_max = fabs(res[0]);
+  if (fabs(res[1]) > *d_max) *d_max = fabs(res[1]);
+}
+
+int main(int argc, char** argv) {
+  long n, k, every;
+  const char* mode;
+  double x[8] = {1, 0, 0, 0, 0, 0, 0, 0}, xn[8], xd[8] = {1, 0, 0, 0, 0, 0, 0, 0}, xdn[8];
+  /* a screw twist: rotation about a skew axis, translation along it and a moment */
+  double xi_ff[6] = {0.3, -0.5, 0.8, 0.05, 0.12, -0.07}, xi[6], fb[6], lam = 20.0, dt = 1e-3;
+  double line[6] = {0.6, 0.0, 0.8, 0.0, 0.4, 0.0}, ident[8] = {1, 0, 0, 0, 0, 0, 0, 0};
+  double theta = 0.35, dist = 0.02, tt = 1e-3, tf = 1.0, twist[6], rate[6];
+  double r_max = 0, d_max = 0, e_max = 0;
+  int i;
+  if (argc != 4) { fprintf(stderr, "usage: %s open|law|target N K\n", argv[0]); return 2; }
+  mode = argv[1]; n = atol(argv[2]); every = atol(argv[3]);
+  if (strcmp(mode, "law") == 0) {       /* start away from the target */
+    double x0[8] = {0.8, 0.36, 0.48, 0.0, 0.1, -0.05, 0.2, 0.3};
+    if (sdq_longrun_normalize_eval(x0, x) != 0) return 1;
+  }
+  for (k = 1; k <= n; ++k) {
+    if (strcmp(mode, "open") == 0) {
+      if (sdq_longrun_step_eval(x, xi_ff, &dt, xn) != 0) return 1;
+    } else if (strcmp(mode, "law") == 0) {
+      if (sdq_longrun_law_eval(xd, x, &lam, fb) != 0) return 1;
+      for (i = 0; i < 6; ++i) xi[i] = xi_ff[i] + fb[i];
+      if (sdq_longrun_step_eval(x, xi, &dt, xn) != 0) return 1;
+      if (sdq_longrun_step_eval(xd, xi_ff, &dt, xdn) != 0) return 1;
+      if (every > 0 && k % every == 0) { if (sdq_longrun_normalize_eval(xdn, xd) != 0) return 1; }
+      else memcpy(xd, xdn, sizeof xd);
+      if (k > n / 2) { double e = 0; for (i = 0; i < 6; ++i) e += fb[i] * fb[i]; e = sqrt(e) / lam;
+                       if (e > e_max) e_max = e; }
+    } else if (strcmp(mode, "target") == 0) {
+      if (sdq_baxter_dual_setpoint_linear_eval(line, ident, x, &theta, &dist, &tt, &tf, xn, twist, rate) != 0)
+        return 1;
+    } else { fprintf(stderr, "unknown mode %s\n", mode); return 2; }
+    if (every > 0 && k % every == 0) { if (sdq_longrun_normalize_eval(xn, x) != 0) return 1; }
+    else memcpy(x, xn, sizeof x);
+    track(x, &r_max, &d_max);
+  }
+  printf("%.17g %.17g %.17g", r_max, d_max, e_max);
+  for (i = 0; i < 8; ++i) printf(" %.17g", x[i]);
+  printf("\n");
+  return 0;
+}
+"""
+
+
+def loop_functions() -> list[tuple[str, ca.Function, str]]:
+    """The symbolic pieces of the loop, as SX Functions for :func:`library_files`."""
+    from screwdq.symbolic.dual_quaternion import dq_mul, dq_normalize, dq_unit_residual
+    from screwdq.symbolic.screw import dq_exp, screw_error
+
+    x = ca.SX.sym("x", 8)
+    xd = ca.SX.sym("x_d", 8)
+    xi = ca.SX.sym("xi", 6)
+    dt = ca.SX.sym("dt")
+    lam = ca.SX.sym("lam")
+    o = {"cse": True}
+    return [
+        ("step", ca.Function("step", [x, xi, dt], [dq_mul(dq_exp(xi * dt / 2), x)], ["x", "xi", "dt"],
+                             ["x_next"], o), "x <- exp(xi dt/2) x"),
+        ("law", ca.Function("law", [xd, x, lam], [lam * screw_error(xd, x)], ["x_d", "x", "lam"], ["xi"], o),
+         "screw law (A.73) lam 2 ln(x_d x*)"),
+        ("normalize", ca.Function("normalize", [x], [dq_normalize(x)], ["x"], ["x_unit"], o), "dq_normalize"),
+        ("residual", ca.Function("residual", [x], [dq_unit_residual(x)], ["x"], ["res"], o),
+         "(A.32)-(A.33) residuals [|r|^2 - 1, r.d]"),
+    ]
+
+
+def build_program(work: str) -> str:
+    """Write and compile the loop program in ``work``; returns the executable's path."""
+    from screwdq.codegen import target_files
+
+    files = dict(library_files("longrun", loop_functions()))
+    dual = target_files("baxter_dual")
+    for name, data in list(files.items()) + [(k, v) for k, v in dual.items() if k.startswith("sdq_")]:
+        if name.endswith((".c", ".h")):
+            with open(os.path.join(work, name), "wb") as fh:
+                fh.write(data)
+    with open(os.path.join(work, "loop.c"), "w") as fh:
+        fh.write(PROGRAM)
+    cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
+    exe = os.path.join(work, "loop")
+    cmd = [cc, "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic", "loop.c", "sdq_longrun.c",
+           "sdq_baxter_dual.c", "-o", exe, "-lm"]
+    p = subprocess.run(cmd, cwd=work, capture_output=True, text=True)
+    if p.returncode:
+        raise RuntimeError(p.stderr[-3000:])
+    return exe
+
+
+def run(exe: str, mode: str, n: int, every: int = 0) -> dict:
+    """Run ``n`` cycles; ``every``: renormalise every that many cycles (0: never)."""
+    p = subprocess.run([exe, mode, str(n), str(every)], capture_output=True, text=True, timeout=600)
+    if p.returncode:
+        raise RuntimeError(f"loop {mode} failed ({p.returncode}): {p.stderr}")
+    v = [float(t) for t in p.stdout.split()]
+    return {"mode": mode, "cycles": n, "renormalise_every": every, "norm_residual": v[0],
+            "dual_residual": v[1], "tracking_error": v[2], "x": v[3:11]}
+
+
+def drift_table(n: int, modes=("open", "law", "target"), every=(0, 1, 1000)) -> list[dict]:
+    """All modes × renormalisation periods for ``n`` cycles (compiled in a temporary folder)."""
+    work = tempfile.mkdtemp(prefix="screwdq-longrun-")
+    try:
+        exe = build_program(work)
+        return [run(exe, m, n, k) for m in modes for k in every]
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
