@@ -141,12 +141,28 @@ def _errata(verify, count, exps) -> dict:
                   "evidence": "e_{k+1} = (1 − λΔt) e_k diverges for λΔt = 2.5 (λ = 250, Δt = 0.01); the CTS "
                               "runs send q + Δt q̇ to position servos with lag τ = kv/kp ≈ 0.05 s, "
                               "effective gain λΔt/τ ≈ 50 /s (runtime/cts_experiment.py)"}
+    if verify:
+        e3 = [f for f in verify.get("findings", []) if f.get("erratum") == "E3"]
+        if e3:
+            out["E3"] = {"status": e3[0]["status"], "evidence": e3[0]["evidence"]}
     if exps:
-        for key, m in exps.items():
-            for e in ("E3", "E5", "E14"):
-                ev = m.get(f"erratum_{e}") if isinstance(m, dict) else None
-                if ev:
-                    out[e] = ev
+        e5 = {k: m for k, m in exps.items() if isinstance(m, dict)
+              and "e5_half_way_vm_position_difference_m" in m}
+        if e5:
+            parts = [f"{k.split('/')[0]}: {1e2 * m['e5_half_way_vm_position_difference_m']:.1f} cm, "
+                     f"{m['e5_half_way_vm_rotation_difference_rad']:.3f} rad" for k, m in e5.items()]
+            out["E5"] = {"status": "confirmed",
+                         "evidence": "printed lines 9, 10, 12 (total displacement) put the mechanism at its "
+                                     "end state from t = 0; half-way difference to the corrected plan: "
+                                     + "; ".join(parts)}
+        bc = next((m for k, m in exps.items() if k.startswith("foam-bc") and isinstance(m, dict)), None)
+        boc = next((m for k, m in exps.items() if k.startswith("foam-boc") and isinstance(m, dict)), None)
+        if bc and boc:
+            out["E14"] = {"status": "confirmed (text vs Fig. 5.6)",
+                          "evidence": "both runs reproduced: absolute frame at the foam centre (BC) and 10 cm "
+                                      f"off (BOC); max relative position error BC "
+                                      f"{1e3 * bc.get('rel_position_m_max', float('nan')):.1f} mm, BOC "
+                                      f"{1e3 * boc.get('rel_position_m_max', float('nan')):.1f} mm"}
     return out
 
 
