@@ -25,7 +25,8 @@ def test_verify_passes_and_writes_json(tmp_path):
     assert code == 0, stdout
     rep = json.loads(out.read_text())
     assert rep["passed"] and len(rep["checks"]) >= 7      # kinematics (7) + dynamics vs Pinocchio
-    assert all(c["samples"] == 30 for c in rep["checks"])
+    kin = [c for c in rep["checks"] if c["name"].startswith(("fk ", "jacobian", "conventional_jacobian"))]
+    assert len(kin) == 7 and all(c["samples"] == 30 for c in kin)
     assert "0 failed" in stdout
 
 
