@@ -27,6 +27,8 @@ import numpy as np
 
 from screwdq.errors import InputError
 
+from .screw_table import _vector as _finite  # one validator for every numeric field
+
 
 @dataclass(frozen=True)
 class LinkInertia:
@@ -76,18 +78,6 @@ class ChainDynamics:
         f = np.broadcast_to(np.asarray(factors, dtype=float), (self.n,))
         return ChainDynamics(tuple(LinkInertia(li.mass * k, li.com, tuple(np.asarray(li.inertia) * k))
                                    for li, k in zip(self.inertias, f)), self.gravity)
-
-
-def _finite(value, length, what):
-    try:
-        v = np.asarray(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        raise InputError(f"{what} must be {length} numbers, got {value!r}") from None
-    if v.shape != (length,):
-        raise InputError(f"{what} must have {length} entries, got {v.size}")
-    if not np.all(np.isfinite(v)):
-        raise InputError(f"{what} contains NaN or Inf")
-    return v
 
 
 def make_link_inertia(mass, com, inertia, what: str = "link") -> LinkInertia:
