@@ -11,11 +11,24 @@
 """
 from __future__ import annotations
 
+import hashlib
 import os
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, NamedTuple
 
+import casadi as ca
+
+from screwdq import models
+from screwdq.atomic import atomic_folder, check_replaceable
 from screwdq.errors import InputError
+from screwdq.models.ar10 import PARAMS_FILE, hand_functions
+from screwdq.models.control import MEANINGS as CONTROL_MEANINGS
+from screwdq.models.control import LAW_CHECKS, control_functions
+from screwdq.models.dynamics import chain_dynamics
+from screwdq.symbolic import chain as sc
+from screwdq.symbolic.trajectory import SETPOINT_CHECKS, SETPOINT_MEANINGS, setpoint_functions
+
+from .chains import chain_entries, example_source, generic_chain_functions
 
 from .emit import Entry, c_identifier, library_files, stale_files, write_atomic
 from .ops import KINDS, count_ops, thesis_fk, thesis_jacobian
@@ -25,21 +38,30 @@ __all__ = ["Entry", "KINDS", "TARGETS", "Target", "count_ops", "count_records", 
            "thesis_fk", "thesis_jacobian"]
 
 
+class Library(NamedTuple):
+    """What a target's ``build()`` returns: the functions and texts of one C library."""
+
+    entries: list
+    manifest_extra: dict
+    notes: str
+    example_c: str | None = None
+
+
 @dataclass
 class Target:
-    """One generated library: ``build()`` → ``(entries, manifest_extra, notes, example_c)``."""
+    """One generated library: ``build()`` → :class:`Library`."""
 
     name: str
-    build: Callable
+    build: Callable[[], Library]
 
 
 TARGETS: dict[str, Target] = {}
 _EXTRA: dict[str, list[Callable]] = {}
 
 
-def register_target(name: str, build: Callable) -> None:
-    """Add a library to ``screwdq generate``; ``build()`` returns
-    ``(entries, manifest_extra: dict, notes: str, example_c: str | None)``."""
+def register_target(name: str, build: Callable[[], Library]) -> None:
+    """Add a library to ``screwdq generate``; ``build()`` returns a :class:`Library`
+    (a 4-tuple ``(entries, manifest_extra, notes, example_c)`` is accepted too)."""
     TARGETS[name] = Target(name, build)
 
 
@@ -48,91 +70,96 @@ def register_functions(target: str, factory: Callable) -> None:
     _EXTRA.setdefault(target, []).append(factory)
 
 
-def _chain_target(name: str, source: str | None = None) -> Callable:
+def _setpoint_entries(n: int | None = None) -> list[Entry]:
+    kw = {"mode": "specialised", "n": n} if n is not None else {}
+    return [Entry(k, f, f"screw-task set-point, {'linear (2.38)' if 'linear' in k else 'cubic (4.42-4.43)'} "
+                        "profile: pose, twist, twist rate", SETPOINT_MEANINGS, checks=SETPOINT_CHECKS, **kw)
+            for k, f in setpoint_functions().items()]
+
+
+def has_inertias(table) -> bool:
+    """True when the chain has link inertias (an ``inertias`` section, or a URDF with masses)."""
+    try:
+        dyn = chain_dynamics(table)
+    except InputError:
+        return False
+    return any(li.mass > 0 for li in dyn.inertias)
+
+
+def _chain_library(name: str, m, inertias: bool) -> Library:
+    """A chain's library: kinematics in both modes; dynamics, RAC laws and set-points with inertias."""
+    prefix = f"sdq_{c_identifier(name)}"
+    t = m.table
+    extra = {"model": name, "n": m.n, "joint_names": m.joint_names, "joint_types": t.types,
+             "base": t.base, "tip": t.tip, "source_hash": t.digest(),
+             "specialised_frame": m.specialised_frame()}
+    placed = ""
+    if t.placed:
+        extra["placement"] = list(t.placement)
+        placed = (f"Base link {t.base} placed at (x y z, w x y z) = {tuple(round(v, 9) for v in t.placement)} "
+                  "in the robot's common frame; every output is in that frame.\n")
+    notes = (f"Model {name}: {m.n} joints ({', '.join(m.joint_names)}), base link {t.base}, "
+             f"tip link {t.tip}.\n{placed}Screw-table SHA-256: {t.digest()}.\n"
+             "Specialised functions fold this model's constants (axes expressed in the "
+             f"{m.specialised_frame()} frame,\nconstants within 1e-14 of 0 or +-1 rounded); "
+             "FN_generic take the screws S and home pose x0 at run time.")
+    entries = list(chain_entries(m))
+    if inertias:
+        entries += [Entry(k, f, f"{k.replace('_', ' ')}: dynamics / resolved-acceleration control of {name} "
+                                "(thesis chapter 4; models/control.py)", CONTROL_MEANINGS, mode="specialised",
+                          n=m.n, checks=LAW_CHECKS.get(k, ()))
+                    for k, f in control_functions(m)]
+        entries += _setpoint_entries(m.n)
+    return Library(entries, extra, notes, example_source(prefix, m))
+
+
+def _dual_library(d) -> Library:
+    """A dual arm's library: CTS poses and Jacobians (sticks as inputs), CTS steps, set-points."""
+    extra = {"model": d.name, "n": d.n, "joint_names": d.joint_names,
+             "reference": d.ref.name, "tool": d.tool.name,
+             "source_hash": d.ref.table.digest() + ":" + d.tool.table.digest()}
+    notes = (f"Dual arm {d.name}: reference {d.ref.name} ({d.n_ref} joints), tool {d.tool.name} "
+             f"({d.n_tool} joints); q = [q_ref; q_tool].\nCooperative task space of thesis "
+             "chapter 2 at the virtual-stick tips (sticks are inputs), and the whole CTS control "
+             "steps (DQ and conventional).")
+    return Library(d.codegen_entries() + _setpoint_entries(), extra, notes, None)
+
+
+def _hand_library(name: str) -> Library:
+    entries = [(k, f, f"AR10 hand: {k.replace('_', ' ')} (thesis chapter 3, models/ar10/ar10.yaml)")
+               for k, f in hand_functions()]
+    with open(PARAMS_FILE, "rb") as fh:
+        digest = hashlib.sha256(fh.read()).hexdigest()
+    notes = ("AR10 hand (index finger with the crossed four-bar, thumb with skew axes) and the hand on "
+             "Baxter's right wrist;\ndimensions from models/ar10/ar10.yaml (SHA-256 " + digest + ").")
+    return Library(entries, {"model": name, "source_hash": digest}, notes, None)
+
+
+def chain_target(name: str, table_source: Callable) -> Target:
+    """A chain library; dynamics and RAC laws when the table has inertias (its own or its URDF's)."""
     def build():
-        from screwdq import models
-
-        from .chains import chain_entries, example_source
-
-        m = models.load(source or name)
-        prefix = f"sdq_{c_identifier(name)}"
-        t = m.table
-        extra = {"model": name, "n": m.n, "joint_names": m.joint_names, "joint_types": t.types,
-                 "base": t.base, "tip": t.tip, "source_hash": t.digest(),
-                 "specialised_frame": m.specialised_frame()}
-        notes = (f"Model {name}: {m.n} joints ({', '.join(m.joint_names)}), base link {t.base}, "
-                 f"tip link {t.tip}.\nScrew-table SHA-256: {t.digest()}.\n"
-                 "Specialised functions fold this model's constants (axes expressed in the "
-                 f"{m.specialised_frame()} frame,\nconstants within 1e-14 of 0 or +-1 rounded); "
-                 "FN_generic take the screws S and home pose x0 at run time.")
-        return chain_entries(m), extra, notes, example_source(prefix, m)
-    return build
+        table = table_source()
+        return _chain_library(name, models.ChainModel(table), has_inertias(table))
+    return Target(name, build)
 
 
-def _dual_target(name: str) -> Callable:
-    def build():
-        from screwdq import models
-
-        d = models.load_dual(name)
-        extra = {"model": name, "n": d.n, "joint_names": d.joint_names,
-                 "reference": d.ref.name, "tool": d.tool.name,
-                 "source_hash": d.ref.table.digest() + ":" + d.tool.table.digest()}
-        notes = (f"Dual arm {name}: reference {d.ref.name} ({d.n_ref} joints), tool {d.tool.name} "
-                 f"({d.n_tool} joints); q = [q_ref; q_tool].\nCooperative task space of thesis "
-                 "chapter 2 at the virtual-stick tips (sticks are inputs), and the whole CTS control "
-                 "steps (DQ and conventional).")
-        from screwdq.symbolic.trajectory import SETPOINT_MEANINGS, setpoint_functions
-
-        sp = [(k, f, f"screw-task set-point, {'linear (2.38)' if 'linear' in k else 'cubic (4.42-4.43)'} "
-                     "profile: pose, twist, twist rate", SETPOINT_MEANINGS)
-              for k, f in setpoint_functions().items()]
-        return d.codegen_entries() + sp, extra, notes, None
-    return build
-
-
-def _hand_target(name: str) -> Callable:
-    def build():
-        from screwdq.models.ar10 import PARAMS_FILE, hand_functions
-
-        entries = [(k, f, f"AR10 hand: {k.replace('_', ' ')} (thesis chapter 3, models/ar10/ar10.yaml)")
-                   for k, f in hand_functions()]
-        with open(PARAMS_FILE, "rb") as fh:
-            import hashlib
-            digest = hashlib.sha256(fh.read()).hexdigest()
-        notes = ("AR10 hand (index finger with the crossed four-bar, thumb with skew axes) and the hand on "
-                 "Baxter's right wrist;\ndimensions from models/ar10/ar10.yaml (SHA-256 " + digest + ").")
-        return entries, {"model": name, "source_hash": digest}, notes, None
-    return build
-
-
-def _control_entries(name: str) -> Callable:
-    def factory():
-        from screwdq import models
-        from screwdq.models.control import MEANINGS, control_functions
-
-        from screwdq.symbolic.trajectory import SETPOINT_MEANINGS, setpoint_functions
-
-        m = models.load(name)
-        out = [Entry(k, f, f"{k.replace('_', ' ')}: dynamics / resolved-acceleration control of {name} "
-                           "(thesis chapter 4; models/control.py)", MEANINGS, mode="specialised", n=m.n)
-               for k, f in control_functions(m)]
-        out += [Entry(k, f, f"screw-task set-point, {'linear (2.38)' if 'linear' in k else 'cubic (4.42-4.43)'} "
-                            "profile: pose, twist, twist rate", SETPOINT_MEANINGS, mode="specialised", n=m.n)
-                for k, f in setpoint_functions().items()]
-        return out
-    return factory
+def robot_targets(robot) -> list[Target]:
+    """The libraries of a robot file: ``<robot>_<arm>`` per arm, ``<robot>_dual`` with a dual pair."""
+    out = [chain_target(robot.spec.chain_name(a.name), lambda a=a: robot.table(a.name))
+           for a in robot.spec.arms]
+    if robot.spec.dual:
+        out.append(Target(robot.spec.dual_name, lambda: _dual_library(robot.dual)))
+    return out
 
 
 def _register_builtin():
-    from screwdq.models import BUILTIN, BUILTIN_DUAL
-
-    for name in BUILTIN:
-        register_target(name, _chain_target(name))
-        register_functions(name, _control_entries(name))
-    for name in BUILTIN_DUAL:
-        if name == "baxter_dual":
-            register_target(name, _dual_target(name))
-    register_target("ar10", _hand_target("ar10"))
+    robots = [t for r in models.DEFAULT_ROBOTS for t in robot_targets(models.load_robot(r))]
+    for t in [t for t in robots if t.name in models.BUILTIN] + [
+            chain_target(name, lambda name=name: models.builtin_table(name)) for name in models.BUILTIN_CHAINS]:
+        TARGETS[t.name] = t                    # chains first, then the dual arms, then the hand
+    for t in robots:
+        TARGETS.setdefault(t.name, t)
+    register_target("ar10", lambda: _hand_library("ar10"))
 
 
 _register_builtin()
@@ -143,54 +170,101 @@ def default_out() -> str:
     return os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "generated")
 
 
-def _resolve(name: str) -> Target:
-    """A registered target; a screw-table ``.yaml`` path becomes a chain target of its name."""
+def resolve_targets(name: str) -> list[Target]:
+    """The libraries behind a ``--model`` value: a registered target, a shipped robot's name,
+    a robot file (every arm, and the dual), a built-in chain, or a screw-table ``.yaml``
+    (parsed once: the target builds from that table)."""
     if name in TARGETS:
-        return TARGETS[name]
-    if str(name).lower().endswith((".yaml", ".yml")):
-        from screwdq import models
-
+        return [TARGETS[name]]
+    robot = models.robot_path(name)
+    if robot is not None:
+        return robot_targets(models.load_robot(robot))
+    try:
         table = models.load_table(name)
-        return Target(table.name, _chain_target(table.name, name))
-    raise InputError(f"unknown code-generation target {name!r} (known: {', '.join(TARGETS)}; "
-                     "or a screw-table .yaml)")
+    except InputError:
+        if str(name).lower().endswith((".yaml", ".yml", ".urdf")) or os.path.exists(str(name)):
+            raise
+        raise InputError(f"unknown code-generation target {name!r} (known: {', '.join(TARGETS)}; shipped "
+                         f"robots: {', '.join(models.robot_files())}; or a robot file / screw-table .yaml)") from None
+    return [chain_target(table.name, lambda: table)]
 
 
-def target_files(name: str) -> dict[str, bytes]:
-    """The files of one target (a registered name or a screw-table YAML path), in memory."""
-    target = _resolve(name)
-    name = target.name
-    entries, extra, notes, example = target.build()
-    entries = list(entries)
-    for factory in _EXTRA.get(name, []):
+def _resolve(name) -> Target:
+    """One target (a robot file with several libraries is an error here: use :func:`resolve_targets`)."""
+    if isinstance(name, Target):
+        return name
+    ts = resolve_targets(name)
+    if len(ts) != 1:
+        raise InputError(f"{name} describes {len(ts)} libraries ({', '.join(t.name for t in ts)}); name one")
+    return ts[0]
+
+
+def build_library(target: Target) -> dict[str, bytes]:
+    """The files of one target, in memory."""
+    lib = Library(*target.build())
+    entries = list(lib.entries)
+    for factory in _EXTRA.get(target.name, []):
         entries += list(factory())
-    return library_files(name, entries, notes=notes, manifest_extra=extra, example=example)
+    return library_files(target.name, entries, notes=lib.notes, manifest_extra=lib.manifest_extra,
+                         example=lib.example_c)
+
+
+def target_files(name) -> dict[str, bytes]:
+    """The files of one target (a registered name, a built-in chain, a screw-table YAML path or a
+    :class:`Target`), in memory."""
+    return build_library(_resolve(name))
 
 
 def generate(names=None, out: str | None = None, check: bool = False, say=print) -> int:
     """Write (or with ``check``, compare) ``out/<name>/`` for each target.
 
-    Returns 0, or 1 when ``check`` finds a stale or missing file (nothing is written then).
+    ``names``: ``--model`` values (a robot file gives several libraries); default every
+    registered target.  Returns 0, or 1 when ``check`` finds a stale or missing file
+    (nothing is written then).
     """
     out = out or default_out()
-    names = list(names) if names else list(TARGETS)
-    targets = [(n, _resolve(n).name) for n in names]  # bad names fail before any write
+    targets = [t for n in names for t in resolve_targets(n)] if names else list(TARGETS.values())
     status = 0
-    for n, tname in targets:
-        files = target_files(n)
-        folder = os.path.join(out, c_identifier(tname))
+    if not check:  # a file (or a foreign folder) where a library folder goes: refused before any work
+        for target in targets:
+            check_replaceable(os.path.join(out, c_identifier(target.name)), "generated folder",
+                              marker="manifest.json")
+    for target in targets:
+        files = build_library(target)
+        folder = os.path.join(out, c_identifier(target.name))
         if check:
             bad = stale_files(folder, files)
             if bad:
                 status = 1
                 say(f"{folder}: stale: {', '.join(bad)}")
+                note = casadi_version_note(folder)
+                if note:
+                    say(f"{folder}: {note}")
             else:
                 say(f"{folder}: up to date ({len(files)} files)")
             continue
-        for fname, data in sorted(files.items()):
-            write_atomic(os.path.join(folder, fname), data)
+        # complete-or-nothing: the library is built in a sibling .tmp- folder and renamed in
+        with atomic_folder(folder, "generated folder", marker="manifest.json") as tmp:
+            for fname, data in sorted(files.items()):
+                write_atomic(os.path.join(tmp, fname), data)
         say(f"wrote {folder} ({len(files)} files)")
     return status
+
+
+def casadi_version_note(folder: str) -> str:
+    """When ``folder/manifest.json`` was generated by another CasADi than the installed one,
+    a sentence saying both versions (CasADi's emitted C differs between releases); else ``""``."""
+    import json
+
+    try:
+        with open(os.path.join(folder, "manifest.json"), encoding="utf-8") as fh:
+            made = json.load(fh).get("casadi_version")
+    except (OSError, ValueError, AttributeError):
+        return ""
+    if made and made != ca.__version__:
+        return (f"generated with CasADi {made}, installed CasADi is {ca.__version__} "
+                f"(install casadi=={made} to reproduce the files, or regenerate)")
+    return ""
 
 
 def count_records(max_n: int = 10, models=None) -> list[dict]:
@@ -198,15 +272,9 @@ def count_records(max_n: int = 10, models=None) -> list[dict]:
 
     Generic all-revolute chains ``generic_n1`` … (FK, FK + screw Jacobian, and the
     thesis' scope of the same: home pose the identity, i.e. ``δ_1⋯δ_n``), then every
-    function of every built-in model in both modes.
+    function of every library of ``models`` (``--model`` values; default every
+    registered target), counted from the functions themselves (no manifest is read).
     """
-    import casadi as ca
-
-    from screwdq import models as M
-    from screwdq.symbolic import chain as sc
-
-    from .chains import MODES, generic_chain_functions
-
     recs = []
 
     def rec(model, function, mode, n, f):
@@ -228,24 +296,12 @@ def count_records(max_n: int = 10, models=None) -> list[dict]:
         rec(f"generic_n{n}", "fk_jacobian", "generic_home_identity", n,
             ca.Function("fk_jacobian", [q, S], list(sc.fk_jacobian(S, types, sc.IDENTITY, q)),
                         {"cse": True}))
-    for name in (models or list(M.BUILTIN)):
-        m = M.load(name)
-        for mode in MODES:
-            for fname, f in m.graphs(mode).items():
-                rec(name, fname, mode, m.n, f)
-    if models is None:  # every other generated function (dynamics, control, dual arm, hand): manifests
-        import json
-
-        seen = {(r["model"], r["function"]) for r in recs}
-        for name in TARGETS:
-            path = os.path.join(default_out(), c_identifier(name), "manifest.json")
-            if not os.path.isfile(path):
-                continue
-            with open(path) as fh:
-                man = json.load(fh)
-            for r in man["functions"]:
-                if (name, r["function"]) in seen:
-                    continue
-                recs.append({"model": name, "function": r["function"], "mode": r.get("mode") or "specialised",
-                             "n": r.get("n") or man.get("n") or 0, **{k: r["counts"][k] for k in KINDS}})
+    for target in (TARGETS.values() if models is None else [t for n in models for t in resolve_targets(n)]):
+        lib = Library(*target.build())
+        n_lib = lib.manifest_extra.get("n") or 0
+        for item in list(lib.entries) + [e for f in _EXTRA.get(target.name, []) for e in f()]:
+            e = Entry.of(item)
+            mode = e.mode or "specialised"
+            fname = e.name[:-len("_generic")] if mode == "generic" and e.name.endswith("_generic") else e.name
+            rec(target.name, fname, mode, e.n if e.n is not None else n_lib, e.function)
     return recs

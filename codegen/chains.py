@@ -8,7 +8,7 @@ from __future__ import annotations
 from screwdq.models import ChainModel
 from screwdq.models.chain_model import SNAP_TOL, generic_functions
 
-from .emit import Entry
+from .emit import Entry, c_comment
 
 DOCS = {
     "fk": "end-effector pose (A.51)",
@@ -71,7 +71,7 @@ def generic_chain_functions(n: int) -> dict:
 def example_source(prefix: str, model: ChainModel) -> str:
     """``example.c``: FK at the q given on the command line, printed as the pose DQ."""
     n = model.n
-    return f"""/* example.c -- evaluate the forward kinematics of {model.name} at a given q.
+    return f"""/* example.c -- evaluate the forward kinematics of {c_comment(model.name)} at a given q.
  * Build: make   (or: cmake -S . -B build && cmake --build build)
  * Usage: ./{prefix}_example q1 ... q{n}     ({n} joint positions, rad or m)
  * Prints the end-effector pose DQ [r: w x y z | d: w x y z], d = 1/2 t r (t in m).

@@ -58,3 +58,56 @@ def thesis_fk(n: int) -> dict:
 def thesis_jacobian(n: int) -> dict:
     """Thesis screw-Jacobian cost including FK (Table 2.1, §A.5.2)."""
     return {"mul": 157 * n - 144, "add": 123 * n - 120, "trig": 2 * n}
+
+
+def format_counts(records: list[dict]) -> str:
+    """The ``screwdq count`` table: generic chains beside Table 2.1, then every model."""
+    by = {(r["model"], r["function"], r["mode"]): r for r in records}
+
+    def cell(r):
+        return f"{r['mul']:>5} {r['add']:>5} {r['trig']:>3}"
+
+    def th(c):
+        return f"{c['mul']:>5} {c['add']:>5} {c['trig']:>3}"
+
+    hdr = "  mul   add trig"
+    lines = ["Generic all-revolute chains (screws and home pose are run-time inputs) vs thesis "
+             "Table 2.1 (DQwScrew).",
+             "'x0 = 1': the thesis' scope (n exponentials, n-1 products; A.5.2 leaves out the "
+             "product with the home pose x0);",
+             "'with x0': the generated generic functions, home pose a run-time input (one DQ "
+             "product more).",
+             "",
+             f"{'':>3} | {'FK, x0 = 1':^16}| {'FK, with x0':^16}| {'thesis FK':^16}|"
+             f" {'FK+J, x0 = 1':^16}| {'FK+J, with x0':^16}| {'thesis FK+J':^16}",
+             f"{'n':>3} |" + (f" {hdr} |" * 6).rstrip("|")]
+    ok = True
+    ns = sorted({r["n"] for r in records if r["model"].startswith("generic_n")})
+    for n in ns:
+        m = f"generic_n{n}"
+        a, b = by[(m, "fk", "generic_home_identity")], by[(m, "fk", "generic")]
+        c, d = by[(m, "fk_jacobian", "generic_home_identity")], by[(m, "fk_jacobian", "generic")]
+        tf, tj = thesis_fk(n), thesis_jacobian(n)
+        ok &= a["mul"] <= tf["mul"] and c["mul"] <= tj["mul"] and a["add"] <= tf["add"] \
+            and c["add"] <= tj["add"]
+        lines.append(f"{n:>3} | {cell(a)} | {cell(b)} | {th(tf)} | {cell(c)} | {cell(d)} | {th(tj)}")
+    if ns:
+        lines.append(f"thesis scope (x0 = 1): FK and FK+J at or below Table 2.1 for every n: "
+                     f"{'yes' if ok else 'NO'}")
+    lines += ["", f"{'model':<14} {'mode':<12} {'function':<32} {'n':>2} {'mul':>5} {'add':>5} "
+                  f"{'trig':>4} {'sqrt':>4} {'other':>5}"]
+    for r in records:
+        if r["model"].startswith("generic_n"):
+            continue
+        lines.append(f"{r['model']:<14} {r['mode']:<12} {r['function']:<32} {r['n']:>2} {r['mul']:>5} "
+                     f"{r['add']:>5} {r['trig']:>4} {r['sqrt']:>4} {r['other']:>5}")
+    for r in records:
+        if r["function"] == "fk_jacobian" and r["mode"] == "specialised" and not r["model"].startswith("generic_n"):
+            lines.append(f"{r['model']} specialised FK+J: {r['mul']} mults (thesis generic "
+                         f"n = {r['n']}: {thesis_jacobian(r['n'])['mul']})")
+    for r in records:
+        if r["function"] == "rnea" and r["n"]:
+            n = r["n"]
+            lines.append(f"{r['model']} RNEA: {r['mul']} mults, {r['add']} adds (Featherstone 93n-69 = "
+                         f"{93 * n - 69}, 81n-66 = {81 * n - 66})")
+    return "\n".join(lines)

@@ -1,13 +1,18 @@
 """screwdq.models — robots built from the symbolic math.
 
 ``load(name_or_path, base=None, tip=None)`` returns a :class:`ChainModel` for a
-built-in name (``baxter_right``, ``baxter_left``), a screw-table YAML file, or
-a URDF file with ``base`` and ``tip`` links.  ``dual_arm(ref, tool, sticks=None)``
-returns a :class:`DualArmModel` (cooperative task space, thesis chapter 2) of two
-chains sharing a base; ``load_dual(name)`` a built-in one (``baxter_dual``).
+built-in name (``baxter_right``, ``baxter_left``, ``test_chain``, or ``<robot>_<arm>``
+of a robot file shipped in ``models/robots/``), a screw-table YAML file, or a URDF
+file with ``base`` and ``tip`` links.  ``load_robot(name_or_path)`` reads a robot file
+(:mod:`~screwdq.models.robot_file`: arms of one or more URDFs, placed in a common
+frame, and an optional dual pair) into a :class:`Robot`.  ``dual_arm(ref, tool,
+sticks=None)`` returns a :class:`DualArmModel` (cooperative task space, thesis
+chapter 2) of two chains in one frame; ``load_dual(name)`` a built-in one
+(``baxter_dual``, ``<robot>_dual``, ``test_dual``).
 """
 from __future__ import annotations
 
+import glob
 import os
 from functools import lru_cache
 
@@ -15,42 +20,93 @@ from screwdq.errors import InputError
 
 from .chain_model import ChainModel
 from .dual_arm import DualArmModel, dual_arm
+from .robot_file import Robot, RobotFile, is_robot_file, read_robot_file
 from .screw_table import ScrewTable, read_table
-from .urdf_import import baxter_urdf, table_from_urdf
+from .urdf_import import table_from_urdf
 
 _DATA = os.path.join(os.path.dirname(__file__), "data")
+#: Robot files shipped with screwdq (``models/robots/<name>.yaml``): Baxter, PR2, TALOS, two Pandas.
+ROBOTS_DIR = os.path.join(os.path.dirname(__file__), "robots")
+#: Shipped robots whose libraries ``screwdq generate`` writes by default (committed in generated/).
+DEFAULT_ROBOTS = ("baxter",)
 
 
-def _data(name):
-    return lambda: os.path.join(_DATA, name)
+def robot_files() -> dict[str, str]:
+    """``{robot name: path}`` of the robot files shipped in ``models/robots/``."""
+    return {os.path.splitext(os.path.basename(p))[0]: p
+            for p in sorted(glob.glob(os.path.join(ROBOTS_DIR, "*.yaml")))}
 
 
-#: Built-in chains: name → (URDF getter, base link, tip link).
-BUILTIN = {
-    "baxter_right": (baxter_urdf, "base", "right_hand_link"),
-    "baxter_left": (baxter_urdf, "base", "left_hand_link"),
-    # A small chain of our own with every joint type and non-trivial fixed joints.
-    "test_chain": (_data("test_chain.urdf"), "base_link", "tool"),
-}
+def robot_path(name_or_path) -> str | None:
+    """The robot-file path behind a shipped robot's name or a robot-file path; else None."""
+    s = str(name_or_path)
+    if s in robot_files():
+        return robot_files()[s]
+    if is_robot_file(s):
+        return s
+    return None
 
-#: Built-in dual arms: name → (reference chain, tool chain).  ``test_dual`` pairs
-#: the test chain (prismatic joint) as reference with Baxter's left arm as tool.
-BUILTIN_DUAL = {
-    "baxter_dual": ("baxter_right", "baxter_left"),
-    "test_dual": ("test_chain", "baxter_left"),
-}
 
-__all__ = ["BUILTIN", "BUILTIN_DUAL", "ChainModel", "DualArmModel", "ScrewTable", "builtin_table",
-           "dual_arm", "load", "load_dual", "load_table"]
+@lru_cache(maxsize=None)
+def _robot(path: str) -> Robot:
+    return Robot(read_robot_file(path))
+
+
+def load_robot(name_or_path) -> Robot:
+    """A :class:`Robot` from a shipped robot's name (``baxter``, ``pr2``, …) or a robot-file path."""
+    path = robot_path(name_or_path)
+    if path is None:
+        raise InputError(f"{name_or_path!r} is not a robot file (shipped: {', '.join(robot_files())}; "
+                         "or a .yaml with 'arms:')")
+    return _robot(os.path.abspath(path))
+
+
+def _shipped_arms() -> dict[str, tuple[str, str]]:
+    """``{<robot>_<arm>: (robot name, arm name)}`` of every shipped robot file."""
+    out = {}
+    for robot, path in robot_files().items():
+        spec = read_robot_file(path)
+        out.update({spec.chain_name(a.name): (robot, a.name) for a in spec.arms})
+    return out
+
+
+def _shipped_duals() -> dict[str, str]:
+    out = {}
+    for robot, path in robot_files().items():
+        spec = read_robot_file(path)
+        if spec.dual:
+            out[spec.dual_name] = robot
+    return out
+
+
+#: Built-in single chains beyond the robot files: a small chain of our own with every
+#: joint type and non-trivial fixed joints.
+BUILTIN_CHAINS = {"test_chain": (os.path.join(_DATA, "test_chain.urdf"), "base_link", "tool")}
+#: Default built-in chains (generated, verified by default): the default robots' arms, then test_chain.
+BUILTIN = tuple([n for n, (r, _) in _shipped_arms().items() if r in DEFAULT_ROBOTS] + list(BUILTIN_CHAINS))
+#: Built-in dual arms: the default robots' duals, and ``test_dual`` = the test chain
+#: (prismatic joint) as reference with Baxter's left arm as tool.
+BUILTIN_DUAL = tuple([n for n, r in _shipped_duals().items() if r in DEFAULT_ROBOTS] + ["test_dual"])
+
+__all__ = ["BUILTIN", "BUILTIN_DUAL", "ChainModel", "DualArmModel", "Robot", "RobotFile", "ScrewTable",
+           "builtin_table", "dual_arm", "load", "load_dual", "load_robot", "load_table", "robot_files"]
+
+
+def _chain_names() -> list[str]:
+    return list(_shipped_arms()) + list(BUILTIN_CHAINS)
 
 
 @lru_cache(maxsize=None)
 def builtin_table(name: str) -> ScrewTable:
-    """Screw table of a built-in model, derived from its URDF."""
-    if name not in BUILTIN:
-        raise InputError(f"unknown model {name!r} (built-in: {', '.join(BUILTIN)})")
-    urdf, base, tip = BUILTIN[name]
-    return table_from_urdf(urdf(), base, tip, name=name)
+    """Screw table of a built-in chain (a shipped robot's arm or ``test_chain``), derived from its URDF."""
+    arms = _shipped_arms()
+    if name in arms:
+        robot, arm = arms[name]
+        return load_robot(robot).table(arm)
+    if name in BUILTIN_CHAINS:
+        urdf, base, tip = BUILTIN_CHAINS[name]
+        return table_from_urdf(urdf, base, tip, name=name)
+    raise InputError(f"unknown model {name!r} (built-in: {', '.join(_chain_names())})")
 
 
 def load_table(name_or_path: str, base: str | None = None, tip: str | None = None) -> ScrewTable:
@@ -59,33 +115,50 @@ def load_table(name_or_path: str, base: str | None = None, tip: str | None = Non
     low = name_or_path.lower()
     if low.endswith(".urdf"):
         if not base or not tip:
-            raise InputError(f"loading {name_or_path} needs base and tip links")
+            raise InputError(f"loading {name_or_path} needs base and tip links (e.g. --base LINK --tip LINK)")
         return table_from_urdf(name_or_path, base, tip)
     if low.endswith((".yaml", ".yml")):
         if base or tip:
             raise InputError("base/tip apply to URDF files, not to screw tables")
+        if is_robot_file(name_or_path):
+            spec = read_robot_file(name_or_path)
+            raise InputError(f"{name_or_path} is a robot file with arms "
+                             f"{', '.join(a.name for a in spec.arms)}: load it with load_robot()")
         return read_table(name_or_path)
-    if name_or_path in BUILTIN:
+    if name_or_path in _chain_names():
         if base or tip:
             raise InputError(f"{name_or_path} is built in; base/tip apply to URDF files")
         return builtin_table(name_or_path)
     if os.path.exists(name_or_path):
         raise InputError(f"{name_or_path}: expected a .urdf or .yaml file")
-    raise InputError(f"unknown model {name_or_path!r} (built-in: {', '.join(BUILTIN)}; or a .urdf/.yaml path)")
+    raise InputError(f"unknown model {name_or_path!r} (built-in: {', '.join(_chain_names())}; "
+                     "or a .urdf/.yaml path)")
 
 
 def load(name_or_path, base: str | None = None, tip: str | None = None,
          backend: str = "casadi") -> ChainModel:
     """A :class:`ChainModel` from a built-in name, a screw-table YAML, or a URDF + base/tip.
 
-    ``backend="c"`` evaluates through the generated C (compiled on first use).
+    Evaluated by CasADi; the generated C (``backend="c"``) lives in a higher layer:
+    ``screwdq.load(name, backend="c")``.
     """
-    return ChainModel(load_table(name_or_path, base, tip), backend=backend)
+    if backend == "c":
+        raise InputError('screwdq.models.load evaluates with CasADi; for the generated C use '
+                         'screwdq.load(name_or_path, base, tip, backend="c")')
+    if backend != "casadi":
+        raise InputError(f"unknown backend {backend!r} (expected 'casadi'; 'c' through screwdq.load)")
+    return ChainModel(load_table(name_or_path, base, tip))
 
 
 def load_dual(name: str, sticks=None) -> DualArmModel:
-    """A built-in :class:`DualArmModel` (``baxter_dual``: ref = right arm, tool = left arm)."""
-    if name not in BUILTIN_DUAL:
-        raise InputError(f"unknown dual-arm model {name!r} (built-in: {', '.join(BUILTIN_DUAL)})")
-    ref, tool = BUILTIN_DUAL[name]
-    return dual_arm(ref, tool, sticks, name=name)
+    """A built-in :class:`DualArmModel`: ``<robot>_dual`` of a shipped robot file, or ``test_dual``.
+
+    ``baxter_dual``: reference = right arm, tool = left arm, both from Baxter's base.
+    """
+    duals = _shipped_duals()
+    if name in duals:
+        d = load_robot(duals[name]).dual     # a fresh model: sticks are per-model state
+        return DualArmModel(d.ref, d.tool, d.sticks if sticks is None else sticks, name=d.name)
+    if name == "test_dual":
+        return dual_arm("test_chain", "baxter_left", sticks, name=name)
+    raise InputError(f"unknown dual-arm model {name!r} (built-in: {', '.join(list(duals) + ['test_dual'])})")

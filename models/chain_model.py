@@ -4,11 +4,14 @@
 (like Pinocchio's ``Model``) with CasADi ``Function`` objects of
 :mod:`screwdq.symbolic.chain` in which the table's constants are folded
 (the *specialised* graphs).  It evaluates them numerically; the same graphs are
-what the code generator emits.
+what the code generator emits.  An *evaluator* may replace the CasADi VM: any
+callable ``evaluator(function, *inputs) → [output arrays]`` over the same
+function names, e.g. the compiled generated C (:func:`screwdq.codegen.clib.c_chain`,
+or ``screwdq.load(name, backend="c")``).
 """
 from __future__ import annotations
 
-from functools import cached_property
+from typing import Callable
 
 import casadi as ca
 import numpy as np
@@ -18,13 +21,8 @@ from screwdq.symbolic import chain as sc
 
 from .screw_table import ScrewTable
 
-#: Code-generation constants within this distance of 0 or ±1 are rounded to it
-#: (:meth:`ChainModel.graphs`): the residue of expressing the screws in another
-#: frame (and of the URDF composition) is ~1e-16 where the exact value is 0 or
-#: ±1; rounding it lets the folded zeros vanish from the graph.  Genuine model
-#: constants are larger (Baxter's URDF writes π/2 as 1.57079632679: its 4.9e-12
-#: residues stay).
-SNAP_TOL = 1e-14
+#: Specialised graphs round constants within this of 0/±1 (:func:`screwdq.symbolic.chain.snap`).
+SNAP_TOL = sc.SNAP_TOL
 
 #: The chain functions every model exports (name → inputs, outputs).
 FUNCTIONS = {
@@ -36,16 +34,26 @@ FUNCTIONS = {
 }
 
 
-def snap_constants(a, tol: float = SNAP_TOL) -> np.ndarray:
-    """Round entries within ``tol`` of 0, 1 or −1 to it (exact zeros fold away in SX).
+def check_vector(x, n: int, owner: str, what: str = "q", detail: str = "") -> np.ndarray:
+    """``x`` as a float (n,) array, or a one-line InputError ``owner: what …`` (not numbers,
+    a wrong length — ``detail`` says what the n entries are — or NaN/Inf).
 
-    >>> snap_constants([1e-17, 0.5, -0.999999999999999, 1 + 1e-15, 4.9e-12]).tolist()
-    [0.0, 0.5, -1.0, 1.0, 4.9e-12]
+    >>> check_vector([0, 1], 2, "arm").tolist()
+    [0.0, 1.0]
+    >>> check_vector([0, 1], 3, "arm", "dq", " (2 + 1)")
+    Traceback (most recent call last):
+    ...
+    screwdq.errors.InputError: arm: dq must have 3 entries (2 + 1), got shape (2,)
     """
-    a = np.array(a, dtype=float)
-    for v in (0.0, 1.0, -1.0):
-        a[np.abs(a - v) < tol] = v
-    return a + 0.0
+    try:
+        a = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{owner}: {what} must be numbers") from None
+    if a.ndim != 1 or a.shape[0] != n:
+        raise InputError(f"{owner}: {what} must have {n} entries{detail}, got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise InputError(f"{owner}: {what} contains NaN or Inf")
+    return a
 
 
 def chain_outputs(S, types, home, q, dq, frame=None) -> dict:
@@ -65,14 +73,15 @@ class ChainModel:
     ``fk(q)`` → (8,) UDQ ``[r; d]``; ``jacobian(q)`` → (6, n) screw Jacobian,
     twist ``[ω; v_o]``; ``conventional_jacobian(q)`` → (6, n), ``[ω; v_ee]``;
     ``jacobian_dot(q, dq)`` → (6, n).  ``q`` in rad (revolute) or m (prismatic),
-    measured from the home configuration.
+    measured from the home configuration.  Numbers come from the specialised
+    Functions (:meth:`graphs`), or from ``evaluator(function, *inputs)`` when given.
     """
 
-    def __init__(self, table: ScrewTable, backend: str = "casadi"):
-        if backend not in ("casadi", "c"):
-            raise InputError(f"unknown backend {backend!r} (expected 'casadi' or 'c')")
+    def __init__(self, table: ScrewTable, evaluator: Callable | None = None):
+        if evaluator is not None and not callable(evaluator):
+            raise InputError(f"evaluator must be callable(function, *inputs), got {type(evaluator).__name__}")
         self.table = table
-        self.backend = backend
+        self.evaluator = evaluator
 
     # -- constant data --------------------------------------------------------
     @property
@@ -98,38 +107,12 @@ class ChainModel:
     def __repr__(self) -> str:
         return f"ChainModel({self.name!r}, n={self.n}, base={self.table.base!r}, tip={self.table.tip!r})"
 
-    # -- symbolic graphs (specialised: constants folded) ----------------------
-    @cached_property
-    def symbols(self) -> dict:
-        """SX symbols ``q`` and ``dq`` and the specialised output expressions."""
-        q = ca.SX.sym("q", self.n)
-        dq = ca.SX.sym("dq", self.n)
-        S = ca.DM(self.table.screws)
-        home = ca.DM(self.table.home)
-        types = self.table.types
-        return {
-            "q": q, "dq": dq,
-            "fk": sc.forward_kinematics(S, types, home, q),
-            "jacobian": sc.screw_jacobian(S, types, q),
-            "conventional_jacobian": sc.conventional_jacobian(S, types, home, q),
-            "jacobian_dot": sc.jacobian_dot(S, types, q, dq),
-        }
-
-    @cached_property
+    # -- symbolic graphs: what is evaluated and what codegen emits ------------
+    @property
     def functions(self) -> dict[str, ca.Function]:
-        s = self.symbols
-        q, dq = s["q"], s["dq"]
-        opts = {"cse": True}
-        return {
-            "fk": ca.Function("fk", [q], [s["fk"]], ["q"], ["x"], opts),
-            "jacobian": ca.Function("jacobian", [q], [s["jacobian"]], ["q"], ["J"], opts),
-            "conventional_jacobian": ca.Function("conventional_jacobian", [q],
-                                                 [s["conventional_jacobian"]], ["q"], ["J"], opts),
-            "jacobian_dot": ca.Function("jacobian_dot", [q, dq], [s["jacobian_dot"]],
-                                        ["q", "dq"], ["Jdot"], opts),
-        }
+        """The specialised Functions of :data:`FUNCTIONS` (= ``graphs("specialised")``)."""
+        return self.graphs("specialised")
 
-    # -- graphs for code generation ------------------------------------------
     def graphs(self, mode: str = "specialised", snap: float = SNAP_TOL) -> dict:
         """``{function: casadi.Function}`` of :data:`FUNCTIONS` for code generation (CSE on).
 
@@ -154,6 +137,18 @@ class ChainModel:
         """``base`` or ``home``: the frame the specialised graphs fold the screws in."""
         return self._specialised(float(snap))[0]
 
+    def specialised_screws(self, snap: float = SNAP_TOL) -> tuple:
+        """``(S, x0, F)`` as the specialised graphs fold them: screws and home pose seen from
+        the frame ``F`` (``None``: the base; else the home pose), constants snapped."""
+        return self._in_frame(self.specialised_frame(snap), float(snap))
+
+    def _in_frame(self, frame: str, snap: float) -> tuple:
+        S, home = ca.DM(self.table.screws), ca.DM(self.table.home)
+        F = None if frame == "base" else home
+        if F is not None:
+            S, home = sc.express_in_frame(S, home, F)
+        return sc.snap(ca.DM(S), snap), sc.snap(ca.DM(home), snap), F
+
     def _specialised(self, snap):
         cache = self.__dict__.setdefault("_spec_cache", {})
         if snap in cache:
@@ -161,16 +156,9 @@ class ChainModel:
         q = ca.SX.sym("q", self.n)
         dq = ca.SX.sym("dq", self.n)
         types = self.table.types
-        S = ca.DM(self.table.screws)
-        home = ca.DM(self.table.home)
         best = None
-        for name, F in (("base", None), ("home", home)):
-            if F is None:
-                Sf, hf = S, home
-            else:
-                Sf, hf = sc.express_in_frame(S, home, F)
-            Sf = ca.DM(snap_constants(Sf, snap) if snap > 0 else np.array(Sf))
-            hf = ca.DM(snap_constants(hf, snap) if snap > 0 else np.array(hf))
+        for name in ("base", "home"):
+            Sf, hf, F = self._in_frame(name, snap)
             outs = chain_outputs(Sf, types, hf, q, dq, F)
             fns = _functions(outs, q, dq, None, None)
             cost = fns["fk_jacobian"].n_instructions() + fns["jacobian_dot"].n_instructions()
@@ -182,15 +170,7 @@ class ChainModel:
     # -- numeric evaluation ----------------------------------------------------
     def check_q(self, q, what: str = "q") -> np.ndarray:
         """Return ``q`` as a float (n,) array; InputError for a wrong length or NaN/Inf."""
-        try:
-            a = np.asarray(q, dtype=float)
-        except (TypeError, ValueError):
-            raise InputError(f"{self.name}: {what} must be numbers") from None
-        if a.ndim != 1 or a.shape[0] != self.n:
-            raise InputError(f"{self.name}: {what} must have {self.n} entries, got shape {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise InputError(f"{self.name}: {what} contains NaN or Inf")
-        return a
+        return check_vector(q, self.n, self.name, what)
 
     def check_limits(self, q, tol: float = 0.0) -> np.ndarray:
         """Like :meth:`check_q`, and InputError when a joint leaves its position limits."""
@@ -202,18 +182,10 @@ class ChainModel:
                              f"its limits [{self.lower[i]:.6g}, {self.upper[i]:.6g}]")
         return a
 
-    @cached_property
-    def clib(self):
-        """The generated C of this model (specialised), compiled on first use (backend ``c``)."""
-        from screwdq.runtime.clib import load_model_library  # runtime sits above models
-
-        return load_model_library(self)
-
-    def _eval(self, name, *args):
-        if self.backend == "c":
-            return self.clib.call(name, *args)
-        return [np.array(v) for v in self.functions[name](*args)] if name == "fk_jacobian" \
-            else [np.array(self.functions[name](*args))]
+    def _eval(self, name, *args) -> list[np.ndarray]:
+        if self.evaluator is not None:
+            return self.evaluator(name, *args)
+        return [np.array(v) for v in self.functions[name].call([ca.DM(a) for a in args])]
 
     def fk(self, q) -> np.ndarray:
         """End-effector pose UDQ (A.51), shape (8,)."""

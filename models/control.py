@@ -4,6 +4,9 @@
 :class:`~screwdq.models.chain_model.ChainModel`, its constants folded, for a code
 generator to pick up.  All of them are SX graphs with CSE on:
 
+One ``rac_<law>_step`` per law of the ``rac`` family of :mod:`screwdq.models.laws`
+(a new law there is a new step here); the built-in two:
+
 ``rac_dq_step(q, dq, x_d, xi_d, xid_d, gains, q_rest) → (tau, ddq, a_cmd, e, w_e)``
     DQ law (4.39) on the screw Jacobian, joint accelerations (4.6) with J̇ from
     (4.41), torques (4.7).  ``gains = [λ_P, λ_V, μ, k_p, k_d]`` (μ: damping of
@@ -27,20 +30,22 @@ are in the base frame, as :func:`~screwdq.symbolic.trajectory.screw_setpoint` gi
 from __future__ import annotations
 
 import casadi as ca
+import numpy as np
 
+from screwdq.errors import InputError
 from screwdq.symbolic import chain as sc
 from screwdq.symbolic import laws as sl
-from screwdq.symbolic.dual_quaternion import dq_translation
-from screwdq.symbolic.screw import dq_log, error_dq
+from screwdq.symbolic.domain import InputCheck, check_inputs
 
+from . import laws
 from .dynamics import DynamicsModel, dynamics as default_dynamics
 
-DQ_GAINS = ("lambda_p", "lambda_v", "mu", "k_p", "k_d")
-CONVENTIONAL_GAINS = ("lambda_pp", "lambda_vp", "lambda_po", "lambda_vo", "mu", "k_p", "k_d")
+DQ_GAINS = laws.get("rac", "dq").gain_names
+CONVENTIONAL_GAINS = laws.get("rac", "conventional").gain_names
 
-#: Table 4.1's gains, with a small damping and posture gains of our choosing.
-TABLE_4_1 = {"dq": (190.0, 6.0, 1e-3, 10.0, 5.0),
-             "conventional": (270.0, 7.5, 270.0, 7.5, 1e-3, 10.0, 5.0)}
+#: Default gains of every ``rac`` law (Table 4.1's, with a small damping and posture gains of
+#: our choosing), as the laws' gain records.
+TABLE_4_1 = {law.name: law.gains for law in laws.laws("rac")}
 
 
 def _chain(model):
@@ -49,59 +54,47 @@ def _chain(model):
 
 
 def rac_step_expressions(model, dyn: DynamicsModel, controller: str, q, dq, x_d, xi_d, xid_d, gains, q_rest,
-                         printed_e3: bool = False):
+                         as_printed: bool = False):
     """The SX outputs ``(tau, ddq, a_cmd, e, w_e)`` of one control step (see module doc).
 
-    ``printed_e3=True`` builds the conventional law as printed in (4.45), with ω_d
-    where ω̇_d belongs — only to demonstrate erratum E3.
+    ``controller`` names a ``rac`` law (:mod:`screwdq.models.laws`); the law gives
+    the task Jacobian, J̇ q̇ and the commanded acceleration, this adds (4.6) and
+    (4.7).  ``as_printed=True`` builds the law as printed in the thesis where it
+    differs (the conventional law's (4.45) with ω_d where ω̇_d belongs) — only to
+    demonstrate erratum E3.
     """
+    law = laws.get("rac", controller)
+    step = law.step
+    if as_printed:
+        if law.as_printed is None:
+            raise InputError(f"rac law {controller!r} has no as-printed form")
+        step = law.as_printed
     S, types, home = _chain(model)
     x_c = sc.kinematics(S, types, home, q)["x"]   # the one pass whose screws J and J̇ share (CSE)
     J = sc.screw_jacobian(S, types, q)
     Jdq = ca.mtimes(sc.jacobian_dot(S, types, q, dq), dq)
     xi_c = ca.mtimes(J, dq)
-    if controller == "dq":
-        lam_p, lam_v, mu, kp, kd = (gains[i] for i in range(5))
-        a = sl.dq_rac_acceleration(x_d, xi_d, xid_d, x_c, xi_c, lam_p, lam_v)
-        x_e = error_dq(x_d, x_c)
-        e = 2 * dq_log(x_e)
-        w_e = sl.error_twist(x_e, xi_d, xi_c)
-        Jt, r = J, Jdq
-    elif controller == "conventional":
-        lpp, lvp, lpo, lvo, mu, kp, kd = (gains[i] for i in range(7))
-        sp = sl.classical_setpoint(x_d, xi_d, xid_d)
-        p_d, r_d, v_d, w_d, acc_d, wd_d = sp[0:3], sp[3:7], sp[7:10], sp[10:13], sp[13:16], sp[16:19]
-        p_c = dq_translation(x_c)
-        vel_c = sl.point_velocity(xi_c, p_c)
-        a = sl.conventional_rac_acceleration(p_d, v_d, acc_d, r_d, w_d, w_d if printed_e3 else wd_d,
-                                             p_c, vel_c[3:6], x_c[0:4],
-                                             vel_c[0:3], lpp, lvp, lpo, lvo)
-        e = ca.vertcat(sl.quaternion_error(r_d, x_c[0:4]), p_d - p_c)
-        w_e = ca.vertcat(w_d - vel_c[0:3], v_d - vel_c[3:6])
-        Jt = sc.conventional_jacobian(S, types, home, q)
-        r = sl.spatial_to_classical_acceleration(Jdq, xi_c, p_c)    # J̇_c q̇ (A.79, A.80)
-    else:
-        raise ValueError(f"unknown controller {controller!r} (expected 'dq' or 'conventional')")
-    ddq0 = sl.posture_acceleration(q, dq, q_rest, kp, kd)
-    ddq = sl.joint_acceleration(Jt, r, a, mu, ddq0)
+    g = law.gains_of(gains)
+    task = step(laws.RACContext(S, tuple(types), home, q, dq, x_c, J, Jdq, xi_c, x_d, xi_d, xid_d), g)
+    ddq0 = sl.posture_acceleration(q, dq, q_rest, g.k_p, g.k_d)
+    ddq = sl.joint_acceleration(task.J, task.bias, task.a_cmd, g.mu, ddq0)
     H, h = dyn.expressions(q, dq)
     tau = sl.computed_torque(H, h, ddq)
-    return tau, ddq, a, e, w_e
+    return tau, ddq, task.a_cmd, task.e, task.w_e
 
 
 def rac_step_function(model, controller: str = "dq", dyn: DynamicsModel | None = None,
-                      printed_e3: bool = False) -> ca.Function:
-    """``rac_<controller>_step`` as a casadi.Function (see module doc)."""
+                      as_printed: bool = False) -> ca.Function:
+    """``rac_<controller>_step`` as a casadi.Function (see module doc); ``controller`` names a ``rac`` law."""
+    law = laws.get("rac", controller)
     dyn = dyn or default_dynamics(model)
     n = model.n
     q, dq, q_rest = ca.SX.sym("q", n), ca.SX.sym("dq", n), ca.SX.sym("q_rest", n)
     x_d, xi_d, xid_d = ca.SX.sym("x_d", 8), ca.SX.sym("xi_d", 6), ca.SX.sym("xid_d", 6)
-    ng = len(DQ_GAINS) if controller == "dq" else len(CONVENTIONAL_GAINS)
-    gains = ca.SX.sym("gains", ng)
-    outs = rac_step_expressions(model, dyn, controller, q, dq, x_d, xi_d, xid_d, gains, q_rest, printed_e3)
-    return ca.Function(f"rac_{controller}_step", [q, dq, x_d, xi_d, xid_d, gains, q_rest], list(outs),
-                       ["q", "dq", "x_d", "xi_d", "xid_d", "gains", "q_rest"],
-                       ["tau", "ddq", "a_cmd", "e", "w_e"], {"cse": True})
+    gains = ca.SX.sym("gains", len(law.gains))
+    outs = rac_step_expressions(model, dyn, controller, q, dq, x_d, xi_d, xid_d, gains, q_rest, as_printed)
+    return ca.Function(law.function_name, [q, dq, x_d, xi_d, xid_d, gains, q_rest], list(outs),
+                       list(laws.RAC.inputs), list(laws.RAC.outputs), {"cse": True})
 
 
 def law_functions() -> list[tuple[str, ca.Function]]:
@@ -121,12 +114,33 @@ def law_functions() -> list[tuple[str, ca.Function]]:
     return [("rac_dq_acceleration", f_dq), ("rac_conventional_acceleration", f_conv)]
 
 
+#: Domains of the laws' inputs (:mod:`screwdq.symbolic.domain`): the error ``x_d x_c*`` (A.72)
+#: and the quaternion error need non-zero rotations; the generated C returns status 1 for a
+#: zero one, :func:`evaluate_law` raises InputError.
+LAW_CHECKS = {
+    "rac_dq_acceleration": (InputCheck("x_d", "nonzero", 0, 4), InputCheck("x_c", "nonzero", 0, 4)),
+    "rac_conventional_acceleration": (InputCheck("r_d", "nonzero", 0, 4), InputCheck("r_c", "nonzero", 0, 4)),
+}
+
+
+def evaluate_law(name: str, *args) -> np.ndarray:
+    """Evaluate one law of :func:`law_functions` on numbers, :data:`LAW_CHECKS` first."""
+    fns = dict(law_functions())
+    if name not in fns:
+        raise InputError(f"unknown law function {name!r} (known: {', '.join(fns)})")
+    f = fns[name]
+    if len(args) != f.n_in():
+        raise InputError(f"{name} takes {f.n_in()} inputs, got {len(args)}")
+    check_inputs(LAW_CHECKS.get(name, ()), f.name_in(), args, name)
+    return np.array(f(*args)).reshape(-1)
+
+
 def control_functions(model, dyn: DynamicsModel | None = None) -> list[tuple[str, ca.Function]]:
     """Every chapter-4 function of a chain model: ``[(name, casadi.Function)]`` for code generation."""
     dyn = dyn or default_dynamics(model)
     out = [(name, f) for name, f in dyn.functions.items() if name != "coriolis"]
     out += law_functions()
-    out += [(f"rac_{c}_step", rac_step_function(model, c, dyn)) for c in ("dq", "conventional")]
+    out += [(law.function_name, rac_step_function(model, law.name, dyn)) for law in laws.laws("rac")]
     return out
 
 
@@ -140,12 +154,8 @@ MEANINGS = {
     "x_d": "desired pose UDQ in the base frame", "xi_d": "desired twist [w; v_o] (rad/s; m/s), base frame",
     "xid_d": "desired twist derivative [dw; dv_o], base frame", "x_c": "current pose UDQ",
     "xi_c": "current twist [w; v_o]", "lam": "gains (see models/control.py)",
-    "gains": "DQ: [lambda_P, lambda_V, mu, k_p, k_d]; conventional: [lambda_Pp, lambda_Vp, lambda_Po, "
-             "lambda_Vo, mu, k_p, k_d]",
     "q_rest": "posture of the null-space term (rad)",
-    "a_cmd": "commanded acceleration: DQ spatial [dw; dv_o] (4.39); conventional classical [alpha; a_ee]",
-    "e": "pose error: DQ 2 ln x_e = [theta l; theta m + d l]; conventional [quaternion vector error; p_e]",
-    "w_e": "velocity error: DQ error twist (4.36); conventional [w_e; dp_e]",
+    **laws.RAC.meanings,          # gains, a_cmd, e, w_e of the rac_<law>_step functions
     "p_d": "desired position (m)", "v_d": "desired point velocity (m/s)", "a_d": "desired acceleration (m/s^2)",
     "r_d": "desired orientation quaternion [w, x, y, z]", "w_d": "desired angular velocity (rad/s)",
     "wd_d": "desired angular acceleration (rad/s^2) (E3)", "p_c": "current position (m)",

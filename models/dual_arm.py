@@ -19,36 +19,34 @@ rebuilding anything.  The Python methods pass the model's current sticks
 from __future__ import annotations
 
 from functools import cached_property
+from typing import Callable, NamedTuple
 
 import casadi as ca
 import numpy as np
 
 from screwdq.errors import InputError
 from screwdq.symbolic import cts
-from screwdq.symbolic import kinematic_control as kc
+from screwdq.symbolic.dual_quaternion import IDENTITY
 
-from screwdq.symbolic.chain import express_in_frame
+from . import laws
+from .chain_model import ChainModel, check_vector
 
-from .chain_model import ChainModel, snap_constants
+#: Outputs of :func:`screwdq.symbolic.cts.dual_arm_cts` made into Functions (generated in this order).
+OUTPUTS = cts.CTSTerms._fields
 
-IDENTITY = np.array([1.0, 0, 0, 0, 0, 0, 0, 0])
-
-#: Outputs of :func:`screwdq.symbolic.cts.dual_arm_cts` made into Functions, with their shapes.
-OUTPUTS = ("x_r", "x_t", "relative_pose", "absolute_pose", "absolute_pose_dqrobotics",
-           "relative_jacobian", "absolute_jacobian", "absolute_jacobian_exact",
-           "conventional_relative_jacobian", "conventional_absolute_jacobian")
-
-CONVENTIONS = ("thesis", "dqrobotics")
+#: Absolute-pose conventions: the thesis' tip mid-point (= DQ Robotics' ``absolute_pose``
+#: when the relative quaternion's scalar is ≥ 0) and the screw mid-point (E9).
+CONVENTIONS = ("thesis", "screw")
 
 _DOCS = {
     "x_r": "reference stick-tip pose x_r s_r, UDQ in the base frame (A.51, sec. 2.1)",
     "x_t": "tool stick-tip pose x_t s_t, UDQ in the base frame (A.51, sec. 2.1)",
     "relative_pose": "relative pose x_r* x_t of the tips, UDQ in the reference-tip frame (2.17)",
     "absolute_pose": "absolute pose, thesis convention: tip mid-point, q_r q_rel^(1/2) (2.23-2.27)",
-    "absolute_pose_dqrobotics": "absolute pose, DQ Robotics convention x_r (x_r* x_t)^(1/2) (E9)",
+    "absolute_pose_screw": "absolute pose, screw mid-point x_r (x_r* x_t)^(1/2), screw logarithm (E9)",
     "relative_jacobian": "relative Jacobian 6xn, twist [w; v_o] in the reference-tip frame (2.19-2.20)",
-    "absolute_jacobian": "absolute Jacobian 6xn as printed (mean angular velocity), base frame (2.33)",
-    "absolute_jacobian_exact": "exact absolute Jacobian 6xn, derivative of (2.23-2.27), base frame (E6)",
+    "absolute_jacobian": "exact absolute Jacobian 6xn, derivative of (2.23-2.27), base frame (E6)",
+    "absolute_jacobian_as_printed": "absolute Jacobian 6xn as printed (mean angular velocity), base frame (2.33)",
     "conventional_relative_jacobian": "conventional relative Jacobian 6xn [-J_r J_t], [w; v_tip], base (2.35)",
     "conventional_absolute_jacobian": "conventional absolute Jacobian 6xn 1/2 [J_r J_t], [w; v_tip], base (2.34)",
 }
@@ -70,23 +68,39 @@ def _unit_dq(x, what: str) -> np.ndarray:
     return a
 
 
+class DualArmSymbols(NamedTuple):
+    """The SX graph of a dual arm: inputs ``q``, ``stick_r``, ``stick_t`` and the CTS expressions."""
+
+    q: ca.SX                #: joint positions [q_ref; q_tool]
+    stick_r: ca.SX          #: reference virtual stick (UDQ, EE frame)
+    stick_t: ca.SX          #: tool virtual stick (UDQ, EE frame)
+    cts: cts.CTSTerms       #: every CTS output of :func:`~screwdq.symbolic.cts.dual_arm_cts`
+
+
 class DualArmModel:
     """CTS poses and Jacobians of a dual arm at the virtual-stick tips (thesis §2.1–2.4).
 
     ``relative_pose(q)`` (8,) ``ʳx_t`` (2.17); ``absolute_pose(q, convention)``
-    (8,), ``"thesis"`` (2.23–2.27) or ``"dqrobotics"`` (E9);
+    (8,), ``"thesis"`` (2.23–2.27) or ``"screw"`` (E9);
     ``relative_jacobian(q)`` (6, n), twist ``[ω; v_o]`` of the tool tip relative
     to the reference tip, in the reference-tip frame (2.20);
-    ``absolute_jacobian(q, exact=False)`` (6, n), base-frame ``[ω; v_o]``, (2.33)
-    as printed or the exact derivative (E6); ``conventional_relative_jacobian``
+    ``absolute_jacobian(q, as_printed=False)`` (6, n), base-frame ``[ω; v_o]``, the
+    exact derivative (E6) or (2.33) as printed; ``conventional_relative_jacobian``
     (2.35) and ``conventional_absolute_jacobian`` (2.34), base frame,
     ``[ω; v_tip]``.  ``q = [q_ref; q_tool]``, ``n = n_ref + n_tool``.
+    Numbers come from :attr:`functions` / :attr:`control_functions`, or from
+    ``evaluator(function, *inputs) → [output arrays]`` over the same names when
+    given (the generated C: :func:`screwdq.codegen.clib.c_dual`).
     """
 
-    def __init__(self, ref: ChainModel, tool: ChainModel, sticks=None, name: str | None = None):
+    def __init__(self, ref: ChainModel, tool: ChainModel, sticks=None, name: str | None = None,
+                 evaluator: Callable | None = None):
+        if evaluator is not None and not callable(evaluator):
+            raise InputError(f"evaluator must be callable(function, *inputs), got {type(evaluator).__name__}")
         self.ref = ref
         self.tool = tool
         self.name = name or f"{ref.name}+{tool.name}"
+        self.evaluator = evaluator
         self._stick_r = IDENTITY.copy()
         self._stick_t = IDENTITY.copy()
         if sticks is not None:
@@ -149,60 +163,57 @@ class DualArmModel:
 
     # -- symbolic graphs (specialised: constants folded) ----------------------
     @cached_property
-    def symbols(self) -> dict:
-        """SX symbols ``q``, ``stick_r``, ``stick_t`` and the specialised output expressions."""
+    def symbols(self) -> "DualArmSymbols":
+        """SX symbols ``q``, ``stick_r``, ``stick_t`` and the specialised CTS expressions ``cts``."""
         q = ca.SX.sym("q", self.n)
         s_r = ca.SX.sym("stick_r", 8)
         s_t = ca.SX.sym("stick_t", 8)
-        (S_r, h_r, F_r), (S_t, h_t, F_t) = (_specialised_screws(c) for c in (self.ref, self.tool))
+        (S_r, h_r, F_r), (S_t, h_t, F_t) = (c.specialised_screws() for c in (self.ref, self.tool))
         out = cts.dual_arm_cts(S_r, self.ref.table.types, h_r, S_t, self.tool.table.types, h_t,
                                q[0:self.n_ref], q[self.n_ref:], s_r, s_t, F_r, F_t)
-        return {"q": q, "stick_r": s_r, "stick_t": s_t, **out}
+        return DualArmSymbols(q, s_r, s_t, out)
 
     @cached_property
     def functions(self) -> dict[str, ca.Function]:
         """Named CasADi Functions ``f(q, stick_r, stick_t)``, one per CTS output (for codegen too)."""
         s = self.symbols
-        ins = [s["q"], s["stick_r"], s["stick_t"]]
+        ins = [s.q, s.stick_r, s.stick_t]
         names = ["q", "stick_r", "stick_t"]
         opts = {"cse": True}
-        return {k: ca.Function(f"cts_{k}", ins, [s[k]], names, [k], opts) for k in OUTPUTS}
+        return {k: ca.Function(f"cts_{k}", ins, [getattr(s.cts, k)], names, [k], opts) for k in OUTPUTS}
 
     @cached_property
     def control_functions(self) -> dict[str, ca.Function]:
         """Whole CTS control steps ``f(q, stick_r, stick_t, x_abs_d, x_rel_d, gains) → (J, xi, x_abs, x_rel)``.
 
-        ``cts_step_dq``: (2.33), (2.20), (A.73); ``cts_step_dq_exact``: the same with the
-        exact absolute Jacobian (E6); ``cts_step_conventional``: (2.34), (2.35), (2.36)
-        with the E11 frame change.  ``gains = [λ_abs,o, λ_abs,p, λ_rel,o, λ_rel,p]``.
+        One ``cts_step_<law>`` per law of the ``cts`` family of :mod:`screwdq.models.laws`:
+        ``cts_step_dq``: exact absolute Jacobian (E6), (2.20), (A.73); ``cts_step_dq_as_printed``:
+        the same with (2.33) as printed; ``cts_step_conventional``: (2.34), (2.35), (2.36)
+        with the E11 frame change.  ``gains`` in the order of
+        :class:`~screwdq.symbolic.kinematic_control.CTSGains`, ``[λ_abs,o, λ_abs,p, λ_rel,o, λ_rel,p]``.
         """
         s = self.symbols
         x_abs_d = ca.SX.sym("x_abs_d", 8)
         x_rel_d = ca.SX.sym("x_rel_d", 8)
-        gains = ca.SX.sym("gains", 4)
-        ins = [s["q"], s["stick_r"], s["stick_t"], x_abs_d, x_rel_d, gains]
-        names = ["q", "stick_r", "stick_t", "x_abs_d", "x_rel_d", "gains"]
-        outs = ["J", "xi", "x_abs", "x_rel"]
-        steps = {
-            "cts_step_dq": kc.cts_dq_command(s, x_abs_d, x_rel_d, gains),
-            "cts_step_dq_exact": kc.cts_dq_command(s, x_abs_d, x_rel_d, gains, exact=True),
-            "cts_step_conventional": kc.cts_conventional_command(s, x_abs_d, x_rel_d, gains),
-        }
-        return {k: ca.Function(k, ins, [J, xi, s["absolute_pose"], s["relative_pose"]], names, outs,
-                               {"cse": True}) for k, (J, xi) in steps.items()}
+        out = {}
+        for law in laws.laws("cts"):
+            gains = ca.SX.sym("gains", len(law.gains))
+            J, xi = law.step(s.cts, x_abs_d, x_rel_d, gains)
+            out[law.function_name] = ca.Function(
+                law.function_name, [s.q, s.stick_r, s.stick_t, x_abs_d, x_rel_d, gains],
+                [J, xi, s.cts.absolute_pose, s.cts.relative_pose], list(laws.CTS.inputs),
+                list(laws.CTS.outputs), {"cse": True})
+        return out
 
     def control_step(self, kind: str, q, x_abs_d, x_rel_d, gains, sticks=None):
         """Evaluate a whole control step (see :attr:`control_functions`): ``(J, ξ, x_abs, x_rel)``."""
-        key = f"cts_step_{kind}"
-        if key not in self.control_functions:
-            raise InputError(f"unknown CTS controller {kind!r} (dq, dq_exact, conventional)")
+        key = laws.get("cts", kind).function_name
         s_r, s_t = (self._stick_r, self._stick_t) if sticks is None else (
             _unit_dq(sticks[0], f"{self.name}: reference stick"),
             _unit_dq(sticks[1], f"{self.name}: tool stick"))
-        out = self.control_functions[key](self.check_q(q), s_r, s_t,
-                                          _unit_dq(x_abs_d, "desired absolute pose"),
-                                          _unit_dq(x_rel_d, "desired relative pose"),
-                                          np.asarray(gains, dtype=float).reshape(4))
+        args = (self.check_q(q), s_r, s_t, _unit_dq(x_abs_d, "desired absolute pose"),
+                _unit_dq(x_rel_d, "desired relative pose"), np.asarray(gains, dtype=float).reshape(4))
+        out = self.control_functions[key](*args) if self.evaluator is None else self.evaluator(key, *args)
         J, xi, xa, xr = (np.array(o) for o in out)
         return J, xi.reshape(-1), xa.reshape(8), xr.reshape(8)
 
@@ -216,32 +227,14 @@ class DualArmModel:
                "stick_r": "reference virtual stick, UDQ EE -> tip in the EE frame (identity: none)",
                "stick_t": "tool virtual stick, UDQ EE -> tip in the EE frame (identity: none)"}
         entries = [(k, self.functions[k], _DOCS[k], {**ins, k: _DOCS[k]}) for k in OUTPUTS]
-        step_io = {**ins,
-                   "x_abs_d": "desired absolute pose, UDQ in the base frame",
-                   "x_rel_d": "desired relative pose, UDQ in the reference-tip frame",
-                   "gains": "[lambda_abs_o, lambda_abs_p, lambda_rel_o, lambda_rel_p] (Table 2.5)",
-                   "J": "task Jacobian 12xn: [absolute; relative] rows",
-                   "xi": "task twist command 12: [absolute; relative]",
-                   "x_abs": "current absolute pose (2.23-2.27)", "x_rel": "current relative pose (2.17)"}
-        docs = {"cts_step_dq": "whole DQ CTS control step: (2.33), (2.20), screw law (A.73)",
-                "cts_step_dq_exact": "DQ CTS control step with the exact absolute Jacobian (E6)",
-                "cts_step_conventional": "conventional CTS step: (2.34), (2.35), law (2.36), E11 frame change"}
-        entries += [(k, f, docs[k], step_io) for k, f in self.control_functions.items()]
+        entries += [(law.function_name, self.control_functions[law.function_name], law.doc,
+                     {**ins, **law.io_meanings()}) for law in laws.laws("cts")]
         return entries
 
     # -- numeric evaluation ----------------------------------------------------
     def check_q(self, q, what: str = "q") -> np.ndarray:
         """Return ``q`` as a float (n,) array; InputError for a wrong length or NaN/Inf."""
-        try:
-            a = np.asarray(q, dtype=float)
-        except (TypeError, ValueError):
-            raise InputError(f"{self.name}: {what} must be numbers") from None
-        if a.ndim != 1 or a.shape[0] != self.n:
-            raise InputError(f"{self.name}: {what} must have {self.n} entries "
-                             f"({self.n_ref} reference + {self.n_tool} tool), got shape {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise InputError(f"{self.name}: {what} contains NaN or Inf")
-        return a
+        return check_vector(q, self.n, self.name, what, f" ({self.n_ref} reference + {self.n_tool} tool)")
 
     def split(self, q) -> tuple[np.ndarray, np.ndarray]:
         """``(q_ref, q_tool)`` of a joint vector."""
@@ -252,7 +245,10 @@ class DualArmModel:
         s_r, s_t = (self._stick_r, self._stick_t) if sticks is None else (
             _unit_dq(sticks[0], f"{self.name}: reference stick"),
             _unit_dq(sticks[1], f"{self.name}: tool stick"))
-        return np.array(self.functions[key](self.check_q(q), s_r, s_t))
+        args = (self.check_q(q), s_r, s_t)
+        if self.evaluator is not None:
+            return np.array(self.evaluator(key, *args)[0])
+        return np.array(self.functions[key](*args))
 
     def ee_poses(self, q) -> tuple[np.ndarray, np.ndarray]:
         """The two EE poses (A.51), without sticks."""
@@ -268,20 +264,25 @@ class DualArmModel:
         return self._eval("relative_pose", q, sticks).reshape(8)
 
     def absolute_pose(self, q, convention: str = "thesis", sticks=None) -> np.ndarray:
-        """Absolute pose, shape (8,): ``"thesis"`` (2.23–2.27) or ``"dqrobotics"`` ``x_r (x_r* x_t)^{1/2}`` (E9)."""
+        """Absolute pose, shape (8,): ``"thesis"`` tip mid-point (2.23–2.27) or ``"screw"`` mid-point (E9).
+
+        ``"thesis"`` is also DQ Robotics' ``x_2 (x_2* x_1)^{1/2}`` (decoupled logarithm)
+        whenever the relative quaternion's scalar is ≥ 0; ``"screw"`` is
+        ``x_r (x_r* x_t)^{1/2}`` with the screw logarithm.
+        """
         if convention not in CONVENTIONS:
             raise InputError(f"unknown absolute-pose convention {convention!r} "
                              f"(expected one of {', '.join(CONVENTIONS)})")
-        key = "absolute_pose" if convention == "thesis" else "absolute_pose_dqrobotics"
+        key = "absolute_pose" if convention == "thesis" else "absolute_pose_screw"
         return self._eval(key, q, sticks).reshape(8)
 
     def relative_jacobian(self, q, sticks=None) -> np.ndarray:
         """Relative Jacobian (2.19–2.20), shape (6, n), in the reference-tip frame."""
         return self._eval("relative_jacobian", q, sticks)
 
-    def absolute_jacobian(self, q, exact: bool = False, sticks=None) -> np.ndarray:
-        """Absolute Jacobian, shape (6, n), base frame: (2.33) as printed, or exact (E6)."""
-        return self._eval("absolute_jacobian_exact" if exact else "absolute_jacobian", q, sticks)
+    def absolute_jacobian(self, q, *, as_printed: bool = False, sticks=None) -> np.ndarray:
+        """Absolute Jacobian, shape (6, n), base frame: the exact derivative (E6), or (2.33) as printed."""
+        return self._eval("absolute_jacobian_as_printed" if as_printed else "absolute_jacobian", q, sticks)
 
     def conventional_relative_jacobian(self, q, sticks=None) -> np.ndarray:
         """Conventional relative Jacobian (2.35), shape (6, n), base frame, ``[ω; v_tip]`` differences."""
@@ -298,16 +299,6 @@ class DualArmModel:
         if e.shape != (6,) or not np.all(np.isfinite(e)):
             raise InputError(f"{self.name}: error twist must be 6 finite numbers")
         return np.array(cts.error_twist_to_base(x_r, e)).reshape(6)
-
-
-def _specialised_screws(chain: ChainModel):
-    """Screws, home pose and frame as the chain's specialised graphs fold them (constants snapped)."""
-    S, home = ca.DM(chain.table.screws), ca.DM(chain.table.home)
-    F = None
-    if chain.specialised_frame() == "home":
-        F = home
-        S, home = express_in_frame(S, home, F)
-    return ca.DM(snap_constants(S)), ca.DM(snap_constants(home)), F
 
 
 def _stick_pair(sticks):

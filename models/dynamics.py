@@ -20,7 +20,7 @@ from the home configuration like every chain function.
 ``frames="local"`` (default) runs the algorithm in Denavit–Hartenberg-like link
 frames (:func:`~screwdq.symbolic.dynamics.local_frames`), placement constants
 within ``snap`` of 0/±1 rounded: the cheap specialised graphs.  The default
-``snap`` (1e-13) only removes rounding noise, so the model is the URDF's;
+``snap`` (1e-14) only removes rounding noise, so the model is the URDF's;
 ``snap=ROUND_RIGHT_ANGLES`` (1e-10) also folds Baxter's right angles, which its
 URDF writes as 1.57079632679 (cos = 4.9e-12): ~17 % fewer operations, torques
 moved by up to ~6e-10 N m.  ``frames="screw"`` is the plain screw form on the
@@ -37,9 +37,11 @@ from screwdq.errors import InputError
 from screwdq.symbolic import dynamics as sd
 
 from .inertia import ChainDynamics, dynamics_from_urdf
+from .placement import place_dynamics
 
-#: Rounding of the local-frame placement constants: noise only by default.
-SNAP_TOL = 1e-13
+#: Rounding of the local-frame placement constants: noise only by default (the one
+#: tolerance of every specialised graph, :data:`screwdq.symbolic.chain.SNAP_TOL`).
+SNAP_TOL = sd.SNAP_TOL
 #: Rounding that also folds right angles printed to 12 digits (Baxter's URDF):
 #: moves Baxter's torques by up to ~6e-10 N m (measured against Pinocchio).
 ROUND_RIGHT_ANGLES = 1e-10
@@ -56,16 +58,18 @@ FUNCTIONS = {
 
 def chain_dynamics(table) -> ChainDynamics:
     """The link inertias of a screw table: its ``inertias`` section, else its source URDF."""
-    dyn = table.extra.get("dynamics")
-    if dyn is not None:
-        return dyn
-    src = table.source or ""
-    if not src.lower().endswith(".urdf"):
-        raise InputError(f"{table.name}: no inertias (add an 'inertias' section or load it from a URDF)")
     cache = table.extra.setdefault("_dynamics_cache", {})
-    if "urdf" not in cache:
-        cache["urdf"] = dynamics_from_urdf(src, table.base, table.joint_names)
-    return cache["urdf"]
+    if "placed" in cache:
+        return cache["placed"]
+    dyn = table.extra.get("dynamics")
+    if dyn is None:
+        src = table.source or ""
+        if not src.lower().endswith(".urdf"):
+            raise InputError(f"{table.name}: no inertias (add an 'inertias' section or load it from a URDF)")
+        dyn = dynamics_from_urdf(src, table.base, table.joint_names)
+    # inertias are given in the base-link frame; a placed arm's live in the common frame
+    cache["placed"] = place_dynamics(dyn, table.placement) if table.placed else dyn
+    return cache["placed"]
 
 
 class DynamicsModel:

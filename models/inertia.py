@@ -24,10 +24,16 @@ import json
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 
 from screwdq.errors import InputError
 
+from .screw_table import _number, check_keys
 from .screw_table import _vector as _finite  # one validator for every numeric field
+from .urdf_import import frame_id, load_pinocchio_model
+
+#: Keys of one entry of a screw table's ``inertias`` list.
+INERTIA_KEYS = ("mass", "com", "inertia")
 
 
 @dataclass(frozen=True)
@@ -82,7 +88,7 @@ class ChainDynamics:
 
 def make_link_inertia(mass, com, inertia, what: str = "link") -> LinkInertia:
     """Validate one link: finite, mass > 0 (or a massless link: all zero), inertia 6 numbers."""
-    m = float(_finite([mass], 1, f"{what} mass")[0])
+    m = _number(mass, f"{what} mass")
     if m < 0:
         raise InputError(f"{what} mass is negative ({m})")
     c = _finite(com, 3, f"{what} com")
@@ -92,15 +98,18 @@ def make_link_inertia(mass, com, inertia, what: str = "link") -> LinkInertia:
 
 def dynamics_from_dict(data: dict, n: int, source: str = "") -> ChainDynamics:
     """Parse the optional ``gravity``/``inertias`` section of a screw table."""
+    where = f"screw table {source}" if source else "screw table"
     inert = data.get("inertias")
     if not isinstance(inert, list) or len(inert) != n:
-        raise InputError(f"screw table {source}: 'inertias' must list one link per joint ({n})")
+        raise InputError(f"{where}: 'inertias' must list one link per joint ({n})")
     links = []
-    for k, d in enumerate(inert):
-        if not isinstance(d, dict) or not {"mass", "com", "inertia"} <= set(d):
-            raise InputError(f"screw table {source}: inertia #{k} needs mass, com and inertia")
-        links.append(make_link_inertia(d["mass"], d["com"], d["inertia"], f"inertia #{k}"))
-    g = _finite(data.get("gravity", [0.0, 0.0, -9.81]), 3, "gravity")
+    try:
+        for k, d in enumerate(inert):
+            check_keys(d, INERTIA_KEYS, f"inertia #{k}", INERTIA_KEYS)
+            links.append(make_link_inertia(d["mass"], d["com"], d["inertia"], f"inertia #{k}"))
+        g = _finite(data.get("gravity", [0.0, 0.0, -9.81]), 3, "gravity")
+    except InputError as exc:
+        raise InputError(f"{where}: {exc}") from None
     return ChainDynamics(tuple(links), tuple(g))
 
 
@@ -113,10 +122,6 @@ def _from_pin(Y, bMo) -> LinkInertia:
 
 def dynamics_from_urdf(urdf_path: str, base: str, joint_names) -> ChainDynamics:
     """Link inertias of the chain whose joints are ``joint_names`` (base → tip order)."""
-    import pinocchio as pin
-
-    from .urdf_import import frame_id, load_pinocchio_model
-
     model = load_pinocchio_model(urdf_path)
     bf = frame_id(model, base, urdf_path)
     data = model.createData()

@@ -12,12 +12,15 @@ compared with Pinocchio and our FK.
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from screwdq.errors import InputError
 
-from .urdf_import import load_pinocchio_model
+from .placement import placement_se3
+from .urdf_import import baxter_urdf, frame_id, load_pinocchio_model
 
 #: Position-servo model for the kinematic experiments (E12): kp [N·m/rad], kv [N·m·s/rad]
 #: per joint group of Baxter, with joint damping and armature (rotor inertia) in the MJCF.
@@ -29,6 +32,15 @@ BAXTER_DAMPING = 0.5
 BAXTER_LOCK = ("head_pan", "l_gripper_l_finger_joint", "l_gripper_r_finger_joint",
                "r_gripper_l_finger_joint", "r_gripper_r_finger_joint")
 BAXTER_SITES = ("right_hand_link", "left_hand_link")
+#: Height of the (collision-free, decorative) floor plane in the world [m].
+FLOOR_Z = -0.9
+#: Position servos of any robot (:func:`derived_servo_gains`): time constant τ = kv/kp [s]
+#: (Baxter's table: 0.05 s at the shoulders and elbows, 0.04 s at the wrists), damping
+#: ratio ζ of each joint's servo on its reflected inertia, rotor armature and joint damping.
+SERVO_TIME_CONSTANT = 0.05
+SERVO_DAMPING_RATIO = 1.0
+SERVO_ARMATURE = BAXTER_ARMATURE
+SERVO_DAMPING = BAXTER_DAMPING
 
 
 def _fmt(v) -> str:
@@ -53,6 +65,32 @@ def _axis(jm) -> tuple[str, np.ndarray]:
     raise InputError(f"joint type {name} cannot be converted to MJCF")
 
 
+def _num(v) -> str:
+    return f"{float(v):.12g}"
+
+
+def _is_identity(M) -> bool:
+    return M is None or bool(np.array_equal(M.homogeneous, np.eye(4)))
+
+
+@dataclass(frozen=True)
+class _Tree:
+    """One kinematic tree of a scene: a URDF's reduced model, its root mounted in the world."""
+
+    full: object           # pinocchio Model of the whole URDF
+    model: object          # reduced model (locked joints folded in, their inertias lumped)
+    mount: object          # pinocchio SE3 world ← URDF root (None: identity)
+    names: dict            # URDF joint name → scene name (joint, body and actuator)
+    sites: tuple           # (URDF frame name, scene site name)
+
+
+def _reduced(full, lock):
+    import pinocchio as pin
+
+    lock_ids = [full.getJointId(n) for n in lock]
+    return pin.buildReducedModel(full, lock_ids, pin.neutral(full)) if lock_ids else full
+
+
 def mjcf_from_urdf(urdf_path: str, lock=(), sites=(), actuator: str = "position",
                    servo=None, armature: float = 0.0, damping: float = 0.0,
                    model_name: str = "robot", timestep: float = 0.001,
@@ -65,18 +103,28 @@ def mjcf_from_urdf(urdf_path: str, lock=(), sites=(), actuator: str = "position"
     control, where the law's G term must do it) sets MuJoCo's body ``gravcomp``,
     as Baxter's own servos compensate gravity.
     """
-    import pinocchio as pin
-
-    if actuator not in ("position", "motor", "none"):
-        raise InputError(f"unknown actuator kind {actuator!r} (position, motor or none)")
-    if gravity_compensation is None:
-        gravity_compensation = actuator == "position"
+    _check_actuator(actuator)
     full = load_pinocchio_model(urdf_path)
     for name in list(lock) + list(sites):
         if not (full.existJointName(name) or full.existFrame(name)):
             raise InputError(f"{name!r} is not a joint or frame of {urdf_path}")
-    lock_ids = [full.getJointId(n) for n in lock]
-    model = pin.buildReducedModel(full, lock_ids, pin.neutral(full)) if lock_ids else full
+    tree = _Tree(full, _reduced(full, lock), None, {}, tuple((s, s) for s in sites))
+    gains = {}
+    if actuator == "position":
+        gains = {n: _servo_gains(n, servo) for n in list(tree.model.names)[1:]}
+    return _emit([tree], actuator, gains, armature, damping, model_name, timestep,
+                 actuator == "position" if gravity_compensation is None else gravity_compensation, FLOOR_Z)
+
+
+def _check_actuator(actuator: str) -> None:
+    if actuator not in ("position", "motor", "none"):
+        raise InputError(f"unknown actuator kind {actuator!r} (position, motor or none)")
+
+
+def _emit(trees, actuator: str, gains: dict, armature: float, damping: float, model_name: str,
+          timestep: float, gravity_compensation: bool, floor: float) -> str:
+    """The MJCF text of mounted trees (bodies in each reduced model's joint order)."""
+    import pinocchio as pin
 
     root = ET.Element("mujoco", model=model_name)
     ET.SubElement(root, "compiler", angle="radian", inertiafromgeom="false", autolimits="true")
@@ -86,68 +134,71 @@ def mjcf_from_urdf(urdf_path: str, lock=(), sites=(), actuator: str = "position"
     ET.SubElement(default, "joint", armature=f"{armature:g}", damping=f"{damping:g}")
     world = ET.SubElement(root, "worldbody")
     ET.SubElement(world, "light", pos="0 0 3", dir="0 0 -1")
-    ET.SubElement(world, "geom", name="floor", type="plane", size="3 3 0.1", pos="0 0 -0.9",
+    ET.SubElement(world, "geom", name="floor", type="plane", size="3 3 0.1", pos=_fmt([0, 0, floor]),
                   rgba="0.8 0.8 0.8 1", contype="1", conaffinity="1")
-    bodies = {0: world}
-    children: dict[int, list[int]] = {}
-    for j in range(1, model.njoints):
-        children.setdefault(model.parents[j], []).append(j)
     actuated = []
-    for j in range(1, model.njoints):
-        parent = bodies[model.parents[j]]
-        M = model.jointPlacements[j]
-        name = model.names[j]
-        body = ET.SubElement(parent, "body", name=name, pos=_fmt(M.translation),
-                             quat=_fmt(_quat_wxyz(M.rotation)))
-        if gravity_compensation:
-            body.set("gravcomp", "1")
-        I = model.inertias[j]
-        c = I.inertia
-        mass = max(float(I.mass), 1e-6)
-        ET.SubElement(body, "inertial", pos=_fmt(I.lever), mass=f"{mass:.12g}",
-                      fullinertia=_fmt([c[0, 0], c[1, 1], c[2, 2], c[0, 1], c[0, 2], c[1, 2]]))
-        jm = model.joints[j]
-        kind, axis = _axis(jm)
-        attrs = {"name": name, "type": kind, "axis": _fmt(axis)}
-        lo, hi = model.lowerPositionLimit[jm.idx_q], model.upperPositionLimit[jm.idx_q]
-        if jm.nq == 1 and np.isfinite(lo) and np.isfinite(hi) and hi - lo < 1e6:
-            attrs["range"] = _fmt([lo, hi])
-        ET.SubElement(body, "joint", **attrs)
-        for k in children.get(j, []):
-            t = model.jointPlacements[k].translation
-            if np.linalg.norm(t) > 1e-6:
-                ET.SubElement(body, "geom", type="capsule", size="0.035", fromto=_fmt(np.r_[0, 0, 0, t]))
-        ET.SubElement(body, "geom", type="sphere", size="0.045")
-        bodies[j] = body
-        actuated.append((name, jm, lo, hi))
-    for fname in sites:
-        f = full.frames[full.getFrameId(fname)]
-        # the frame's placement relative to its (reduced-model) parent joint
-        jname = full.names[f.parentJoint]
-        oMf = None
+    for tree in trees:
+        model, full = tree.model, tree.full
+        bodies = {0: world}
+        children: dict[int, list[int]] = {}
+        for j in range(1, model.njoints):
+            children.setdefault(model.parents[j], []).append(j)
+        for j in range(1, model.njoints):
+            parent = bodies[model.parents[j]]
+            M = model.jointPlacements[j]
+            if model.parents[j] == 0 and not _is_identity(tree.mount):
+                M = tree.mount * M
+            name = tree.names.get(model.names[j], model.names[j])
+            body = ET.SubElement(parent, "body", name=name, pos=_fmt(M.translation),
+                                 quat=_fmt(_quat_wxyz(M.rotation)))
+            if gravity_compensation:
+                body.set("gravcomp", "1")
+            I = model.inertias[j]
+            c = I.inertia
+            mass = max(float(I.mass), 1e-6)
+            ET.SubElement(body, "inertial", pos=_fmt(I.lever), mass=f"{mass:.12g}",
+                          fullinertia=_fmt([c[0, 0], c[1, 1], c[2, 2], c[0, 1], c[0, 2], c[1, 2]]))
+            jm = model.joints[j]
+            kind, axis = _axis(jm)
+            attrs = {"name": name, "type": kind, "axis": _fmt(axis)}
+            lo, hi = model.lowerPositionLimit[jm.idx_q], model.upperPositionLimit[jm.idx_q]
+            bounded = jm.nq == 1 and np.isfinite(lo) and np.isfinite(hi) and hi - lo < 1e6
+            if bounded:
+                attrs["range"] = _fmt([lo, hi])
+            ET.SubElement(body, "joint", **attrs)
+            for k in children.get(j, []):
+                t = model.jointPlacements[k].translation
+                if np.linalg.norm(t) > 1e-6:
+                    ET.SubElement(body, "geom", type="capsule", size="0.035", fromto=_fmt(np.r_[0, 0, 0, t]))
+            ET.SubElement(body, "geom", type="sphere", size="0.045")
+            bodies[j] = body
+            actuated.append((name, lo, hi, bounded, model.effortLimit[jm.idx_v]))
         data_full = full.createData()
-        q0 = pin.neutral(full)
-        pin.framesForwardKinematics(full, data_full, q0)
-        oMf = data_full.oMf[full.getFrameId(fname)]
-        while not model.existJointName(jname):
-            jname = full.names[full.parents[full.getJointId(jname)]]
-        jid_r = model.getJointId(jname)
+        pin.framesForwardKinematics(full, data_full, pin.neutral(full))
         data_r = model.createData()
         pin.forwardKinematics(model, data_r, pin.neutral(model))
-        jMf = data_r.oMi[jid_r].inverse() * oMf
-        ET.SubElement(bodies[jid_r], "site", name=fname, pos=_fmt(jMf.translation),
-                      quat=_fmt(_quat_wxyz(jMf.rotation)), size="0.02")
+        for fname, site_name in tree.sites:
+            # the frame's placement relative to its (reduced-model) parent joint
+            fid = full.getFrameId(fname)
+            jname = full.names[full.frames[fid].parentJoint]
+            while jname != full.names[0] and not model.existJointName(jname):
+                jname = full.names[full.parents[full.getJointId(jname)]]
+            jid_r = model.getJointId(jname) if jname != full.names[0] else 0
+            jMf = data_r.oMi[jid_r].inverse() * data_full.oMf[fid]
+            if jid_r == 0 and not _is_identity(tree.mount):
+                jMf = tree.mount * jMf
+            ET.SubElement(bodies[jid_r], "site", name=site_name, pos=_fmt(jMf.translation),
+                          quat=_fmt(_quat_wxyz(jMf.rotation)), size="0.02")
     if actuator != "none":
         act = ET.SubElement(root, "actuator")
-        for name, jm, lo, hi in actuated:
+        for name, lo, hi, bounded, eff in actuated:
             if actuator == "position":
-                kp, kv = _servo_gains(name, servo)
-                attrs = {"name": name, "joint": name, "kp": f"{kp:g}", "kv": f"{kv:g}"}
-                if np.isfinite(lo) and np.isfinite(hi):
+                kp, kv = gains[name]
+                attrs = {"name": name, "joint": name, "kp": _num(kp), "kv": _num(kv)}
+                if bounded:
                     attrs["ctrlrange"] = _fmt([lo, hi])
                 ET.SubElement(act, "position", **attrs)
             else:
-                eff = model.effortLimit[jm.idx_v]
                 attrs = {"name": name, "joint": name}
                 if 0 < eff < 1e10:
                     attrs["ctrlrange"] = _fmt([-eff, eff])
@@ -180,9 +231,160 @@ def baxter_mjcf(actuator: str = "position", servo_lag: float = 1.0) -> str:
     the torque variant is the URDF's rigid-body model alone (no armature, no
     damping), so a controller with the URDF dynamics has an exact plant.
     """
-    from .urdf_import import baxter_urdf
-
     servo = actuator == "position"
     return mjcf_from_urdf(baxter_urdf(), BAXTER_LOCK, BAXTER_SITES, actuator, baxter_servo(servo_lag),
                           BAXTER_ARMATURE if servo else 0.0, BAXTER_DAMPING if servo else 0.0,
                           model_name=f"baxter_{actuator}")
+
+
+class SceneNames(NamedTuple):
+    """One arm's names in the MuJoCo scene of :func:`robot_mjcf`."""
+
+    joints: tuple          # joint (= its body's and its actuator's) names, in the chain's order
+    site: str              # the site at the arm's tip frame
+
+
+def scene_names(robot) -> dict[str, SceneNames]:
+    """``{arm: SceneNames}`` of a :class:`~screwdq.models.Robot`'s scene.
+
+    The URDF's joint and tip-frame names when they are unique across the arms (Baxter:
+    ``right_s0``, …, ``right_hand_link``); when two arms would share a name (two Pandas
+    from one URDF), every arm's names get the prefix ``<arm>_``.
+
+    >>> from screwdq.models import load_robot
+    >>> scene_names(load_robot("baxter"))["right"].site
+    'right_hand_link'
+    >>> scene_names(load_robot("dual_panda"))["left"].joints[:2]
+    ('left_panda_joint1', 'left_panda_joint2')
+    """
+    plain = {a.name: (tuple(robot.table(a.name).joint_names), a.tip) for a in robot.spec.arms}
+    every = [n for joints, tip in plain.values() for n in (*joints, tip)]
+    prefix = len(set(every)) != len(every)
+    out = {arm: SceneNames(tuple(f"{arm}_{j}" if prefix else j for j in joints),
+                           f"{arm}_{tip}" if prefix else tip)
+           for arm, (joints, tip) in plain.items()}
+    every = [n for s in out.values() for n in (*s.joints, s.site)]
+    if len(set(every)) != len(every):
+        dup = sorted({n for n in every if every.count(n) > 1})
+        raise InputError(f"robot {robot.name}: MuJoCo names {', '.join(dup)} are not unique across the arms")
+    return out
+
+
+def _robot_trees(robot) -> list[_Tree]:
+    """The scene's trees: arms of one URDF with the same mount and disjoint chains share one
+    reduced model (Baxter, PR2, TALOS); any other arm is its own copy of its URDF (two Pandas).
+
+    An arm's mount is ``placement ∘ (oMbase at neutral)⁻¹``: its base link lands at its
+    placement.  Every joint of the URDF not on a chain of the tree is locked at neutral.
+    """
+    import pinocchio as pin
+
+    names = scene_names(robot)
+    fulls: dict[str, object] = {}
+    groups: list[dict] = []
+    for a in robot.spec.arms:
+        if a.urdf not in fulls:
+            fulls[a.urdf] = load_pinocchio_model(a.urdf)
+        full = fulls[a.urdf]
+        data = full.createData()
+        pin.framesForwardKinematics(full, data, pin.neutral(full))
+        mount = placement_se3(a.placement) * data.oMf[frame_id(full, a.base, a.urdf)].inverse()
+        joints = set(robot.table(a.name).joint_names)
+        for g in groups:
+            if g["urdf"] == a.urdf and g["mount"].isApprox(mount, 1e-12) and not g["joints"] & joints:
+                g["arms"].append(a)
+                g["joints"] |= joints
+                break
+        else:
+            groups.append({"urdf": a.urdf, "mount": mount, "arms": [a], "joints": joints})
+    trees = []
+    for g in groups:
+        full = fulls[g["urdf"]]
+        lock = [full.names[j] for j in range(1, full.njoints) if full.names[j] not in g["joints"]]
+        rename = {}
+        for a in g["arms"]:
+            rename.update(zip(robot.table(a.name).joint_names, names[a.name].joints))
+        trees.append(_Tree(full, _reduced(full, lock), g["mount"], rename,
+                           tuple((a.tip, names[a.name].site) for a in g["arms"])))
+    return trees
+
+
+def derived_servo_gains(robot, start=None, servo_lag: float = 1.0, armature: float = SERVO_ARMATURE,
+                        time_constant: float = SERVO_TIME_CONSTANT,
+                        damping_ratio: float = SERVO_DAMPING_RATIO) -> dict[str, tuple[float, float]]:
+    """Position-servo gains ``{scene joint: (kp, kv)}`` of any robot, from its URDF inertias.
+
+    Each joint's servo sees the reflected inertia ``I = H_jj(q_start) + armature`` (the
+    diagonal of the joint-space inertia matrix, Pinocchio's CRBA on the scene's reduced
+    model, at ``start``: ``{arm: q}``, default home) and is a second-order system of
+    natural frequency ω and damping ratio ζ chosen for the time constant
+    ``τ = kv/kp = 2ζ/ω``: ``kp = I ω²``, ``kv = 2 ζ I ω`` (4 significant digits), with
+    ``servo_lag`` scaling τ as for Baxter (kp divided, kv kept).
+    """
+    import pinocchio as pin
+
+    if not servo_lag > 0:
+        raise InputError(f"servo lag factor must be positive, got {servo_lag}")
+    start = start or {}
+    names = scene_names(robot)
+    where = {}
+    for arm, q in start.items():
+        if arm not in names:
+            raise InputError(f"robot {robot.name}: no arm {arm!r} for the start configuration")
+        q = np.asarray(q, dtype=float).reshape(-1)
+        if q.size != len(names[arm].joints):
+            raise InputError(f"start configuration of arm {arm!r}: {len(names[arm].joints)} joints, got {q.size}")
+        where.update(zip(names[arm].joints, q))
+    w = 2.0 * damping_ratio / time_constant
+    out = {}
+    for tree in _robot_trees(robot):
+        m = tree.model
+        q = pin.neutral(m)
+        for j in range(1, m.njoints):
+            v = where.get(tree.names.get(m.names[j], m.names[j]), 0.0)
+            jm = m.joints[j]
+            if jm.nq == 2:
+                q[jm.idx_q], q[jm.idx_q + 1] = np.cos(v), np.sin(v)
+            else:
+                q[jm.idx_q] = v
+        H = pin.crba(m, m.createData(), q)
+        for j in range(1, m.njoints):
+            inertia = float(H[m.joints[j].idx_v, m.joints[j].idx_v]) + armature
+            out[tree.names.get(m.names[j], m.names[j])] = (float(f"{inertia * w * w / servo_lag:.4g}"),
+                                                           float(f"{2 * damping_ratio * inertia * w:.4g}"))
+    return out
+
+
+def robot_mjcf(robot, actuator: str = "position", servo_lag: float = 1.0, servo=None, start=None,
+               armature: float | None = None, damping: float | None = None, timestep: float = 0.001,
+               gravity_compensation: bool | None = None, model_name: str | None = None,
+               floor: float = FLOOR_Z) -> str:
+    """MJCF text of every arm of a robot file (a :class:`~screwdq.models.Robot`).
+
+    Per arm, Pinocchio's reduced model of its URDF with every joint not on the arm's
+    chain locked at neutral (grippers, head, torso, legs), mounted so that the base link
+    sits at its placement in the world (the common frame, z up); URDF inertias lumped,
+    hinge/slide joints with the URDF limits, capsules between joint origins (no
+    collisions), a site at each arm's tip frame; names from :func:`scene_names`.
+    ``actuator``: ``position`` servos (with rotor ``armature`` and joint ``damping``,
+    defaults :data:`SERVO_ARMATURE`/:data:`SERVO_DAMPING`, and gravity compensation),
+    ``motor`` (torque, URDF effort limits, the bare rigid-body model) or ``none``.
+    Position gains: ``servo`` (a joint-name-suffix → ``(kp, kv)`` table, lag scaled by
+    ``servo_lag``) or, by default, :func:`derived_servo_gains` at ``start``.
+    """
+    _check_actuator(actuator)
+    if not servo_lag > 0:
+        raise InputError(f"servo lag factor must be positive, got {servo_lag}")
+    servos = actuator == "position"
+    armature = (SERVO_ARMATURE if servos else 0.0) if armature is None else float(armature)
+    damping = (SERVO_DAMPING if servos else 0.0) if damping is None else float(damping)
+    trees = _robot_trees(robot)
+    gains = {}
+    if servos:
+        if servo is None:
+            gains = derived_servo_gains(robot, start, servo_lag, armature)
+        else:
+            table = {k: (kp / servo_lag, kv) for k, (kp, kv) in servo.items()}
+            gains = {n: _servo_gains(n, table) for t in trees for n in t.names.values()}
+    return _emit(trees, actuator, gains, armature, damping, model_name or f"{robot.name}_{actuator}", timestep,
+                 servos if gravity_compensation is None else gravity_compensation, floor)

@@ -35,6 +35,8 @@ import yaml
 from screwdq.errors import InputError
 
 JOINT_TYPES = ("revolute", "continuous", "prismatic")
+#: ``placement`` of a table whose base link is the common frame.
+IDENTITY_PLACEMENT = (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -72,7 +74,16 @@ class ScrewTable:
     base: str = "base"
     tip: str = "tip"
     source: str = ""
+    #: Pose of the ``base`` link in the robot's common frame, ``(x, y, z, w, qx, qy, qz)``
+    #: (position, then quaternion scalar first); the screws and home pose above are
+    #: already expressed in that frame (:func:`screwdq.models.placement.place_table`).
+    placement: tuple = IDENTITY_PLACEMENT
     extra: dict = field(default_factory=dict, compare=False)
+
+    @property
+    def placed(self) -> bool:
+        """True when the base link is not the common frame's origin (a robot-file arm)."""
+        return tuple(self.placement) != IDENTITY_PLACEMENT
 
     @property
     def n(self) -> int:
@@ -132,6 +143,9 @@ class ScrewTable:
                 "source": self.source, "joints": joints,
                 "home": {"position": [float(v) for v in self.home_position],
                          "quaternion_wxyz": [float(v) for v in self.home_quaternion_wxyz]}} \
+            | ({"placement": {"position": [float(v) for v in self.placement[:3]],
+                              "quaternion_wxyz": [float(v) for v in self.placement[3:]]}}
+               if self.placed else {}) \
             | (self.extra["dynamics"].to_dict() if "dynamics" in self.extra else {})
 
     def to_yaml(self) -> str:
@@ -143,45 +157,100 @@ class ScrewTable:
         return hashlib.sha256(blob).hexdigest()
 
 
+#: Largest magnitude of any number in a table (m, kg, kg m², m/s², rad): far beyond any
+#: robot, small enough that products and moments of such numbers stay finite.
+MAX_MAGNITUDE = 1e6
+#: Longest model name (it becomes part of C symbols and a folder name).
+MAX_NAME = 64
+#: Longest joint/link name (it appears in comments and manifests only).
+MAX_LABEL = 256
+
+
+def _short(value) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _is_number(x) -> bool:
+    """A real number as YAML or numpy gives it: int or float, never a bool or a string."""
+    return isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, (bool, np.bool_))
+
+
+def _number(value, what, allow_inf: bool = False) -> float:
+    """One real number, finite (or ±inf when ``allow_inf``), |x| ≤ :data:`MAX_MAGNITUDE`."""
+    if not _is_number(value):
+        raise InputError(f"{what} must be a number, got {_short(value)}")
+    v = float(value)
+    if math.isnan(v) or (math.isinf(v) and not allow_inf):
+        raise InputError(f"{what} is {v} (NaN/Inf not allowed)")
+    if math.isfinite(v) and abs(v) > MAX_MAGNITUDE:
+        raise InputError(f"{what} is {v:.3g}, beyond the bound {MAX_MAGNITUDE:g}")
+    return v
+
+
 def _vector(value, length, what) -> np.ndarray:
-    try:
-        v = np.asarray(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        raise InputError(f"{what} must be {length} numbers, got {value!r}") from None
-    if v.shape != (length,):
-        raise InputError(f"{what} must have {length} entries, got {v.size}")
+    """``length`` finite real numbers (a list, tuple or numeric 1-D array), each bounded."""
+    if isinstance(value, np.ndarray) and value.dtype.kind in "iuf" and value.ndim <= 2:
+        items = list(value.reshape(-1))
+    elif isinstance(value, (list, tuple)):
+        items = list(value)
+    else:
+        raise InputError(f"{what} must be a list of {length} numbers, got {_short(value)}")
+    if len(items) != length:
+        raise InputError(f"{what} must have {length} entries, got {len(items)}")
+    for k, x in enumerate(items):
+        if not _is_number(x):
+            raise InputError(f"{what} entry {k} must be a number, got {_short(x)}")
+    v = np.array([float(x) for x in items])
     if not np.all(np.isfinite(v)):
         raise InputError(f"{what} contains NaN or Inf: {v.tolist()}")
+    if np.max(np.abs(v)) > MAX_MAGNITUDE:
+        raise InputError(f"{what} has an entry beyond the bound {MAX_MAGNITUDE:g}: {v.tolist()}")
     return v
 
 
 def _unit(value, length, what) -> np.ndarray:
     v = _vector(value, length, what)
     n = np.linalg.norm(v)
-    if n < 1e-9:
+    if not n >= 1e-9:
         raise InputError(f"{what} is zero (norm {n:.3g}); it must be a direction")
-    return v / n
+    u = v / n
+    if not (np.all(np.isfinite(u)) and abs(np.linalg.norm(u) - 1.0) < 1e-12):
+        raise InputError(f"{what} {v.tolist()} cannot be normalised")
+    return u
+
+
+def _name(value, what, limit=MAX_LABEL) -> str:
+    """A non-empty string of at most ``limit`` characters without control characters."""
+    if not isinstance(value, str):
+        raise InputError(f"{what} must be a string, got {_short(value)}")
+    if not value.strip():
+        raise InputError(f"{what} is empty")
+    if len(value) > limit:
+        raise InputError(f"{what} is {len(value)} characters long (at most {limit})")
+    if any(ord(ch) < 32 or ord(ch) == 127 for ch in value):
+        raise InputError(f"{what} {_short(value)} contains control characters")
+    return value
 
 
 def make_joint(name, type_, axis, point, lower=None, upper=None, velocity=None,
                effort=None) -> Joint:
-    """Validate and normalise one joint (axis normalised on load, E8)."""
-    name = str(name)
-    if type_ not in JOINT_TYPES:
-        raise InputError(f"joint {name!r}: unknown type {type_!r} (expected one of {', '.join(JOINT_TYPES)})")
+    """Validate and normalise one joint (axis normalised on load, E8).
+
+    Numbers must be real numbers (not strings or booleans) of magnitude at most
+    :data:`MAX_MAGNITUDE`; limits may be ``None`` or ±inf (no limit); velocity and
+    effort limits are not negative.
+    """
+    name = _name(name, "joint name")
+    if not isinstance(type_, str) or type_ not in JOINT_TYPES:
+        raise InputError(f"joint {name!r}: unknown type {_short(type_)} (expected one of {', '.join(JOINT_TYPES)})")
     a = _unit(axis, 3, f"joint {name!r} axis")
     p = _vector(point, 3, f"joint {name!r} point")
+    if not np.all(np.isfinite(np.cross(p, a))):  # cannot happen within the bounds; kept as the invariant
+        raise InputError(f"joint {name!r}: moment p x l is not finite")
 
     def lim(v, default, what):
-        if v is None:
-            return default
-        try:
-            v = float(v)
-        except (TypeError, ValueError):
-            raise InputError(f"joint {name!r}: {what} must be a number, got {v!r}") from None
-        if math.isnan(v):
-            raise InputError(f"joint {name!r}: {what} is NaN")
-        return v
+        return default if v is None else _number(v, f"joint {name!r}: {what}", allow_inf=True)
 
     lo = lim(lower, -math.inf, "lower limit")
     hi = lim(upper, math.inf, "upper limit")
@@ -189,13 +258,18 @@ def make_joint(name, type_, axis, point, lower=None, upper=None, velocity=None,
         lo, hi = -math.inf, math.inf
     if lo > hi:
         raise InputError(f"joint {name!r}: lower limit {lo} above upper limit {hi}")
-    return Joint(name, type_, tuple(a), tuple(p), lo, hi,
-                 lim(velocity, math.inf, "velocity limit"), lim(effort, math.inf, "effort limit"))
+    vel = lim(velocity, math.inf, "velocity limit")
+    eff = lim(effort, math.inf, "effort limit")
+    for what, v in (("velocity limit", vel), ("effort limit", eff)):
+        if v < 0:
+            raise InputError(f"joint {name!r}: {what} is negative ({v})")
+    return Joint(name, type_, tuple(a), tuple(p), lo, hi, vel, eff)
 
 
 def make_table(name, joints, home_position, home_quaternion_wxyz, base="base", tip="tip",
                source="") -> ScrewTable:
     """Validate and build a :class:`ScrewTable` (quaternion normalised, sign w ≥ 0)."""
+    name = _name(name, "model name", MAX_NAME)
     joints = tuple(joints)
     if not joints:
         raise InputError(f"model {name!r} has no joints")
@@ -207,52 +281,99 @@ def make_table(name, joints, home_position, home_quaternion_wxyz, base="base", t
     qh = _unit(home_quaternion_wxyz, 4, "home quaternion_wxyz")
     if qh[0] < 0:
         qh = -qh
-    return ScrewTable(str(name), joints, tuple(t), tuple(qh), str(base), str(tip), str(source))
+    base, tip = _name(base, "base link"), _name(tip, "tip link")
+    if not isinstance(source, str):
+        raise InputError(f"source must be a string (a file path), got {_short(source)}")
+    return ScrewTable(name, joints, tuple(t), tuple(qh), base, tip, source)
+
+
+def default_name(path: str) -> str:
+    """A model name from a file name: its stem, cut to :data:`MAX_NAME` characters.
+
+    >>> default_name("/robots/robot (1).yaml")
+    'robot (1)'
+    """
+    stem = os.path.splitext(os.path.basename(str(path)))[0].strip() or "chain"
+    return stem[:MAX_NAME]
+
+
+#: Keys a screw table may have: top level, per joint, ``home``/``placement``.
+TABLE_KEYS = ("name", "base", "tip", "source", "joints", "home", "placement", "inertias", "gravity")
+JOINT_KEYS = ("name", "type", "axis", "point", "lower", "upper", "velocity", "effort")
+POSE_KEYS = ("position", "quaternion_wxyz")
+
+
+def check_keys(mapping, known, what, required=()) -> None:
+    """InputError naming the first unknown (or missing) key of ``mapping``; a typo is never ignored."""
+    if not isinstance(mapping, dict):
+        raise InputError(f"{what} must be a mapping, got {_short(mapping)}")
+    unknown = sorted((k for k in mapping if k not in known), key=str)
+    if unknown:
+        raise InputError(f"{what}: unknown key {_short(unknown[0])} (known: {', '.join(known)})")
+    missing = [k for k in required if k not in mapping]
+    if missing:
+        raise InputError(f"{what}: missing key {missing[0]!r}")
 
 
 def table_from_dict(data, source="") -> ScrewTable:
-    """Build a screw table from the YAML structure documented in this module."""
-    if not isinstance(data, dict):
-        raise InputError(f"screw table {source or ''} must be a mapping with 'joints' and 'home'".replace("  ", " "))
-    missing = [k for k in ("joints", "home") if k not in data]
-    if missing:
-        raise InputError(f"screw table {source}: missing key(s) {missing}")
+    """Build a screw table from the YAML structure documented in this module.
+
+    The schema is strict: unknown keys, wrong types, out-of-bound numbers are one
+    :class:`~screwdq.errors.InputError` naming the key and ``source``.
+    """
+    where = f"screw table {source}" if source else "screw table"
+    try:
+        return _table_from_dict(data, source)
+    except InputError as exc:
+        msg = str(exc)
+        if msg.startswith(where):
+            raise
+        raise InputError(f"{where}: {msg}") from None
+
+
+def _table_from_dict(data, source) -> ScrewTable:
+    check_keys(data, TABLE_KEYS, "top level", ("joints", "home"))
     if not isinstance(data["joints"], list):
-        raise InputError(f"screw table {source}: 'joints' must be a list")
+        raise InputError(f"'joints' must be a list, got {_short(data['joints'])}")
     joints = []
     for k, jd in enumerate(data["joints"]):
-        if not isinstance(jd, dict):
-            raise InputError(f"screw table {source}: joint #{k} must be a mapping")
-        for key in ("type", "axis", "point"):
-            if key not in jd:
-                raise InputError(f"screw table {source}: joint #{k} ({jd.get('name', '?')}) lacks {key!r}")
+        label = f"joint #{k}" + (f" ({jd['name']})" if isinstance(jd, dict) and isinstance(jd.get("name"), str) else "")
+        check_keys(jd, JOINT_KEYS, label, ("type", "axis", "point"))
         joints.append(make_joint(jd.get("name", f"joint{k}"), jd["type"], jd["axis"], jd["point"],
                                  jd.get("lower"), jd.get("upper"), jd.get("velocity"),
                                  jd.get("effort")))
     home = data["home"]
-    if not isinstance(home, dict) or "position" not in home or "quaternion_wxyz" not in home:
-        raise InputError(f"screw table {source}: 'home' needs 'position' and 'quaternion_wxyz'")
-    name = data.get("name") or (os.path.splitext(os.path.basename(source))[0] if source else "chain")
+    check_keys(home, POSE_KEYS, "'home'", POSE_KEYS)
+    name = data["name"] if "name" in data else (default_name(source) if source else "chain")
+    _name(name, "'name' (model name)", MAX_NAME)
+    for key in ("base", "tip"):
+        if key in data:
+            _name(data[key], f"{key!r} ({key} link)")
+    if "source" in data and not isinstance(data["source"], str):
+        raise InputError(f"'source' must be a string (a file path), got {_short(data['source'])}")
     table = make_table(name, joints, home["position"], home["quaternion_wxyz"],
                        data.get("base", "base"), data.get("tip", "tip"), data.get("source", source))
+    if "placement" in data:
+        import dataclasses
+
+        from .placement import make_placement
+
+        pl = data["placement"]
+        check_keys(pl, POSE_KEYS, "'placement'", POSE_KEYS)
+        placement = make_placement(_vector(pl["position"], 3, "placement position"),
+                                   _unit(pl["quaternion_wxyz"], 4, "placement quaternion_wxyz"))
+        table = dataclasses.replace(table, placement=placement)
     if "inertias" in data:  # optional dynamics section (models/inertia.py)
         from .inertia import dynamics_from_dict
 
         table.extra["dynamics"] = dynamics_from_dict(data, len(joints), source)
+    elif "gravity" in data:
+        raise InputError("'gravity' given without 'inertias' (it would be ignored)")
     return table
 
 
 def read_table(path: str) -> ScrewTable:
-    """Read a screw-table YAML file."""
-    try:
-        with open(path, encoding="utf-8") as fh:
-            data = yaml.safe_load(fh)
-    except OSError as exc:
-        raise InputError(f"cannot read screw table {path}: {exc.strerror}") from None
-    except UnicodeDecodeError:
-        raise InputError(f"screw table {path} is not UTF-8 text (expected YAML)") from None
-    except yaml.YAMLError as exc:
-        line = getattr(getattr(exc, "problem_mark", None), "line", None)
-        where = f" (line {line + 1})" if line is not None else ""
-        raise InputError(f"malformed YAML in {path}{where}") from None
-    return table_from_dict(data, source=path)
+    """Read a screw-table YAML file (bounded parse, :func:`~screwdq.models.yaml_io.load_yaml`)."""
+    from .yaml_io import load_yaml
+
+    return table_from_dict(load_yaml(path, "screw table"), source=path)

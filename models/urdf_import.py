@@ -16,7 +16,7 @@ import numpy as np
 
 from screwdq.errors import InputError
 
-from .screw_table import ScrewTable, make_joint, make_table
+from .screw_table import MAX_NAME, ScrewTable, make_joint, make_table
 
 
 def example_robot_data_dir() -> str:
@@ -43,36 +43,103 @@ def baxter_urdf() -> str:
     return path
 
 
-def check_urdf_tree(urdf_path: str) -> None:
-    """InputError unless the URDF's joints form a tree (one parent per link, one root).
-
-    Checked on the XML before Pinocchio sees it, so a closed loop is named as such.
-    """
+def _urdf_root(urdf_path: str):
     import xml.etree.ElementTree as ET
 
     try:
         root = ET.parse(urdf_path).getroot()
     except ET.ParseError as exc:
         raise InputError(f"malformed URDF {urdf_path}: {exc}") from None
+    except OSError as exc:
+        raise InputError(f"cannot read URDF {urdf_path}: {exc.strerror or exc}") from None
     if root.tag != "robot":
         raise InputError(f"{urdf_path} is not a URDF (root element <{root.tag}>, expected <robot>)")
+    return root
+
+
+def check_urdf_tree(urdf_path: str) -> None:
+    """InputError unless the URDF's joints form a tree (one parent per link, one root).
+
+    Checked on the XML before Pinocchio sees it, so a closed loop is named as such —
+    also a loop that is not connected to the root (Pinocchio would silently drop it
+    and its links would later be "unknown").
+    """
+    root = _urdf_root(urdf_path)
     links = [l.get("name") for l in root.findall("link")]
     if not links:
         raise InputError(f"URDF {urdf_path} defines no links")
+    known = set(links)
     parents: dict[str, str] = {}
     for j in root.findall("joint"):
         p, c = j.find("parent"), j.find("child")
         if p is None or c is None:
             raise InputError(f"URDF {urdf_path}: joint {j.get('name')!r} lacks a parent or child")
-        child = c.get("link")
+        child, parent = c.get("link"), p.get("link")
+        for role, link in (("parent", parent), ("child", child)):
+            if link not in known:
+                raise InputError(f"URDF {urdf_path}: joint {j.get('name')!r} names {role} link "
+                                 f"{link!r}, which is not defined")
         if child in parents:
             raise InputError(f"URDF {urdf_path} has a closed kinematic loop: link {child!r} has "
-                             f"parents {parents[child]!r} and {p.get('link')!r}")
-        parents[child] = p.get("link")
+                             f"parents {parents[child]!r} and {parent!r}")
+        parents[child] = parent
     roots = [l for l in links if l not in parents]
     if len(roots) != 1:
         what = "no root link (closed kinematic loop)" if not roots else f"several root links {roots}"
         raise InputError(f"URDF {urdf_path} is not a tree: {what}")
+    children: dict[str, list[str]] = {}
+    for c, p in parents.items():
+        children.setdefault(p, []).append(c)
+    reached, todo = {roots[0]}, [roots[0]]
+    while todo:
+        for c in children.get(todo.pop(), []):
+            if c not in reached:
+                reached.add(c)
+                todo.append(c)
+    cut = [l for l in links if l not in reached]
+    if cut:  # every link has one parent, so what the root does not reach hangs in a cycle
+        shown = ", ".join(repr(l) for l in cut[:6]) + (", ..." if len(cut) > 6 else "")
+        raise InputError(f"URDF {urdf_path} has a closed kinematic loop not connected to the root "
+                         f"link {roots[0]!r} (links {shown})")
+
+
+def mimic_joints(urdf_path: str) -> dict[str, str]:
+    """``{joint: the joint it mimics}`` of every ``<mimic>`` joint of a URDF."""
+    out = {}
+    for j in _urdf_root(urdf_path).findall("joint"):
+        m = j.find("mimic")
+        if m is not None:
+            out[j.get("name")] = m.get("joint")
+    return out
+
+
+def _parse_quietly(build, urdf_path: str):
+    """Run Pinocchio's URDF parser with the C-level stderr captured (urdfdom prints its own
+    multi-line ``Error:`` text there); returns ``(model, first captured line)``."""
+    import tempfile
+
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile(mode="w+b") as cap:
+        try:
+            os.dup2(cap.fileno(), 2)
+            try:
+                return build(urdf_path), ""
+            except Exception as exc:  # noqa: BLE001 - reported below with urdfdom's first line
+                err = exc
+        finally:
+            sys.stderr.flush()
+            os.dup2(saved, 2)
+            os.close(saved)
+        cap.seek(0)
+        lines = [ln.strip() for ln in cap.read(4096).decode("utf-8", "replace").splitlines() if ln.strip()]
+    raise _ParseFailed(err, lines[0] if lines else "")
+
+
+class _ParseFailed(Exception):
+    def __init__(self, exc: Exception, first_line: str):
+        super().__init__(str(exc))
+        self.exc, self.first_line = exc, first_line
 
 
 def load_pinocchio_model(urdf_path: str):
@@ -83,9 +150,12 @@ def load_pinocchio_model(urdf_path: str):
         raise InputError(f"URDF not found: {urdf_path}")
     check_urdf_tree(urdf_path)
     try:
-        return pin.buildModelFromUrdf(urdf_path)
-    except Exception as exc:  # pinocchio raises ValueError/RuntimeError with long texts
-        msg = " ".join(str(exc).split())[:200]
+        model, _ = _parse_quietly(pin.buildModelFromUrdf, urdf_path)
+        return model
+    except _ParseFailed as failed:  # pinocchio raises ValueError/RuntimeError with long texts
+        msg = " ".join(str(failed.exc).split())[:200]
+        if failed.first_line:
+            msg += f" (urdfdom: {' '.join(failed.first_line.split())[:160]})"
         raise InputError(f"cannot parse URDF {urdf_path}: {msg}") from None
 
 
@@ -126,6 +196,12 @@ def table_from_urdf(urdf_path: str, base: str, tip: str, name: str | None = None
     bf = frame_id(model, base, urdf_path)
     tf = frame_id(model, tip, urdf_path)
     jids = chain_joints(model, bf, tf, base, tip)
+    mimic = mimic_joints(urdf_path)
+    for jid in jids:
+        if model.names[jid] in mimic:
+            raise InputError(f"joint {model.names[jid]!r} of {os.path.basename(urdf_path)} is a <mimic> joint "
+                             f"(coupled to {mimic[model.names[jid]]!r}); coupled joints on the chain "
+                             "are not supported")
     data = model.createData()
     q0 = pin.neutral(model)
     pin.computeJointJacobians(model, data, q0)
@@ -138,7 +214,8 @@ def table_from_urdf(urdf_path: str, base: str, tip: str, name: str | None = None
         jname = model.names[jid]
         if jm.nv != 1:
             raise InputError(f"joint {jname!r} ({jm.shortname()}) is not revolute, continuous or prismatic")
-        J = pin.getJointJacobian(model, data, jid, pin.WORLD)[:, jm.idx_v]
+        # A model with nv = 1 gets a 1-D array for its 6x1 Jacobian: always reshape to (6, nv).
+        J = np.reshape(pin.getJointJacobian(model, data, jid, pin.WORLD), (6, model.nv))[:, jm.idx_v]
         v, w = J[:3], J[3:]
         revolute = np.linalg.norm(w) > 1e-12
         axis = Rb.T @ (w if revolute else v)
@@ -157,7 +234,9 @@ def table_from_urdf(urdf_path: str, base: str, tip: str, name: str | None = None
                                  vel if 0 < vel < 1e10 else None, eff if 0 < eff < 1e10 else None))
     bMt = oMb.inverse() * data.oMf[tf]
     quat = pin.Quaternion(bMt.rotation).coeffs()  # [x, y, z, w]
-    return make_table(name or f"{os.path.splitext(os.path.basename(urdf_path))[0]}_{base}_{tip}",
+    if name is None:  # derived from the file and links; cut to a model name's length
+        name = f"{os.path.splitext(os.path.basename(urdf_path))[0]}_{base}_{tip}"[:MAX_NAME]
+    return make_table(name,
                       joints, bMt.translation, [quat[3], quat[0], quat[1], quat[2]],
                       base, tip, os.path.abspath(urdf_path))
 

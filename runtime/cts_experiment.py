@@ -11,9 +11,12 @@ VS-tip frames aligned with the base (z up, x forward).  Tasks
 * ``cts-rel-rotation``: the relative pose rotates 40° about x of the initial
   right VS-tip frame; the absolute pose is held.
 
-Controllers (Table 2.5): ``dq`` — (2.33), (2.20), (A.73), λ = 250; ``conventional``
-— (2.34), (2.35), (2.36) with E11, λ_abs = 300/300, λ_rel = 100 (position) /
-500 (orientation).  Each 100 Hz cycle reads q from MuJoCo, evaluates the
+Controllers: the ``cts`` laws of :mod:`screwdq.models.laws`, gains of Table 2.5 —
+``dq`` (default): exact absolute Jacobian (E6), (2.20), (A.73), λ = 250;
+``dq_as_printed``: the same with (2.33) as printed, the thesis' controller (on
+these two tasks the two agree to ~1e-5 in every metric: the relative rotation
+keeps its axis); ``conventional``: (2.34), (2.35), (2.36) with E11, λ_abs =
+300/300, λ_rel = 100 (position) / 500 (orientation).  Each 100 Hz cycle reads q from MuJoCo, evaluates the
 whole control step in the generated C (J, ξ, poses), resolves redundancy with
 OSQP (damped least squares, joint position and velocity limits) and sends
 ``q_cmd = q + Δt q̇`` to the position servos — the thesis' integrator.  E12:
@@ -27,10 +30,15 @@ from __future__ import annotations
 import time
 
 import numpy as np
+import pinocchio as pin
 
 from screwdq import models
+from screwdq.codegen.clib import load_target_library
 from screwdq.errors import InputError
+from screwdq.models import laws
 from screwdq.models.mjcf import baxter_mjcf, baxter_servo
+from screwdq.models.se3 import dq_to_se3, se3_to_dq
+from screwdq.symbolic.screw import screw_error
 from screwdq.symbolic.trajectory import setpoint_functions
 
 from .output import save_figure, write_metrics
@@ -39,12 +47,12 @@ from .redundancy import RedundancySolver
 from .sim import Scene
 
 EXPERIMENTS = ("cts-abs-translation", "cts-rel-rotation")
-CONTROLLERS = ("dq", "conventional")
+CONTROLLERS = laws.names("cts")
 DURATIONS = (8.0, 4.5, 1.5)
 RATE = 100.0
 
-#: Table 2.5 gains, [λ_abs,o, λ_abs,p, λ_rel,o, λ_rel,p].
-GAINS = {"dq": (250.0, 250.0, 250.0, 250.0), "conventional": (300.0, 300.0, 500.0, 100.0)}
+#: Table 2.5 gains of each controller, :class:`~screwdq.symbolic.kinematic_control.CTSGains`.
+GAINS = {law.name: law.gains for law in laws.laws("cts")}
 
 HAND_GAP = 0.30          # distance between the hands [m]
 STICK = HAND_GAP / 2     # virtual stick length [m]
@@ -53,15 +61,10 @@ SETTLE = 1.0             # extra simulated time after the task [s]
 
 
 def _pose(R, p) -> np.ndarray:
-    import pinocchio as pin
-
-    from screwdq.verify.pinocchio_ref import se3_to_dq
     return se3_to_dq(pin.SE3(np.asarray(R, float), np.asarray(p, float)))
 
 
 def _ik(arm, x_d, q):
-    from screwdq.symbolic.screw import screw_error
-
     for _ in range(1000):
         e = np.array(screw_error(x_d, arm.fk(q))).reshape(6)
         if np.linalg.norm(e) < 1e-12:
@@ -93,7 +96,6 @@ class Evaluator:
         self.kind = f"cts_step_{kind}"
         self.backend = backend
         if backend == "c":
-            from .clib import load_target_library
             self.lib = load_target_library(dual.name)
         elif backend == "casadi":
             self.f = dual.control_functions[self.kind]
@@ -139,9 +141,6 @@ def command_velocity_limits(dual, dt, lag: float = 1.0) -> np.ndarray:
 
 def pose_errors(x_d, x_c) -> tuple[float, float]:
     """Position error ‖t_d − t_c‖ [m] and orientation error angle of q_d q_c* [rad]."""
-    from screwdq.verify.pinocchio_ref import dq_to_se3
-    import pinocchio as pin
-
     Md, Mc = dq_to_se3(x_d), dq_to_se3(x_c)
     return (float(np.linalg.norm(Md.translation - Mc.translation)),
             float(np.linalg.norm(pin.log3(Md.rotation @ Mc.rotation.T))))
@@ -158,23 +157,25 @@ def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str
     """
     if experiment not in EXPERIMENTS:
         raise InputError(f"unknown experiment {experiment!r} (known: {', '.join(EXPERIMENTS)})")
-    if controller not in CONTROLLERS + ("dq_exact",):
-        raise InputError(f"unknown controller {controller!r} (dq or conventional)")
+    if controller not in CONTROLLERS:
+        raise InputError(f"unknown controller {controller!r} (expected one of {', '.join(CONTROLLERS)})")
     if not (np.isfinite(duration) and duration > 0):
         raise InputError(f"duration must be a positive number of seconds, got {duration}")
     dual = models.load_dual("baxter_dual")
     q0, sticks = initial_configuration(dual)
     s_r, s_t = sticks
     dual.set_sticks(s_r, s_t)
-    if not noise >= 0:
-        raise InputError(f"noise must be a non-negative standard deviation, got {noise}")
+    if not (np.isfinite(noise) and noise >= 0):
+        raise InputError(f"noise must be a finite non-negative standard deviation, got {noise}")
+    if not (np.isfinite(servo_lag) and servo_lag > 0):
+        raise InputError(f"servo_lag must be a finite positive factor, got {servo_lag}")
     scene = Scene(baxter_mjcf("position", servo_lag), {"ref": dual.ref.joint_names,
                                                        "tool": dual.tool.joint_names}, rate=RATE)
     rng = np.random.default_rng(seed)
     scene.set_state("ref", q0[:7])
     scene.set_state("tool", q0[7:])
     dt = scene.dt
-    g = np.asarray(GAINS["dq" if controller.startswith("dq") else controller] if gains is None else gains,
+    g = np.asarray(GAINS[controller] if gains is None else gains,
                    dtype=float)
     step = Evaluator(dual, controller, backend)
     solver = RedundancySolver(dual.n, dual.lower, dual.upper, command_velocity_limits(dual, dt, servo_lag),

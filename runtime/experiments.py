@@ -1,10 +1,17 @@
 """The registry behind ``screwdq run EXPERIMENT``: name → runner, default duration, controllers."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Callable
 
 from screwdq.errors import InputError
+
+from .cts_experiment import CONTROLLERS as CTS_CONTROLLERS, run as cts_run, run_durations
+from .hand_experiments import finger_ik, thumb_index
+from .output import output_folder
+from .planner_experiments import EXPERIMENTS as PLANNER, SUMMARIES, experiment_runner
+from .rac_experiment import CONTROLLERS as RAC_CONTROLLERS, run as rac_run
 
 
 @dataclass(frozen=True)
@@ -18,8 +25,6 @@ class Experiment:
 
 def _cts(name):
     def run(controller, duration, out, progress=True, **options):
-        from .cts_experiment import run as cts_run, run_durations
-
         if duration is None:   # all three durations of Table 2.6, with box plots
             return run_durations(name, controller, out=out, progress=progress, **options)
         return cts_run(name, controller, duration, out=out, progress=progress, **options)
@@ -27,14 +32,10 @@ def _cts(name):
 
 
 def _finger_ik(controller, duration, out, **_):
-    from .hand_experiments import finger_ik
-
     return finger_ik(out, duration=duration)
 
 
 def _thumb_index(controller, duration, out, position_only=False, **_):
-    from .hand_experiments import thumb_index
-
     # the 6-D task on a target turned 20° out of the 4-dof image shows the residual;
     # --position-only removes it (thesis §3.3)
     return thumb_index(out, duration=duration, position_only=position_only,
@@ -42,34 +43,26 @@ def _thumb_index(controller, duration, out, position_only=False, **_):
 
 
 def _rac(controller, duration, out, mismatch=False, progress=True, **_):
-    from .rac_experiment import run as rac_run
-
     return rac_run(controller, duration, out=out, mismatch=mismatch, progress=progress)
 
 
 EXPERIMENTS: dict[str, Experiment] = {
-    "rac-screw": Experiment("rac-screw", _rac, ("dq", "conventional"), 18.0,
+    "rac-screw": Experiment("rac-screw", _rac, RAC_CONTROLLERS, 18.0,
                             "§4.4: one arm turns π/2 about a base-frame line, torque control at 200 Hz"),
     "finger-ik": Experiment("finger-ik", _finger_ik, ("dq",), 20.0,
                             "§3.3: index fingertip IK, λ = 0.1, 0.5, 1 (Table 3.1)"),
     "thumb-index": Experiment("thumb-index", _thumb_index, ("dq",), 20.0,
                               "§3.3: index–thumb relative pose, λ = 0.5, 0.6, 0.8 at 2 and 10 Hz (Table 3.2)"),
     "cts-abs-translation": Experiment("cts-abs-translation", _cts("cts-abs-translation"),
-                                      ("dq", "conventional"), None,
+                                      CTS_CONTROLLERS, None,
                                       "Table 2.6: absolute frame 0.20 m along its z, relative pose held"),
-    "cts-rel-rotation": Experiment("cts-rel-rotation", _cts("cts-rel-rotation"), ("dq", "conventional"), None,
+    "cts-rel-rotation": Experiment("cts-rel-rotation", _cts("cts-rel-rotation"), CTS_CONTROLLERS, None,
                                    "Table 2.6: relative pose 40° about x of the right VS tip, absolute held"),
 }
 
 
-def _register_planner():
-    from .planner_experiments import EXPERIMENTS as PLANNER, SUMMARIES, experiment_runner
-
-    for name in PLANNER:
-        EXPERIMENTS[name] = Experiment(name, experiment_runner(name), ("dq",), 8.0, SUMMARIES[name])
-
-
-_register_planner()
+for _name in PLANNER:
+    EXPERIMENTS[_name] = Experiment(_name, experiment_runner(_name), ("dq",), 8.0, SUMMARIES[_name])
 
 
 def register(exp: Experiment) -> None:
@@ -83,13 +76,65 @@ def get(name: str) -> Experiment:
     return EXPERIMENTS[name]
 
 
-def run(name: str, controller: str | None, duration: float | None, out: str, **options) -> dict:
-    """Run one experiment into ``out`` (metrics.json + PNGs); bad arguments are InputErrors."""
+#: Longest task duration accepted (s): every experiment is simulated faster than real
+#: time, but 600 s of a 1 kHz scene is already minutes of computing.
+MAX_DURATION = 600.0
+
+#: Options of ``screwdq run`` (name → (flag, check, requirement)); an experiment takes
+#: the ones :data:`OPTIONS` lists for it (experiments registered later: any).
+OPTION_RULES = {
+    "servo_lag": ("--servo-lag", lambda v: math.isfinite(v) and 0 < v <= 100, "a factor in (0, 100]"),
+    "noise": ("--noise", lambda v: math.isfinite(v) and 0 <= v <= 1, "a standard deviation in [0, 1] rad"),
+}
+OPTIONS = {"rac-screw": ("mismatch",), "finger-ik": (), "thumb-index": ("position_only",),
+           "cts-abs-translation": ("servo_lag", "noise"), "cts-rel-rotation": ("servo_lag", "noise")}
+OPTIONS.update({_name: ("servo_lag",) for _name in PLANNER})
+
+
+def check_duration(duration) -> float:
+    """A task duration in seconds: finite, positive, at most :data:`MAX_DURATION`."""
+    try:
+        d = float(duration)
+    except (TypeError, ValueError):
+        raise InputError(f"--duration must be a number of seconds, got {duration!r}") from None
+    if not (math.isfinite(d) and 0 < d <= MAX_DURATION):
+        raise InputError(f"--duration must be in (0, {MAX_DURATION:g}] s, got {d:g}")
+    return d
+
+
+def check_options(name: str, options: dict) -> None:
+    """InputError for an option the experiment does not take, or a value out of its range.
+
+    Only the options named in :data:`OPTIONS` are restricted to their experiments; others
+    (``progress``, ``model``) go to every runner.
+    """
+    allowed = OPTIONS.get(name)
+    restricted = {k for v in OPTIONS.values() for k in v}
+    for key, value in options.items():
+        flag = OPTION_RULES.get(key, (f"--{key.replace('_', '-')}",))[0]
+        if allowed is not None and key in restricted and key not in allowed:
+            raise InputError(f"{name} does not take {flag}")
+        if key in OPTION_RULES:
+            _, ok, req = OPTION_RULES[key]
+            try:
+                v = float(value)
+            except (TypeError, ValueError):
+                raise InputError(f"{flag} must be a number, got {value!r}") from None
+            if not ok(v):
+                raise InputError(f"{flag} must be {req}, got {v:g}")
+
+
+def run(name: str, controller: str | None, duration: float | None, out: str | None, **options) -> dict:
+    """Run one experiment into ``out`` (metrics.json + PNGs); bad arguments are InputErrors.
+
+    ``out`` is written complete-or-nothing (built in a temporary sibling folder and
+    renamed into place when the run has finished); ``None`` writes nothing.
+    """
     exp = get(name)
     controller = controller or exp.controllers[0]
     if controller not in exp.controllers:
         raise InputError(f"{name}: unknown controller {controller!r} (expected one of {', '.join(exp.controllers)})")
-    duration = exp.default_duration if duration is None else float(duration)
-    if duration is not None and not duration > 0:
-        raise InputError(f"--duration must be positive, got {duration}")
-    return exp.run(controller, duration, out, **options)
+    duration = exp.default_duration if duration is None else check_duration(duration)
+    check_options(name, options)
+    with output_folder(out) as tmp:
+        return exp.run(controller, duration, tmp, **options)

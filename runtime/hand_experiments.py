@@ -20,8 +20,6 @@ the output folder.
 """
 from __future__ import annotations
 
-import os
-
 import matplotlib
 
 matplotlib.use("Agg")
@@ -30,10 +28,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
+from screwdq.codegen.clib import CFunctions, load_target_library  # noqa: E402
 from screwdq.errors import InputError  # noqa: E402
 from screwdq.models.ar10 import Hand  # noqa: E402
 from screwdq.models.ar10.mjcf import SLIDERS, ar10_mjcf  # noqa: E402
 from screwdq.symbolic import hand as sh  # noqa: E402
+from screwdq.symbolic.dual_quaternion import dq_mul, dq_translation  # noqa: E402
 from screwdq.symbolic.screw import screw_error  # noqa: E402
 
 from .output import save_figure, write_metrics  # noqa: E402
@@ -53,8 +53,6 @@ def make_hand(backend: str = "c") -> Hand:
     """The AR10 model whose functions run in the generated C (``"c"``) or the CasADi VM."""
     hand = Hand()
     if backend == "c":
-        from .clib import CFunctions, load_target_library
-
         hand.__dict__["functions"] = CFunctions(load_target_library("ar10"))
     elif backend != "casadi":
         raise InputError(f"unknown backend {backend!r} (c or casadi)")
@@ -123,9 +121,12 @@ def _clamp_step(dq, max_step=MAX_STEP) -> np.ndarray:
 
 
 def _translation(x) -> np.ndarray:
-    from screwdq.symbolic.dual_quaternion import dq_translation
-
     return np.array(dq_translation(x)).ravel()
+
+
+def _check_duration(duration) -> None:
+    if not (isinstance(duration, (int, float)) and np.isfinite(duration) and duration > 0):
+        raise InputError(f"duration must be a positive number of seconds, got {duration}")
 
 
 def finger_ik(out: str, gains=(0.1, 0.5, 1.0), rate: float = 2.0, duration: float = 20.0,
@@ -140,6 +141,7 @@ def finger_ik(out: str, gains=(0.1, 0.5, 1.0), rate: float = 2.0, duration: floa
     when the servo is slower than the tick).  Steps are clamped to
     :data:`MAX_STEP` per joint and tick.
     """
+    _check_duration(duration)
     hand = make_hand(backend)
     x_d = hand.index_fk(INDEX_TARGET)
     p_d = _translation(x_d)
@@ -156,7 +158,7 @@ def finger_ik(out: str, gains=(0.1, 0.5, 1.0), rate: float = 2.0, duration: floa
             e = np.array(screw_error(x_d, x_c)).ravel()
             T.append(t)
             P.append(_translation(x_c))
-            E.append(float(sh.screw_error_norm_310(e)))
+            E.append(float(sh.screw_error_euclidean_norm(e)))
             if k == ticks:
                 break
             J = hand.index_jacobian(bi)
@@ -202,8 +204,6 @@ def _relative_target(hand: Hand, rot_offset_deg: float):
     """Relative pose of a pinch configuration, optionally turned about the thumb-tip x axis.
 
     The turn leaves the thumb-tip position unchanged (the position task stays reachable)."""
-    from screwdq.symbolic.dual_quaternion import dq_mul
-
     x_rel = np.array(sh.relative_pose(hand.index_fk(PINCH_INDEX), hand.thumb_fk(PINCH_THUMB))).ravel()
     if rot_offset_deg:
         a = np.radians(rot_offset_deg) / 2
@@ -222,6 +222,7 @@ def thumb_index(out: str, gains=(0.5, 0.6, 0.8), rates=(2.0, 10.0), duration: fl
     thumb-tip x axis (position unchanged): a 6-D target outside the 4-dof image,
     whose residual the position-only task removes.  ``command``: see :func:`finger_ik`.
     """
+    _check_duration(duration)
     hand = make_hand(backend)
     F = hand.functions
     x_rd = _relative_target(hand, rot_offset_deg)
@@ -240,7 +241,7 @@ def thumb_index(out: str, gains=(0.5, 0.6, 0.8), rates=(2.0, 10.0), duration: fl
                 e = np.array(screw_error(x_rd, x_rel)).ravel()
                 T.append(t)
                 P.append(_translation(x_rel))
-                E.append(float(sh.screw_error_norm_310(e)))
+                E.append(float(sh.screw_error_euclidean_norm(e)))
                 if k == ticks:
                     break
                 if position_only:
@@ -296,32 +297,3 @@ def thumb_index(out: str, gains=(0.5, 0.6, 0.8), rates=(2.0, 10.0), duration: fl
     if write:
         write_metrics(out, metrics)
     return metrics
-
-
-def run_all(out: str, duration: float = 20.0) -> dict:
-    """Every chapter 3 experiment into ``out`` (PNG plots and one ``metrics.json`` with all tables).
-
-    Finger IK (Table 3.1) with re-based and integrated commands, and with a
-    3 mm/s servo (integrated: the λ = 1 overshoot of Fig. 3.3 appears); index–thumb
-    relative pose (Table 3.2) on a reachable target and on one turned 20° about
-    the thumb-tip x axis (outside the 4-dof image), both command schemes; the
-    position-only task on the turned target.
-    """
-    os.makedirs(out, exist_ok=True)
-    res = {"finger_ik": finger_ik(out, duration=duration),
-           "finger_ik_integrated": finger_ik(out, duration=duration, command="integrated"),
-           # what it takes for the λ = 1 oscillation of Fig. 3.3 to appear: a servo slower than
-           # the 2 Hz tick (3 mm/s) and commands integrated on the previous command
-           "finger_ik_slow_servo_integrated": finger_ik(out, duration=duration, command="integrated",
-                                                        slider_speed=0.003)}
-    cases = {"relative_pose": {},
-             "relative_pose_integrated": {"command": "integrated"},
-             "relative_pose_turned_target": {"rot_offset_deg": 20.0},
-             "relative_pose_turned_target_integrated": {"rot_offset_deg": 20.0, "command": "integrated"},
-             "position_only_turned_target": {"rot_offset_deg": 20.0, "position_only": True},
-             "position_only_turned_target_integrated": {"rot_offset_deg": 20.0, "position_only": True,
-                                                        "command": "integrated"}}
-    for key, kw in cases.items():
-        res[key] = thumb_index(out, duration=duration, write=False, **kw)
-    write_metrics(out, res)
-    return res

@@ -1,12 +1,16 @@
-"""Experiment outputs: ``metrics.json`` (every number finite) and PNG plots, written atomically."""
+"""Experiment outputs: ``metrics.json`` (every number finite) and PNG plots, written atomically;
+:func:`output_folder` makes a whole run's folder complete-or-nothing."""
 from __future__ import annotations
 
+import io
 import json
 import math
 import os
-import tempfile
+from contextlib import contextmanager
 
 import numpy as np
+
+from screwdq.atomic import atomic_folder, write_atomic
 
 
 def _plain(v, path="metrics"):
@@ -28,25 +32,32 @@ def _plain(v, path="metrics"):
 def write_metrics(folder: str, metrics: dict) -> str:
     """Write ``folder/metrics.json``; refuses (ValueError naming the key) any NaN/Inf."""
     data = _plain(metrics)
-    os.makedirs(folder, exist_ok=True)
-    path = os.path.join(folder, "metrics.json")
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=".json")
-    with os.fdopen(fd, "w") as fh:
-        json.dump(data, fh, indent=2, sort_keys=True)
-        fh.write("\n")
-    os.replace(tmp, path)
-    return path
+    return write_atomic(os.path.join(folder, "metrics.json"),
+                        json.dumps(data, indent=2, sort_keys=True) + "\n", "metrics file")
 
 
 def save_figure(fig, folder: str, name: str) -> str:
     """Save a matplotlib figure as ``folder/name.png`` (atomically) and close it."""
     import matplotlib.pyplot as plt
 
-    os.makedirs(folder, exist_ok=True)
-    path = os.path.join(folder, f"{name}.png")
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=".png")
-    os.close(fd)
-    fig.savefig(tmp, dpi=110, bbox_inches="tight", format="png")
-    plt.close(fig)
-    os.replace(tmp, path)
-    return path
+    buf = io.BytesIO()
+    try:
+        fig.savefig(buf, dpi=110, bbox_inches="tight", format="png")
+    finally:
+        plt.close(fig)
+    return write_atomic(os.path.join(folder, f"{name}.png"), buf.getvalue(), "plot")
+
+
+@contextmanager
+def output_folder(out: str | None):
+    """Complete-or-nothing experiment folder: yields a temporary sibling of ``out`` that is
+    renamed to ``out`` when the run finishes (``None``: no output, yields ``None``).
+
+    An existing ``out`` is replaced only if it is empty or a previous run (holds
+    ``metrics.json``); a kill or an error leaves the old folder as it was.
+    """
+    if out is None:
+        yield None
+        return
+    with atomic_folder(out, "output folder", marker="metrics.json") as tmp:
+        yield tmp

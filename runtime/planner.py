@@ -18,10 +18,10 @@ import numpy as np
 from screwdq.errors import InputError
 from screwdq.symbolic import planner as sp
 from screwdq.symbolic.chain import JOINT_TYPES
-from screwdq.symbolic.dual_quaternion import dq_conj, dq_mul, dq_translation, point_transform
+from screwdq.symbolic.dual_quaternion import IDENTITY, dq_conj, dq_mul, dq_translation, point_transform
 from screwdq.symbolic.quaternion import quat_to_rotation_matrix
 
-IDENTITY = np.array([1.0, 0, 0, 0, 0, 0, 0, 0])
+from .output import save_figure
 
 
 def _v(x, n=None):
@@ -55,12 +55,12 @@ class VMPlanner:
     displacements; ``duration`` = totalTime; ``x_abs_ref`` the initial absolute
     frame in the reference-EE frame (default Algorithm 2); ``abs_line``,
     ``theta``, ``d``: the absolute screw (initial absolute frame); ``abs_joints``
-    (default n/2, line 10); ``printed`` evaluates the printed lines 9, 10, 12 (E5).
+    (default n/2, line 10); ``as_printed`` evaluates the printed lines 9, 10, 12 (E5).
     """
 
     def __init__(self, x_r_init, x_t_init, axes, types, q_total, duration: float, fractions=None,
                  offsets=None, x_abs_ref=None, abs_line=(0, 0, 1, 0, 0, 0), theta: float = 0.0,
-                 d: float = 0.0, abs_joints=None, printed: bool = False):
+                 d: float = 0.0, abs_joints=None, as_printed: bool = False):
         self._args = dict(x_r_init=x_r_init, x_t_init=x_t_init, axes=axes, types=types, q_total=q_total,
                           duration=duration, fractions=fractions, offsets=offsets, x_abs_ref=x_abs_ref,
                           abs_line=abs_line, theta=theta, d=d, abs_joints=abs_joints)
@@ -91,12 +91,12 @@ class VMPlanner:
         self.abs_line = _v(abs_line, 6)
         self.theta, self.d = float(theta), float(d)
         self.abs_joints = abs_joints
-        self.printed = printed
+        self.as_printed = as_printed
         self._build()
 
-    def variant(self, printed: bool) -> "VMPlanner":
-        """The same task with Algorithm 1 as printed (``printed=True``) or E5-corrected."""
-        return VMPlanner(**self._args, printed=printed)
+    def variant(self, as_printed: bool) -> "VMPlanner":
+        """The same task with Algorithm 1 as printed (``as_printed=True``) or E5-corrected."""
+        return VMPlanner(**self._args, as_printed=as_printed)
 
     @staticmethod
     def _fraction(t, duration):
@@ -107,13 +107,13 @@ class VMPlanner:
         f = ca.SX.sym("fraction")
         out = sp.planner_step(ca.DM(self.screws), self.types, ca.DM(self.q_total), ca.DM(self.x_vm_init),
                               ca.DM(self.x_abs_ref_init), ca.DM(self.x_abs_init), ca.DM(self.abs_line),
-                              self.theta, self.d, f, self.abs_joints, self.printed)
+                              self.theta, self.d, f, self.abs_joints, self.as_printed)
         x_abs, s_r, s_t = out[0:8], out[8:16], out[16:24]
         x_r_des = dq_mul(x_abs, dq_conj(s_r))        # Algorithm 4, lines 3–4 (tips at x_abs)
         x_t_des = dq_mul(x_abs, dq_conj(s_t))
         self._cycle = ca.Function("vm_cycle", [f], [out, x_r_des, x_t_des], {"cse": True})
         x_r = ca.SX.sym("x_r", 8)
-        g = 1.0 if self.printed else ca.fmin(ca.fmax(f, 0), 1)
+        g = 1.0 if self.as_printed else ca.fmin(ca.fmax(f, 0), 1)
         pts = sp.vm_joint_points(ca.DM(self.screws), self.types, g * ca.DM(self.q_total))
         local = [ca.DM.zeros(3)] + [pts[:, i] for i in range(self.n)] + [dq_translation(out[24:32])]
         world = ca.horzcat(*[point_transform(x_r, p) for p in local])
@@ -138,7 +138,7 @@ class VMPlanner:
 
     def joint_displacements(self, t: float) -> np.ndarray:
         f = min(max(float(t) / self.duration, 0.0), 1.0)
-        return self.q_total * (1.0 if self.printed else f)
+        return self.q_total * (1.0 if self.as_printed else f)
 
     def mechanism(self, t: float, x_r=None) -> np.ndarray:
         """Base-frame points of the mechanism at t: reference EE, joint points, tool EE, (n+2)×3.
@@ -197,8 +197,6 @@ def plot_mechanism(planner: VMPlanner, out: str, name: str = "mechanism", title:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from .output import save_figure
 
     T = planner.duration
     times = (0.0, T / 2, T) if times is None else times

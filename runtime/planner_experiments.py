@@ -6,8 +6,9 @@ cycle the VM planner (Algorithm 1 with E5 corrected,
 :class:`~screwdq.runtime.planner.VMPlanner`) gives the desired absolute pose and
 *recomputes both virtual sticks*; the desired relative pose of the stick tips
 is the identity (§5.2, Figs 5.13–5.14: constant set-points, moving sticks).
-The control step is the generated C ``cts_step_dq`` ((2.33), (2.20), (A.73),
-Table 2.5 λ = 250), redundancy by OSQP, ``q_cmd = q + Δt q̇`` to the position
+The control step is the generated C ``cts_step_dq`` (exact absolute Jacobian
+(E6), (2.20), (A.73), Table 2.5 λ = 250; with the tips together it equals (2.33)
+as printed up to the tracking error), redundancy by OSQP, ``q_cmd = q + Δt q̇`` to the position
 servos — exactly the chapter-2 loop (:mod:`screwdq.runtime.cts_experiment`).
 
 * ``foam-bc``: a one-joint VM (revolute) at the foam centre; the absolute frame
@@ -46,6 +47,8 @@ import numpy as np
 from screwdq import models
 from screwdq.errors import InputError
 from screwdq.models import objects
+from screwdq.symbolic.dual_quaternion import dq_conj, dq_mul, dq_translation
+from screwdq.symbolic.quaternion import quat_to_rotation_matrix
 
 from .cts_experiment import (GAINS, RATE, Evaluator, _ik, _pose, command_velocity_limits, pose_errors)
 from .output import save_figure, write_metrics
@@ -82,14 +85,11 @@ def initial_configuration(dual, length: float, centre=CENTRE):
 
 def _rot(x):
     """Rotation matrix and position of a pose UDQ (A.34–A.35)."""
-    from screwdq.symbolic.dual_quaternion import dq_translation
-    from screwdq.symbolic.quaternion import quat_to_rotation_matrix
-
     x = np.asarray(x, float).reshape(8)
     return np.array(quat_to_rotation_matrix(x[0:4])), np.array(dq_translation(x)).reshape(3)
 
 
-def task(name: str, dual, q0, duration: float, printed: bool = False) -> tuple[VMPlanner, dict]:
+def task(name: str, dual, q0, duration: float, as_printed: bool = False) -> tuple[VMPlanner, dict]:
     """The VM planner of an experiment, and the object-scene parameters."""
     x_r, x_t = dual.ee_poses(q0)
     R_r, p_r = _rot(x_r)
@@ -102,20 +102,19 @@ def task(name: str, dual, q0, duration: float, printed: bool = False) -> tuple[V
         # absolute frame (and VS tips) at the bending point, aligned with the base (z up, x forward)
         x_abs_ref = np.array(dual_conj_mul(x_r, _pose(np.eye(3), point))).reshape(8)
         pl = VMPlanner(x_r, x_t, [up_ref], ["revolute"], [np.deg2rad(FOAM_BEND_DEG)], duration,
-                       fractions=[frac], x_abs_ref=x_abs_ref, abs_joints=0.5, printed=printed)
+                       fractions=[frac], x_abs_ref=x_abs_ref, abs_joints=0.5, as_printed=as_printed)
         return pl, {"point": point}
     if name.startswith("rope"):
         sign2 = 1.0 if name == "rope-u" else -1.0
         q_total = np.deg2rad(ROPE_JOINT_DEG) * np.array([1.0, sign2])
         x_abs_ref = np.array(dual_conj_mul(x_r, _pose(np.eye(3), c))).reshape(8)
         pl = VMPlanner(x_r, x_t, [up_ref, up_ref], ["revolute", "revolute"], q_total, duration,
-                       x_abs_ref=x_abs_ref, abs_joints=1, printed=printed)
+                       x_abs_ref=x_abs_ref, abs_joints=1, as_printed=as_printed)
         return pl, {"q_total": q_total}
     raise InputError(f"unknown experiment {name!r} (known: {', '.join(EXPERIMENTS)})")
 
 
 def dual_conj_mul(a, b):
-    from screwdq.symbolic.dual_quaternion import dq_conj, dq_mul
     return dq_mul(dq_conj(a), b)
 
 
@@ -125,7 +124,7 @@ def _posts(planner: VMPlanner, rope_radius: float, post_radius: float, shift: fl
     ``shift`` [m] moves each post along the rope away from the centre (a hinge-distance
     error between the plan and the set-up, as the thesis blames for its 2.5 cm).
     """
-    plan = planner.variant(printed=False)        # the set-up follows the intended plan
+    plan = planner.variant(as_printed=False)        # the set-up follows the intended plan
     M0 = plan.mechanism(0.0)
     M1 = plan.mechanism(plan.duration)
     posts = []
@@ -145,26 +144,28 @@ def _posts(planner: VMPlanner, rope_radius: float, post_radius: float, shift: fl
 
 def run(name: str, out: str | None = None, duration: float = 8.0, backend: str = "c", gains=None,
         plots: bool = True, servo_lag: float = 1.0, progress: bool = False, foam_count=(9, 3, 3),
-        rope_segments: int = 30, post_shift: float = 0.0, printed: bool = False,
+        rope_segments: int = 30, post_shift: float = 0.0, as_printed: bool = False,
         log: dict | None = None) -> dict:
     """Run one chapter-5 experiment (``foam-bc``, ``foam-boc``, ``rope-u``, ``rope-s``); returns the metrics.
 
     Writes ``out/metrics.json`` (every number finite) and PNG plots when ``out`` is given.
     ``foam_count``: flex nodes (along, across, up); ``rope_segments``: capsules;
     ``post_shift`` [m]: rope posts moved outwards from the planned hinges (set-up error);
-    ``printed=True`` drives the robot with Algorithm 1 as printed (E5: the set-points
+    ``as_printed=True`` drives the robot with Algorithm 1 as printed (E5: the set-points
     jump to the end state at t = 0), to show what the erratum does.
     """
     if name not in EXPERIMENTS:
         raise InputError(f"unknown experiment {name!r} (known: {', '.join(EXPERIMENTS)})")
     if not (np.isfinite(duration) and duration > 0):
         raise InputError(f"duration must be a positive number of seconds, got {duration}")
+    if not (np.isfinite(servo_lag) and servo_lag > 0):
+        raise InputError(f"servo_lag must be a finite positive factor, got {servo_lag}")
     wall0 = time.perf_counter()
     dual = models.load_dual("baxter_dual")
     is_foam = name.startswith("foam")
     length = FOAM_LENGTH if is_foam else ROPE_LENGTH
     q0 = initial_configuration(dual, length)
-    planner, extra = task(name, dual, q0, duration, printed=printed)
+    planner, extra = task(name, dual, q0, duration, as_printed=as_printed)
     x_r0, x_t0 = dual.ee_poses(q0)
     hands = (_rot(x_r0), _rot(x_t0))
     if is_foam:
@@ -281,7 +282,7 @@ def _bend_angle(nodes) -> float:
 def _metrics(name, L, duration, backend, g, fallbacks, active, n_cycles, planner, obj, final_nodes,
              ) -> dict:
     moving = L["t"] <= duration + 1e-9
-    res = {"experiment": name, "controller": "dq", "algorithm_1": "printed (E5)" if planner.printed else
+    res = {"experiment": name, "controller": "dq", "algorithm_1": "as printed (E5)" if planner.as_printed else
            "E5 corrected", "duration_s": duration, "rate_hz": RATE,
            "backend": backend, "gains": g.tolist(), "cycles": n_cycles, "qp_fallbacks": int(fallbacks),
            "cycles_with_active_limits": int(active),
@@ -314,7 +315,7 @@ def _metrics(name, L, duration, backend, g, fallbacks, active, n_cycles, planner
         res["rope_end_to_end_m_final"] = float(np.linalg.norm(final_nodes[-1] - final_nodes[0]))
         res["planned_end_to_end_m"] = float(np.linalg.norm(plan_end[-1] - plan_end[0]))
     # E5: the printed Algorithm 1 (lines 9, 10, 12 with totals) vs the corrected one, half-way
-    a, b = planner.variant(printed=False)(duration / 2), planner.variant(printed=True)(duration / 2)
+    a, b = planner.variant(as_printed=False)(duration / 2), planner.variant(as_printed=True)(duration / 2)
     p_err, o_err = pose_errors(a["x_vm"], b["x_vm"])
     res["e5_half_way_vm_position_difference_m"] = p_err
     res["e5_half_way_vm_rotation_difference_rad"] = o_err

@@ -24,16 +24,18 @@ import xml.etree.ElementTree as ET
 import numpy as np
 
 from screwdq import models
+from screwdq.codegen.clib import load_target_library
 from screwdq.errors import InputError
-from screwdq.models.control import TABLE_4_1
+from screwdq.models import laws
 from screwdq.models.mjcf import baxter_mjcf
+from screwdq.models.se3 import dq_to_se3
 
-from .clib import load_target_library
+from .cts_experiment import _ik, _pose, pose_errors
 from .output import save_figure, write_metrics
 from .progress import Progress
 from .sim import Scene
 
-CONTROLLERS = ("dq", "conventional")
+CONTROLLERS = laws.names("rac")
 RATE = 200.0
 DURATION = 18.0
 SETTLE = 1.0
@@ -59,8 +61,6 @@ def perturbed_mjcf(seed: int = 0, spread: float = 0.1, damping: float = 1.0) -> 
 
 
 def _task(arm):
-    from .cts_experiment import _ik, _pose
-
     R = np.column_stack([[0, 1, 0], [1, 0, 0], [0, 0, -1]])   # tool x → +y (at the line), z down
     x0 = _pose(R, START)
     q0 = _ik(arm, x0, np.array([0.3, -0.55, 0, 1.2, 0, 0.9, 0]))
@@ -73,7 +73,7 @@ def run(controller: str = "dq", duration: float = DURATION, out: str | None = No
         seed: int = 0, progress: bool = False, plots: bool = True) -> dict:
     """One run; returns metrics (and writes metrics.json + PNGs into ``out``)."""
     if controller not in CONTROLLERS:
-        raise InputError(f"unknown controller {controller!r} (dq or conventional)")
+        raise InputError(f"unknown controller {controller!r} (expected one of {', '.join(CONTROLLERS)})")
     if not (np.isfinite(duration) and duration > 0):
         raise InputError(f"duration must be a positive number of seconds, got {duration}")
     arm, other = models.load("baxter_right"), models.load("baxter_left")
@@ -85,7 +85,7 @@ def run(controller: str = "dq", duration: float = DURATION, out: str | None = No
     q_other[1], q_other[3], q_other[5] = -0.55, 1.2, 0.9
     scene.set_state("arm", q0)
     scene.set_state("other", q_other)
-    gains = np.asarray(TABLE_4_1[controller], dtype=float)
+    gains = np.asarray(laws.get("rac", controller).gains, dtype=float)     # Table 4.1 (μ, k_p, k_d ours)
     frame = np.r_[1.0, 0, 0, 0, 0, 0, 0, 0]
     dt = scene.dt
     n = int(round((duration + SETTLE) / dt))
@@ -129,8 +129,6 @@ def run(controller: str = "dq", duration: float = DURATION, out: str | None = No
 
 
 def _pose_err(xd, x):
-    from .cts_experiment import pose_errors
-
     return np.array([pose_errors(a, b) for a, b in zip(xd, x)])
 
 
@@ -178,7 +176,6 @@ def _plots(L, out, controller, mismatch, centre, duration):
         a.axvline(duration, color="gray", ls=":", lw=0.8); a.set_xlabel("t [s]")
     fig.suptitle(f"rac-screw {tag}: error norms (Fig. 4.6)")
     save_figure(fig, out, "error_norms")
-    from screwdq.verify.pinocchio_ref import dq_to_se3
     P = np.array([dq_to_se3(x).translation for x in L["x"]])
     Pd = np.array([dq_to_se3(x).translation for x in L["x_d"]])
     fig = plt.figure(figsize=(5, 5))

@@ -4,8 +4,8 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import tempfile
 
+from screwdq.atomic import write_atomic
 from screwdq.errors import InputError
 
 
@@ -14,8 +14,10 @@ def _cmd_verify(args) -> int:
 
     if args.samples < 1:
         raise InputError(f"--samples must be at least 1, got {args.samples}")
+    if (args.base or args.tip) and not (args.model or "").lower().endswith(".urdf"):
+        raise InputError("--base/--tip apply to a URDF given with --model FILE.urdf")
     names = [args.model] if args.model else list(DEFAULT_MODELS)
-    return main(names, args.samples, args.json)
+    return main(names, args.samples, args.json, base=args.base, tip=args.tip)
 
 
 def _cmd_model(args) -> int:
@@ -24,12 +26,7 @@ def _cmd_model(args) -> int:
     table = table_from_urdf(args.urdf, args.base, args.tip, name=args.name)
     text = table.to_yaml()
     if args.out:
-        folder = os.path.dirname(os.path.abspath(args.out))
-        os.makedirs(folder, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=".yaml")
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        os.replace(tmp, args.out)
+        write_atomic(args.out, text, "screw table")
         print(f"wrote {args.out} ({table.n} joints, {table.base} → {table.tip})")
     else:
         sys.stdout.write(text)
@@ -45,68 +42,13 @@ def _cmd_generate(args) -> int:
     return status
 
 
-def format_counts(records: list[dict]) -> str:
-    """The ``screwdq count`` table: generic chains beside Table 2.1, then every model."""
-    from screwdq.codegen import thesis_fk, thesis_jacobian
-
-    by = {(r["model"], r["function"], r["mode"]): r for r in records}
-
-    def cell(r):
-        return f"{r['mul']:>5} {r['add']:>5} {r['trig']:>3}"
-
-    def th(c):
-        return f"{c['mul']:>5} {c['add']:>5} {c['trig']:>3}"
-
-    hdr = "  mul   add trig"
-    lines = ["Generic all-revolute chains (screws and home pose are run-time inputs) vs thesis "
-             "Table 2.1 (DQwScrew).",
-             "'x0 = 1': the thesis' scope (n exponentials, n-1 products; A.5.2 leaves out the "
-             "product with the home pose x0);",
-             "'with x0': the generated generic functions, home pose a run-time input (one DQ "
-             "product more).",
-             "",
-             f"{'':>3} | {'FK, x0 = 1':^16}| {'FK, with x0':^16}| {'thesis FK':^16}|"
-             f" {'FK+J, x0 = 1':^16}| {'FK+J, with x0':^16}| {'thesis FK+J':^16}",
-             f"{'n':>3} |" + (f" {hdr} |" * 6).rstrip("|")]
-    ok = True
-    ns = sorted({r["n"] for r in records if r["model"].startswith("generic_n")})
-    for n in ns:
-        m = f"generic_n{n}"
-        a, b = by[(m, "fk", "generic_home_identity")], by[(m, "fk", "generic")]
-        c, d = by[(m, "fk_jacobian", "generic_home_identity")], by[(m, "fk_jacobian", "generic")]
-        tf, tj = thesis_fk(n), thesis_jacobian(n)
-        ok &= a["mul"] <= tf["mul"] and c["mul"] <= tj["mul"] and a["add"] <= tf["add"] \
-            and c["add"] <= tj["add"]
-        lines.append(f"{n:>3} | {cell(a)} | {cell(b)} | {th(tf)} | {cell(c)} | {cell(d)} | {th(tj)}")
-    if ns:
-        lines.append(f"thesis scope (x0 = 1): FK and FK+J at or below Table 2.1 for every n: "
-                     f"{'yes' if ok else 'NO'}")
-    lines += ["", f"{'model':<14} {'mode':<12} {'function':<32} {'n':>2} {'mul':>5} {'add':>5} "
-                  f"{'trig':>4} {'sqrt':>4} {'other':>5}"]
-    for r in records:
-        if r["model"].startswith("generic_n"):
-            continue
-        lines.append(f"{r['model']:<14} {r['mode']:<12} {r['function']:<32} {r['n']:>2} {r['mul']:>5} "
-                     f"{r['add']:>5} {r['trig']:>4} {r['sqrt']:>4} {r['other']:>5}")
-    for side in ("baxter_right", "baxter_left"):
-        r = by.get((side, "fk_jacobian", "specialised"))
-        if r:
-            lines.append(f"{side} specialised FK+J: {r['mul']} mults (target <= 400; thesis generic "
-                         f"n = 7: {thesis_jacobian(7)['mul']})")
-    for r in records:
-        if r["function"] == "rnea" and r["n"]:
-            n = r["n"]
-            lines.append(f"{r['model']} RNEA: {r['mul']} mults, {r['add']} adds (Featherstone 93n-69 = "
-                         f"{93 * n - 69}, 81n-66 = {81 * n - 66})")
-    return "\n".join(lines)
-
-
 def _cmd_count(args) -> int:
     import json
 
     from screwdq import codegen
+    from screwdq.codegen.ops import format_counts
 
-    recs = codegen.count_records(10)
+    recs = codegen.count_records(10, [args.model] if args.model else None)
     if args.json:
         print(json.dumps(recs, indent=1))
     else:
@@ -129,6 +71,8 @@ def _cmd_run(args) -> int:
         options["position_only"] = True
     if args.mismatch:
         options["mismatch"] = True
+    if args.model:
+        options["model"] = args.model
     m = experiments.run(args.experiment, args.controller, args.duration, out, **options)
     print(f"{args.experiment} → {out}/metrics.json")
     runs = m.get("runs")
@@ -147,7 +91,7 @@ def _cmd_bench(args) -> int:
     from screwdq.verify.bench import format_table, run_bench
     from screwdq.verify.run import write_json_atomic
 
-    res = run_bench(quick=args.quick, say=lambda m: print(f"· {m}", file=sys.stderr))
+    res = run_bench(quick=args.quick, say=lambda m: print(f"· {m}", file=sys.stderr), model=args.model)
     print(format_table(res))
     if args.json:
         write_json_atomic(args.json, [{k: r[k] for k in ("name", "ours_ns", "pinocchio_ns", "ratio")}
@@ -158,7 +102,7 @@ def _cmd_bench(args) -> int:
 
 
 def _cmd_report(args) -> int:
-    from screwdq.verify.report import report
+    from screwdq.report import report
 
     return report(args.out, quick=args.quick)
 
@@ -168,13 +112,18 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     v = sub.add_parser("verify", help="check kinematics against Pinocchio, finite differences and the thesis tables")
-    v.add_argument("--model", help="built-in model or screw-table YAML (default: all built-in chains)")
+    v.add_argument("--model", help="a robot file (.yaml with arms:), a shipped robot (baxter, pr2, talos, "
+                   "dual_panda), a built-in chain or dual arm, a screw-table .yaml, a .urdf with --base/--tip, "
+                   "or ar10 (default: baxter, test_chain, test_dual, ar10)")
+    v.add_argument("--base", metavar="LINK", help="base link, with --model FILE.urdf")
+    v.add_argument("--tip", metavar="LINK", help="tip link, with --model FILE.urdf")
     v.add_argument("--samples", type=int, default=1000, help="configurations per check (default 1000)")
     v.add_argument("--json", metavar="FILE", help="write the machine-readable report here")
     v.set_defaults(func=_cmd_verify)
 
     g = sub.add_parser("generate", help="write the generated C (per model: .c, .h, manifest, build files)")
-    g.add_argument("--model", help="one target: a built-in model or a screw-table YAML (default: every built-in model)")
+    g.add_argument("--model", help="a robot file (writes <name>_<arm>/ per arm and <name>_dual/), a shipped "
+                   "robot, a built-in model or a screw-table YAML (default: every built-in model)")
     g.add_argument("--out", metavar="DIR", help="output folder (default: generated/ of the source tree)")
     g.add_argument("--check", action="store_true",
                    help="write nothing; exit 1 when the files on disk differ from a fresh generation")
@@ -182,15 +131,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     c = sub.add_parser("count", help="operation counts of the generated functions beside Table 2.1")
     c.add_argument("--json", action="store_true", help="print a JSON list of records instead")
+    c.add_argument("--model", help="count this model's libraries only (robot file, shipped robot, built-in "
+                   "model or screw-table YAML); default every built-in library")
     c.set_defaults(func=_cmd_count)
 
     r = sub.add_parser("run", help="run an experiment in MuJoCo (writes DIR/metrics.json and PNG plots)")
     r.add_argument("experiment", metavar="EXPERIMENT")
     r.add_argument("--controller", help="dq or conventional (default: the experiment's first)")
-    r.add_argument("--duration", type=float, metavar="S", help="task duration in seconds")
+    r.add_argument("--model", help="cts-*: a dual-arm robot file or shipped robot (default baxter)")
+    r.add_argument("--duration", type=float, metavar="S", help="task duration in seconds, at most 600")
     r.add_argument("--out", metavar="DIR", help="output folder (default out/EXPERIMENT-CONTROLLER)")
-    r.add_argument("--servo-lag", type=float, metavar="X", help="scale the simulated servo lag (CTS runs)")
-    r.add_argument("--noise", type=float, metavar="RAD", help="encoder noise std on the joint readings")
+    r.add_argument("--servo-lag", type=float, metavar="X", help="scale the simulated servo lag, in (0, 100] (CTS and planner runs)")
+    r.add_argument("--noise", type=float, metavar="RAD", help="encoder noise std on the joint readings, in [0, 1] rad (CTS runs)")
     r.add_argument("--position-only", action="store_true", help="thumb-index: the position-only relative task")
     r.add_argument("--mismatch", action="store_true",
                    help="rac-screw: plant masses/inertias ±10 %% and damping unknown to the controller")
@@ -199,6 +151,8 @@ def build_parser() -> argparse.ArgumentParser:
     b = sub.add_parser("bench", help="time the generated C against Pinocchio's C++ (one process, one run)")
     b.add_argument("--json", metavar="FILE", help="write records {name, ours_ns, pinocchio_ns, ratio}")
     b.add_argument("--quick", action="store_true", help="fewer repeats")
+    b.add_argument("--model", help="a robot file or shipped robot: bench its first arm (and its dual arm) "
+                   "against Pinocchio built from the same URDFs and placements (default baxter)")
     b.set_defaults(func=_cmd_bench)
 
     rp = sub.add_parser("report", help="verify, count, bench and every experiment into one HTML page")
@@ -235,6 +189,12 @@ def check_output(path: str, what: str, folder: bool) -> None:
         raise InputError(f"{what} {path}: {p} is not a folder")
     if not os.access(p, os.W_OK):
         raise InputError(f"{what} {path}: folder {p} is not writable")
+    import tempfile
+
+    try:  # access() says yes to root everywhere, e.g. in /proc: try for real
+        os.rmdir(tempfile.mkdtemp(dir=p, prefix=".tmp-probe-"))
+    except OSError as exc:
+        raise InputError(f"{what} {path}: cannot create anything in {p} ({exc.strerror or exc})") from None
 
 
 def main(argv=None) -> int:
@@ -243,10 +203,22 @@ def main(argv=None) -> int:
         for name, folder in OUTPUTS.get(args.command, []):
             if getattr(args, name, None):
                 check_output(getattr(args, name), f"--{name}", folder)
-        return args.func(args)
+        status = args.func(args)
+        sys.stdout.flush()  # a closed pipe shows here, inside the handler below
+        return status
     except InputError as exc:
         print(f"screwdq: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        # `screwdq count --json | head`: the reader left; stop quietly like any Unix filter
+        # (128 + SIGPIPE), and point stdout at /dev/null so the exit-time flush is silent.
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            os.close(devnull)
+        except (OSError, ValueError, AttributeError):
+            pass
+        return 141
 
 
 if __name__ == "__main__":  # pragma: no cover

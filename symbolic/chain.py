@@ -16,9 +16,10 @@ from __future__ import annotations
 from typing import Sequence
 
 import casadi as ca
+import numpy as np
 
 from ._types import column, cross
-from .dual_quaternion import (adjoint, dq_conj, dq_from_rotation_translation, dq_mul,
+from .dual_quaternion import (IDENTITY, adjoint, dq_conj, dq_from_rotation_translation, dq_mul,
                               dq_translation, dual_cross, line_transform_rt)
 from .quaternion import quat_mul, quat_to_rotation_matrix
 from .screw import exp_screw
@@ -27,7 +28,37 @@ REVOLUTE = "revolute"
 PRISMATIC = "prismatic"
 JOINT_TYPES = (REVOLUTE, PRISMATIC)
 
-IDENTITY = [1, 0, 0, 0, 0, 0, 0, 0]
+#: Numeric constants within this distance of 0 or ±1 are rounded to it (:func:`snap`)
+#: before a model's data is folded into a specialised graph: the residue of expressing
+#: screws in another frame (:func:`express_in_frame`), of composing a URDF's fixed
+#: joints or of link-frame changes is ~1e-16 where the exact value is 0 or ±1, and
+#: rounding it lets the folded zeros and ones vanish from the graph.  Genuine model
+#: constants are larger (Baxter's URDF writes π/2 as 1.57079632679: its 4.9e-12
+#: residues stay, so the model is the URDF's).
+SNAP_TOL = 1e-14
+
+
+def snap(x, tol: float = SNAP_TOL):
+    """Round numeric entries within ``tol`` of 0, 1 or −1 to exactly that value (codegen constants).
+
+    ``casadi.DM`` in gives DM out, other numbers (lists, numpy arrays) a float
+    numpy array; SX/MX graphs are returned unchanged (nothing numeric to round).
+    ``tol = 0`` rounds nothing.  Used by every specialised graph (chains, the dual
+    arm, dynamics placements and link frames) with :data:`SNAP_TOL`.
+
+    >>> snap([1e-17, 0.5, -0.999999999999999, 1 + 1e-15, 4.9e-12]).tolist()
+    [0.0, 0.5, -1.0, 1.0, 4.9e-12]
+    >>> show(snap(ca.DM([6e-17, 1 - 1e-16, -0.5])))
+    [0, 1, -0.5]
+    """
+    if isinstance(x, (ca.SX, ca.MX)):
+        return x
+    a = np.array(x, dtype=float)
+    if tol > 0:
+        for v in (0.0, 1.0, -1.0):
+            a[np.abs(a - v) < tol] = v
+        a = a + 0.0                              # no −0.0
+    return ca.DM(a) if isinstance(x, ca.DM) else a
 
 
 def _matrix(x):

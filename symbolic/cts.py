@@ -20,8 +20,10 @@ Poses and frames:
   reference tip frame);
 * absolute pose, thesis convention (2.23)–(2.27) and Algorithm 2: position the
   arithmetic mid-point of the tips, orientation ``q_r q_rel^{1/2}``;
-* absolute pose, DQ Robotics convention ``x_r (x_r* x_t)^{1/2}`` (E9): same
-  orientation, position the *screw* mid-point.
+* absolute pose, screw convention ``x_r (x_r* x_t)^{1/2}`` with the screw
+  logarithm (E9): same orientation, position the *screw* mid-point.  (DQ
+  Robotics' ``absolute_pose``, ``x_2 (x_2* x_1)^{1/2}`` with its decoupled
+  logarithm, is the thesis convention, not this one.)
 
 Powers are ``x^k = exp(k ln x)`` (:func:`dq_power`) with ``x`` first put in the
 ``s_p ≥ 0`` half (two-equilibria rule, §4.3.2.2), so the half rotation is the
@@ -31,18 +33,16 @@ It is singular only at ``θ_rel = π`` (two half-way frames, 180° apart).
 """
 from __future__ import annotations
 
-from typing import Sequence
+from typing import NamedTuple, Sequence
 
 import casadi as ca
 
 from ._types import column, cross
 from .chain import PRISMATIC, REVOLUTE, kinematics
-from .dual_quaternion import (adjoint, dq_conj, dq_from_rotation_translation, dq_mul,
+from .dual_quaternion import (IDENTITY, adjoint, dq_conj, dq_from_rotation_translation, dq_mul,
                               dq_translation)
 from .quaternion import quat_conj, quat_mul, quat_rotate
 from .screw import dq_exp, dq_log
-
-IDENTITY = [1, 0, 0, 0, 0, 0, 0, 0]
 
 
 def _zeros(like, n):
@@ -248,16 +248,6 @@ def half_relative_rotation(q_r, q_t):
     return dq_power(ca.vertcat(q_rel, _zeros(q_rel, 4)), 0.5)[0:4]
 
 
-def absolute_position(x_r, x_t):
-    """Absolute position (2.21)–(2.23): ``p_abs = (p_r + p_t)/2``, ``p = 2 q_D q_P*``.
-
-    >>> show(absolute_position([1, 0, 0, 0, 0, 0, -0.5, 0], [1, 0, 0, 0, 0, 0.5, 0.5, 0]))
-    [0.5, 0, 0]
-    """
-    return (dq_translation(column(x_r, 8, "reference pose"))
-            + dq_translation(column(x_t, 8, "tool pose"))) / 2
-
-
 def absolute_pose(x_r, x_t):
     """Absolute pose, thesis convention (2.23)–(2.27): ``q_absP + ε q_absD``.
 
@@ -277,17 +267,20 @@ def absolute_pose(x_r, x_t):
     return ca.vertcat(q_abs, quat_mul(mid, q_abs) / 2)
 
 
-def absolute_pose_dqrobotics(x_r, x_t):
-    """Absolute pose, DQ Robotics convention (E9): ``x_r (x_r* x_t)^{1/2}``.
+def absolute_pose_screw(x_r, x_t):
+    """Absolute pose, screw convention (E9): ``x_r (x_r* x_t)^{1/2}`` with the screw logarithm.
 
     Same orientation as :func:`absolute_pose`; the position is the *screw*
     mid-point (half of the relative screw applied to the reference frame).
     For a relative screw of angle θ whose axis passes at distance ρ from the
     reference origin, the two positions differ by ``ρ (1 − cos θ/2)``.
+    (DQ Robotics writes the same product with its *decoupled* logarithm —
+    rotation and translation halved separately — which gives the thesis'
+    tip mid-point, :func:`absolute_pose`, not this one.)
 
     >>> x_r = [1, 0, 0, 0, 0, 0, 0, 0]
     >>> x_t = dq_from_rotation_translation([0, 0, 0, 1], [2, 0, 0])   # half turn about x = 1
-    >>> show(absolute_pose_dqrobotics(x_r, x_t))               # quarter turn: at (1, −1, 0)
+    >>> show(absolute_pose_screw(x_r, x_t))                    # quarter turn: at (1, −1, 0)
     [0.707107, 0, 0, 0.707107, 0, 0, -0.707107, 0]
     """
     x_r = column(x_r, 8, "reference pose")
@@ -296,13 +289,13 @@ def absolute_pose_dqrobotics(x_r, x_t):
 
 # -- absolute Jacobian (§2.3.2, E6) ----------------------------------------------
 
-def _abs_columns(screws, types, sign, p_self, p_other, p_abs, g, exact):
+def _abs_columns(screws, types, sign, p_self, p_other, p_abs, g, as_printed):
     cols = []
     for i, kind in enumerate(types):
         l, m = screws[0:3, i], screws[3:6, i]
         if kind == PRISMATIC:
             cols.append(ca.vertcat(_zeros(l, 3), 0.5 * l))
-        elif not exact:
+        elif as_printed:
             cols.append(ca.vertcat(0.5 * l, 0.25 * (2 * m + cross(l, p_self - p_other))))
         else:
             w = 0.5 * (l + sign * cross(g, l))
@@ -311,14 +304,14 @@ def _abs_columns(screws, types, sign, p_self, p_other, p_abs, g, exact):
 
 
 def absolute_jacobian(screws_r, types_r: Sequence[str], screws_t, types_t: Sequence[str],
-                      x_r, x_t, exact: bool = False):
-    """Absolute Jacobian: (2.33) as printed, or (``exact=True``) the derivative of (2.23)–(2.27).
+                      x_r, x_t, *, as_printed: bool = False):
+    """Absolute Jacobian (2.33): the exact derivative of (2.23)–(2.27) (E6); ``as_printed=True``: as printed.
 
     ``screws_r``, ``screws_t``: current base-frame joint screws (A.56); ``x_r``,
     ``x_t``: the (tip) poses, giving ``p_r``, ``p_t`` (2.21, 2.22).  Maps
     ``[q̇_r; q̇_t]`` to the base-frame twist ``[ω_abs; v_abs0]`` (2.32).
 
-    Printed (2.33), from the mean angular velocity (2.28)::
+    As printed (2.33), from the mean angular velocity (2.28)::
 
         J_abs = [ L_r/2                      0      L_t/2                      0     ]
                 [ (2M_r + L_r×(p_r−p_t))/4   L_r/2  (2M_t + L_t×(p_t−p_r))/4   L_t/2 ]
@@ -339,8 +332,14 @@ def absolute_jacobian(screws_r, types_r: Sequence[str], screws_t, types_t: Seque
     >>> show(absolute_jacobian(S, ["revolute"], S, ["revolute"], x_r, x_t))
     [[0, 0], [0, 0], [0.5, 0.5], [0.5, -0.5], [0, 0], [0, 0]]
     >>> x_t = [0, 0, 0, 1, 0, 0.5, 0, 0]                      # tool turned 180° about z
-    >>> show(absolute_jacobian(S, ["revolute"], S, ["revolute"], x_r, x_t, exact=True))  # axis fixed: same
+    >>> show(absolute_jacobian(S, ["revolute"], S, ["revolute"], x_r, x_t, as_printed=True))  # axis fixed: same
     [[0, 0], [0, 0], [0.5, 0.5], [0.5, -0.5], [0, 0], [0, 0]]
+    >>> S = ca.DM([1, 0, 0, 0, 0, 0])                          # x axis through the origin
+    >>> x_t = [0, 0, 1, 0, 0, 0, 0, 0]                         # tool turned 180° about y
+    >>> show(absolute_jacobian(S, ["revolute"], S, ["revolute"], IDENTITY, x_t)[0:3, :])
+    [[0.5, 0.5], [0, 0], [-0.5, 0.5]]
+    >>> show(absolute_jacobian(S, ["revolute"], S, ["revolute"], IDENTITY, x_t, as_printed=True)[0:3, :])
+    [[0.5, 0.5], [0, 0], [0, 0]]
     """
     screws_r = _cols(screws_r, types_r, "reference screws")
     screws_t = _cols(screws_t, types_t, "tool screws")
@@ -349,26 +348,15 @@ def absolute_jacobian(screws_r, types_r: Sequence[str], screws_t, types_t: Seque
     p_r, p_t = dq_translation(x_r), dq_translation(x_t)
     p_abs = 0.5 * (p_r + p_t)
     g = None
-    if exact:
+    if not as_printed:
         k = quat_mul(quat_mul(x_r[0:4], half_relative_rotation(x_r[0:4], x_t[0:4])),
                      quat_conj(x_r[0:4]))
         # k[0] = |q_r|² cos(θ_rel/4) ≥ 0.7 |q_r|² > 0 for θ_rel ≤ π; the floor keeps a
         # degenerate (zero or subnormal, non-unit) reference quaternion finite.
         g = k[1:4] / ca.fmax(k[0], 1e-300)
-    cols = (_abs_columns(screws_r, types_r, 1, p_r, p_t, p_abs, g, exact)
-            + _abs_columns(screws_t, types_t, -1, p_t, p_r, p_abs, g, exact))
+    cols = (_abs_columns(screws_r, types_r, 1, p_r, p_t, p_abs, g, as_printed)
+            + _abs_columns(screws_t, types_t, -1, p_t, p_r, p_abs, g, as_printed))
     return ca.horzcat(*cols)
-
-
-def absolute_jacobian_exact(screws_r, types_r, screws_t, types_t, x_r, x_t):
-    """Exact absolute Jacobian (E6): :func:`absolute_jacobian` with ``exact=True``.
-
-    >>> S = ca.DM([1, 0, 0, 0, 0, 0])                          # x axis through the origin
-    >>> x_t = [0, 0, 1, 0, 0, 0, 0, 0]                         # tool turned 180° about y
-    >>> show(absolute_jacobian_exact(S, ["revolute"], S, ["revolute"], IDENTITY, x_t)[0:3, :])
-    [[0.5, 0.5], [0, 0], [-0.5, 0.5]]
-    """
-    return absolute_jacobian(screws_r, types_r, screws_t, types_t, x_r, x_t, exact=True)
 
 
 # -- conventional baseline (§2.4.3.1, E11) ---------------------------------------
@@ -420,15 +408,33 @@ def error_twist_to_base(x_r, e):
 
 # -- everything of one dual arm at once -------------------------------------------
 
-def dual_arm_cts(screws_r, types_r, home_r, screws_t, types_t, home_t, q_r, q_t,
-                 stick_r=IDENTITY, stick_t=IDENTITY, frame_r=None, frame_t=None) -> dict:
-    """All CTS quantities of a dual arm at the stick tips (§2.3, §2.4.3.1), as a dict.
+class CTSTerms(NamedTuple):
+    """The CTS quantities of one dual arm at the stick tips (:func:`dual_arm_cts`), CasADi types.
 
-    Keys: ``x_r``, ``x_t`` (tip poses, A.51 then §2.1), ``relative_pose``
-    (2.17), ``absolute_pose`` (2.23–2.27), ``absolute_pose_dqrobotics`` (E9),
-    ``relative_jacobian`` (2.19–2.20), ``absolute_jacobian`` (2.33),
-    ``absolute_jacobian_exact`` (E6), ``conventional_absolute_jacobian`` (2.34),
-    ``conventional_relative_jacobian`` (2.35).  Screws may be symbols (generic)
+    Poses are UDQs (8×1), Jacobians 6×n on ``[q̇_r; q̇_t]``.
+    """
+
+    x_r: object                             #: reference tip pose ``x_r s_r`` (A.51, §2.1), base frame
+    x_t: object                             #: tool tip pose ``x_t s_t`` (A.51, §2.1), base frame
+    relative_pose: object                   #: ``x_r* x_t`` (2.17), in the reference-tip frame
+    absolute_pose: object                   #: thesis convention, tip mid-point (2.23–2.27)
+    absolute_pose_screw: object             #: screw mid-point ``x_r (x_r* x_t)^½`` (E9)
+    relative_jacobian: object               #: (2.19–2.20), twist ``[ω; v_o]`` in the reference-tip frame
+    absolute_jacobian: object               #: exact derivative of (2.23–2.27), base frame (E6)
+    absolute_jacobian_as_printed: object    #: (2.33) as printed (mean angular velocity), base frame
+    conventional_relative_jacobian: object  #: (2.35) ``[−J_r  J_t]``, ``[ω; v_tip]``, base frame (E11)
+    conventional_absolute_jacobian: object  #: (2.34) ``½ [J_r  J_t]``, ``[ω; v_tip]``, base frame
+
+
+def dual_arm_cts(screws_r, types_r, home_r, screws_t, types_t, home_t, q_r, q_t,
+                 stick_r=IDENTITY, stick_t=IDENTITY, frame_r=None, frame_t=None) -> CTSTerms:
+    """All CTS quantities of a dual arm at the stick tips (§2.3, §2.4.3.1), as a :class:`CTSTerms`.
+
+    Fields: ``x_r``, ``x_t`` (tip poses, A.51 then §2.1), ``relative_pose``
+    (2.17), ``absolute_pose`` (2.23–2.27), ``absolute_pose_screw`` (E9),
+    ``relative_jacobian`` (2.19–2.20), ``absolute_jacobian`` (exact, E6),
+    ``absolute_jacobian_as_printed`` (2.33), ``conventional_relative_jacobian``
+    (2.35), ``conventional_absolute_jacobian`` (2.34).  Screws may be symbols (generic)
     or numbers (specialised); ``frame_r``/``frame_t`` are the frames the screws
     are expressed in (:func:`screwdq.symbolic.chain.express_in_frame`; ``None``:
     the base).  Each arm's pose and current screws come from one pass of
@@ -436,9 +442,9 @@ def dual_arm_cts(screws_r, types_r, home_r, screws_t, types_t, home_t, q_r, q_t,
 
     >>> S = ca.DM([0, 0, 1, 0, 0, 0]); home = [1, 0, 0, 0, 0, 0.5, 0, 0]
     >>> c = dual_arm_cts(S, ["revolute"], home, S, ["revolute"], home, [0], [ca.pi])
-    >>> show(c["relative_pose"])                               # tool 2 m behind the ref, turned 180°
+    >>> show(c.relative_pose)                                  # tool 2 m behind the ref, turned 180°
     [0, 0, 0, 1, 0, 0, 1, 0]
-    >>> show(c["absolute_pose"])                               # mid-point at the origin
+    >>> show(c.absolute_pose)                                  # mid-point at the origin
     [0.707107, 0, 0, 0.707107, 0, 0, 0, 0]
     """
     k_r = kinematics(screws_r, types_r, home_r, q_r, frame_r)
@@ -451,19 +457,19 @@ def dual_arm_cts(screws_r, types_r, home_r, screws_t, types_t, home_t, q_r, q_t,
     # The arms' conventional Jacobians (A.68) at the tips: [l; m + l × p_tip] (A.67, A.77).
     Jc_r = _conventional_at(cur_r, types_r, p_r)
     Jc_t = _conventional_at(cur_t, types_t, p_t)
-    return {
-        "x_r": x_r, "x_t": x_t,
-        "relative_pose": relative_pose(x_r, x_t),
-        "absolute_pose": absolute_pose(x_r, x_t),
-        "absolute_pose_dqrobotics": absolute_pose_dqrobotics(x_r, x_t),
-        "relative_jacobian": relative_jacobian(reference_frame_screws(x_r, cur_r), types_r,
-                                               reference_frame_screws(x_r, cur_t), types_t),
-        "absolute_jacobian": absolute_jacobian(cur_r, types_r, cur_t, types_t, x_r, x_t),
-        "absolute_jacobian_exact": absolute_jacobian(cur_r, types_r, cur_t, types_t, x_r, x_t,
-                                                     exact=True),
-        "conventional_absolute_jacobian": conventional_absolute_jacobian(Jc_r, Jc_t),
-        "conventional_relative_jacobian": conventional_relative_jacobian(Jc_r, Jc_t),
-    }
+    return CTSTerms(
+        x_r=x_r, x_t=x_t,
+        relative_pose=relative_pose(x_r, x_t),
+        absolute_pose=absolute_pose(x_r, x_t),
+        absolute_pose_screw=absolute_pose_screw(x_r, x_t),
+        relative_jacobian=relative_jacobian(reference_frame_screws(x_r, cur_r), types_r,
+                                            reference_frame_screws(x_r, cur_t), types_t),
+        absolute_jacobian=absolute_jacobian(cur_r, types_r, cur_t, types_t, x_r, x_t),
+        absolute_jacobian_as_printed=absolute_jacobian(cur_r, types_r, cur_t, types_t, x_r, x_t,
+                                                       as_printed=True),
+        conventional_relative_jacobian=conventional_relative_jacobian(Jc_r, Jc_t),
+        conventional_absolute_jacobian=conventional_absolute_jacobian(Jc_r, Jc_t),
+    )
 
 
 def _conventional_at(cur, types, p):

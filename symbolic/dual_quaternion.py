@@ -8,9 +8,15 @@ twist ``ω + ε v_o`` is ``[ω; v_o]`` (angular first).
 from __future__ import annotations
 
 import casadi as ca
+import numpy as np
 
 from ._types import column, cross, dot
 from .quaternion import quat_conj, quat_mul, quat_to_rotation_matrix
+
+#: The identity dual quaternion ``1 + ε 0`` (no rotation, no translation), read-only;
+#: ``IDENTITY.copy()`` for a writable one.
+IDENTITY = np.array([1.0, 0, 0, 0, 0, 0, 0, 0])
+IDENTITY.flags.writeable = False
 
 
 def dq_mul(x1, x2):

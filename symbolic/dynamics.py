@@ -50,14 +50,12 @@ import casadi as ca
 import numpy as np
 
 from ._types import as_casadi, column, cross
-from .chain import JOINT_TYPES, PRISMATIC, REVOLUTE
-from .dual_quaternion import dq_translation
+from .chain import JOINT_TYPES, PRISMATIC, REVOLUTE, SNAP_TOL, snap
+from .dual_quaternion import dq_translation, dual_cross
 from .quaternion import quat_to_rotation_matrix
 
 __all__ = ["link_inertia", "spatial_inertia", "rnea", "inertia_matrix", "bias_torque",
-           "gravity_torque", "coriolis_torque", "local_frames", "snap"]
-
-_SNAP = 1e-13
+           "gravity_torque", "coriolis_torque", "local_frames"]
 
 
 # -- data helpers ---------------------------------------------------------------
@@ -97,23 +95,6 @@ def spatial_inertia(p):
     m, c, J = _unpack(p)
     C = _skew(c)
     return ca.vertcat(ca.horzcat(J - m * ca.mtimes(C, C), m * C), ca.horzcat(-m * C, m * ca.DM.eye(3)))
-
-
-def snap(x, tol: float = _SNAP):
-    """Round numeric entries within ``tol`` of 0 or ±1 to exactly 0 or ±1 (DM only; SX unchanged).
-
-    Rotation constants like ``cos(π/2) = 6e-17`` then fold out of specialised graphs.
-
-    >>> show(snap(ca.DM([6e-17, 1 - 1e-16, -0.5])))
-    [0, 1, -0.5]
-    """
-    if not isinstance(x, ca.DM) and isinstance(x, (ca.SX, ca.MX)):
-        return x
-    a = np.array(ca.DM(x), dtype=float)
-    a = np.where(np.abs(a) < tol, 0.0, a)
-    a = np.where(np.abs(a - 1) < tol, 1.0, a)
-    a = np.where(np.abs(a + 1) < tol, -1.0, a)
-    return ca.DM(a)
 
 
 def _check(screws, types, inertias, q=None):
@@ -291,7 +272,7 @@ def rnea(screws, types: Sequence[str], inertias, gravity, q, dq, ddq, placements
         V = S * dq[i] if Vp is None else Vp + S * dq[i]
         A = _to_child(link, A) + S * ddq[i]
         if Vp is not None:                                  # vec(V_i S_i) q̇_i = vec(V_{i−1} S_i) q̇_i
-            A = A + _dual_cross(Vp, S) * dq[i]
+            A = A + dual_cross(Vp, S) * dq[i]
         wrenches.append(_body_wrench(inertias[:, i], A, V))
     tau = [None] * n
     f = None
@@ -299,12 +280,6 @@ def rnea(screws, types: Sequence[str], inertias, gravity, q, dq, ddq, placements
         f = wrenches[i] if f is None else wrenches[i] + _to_parent(links[i + 1], f)
         tau[i] = ca.dot(links[i][0], f)
     return ca.vertcat(*tau)
-
-
-def _dual_cross(w, s):
-    a, b = w[0:3], w[3:6]
-    c, d = s[0:3], s[3:6]
-    return ca.vertcat(cross(a, c), cross(a, d) + cross(b, c))
 
 
 def bias_torque(screws, types, inertias, gravity, q, dq, placements=None):
@@ -404,7 +379,7 @@ def _inertia_to_parent(link, comp):
 
 
 # -- a change of link frames that makes a specialised chain cheap -----------------
-def local_frames(screws, types: Sequence[str], inertias, tol: float = _SNAP):
+def local_frames(screws, types: Sequence[str], inertias, tol: float = SNAP_TOL):
     """Re-express a chain in Denavit–Hartenberg-like link frames (numeric data only).
 
     Input: home screws and inertias in the base frame (the ``placements=None``
@@ -433,7 +408,7 @@ def local_frames(screws, types: Sequence[str], inertias, tol: float = _SNAP):
     lines = []
     for i in range(n):
         l = S[0:3, i] / np.linalg.norm(S[0:3, i])
-        p = np.cross(l, S[3:6, i]) if types[i] == REVOLUTE else np.cross(l, S[3:6, i])
+        p = np.cross(l, S[3:6, i])                # the point of the line [l; m] nearest the origin
         lines.append((l, p))
     frames = []                                   # (R, o) of F_i in the base frame
     prev_o = np.zeros(3)
@@ -468,7 +443,6 @@ def local_frames(screws, types: Sequence[str], inertias, tol: float = _SNAP):
         prev_o, prev_x = o, x
     placements = []
     Rp, op = np.eye(3), np.zeros(3)
-    rnd = lambda a: np.where(np.abs(a) < tol, 0.0, np.where(np.abs(np.abs(a) - 1) < tol, np.sign(a), a))
     inert = []
     for i in range(n):
         R, o = frames[i]
@@ -482,7 +456,7 @@ def local_frames(screws, types: Sequence[str], inertias, tol: float = _SNAP):
         if types[i] == REVOLUTE and min(abs(c), abs(s_)) >= tol:
             off = th
             Rr = Rr @ np.array([[c, s_, 0], [-s_, c, 0], [0, 0, 1.0]])
-        placements.append((ca.DM(rnd(Rr)), ca.DM(rnd(tr)), off))
+        placements.append((ca.DM(snap(Rr, tol)), ca.DM(snap(tr, tol)), off))
         m, c = P[0, i], P[1:4, i]
         J = np.array([[P[4, i], P[7, i], P[8, i]], [P[7, i], P[5, i], P[9, i]], [P[8, i], P[9, i], P[6, i]]])
         cl = R.T @ (c - o)

@@ -280,7 +280,7 @@ def axes_mutual_moment(screw_a, screw_b):
 
 # -- index–thumb relative Jacobian (3.8)–(3.9) ---------------------------------------
 
-def relative_jacobian_thesis(J_index, J_thumb, x_index):
+def relative_jacobian_as_printed(J_index, J_thumb, x_index):
     """Relative Jacobian in the index-tip frame as printed (3.8): ``[ŝ_i2 + ŝ_i3 f, ŝ_i1, ŝ_t1, ŝ_t2]``.
 
     ``J_index`` = (3.5) (6×2, base frame), ``J_thumb`` (6×2, base frame);
@@ -288,7 +288,7 @@ def relative_jacobian_thesis(J_index, J_thumb, x_index):
     It multiplies ``δθ_rel = [−δβ₂, −δβ₁, δt₁, δt₂]`` (3.9).
 
     >>> J = ca.DM([[0, 0], [0, 0], [1, 1], [0, 0], [0, -1], [0, 0]])
-    >>> show(relative_jacobian_thesis(J, J, [1, 0, 0, 0, 0, 0, 0, 0])[:, 0].T)
+    >>> show(relative_jacobian_as_printed(J, J, [1, 0, 0, 0, 0, 0, 0, 0])[:, 0].T)
     [0, 0, 1, 0, -1, 0]
     """
     Ji = reference_frame_screws(x_index, as_casadi(J_index))
@@ -296,10 +296,10 @@ def relative_jacobian_thesis(J_index, J_thumb, x_index):
     return ca.horzcat(Ji[:, 1], Ji[:, 0], Jt[:, 0], Jt[:, 1])
 
 
-def relative_displacement_thesis(d_index, d_thumb):
+def relative_displacement_as_printed(d_index, d_thumb):
     """The joint displacement of (3.9): ``[−δβ₂, −δβ₁, δt₁, δt₂]`` from ``[δβ₁, δβ₂]``, ``[δt₁, δt₂]``.
 
-    >>> show(relative_displacement_thesis([1, 2], [3, 4]))
+    >>> show(relative_displacement_as_printed([1, 2], [3, 4]))
     [-2, -1, 3, 4]
     """
     d_index = column(d_index, 2, "index displacement")
@@ -317,7 +317,7 @@ def index_thumb_relative_jacobian(J_index, J_thumb, x_index):
     >>> show(index_thumb_relative_jacobian(J, J, [1, 0, 0, 0, 0, 0, 0, 0])[2, :])
     [-1, -1, 1, 1]
     """
-    Jr = relative_jacobian_thesis(J_index, J_thumb, x_index)
+    Jr = relative_jacobian_as_printed(J_index, J_thumb, x_index)
     return ca.horzcat(-Jr[:, 1], -Jr[:, 0], Jr[:, 2], Jr[:, 3])
 
 
@@ -345,12 +345,13 @@ def relative_position(x_index, x_thumb):
     return dq_translation(relative_pose(x_index, x_thumb))
 
 
-def screw_error_norm_310(e):
+def screw_error_euclidean_norm(e):
     """Screw-error norm of §3.3 (3.10): ``√(‖ω_e‖² + ‖v_oe‖²)`` of ``e = [ω_e; v_oe]``.
 
-    (Chapter 3's norm; (A.74) adds the two norms instead.)
+    (Chapter 3's norm; (A.74), :func:`~screwdq.symbolic.screw.screw_error_norm`,
+    adds the two norms instead.)
 
-    >>> show(screw_error_norm_310([3, 0, 0, 0, 4, 0]))
+    >>> show(screw_error_euclidean_norm([3, 0, 0, 0, 4, 0]))
     [5]
     """
     return ca.norm_2(column(e, 6, "screw error"))
@@ -370,20 +371,21 @@ def to_base_screws(x_mount, J):
     return ca.horzcat(*[adjoint(x_mount, J[:, i]) for i in range(J.shape[1])])
 
 
-def hand_arm_absolute_jacobian(J_arm, J_index, J_thumb, x_index, x_thumb, exact: bool = False):
+def hand_arm_absolute_jacobian(J_arm, J_index, J_thumb, x_index, x_thumb, *,
+                               fingers_as_printed: bool = False):
     """Absolute Jacobian of the hand–arm system (3.11)–(3.17), derived correctly (E4).
 
     Columns ``[q_r | β_i | β_t]``; all twists ``[ω; v_o]`` in the base frame:
     ``J_arm = [L_r; M_r]`` (3.11), ``J_index``, ``J_thumb`` (3.12, 3.13, already
     in the base frame).  The arm moves both fingertips rigidly, so the absolute
     frame moves with the arm's own twist: the arm block is ``[L_r; M_r]``.
-    The finger blocks are (2.33) with the index tip as reference::
+    The finger blocks are the absolute Jacobian of the two fingertips with the
+    index tip as reference: the exact derivative of the absolute pose
+    (2.24)–(2.27) (E6), or with ``fingers_as_printed=True`` (2.33) as printed
+    (mean angular velocity (2.28))::
 
         [ L_i/2                      L_t/2                    ]
         [ (2M_i + L_i×(p_i−p_t))/4   (2M_t + L_t×(p_t−p_i))/4 ]
-
-    (mean angular velocity (2.28)); ``exact=True`` uses the exact derivative
-    of the absolute pose (2.24)–(2.27) for the finger blocks (E6).
 
     >>> Z = ca.DM([0, 0, 1, 0, 0, 0])
     >>> xi, xt = [1, 0, 0, 0, 0, 0, -0.5, 0], [1, 0, 0, 0, 0, 0, 0.5, 0]
@@ -394,11 +396,12 @@ def hand_arm_absolute_jacobian(J_arm, J_index, J_thumb, x_index, x_thumb, exact:
     J_index = as_casadi(J_index)
     J_thumb = as_casadi(J_thumb)
     fingers = absolute_jacobian(J_index, ["revolute"] * J_index.shape[1],
-                                J_thumb, ["revolute"] * J_thumb.shape[1], x_index, x_thumb, exact=exact)
+                                J_thumb, ["revolute"] * J_thumb.shape[1], x_index, x_thumb,
+                                as_printed=fingers_as_printed)
     return ca.horzcat(J_arm, fingers)
 
 
-def hand_arm_absolute_jacobian_printed(J_arm, J_index, J_thumb, x_index, x_thumb):
+def hand_arm_absolute_jacobian_as_printed(J_arm, J_index, J_thumb, x_index, x_thumb):
     """The hand–arm absolute Jacobian exactly as printed (3.16) (kept to measure erratum E4)::
 
         [ L_r                      L_i/2                       L_t/2                    ]
@@ -406,7 +409,7 @@ def hand_arm_absolute_jacobian_printed(J_arm, J_index, J_thumb, x_index, x_thumb
 
     >>> Z = ca.DM([0, 0, 1, 0, 0, 0])
     >>> xi, xt = [1, 0, 0, 0, 0, 0, -0.5, 0], [1, 0, 0, 0, 0, 0, 0.5, 0]
-    >>> show(hand_arm_absolute_jacobian_printed(Z, Z, Z, xi, xt)[:, 0:2])
+    >>> show(hand_arm_absolute_jacobian_as_printed(Z, Z, Z, xi, xt)[:, 0:2])
     [[0, 0], [0, 0], [1, 0.5], [1, -0.5], [0, 0], [0, 0]]
     """
     J_arm, J_index, J_thumb = as_casadi(J_arm), as_casadi(J_index), as_casadi(J_thumb)

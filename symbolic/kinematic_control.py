@@ -14,6 +14,8 @@ linear part (the DQ law uses one λ for both in the thesis).
 """
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import casadi as ca
 
 from ._types import as_casadi, column
@@ -67,30 +69,45 @@ def conventional_law(x_d, x_c, gain_o, gain_p):
     return _diag(conventional_pose_error(x_d, x_c), gain_o, gain_p)
 
 
-def cts_dq_command(cts_terms, x_abs_d, x_rel_d, gains, exact: bool = False):
+class CTSGains(NamedTuple):
+    """Gains of a CTS control step (Table 2.5), in the order of the ``gains`` input.
+
+    ``λ_o`` multiplies the angular (real) part of an error twist, ``λ_p`` the
+    linear (dual) part; the thesis' DQ law uses one λ for all four.
+    """
+
+    lambda_abs_o: float      #: absolute task, orientation
+    lambda_abs_p: float      #: absolute task, position
+    lambda_rel_o: float      #: relative task, orientation
+    lambda_rel_p: float      #: relative task, position
+
+
+def cts_dq_command(cts_terms, x_abs_d, x_rel_d, gains, *, as_printed: bool = False):
     """DQ CTS command of §2.4 (Table 2.5 row 1): ``J = [J_abs (2.33); J_rel (2.20)]``,
     ``ξ = [λ 2 ln(x_abs,d x_abs*); λ 2 ln(x_rel,d x_rel*)]`` (A.73).
 
-    ``cts_terms`` is the dict of :func:`screwdq.symbolic.cts.dual_arm_cts`; ``gains``
-    ``[λ_abs,o, λ_abs,p, λ_rel,o, λ_rel,p]``; ``exact`` selects the E6 absolute
-    Jacobian.  The absolute error lives in the base frame, the relative one in
-    the reference-tip frame — the frames of the two Jacobians.  Returns ``(J, ξ)``.
+    ``cts_terms`` is the :class:`~screwdq.symbolic.cts.CTSTerms` of
+    :func:`~screwdq.symbolic.cts.dual_arm_cts`; ``gains`` a 4-vector in the
+    order of :class:`CTSGains`.  ``J_abs`` is the exact absolute Jacobian (E6);
+    ``as_printed=True`` uses (2.33) as printed.  The absolute error lives in the
+    base frame, the relative one in the reference-tip frame — the frames of the
+    two Jacobians.  Returns ``(J, ξ)``.
 
     >>> from screwdq.symbolic.cts import dual_arm_cts
     >>> S = ca.DM([[0, 0], [0, 0], [1, 1], [0, 0], [0, -1], [0, 0]])
     >>> home = [1, 0, 0, 0, 0, 1, 0, 0]
     >>> c = dual_arm_cts(S, ["revolute"] * 2, home, S, ["revolute"] * 2, home, [0, 0], [0, 0])
-    >>> J, xi = cts_dq_command(c, c["absolute_pose"], c["relative_pose"], [1, 1, 1, 1])
+    >>> J, xi = cts_dq_command(c, c.absolute_pose, c.relative_pose, CTSGains(1, 1, 1, 1))
     >>> J.shape
     (12, 4)
     >>> show(xi)                                               # at the set-point: no command
     [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]
     """
     g = column(gains, 4, "gains")
-    J_abs = cts_terms["absolute_jacobian_exact" if exact else "absolute_jacobian"]
-    xi_abs = screw_law(x_abs_d, cts_terms["absolute_pose"], g[0], g[1])
-    xi_rel = screw_law(x_rel_d, cts_terms["relative_pose"], g[2], g[3])
-    return ca.vertcat(J_abs, cts_terms["relative_jacobian"]), ca.vertcat(xi_abs, xi_rel)
+    J_abs = cts_terms.absolute_jacobian_as_printed if as_printed else cts_terms.absolute_jacobian
+    xi_abs = screw_law(x_abs_d, cts_terms.absolute_pose, g[0], g[1])
+    xi_rel = screw_law(x_rel_d, cts_terms.relative_pose, g[2], g[3])
+    return ca.vertcat(J_abs, cts_terms.relative_jacobian), ca.vertcat(xi_abs, xi_rel)
 
 
 def cts_conventional_command(cts_terms, x_abs_d, x_rel_d, gains):
@@ -102,12 +119,12 @@ def cts_conventional_command(cts_terms, x_abs_d, x_rel_d, gains):
     >>> S = ca.DM([[0, 0], [0, 0], [1, 1], [0, 0], [0, -1], [0, 0]])
     >>> home = [1, 0, 0, 0, 0, 1, 0, 0]
     >>> c = dual_arm_cts(S, ["revolute"] * 2, home, S, ["revolute"] * 2, home, [0, 0], [0, 0])
-    >>> J, xi = cts_conventional_command(c, c["absolute_pose"], c["relative_pose"], [1, 1, 1, 1])
+    >>> J, xi = cts_conventional_command(c, c.absolute_pose, c.relative_pose, CTSGains(1, 1, 1, 1))
     >>> J.shape
     (12, 4)
     """
     g = column(gains, 4, "gains")
-    xi_abs = conventional_law(x_abs_d, cts_terms["absolute_pose"], g[0], g[1])
-    xi_rel = conventional_law(x_rel_d, cts_terms["relative_pose"], g[2], g[3])
-    J = ca.vertcat(cts_terms["conventional_absolute_jacobian"], cts_terms["conventional_relative_jacobian"])
-    return J, ca.vertcat(xi_abs, error_twist_to_base(cts_terms["x_r"], xi_rel))
+    xi_abs = conventional_law(x_abs_d, cts_terms.absolute_pose, g[0], g[1])
+    xi_rel = conventional_law(x_rel_d, cts_terms.relative_pose, g[2], g[3])
+    J = ca.vertcat(cts_terms.conventional_absolute_jacobian, cts_terms.conventional_relative_jacobian)
+    return J, ca.vertcat(xi_abs, error_twist_to_base(cts_terms.x_r, xi_rel))

@@ -26,6 +26,7 @@ import casadi as ca
 
 from ._types import as_casadi, column, cross
 from .dual_quaternion import adjoint, dq_conj, dq_translation, dual_cross
+from .quaternion import quat_conj, quat_mul
 from .screw import dq_log, error_dq
 
 # -- (A.79)–(A.82): spatial ↔ classical acceleration ----------------------------
@@ -140,8 +141,6 @@ def quaternion_error(r_d, r_c):
     >>> show(quaternion_error([0.5**0.5, 0, 0, 0.5**0.5], [1, 0, 0, 0]))
     [0, 0, 0.707107]
     """
-    from .quaternion import quat_conj, quat_mul
-
     qe = quat_mul(column(r_d, 4, "quaternion"), quat_conj(column(r_c, 4, "quaternion")))
     return ca.if_else(qe[0] < 0, -qe[1:4], qe[1:4])
 

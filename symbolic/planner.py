@@ -28,7 +28,7 @@ fraction ``f = t/T`` (clamped to [0, 1]):
 
 Erratum E5: as printed, lines 9, 10 use ``q̂_total`` and line 12 the *total*
 absolute screw, so the set-points jump to the final state at t = 0 and stay
-there; here they use the current, time-scaled values (``printed=True``
+there; here they use the current, time-scaled values (``as_printed=True``
 reproduces the printed lines for comparison).  The desired *relative* pose of
 the stick tips is always the identity (§5.2: the tips and the absolute frame
 coincide); the task lives in the sticks, recomputed every cycle.
@@ -47,10 +47,8 @@ import casadi as ca
 from ._types import as_casadi, column, cross
 from .chain import PRISMATIC, REVOLUTE, forward_kinematics, partial_displacements
 from .cts import absolute_pose_in_reference_frame
-from .dual_quaternion import dq_conj, dq_mul, dq_translation, point_transform
+from .dual_quaternion import IDENTITY, dq_conj, dq_mul, dq_translation, point_transform
 from .screw import exp_screw
-
-IDENTITY = [1, 0, 0, 0, 0, 0, 0, 0]
 
 
 def _mat(x):
@@ -189,7 +187,7 @@ def planner_initial(x_r_init, x_t_init, x_abs_ref=None):
 
 
 def planner_step(screws, types: Sequence[str], q_total, x_vm_init, x_abs_ref_init, x_abs_init,
-                 abs_line, theta_total, d_total, fraction, abs_joints=None, printed: bool = False):
+                 abs_line, theta_total, d_total, fraction, abs_joints=None, as_printed: bool = False):
     """One cycle of Algorithm 1 (lines 7–13), E5 corrected: ``[ᵇx_abs^des; ʳx_rVS; ᵗx_tVS; ʳx_vm; ʳx_abs]``.
 
     ``fraction`` = currentTime/totalTime (line 7), clamped to [0, 1] so the end
@@ -197,7 +195,7 @@ def planner_step(screws, types: Sequence[str], q_total, x_vm_init, x_abs_ref_ini
     absolute screw ``[l; m]`` in the initial absolute frame with totals
     ``theta_total`` [rad], ``d_total`` [m] (E5: "g_abs" means θ); ``abs_joints``
     the joints moving the absolute frame (default ``n/2``, line 10).
-    ``printed=True`` evaluates lines 9, 10, 12 as printed (total displacement and
+    ``as_printed=True`` evaluates lines 9, 10, 12 as printed (total displacement and
     total absolute screw: the set-points jump at t = 0, E5).  Output 40-vector.
 
     >>> x_vm = [1, 0, 0, 0, 0, 0, 0.3, 0]                    # tool 0.6 m along the ref's y
@@ -207,7 +205,7 @@ def planner_step(screws, types: Sequence[str], q_total, x_vm_init, x_abs_ref_ini
     >>> args = (S, ["revolute"] * 2, q, x_vm, x_ar, IDENTITY, [0, 0, 1, 0, 0, 0], 0, 0)
     >>> show(planner_step(*args, 0.5)[24:32])                # half-way: 22.5° per joint
     [0.92388, 0, 0, 0.382683, 0, 0, 0.284776, 0]
-    >>> show(planner_step(*args, 0.5, printed=True)[24:32])  # printed line 9: already the end
+    >>> show(planner_step(*args, 0.5, as_printed=True)[24:32])  # printed line 9: already the end
     [0.707107, 0, 0, 0.707107, 0, 0, 0.241421, 0]
     """
     screws = _mat(screws)
@@ -215,11 +213,11 @@ def planner_step(screws, types: Sequence[str], q_total, x_vm_init, x_abs_ref_ini
     f = ca.fmin(ca.fmax(as_casadi(fraction), 0), 1)
     q_total = column(q_total, n, "total VM displacements")
     q_now = f * q_total                                                # line 8
-    q_fk = q_total if printed else q_now
+    q_fk = q_total if as_printed else q_now
     x_vm = vm_forward_kinematics(screws, types, x_vm_init, q_fk)       # line 9
     k = n / 2 if abs_joints is None else abs_joints
     x_ar = vm_forward_kinematics(screws, types, x_abs_ref_init, q_fk, joints=k)   # line 10
-    g = 1 if printed else f                                            # line 11
+    g = 1 if as_printed else f                                            # line 11
     line = column(abs_line, 6, "absolute screw line")
     motion = exp_screw(g * as_casadi(theta_total), g * as_casadi(d_total), line[0:3], line[3:6])
     x_abs = dq_mul(column(x_abs_init, 8, "initial absolute pose"), motion)   # line 12
@@ -227,7 +225,7 @@ def planner_step(screws, types: Sequence[str], q_total, x_vm_init, x_abs_ref_ini
     return ca.vertcat(x_abs, sticks, x_vm, x_ar)
 
 
-def planner_function(n: int, types: Sequence[str], printed: bool = False, abs_joints=None) -> ca.Function:
+def planner_function(n: int, types: Sequence[str], as_printed: bool = False, abs_joints=None) -> ca.Function:
     """A CasADi Function of :func:`planner_step` for an n-joint VM (generic: screws are inputs).
 
     ``planner(screws 6×n, q_total, x_vm_init, x_abs_ref_init, x_abs_init, abs_line,
@@ -246,10 +244,10 @@ def planner_function(n: int, types: Sequence[str], printed: bool = False, abs_jo
     xv, xa, xb = ca.SX.sym("x_vm_init", 8), ca.SX.sym("x_abs_ref_init", 8), ca.SX.sym("x_abs_init", 8)
     line = ca.SX.sym("abs_line", 6)
     th, d, fr = ca.SX.sym("theta_total"), ca.SX.sym("d_total"), ca.SX.sym("fraction")
-    out = planner_step(S, types, q, xv, xa, xb, line, th, d, fr, abs_joints, printed)
+    out = planner_step(S, types, q, xv, xa, xb, line, th, d, fr, abs_joints, as_printed)
     names = ["screws", "q_total", "x_vm_init", "x_abs_ref_init", "x_abs_init", "abs_line",
              "theta_total", "d_total", "fraction"]
-    return ca.Function("vm_planner" + ("_printed" if printed else ""),
+    return ca.Function("vm_planner" + ("_as_printed" if as_printed else ""),
                        [S, q, xv, xa, xb, line, th, d, fr],
                        [out[0:8], out[8:16], out[16:24], out[24:32], out[32:40]], names,
                        ["x_abs_d", "stick_r", "stick_t", "x_vm", "x_abs_ref"], {"cse": True})

@@ -13,6 +13,7 @@ from __future__ import annotations
 import casadi as ca
 
 from ._types import as_casadi, column
+from .domain import InputCheck, check_inputs
 from .dual_quaternion import adjoint, dq_mul
 from .screw import exp_screw
 
@@ -100,6 +101,9 @@ def screw_setpoint(line_in_frame, frame_pose, x0, profile):
     the UDQ of F in the reference frame, ``x0`` the initial pose, ``profile`` the
     6-vector of :func:`linear_profile` or :func:`cubic_profile`.
     ``x_d = exp(θ̂/2 ŝ) x0`` with ``ŝ = Ad_{x_F}(ŝ_F)`` (A.36, A.50).
+    Numeric arguments must meet :data:`SETPOINT_CHECKS` (a unit line, unit DQs), else
+    :class:`~screwdq.errors.InputError`; symbolic ones are checked where the graph is
+    evaluated (the generated C returns status 1).
 
     >>> z_line = [0, 0, 1, 0, 0, 0]
     >>> out = screw_setpoint(z_line, [1, 0, 0, 0, 0, 0, 0, 0], [1, 0, 0, 0, 0, 0, 0, 0],
@@ -108,7 +112,17 @@ def screw_setpoint(line_in_frame, frame_pose, x0, profile):
     [1, 0, 0, 0, 0, 0, 0, 0.05]
     >>> show(out[8:14])         # v_o = 0.025 m/s on z
     [0, 0, 0, 0, 0, 0.025]
+    >>> screw_setpoint([0, 0, 2, 0, 0, 0], [1, 0, 0, 0, 0, 0, 0, 0], [1, 0, 0, 0, 0, 0, 0, 0],
+    ...                linear_profile(0, 0.2, 4.0, 8.0))
+    Traceback (most recent call last):
+    ...
+    screwdq.errors.InputError: screw set-point: line must be a unit Pluecker line [l; m]: |l|^2 within 1e-06 of 1 and |l.m| <= 1e-06 max(1, |m|) (A.17)
     """
+    args = (line_in_frame, frame_pose, x0)
+    numeric = [a for a in args if not isinstance(a, (ca.SX, ca.MX))]
+    if len(numeric) == len(args):
+        check_inputs(SETPOINT_CHECKS, ("line", "frame", "x0"),
+                     [ca.DM(a).full() if isinstance(a, ca.DM) else a for a in args], "screw set-point")
     s = adjoint(frame_pose, column(line_in_frame, 6, "task line"))
     l, m = s[0:3], s[3:6]
     p = column(profile, 6, "profile")
@@ -144,6 +158,47 @@ def setpoint_functions() -> dict:
         out[key] = ca.Function(key, ins, [sp[0:8], sp[8:14], sp[14:20]], names,
                                ["x_d", "twist_d", "twist_rate_d"], {"cse": True})
     return out
+
+
+#: Domains of the set-point inputs: a unit Pluecker line (A.17) and unit DQs (A.32)-(A.33);
+#: outside them the "pose" x_d is not a unit DQ.  The generated C returns status 1.
+SETPOINT_CHECKS = (InputCheck("line", "unit_line"), InputCheck("frame", "unit_dq"),
+                   InputCheck("x0", "unit_dq"))
+
+
+def evaluate_setpoint(key: str, line, frame, x0, theta_f, d_f, t, t_f) -> tuple:
+    """Numeric ``setpoint_linear``/``setpoint_cubic`` with :data:`SETPOINT_CHECKS` applied
+    (an InputError for a zero or non-unit line or pose, as the generated C's status 1):
+    ``(x_d, twist_d, twist_rate_d)`` as numpy arrays.  (2.38), (4.42)-(4.43), (A.36).
+
+    >>> x_d, _, _ = evaluate_setpoint("setpoint_linear", [0, 0, 1, 0, 0, 0], [1, 0, 0, 0, 0, 0, 0, 0],
+    ...                               [1, 0, 0, 0, 0, 0, 0, 0], 0, 0.2, 8, 8)
+    >>> show(x_d)
+    [1, 0, 0, 0, 0, 0, 0, 0.1]
+    >>> evaluate_setpoint("setpoint_linear", [0] * 6, [1, 0, 0, 0, 0, 0, 0, 0],
+    ...                   [1, 0, 0, 0, 0, 0, 0, 0], 0, 0.2, 8, 8)
+    Traceback (most recent call last):
+    ...
+    screwdq.errors.InputError: setpoint_linear: line must be a unit Pluecker line [l; m]: |l|^2 within 1e-06 of 1 and |l.m| <= 1e-06 max(1, |m|) (A.17)
+    """
+    import numpy as np
+
+    f = _setpoint_cache(key)
+    check_inputs(SETPOINT_CHECKS, ("line", "frame", "x0"), [line, frame, x0], key)
+    return tuple(np.array(o).reshape(-1) for o in f(line, frame, x0, theta_f, d_f, t, t_f))
+
+
+_SETPOINTS: dict = {}
+
+
+def _setpoint_cache(key):
+    if not _SETPOINTS:
+        _SETPOINTS.update(setpoint_functions())
+    if key not in _SETPOINTS:
+        from screwdq.errors import InputError
+
+        raise InputError(f"unknown set-point function {key!r} (setpoint_linear or setpoint_cubic)")
+    return _SETPOINTS[key]
 
 
 #: Meanings of the set-point functions' arguments (for generated headers).

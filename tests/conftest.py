@@ -6,7 +6,7 @@ import pinocchio as pin
 import pytest
 from hypothesis import strategies as st
 
-from screwdq.verify.pinocchio_ref import dq_to_se3, se3_to_dq  # noqa: F401  (re-exported)
+from screwdq.models.se3 import dq_to_se3, se3_to_dq  # noqa: F401  (re-exported)
 
 
 def random_se3(rng: np.random.Generator, scale: float = 1.0) -> "pin.SE3":

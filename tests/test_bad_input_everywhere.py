@@ -5,7 +5,7 @@ Found and fixed here: a non-UTF-8 screw table raised UnicodeDecodeError (traceba
 models/screw_table.py); an output location that cannot be a file/folder (``--out`` naming a
 file, ``--json`` under a file) failed with a traceback after the work was done (exit 1) —
 the CLI now checks every output location before any work (screwdq/cli.py ``check_output``);
-``lib.call`` with a non-numeric input raised a bare ValueError (runtime/clib.py).
+``lib.call`` with a non-numeric input raised a bare ValueError (codegen/clib.py).
 """
 from __future__ import annotations
 
@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 import yaml
 
+import screwdq
 from screwdq import models
 from screwdq.cli import main
 from screwdq.errors import InputError
@@ -206,9 +207,9 @@ def test_model_and_verify_outputs_not_half_written(tmp_path):
 # -- the Python API -------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def api():
-    from screwdq.runtime.clib import load_target_library
+    from screwdq.codegen.clib import load_target_library
 
-    return {"m": models.load("baxter_right"), "mc": models.load("baxter_right", backend="c"),
+    return {"m": models.load("baxter_right"), "mc": screwdq.load("baxter_right", backend="c"),
             "d": models.load_dual("baxter_dual"), "lib": load_target_library("baxter_right")}
 
 
@@ -242,6 +243,9 @@ API_CASES = {
     "load dual unknown": (lambda a: models.load_dual("nope"), "unknown dual-arm"),
     "load urdf without tip": (lambda a: models.load(TEST_URDF, base="base_link"), "base and tip"),
     "load backend": (lambda a: models.load("baxter_right", backend="fortran"), "backend"),
+    "load backend c in models": (lambda a: models.load("baxter_right", backend="c"), "screwdq.load"),
+    "screwdq.load backend": (lambda a: screwdq.load("baxter_right", backend="fortran"), "backend"),
+    "screwdq.load_dual backend": (lambda a: screwdq.load_dual("baxter_dual", backend="fortran"), "backend"),
     "dual_arm unknown": (lambda a: models.dual_arm("baxter_right", "nope"), "unknown model"),
 }
 

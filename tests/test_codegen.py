@@ -314,7 +314,7 @@ def test_c_program_against_python_and_pinocchio(tmp_path):
 @needs_cc
 def test_any_function_plugs_in(tmp_path):
     """A later layer's function (here: the screw error of the kinematic law) goes through unchanged."""
-    from screwdq.runtime.clib import CLibrary
+    from screwdq.codegen.clib import CLibrary
     from screwdq.symbolic.screw import screw_error
 
     xd = ca.SX.sym("xd", 8)

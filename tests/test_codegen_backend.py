@@ -1,4 +1,5 @@
-"""The generated C run from Python (backend="c") against CasADi and Pinocchio; chain rewrites."""
+"""The generated C run from Python (``screwdq.load(..., backend="c")``) against CasADi and Pinocchio;
+chain rewrites."""
 from __future__ import annotations
 
 import os
@@ -8,6 +9,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
+import screwdq
 from screwdq import models
 from screwdq.errors import InputError
 from screwdq.models.chain_model import chain_outputs
@@ -35,7 +37,7 @@ def configurations(m, rng, k=60):
 @needs_cc
 @pytest.mark.parametrize("name", MODELS)
 def test_c_backend_equals_casadi_and_pinocchio(name):
-    mc = models.load(name, backend="c")
+    mc = screwdq.load(name, backend="c")
     m = models.load(name)
     ref = PinocchioChain(m.table)
     rng = np.random.default_rng(11)
@@ -56,8 +58,8 @@ def test_c_backend_equals_casadi_and_pinocchio(name):
 
 @needs_cc
 def test_c_backend_generic_functions_and_cache_location():
-    m = models.load("baxter_left", backend="c")
-    lib = m.clib
+    m = screwdq.load("baxter_left", backend="c")
+    lib = m.evaluator
     assert not os.path.abspath(lib.path).startswith(ROOT)  # the build lives in the cache, not the repo
     rng = np.random.default_rng(3)
     for _ in range(5):
@@ -73,15 +75,17 @@ def test_c_backend_generic_functions_and_cache_location():
 
 @needs_cc
 def test_c_backend_rejects_bad_input():
-    m = models.load("test_chain", backend="c")
+    m = screwdq.load("test_chain", backend="c")
     with pytest.raises(InputError):
         m.fk([0.0, 0.0, np.nan, 0.0])
     with pytest.raises(InputError):
         m.fk([0.0, 0.0])
     with pytest.raises(InputError):
-        m.clib.call("fk", [0.0, 0.0, np.inf, 0.0])  # the C wrapper's status 1
+        m.evaluator.call("fk", [0.0, 0.0, np.inf, 0.0])  # the C wrapper's status 1
     with pytest.raises(InputError):
-        models.load("test_chain", backend="fortran")
+        screwdq.load("test_chain", backend="fortran")
+    with pytest.raises(InputError, match="screwdq.load"):
+        models.load("test_chain", backend="c")  # the model layer does not compile C
 
 
 @needs_cc
@@ -93,10 +97,33 @@ def test_c_backend_for_a_screw_table_file(tmp_path):
 
     p = tmp_path / "arm.yaml"
     p.write_text(yaml.safe_dump(d))
-    mc, m = models.load(str(p), backend="c"), models.load(str(p))
+    mc, m = screwdq.load(str(p), backend="c"), models.load(str(p))
     q = np.array([0.3, 0.05, -1.0, np.pi])
     assert np.abs(mc.fk(q) - m.fk(q)).max() < 1e-13
     assert np.abs(mc.jacobian_dot(q, q) - m.jacobian_dot(q, q)).max() < 1e-12
+
+
+@needs_cc
+def test_c_backend_dual_arm():
+    """``screwdq.load_dual(..., backend="c")``: CTS poses, Jacobians and control steps from the C."""
+    stick = np.array([1.0, 0, 0, 0, 0, 0, 0, 0.075])            # 0.15 m along the EE z axis
+    dc = screwdq.load_dual("baxter_dual", sticks=(stick, stick), backend="c")
+    d = models.load_dual("baxter_dual", sticks=(stick, stick))
+    assert dc.ref.evaluator is not None and dc.evaluator is not None and d.evaluator is None
+    rng = np.random.default_rng(4)
+    g = [250.0, 250.0, 250.0, 250.0]
+    for _ in range(5):
+        q = rng.uniform(-1.5, 1.5, d.n)
+        for f in ("relative_pose", "absolute_pose", "relative_jacobian", "absolute_jacobian",
+                  "conventional_relative_jacobian"):
+            assert np.abs(getattr(dc, f)(q) - getattr(d, f)(q)).max() < 1e-12, f
+        for a, b in zip(dc.ee_poses(q), d.ee_poses(q)):
+            assert np.abs(a - b).max() < 1e-13
+        xa, xr = d.absolute_pose(np.zeros(d.n)), d.relative_pose(np.zeros(d.n))
+        for a, b in zip(dc.control_step("dq", q, xa, xr, g), d.control_step("dq", q, xa, xr, g)):
+            assert np.abs(a - b).max() < 1e-9 * max(1.0, np.abs(b).max())
+    with pytest.raises(InputError):
+        dc.relative_pose(np.zeros(13))
 
 
 # -- the chain rewrites used for fewer operations keep the math -------------------------

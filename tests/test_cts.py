@@ -100,7 +100,7 @@ def test_absolute_pose_conventions_agree_in_orientation_not_position(baxter, rng
         q = random_q(baxter, rng)
         s = (random_stick(rng), random_stick(rng))
         a = dq_to_se3(baxter.absolute_pose(q, "thesis", sticks=s))
-        b = dq_to_se3(baxter.absolute_pose(q, "dqrobotics", sticks=s))
+        b = dq_to_se3(baxter.absolute_pose(q, "screw", sticks=s))
         assert np.allclose(a.rotation, b.rotation, atol=1e-12)
         Mr, Mt = (dq_to_se3(x) for x in baxter.tip_poses(q, sticks=s))
         ref = Mr * pin.exp6(0.5 * pin.log6(Mr.inverse() * Mt))
@@ -109,7 +109,7 @@ def test_absolute_pose_conventions_agree_in_orientation_not_position(baxter, rng
     assert max(gaps) > 1e-2          # E9: the positions differ
     # At Baxter's home, no sticks: the screw mid-point is 0.41 m off the arithmetic one.
     a = dq_to_se3(baxter.absolute_pose(np.zeros(14), sticks=(IDENT, IDENT)))
-    b = dq_to_se3(baxter.absolute_pose(np.zeros(14), "dqrobotics", sticks=(IDENT, IDENT)))
+    b = dq_to_se3(baxter.absolute_pose(np.zeros(14), "screw", sticks=(IDENT, IDENT)))
     assert np.allclose(a.translation, [0.797462, 0, 0.320976], atol=1e-6)
     assert 0.4 < np.linalg.norm(a.translation - b.translation) < 0.42
 
@@ -122,8 +122,90 @@ def test_conventions_agree_when_relative_axis_passes_through_reference_tip(baxte
     turn = se3_to_dq(pin.SE3(pin.exp3(np.array([0.7, 0.0, 0.0])), np.zeros(3)))   # 40° about x
     s_t = as_np(dq_mul(s_t, turn))
     a = baxter.absolute_pose(q, "thesis", sticks=(s_r, s_t))
-    b = baxter.absolute_pose(q, "dqrobotics", sticks=(s_r, s_t))
+    b = baxter.absolute_pose(q, "screw", sticks=(s_r, s_t))
     assert np.allclose(dq_to_se3(a).homogeneous, dq_to_se3(b).homogeneous, atol=1e-12)
+
+
+# DQ Robotics' absolute pose, written here from its definitions (E9): the cooperative dual task
+# space's absolute_pose is x_2 (x_2* x_1)^½ (x_2 the reference), pow(x, a) = exp(a log x) with
+# the decoupled log ½ θ n + ε ½ t (θ = 2 acos(s) ∈ [0, 2π], t = 2 d r*), exp(p + ε d) = r + ε d r.
+
+def _q(a, b):
+    return np.r_[a[0] * b[0] - a[1:] @ b[1:], a[0] * b[1:] + b[0] * a[1:] + np.cross(a[1:], b[1:])]
+
+
+def _dq(x, y):
+    return np.r_[_q(x[:4], y[:4]), _q(x[:4], y[4:]) + _q(x[4:], y[:4])]
+
+
+def _dqrobotics_pow(x, a):
+    r, d = x[:4], x[4:]
+    theta = 2 * np.arccos(np.clip(r[0], -1, 1))
+    n = r[1:] / np.sin(theta / 2) if np.sin(theta / 2) > 0 else np.array([0.0, 0, 1])
+    t = 2 * _q(d, r * [1, -1, -1, -1])[1:]
+    p, dd = a * 0.5 * theta * n, a * 0.5 * t          # a · log x
+    phi = np.linalg.norm(p)
+    rr = np.r_[np.cos(phi), np.sin(phi) / phi * p if phi > 0 else np.zeros(3)]
+    return np.r_[rr, _q(np.r_[0.0, dd], rr)]
+
+
+def _dqrobotics_absolute_pose(x_ref, x_tool, normalise=True):
+    rel = _dq(x_ref * [1, -1, -1, -1, 1, -1, -1, -1], x_tool)
+    if normalise and rel[0] < 0:
+        rel = -rel
+    return _dq(x_ref, _dqrobotics_pow(rel, 0.5))
+
+
+def test_dqrobotics_reference_closed_form():
+    """The reference above: half of 90° about z at (0.2, 0, 0) is 45° at the mid-point (0.1, 0, 0)."""
+    x_t = se3_to_dq(pin.SE3(pin.exp3(np.array([0, 0, np.pi / 2])), np.array([0.2, 0, 0])))
+    got = dq_to_se3(_dqrobotics_absolute_pose(IDENT, x_t))
+    assert np.allclose(got.rotation, pin.exp3(np.array([0, 0, np.pi / 4])), atol=1e-15)
+    assert np.allclose(got.translation, [0.1, 0, 0], atol=1e-15)
+    # −x_t is the same frame; unnormalised, θ = 2 acos(−cos 45°) = 270° about −z (the long way
+    # round), half of it 135° about −z: 180° away from the 45° about +z above
+    got = dq_to_se3(_dqrobotics_absolute_pose(IDENT, -x_t, normalise=False))
+    assert np.allclose(got.rotation, pin.exp3(np.array([0, 0, -3 * np.pi / 4])), atol=1e-15)
+    assert np.allclose(got.translation, [0.1, 0, 0], atol=1e-15)
+
+
+@pytest.mark.parametrize("which", ["baxter", "prismatic_dual"])
+def test_thesis_absolute_pose_is_dqrobotics_with_normalised_relative_pose(which, baxter, prismatic_dual, rng):
+    """E9: the thesis convention (2.23)–(2.27) = DQ Robotics' x_r (x_r* x_t)^½ (decoupled log), sign-normalised."""
+    model = {"baxter": baxter, "prismatic_dual": prismatic_dual}[which]
+    worst = 0.0
+    for k in range(40):
+        q = random_q(model, rng)
+        s = (IDENT, IDENT) if k < 5 else (random_stick(rng), random_stick(rng))
+        x_r, x_t = model.tip_poses(q, sticks=s)
+        ours = model.absolute_pose(q, sticks=s)
+        for sign in (1, -1):          # x_t and −x_t: one frame; the normalised relative pose is the same
+            worst = max(worst, np.max(np.abs(_dqrobotics_absolute_pose(x_r, sign * x_t) - ours)))
+    assert worst < 1e-12
+
+
+def test_dqrobotics_without_normalisation_turns_the_long_way(baxter, rng):
+    """E9: with a negative relative scalar DQ Robotics' pow takes θ ∈ (π, 2π): a frame half a turn off ours."""
+    for _ in range(10):
+        q = random_q(baxter, rng)
+        s = (random_stick(rng), random_stick(rng))
+        x_r, x_t = baxter.tip_poses(q, sticks=s)
+        rel = _dq(x_r * [1, -1, -1, -1, 1, -1, -1, -1], x_t)
+        if rel[0] > 0:
+            x_t, rel = -x_t, -rel                     # the same frame, relative scalar < 0
+        theta = 2 * np.arccos(rel[0])                 # the angle DQ Robotics' log takes
+        assert np.pi < theta < 2 * np.pi
+        ours = dq_to_se3(baxter.absolute_pose(q, sticks=s))
+        theirs = dq_to_se3(_dqrobotics_absolute_pose(x_r, x_t, normalise=False))
+        assert np.allclose(theirs.translation, ours.translation, atol=1e-12)   # decoupled: mid-point
+        turn = pin.log3(ours.rotation.T @ theirs.rotation)
+        assert abs(np.linalg.norm(turn) - np.pi) < 1e-6                       # half a turn apart
+        # about the relative axis (expressed in the absolute frame it is the same axis)
+        l_rel = pin.log3(dq_to_se3(rel).rotation)
+        assert abs(abs(turn @ l_rel) / (np.linalg.norm(turn) * np.linalg.norm(l_rel)) - 1) < 1e-6
+        # ours does not depend on the sign of x_t
+        assert np.allclose(dq_to_se3(baxter.absolute_pose(q, sticks=(s[0], -s[1]))).homogeneous,
+                           ours.homogeneous, atol=1e-12)
 
 
 # -- virtual sticks, Algorithms 2–4 ------------------------------------------------
@@ -198,7 +280,7 @@ def test_jacobians_vs_finite_differences(which, baxter, prismatic_dual, rng):
         Jrel = model.relative_jacobian(q, sticks=s)
         assert np.max(np.abs(Jrel - fd_twist(lambda x: model.relative_pose(x, sticks=s), q))) < FD_TOL
         fd_abs = fd_twist(lambda x: model.absolute_pose(x, sticks=s), q)
-        assert np.max(np.abs(model.absolute_jacobian(q, exact=True, sticks=s) - fd_abs)) < FD_TOL
+        assert np.max(np.abs(model.absolute_jacobian(q, sticks=s) - fd_abs)) < FD_TOL
         # the tip mid-point: linear rows of (2.34) exactly
         mid = lambda x: dq_to_se3(model.absolute_pose(x, sticks=s)).translation
         dmid = np.array([(mid(q + H * e) - mid(q - H * e)) / (2 * H) for e in np.eye(model.n)]).T
@@ -220,8 +302,8 @@ def test_prismatic_columns(prismatic_dual, rng):
     J_t = as_np(screw_jacobian(ca.DM(tr.screws), tr.types, q[4:])[:, i])
     l_t = Mr.rotation.T @ J_t[3:]
     assert np.allclose(Jrel[:, 4 + i], np.r_[0, 0, 0, l_t], atol=1e-14)
-    for exact in (False, True):
-        Ja = m.absolute_jacobian(q, exact=exact, sticks=s)
+    for as_printed in (False, True):
+        Ja = m.absolute_jacobian(q, as_printed=as_printed, sticks=s)
         assert np.allclose(Ja[:, i], np.r_[0, 0, 0, J_r[3:] / 2], atol=1e-14)
         assert np.allclose(Ja[:, 4 + i], np.r_[0, 0, 0, J_t[3:] / 2], atol=1e-14)
 
@@ -243,13 +325,13 @@ def test_printed_absolute_jacobian_gap(baxter, rng):
     q = random_q(baxter, rng)
     x_abs = baxter.absolute_pose(q, sticks=(IDENT, IDENT))
     s = baxter.sticks_to_frame(q, x_abs)
-    assert np.allclose(baxter.absolute_jacobian(q, sticks=s),
-                       baxter.absolute_jacobian(q, exact=True, sticks=s), atol=1e-14)
+    assert np.allclose(baxter.absolute_jacobian(q, as_printed=True, sticks=s),
+                       baxter.absolute_jacobian(q, sticks=s), atol=1e-14)
     for theta in (0.3, 1.0, 2.5):
         turn = se3_to_dq(pin.SE3(pin.exp3(theta * np.array([0.0, 0.6, 0.8])), np.zeros(3)))
         st = se3_to_dq(dq_to_se3(s[1]) * dq_to_se3(turn))
-        gap = baxter.absolute_jacobian(q, sticks=(s[0], st)) - baxter.absolute_jacobian(
-            q, exact=True, sticks=(s[0], st))
+        gap = baxter.absolute_jacobian(q, as_printed=True, sticks=(s[0], st)) - baxter.absolute_jacobian(
+            q, sticks=(s[0], st))
         assert 1e-3 < np.max(np.abs(gap[:3])) <= 0.5 * np.tan(theta / 4) + 1e-12
 
 
@@ -268,7 +350,7 @@ def test_exact_angular_velocity_closed_form(rng):
         Sr = np.r_[wr / np.linalg.norm(wr), 0, 0, 0].reshape(6, 1)
         St = np.r_[wt / np.linalg.norm(wt), 0, 0, 0].reshape(6, 1)
         J = np.array(cts.absolute_jacobian(ca.DM(Sr), ["revolute"], ca.DM(St), ["revolute"],
-                                           se3_to_dq(Mr), se3_to_dq(Mt), exact=True))
+                                           se3_to_dq(Mr), se3_to_dq(Mt)))
         w = J[:3, 0] * np.linalg.norm(wr) + J[:3, 1] * np.linalg.norm(wt)
         if np.linalg.norm(pin.log3(Mr.rotation.T @ Mt.rotation)) < np.pi - 1e-3:
             assert np.allclose(w, w_fd, atol=1e-7)
@@ -290,16 +372,16 @@ def test_conventional_relative_jacobian_needs_the_frame_change(baxter, rng):
 # -- symbolic graphs -------------------------------------------------------------------
 
 def test_functions_are_sx_graphs_with_stick_inputs(baxter, rng):
-    f = baxter.functions["absolute_jacobian_exact"]
+    f = baxter.functions["absolute_jacobian"]
     assert f.name_in() == ["q", "stick_r", "stick_t"] and f.size_out(0) == (6, 14)
-    assert isinstance(baxter.symbols["relative_jacobian"], ca.SX)
+    assert isinstance(baxter.symbols.cts.relative_jacobian, ca.SX)
     # generic mode: screws and home as SX symbols build too
     S = ca.SX.sym("S", 6, 2)
     home = ca.SX.sym("home", 8)
     qs = ca.SX.sym("q", 2)
     out = cts.dual_arm_cts(S, ["revolute", "prismatic"], home, S, ["revolute", "revolute"], home,
                            qs, qs)
-    assert all(isinstance(v, ca.SX) for v in out.values())
+    assert isinstance(out, cts.CTSTerms) and all(isinstance(v, ca.SX) for v in out)
 
 
 # -- bad input -------------------------------------------------------------------------
@@ -328,7 +410,7 @@ def test_bad_sticks_and_options(baxter):
         baxter.relative_pose(np.zeros(14), sticks=(IDENT, IDENT[:7]))
     _one_line(e)
     with pytest.raises(InputError) as e:
-        baxter.absolute_pose(np.zeros(14), convention="screw")
+        baxter.absolute_pose(np.zeros(14), convention="dqrobotics")   # E9: not a convention of ours
     assert "convention" in _one_line(e)
     with pytest.raises(InputError) as e:
         M.dual_arm("baxter_right", "baxter_left", sticks=IDENT)

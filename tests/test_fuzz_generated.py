@@ -10,9 +10,9 @@ What the fuzzing found (and what was fixed, symbolic layer):
   (subnormal entries, e.g. a stick or set-point of 5e-324, whose squares underflow so
   ``‖v_p‖ = 0``) took the ``θ/‖v_p‖ → 2/s_p`` limit with ``s_p`` subnormal: ``2/s_p = inf``
   and ``inf · 0 = NaN``.  Reached every power/ln of the generated CTS functions
-  (``absolute_pose``, ``absolute_pose_dqrobotics``, ``absolute_jacobian_exact``, the three
+  (``absolute_pose``, ``absolute_pose_screw``, ``absolute_jacobian`` (exact), the three
   ``cts_step_*``).  Fixed: the limit uses 2 when ``|s_p| < 1e-150``.
-* ``absolute_jacobian(exact=True)`` (symbolic/cts.py): ``g = vec(k)/scal(k)`` with
+* ``absolute_jacobian`` (exact, symbolic/cts.py): ``g = vec(k)/scal(k)`` with
   ``scal(k) = |q_r|² cos(θ_rel/4)`` divided 0/0 for a degenerate reference quaternion.
   Fixed with a floor of 1e-300 on the denominator (unit inputs: ``scal(k) ≥ 0.7``).
 * The screw-task set-points (symbolic/trajectory.py, ``setpoint_linear``/``setpoint_cubic`` of
@@ -33,7 +33,7 @@ import numpy as np
 import pytest
 
 from screwdq import codegen
-from screwdq.runtime.clib import load_target_library
+from screwdq.codegen.clib import load_target_library
 from screwdq.verify import fuzz
 
 TARGET_NAMES = list(codegen.TARGETS)
@@ -79,7 +79,7 @@ def test_cts_at_exact_identity_and_half_turn_errors():
     x_abs = _call(lib, "absolute_pose", q, *sticks)[0]
     x_rel = _call(lib, "relative_pose", q, *sticks)[0]
     gains = np.array([250.0, 250, 250, 250])
-    for fn in ("cts_step_dq", "cts_step_dq_exact", "cts_step_conventional"):
+    for fn in ("cts_step_dq", "cts_step_dq_as_printed", "cts_step_conventional"):
         J, xi, xa, xr = _call(lib, fn, q, *sticks, x_abs, x_rel, gains)
         assert np.max(np.abs(xi)) < 1e-10, fn          # at the set-point: no command
         for axis in ([1, 0, 0], [0, 0, 1], [1, 1, 1]):
@@ -107,9 +107,9 @@ def test_relative_half_turn_absolute_pose_finite():
         for H in (fuzz.pose(np.array([0.0, 0, 0, 1]), np.zeros(3)),
                   fuzz.pose(fuzz.rot(math.pi, rng.normal(size=3)), rng.normal(size=3) * 0.1)):
             stick_t = fuzz.dq_mul_np(fuzz.dq_mul_np(fuzz.dq_conj_np(x_t), x_r), H)
-            for fn in ("absolute_pose", "absolute_pose_dqrobotics", "absolute_jacobian_exact"):
+            for fn in ("absolute_pose", "absolute_pose_screw", "absolute_jacobian"):
                 out = _call(lib, fn, q, ident, stick_t)[0]
-                if fn != "absolute_jacobian_exact":
+                if fn != "absolute_jacobian":
                     r = out[:4]
                     assert abs(r @ r - 1) < 1e-12 and abs(r @ out[4:]) < 1e-12
 

@@ -162,8 +162,8 @@ def test_e4_printed_hand_arm_jacobian_is_wrong():
     f = vh.e4_finding(8, seed=2)
     assert f["status"] == "confirmed"
     n = f["numbers"]
-    assert n["printed_arm_v_rows"] > 1e-3 and n["printed_index_v_rows"] > 1e-3
-    assert n["printed_thumb_columns"] == 0.0            # the thumb column is printed right
+    assert n["as_printed_arm_v_rows"] > 1e-3 and n["as_printed_index_v_rows"] > 1e-3
+    assert n["as_printed_thumb_columns"] == 0.0            # the thumb column is printed right
     assert n["corrected_arm_block"] < 1e-7 and n["exact_all"] < 1e-7
 
 
@@ -171,9 +171,9 @@ def test_relative_jacobian_printed_order_equals_folded_signs(hand):
     rng = np.random.default_rng(0)
     bi, bt = rng.uniform(0.1, 1.0, 2), rng.uniform(0.1, 1.0, 2)
     Ji, Jt, xi = hand.index_jacobian(bi), hand.thumb_jacobian(bt), hand.index_fk(bi)
-    Jp = np.array(sh.relative_jacobian_thesis(Ji, Jt, xi))
+    Jp = np.array(sh.relative_jacobian_as_printed(Ji, Jt, xi))
     d = rng.normal(size=4)
-    d38 = np.array(sh.relative_displacement_thesis(d[:2], d[2:])).ravel()
+    d38 = np.array(sh.relative_displacement_as_printed(d[:2], d[2:])).ravel()
     folded = np.array(sh.index_thumb_relative_jacobian(Ji, Jt, xi))
     assert np.allclose(Jp @ d38, folded @ d, atol=1e-14)
 
@@ -184,7 +184,7 @@ def test_hand_functions_for_codegen():
     assert len(names) == len(set(names))
     for name in ("hand_coupling", "hand_index_jacobian", "hand_index_jacobian_sliders", "hand_thumb_jacobian",
                  "hand_relative_jacobian", "hand_relative_position_jacobian", "hand_arm_J_abs",
-                 "hand_arm_J_abs_printed"):
+                 "hand_arm_J_abs_as_printed"):
         assert name in names
     for name, f in funcs:
         assert isinstance(f, ca.Function) and f.is_a("SXFunction"), name

@@ -131,9 +131,9 @@ def test_numpy_vectorised_loop_matches_constraint_growth():
 
 # -- OSQP fallback under infeasible limit sets, many cycles -----------------------------
 def _baxter():
-    from screwdq import models
+    import screwdq
 
-    return models.load("baxter_right", backend="c")
+    return screwdq.load("baxter_right", backend="c")
 
 
 @pytest.mark.parametrize("kind", ["inverted", "negative_velocity", "outside", "osqp_fails"])

@@ -10,7 +10,8 @@ import pytest
 import screwdq.models as M
 from screwdq.errors import InputError
 from screwdq.models.screw_table import read_table
-from screwdq.models.urdf_import import baxter_urdf, list_urdfs, load_pinocchio_model, table_from_urdf
+from screwdq.models.urdf_import import (baxter_urdf, list_urdfs, load_pinocchio_model, mimic_joints,
+                                        table_from_urdf)
 from screwdq.verify.kinematics import check_against_pinocchio, check_finite_differences
 
 DATA = os.path.join(os.path.dirname(__file__), "data")
@@ -29,9 +30,11 @@ def test_test_chain_has_every_joint_type():
     assert t.base == "base_link"  # not the URDF root: the world→base fixed joint is non-trivial
 
 
-def _deepest_chain(path):
+def _deepest_chain(path, avoid=()):
+    """Root and deepest body of a URDF, through no joint named in ``avoid``."""
     m = load_pinocchio_model(path)
-    bodies = [f for f in m.frames if str(f.type) == "BODY"]
+    bodies = [f for f in m.frames if str(f.type) == "BODY"
+              and not any(m.names[j] in avoid for j in m.supports[f.parentJoint])]
     tip = max(bodies, key=lambda f: len(m.supports[f.parentJoint]))
     return m.frames[1].name, tip.name
 
@@ -41,7 +44,8 @@ URDFS = [p for p in list_urdfs() if os.path.basename(p) != "ur3.urdf"]  # ur3.ur
 
 @pytest.mark.parametrize("path", URDFS, ids=[os.path.basename(p) for p in URDFS])
 def test_any_example_robot_data_chain_loads(path):
-    base, tip = _deepest_chain(path)
+    mimic = mimic_joints(path)  # <mimic> joints on a chain are refused (test_robustness2)
+    base, tip = _deepest_chain(path, mimic)
     m = M.load(path, base=base, tip=tip)
     assert m.n >= 1
     for c in check_against_pinocchio(m, 8, seed=3):

@@ -14,7 +14,7 @@ import pytest
 from screwdq.errors import InputError
 from screwdq.models import objects
 from screwdq.symbolic import cts, planner as sp
-from screwdq.verify.pinocchio_ref import dq_to_se3, se3_to_dq
+from screwdq.models.se3 import dq_to_se3, se3_to_dq
 
 from conftest import random_se3
 
@@ -164,7 +164,7 @@ def test_e5_printed_lines_differ_until_the_end():
     S, x_vm, x_ar, x_abs0, q = _u_task()
     args = (S, ["revolute"] * 2, q, x_vm, x_ar, x_abs0, [0, 0, 1, 0, 0, 0], 0.4, 0.2)
     fixed = {f: a(sp.planner_step(*args, f)) for f in (0.0, 0.5, 1.0)}
-    printed = {f: a(sp.planner_step(*args, f, printed=True)) for f in (0.0, 0.5, 1.0)}
+    printed = {f: a(sp.planner_step(*args, f, as_printed=True)) for f in (0.0, 0.5, 1.0)}
     # corrected: starts at the initial state; printed: the final one at every time
     assert np.allclose(fixed[0.0][24:32], x_vm) and np.allclose(fixed[0.0][0:8], x_abs0)
     for f in (0.0, 0.5, 1.0):

@@ -10,7 +10,7 @@ import pytest
 
 from screwdq.errors import InputError
 from screwdq.runtime import rac_experiment as rx
-from screwdq.verify.pinocchio_ref import dq_to_se3
+from screwdq.models.se3 import dq_to_se3
 
 
 def test_dq_tracks_on_the_exact_plant(tmp_path):

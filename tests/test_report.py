@@ -10,7 +10,7 @@ import sys
 
 import pytest
 
-from screwdq.verify import report as rp
+from screwdq import report as rp
 
 
 def _chromium():

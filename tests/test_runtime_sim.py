@@ -9,6 +9,7 @@ import pytest
 import screwdq.models as M
 from screwdq.errors import InputError
 from screwdq.models.mjcf import baxter_mjcf
+from screwdq.models.se3 import dq_to_se3
 from screwdq.runtime.output import write_metrics
 from screwdq.runtime.sim import Scene
 
@@ -30,7 +31,6 @@ def test_fixed_rate_and_servo_tracking():
     # the site pose is the hand frame: equals our FK
     R, p = s.site_pose("right_hand_link")
     x = M.load("baxter_right").fk(s.q("right"))
-    from screwdq.verify.pinocchio_ref import dq_to_se3
     X = dq_to_se3(x)
     assert np.allclose(X.rotation, R, atol=1e-9) and np.allclose(X.translation, p, atol=1e-9)
 

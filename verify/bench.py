@@ -4,13 +4,25 @@ A harness (``bench_src/harness.cpp``) is compiled on the fly against the
 Pinocchio headers and libraries that ship in the ``pin`` wheel (CMake
 ``find_package(pinocchio)``, prefix ``site-packages/cmeel.prefix``, with the
 ``cmeel-eigen`` and ``cmeel-urdfdom-headers`` packages for the headers it needs
-at build time), together with the generated C of ``baxter_right`` and
-``baxter_dual``.  Both sides use the same Release flags (``-O3 -DNDEBUG``, no
-``-march=native``).  Every call gets a slightly different input and its result
-is consumed; each row is the median (and min–max) of ``repeats`` timings of
-``inner`` calls.  ``ratio`` = Pinocchio ns / ours ns (above 1: ours is faster).
-The arithmetic floor of a row is its operation count (manifest) divided by a
-measured scalar multiply-add rate, plus its sin/cos at the measured cost.
+at build time), together with the generated C of one robot (a robot file or a
+shipped robot; default the built-in Baxter): the library of its dual pair's
+reference arm (of its first arm without a ``dual:`` section) for ``fk``,
+``fk_jacobian``, ``jacobian_dot`` and, when the arm has inertias, ``rnea``,
+``mass_matrix`` and ``rac_step``; the dual arm's library for ``cts_step``.  Each
+library is read from ``generated/<lib>/`` when that copy is byte-identical to a
+fresh generation, else the fresh in-memory generation is compiled (so any robot
+file works without ``screwdq generate``).  Pinocchio gets each arm's model from
+the same URDF, reduced to the arm's joints (every other joint locked at
+neutral) and placed like the robot file's arm, so both sides work in the
+robot's common frame; before timing, the harness checks that both sides agree
+(poses, Jacobians, J̇, RNEA, CRBA, CTS poses and relative Jacobian).  Both
+sides use the same Release flags (``-O3 -DNDEBUG``, no ``-march=native``).
+Every call gets a slightly different input and its result is consumed; each
+row is the median (and min–max) of ``repeats`` timings of ``inner`` calls.
+``ratio`` = Pinocchio ns / ours ns (above 1: ours is faster).  The arithmetic
+floor of a row is its operation count (the manifest of the library used)
+divided by a measured scalar multiply-add rate, plus its sin/cos at the
+measured cost.
 """
 from __future__ import annotations
 
@@ -22,7 +34,9 @@ import subprocess
 import sys
 import tempfile
 
+from screwdq.codegen import default_out
 from screwdq.errors import InputError
+from screwdq.models.urdf_import import baxter_urdf
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -32,7 +46,7 @@ TARGETS = {"fk_jacobian": ("ratio", 3.0), "rnea": ("ratio", 2.0), "cts_step": ("
 
 #: The generated function behind each row (for its operation count), per library.
 ROW_FUNCTIONS = {"fk": ("baxter_right", "fk"), "fk_jacobian": ("baxter_right", "fk_jacobian"),
-                 "jacobian_dot": ("baxter_right", "jacobian_dot"), "cts_step": ("baxter_dual", "cts_step_dq")}
+                 "jacobian_dot": ("baxter_right", "jacobian_dot"), "cts_step": ("baxter_dual", "cts_step_dq_as_printed")}  # Pinocchio side: (2.33)
 
 
 def cmeel_prefix() -> str:
@@ -135,9 +149,6 @@ def _counts(generated, lib, fn):
 
 def run_bench(quick: bool = False, say=print, generated: str | None = None) -> dict:
     """Build and run the harness; returns ``{"rows": [...], "flops_per_ns": .., "sincos_ns": ..}``."""
-    from screwdq.codegen import default_out
-    from screwdq.models.urdf_import import baxter_urdf
-
     generated = generated or default_out()
     inner, repeats = (2000, 7) if quick else (20000, 21)
     work = tempfile.mkdtemp(prefix="screwdq-bench-")

@@ -26,7 +26,13 @@ out-of-bounds access into an ASan report) and run under valgrind by
 """
 from __future__ import annotations
 
+import json
+
 import numpy as np
+
+from screwdq.codegen import target_files
+
+from .fuzz import cases_for, make_context, target_functions
 
 
 def _c_array(name: str, values) -> str:
@@ -175,12 +181,6 @@ def harness_source(libraries: list[tuple[dict, dict[str, list[np.ndarray]]]]) ->
 
 def harness_inputs(name: str, seed: int = 0) -> tuple[dict, dict, dict]:
     """``(manifest, {function: in-domain inputs}, files)`` of one target (inputs from the fuzz generator)."""
-    import json
-
-    from screwdq.codegen import target_files
-
-    from .fuzz import cases_for, make_context, target_functions
-
     files = target_files(name)
     man = json.loads(files["manifest.json"])
     rng = np.random.default_rng(seed)

@@ -5,7 +5,7 @@ References, independent of :mod:`screwdq.symbolic.cts`:
 * Pinocchio: each arm's frame placement and WORLD / LOCAL_WORLD_ALIGNED
   Jacobians; poses composed with ``pin.SE3``; the relative Jacobian rebuilt as
   ``Ad((M_r s_r)⁻¹) [−J_r  J_t]`` with Pinocchio's action matrix; the absolute
-  poses from ``log3``/``exp3`` (thesis) and ``log6``/``exp6`` (DQ Robotics).
+  poses from ``log3``/``exp3`` (thesis) and ``log6``/``exp6`` (screw mid-point).
 * Central finite differences of our own CTS poses, the twist taken by an SE(3)
   logarithm written here in numpy on rotation matrices (SciPy's rotation
   vector), so no formula of ours enters the reference.
@@ -24,9 +24,12 @@ import pinocchio as pin
 from scipy.spatial.transform import Rotation
 
 from screwdq.models.dual_arm import DualArmModel
+from screwdq.models.se3 import dq_to_se3
+from screwdq.symbolic.cts import CTSTerms
+from screwdq.symbolic.dual_quaternion import dq_mul
 
 from .checks import Check, sample_configurations
-from .pinocchio_ref import PinocchioChain, dq_to_se3
+from .pinocchio_ref import PinocchioChain
 
 PIN_TOL = 1e-10
 FD_STEP = 1e-6
@@ -72,6 +75,60 @@ def _se3_log(R, p):
     W = _hat(w)
     Vinv = np.eye(3) - 0.5 * W + coef[:, None, None] * (W @ W)
     return np.hstack([w, np.einsum("nij,nj->ni", Vinv, p)])
+
+
+# DQ Robotics' absolute pose (E9), re-derived in numpy from its definitions:
+# DQ_CooperativeDualTaskSpace.absolute_pose = x_2 (x_2* x_1)^{1/2} (x_2 the reference),
+# pow(x, a) = exp(a log x) with the *decoupled* logarithm log x = ½ θ n + ε ½ t
+# (θ = 2 acos(s_r) ∈ [0, 2π], n the unit vector part, t = 2 d r*: rotation and translation
+# halved separately), and exp(p + ε d) = r + ε d r with r = cos|p| + p sin|p|/|p|.
+
+def _qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product of (N,4) scalar-first quaternions."""
+    a0, av, b0, bv = a[:, :1], a[:, 1:], b[:, :1], b[:, 1:]
+    return np.hstack([a0 * b0 - np.sum(av * bv, axis=1, keepdims=True),
+                      a0 * bv + b0 * av + np.cross(av, bv)])
+
+
+def _qconj(a: np.ndarray) -> np.ndarray:
+    return a * np.array([1.0, -1, -1, -1])
+
+
+def _dqmul(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Product of (N,8) dual quaternions ``[primary; dual]``."""
+    return np.hstack([_qmul(x[:, :4], y[:, :4]), _qmul(x[:, :4], y[:, 4:]) + _qmul(x[:, 4:], y[:, :4])])
+
+
+def dqrobotics_log(X: np.ndarray) -> np.ndarray:
+    """DQ Robotics' decoupled log of unit DQs (N,8) → (N,6) ``[½ θ n; ½ t]``, ``θ = 2 acos(s) ∈ [0, 2π]``."""
+    r, d = X[:, :4], X[:, 4:]
+    theta = 2 * np.arccos(np.clip(r[:, 0], -1.0, 1.0))
+    s = np.sin(theta / 2)
+    axis = np.where((s > 0)[:, None], r[:, 1:] / np.where(s > 0, s, 1.0)[:, None], [0.0, 0.0, 1.0])
+    t = 2 * _qmul(d, _qconj(r))[:, 1:]
+    return np.hstack([0.5 * theta[:, None] * axis, 0.5 * t])
+
+
+def dqrobotics_exp(L: np.ndarray) -> np.ndarray:
+    """DQ Robotics' exp of pure DQs (N,6) ``[p; d]`` → (N,8) ``r + ε d r``."""
+    p, d = L[:, :3], L[:, 3:]
+    phi = np.linalg.norm(p, axis=1)
+    sinc = np.where(phi > 0, np.sin(phi) / np.where(phi > 0, phi, 1.0), 1.0)
+    r = np.hstack([np.cos(phi)[:, None], sinc[:, None] * p])
+    return np.hstack([r, _qmul(np.hstack([np.zeros((len(d), 1)), d]), r)])
+
+
+def dqrobotics_absolute_pose(X_ref: np.ndarray, X_tool: np.ndarray, normalise: bool = True) -> np.ndarray:
+    """DQ Robotics' ``x_ref (x_ref* x_tool)^{1/2}`` with its decoupled pow, (N,8) each.
+
+    ``normalise`` puts the relative pose in the ``s ≥ 0`` half first; without it a
+    negative scalar makes the pow turn the long way (θ > π).
+    """
+    X_ref, X_tool = np.atleast_2d(X_ref), np.atleast_2d(X_tool)
+    rel = _dqmul(X_ref * np.array([1.0, -1, -1, -1] * 2), X_tool)
+    if normalise:
+        rel = np.where(rel[:, :1] < 0, -rel, rel)
+    return _dqmul(X_ref, dqrobotics_exp(0.5 * dqrobotics_log(rel)))
 
 
 def _rel_angle(X_rel: np.ndarray) -> np.ndarray:
@@ -133,7 +190,7 @@ class _PinArm:
         pin.framesForwardKinematics(m, d, qp)
         cols = r._cols()
         M = r.bMo * d.oMf[r.tip]
-        Jw = r._act @ pin.getFrameJacobian(m, d, r.tip, pin.WORLD)[:, cols]   # [v_o; ω], base
+        Jw = r._act @ np.reshape(pin.getFrameJacobian(m, d, r.tip, pin.WORLD), (6, m.nv))[:, cols]   # [v_o; ω], base
         return M, Jw
 
 
@@ -161,11 +218,11 @@ def _pin_reference(model: DualArmModel, Q, S_r, S_t):
         p_abs = (pr + pt) / 2
         w_abs = np.hstack([Jr[:3], Jt[:3]]) / 2
         v_abs = np.hstack([Jc_r[3:], Jc_t[3:]]) / 2
-        J_abs_printed = np.vstack([w_abs, v_abs - np.cross(w_abs.T, p_abs).T])   # (2.28–2.31)
+        J_abs_as_printed = np.vstack([w_abs, v_abs - np.cross(w_abs.T, p_abs).T])   # (2.28–2.31)
         R_abs = Mr.rotation @ pin.exp3(0.5 * pin.log3(Mrel.rotation))
-        M_dqr = Mr * pin.exp6(0.5 * pin.log6(Mrel))
+        M_screw = Mr * pin.exp6(0.5 * pin.log6(Mrel))
         out.append(dict(Mr=Mr, Mt=Mt, Mrel=Mrel, J_rel=J_rel, Jc_r=Jc_r, Jc_t=Jc_t,
-                        J_abs_printed=J_abs_printed, R_abs=R_abs, p_abs=p_abs, M_dqr=M_dqr))
+                        J_abs_as_printed=J_abs_as_printed, R_abs=R_abs, p_abs=p_abs, M_screw=M_screw))
     return out
 
 
@@ -200,8 +257,6 @@ def dual_samples(model: DualArmModel, count: int, seed: int = 0):
 
 def _rotate_tool_sticks(model, Q, S_r, S_t, angles, rng):
     """Sticks with the tips coinciding, then the tool tip turned by ``angles`` (rad) about random axes."""
-    from screwdq.symbolic.dual_quaternion import dq_mul
-
     ident = np.tile([1.0, 0, 0, 0, 0, 0, 0, 0], (Q.shape[0], 1))
     X_abs = _batch(model, "absolute_pose", Q, ident, ident)
     Sr, St = S_r.copy(), S_t.copy()
@@ -234,26 +289,23 @@ def check_dual_arm(model: DualArmModel, samples: int = 1000, seed: int = 0):
     findings: list[dict] = []
 
     # Our values, batched.
-    ours = {k: _batch(model, k, Q, S_r, S_t) for k in
-            ("x_r", "x_t", "relative_pose", "absolute_pose", "absolute_pose_dqrobotics",
-             "relative_jacobian", "absolute_jacobian", "absolute_jacobian_exact",
-             "conventional_relative_jacobian", "conventional_absolute_jacobian")}
-    theta = _rel_angle(ours["relative_pose"])
+    ours = CTSTerms(*(_batch(model, k, Q, S_r, S_t) for k in CTSTerms._fields))
+    theta = _rel_angle(ours.relative_pose)
     ok_pi = theta < math.pi - PI_MARGIN
     pins = _pin_reference(model, Q, S_r, S_t)
 
     # --- poses vs Pinocchio
-    R_rel, t_rel = _poses_Rt(ours["relative_pose"])
-    R_abs, t_abs = _poses_Rt(ours["absolute_pose"])
-    R_dqr, t_dqr = _poses_Rt(ours["absolute_pose_dqrobotics"])
-    e_rel = e_abs = e_dqr = 0.0
+    R_rel, t_rel = _poses_Rt(ours.relative_pose)
+    R_abs, t_abs = _poses_Rt(ours.absolute_pose)
+    R_screw, t_screw = _poses_Rt(ours.absolute_pose_screw)
+    e_rel = e_abs = e_screw = 0.0
     for k, P in enumerate(pins):
         e_rel = max(e_rel, _R_err(R_rel[k], P["Mrel"].rotation),
                     _max(t_rel[k] - P["Mrel"].translation))
         if ok_pi[k]:
             e_abs = max(e_abs, _R_err(R_abs[k], P["R_abs"]), _max(t_abs[k] - P["p_abs"]))
-            e_dqr = max(e_dqr, _R_err(R_dqr[k], P["M_dqr"].rotation),
-                        _max(t_dqr[k] - P["M_dqr"].translation))
+            e_screw = max(e_screw, _R_err(R_screw[k], P["M_screw"].rotation),
+                        _max(t_screw[k] - P["M_screw"].translation))
     n_pi = int(np.sum(ok_pi))
     note_pi = (f"{N - n_pi} samples within {PI_MARGIN:g} rad of a relative rotation of π "
                f"left out (half-rotation side switches)" if n_pi < N else "")
@@ -262,16 +314,16 @@ def check_dual_arm(model: DualArmModel, samples: int = 1000, seed: int = 0):
               PIN_TOL, "rotation matrix and translation entries"),
         Check("absolute_pose thesis (2.23-2.27) vs pinocchio", name,
               "mid-point; R_r exp3(½ log3(R_rel))", n_pi, e_abs, PIN_TOL, note_pi),
-        Check("absolute_pose dqrobotics (E9) vs pinocchio", name, "M_r exp6(½ log6(M_rel))", n_pi,
-              e_dqr, PIN_TOL, note_pi),
+        Check("absolute_pose screw (E9) vs pinocchio", name, "M_r exp6(½ log6(M_rel))", n_pi,
+              e_screw, PIN_TOL, note_pi),
     ]
 
     # --- Jacobians vs Pinocchio-built references
-    e_jrel = max(_max(ours["relative_jacobian"][k] - P["J_rel"]) for k, P in enumerate(pins))
-    e_jabs = max(_max(ours["absolute_jacobian"][k] - P["J_abs_printed"]) for k, P in enumerate(pins))
-    e_crel = max(_max(ours["conventional_relative_jacobian"][k] - np.hstack([-P["Jc_r"], P["Jc_t"]]))
+    e_jrel = max(_max(ours.relative_jacobian[k] - P["J_rel"]) for k, P in enumerate(pins))
+    e_jabs = max(_max(ours.absolute_jacobian_as_printed[k] - P["J_abs_as_printed"]) for k, P in enumerate(pins))
+    e_crel = max(_max(ours.conventional_relative_jacobian[k] - np.hstack([-P["Jc_r"], P["Jc_t"]]))
                  for k, P in enumerate(pins))
-    e_cabs = max(_max(ours["conventional_absolute_jacobian"][k] - np.hstack([P["Jc_r"], P["Jc_t"]]) / 2)
+    e_cabs = max(_max(ours.conventional_absolute_jacobian[k] - np.hstack([P["Jc_r"], P["Jc_t"]]) / 2)
                  for k, P in enumerate(pins))
     checks += [
         Check("relative_jacobian (2.20) vs pinocchio + adjoint", name,
@@ -289,18 +341,18 @@ def check_dual_arm(model: DualArmModel, samples: int = 1000, seed: int = 0):
     fd_abs, (Rp, tp, Rm, tm) = _fd_twists(model, "absolute_pose", Q, S_r, S_t)
     h = FD_STEP
     n = model.n
-    e_fd_rel = _max(ours["relative_jacobian"] - fd_rel)
-    e_fd_abs = _max((ours["absolute_jacobian_exact"] - fd_abs)[ok_pi])
-    gap_fd = _max((ours["absolute_jacobian"] - fd_abs)[ok_pi])
+    e_fd_rel = _max(ours.relative_jacobian - fd_rel)
+    e_fd_abs = _max((ours.absolute_jacobian - fd_abs)[ok_pi])
+    gap_fd = _max((ours.absolute_jacobian_as_printed - fd_abs)[ok_pi])
     # conventional: tip positions and base-frame rotations by differences
     fd_r, (Rrp, trp, Rrm, trm) = _fd_twists(model, "x_r", Q, S_r, S_t)
     fd_t, (Rtp, ttp, Rtm, ttm) = _fd_twists(model, "x_t", Q, S_r, S_t)
     dp_r = ((trp - trm) / (2 * h)).reshape(N, n, 3).transpose(0, 2, 1)
     dp_t = ((ttp - ttm) / (2 * h)).reshape(N, n, 3).transpose(0, 2, 1)
     fd_crel = np.concatenate([fd_t[:, :3] - fd_r[:, :3], dp_t - dp_r], axis=1)
-    e_fd_crel = _max(ours["conventional_relative_jacobian"] - fd_crel)
+    e_fd_crel = _max(ours.conventional_relative_jacobian - fd_crel)
     dmid = ((tp - tm) / (2 * h)).reshape(N, n, 3).transpose(0, 2, 1)
-    e_fd_cabs = _max((ours["conventional_absolute_jacobian"][:, 3:] - dmid)[ok_pi])
+    e_fd_cabs = _max((ours.conventional_absolute_jacobian[:, 3:] - dmid)[ok_pi])
     note = f"central differences, h = {h:g}, SE(3) log in numpy/SciPy"
     checks += [
         Check("relative_jacobian vs finite differences", name, "FD of relative_pose, reference-tip frame",
@@ -318,23 +370,23 @@ def check_dual_arm(model: DualArmModel, samples: int = 1000, seed: int = 0):
     # (a) q̇ turning the tips about the current relative axis only: gap must vanish.
     e_fixed = 0.0
     n_fixed = 0
-    Rr_all, _ = _poses_Rt(ours["x_r"])
-    rotvec = Rotation.from_quat(ours["relative_pose"][:, [1, 2, 3, 0]]).as_rotvec()
+    Rr_all, _ = _poses_Rt(ours.x_r)
+    rotvec = Rotation.from_quat(ours.relative_pose[:, [1, 2, 3, 0]]).as_rotvec()
     for k in range(N):
         if not ok_pi[k] or theta[k] < 1e-9:
             continue
         l_b = Rr_all[k] @ (rotvec[k] / theta[k])
-        Jw = ours["absolute_jacobian_exact"][k]
-        A = ours["conventional_relative_jacobian"][k][:3]           # Δω = ω_t − ω_r per q̇
+        Jw = ours.absolute_jacobian[k]
+        A = ours.conventional_relative_jacobian[k][:3]           # Δω = ω_t − ω_r per q̇
         dq, *_ = np.linalg.lstsq(A, l_b, rcond=None)
         if np.linalg.norm(A @ dq - l_b) > 1e-9:
             continue
         dq /= max(np.linalg.norm(dq), 1e-12)
-        e_fixed = max(e_fixed, _max((ours["absolute_jacobian"][k] - Jw) @ dq))
+        e_fixed = max(e_fixed, _max((ours.absolute_jacobian_as_printed[k] - Jw) @ dq))
         n_fixed += 1
     # zero relative rotation (tips meeting): the whole matrices agree
     meet = np.flatnonzero(theta < 1e-9)
-    e_zero = _max(ours["absolute_jacobian"][meet] - ours["absolute_jacobian_exact"][meet])
+    e_zero = _max(ours.absolute_jacobian_as_printed[meet] - ours.absolute_jacobian[meet])
     checks += [
         Check("absolute_jacobian (2.33) = exact, fixed relative axis", name,
               "(J_2.33 − J_exact) q̇ for unit q̇ with ω_t − ω_r along the relative axis",
@@ -350,8 +402,8 @@ def check_dual_arm(model: DualArmModel, samples: int = 1000, seed: int = 0):
         idx = rng.integers(0, N, per)
         Qa = Q[idx]
         Sr, St = _rotate_tool_sticks(model, Qa, S_r[idx], S_t[idx], np.full(per, math.radians(deg)), rng)
-        Jp = _batch(model, "absolute_jacobian", Qa, Sr, St)
-        Je = _batch(model, "absolute_jacobian_exact", Qa, Sr, St)
+        Jp = _batch(model, "absolute_jacobian_as_printed", Qa, Sr, St)
+        Je = _batch(model, "absolute_jacobian", Qa, Sr, St)
         fd, _ = _fd_twists(model, "absolute_pose", Qa, Sr, St)
         th = _rel_angle(_batch(model, "relative_pose", Qa, Sr, St))
         gap_w = _max((Jp - Je)[:, :3])
@@ -377,7 +429,7 @@ def check_dual_arm(model: DualArmModel, samples: int = 1000, seed: int = 0):
     # gap on random configurations, binned by relative angle
     bins = [0, 10, 30, 60, 90, 120, 150, 180]
     rand_rows = []
-    diff = ours["absolute_jacobian"] - ours["absolute_jacobian_exact"]
+    diff = ours.absolute_jacobian_as_printed - ours.absolute_jacobian
     deg_all = np.degrees(theta)
     for lo, hi in zip(bins[:-1], bins[1:]):
         sel = (deg_all >= lo) & (deg_all < hi if hi < 180 else deg_all <= hi)
@@ -395,11 +447,26 @@ def check_dual_arm(model: DualArmModel, samples: int = 1000, seed: int = 0):
                        f"(2.33) is off by up to {gap_fd:.3g}, the exact one by {e_fd_abs:.1e}"),
         "gap_table": table, "random_configurations": rand_rows})
 
-    # --- E9: the two absolute conventions
+    # --- E9: the thesis convention is DQ Robotics' x_2 (x_2* x_1)^½ (decoupled log); the screw
+    # mid-point is a third convention
+    sel = ok_pi & (theta > 1e-3)     # θ = 2 acos(s) of DQ Robotics' log loses precision near 0 (E7)
+    R_dq, t_dq = _poses_Rt(dqrobotics_absolute_pose(ours.x_r, ours.x_t))
+    e_dqrob = max(_max(R_dq[sel] - R_abs[sel]), _max(t_dq[sel] - t_abs[sel])) if sel.any() else 0.0
+    # without the sign normalisation, x_t and −x_t (one frame) give DQ Robotics frames half a turn apart
+    R_p, t_p = _poses_Rt(dqrobotics_absolute_pose(ours.x_r, ours.x_t, normalise=False))
+    R_m, t_m = _poses_Rt(dqrobotics_absolute_pose(ours.x_r, -ours.x_t, normalise=False))
+    flip = np.linalg.norm(Rotation.from_matrix(R_p[sel] @ np.transpose(R_m[sel], (0, 2, 1))).as_rotvec(), axis=1)
+    checks.append(Check("absolute_pose thesis = DQ Robotics x_2 (x_2* x_1)^½ (E9)", name,
+                        "numpy DQ Robotics formula: decoupled log/exp, relative pose sign-normalised",
+                        int(sel.sum()), e_dqrob, PIN_TOL,
+                        "rotation matrix and translation entries; θ_rel > 1e-3 (acos precision, E7)",
+                        extra={"unnormalised_sign_flip_rotation_rad":
+                               [float(flip.min()), float(flip.max())] if sel.any() else None,
+                               "unnormalised_sign_flip_translation_m": _max(t_p[sel] - t_m[sel])}))
     ori = 0.0
     for k in np.flatnonzero(ok_pi):
-        ori = max(ori, _R_err(R_abs[k], R_dqr[k]))
-    dpos = np.linalg.norm(t_abs - t_dqr, axis=1)[ok_pi]
+        ori = max(ori, _R_err(R_abs[k], R_screw[k]))
+    dpos = np.linalg.norm(t_abs - t_screw, axis=1)[ok_pi]
     # predicted: ρ (1 − cos θ/2), ρ = distance of the reference tip origin from the relative screw axis
     pred = []
     for k in np.flatnonzero(ok_pi):
@@ -426,11 +493,17 @@ def check_dual_arm(model: DualArmModel, samples: int = 1000, seed: int = 0):
     q0 = np.zeros(model.n)
     home_gap = float(np.linalg.norm(
         _poses_Rt(model.absolute_pose(q0, "thesis", sticks=(ident1, ident1))[None])[1]
-        - _poses_Rt(model.absolute_pose(q0, "dqrobotics", sticks=(ident1, ident1))[None])[1]))
+        - _poses_Rt(model.absolute_pose(q0, "screw", sticks=(ident1, ident1))[None])[1]))
     findings.append({
         "erratum": "E9", "status": "confirmed", "model": name, "home_position_difference_m": home_gap,
-        "evidence": (f"thesis (mid-point) and DQ Robotics (x_r (x_r* x_t)^½, screw mid-point) absolute "
-                     f"poses agree in orientation to {ori:.1e} and differ in position by up to "
+        "evidence": (f"the thesis absolute pose (tip mid-point, q_r q_rel^½) equals DQ Robotics' "
+                     f"x_2 (x_2* x_1)^½ with its decoupled log to {e_dqrob:.1e} on {int(sel.sum())} "
+                     f"configurations once the relative pose is sign-normalised (scalar ≥ 0); without it "
+                     f"DQ Robotics' pow turns the long way, so x_t and −x_t give frames "
+                     f"{(float(flip.min()) if sel.any() else math.pi):.4f}–"
+                     f"{(float(flip.max()) if sel.any() else math.pi):.4f} rad apart. The screw mid-point "
+                     f"(x_r (x_r* x_t)^½ with the screw log, convention \"screw\") is a third convention: "
+                     f"orientation the same to {ori:.1e}, position off by up to "
                      f"{dpos.max() * 1000:.1f} mm (median {np.median(dpos) * 1000:.1f} mm) on "
                      f"{n_pi} configurations, = ρ (1 − cos θ_rel/2) to {e_pred:.1e} m (ρ: distance of "
                      f"the reference tip from the relative screw axis); {home_gap * 1000:.1f} mm at "
@@ -442,12 +515,12 @@ def check_dual_arm(model: DualArmModel, samples: int = 1000, seed: int = 0):
     dist = 0.0
     for k, P in enumerate(pins):
         Rr = P["Mr"].rotation
-        Jc = ours["conventional_relative_jacobian"][k]
-        Jr = ours["relative_jacobian"][k]
+        Jc = ours.conventional_relative_jacobian[k]
+        Jr = ours.relative_jacobian[k]
         e_rot = max(e_rot, _max(Rr @ Jr[:3] - Jc[:3]))
         # exact d/dt of ʳp_t is Rᵀ(Δv − ω_r × Δp); (2.35) rotated to the tip frame gives Rᵀ Δv
         dp = P["Mt"].translation - P["Mr"].translation
-        wr = np.hstack([-ours["conventional_relative_jacobian"][k][:3, :model.n_ref],
+        wr = np.hstack([-ours.conventional_relative_jacobian[k][:3, :model.n_ref],
                         np.zeros((3, model.n_tool))])
         wtm = max(wtm, float(np.max(np.linalg.norm(np.cross(wr.T, dp), axis=1))))
         dist = max(dist, float(np.linalg.norm(dp)))

@@ -19,6 +19,7 @@ import pinocchio as pin
 from screwdq.errors import InputError
 from screwdq.models import ChainModel
 from screwdq.models.dynamics import ROUND_RIGHT_ANGLES, DynamicsModel
+from screwdq.models.placement import placement_se3
 from screwdq.models.urdf_import import frame_id, load_pinocchio_model
 
 from .checks import Check, sample_configurations
@@ -68,8 +69,16 @@ class PinocchioDynamics:
         base = frame_id(self.model, table.base, table.source)
         pin.framesForwardKinematics(self.model, self.data, pin.neutral(self.model))
         R = self.data.oMf[base].rotation
-        # Gravity expressed in the base frame, for the record: Pinocchio keeps it in the world.
-        self.gravity_base = R.T @ np.asarray(self.model.gravity.linear)
+        if table.placed:
+            # a placed arm: gravity is −|g| z of the common frame, where the base sits at P;
+            # Pinocchio keeps gravity in its root frame: g_root = (P oMb⁻¹)ᵀ g_common.
+            cMo = placement_se3(table.placement) * self.data.oMf[base].inverse()
+            g = float(np.linalg.norm(self.model.gravity.linear))
+            self.model.gravity = pin.Motion(cMo.rotation.T @ np.array([0.0, 0.0, -g]), np.zeros(3))
+            self.gravity_base = np.array([0.0, 0.0, -g])   # in the common frame
+        else:
+            # Gravity expressed in the base frame, for the record: Pinocchio keeps it in the world.
+            self.gravity_base = R.T @ np.asarray(self.model.gravity.linear)
 
     def _q(self, q):
         qp = pin.neutral(self.model)
@@ -164,16 +173,3 @@ def check_dynamics(model: ChainModel, samples: int = 1000, seed: int = 0) -> lis
                      consistency, DYN_TOL))
     out.append(Check("gravity vector in base frame", model.name, "pinocchio model.gravity", 1, g_err, 1e-12))
     return out
-
-
-def generic_count_table(ns=range(1, 11)) -> list[dict]:
-    """Op counts of the generic screw-form RNEA and CRBA (screws, inertias, gravity as inputs;
-    all joints revolute) for each n, beside Featherstone's RNEA figure."""
-    from screwdq.models.dynamics import generic_dynamics_functions
-
-    rows = []
-    for n in ns:
-        f = generic_dynamics_functions(["revolute"] * n)
-        rows.append({"n": n, "rnea": op_counts(f["rnea"]), "mass_matrix": op_counts(f["mass_matrix"]),
-                     "featherstone_rnea": featherstone_rnea(n)})
-    return rows

@@ -36,6 +36,12 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from screwdq import codegen, models
+from screwdq.codegen import _EXTRA  # registered extra functions (register_functions)
+from screwdq.codegen import Entry
+from screwdq.codegen.clib import load_target_library
+from screwdq.models.ar10 import Hand
+
 TWO_PI = 2 * math.pi
 #: Angle bases and offsets of the adversarial set.
 ANGLE_BASES = (0.0, math.pi, -math.pi, TWO_PI, -TWO_PI, 1e3 * TWO_PI, -1e3 * TWO_PI, math.pi / 2)
@@ -48,10 +54,6 @@ EPS = np.finfo(float).eps
 # -- the functions -----------------------------------------------------------------
 def target_functions(name: str) -> dict[str, ca.Function]:
     """``{function name: casadi.Function}`` of a target, the same graphs the C is emitted from."""
-    from screwdq import codegen
-    from screwdq.codegen import Entry
-    from screwdq.codegen import _EXTRA  # registered extra functions (register_functions)
-
     entries = list(codegen.TARGETS[name].build()[0])
     for factory in _EXTRA.get(name, []):
         entries += list(factory())
@@ -204,8 +206,6 @@ class Context:
 
 
 def make_context(name: str, rng) -> Context:
-    from screwdq import models
-
     ctx = Context(name, rng)
     if name in models.BUILTIN:
         m = models.load(name)
@@ -222,8 +222,6 @@ def hand_domain() -> dict[str, list[tuple[float, float]]]:
     """Per-entry ranges of the hand inputs: the model's slider ranges and the joint ranges
     they give (models/ar10/ar10.yaml).  Outside them (3.1)/(3.2) have no real solution
     (the triangle or the four-bar cannot close): documented in symbolic/hand.py."""
-    from screwdq.models.ar10 import Hand
-
     h = Hand()
     br, sr = h.beta_ranges(), h.slider_ranges()
     phi0 = float(h.four_bar["phi0"])
@@ -367,6 +365,53 @@ def _structured_cases(ctx: Context, names, shapes, f):
     return out
 
 
+# -- input domains (manifest ``input_checks``) ---------------------------------------------
+def check_holds(chk: dict, value) -> bool:
+    """One manifest input check on numbers, written with numpy norms (not the emitted loop)."""
+    v = np.asarray(value, dtype=float).reshape(-1, order="F")[chk["start"]:chk["start"] + chk["width"]]
+    tol = chk["tol"]
+    with np.errstate(over="ignore", invalid="ignore"):
+        if chk["kind"] == "nonzero":
+            return bool(np.linalg.norm(v) >= tol)
+        h = len(v) // 2
+        a, b = v[:h], v[h:]
+        return bool(abs(np.linalg.norm(a) ** 2 - 1) <= tol
+                    and abs(float(a @ b)) <= tol * max(1.0, float(np.linalg.norm(b))))
+
+
+def in_domain(rec: dict, inputs) -> bool:
+    """Whether every input check of a manifest function record holds for ``inputs``."""
+    names = [a["name"] for a in rec["inputs"]]
+    return all(check_holds(c, inputs[names.index(c["input"])]) for c in rec.get("input_checks", ()))
+
+
+def domain_cases(rec: dict, cases) -> list[tuple[str, list[np.ndarray]]]:
+    """Inputs just inside and clearly outside each declared domain, from the first valid case:
+    zero, doubled, a dual part with a component along the primary (``l·m ≠ 0``, ``r·d ≠ 0``),
+    and the input rescaled by 1 ± 1e-9 (still inside: status 0)."""
+    checks = rec.get("input_checks", ())
+    base = next((c for _, c in cases if in_domain(rec, c)), None)
+    if not checks or base is None:
+        return []
+    names = [a["name"] for a in rec["inputs"]]
+    out = []
+    for chk in checks:
+        i = names.index(chk["input"])
+        lo, hi = chk["start"], chk["start"] + chk["width"]
+        variants = {"zero": lambda v: v * 0.0, "doubled": lambda v: v * 2.0,
+                    "tiny": lambda v: v * 1e-9, "inside": lambda v: v * (1 + 1e-9)}
+        if chk["kind"] != "nonzero":
+            h = chk["width"] // 2
+            variants["not-orthogonal"] = lambda v: np.concatenate([v[:h], v[h:] + 0.5 * v[:h]])
+        for label, fn in variants.items():
+            inputs = [np.array(a, float) for a in base]
+            v = inputs[i].copy()
+            v[lo:hi] = fn(v[lo:hi])
+            inputs[i] = v
+            out.append((f"domain-{chk['input']}-{label}", inputs))
+    return out
+
+
 # -- checks ------------------------------------------------------------------------
 @dataclass
 class FuzzReport:
@@ -374,6 +419,7 @@ class FuzzReport:
     cases: int = 0
     functions: int = 0
     nan_checks: int = 0
+    domain_checks: int = 0
     failures: list = field(default_factory=list)
     max_rel_err: dict = field(default_factory=dict)
 
@@ -384,7 +430,8 @@ class FuzzReport:
 
     def summary(self) -> str:
         lines = [f"{self.target}: {self.functions} functions, {self.cases} cases, {self.nan_checks} "
-                 f"non-finite-input checks, {len(self.failures)} failures"]
+                 f"non-finite-input checks, {self.domain_checks} out-of-domain inputs, "
+                 f"{len(self.failures)} failures"]
         for fl in self.failures[:10]:
             lines.append(f"  {fl['function']} [{fl['case']}]: {fl['problem']}")
         return "\n".join(lines)
@@ -400,8 +447,6 @@ def tolerance(inputs, ref) -> tuple[float, float]:
 def fuzz_target(name: str, n_random: int = 60, seed: int = 0, nan_checks: bool = True,
                 functions=None) -> FuzzReport:
     """Fuzz every function of one target; ``n_random`` random cases each, plus the structured ones."""
-    from screwdq.runtime.clib import load_target_library
-
     rng = np.random.default_rng(seed)
     lib = load_target_library(name)
     fns = target_functions(name)
@@ -417,11 +462,20 @@ def fuzz_target(name: str, n_random: int = 60, seed: int = 0, nan_checks: bool =
         f = fns[fn]
         rep.functions += 1
         cases = cases_for(ctx, rec, f, n_random)
+        cases += domain_cases(rec, cases)
         refs = casadi_eval_many(f, [c for _, c in cases])
         worst = 0.0
         for (label, inputs), ref in zip(cases, refs):
             rep.cases += 1
             status, outs = raw_call(lib, fn, inputs)
+            if not in_domain(rec, inputs):   # an input outside the declared domain: status 1, untouched
+                rep.domain_checks += 1
+                if status != 1:
+                    rep.fail(fn, label, f"status {status} for an input outside the domain "
+                                        f"(input_checks), expected 1", inputs)
+                elif not all(np.all(o == SENTINEL) for o in outs):
+                    rep.fail(fn, label, "outputs written despite status 1 (input domain)", inputs)
+                continue
             if status != 0:
                 bad = [rec["outputs"][j]["name"] for j, o in enumerate(outs) if not np.all(np.isfinite(o))]
                 rep.fail(fn, label, f"status {status} for finite input (non-finite: {bad})", inputs)

@@ -24,12 +24,13 @@ import numpy as np
 import pinocchio as pin
 
 from screwdq.models.ar10 import Hand, HandArm
-from screwdq.models.ar10.mjcf import ar10_mjcf
+from screwdq.models.ar10.mjcf import ar10_mjcf, ar10_on_baxter_mjcf
+from screwdq.models.se3 import dq_to_se3, se3_to_dq
 from screwdq.symbolic import hand as sh
 from screwdq.symbolic.cts import absolute_pose
 
-from .checks import Check
-from .pinocchio_ref import dq_to_se3
+from .checks import Check, sample_configurations
+from .pinocchio_ref import pose_error
 
 FD_STEP = 1e-6
 FD_TOL = 1e-7
@@ -150,9 +151,6 @@ def check_mujoco_hand_arm(samples: int = 5, seed: int = 0) -> list[Check]:
     the DIP from (3.2).  Tolerance: the four-bar's residual bound on the DIP
     (as in :func:`check_mujoco_closure`) times ``1 + |p_tip|`` (UDQ entries).
     """
-    from screwdq.models.ar10.mjcf import ar10_on_baxter_mjcf
-    from .pinocchio_ref import pose_error, se3_to_dq
-
     ha = HandArm()
     fb = ha.hand.four_bar
     m = mujoco.MjModel.from_xml_string(ar10_on_baxter_mjcf(ha.hand.params))
@@ -223,8 +221,6 @@ def _samples(rng, ranges, count, margin=1e-3):
 
 
 def _sample_arm(ha: HandArm, rng, count):
-    from .checks import sample_configurations
-
     Q = sample_configurations(ha.arm.table, count, int(rng.integers(1 << 31)))
     br = ha.hand.beta_ranges()
     B = _samples(rng, [br["index_1"], br["index_2"], br["thumb_1"], br["thumb_2"]], count, 0.02)
@@ -244,15 +240,15 @@ def hand_arm_errors(samples: int = 200, seed: int = 0, ha: HandArm | None = None
     Q = _sample_arm(ha, rng, samples)
     n_arm = ha.arm.n
     err = {k: 0.0 for k in ("exact_all", "corrected_arm_block", "corrected_mid_velocity",
-                            "corrected_finger_angular", "printed_arm_block", "printed_arm_v_rows",
-                            "printed_index_columns", "printed_index_v_rows", "printed_thumb_columns",
-                            "printed_mid_velocity")}
+                            "corrected_finger_angular", "as_printed_arm_block", "as_printed_arm_v_rows",
+                            "as_printed_index_columns", "as_printed_index_v_rows", "as_printed_thumb_columns",
+                            "as_printed_mid_velocity")}
     rel_dist = []
     for q in Q:
         fd = _twist_fd(lambda v: ha("x_abs", v).ravel(), q)
         p_abs = pin.SE3(dq_to_se3(ha("x_abs", q).ravel())).translation
         fd_mid = _vec_fd(lambda v: dq_to_se3(ha("x_abs", v).ravel()).translation, q)
-        Jc, Je, Jp = ha("J_abs", q), ha("J_abs_exact", q), ha("J_abs_printed", q)
+        Jc, Je, Jp = ha("J_abs_fingers_as_printed", q), ha("J_abs", q), ha("J_abs_as_printed", q)
         a, i, t = slice(0, n_arm), slice(n_arm, n_arm + 2), slice(n_arm + 2, n_arm + 4)
         m = lambda A, B: float(np.max(np.abs(A - B)))
         err["exact_all"] = max(err["exact_all"], m(Je, fd))
@@ -260,13 +256,13 @@ def hand_arm_errors(samples: int = 200, seed: int = 0, ha: HandArm | None = None
         err["corrected_mid_velocity"] = max(err["corrected_mid_velocity"], m(_mid_velocity(Jc, p_abs), fd_mid))
         err["corrected_finger_angular"] = max(err["corrected_finger_angular"],
                                               m(Jc[0:3, n_arm:], fd[0:3, n_arm:]))
-        err["printed_arm_block"] = max(err["printed_arm_block"], m(Jp[:, a], fd[:, a]))
-        err["printed_arm_v_rows"] = max(err["printed_arm_v_rows"], m(Jp[3:6, a], fd[3:6, a]))
-        err["printed_index_columns"] = max(err["printed_index_columns"], m(Jp[:, i], Jc[:, i]))
-        err["printed_index_v_rows"] = max(err["printed_index_v_rows"],
+        err["as_printed_arm_block"] = max(err["as_printed_arm_block"], m(Jp[:, a], fd[:, a]))
+        err["as_printed_arm_v_rows"] = max(err["as_printed_arm_v_rows"], m(Jp[3:6, a], fd[3:6, a]))
+        err["as_printed_index_columns"] = max(err["as_printed_index_columns"], m(Jp[:, i], Jc[:, i]))
+        err["as_printed_index_v_rows"] = max(err["as_printed_index_v_rows"],
                                           m(_mid_velocity(Jp, p_abs)[:, i], fd_mid[:, i]))
-        err["printed_thumb_columns"] = max(err["printed_thumb_columns"], m(Jp[:, t], Jc[:, t]))
-        err["printed_mid_velocity"] = max(err["printed_mid_velocity"], m(_mid_velocity(Jp, p_abs), fd_mid))
+        err["as_printed_thumb_columns"] = max(err["as_printed_thumb_columns"], m(Jp[:, t], Jc[:, t]))
+        err["as_printed_mid_velocity"] = max(err["as_printed_mid_velocity"], m(_mid_velocity(Jp, p_abs), fd_mid))
         xi, xt = ha("x_index", q).ravel(), ha("x_thumb", q).ravel()
         rel_dist.append(np.linalg.norm(dq_to_se3(xi).translation - dq_to_se3(xt).translation))
     err["samples"] = samples
@@ -391,11 +387,11 @@ def check_sympy_coupling_derivative() -> list[Check]:
 def e4_finding(samples: int = 100, seed: int = 0) -> dict:
     """Erratum E4: how far the printed (3.16) is from finite differences, beside the corrected one."""
     he = hand_arm_errors(samples, seed)
-    confirmed = he["printed_arm_v_rows"] > 1e-4 and he["corrected_arm_block"] < FD_TOL
+    confirmed = he["as_printed_arm_v_rows"] > 1e-4 and he["corrected_arm_block"] < FD_TOL
     return {"erratum": "E4", "status": "confirmed" if confirmed else "refuted",
             "evidence": (f"on {samples} random Baxter-right + AR10 configurations: printed (3.16) arm block "
-                         f"off finite differences by up to {he['printed_arm_v_rows']:.3g} m/s per rad/s "
-                         f"(= |L_r × (p_i − p_t)|/2), its index columns by {he['printed_index_v_rows']:.3g} "
+                         f"off finite differences by up to {he['as_printed_arm_v_rows']:.3g} m/s per rad/s "
+                         f"(= |L_r × (p_i − p_t)|/2), its index columns by {he['as_printed_index_v_rows']:.3g} "
                          f"(mid-point velocity), against {he['corrected_arm_block']:.2g} for the arm block "
                          f"[L_r; M_r] and {he['corrected_mid_velocity']:.2g} for the corrected mid-point rows; "
                          f"finger angular rows (mean ω, E6) {he['corrected_finger_angular']:.3g}, exact "

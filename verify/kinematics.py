@@ -10,9 +10,10 @@ import numpy as np
 import pinocchio as pin
 
 from screwdq.models import ChainModel
+from screwdq.models.se3 import dq_to_se3
 
 from .checks import Check, sample_configurations
-from .pinocchio_ref import PinocchioChain, dq_to_se3, pose_error
+from .pinocchio_ref import PinocchioChain, pose_error
 
 PIN_TOL = 1e-10
 FD_STEP = 1e-6

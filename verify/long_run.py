@@ -20,13 +20,15 @@ Modes:
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
-import tempfile
 
 import casadi as ca
 
-from screwdq.codegen import library_files
+from screwdq.codegen import library_files, target_files
+from screwdq.codegen.clib import compiler
+from screwdq.codegen.emit import CFLAGS
+from screwdq.symbolic.dual_quaternion import dq_mul, dq_normalize, dq_unit_residual
+from screwdq.symbolic.screw import dq_exp, screw_error
 
 PROGRAM = r"""
 #include <math.h>
@@ -89,9 +91,6 @@ int main(int argc, char** argv) {
 
 def loop_functions() -> list[tuple[str, ca.Function, str]]:
     """The symbolic pieces of the loop, as SX Functions for :func:`library_files`."""
-    from screwdq.symbolic.dual_quaternion import dq_mul, dq_normalize, dq_unit_residual
-    from screwdq.symbolic.screw import dq_exp, screw_error
-
     x = ca.SX.sym("x", 8)
     xd = ca.SX.sym("x_d", 8)
     xi = ca.SX.sym("xi", 6)
@@ -111,8 +110,6 @@ def loop_functions() -> list[tuple[str, ca.Function, str]]:
 
 def build_program(work: str) -> str:
     """Write and compile the loop program in ``work``; returns the executable's path."""
-    from screwdq.codegen import target_files
-
     files = dict(library_files("longrun", loop_functions()))
     dual = target_files("baxter_dual")
     for name, data in list(files.items()) + [(k, v) for k, v in dual.items() if k.startswith("sdq_")]:
@@ -121,10 +118,8 @@ def build_program(work: str) -> str:
                 fh.write(data)
     with open(os.path.join(work, "loop.c"), "w") as fh:
         fh.write(PROGRAM)
-    cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
     exe = os.path.join(work, "loop")
-    cmd = [cc, "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic", "loop.c", "sdq_longrun.c",
-           "sdq_baxter_dual.c", "-o", exe, "-lm"]
+    cmd = [compiler(), *CFLAGS.split(), "loop.c", "sdq_longrun.c", "sdq_baxter_dual.c", "-o", exe, "-lm"]
     p = subprocess.run(cmd, cwd=work, capture_output=True, text=True)
     if p.returncode:
         raise RuntimeError(p.stderr[-3000:])
@@ -139,13 +134,3 @@ def run(exe: str, mode: str, n: int, every: int = 0) -> dict:
     v = [float(t) for t in p.stdout.split()]
     return {"mode": mode, "cycles": n, "renormalise_every": every, "norm_residual": v[0],
             "dual_residual": v[1], "tracking_error": v[2], "x": v[3:11]}
-
-
-def drift_table(n: int, modes=("open", "law", "target"), every=(0, 1, 1000)) -> list[dict]:
-    """All modes × renormalisation periods for ``n`` cycles (compiled in a temporary folder)."""
-    work = tempfile.mkdtemp(prefix="screwdq-longrun-")
-    try:
-        exe = build_program(work)
-        return [run(exe, m, n, k) for m in modes for k in every]
-    finally:
-        shutil.rmtree(work, ignore_errors=True)

@@ -12,30 +12,10 @@ import numpy as np
 import pinocchio as pin
 
 from screwdq.errors import InputError
+from screwdq.models.placement import placement_se3
 from screwdq.models.screw_table import ScrewTable
+from screwdq.models.se3 import se3_to_dq
 from screwdq.models.urdf_import import frame_id, load_pinocchio_model
-
-
-def se3_to_dq(M: "pin.SE3") -> np.ndarray:
-    """UDQ ``[r; ½ t r]`` of a Pinocchio SE3, using Eigen's quaternion product."""
-    r = pin.Quaternion(M.rotation)
-    r.normalize()
-    t = pin.Quaternion(0.0, *M.translation)
-    d = t * r
-    rc = r.coeffs()  # [x, y, z, w]
-    dc = d.coeffs()
-    return np.r_[rc[3], rc[:3], 0.5 * dc[3], 0.5 * dc[:3]]
-
-
-def dq_to_se3(x) -> "pin.SE3":
-    """SE3 of a UDQ ``[r; d]`` with ``t = 2 d r*`` evaluated by Eigen's quaternion product."""
-    x = np.asarray(x, dtype=float)
-    r = pin.Quaternion(x[0], x[1], x[2], x[3])
-    d = pin.Quaternion(x[4], x[5], x[6], x[7])
-    t = (d * r.conjugate()).coeffs()[:3] * 2.0
-    rn = pin.Quaternion(r)
-    rn.normalize()
-    return pin.SE3(rn.matrix(), t)
 
 
 def pose_error(x, y) -> float:
@@ -70,7 +50,8 @@ class PinocchioChain:
         q0 = pin.neutral(self.model)
         pin.framesForwardKinematics(self.model, self.data, q0)
         oMb = self.data.oMf[self.base]
-        self.bMo = oMb.inverse()
+        # the common frame of a placed (robot-file) arm: base link at table.placement
+        self.bMo = placement_se3(table.placement) * oMb.inverse()
         R = self.bMo.rotation
         self._rot6 = np.block([[R, np.zeros((3, 3))], [np.zeros((3, 3)), R]])
         self._act = self.bMo.toActionMatrix()
@@ -99,7 +80,8 @@ class PinocchioChain:
         pin.computeJointJacobiansTimeVariation(m, d, qp, vp)
         cols = self._cols()
         pose = se3_to_dq(self.bMo * d.oMf[self.tip])
-        Jw = pin.getFrameJacobian(m, d, self.tip, pin.WORLD)[:, cols]
-        Jl = pin.getFrameJacobian(m, d, self.tip, pin.LOCAL_WORLD_ALIGNED)[:, cols]
-        Jd = pin.getFrameJacobianTimeVariation(m, d, self.tip, pin.WORLD)[:, cols]
+        nv = m.nv  # a one-DOF model gets 1-D arrays for its 6x1 Jacobians: reshape to (6, nv)
+        Jw = np.reshape(pin.getFrameJacobian(m, d, self.tip, pin.WORLD), (6, nv))[:, cols]
+        Jl = np.reshape(pin.getFrameJacobian(m, d, self.tip, pin.LOCAL_WORLD_ALIGNED), (6, nv))[:, cols]
+        Jd = np.reshape(pin.getFrameJacobianTimeVariation(m, d, self.tip, pin.WORLD), (6, nv))[:, cols]
         return (pose, _swap(self._act @ Jw), _swap(self._rot6 @ Jl), _swap(self._act @ Jd))

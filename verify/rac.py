@@ -15,10 +15,20 @@ from __future__ import annotations
 
 import casadi as ca
 import numpy as np
+import pinocchio as pin
 import sympy as sp
 from sympy.algebras.quaternion import Quaternion as Qn
 
+from screwdq.errors import InputError
+from screwdq.models import laws
+from screwdq.models.control import rac_step_function
+from screwdq.symbolic.dual_quaternion import dq_conj, dq_mul, dq_normalize
+from screwdq.symbolic.laws import dq_rac_acceleration, error_twist, error_twist_rate
+from screwdq.symbolic.screw import dq_exp, dq_log, error_dq
+from screwdq.symbolic.trajectory import cubic_profile, screw_setpoint
+
 from .checks import Check
+from .dynamics import PinocchioDynamics
 
 # -- exact dual quaternions ------------------------------------------------------
 
@@ -162,10 +172,6 @@ def check_identities() -> tuple[list[Check], list[dict]]:
 
 def check_law_matches_identities(samples: int = 20, seed: int = 0) -> Check:
     """Our CasADi (4.36), (4.38), (4.39) against the exact expressions above at random numeric points."""
-    from screwdq.symbolic.dual_quaternion import dq_conj, dq_mul
-    from screwdq.symbolic.laws import dq_rac_acceleration, error_twist, error_twist_rate
-    from screwdq.symbolic.screw import dq_log, error_dq
-
     R = sp.Rational
     md = _Motion("d", [R(2, 7), R(3, 7), R(6, 7)], [R(1, 2), R(-1, 3), R(1, 5)])
     mc = _Motion("c", [R(1, 3), R(2, 3), R(-2, 3)], [R(-1, 4), R(2, 5), R(1, 3)])
@@ -216,11 +222,6 @@ def check_closed_loop(lam_p: float = 190.0, lam_v: float = 6.0, duration: float 
     ``ω_e``.  Max residual of ``ω̇_e + λ_V ω_e + 2 λ_P ln x_e`` relative to ``2 λ_P |ln x_e|``.
     ``law`` replaces :func:`~screwdq.symbolic.laws.dq_rac_acceleration` (negative controls).
     """
-    from screwdq.symbolic.dual_quaternion import dq_mul, dq_normalize
-    from screwdq.symbolic.laws import dq_rac_acceleration, error_twist
-    from screwdq.symbolic.screw import dq_exp, dq_log, error_dq
-    from screwdq.symbolic.trajectory import cubic_profile, screw_setpoint
-
     tt = ca.SX.sym("t")
     x_c, xi_c = ca.SX.sym("x", 8), ca.SX.sym("xi", 6)
     line = ca.DM([0.0, 0.6, 0.8, 0.3, 0.4, -0.3])              # l ⊥ m, |l| = 1
@@ -280,35 +281,29 @@ def check_rac(models=()) -> tuple[list[Check], list[dict]]:
 
 
 def check_closed_loop_robot(model, controller: str = "dq", duration: float = 1.0, dt: float = 1e-3,
-                            seed: int = 0, printed_e3: bool = False) -> Check:
+                            seed: int = 0, as_printed: bool = False) -> Check:
     """The whole step — law, (4.6) with J̇ (4.41), (4.7) with our H, C q̇ + G — on Pinocchio's arm.
 
     Plant: Pinocchio's ``aba`` on the reduced model (independent of our dynamics),
     RK4 at ``dt``.  With μ → 0 and the posture term in the null space the task error
-    must obey ``ẇ_e + Λ_V w_e + Λ_P e = 0``: (4.40) for the DQ law, the two PD loops
-    of (4.44)–(4.45) for the conventional one.  Residual relative to ``|Λ_P e|``.
+    must obey ``ẇ_e + Λ_V w_e + Λ_P e = 0``, the law's designed error dynamics
+    (:attr:`screwdq.models.laws.Law.error_dynamics`: (4.40) for the DQ law, the two PD
+    loops of (4.44)–(4.45) for the conventional one).  Residual relative to ``|Λ_P e|``.
+    ``as_printed=True`` runs the law as printed where it differs (E3).
     """
-    import pinocchio as pin
-
-    from screwdq.models.control import TABLE_4_1, rac_step_function
-    from screwdq.symbolic.dual_quaternion import dq_mul
-    from screwdq.symbolic.screw import dq_exp
-    from screwdq.symbolic.trajectory import cubic_profile, screw_setpoint
-
-    from .dynamics import PinocchioDynamics
-
-    from screwdq.errors import InputError
-
     if model.n < 6:
         raise InputError(f"{model.name}: the closed-loop check needs n ≥ 6 joints for a 6-D task, got {model.n}")
-    step = rac_step_function(model, controller, printed_e3=printed_e3)
+    law = laws.get("rac", controller)
+    if law.error_dynamics is None:
+        raise InputError(f"rac law {controller!r} declares no closed-loop error dynamics to check")
+    step = rac_step_function(model, controller, as_printed=as_printed)
     ref = PinocchioDynamics(model.table)
-    gains = list(TABLE_4_1[controller])
-    gains[-3] = 1e-8                                           # μ → 0: exact inverse on the task
+    gains = law.gains._replace(mu=1e-8)                        # μ → 0: exact inverse on the task
     n = model.n
     rng = np.random.default_rng(seed)
     # a well-conditioned start (μ → 0 is exact only away from singularities): the best of 100
-    cands = [rng.uniform(model.lower, model.upper) * 0.7 for _ in range(100)]
+    lo, hi = np.maximum(model.lower, -np.pi), np.minimum(model.upper, np.pi)   # continuous joints: one turn
+    cands = [rng.uniform(lo, hi) * 0.7 for _ in range(100)]
     q = max(cands, key=lambda c: np.linalg.svd(model.jacobian(c), compute_uv=False)[-1])
     q_rest = q.copy()
     dq = rng.normal(size=n) * 0.1
@@ -342,11 +337,7 @@ def check_closed_loop_robot(model, controller: str = "dq", duration: float = 1.0
         q = q + dt * (dq + dt / 6 * (a1 + a2 + a3))
         dq = dq + dt / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
     E, W = np.array(E), np.array(W)
-    if controller == "dq":
-        lp, lv = np.full(6, gains[0]), np.full(6, gains[1])
-    else:
-        lp = np.r_[np.full(3, gains[2]), np.full(3, gains[0])]
-        lv = np.r_[np.full(3, gains[3]), np.full(3, gains[1])]
+    lp, lv = law.error_dynamics(gains)
     wdot = (W[:-4] - 8 * W[1:-3] + 8 * W[3:-1] - W[4:]) / (12 * dt)
     resid = wdot + lv * W[2:-2] + lp * E[2:-2]
     scale = float(np.max(np.abs(lp * E)))
@@ -360,7 +351,7 @@ def check_closed_loop_robot(model, controller: str = "dq", duration: float = 1.0
 def check_e3(model, duration: float = 0.5) -> tuple[Check, dict]:
     """Erratum E3: (4.45) as printed (ω_d for ω̇_d) breaks the designed orientation loop; with ω̇_d it holds."""
     good = check_closed_loop_robot(model, "conventional", duration)
-    bad = check_closed_loop_robot(model, "conventional", duration, printed_e3=True)
+    bad = check_closed_loop_robot(model, "conventional", duration, as_printed=True)
     finding = {"erratum": "E3", "model": model.name,
                "status": "confirmed" if (good.passed and not bad.passed) else "not confirmed",
                "evidence": (f"closed-loop residual of the conventional step on Pinocchio's arm: "

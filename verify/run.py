@@ -1,43 +1,84 @@
-"""``screwdq verify``: every check of every stage, a readable summary and a JSON report."""
+"""``screwdq verify``: every check that applies to the models given, a readable summary and a JSON report.
+
+Which checks run is decided by what each model *has*, never by its name: a chain with a
+URDF source is compared with Pinocchio; every chain with finite differences; a chain with
+link inertias gets the dynamics (and the first such chain the chapter-4 law checks); a
+robot file whose arms come from URDFs gets the MuJoCo scene check; a dual pair the
+cooperative-task-space checks; a hand the chapter-3 checks; a chain whose joints are the
+ones the thesis tabulates, Tables 2.3/2.4.
+"""
 from __future__ import annotations
 
 import json
 import math
-import os
 import sys
-import tempfile
 import time
+from dataclasses import dataclass, field
 
 from screwdq import models
+from screwdq.atomic import write_atomic
+from screwdq.codegen import has_inertias
 
 from .checks import Check
 from .cts import check_dual_arm
+from .dynamics import check_dynamics
+from .hand import check_hand, e4_finding
 from .kinematics import check_against_pinocchio, check_finite_differences
-from .mujoco_check import check_mujoco_baxter
-from .thesis_tables import check_table_2_3, check_table_2_4
+from .mujoco_check import check_mujoco_robot
+from .rac import check_rac
+from .thesis_tables import check_table_2_3, check_table_2_4, describes
 
-#: Single chains, then the dual arms (names in ``models.BUILTIN_DUAL``: the CTS checks).
-DEFAULT_MODELS = ("baxter_right", "baxter_left", "test_chain", "baxter_dual", "test_dual", "ar10")
-#: Models that are not chains: the AR10 hand (chapter 3 checks).
+#: What ``screwdq verify`` checks by default: the Baxter robot file (both arms, the dual
+#: arm, its MuJoCo scene), the test chain, a mixed dual arm, the AR10 hand.
+DEFAULT_MODELS = ("baxter", "test_chain", "test_dual", "ar10")
+#: Models that are hands (chapter 3), not chains.
 HANDS = ("ar10",)
 
 
-def run_verify(model_names=DEFAULT_MODELS, samples: int = 1000, seed: int = 0, progress=None) -> dict:
+@dataclass
+class VerifyPlan:
+    """The models behind the ``--model`` values, sorted by what they are."""
+
+    chains: list = field(default_factory=list)
+    duals: list = field(default_factory=list)
+    robots: list = field(default_factory=list)
+    hands: list = field(default_factory=list)
+
+
+def plan(model_names, base: str | None = None, tip: str | None = None) -> VerifyPlan:
+    """Resolve every name first (bad names fail before any work)."""
+    p = VerifyPlan()
+    for name in model_names:
+        if name in HANDS:
+            p.hands.append(name)
+        elif models.robot_path(name) is not None:
+            robot = models.load_robot(name)
+            p.robots.append(robot)
+            p.chains += [c for c in robot.chains.values() if c.name not in {m.name for m in p.chains}]
+            if robot.spec.dual:
+                p.duals.append(robot.dual)
+        elif name in models.BUILTIN_DUAL:
+            p.duals.append(models.load_dual(name))
+        else:
+            p.chains.append(models.load(name, base, tip))
+    return p
+
+
+def run_verify(model_names=DEFAULT_MODELS, samples: int = 1000, seed: int = 0, progress=None,
+               base: str | None = None, tip: str | None = None) -> dict:
     """Run the checks; returns ``{"checks": [...], "findings": [...], "passed": bool}``."""
     say = progress or (lambda msg: None)
     checks: list[Check] = []
     findings: list[dict] = []
     t0 = time.perf_counter()
-    # bad names fail before any work
-    chains = [models.load(name) for name in model_names
-              if name not in models.BUILTIN_DUAL and name not in HANDS]
-    duals = [models.load_dual(name) for name in model_names if name in models.BUILTIN_DUAL]
-    for m in chains:
-        say(f"{m.name}: kinematics vs Pinocchio ({samples} configurations)")
-        checks += check_against_pinocchio(m, samples, seed)
+    p = plan(model_names, base, tip)
+    for m in p.chains:
+        if m.table.source.lower().endswith(".urdf"):
+            say(f"{m.name}: kinematics vs Pinocchio ({samples} configurations)")
+            checks += check_against_pinocchio(m, samples, seed)
         say(f"{m.name}: Jacobians vs finite differences")
         checks += check_finite_differences(m, samples, seed)
-    if any(m.name.startswith("baxter_") for m in chains):
+    if any(describes(m.table) for m in p.chains):
         say("thesis Tables 2.3 and 2.4")
         t23 = check_table_2_3()
         checks += t23
@@ -49,31 +90,27 @@ def run_verify(model_names=DEFAULT_MODELS, samples: int = 1000, seed: int = 0, p
                          "evidence": f"Table 2.3 axis norms deviate from 1 by up to {dev:.2g}; after "
                                      f"normalising, axes agree with the URDF to "
                                      f"{max(c.max_error for c in t23 if c.name.endswith('axes')):.2g}"})
-    from .dynamics import check_dynamics
-    from .rac import check_rac
-
-    for m in chains:
-        if m.table.source.lower().endswith(".urdf"):
-            say(f"{m.name}: dynamics (RNEA, CRBA, gravity, nle) vs Pinocchio ({samples} samples)")
-            checks += check_dynamics(m, samples, seed)
-    arms = [m for m in chains if m.name == "baxter_right"]
+    dynamic = [m for m in p.chains if has_inertias(m.table) and m.table.source.lower().endswith(".urdf")]
+    for m in dynamic:
+        say(f"{m.name}: dynamics (RNEA, CRBA, gravity, nle) vs Pinocchio ({samples} samples)")
+        checks += check_dynamics(m, samples, seed)
+    arms = [m for m in dynamic if m.n >= 6][:1]
     if arms:
-        say("resolved-acceleration laws: sympy identities, closed loop (4.40), E3")
+        say(f"resolved-acceleration laws on {arms[0].name}: sympy identities, closed loop (4.40), E3")
         c, f = check_rac(arms)
         checks += c
         findings += f
-    if any(m.name in ("baxter_right", "baxter_left") for m in chains):
-        say(f"MuJoCo Baxter scene vs generated C and Pinocchio ({samples} configurations)")
-        checks += check_mujoco_baxter(samples, seed)
-    for d in duals:
+    for robot in p.robots:
+        if robot.has_scene:
+            say(f"{robot.name}: MuJoCo scene vs generated C and Pinocchio ({samples} configurations)")
+            checks += check_mujoco_robot(robot, samples, seed)
+    for d in p.duals:
         say(f"{d.name}: cooperative task space vs Pinocchio and finite differences ({samples} samples)")
         c, f = check_dual_arm(d, samples, seed)
         checks += c
         findings += f
-    if "ar10" in model_names:
-        from .hand import check_hand, e4_finding
-
-        say(f"ar10 hand: four-bar vs MuJoCo closure, Jacobians vs finite differences ({samples} samples), sympy")
+    for hand in p.hands:
+        say(f"{hand} hand: four-bar vs MuJoCo closure, Jacobians vs finite differences ({samples} samples), sympy")
         checks += check_hand(samples, seed)
         findings.append(e4_finding(min(samples, 200), seed))
     return {"checks": [c.to_dict() for c in checks], "findings": findings,
@@ -116,22 +153,12 @@ def write_json_atomic(path: str, obj) -> None:
             return [clean(x) for x in v]
         return v
 
-    folder = os.path.dirname(os.path.abspath(path))
-    os.makedirs(folder, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=".json")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(clean(obj), fh, indent=2)
-            fh.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    write_atomic(path, json.dumps(clean(obj), indent=2) + "\n", "JSON file")
 
 
-def main(model_names, samples, json_path=None) -> int:
-    report = run_verify(model_names, samples, progress=lambda m: print(f"· {m}", file=sys.stderr))
+def main(model_names, samples, json_path=None, base=None, tip=None) -> int:
+    report = run_verify(model_names, samples, progress=lambda m: print(f"· {m}", file=sys.stderr),
+                        base=base, tip=tip)
     print(format_summary(report))
     if json_path:
         write_json_atomic(json_path, report)

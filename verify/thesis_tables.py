@@ -95,3 +95,18 @@ def check_table_2_4() -> tuple[list[Check], dict]:
                      f"both (right-arm error {e_printed:.4f} m); quaternions match the table"),
     }
     return checks, finding
+
+
+def describes(table) -> bool:
+    """True when a screw table is one the thesis tabulates: its joints and axes are Table 2.3's.
+
+    Decided on the data (joint names, and normalised axes within 1e-4), so a placed or
+    renamed copy of Baxter's arm is recognised and no other robot is.
+    """
+    for j in table.joints:
+        if j.name not in TABLE_2_3:
+            return False
+        l_t = np.array(TABLE_2_3[j.name][0], dtype=float)
+        if np.max(np.abs(np.array(j.axis) - l_t / np.linalg.norm(l_t))) > 1e-4:
+            return False
+    return table.n > 0

@@ -25,9 +25,12 @@ import casadi as ca
 import numpy as np
 import yaml
 
+from screwdq import models
 from screwdq.errors import InputError
 from screwdq.symbolic import hand as sh
 from screwdq.symbolic.chain import forward_kinematics, screw_jacobian
+from screwdq.symbolic.cts import absolute_pose
+from screwdq.symbolic.dual_quaternion import dq_from_rotation_translation, dq_mul
 
 from ..screw_table import ScrewTable, make_joint, make_table
 
@@ -375,23 +378,16 @@ class HandArm:
     """
 
     def __init__(self, hand: Hand | None = None, arm: str = "baxter_right"):
-        from screwdq import models
-
         self.hand = hand or Hand()
         self.arm = models.load(arm)
         m = self.hand.params["mount"]
         if m["parent_site"] != self.arm.table.tip:
             raise InputError(f"hand mount site {m['parent_site']!r} is not the tip of {arm}")
-        from screwdq.symbolic.dual_quaternion import dq_from_rotation_translation
-
         self.x_bh = np.array(dq_from_rotation_translation(m["quaternion_wxyz"], m["position"])).ravel()
         self.n = self.arm.n + 4
 
     @cached_property
     def symbols(self) -> dict:
-        from screwdq.symbolic.cts import absolute_pose
-        from screwdq.symbolic.dual_quaternion import dq_mul
-
         T = self.arm.table
         qr = ca.SX.sym("q_r", T.n)
         bi, bt = ca.SX.sym("beta_i", 2), ca.SX.sym("beta_t", 2)
@@ -405,15 +401,16 @@ class HandArm:
         return {"q": ca.vertcat(qr, bi, bt), "x_index": xi, "x_thumb": xt,
                 "x_abs": absolute_pose(xi, xt),
                 "J_abs": sh.hand_arm_absolute_jacobian(J_arm, Ji, Jt, xi, xt),
-                "J_abs_exact": sh.hand_arm_absolute_jacobian(J_arm, Ji, Jt, xi, xt, exact=True),
-                "J_abs_printed": sh.hand_arm_absolute_jacobian_printed(J_arm, Ji, Jt, xi, xt)}
+                "J_abs_fingers_as_printed": sh.hand_arm_absolute_jacobian(J_arm, Ji, Jt, xi, xt,
+                                                                          fingers_as_printed=True),
+                "J_abs_as_printed": sh.hand_arm_absolute_jacobian_as_printed(J_arm, Ji, Jt, xi, xt)}
 
     @cached_property
     def functions(self) -> dict[str, ca.Function]:
         s = self.symbols
         opts = {"cse": True}
         out = {}
-        for key in ("x_index", "x_thumb", "x_abs", "J_abs", "J_abs_exact", "J_abs_printed"):
+        for key in ("x_index", "x_thumb", "x_abs", "J_abs", "J_abs_fingers_as_printed", "J_abs_as_printed"):
             name = f"hand_arm_{key}"
             out[name] = ca.Function(name, [s["q"]], [s[key]], ["q"], [key], opts)
         return out

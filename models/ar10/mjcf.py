@@ -22,6 +22,9 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
+from screwdq.errors import InputError
+from screwdq.models.mjcf import baxter_mjcf
+
 from . import Hand, _quat_wxyz
 
 #: Joint, slider, actuator and site names of the hand (Hand.table joint names match the hinges).
@@ -204,8 +207,6 @@ def ar10_on_baxter_mjcf(params: dict | None = None) -> str:
     The palm (hand frame Σ0) is placed at ``right_hand_link ∘ mount`` (mount
     pose from ``ar10.yaml``); the scene's timestep is the hand's.
     """
-    from screwdq.models.mjcf import baxter_mjcf
-
     hand = Hand(params)
     mount = hand.params["mount"]
     root = ET.fromstring(baxter_mjcf("position"))
@@ -218,7 +219,6 @@ def ar10_on_baxter_mjcf(params: dict | None = None) -> str:
             if s.get("name") == site_name:
                 parent, site = b, s
     if site is None:
-        from screwdq.errors import InputError
         raise InputError(f"Baxter MJCF has no site {site_name!r}")
     ps = np.array([float(v) for v in site.get("pos").split()])
     qs = np.array([float(v) for v in site.get("quat").split()])

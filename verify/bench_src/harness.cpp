@@ -1,5 +1,16 @@
 // screwdq bench harness: generated C vs Pinocchio C++, one process, one run.
-// Built by `screwdq bench` (verify/bench.py); rows are enabled by the SDQ_HAVE_* macros.
+// Built by `screwdq bench` (verify/bench.py) for one robot.  The libraries are selected with
+// compile definitions:
+//   SDQ_ARM_HEADER="sdq_<lib>.h", SDQ_ARM_PREFIX=sdq_<lib>_, N_REF   the reference arm's library
+//   SDQ_HAVE_DYNAMICS, SDQ_HAVE_RAC                                  its rnea/mass_matrix, rac_dq_step
+//   SDQ_HAVE_DUAL, SDQ_DUAL_HEADER, SDQ_DUAL_PREFIX, N_TOOL,
+//   SDQ_CTS_STEP=<function>                                          the dual arm's CTS step
+// The arms themselves (URDF, base and tip links, joint names, base placement in the robot's
+// common frame) come from the input file named on the command line:
+//   harness INPUT inner repeats
+// INPUT has one "key value" per line: "arm ref|tool" starts an arm, then "urdf PATH",
+// "base LINK", "tip LINK", one "joint NAME" per joint in the library's order, and optionally
+// "placement x y z w qx qy qz" (the arm's base in the common frame; absent: not placed).
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
@@ -14,14 +25,35 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
+#if !defined(SDQ_ARM_HEADER) || !defined(SDQ_ARM_PREFIX) || !defined(N_REF)
+#error "SDQ_ARM_HEADER, SDQ_ARM_PREFIX and N_REF select the reference arm's library"
+#endif
+#if defined(SDQ_HAVE_DUAL) && (!defined(SDQ_DUAL_HEADER) || !defined(SDQ_DUAL_PREFIX) || \
+                               !defined(N_TOOL) || !defined(SDQ_CTS_STEP))
+#error "SDQ_HAVE_DUAL needs SDQ_DUAL_HEADER, SDQ_DUAL_PREFIX, N_TOOL and SDQ_CTS_STEP"
+#endif
+
+// Symbol names by token pasting: ARM_FN(fk) -> sdq_<lib>_fk, ARM_WORK(fk) -> sdq_<lib>_fk_work.
+#define SDQ_CAT(a, b) a##b
+#define SDQ_XCAT(a, b) SDQ_CAT(a, b)
+#define ARM_FN(fn) SDQ_XCAT(SDQ_ARM_PREFIX, fn)
+#define ARM_WORK(fn) SDQ_XCAT(ARM_FN(fn), _work)
+#ifdef SDQ_HAVE_DUAL
+#define DUAL_FN(fn) SDQ_XCAT(SDQ_DUAL_PREFIX, fn)
+#define DUAL_WORK(fn) SDQ_XCAT(DUAL_FN(fn), _work)
+#endif
+
 extern "C" {
-#include "sdq_baxter_right.h"
-#include "sdq_baxter_dual.h"
-#ifdef SDQ_HAVE_DYNAMICS
-#include SDQ_DYNAMICS_HEADER
+#include SDQ_ARM_HEADER
+#ifdef SDQ_HAVE_DUAL
+#include SDQ_DUAL_HEADER
 #endif
 }
 
@@ -64,33 +96,168 @@ struct Call {
   }
 };
 
-static pinocchio::Model arm_model(const pinocchio::Model& full, const std::string& prefix) {
-  std::vector<pinocchio::JointIndex> lock;
-  for (pinocchio::JointIndex j = 1; j < (pinocchio::JointIndex)full.njoints; ++j)
-    if (full.names[j].rfind(prefix, 0) != 0 || full.names[j].find("gripper") != std::string::npos)
-      lock.push_back(j);
-  return pinocchio::buildReducedModel(full, lock, pinocchio::neutral(full));
+// ---- input: the arms, as the Python side describes them ------------------------------------
+struct ArmInput {
+  std::string role, urdf, base, tip;
+  std::vector<std::string> joints;
+  double placement[7] = {0, 0, 0, 1, 0, 0, 0};  // x y z w qx qy qz
+  bool placed = false;
+};
+
+static std::vector<ArmInput> read_input(const char* path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(std::string("cannot read ") + path);
+  std::vector<ArmInput> arms;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    const auto sp = line.find(' ');
+    const std::string key = line.substr(0, sp), rest = sp == std::string::npos ? "" : line.substr(sp + 1);
+    if (key == "arm") { arms.emplace_back(); arms.back().role = rest; continue; }
+    if (arms.empty()) throw std::runtime_error("input: '" + key + "' before the first 'arm' line");
+    ArmInput& a = arms.back();
+    if (key == "urdf") a.urdf = rest;
+    else if (key == "base") a.base = rest;
+    else if (key == "tip") a.tip = rest;
+    else if (key == "joint") a.joints.push_back(rest);
+    else if (key == "placement") {
+      std::istringstream ss(rest);
+      for (double& v : a.placement)
+        if (!(ss >> v)) throw std::runtime_error("input: placement needs 7 numbers");
+      a.placed = true;
+    } else throw std::runtime_error("input: unknown key '" + key + "'");
+  }
+  return arms;
 }
 
-int main(int argc, char** argv) {
-  if (argc < 4) { std::fprintf(stderr, "usage: harness URDF inner repeats\n"); return 2; }
-  const int inner = std::atoi(argv[2]), repeats = std::atoi(argv[3]);
+static const ArmInput& find_arm(const std::vector<ArmInput>& arms, const std::string& role) {
+  for (const auto& a : arms)
+    if (a.role == role) return a;
+  throw std::runtime_error("input: no '" + role + "' arm");
+}
+
+// ---- one arm on the Pinocchio side ----------------------------------------------------------
+// The URDF's model reduced to the arm's joints (every other joint locked at neutral), with the
+// base placement folded into the joints and frames hanging off the universe, so every pose and
+// WORLD Jacobian is in the robot's common frame (the frame of the generated code) at no cost
+// per call.  iq/nq/iv map our joint k to Pinocchio's configuration (continuous joints: cos, sin).
+struct Arm {
+  pinocchio::Model model;
+  pinocchio::FrameIndex tip = 0;
+  std::vector<int> iq, nq;
+};
+
+static pinocchio::FrameIndex body_frame(const pinocchio::Model& m, const std::string& name, const std::string& urdf) {
+  // getFrameId of a missing name returns nframes silently: check first.
+  if (!m.existFrame(name, pinocchio::BODY)) throw std::runtime_error(urdf + ": no link '" + name + "'");
+  return m.getFrameId(name, pinocchio::BODY);
+}
+
+static Arm build_arm(const ArmInput& in, int n) {
   pinocchio::Model full;
-  pinocchio::urdf::buildModel(argv[1], full);
-  pinocchio::Model mr = arm_model(full, "right_"), ml = arm_model(full, "left_");
-  if (mr.nq != 7 || ml.nq != 7) { std::fprintf(stderr, "arm models must have 7 joints\n"); return 1; }
-  if (!mr.existFrame("right_hand_link") || !ml.existFrame("left_hand_link")) {
-    std::fprintf(stderr, "hand frames missing\n"); return 1;
+  pinocchio::urdf::buildModel(in.urdf, full);
+  if ((int)in.joints.size() != n)
+    throw std::runtime_error(in.role + " arm: " + std::to_string(in.joints.size()) + " joint names for a "
+                             + std::to_string(n) + "-joint library");
+  for (const auto& j : in.joints)
+    if (!full.existJointName(j)) throw std::runtime_error(in.urdf + ": no joint '" + j + "'");
+  std::vector<pinocchio::JointIndex> lock;
+  for (pinocchio::JointIndex j = 1; j < (pinocchio::JointIndex)full.njoints; ++j)
+    if (std::find(in.joints.begin(), in.joints.end(), full.names[j]) == in.joints.end()) lock.push_back(j);
+  Arm a;
+  a.model = lock.empty() ? full : pinocchio::buildReducedModel(full, lock, pinocchio::neutral(full));
+  if (a.model.nv != n)
+    throw std::runtime_error(in.role + " arm: reduced model has " + std::to_string(a.model.nv) + " dofs, expected "
+                             + std::to_string(n));
+  const pinocchio::FrameIndex fb = body_frame(a.model, in.base, in.urdf);
+  a.tip = body_frame(a.model, in.tip, in.urdf);
+  for (int k = 0; k < n; ++k) {
+    const pinocchio::JointIndex j = a.model.getJointId(in.joints[k]);
+    if (a.model.idx_vs[j] != k) throw std::runtime_error(in.role + " arm: joint order differs from Pinocchio's");
+    a.iq.push_back(a.model.idx_qs[j]);
+    a.nq.push_back(a.model.nqs[j]);
   }
-  const auto fr = mr.getFrameId("right_hand_link"), fl = ml.getFrameId("left_hand_link");
-  pinocchio::Data dr(mr), dl(ml);
-  Eigen::VectorXd q = Eigen::VectorXd::Zero(7), v = Eigen::VectorXd::Zero(7), a = Eigen::VectorXd::Zero(7);
-  for (int i = 0; i < 7; ++i) { q[i] = 0.1 * (i + 1); v[i] = 0.2 - 0.05 * i; a[i] = 0.3 * std::sin(i); }
-  Eigen::VectorXd ql = -q;
-  double qa[7], dqa[7], ta[7], x[8], J[42], Jd[42], xq[14];
-  auto sync = [&](int i) { q[i % 7] += (i & 1) ? 1e-9 : -1e-9; for (int k = 0; k < 7; ++k) qa[k] = q[k]; };
-  for (int k = 0; k < 7; ++k) { dqa[k] = v[k]; ta[k] = a[k]; }
-  pinocchio::Data::Matrix6x Jp(6, 7), Jdp(6, 7), Jl(6, 7);
+  pinocchio::Data d(a.model);
+  pinocchio::framesForwardKinematics(a.model, d, pinocchio::neutral(a.model));
+  const Eigen::Quaterniond qp(in.placement[3], in.placement[4], in.placement[5], in.placement[6]);
+  const pinocchio::SE3 P(qp.normalized().toRotationMatrix(),
+                         Eigen::Vector3d(in.placement[0], in.placement[1], in.placement[2]));
+  const pinocchio::SE3 G = P * d.oMf[fb].inverse();  // URDF root frame -> common frame
+  for (pinocchio::JointIndex j = 1; j < (pinocchio::JointIndex)a.model.njoints; ++j)
+    if (a.model.parents[j] == 0) a.model.jointPlacements[j] = G * a.model.jointPlacements[j];
+  for (auto& f : a.model.frames)
+    if (f.parentJoint == 0) f.placement = G * f.placement;
+  // Gravity as the generated dynamics have it: -|g| z of the common frame for a placed arm,
+  // else the URDF world's gravity expressed in the base frame.
+  const double g = a.model.gravity.linear().norm();
+  const Eigen::Vector3d gv = in.placed ? Eigen::Vector3d(0, 0, -g) : Eigen::Vector3d(G.rotation() * a.model.gravity.linear());
+  a.model.gravity = pinocchio::Motion(gv, Eigen::Vector3d::Zero());
+  pinocchio::Data d2(a.model);
+  pinocchio::framesForwardKinematics(a.model, d2, pinocchio::neutral(a.model));
+  if ((d2.oMf[fb].toHomogeneousMatrix() - P.toHomogeneousMatrix()).norm() > 1e-9)
+    throw std::runtime_error(in.role + " arm: base placement not reproduced");
+  return a;
+}
+
+// Pinocchio configuration of our joint vector th (home = 0).
+static void to_pin(const Arm& a, const double* th, Eigen::VectorXd& q) {
+  for (size_t k = 0; k < a.iq.size(); ++k)
+    if (a.nq[k] == 2) { q[a.iq[k]] = std::cos(th[k]); q[a.iq[k] + 1] = std::sin(th[k]); }
+    else q[a.iq[k]] = th[k];
+}
+
+// ---- one-off agreement checks (same inputs as the timed rows) ------------------------------
+static void se3_to_dq(const pinocchio::SE3& M, double* x) {  // r + eps 1/2 t r (A.34)
+  const Eigen::Quaterniond r(M.rotation());
+  const Eigen::Vector3d t = M.translation(), v(r.x(), r.y(), r.z());
+  const Eigen::Vector3d dv = 0.5 * (r.w() * t + t.cross(v));
+  x[0] = r.w(); x[1] = r.x(); x[2] = r.y(); x[3] = r.z();
+  x[4] = -0.5 * t.dot(v); x[5] = dv.x(); x[6] = dv.y(); x[7] = dv.z();
+}
+
+static double dq_err(const double* a, const pinocchio::SE3& M) {  // up to the sign x == -x
+  double b[8], ep = 0, em = 0;
+  se3_to_dq(M, b);
+  for (int k = 0; k < 8; ++k) { ep = std::max(ep, std::fabs(a[k] - b[k])); em = std::max(em, std::fabs(a[k] + b[k])); }
+  return std::min(ep, em);
+}
+
+// ours 6xn column-major [w; v] rows vs Pinocchio's [v; w] rows (row offset r0 of both).
+template <class M>
+static double twist_cols_err(const double* ours, int ours_rows, int r0, const M& pin, int c0, int n) {
+  double e = 0;
+  for (int c = 0; c < n; ++c)
+    for (int r = 0; r < 6; ++r)
+      e = std::max(e, std::fabs(ours[r0 + r + ours_rows * (c0 + c)] - pin(r0 + (r + 3) % 6, c0 + c)));
+  return e;
+}
+
+static void check(const char* name, double err) { std::printf("CHECK %s %.3e\n", name, err); }
+
+int main(int argc, char** argv) {
+  if (argc < 4) { std::fprintf(stderr, "usage: harness INPUT inner repeats\n"); return 2; }
+  const int inner = std::atoi(argv[2]), repeats = std::atoi(argv[3]);
+  if (inner < 1 || repeats < 1) { std::fprintf(stderr, "harness: inner and repeats must be >= 1\n"); return 2; }
+  try {
+  const std::vector<ArmInput> inputs = read_input(argv[1]);
+  const int NR = N_REF;
+  const Arm R = build_arm(find_arm(inputs, "ref"), NR);
+  const pinocchio::Model& mr = R.model;
+  const auto fr = R.tip;
+  pinocchio::Data dr(mr);
+  std::vector<double> th(NR), qa(NR), dqa(NR), ta(NR), x(8), J(6 * NR), Jd(6 * NR);
+  Eigen::VectorXd q = pinocchio::neutral(mr), v = Eigen::VectorXd::Zero(NR), a = Eigen::VectorXd::Zero(NR);
+  for (int i = 0; i < NR; ++i) {
+    th[i] = qa[i] = 0.1 * (i + 1); dqa[i] = v[i] = 0.2 - 0.05 * i; ta[i] = a[i] = 0.3 * std::sin(i);
+  }
+  to_pin(R, th.data(), q);
+  // Each call gets a slightly different input: both sides pay the same perturbation and copy.
+  auto sync = [&](int i) {
+    const int k = i % NR; const double d = (i & 1) ? 1e-9 : -1e-9;
+    th[k] += d; q[R.iq[k]] += d;
+    for (int m = 0; m < NR; ++m) qa[m] = th[m];
+  };
+  pinocchio::Data::Matrix6x Jp = pinocchio::Data::Matrix6x::Zero(6, NR), Jdp = Jp;
 
   // ---- flop rate and sin/cos cost (for the arithmetic floor) ------------------------
   {
@@ -102,135 +269,217 @@ int main(int argc, char** argv) {
       g_sink += acc[0];
     }, inner, repeats);
     std::printf("FLOPS %.6f\n", 2.0 * 64 * 8 / s.median);  // flops per ns
-    double th = 0.1;
-    Stats t = time_it([&](int i) { th += 1e-9 * (i & 3); g_sink += std::sin(th) + std::cos(th); }, inner, repeats);
+    double thv = 0.1;
+    Stats t = time_it([&](int i) { thv += 1e-9 * (i & 3); g_sink += std::sin(thv) + std::cos(thv); }, inner, repeats);
     std::printf("SINCOS %.3f\n", t.median);
+  }
+
+  // ---- agreement with Pinocchio at the starting configuration ---------------------------
+  {
+    Call c(ARM_WORK(fk_jacobian));
+    c.arg[0] = qa.data(); c.res[0] = x.data(); c.res[1] = J.data();
+    ARM_FN(fk_jacobian)(c.arg.data(), c.res.data(), c.iw.data(), c.w.data(), 0);
+    Call cd(ARM_WORK(jacobian_dot));
+    cd.arg[0] = qa.data(); cd.arg[1] = dqa.data(); cd.res[0] = Jd.data();
+    ARM_FN(jacobian_dot)(cd.arg.data(), cd.res.data(), cd.iw.data(), cd.w.data(), 0);
+    pinocchio::computeJointJacobians(mr, dr, q); pinocchio::updateFramePlacement(mr, dr, fr);
+    pinocchio::getFrameJacobian(mr, dr, fr, pinocchio::WORLD, Jp);
+    pinocchio::computeJointJacobiansTimeVariation(mr, dr, q, v);
+    pinocchio::getFrameJacobianTimeVariation(mr, dr, fr, pinocchio::WORLD, Jdp);
+    check("fk", dq_err(x.data(), dr.oMf[fr]));
+    check("jacobian", twist_cols_err(J.data(), 6, 0, Jp, 0, NR));
+    check("jacobian_dot", twist_cols_err(Jd.data(), 6, 0, Jdp, 0, NR));
   }
 
   // ---- FK ----------------------------------------------------------------------------
   {
-    Call c(sdq_baxter_right_fk_work);
-    c.arg[0] = qa; c.res[0] = x;
-    Stats ours = time_it([&](int i) { sync(i); sdq_baxter_right_fk(c.arg.data(), c.res.data(), c.iw.data(), c.w.data(), 0); g_sink += x[0]; }, inner, repeats);
+    Call c(ARM_WORK(fk));
+    c.arg[0] = qa.data(); c.res[0] = x.data();
+    Stats ours = time_it([&](int i) { sync(i); ARM_FN(fk)(c.arg.data(), c.res.data(), c.iw.data(), c.w.data(), 0); g_sink += x[0]; }, inner, repeats);
     Stats pin = time_it([&](int i) { sync(i); pinocchio::forwardKinematics(mr, dr, q); pinocchio::updateFramePlacement(mr, dr, fr); g_sink += dr.oMf[fr].translation()[0]; }, inner, repeats);
     row("fk", ours, pin);
   }
   // ---- FK + screw Jacobian vs joint Jacobians + frame Jacobian ------------------------
   {
-    Call c(sdq_baxter_right_fk_jacobian_work);
-    c.arg[0] = qa; c.res[0] = x; c.res[1] = J;
-    Stats ours = time_it([&](int i) { sync(i); sdq_baxter_right_fk_jacobian(c.arg.data(), c.res.data(), c.iw.data(), c.w.data(), 0); g_sink += J[41] + x[0]; }, inner, repeats);
+    Call c(ARM_WORK(fk_jacobian));
+    c.arg[0] = qa.data(); c.res[0] = x.data(); c.res[1] = J.data();
+    Stats ours = time_it([&](int i) { sync(i); ARM_FN(fk_jacobian)(c.arg.data(), c.res.data(), c.iw.data(), c.w.data(), 0); g_sink += J[6 * NR - 1] + x[0]; }, inner, repeats);
     Stats pin = time_it([&](int i) {
       sync(i); pinocchio::computeJointJacobians(mr, dr, q); pinocchio::updateFramePlacement(mr, dr, fr);
-      Jp.setZero(); pinocchio::getFrameJacobian(mr, dr, fr, pinocchio::WORLD, Jp); g_sink += Jp(5, 6);
+      Jp.setZero(); pinocchio::getFrameJacobian(mr, dr, fr, pinocchio::WORLD, Jp); g_sink += Jp(5, NR - 1);
     }, inner, repeats);
     row("fk_jacobian", ours, pin);
   }
   // ---- Jdot --------------------------------------------------------------------------
   {
-    Call c(sdq_baxter_right_jacobian_dot_work);
-    c.arg[0] = qa; c.arg[1] = dqa; c.res[0] = Jd;
-    Stats ours = time_it([&](int i) { sync(i); sdq_baxter_right_jacobian_dot(c.arg.data(), c.res.data(), c.iw.data(), c.w.data(), 0); g_sink += Jd[41]; }, inner, repeats);
+    Call c(ARM_WORK(jacobian_dot));
+    c.arg[0] = qa.data(); c.arg[1] = dqa.data(); c.res[0] = Jd.data();
+    Stats ours = time_it([&](int i) { sync(i); ARM_FN(jacobian_dot)(c.arg.data(), c.res.data(), c.iw.data(), c.w.data(), 0); g_sink += Jd[6 * NR - 1]; }, inner, repeats);
     Stats pin = time_it([&](int i) {
       sync(i); pinocchio::computeJointJacobiansTimeVariation(mr, dr, q, v);
-      Jdp.setZero(); pinocchio::getFrameJacobianTimeVariation(mr, dr, fr, pinocchio::WORLD, Jdp); g_sink += Jdp(5, 6);
+      Jdp.setZero(); pinocchio::getFrameJacobianTimeVariation(mr, dr, fr, pinocchio::WORLD, Jdp); g_sink += Jdp(5, NR - 1);
     }, inner, repeats);
     row("jacobian_dot", ours, pin);
   }
 #ifdef SDQ_HAVE_DYNAMICS
   {
-    double tau[7];
-    Call c(SDQ_RNEA_WORK);
-    c.arg[0] = qa; c.arg[1] = dqa; c.arg[2] = ta; c.res[0] = tau;
-    Stats ours = time_it([&](int i) { sync(i); SDQ_RNEA(c.arg.data(), c.res.data(), c.iw.data(), c.w.data(), 0); g_sink += tau[0]; }, inner, repeats);
+    std::vector<double> tau(NR), H(NR * NR);
+    Call c(ARM_WORK(rnea));
+    c.arg[0] = qa.data(); c.arg[1] = dqa.data(); c.arg[2] = ta.data(); c.res[0] = tau.data();
+    Call h(ARM_WORK(mass_matrix));
+    h.arg[0] = qa.data(); h.res[0] = H.data();
+    {  // agreement (Pinocchio's crba fills the upper triangle)
+      ARM_FN(rnea)(c.arg.data(), c.res.data(), c.iw.data(), c.w.data(), 0);
+      ARM_FN(mass_matrix)(h.arg.data(), h.res.data(), h.iw.data(), h.w.data(), 0);
+      pinocchio::rnea(mr, dr, q, v, a);
+      pinocchio::crba(mr, dr, q);
+      double et = 0, eh = 0;
+      for (int i = 0; i < NR; ++i) {
+        et = std::max(et, std::fabs(tau[i] - dr.tau[i]));
+        for (int j = i; j < NR; ++j) eh = std::max(eh, std::fabs(H[i + NR * j] - dr.M(i, j)));
+      }
+      check("rnea", et);
+      check("mass_matrix", eh);
+    }
+    Stats ours = time_it([&](int i) { sync(i); ARM_FN(rnea)(c.arg.data(), c.res.data(), c.iw.data(), c.w.data(), 0); g_sink += tau[0]; }, inner, repeats);
     Stats pin = time_it([&](int i) { sync(i); pinocchio::rnea(mr, dr, q, v, a); g_sink += dr.tau[0]; }, inner, repeats);
     row("rnea", ours, pin);
-    double H[49];
-    Call h(SDQ_MASS_WORK);
-    h.arg[0] = qa; h.res[0] = H;
-    Stats ours_h = time_it([&](int i) { sync(i); SDQ_MASS(h.arg.data(), h.res.data(), h.iw.data(), h.w.data(), 0); g_sink += H[0]; }, inner, repeats);
+    Stats ours_h = time_it([&](int i) { sync(i); ARM_FN(mass_matrix)(h.arg.data(), h.res.data(), h.iw.data(), h.w.data(), 0); g_sink += H[0]; }, inner, repeats);
     Stats pin_h = time_it([&](int i) { sync(i); pinocchio::crba(mr, dr, q); g_sink += dr.M(0, 0); }, inner, repeats);
     row("mass_matrix", ours_h, pin_h);
   }
 #endif
+#ifdef SDQ_HAVE_DUAL
   // ---- whole CTS control step ----------------------------------------------------------
   {
+    const int NT = N_TOOL, NQ = NR + NT;
+    const Arm T = build_arm(find_arm(inputs, "tool"), NT);
+    const pinocchio::Model& mt = T.model;
+    const auto ft = T.tip;
+    pinocchio::Data dt(mt);
+    // q = [q_ref; q_tool]: the reference arm where the rows above left it, the tool arm at -0.1 (k + 1).
+    std::vector<double> xq(NQ);
+    for (int k = 0; k < NQ; ++k) xq[k] = k < NR ? th[k] : -0.1 * (k - NR + 1);
+    Eigen::VectorXd qpr = pinocchio::neutral(mr), qpt = pinocchio::neutral(mt);
+    to_pin(R, xq.data(), qpr); to_pin(T, xq.data() + NR, qpt);
     double stick_r[8] = {1, 0, 0, 0, 0, 0, 0, 0.075}, stick_t[8] = {1, 0, 0, 0, 0, 0, 0, 0.075};
-    double xad[8], xrd[8] = {1, 0, 0, 0, 0, 0, 0, 0}, gains[4] = {250, 250, 250, 250};
-    double Jt[168], xi[12], xa[8], xr[8];
-    for (int k = 0; k < 14; ++k) xq[k] = k < 7 ? q[k] : ql[k - 7];
-    {  // desired absolute pose: the current one, 1 cm higher
-      Call c0(sdq_baxter_dual_absolute_pose_work);
-      c0.arg[0] = xq; c0.arg[1] = stick_r; c0.arg[2] = stick_t; c0.res[0] = xad;
-      sdq_baxter_dual_absolute_pose(c0.arg.data(), c0.res.data(), c0.iw.data(), c0.w.data(), 0);
-      xad[7] += 0.005;
-    }
-    Call c(sdq_baxter_dual_cts_step_dq_work);
-    c.arg[0] = xq; c.arg[1] = stick_r; c.arg[2] = stick_t; c.arg[3] = xad; c.arg[4] = xrd; c.arg[5] = gains;
-    c.res[0] = Jt; c.res[1] = xi; c.res[2] = xa; c.res[3] = xr;
-    auto syncd = [&](int i) { xq[i % 14] += (i & 1) ? 1e-9 : -1e-9; };
-    Stats ours = time_it([&](int i) { syncd(i); sdq_baxter_dual_cts_step_dq(c.arg.data(), c.res.data(), c.iw.data(), c.w.data(), 0); g_sink += Jt[167] + xi[0]; }, inner, repeats);
+    double xad[8] = {1, 0, 0, 0, 0, 0, 0, 0}, xrd[8] = {1, 0, 0, 0, 0, 0, 0, 0}, gains[4] = {250, 250, 250, 250};
+    std::vector<double> Jt(12 * NQ);
+    double xi[12], xa[8], xr[8];
+    Call c(DUAL_WORK(SDQ_CTS_STEP));
+    c.arg[0] = xq.data(); c.arg[1] = stick_r; c.arg[2] = stick_t; c.arg[3] = xad; c.arg[4] = xrd; c.arg[5] = gains;
+    c.res[0] = Jt.data(); c.res[1] = xi; c.res[2] = xa; c.res[3] = xr;
+    // desired absolute pose: the current one (an output of the step), displaced
+    DUAL_FN(SDQ_CTS_STEP)(c.arg.data(), c.res.data(), c.iw.data(), c.w.data(), 0);
+    for (int k = 0; k < 8; ++k) xad[k] = xa[k];
+    xad[7] += 0.005;
     // The same work with Pinocchio: both arms' FK and WORLD Jacobians, stick tips, relative pose
-    // and Jacobian (adjoint to the reference tip), thesis absolute pose and (2.33), log6 errors.
+    // and Jacobian (adjoint to the reference tip), thesis absolute pose, the absolute Jacobian
+    // (angular rows exact: w_abs = w_r + M (w_t - w_r), M = R_abs Jexp3(phi/2) 1/2 Jlog3(R_rel) R_t^T,
+    // phi = log3(R_rel); linear rows as in (2.33)), log6 errors.
     const pinocchio::SE3 Sr(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 0.15));
     const pinocchio::SE3 St = Sr;
-    pinocchio::SE3 Mad;
-    { Eigen::Map<Eigen::VectorXd> qr(xq, 7), qlm(xq + 7, 7);
-      pinocchio::framesForwardKinematics(mr, dr, qr); pinocchio::framesForwardKinematics(ml, dl, qlm);
-      pinocchio::SE3 Tr = dr.oMf[fr] * Sr, Tt = dl.oMf[fl] * St;
-      Mad = pinocchio::SE3(Tr.rotation(), 0.5 * (Tr.translation() + Tt.translation()) + Eigen::Vector3d(0, 0, 0.01)); }
-    const pinocchio::SE3 Mrd = pinocchio::SE3::Identity();
-    Eigen::Matrix<double, 12, 14> Jtask;
+    pinocchio::Data::Matrix6x Jpr = pinocchio::Data::Matrix6x::Zero(6, NR), Jl = pinocchio::Data::Matrix6x::Zero(6, NT);
+    Eigen::MatrixXd Jtask = Eigen::MatrixXd::Zero(12, NQ);
     Eigen::Matrix<double, 12, 1> xip;
+    pinocchio::SE3 Mad;
+    {  // agreement: relative and absolute poses, relative Jacobian, in the common frame
+      DUAL_FN(SDQ_CTS_STEP)(c.arg.data(), c.res.data(), c.iw.data(), c.w.data(), 0);
+      pinocchio::computeJointJacobians(mr, dr, qpr); pinocchio::updateFramePlacement(mr, dr, fr);
+      pinocchio::computeJointJacobians(mt, dt, qpt); pinocchio::updateFramePlacement(mt, dt, ft);
+      pinocchio::getFrameJacobian(mr, dr, fr, pinocchio::WORLD, Jpr);
+      pinocchio::getFrameJacobian(mt, dt, ft, pinocchio::WORLD, Jl);
+      const pinocchio::SE3 Tr = dr.oMf[fr] * Sr, Tt = dt.oMf[ft] * St, Trel = Tr.actInv(Tt);
+      const Eigen::Matrix<double, 6, 6> Ad = Tr.toActionMatrixInverse();
+      Jtask.block(6, 0, 6, NR).noalias() = -Ad * Jpr;
+      Jtask.block(6, NR, 6, NT).noalias() = Ad * Jl;
+      const Eigen::Vector3d phi = pinocchio::log3(Trel.rotation());
+      const Eigen::Matrix3d Rabs = Tr.rotation() * pinocchio::exp3(0.5 * phi);
+      Eigen::Matrix3d Jl3, Je3;
+      pinocchio::Jlog3(Trel.rotation(), Jl3);
+      pinocchio::Jexp3(Eigen::Vector3d(0.5 * phi), Je3);
+      const Eigen::Matrix3d Mw = 0.5 * Rabs * Je3 * Jl3 * Tt.rotation().transpose();
+      Jtask.block(0, 0, 3, NR) = Jpr.bottomRows<3>();
+      Jtask.block(0, 0, 3, NR).noalias() -= Mw * Jpr.bottomRows<3>();
+      Jtask.block(0, NR, 3, NT).noalias() = Mw * Jl.bottomRows<3>();
+      double ew = 0;
+      for (int cc = 0; cc < NQ; ++cc)
+        for (int r = 0; r < 3; ++r) ew = std::max(ew, std::fabs(Jt[r + 12 * cc] - Jtask(r, cc)));
+      check("relative_pose", dq_err(xr, Trel));
+      check("absolute_pose", dq_err(xa, pinocchio::SE3(Rabs, 0.5 * (Tr.translation() + Tt.translation()))));
+      check("relative_jacobian", twist_cols_err(Jt.data(), 12, 6, Jtask, 0, NQ));
+      check("absolute_jacobian_angular", ew);
+      Mad = pinocchio::SE3(Tr.rotation(), 0.5 * (Tr.translation() + Tt.translation()) + Eigen::Vector3d(0, 0, 0.01));
+    }
+    auto syncd = [&](int i) {
+      const int k = i % NQ; const double d = (i & 1) ? 1e-9 : -1e-9;
+      xq[k] += d;
+      if (k < NR) qpr[R.iq[k]] += d; else qpt[T.iq[k - NR]] += d;
+    };
+    Stats ours = time_it([&](int i) { syncd(i); DUAL_FN(SDQ_CTS_STEP)(c.arg.data(), c.res.data(), c.iw.data(), c.w.data(), 0); g_sink += Jt[12 * NQ - 1] + xi[0]; }, inner, repeats);
+    const pinocchio::SE3 Mrd = pinocchio::SE3::Identity();
+    Eigen::Matrix3d Jl3, Je3, Mw;
     Stats pin = time_it([&](int i) {
       syncd(i);
-      Eigen::Map<Eigen::VectorXd> qr(xq, 7), qlm(xq + 7, 7);
-      pinocchio::computeJointJacobians(mr, dr, qr); pinocchio::updateFramePlacement(mr, dr, fr);
-      pinocchio::computeJointJacobians(ml, dl, qlm); pinocchio::updateFramePlacement(ml, dl, fl);
-      Jp.setZero(); Jl.setZero();
-      pinocchio::getFrameJacobian(mr, dr, fr, pinocchio::WORLD, Jp);
-      pinocchio::getFrameJacobian(ml, dl, fl, pinocchio::WORLD, Jl);
-      const pinocchio::SE3 Tr = dr.oMf[fr] * Sr, Tt = dl.oMf[fl] * St;
+      pinocchio::computeJointJacobians(mr, dr, qpr); pinocchio::updateFramePlacement(mr, dr, fr);
+      pinocchio::computeJointJacobians(mt, dt, qpt); pinocchio::updateFramePlacement(mt, dt, ft);
+      Jpr.setZero(); Jl.setZero();
+      pinocchio::getFrameJacobian(mr, dr, fr, pinocchio::WORLD, Jpr);
+      pinocchio::getFrameJacobian(mt, dt, ft, pinocchio::WORLD, Jl);
+      const pinocchio::SE3 Tr = dr.oMf[fr] * Sr, Tt = dt.oMf[ft] * St;
       const pinocchio::SE3 Trel = Tr.actInv(Tt);
       const Eigen::Matrix<double, 6, 6> Ad = Tr.toActionMatrixInverse();
-      Jtask.bottomRows<6>().leftCols<7>() = -Ad * Jp;
-      Jtask.bottomRows<6>().rightCols<7>() = Ad * Jl;
+      Jtask.block(6, 0, 6, NR).noalias() = -Ad * Jpr;
+      Jtask.block(6, NR, 6, NT).noalias() = Ad * Jl;
       const Eigen::Vector3d pr = Tr.translation(), pt = Tt.translation(), pm = 0.5 * (pr + pt);
-      const Eigen::Matrix3d Rabs = Tr.rotation() * pinocchio::exp3(0.5 * pinocchio::log3(Trel.rotation()));
+      const Eigen::Vector3d phi = pinocchio::log3(Trel.rotation());
+      const Eigen::Matrix3d Rabs = Tr.rotation() * pinocchio::exp3(0.5 * phi);
       const pinocchio::SE3 Mabs(Rabs, pm);
-      Eigen::Matrix3d Srt = pinocchio::skew(Eigen::Vector3d(pr - pt));
-      Jtask.topRows<3>().leftCols<7>() = 0.5 * Jp.bottomRows<3>();
-      Jtask.topRows<3>().rightCols<7>() = 0.5 * Jl.bottomRows<3>();
-      Jtask.block<3, 7>(3, 0) = 0.5 * Jp.topRows<3>() - 0.25 * Srt * Jp.bottomRows<3>();
-      Jtask.block<3, 7>(3, 7) = 0.5 * Jl.topRows<3>() + 0.25 * Srt * Jl.bottomRows<3>();
+      const Eigen::Matrix3d Srt = pinocchio::skew(Eigen::Vector3d(pr - pt));
+      pinocchio::Jlog3(Trel.rotation(), Jl3);
+      pinocchio::Jexp3(Eigen::Vector3d(0.5 * phi), Je3);
+      Mw.noalias() = 0.5 * Rabs * Je3 * Jl3 * Tt.rotation().transpose();
+      Jtask.block(0, 0, 3, NR) = Jpr.bottomRows<3>();
+      Jtask.block(0, 0, 3, NR).noalias() -= Mw * Jpr.bottomRows<3>();
+      Jtask.block(0, NR, 3, NT).noalias() = Mw * Jl.bottomRows<3>();
+      Jtask.block(3, 0, 3, NR) = 0.5 * Jpr.topRows<3>();
+      Jtask.block(3, 0, 3, NR).noalias() -= 0.25 * Srt * Jpr.bottomRows<3>();
+      Jtask.block(3, NR, 3, NT) = 0.5 * Jl.topRows<3>();
+      Jtask.block(3, NR, 3, NT).noalias() += 0.25 * Srt * Jl.bottomRows<3>();
       const pinocchio::Motion ea = pinocchio::log6(Mad * Mabs.inverse());
       const pinocchio::Motion er = pinocchio::log6(Mrd * Trel.inverse());
       xip << 250 * ea.angular(), 250 * ea.linear(), 250 * er.angular(), 250 * er.linear();
-      g_sink += Jtask(11, 13) + xip[0];
+      g_sink += Jtask(11, NQ - 1) + xip[0];
     }, inner, repeats);
     row("cts_step", ours, pin);
   }
+#endif
 #ifdef SDQ_HAVE_RAC
   // ---- whole resolved-acceleration step (FK, J, Jdot, law (4.39), pseudo-inverse, torques) -----
   {
-    double xd[8], xid[6] = {0, 0, 0.1, 0, 0, 0}, xidd[6] = {0, 0, 0, 0, 0, 0};
-    double gains[5] = {190, 6, 1e-3, 10, 5}, qrest[7], tau[7], ddq[7], acmd[6], e[6], we[6];
+    std::vector<double> xd(8), qrest(NR), tau(NR), ddq(NR);
+    double xid[6] = {0, 0, 0.1, 0, 0, 0}, xidd[6] = {0, 0, 0, 0, 0, 0};
+    double gains[5] = {190, 6, 1e-3, 10, 5}, acmd[6], e[6], we[6];
     {
-      Call c0(sdq_baxter_right_fk_work);
-      c0.arg[0] = qa; c0.res[0] = xd;
-      for (int k = 0; k < 7; ++k) { qa[k] = q[k]; qrest[k] = q[k]; }
-      sdq_baxter_right_fk(c0.arg.data(), c0.res.data(), c0.iw.data(), c0.w.data(), 0);
+      Call c0(ARM_WORK(fk));
+      for (int k = 0; k < NR; ++k) { qa[k] = th[k]; qrest[k] = th[k]; }
+      c0.arg[0] = qa.data(); c0.res[0] = xd.data();
+      ARM_FN(fk)(c0.arg.data(), c0.res.data(), c0.iw.data(), c0.w.data(), 0);
       xd[7] += 0.005;
     }
-    Call c(sdq_baxter_right_rac_dq_step_work);
-    c.arg[0] = qa; c.arg[1] = dqa; c.arg[2] = xd; c.arg[3] = xid; c.arg[4] = xidd; c.arg[5] = gains; c.arg[6] = qrest;
-    c.res[0] = tau; c.res[1] = ddq; c.res[2] = acmd; c.res[3] = e; c.res[4] = we;
-    Stats ours = time_it([&](int i) { sync(i); sdq_baxter_right_rac_dq_step(c.arg.data(), c.res.data(), c.iw.data(), c.w.data(), 0); g_sink += tau[0]; }, inner, repeats);
+    Call c(ARM_WORK(rac_dq_step));
+    c.arg[0] = qa.data(); c.arg[1] = dqa.data(); c.arg[2] = xd.data(); c.arg[3] = xid; c.arg[4] = xidd;
+    c.arg[5] = gains; c.arg[6] = qrest.data();
+    c.res[0] = tau.data(); c.res[1] = ddq.data(); c.res[2] = acmd; c.res[3] = e; c.res[4] = we;
+    Stats ours = time_it([&](int i) { sync(i); ARM_FN(rac_dq_step)(c.arg.data(), c.res.data(), c.iw.data(), c.w.data(), 0); g_sink += tau[0]; }, inner, repeats);
     pinocchio::forwardKinematics(mr, dr, q);
     pinocchio::updateFramePlacement(mr, dr, fr);
     const pinocchio::SE3 Md = dr.oMf[fr] * pinocchio::SE3(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 0.01));
     Eigen::Matrix<double, 6, 1> xi_d; xi_d << 0, 0, 0, 0, 0, 0.1;   // [v; w], Pinocchio order
-    Eigen::VectorXd qr = q, ddqp(7);
+    const Eigen::VectorXd qr = Eigen::Map<const Eigen::VectorXd>(th.data(), NR);
+    const Eigen::Map<const Eigen::VectorXd> thm(th.data(), NR);   // the joint angles sync() moves
+    Eigen::VectorXd ddqp(NR), d0(NR);
+    Eigen::Matrix<double, 6, 1> y;
     Stats pin = time_it([&](int i) {
       sync(i);
       pinocchio::computeJointJacobians(mr, dr, q); pinocchio::updateFramePlacement(mr, dr, fr);
@@ -241,9 +490,10 @@ int main(int argc, char** argv) {
       const Eigen::Matrix<double, 6, 1> xi_c = Jp * v;
       const Eigen::Matrix<double, 6, 1> acc = 190.0 * err.toVector() + 6.0 * (xi_d - xi_c) - Jdp * v;
       const Eigen::Matrix<double, 6, 6> A = Jp * Jp.transpose() + 1e-6 * Eigen::Matrix<double, 6, 6>::Identity();
-      const Eigen::Matrix<double, 7, 1> d0 = 10.0 * (qr - q) - 5.0 * v;
-      const Eigen::Matrix<double, 7, 1> x = Jp.transpose() * A.ldlt().solve(acc - Jp * d0) + d0;
-      ddqp = x;
+      d0 = 10.0 * (qr - thm) - 5.0 * v;
+      y = A.ldlt().solve(acc - Jp * d0);
+      ddqp.noalias() = Jp.transpose() * y;
+      ddqp += d0;
       pinocchio::rnea(mr, dr, q, v, ddqp);
       g_sink += dr.tau[0];
     }, inner, repeats);
@@ -251,5 +501,9 @@ int main(int argc, char** argv) {
   }
 #endif
   std::printf("SINK %g\n", (double)g_sink);
+  } catch (const std::exception& ex) {
+    std::fprintf(stderr, "harness: %s\n", ex.what());
+    return 1;
+  }
   return 0;
 }

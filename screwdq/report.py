@@ -13,13 +13,16 @@ import html
 import json
 import math
 import os
-import shutil
 import sys
-import tempfile
 import time
 import traceback
 
-from .run import write_json_atomic
+from screwdq.atomic import atomic_folder, write_atomic
+from screwdq.codegen import count_records
+from screwdq.codegen.ops import format_counts
+from screwdq.runtime import experiments
+from screwdq.verify.bench import format_table, run_bench
+from screwdq.verify.run import DEFAULT_MODELS, run_verify, write_json_atomic
 
 #: What the thesis claims, per experiment (shown beside the measured metrics).
 THESIS_CLAIMS = {
@@ -41,7 +44,8 @@ ERRATA = {
     "E6": "(2.28)/(2.33) mean angular velocity is exact only for a fixed relative axis",
     "E7": "θ = 2 arccos(s) loses precision near θ = 0",
     "E8": "Table 2.3 axes rounded (norms off by ~1e-6)",
-    "E9": "absolute pose conventions differ (mid-point vs screw mid-point)",
+    "E9": "absolute pose: the thesis' tip mid-point is DQ Robotics' x2 (x2* x1)^½ (decoupled log) when the "
+          "relative scalar is ≥ 0 (else its pow turns the long way); the screw mid-point is a third convention",
     "E10": "(2.14) lists velocity before angular velocity",
     "E11": "(2.35) lives in the base frame; the relative error must be rotated",
     "E12": "λ = 250 at 100 Hz: a pure integrator is unstable for λΔt > 2",
@@ -63,26 +67,18 @@ def _bar(done, total, label, stream=sys.stderr, width=30):
 
 
 def _stage_verify(quick):
-    from .run import DEFAULT_MODELS, run_verify
-
     return run_verify(DEFAULT_MODELS, 200 if quick else 1000)
 
 
 def _stage_count(quick):
-    from screwdq.codegen import count_records
-
     return count_records()
 
 
 def _stage_bench(quick):
-    from .bench import run_bench
-
     return run_bench(quick=quick, say=lambda m: None)
 
 
 def _stage_experiments(out, quick):
-    from screwdq.runtime import experiments
-
     res = {}
     durations = (1.5,) if quick else (8.0, 4.5, 1.5)
     for name in ("cts-abs-translation", "cts-rel-rotation"):
@@ -199,7 +195,6 @@ def _html(stages, errata, out) -> str:
         if not s.ok:
             h.append(f"<h3 class='fail'>{s.name} failed</h3><pre>{html.escape(s.error[-3000:])}</pre>")
     if S["count"].ok:
-        from screwdq.cli import format_counts
         h.append("<h2>Operation counts vs Table 2.1</h2><pre>" + html.escape(format_counts(S["count"].result))
                  + "</pre>")
     if S["verify"].ok:
@@ -232,7 +227,6 @@ def _html(stages, errata, out) -> str:
                     h.append(f"<tr><td>{html.escape(run)}</td><td>{html.escape(k)}</td><td>{_fmt(v)}</td></tr>")
         h.append("</table>")
     if S["bench"].ok:
-        from .bench import format_table
         h.append("<h2>Bench: generated C vs Pinocchio C++</h2><pre>" + html.escape(format_table(S["bench"].result))
                  + "</pre>")
     imgs = _images(os.path.join(out, "experiments"), out)
@@ -254,7 +248,6 @@ def _markdown(stages, errata) -> str:
     md += ["", "## Errata", "", "| | status | evidence |", "|---|---|---|"]
     md += [f"| {k} | {errata[k]['status']} | {errata[k]['evidence']} |" for k in ERRATA]
     if S["bench"].ok:
-        from .bench import format_table
         md += ["", "## Bench", "", "```", format_table(S["bench"].result), "```"]
     return "\n".join(md) + "\n"
 
@@ -262,13 +255,11 @@ def _markdown(stages, errata) -> str:
 def report(out: str = "report", quick: bool = False, progress: bool = True) -> int:
     """Run every stage into ``out``; returns 0 when every stage passed, 1 otherwise."""
     final = os.path.abspath(out)
-    parent = os.path.dirname(final)
-    os.makedirs(parent, exist_ok=True)
-    work = tempfile.mkdtemp(dir=parent, prefix=".report-")
-    stages = [Stage("verify", lambda: _stage_verify(quick)), Stage("count", lambda: _stage_count(quick)),
-              Stage("bench", lambda: _stage_bench(quick)),
-              Stage("experiments", lambda: _stage_experiments(work, quick))]
-    try:
+    # the page appears complete or not at all; an existing folder is replaced only if it is a report
+    with atomic_folder(final, "report folder", marker="report.json") as work:
+        stages = [Stage("verify", lambda: _stage_verify(quick)), Stage("count", lambda: _stage_count(quick)),
+                  Stage("bench", lambda: _stage_bench(quick)),
+                  Stage("experiments", lambda: _stage_experiments(work, quick))]
         for k, s in enumerate(stages):
             if progress:
                 _bar(k, len(stages), f"running {s.name}")
@@ -289,21 +280,13 @@ def report(out: str = "report", quick: bool = False, progress: bool = True) -> i
         errata = _errata(S["verify"].result if S["verify"].ok else None,
                          S["count"].result if S["count"].ok else None,
                          S["experiments"].result if S["experiments"].ok else None)
-        with open(os.path.join(work, "index.html"), "w", encoding="utf-8") as fh:
-            fh.write(_html(stages, errata, work))
-        with open(os.path.join(work, "report.md"), "w", encoding="utf-8") as fh:
-            fh.write(_markdown(stages, errata))
+        write_atomic(os.path.join(work, "index.html"), _html(stages, errata, work))
+        write_atomic(os.path.join(work, "report.md"), _markdown(stages, errata))
         write_json_atomic(os.path.join(work, "report.json"),
                           {"stages": {s.name: {"ok": s.ok, "seconds": s.seconds, "error": s.error} for s in stages},
                            "errata": errata,
                            "bench": S["bench"].result["rows"] if S["bench"].ok else None,
                            "experiments": S["experiments"].result if S["experiments"].ok else None})
-        if os.path.isdir(final):
-            shutil.rmtree(final)
-        os.replace(work, final)
-    except BaseException:
-        shutil.rmtree(work, ignore_errors=True)
-        raise
     for s in stages:
         print(f"{s.name:<12} {'ok' if s.ok else 'FAILED'}  {s.seconds:6.1f} s")
     print(f"wrote {os.path.join(final, 'index.html')}")

@@ -1,11 +1,15 @@
 """Run the generated C from Python: compile once into a cache folder, call it with ctypes.
 
 The library is built from the bytes :mod:`screwdq.codegen` produces (for a
-built-in model the same bytes as ``generated/<model>/``), with
-``gcc -std=c99 -Wall -Wextra -Werror -pedantic -O2 -shared -fPIC``, into
-``$SCREWDQ_CACHE`` or ``$XDG_CACHE_HOME/screwdq`` (default ``~/.cache/screwdq``;
-the system temp folder if that is not writable), one sub-folder per SHA-256 of
-the sources.  Nothing is written inside the repository.
+built-in model the same bytes as ``generated/<model>/``), with the flags of the
+generated Makefile (:data:`screwdq.codegen.emit.CFLAGS`) plus ``-shared -fPIC``,
+into ``$SCREWDQ_CACHE`` or ``$XDG_CACHE_HOME/screwdq`` (default
+``~/.cache/screwdq``; the system temp folder if that is not writable), one
+sub-folder per SHA-256 of the sources.  Nothing is written inside the repository.
+
+:func:`c_chain` gives a :class:`~screwdq.models.ChainModel` that evaluates
+through its generated C: the model layer takes the compiled library as its
+evaluator (:class:`CLibrary` is callable as ``lib(function, *inputs)``).
 """
 from __future__ import annotations
 
@@ -19,10 +23,13 @@ import tempfile
 
 import numpy as np
 
+from screwdq import models
 from screwdq.errors import InputError
+from screwdq.models import ChainModel, DualArmModel
 
-CFLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2"]
-STATUS = {1: "non-finite input (NaN or Inf)", 2: "non-finite output"}
+from . import TARGETS, library_files, target_files
+from .chains import chain_entries
+from .emit import CFLAGS, STATUS
 
 
 def cache_root() -> str:
@@ -51,7 +58,7 @@ def compiler() -> str:
 def build_shared(files: dict[str, bytes], prefix: str) -> str:
     """Compile ``<prefix>.c`` of ``files`` into a cached shared library; return its path."""
     digest = hashlib.sha256(b"".join(k.encode() + b"\0" + files[k] for k in sorted(files))
-                            + " ".join(CFLAGS).encode()).hexdigest()[:20]
+                            + CFLAGS.encode()).hexdigest()[:20]
     folder = os.path.join(cache_root(), f"{prefix}-{digest}")
     so = os.path.join(folder, f"lib{prefix}.so")
     if os.path.exists(so):
@@ -63,7 +70,7 @@ def build_shared(files: dict[str, bytes], prefix: str) -> str:
             with open(os.path.join(work, name), "wb") as fh:
                 fh.write(files[name])
         out = os.path.join(work, f"lib{prefix}.so")
-        cmd = [compiler(), *CFLAGS, "-shared", "-fPIC", f"{prefix}.c", "-o", out, "-lm"]
+        cmd = [compiler(), *CFLAGS.split(), "-shared", "-fPIC", f"{prefix}.c", "-o", out, "-lm"]
         p = subprocess.run(cmd, cwd=work, capture_output=True, text=True)
         if p.returncode != 0:
             raise RuntimeError(f"compiling {prefix}.c failed:\n{p.stderr[-4000:]}")
@@ -76,7 +83,8 @@ def build_shared(files: dict[str, bytes], prefix: str) -> str:
 
 
 class CLibrary:
-    """A compiled generated library; ``call(function, *inputs)`` → list of output arrays."""
+    """A compiled generated library; ``call(function, *inputs)`` (or ``lib(function, *inputs)``)
+    → list of output arrays."""
 
     def __init__(self, files: dict[str, bytes]):
         self.manifest = json.loads(files["manifest.json"])
@@ -119,16 +127,14 @@ class CLibrary:
             raise InputError(f"{self.prefix}_{name}: {STATUS.get(status, f'status {status}')}")
         return [o.reshape(s["shape"][0], s["shape"][1], order="F") for o, s in zip(outs, rec["outputs"])]
 
+    __call__ = call
+
 
 _LIBS: dict = {}
 
 
-def load_model_library(model) -> CLibrary:
+def load_model_library(model: ChainModel) -> CLibrary:
     """The generated C library of a :class:`~screwdq.models.ChainModel` (built on first use)."""
-    from screwdq import models
-    from screwdq.codegen import TARGETS, library_files, target_files
-    from screwdq.codegen.chains import chain_entries
-
     key = (model.table.digest(), model.name)
     if key not in _LIBS:
         if model.name in TARGETS and model.name in models.BUILTIN \
@@ -143,11 +149,36 @@ def load_model_library(model) -> CLibrary:
 
 def load_target_library(name: str) -> CLibrary:
     """The library of a code-generation target (``screwdq generate`` name)."""
-    from screwdq.codegen import target_files
-
     if name not in _LIBS:
         _LIBS[name] = CLibrary(target_files(name))
     return _LIBS[name]
+
+
+def load_dual_library(dual: DualArmModel) -> CLibrary:
+    """The generated C library of a :class:`~screwdq.models.DualArmModel` (built on first use).
+
+    A registered target of the same name and chains (``screwdq generate``) gives
+    the bytes of ``generated/<name>/``; any other pair is generated in memory.
+    """
+    digest = dual.ref.table.digest() + ":" + dual.tool.table.digest()
+    key = (digest, dual.name)
+    if key not in _LIBS:
+        files = target_files(dual.name) if dual.name in TARGETS else None
+        if files is None or json.loads(files["manifest.json"]).get("source_hash") != digest:
+            files = library_files(dual.name, dual.codegen_entries(), manifest_extra={"source_hash": digest})
+        _LIBS[key] = CLibrary(files)
+    return _LIBS[key]
+
+
+def c_chain(model: ChainModel) -> ChainModel:
+    """The same chain evaluated through its generated C (specialised functions, compiled on first use)."""
+    return ChainModel(model.table, evaluator=load_model_library(model))
+
+
+def c_dual(dual: DualArmModel) -> DualArmModel:
+    """The same dual arm (and sticks) evaluated through its generated C: CTS functions and both chains."""
+    return DualArmModel(c_chain(dual.ref), c_chain(dual.tool), dual.sticks, dual.name,
+                        evaluator=load_dual_library(dual))
 
 
 class CFunctions:
