@@ -22,13 +22,14 @@ from screwdq import models
 from screwdq.atomic import atomic_folder, check_replaceable
 from screwdq.errors import InputError
 from screwdq.models.ar10 import PARAMS_FILE, hand_functions
-from screwdq.models.control import MEANINGS as CONTROL_MEANINGS
+from screwdq.models.control import function_meanings
 from screwdq.models.control import LAW_CHECKS, control_functions
 from screwdq.models.dynamics import chain_dynamics
 from screwdq.symbolic import chain as sc
 from screwdq.symbolic.trajectory import SETPOINT_CHECKS, SETPOINT_MEANINGS, setpoint_functions
 
 from .chains import chain_entries, example_source, generic_chain_functions
+from .matrix_baseline import matrix_functions
 
 from .emit import Entry, c_identifier, library_files, stale_files, write_atomic
 from .ops import KINDS, count_ops, thesis_fk, thesis_jacobian
@@ -53,6 +54,8 @@ class Target:
 
     name: str
     build: Callable[[], Library]
+    #: for a chain library: its screw table (the matrix baseline is built from it)
+    table: Callable | None = None
 
 
 TARGETS: dict[str, Target] = {}
@@ -106,7 +109,7 @@ def _chain_library(name: str, m, inertias: bool) -> Library:
     entries = list(chain_entries(m))
     if inertias:
         entries += [Entry(k, f, f"{k.replace('_', ' ')}: dynamics / resolved-acceleration control of {name} "
-                                "(thesis chapter 4; models/control.py)", CONTROL_MEANINGS, mode="specialised",
+                                "(thesis chapter 4; models/control.py)", function_meanings(k), mode="specialised",
                           n=m.n, checks=LAW_CHECKS.get(k, ()))
                     for k, f in control_functions(m)]
         entries += _setpoint_entries(m.n)
@@ -140,7 +143,7 @@ def chain_target(name: str, table_source: Callable) -> Target:
     def build():
         table = table_source()
         return _chain_library(name, models.ChainModel(table), has_inertias(table))
-    return Target(name, build)
+    return Target(name, build, table_source)
 
 
 def robot_targets(robot) -> list[Target]:
@@ -304,4 +307,8 @@ def count_records(max_n: int = 10, models=None) -> list[dict]:
             mode = e.mode or "specialised"
             fname = e.name[:-len("_generic")] if mode == "generic" and e.name.endswith("_generic") else e.name
             rec(target.name, fname, mode, e.n if e.n is not None else n_lib, e.function)
+        table = target.table() if target.table else None
+        if table is not None and table.source.lower().endswith(".urdf"):
+            for fname, f in matrix_functions(table).items():     # the baseline, mode "matrix"
+                rec(target.name, fname, "matrix", table.n, f)
     return recs

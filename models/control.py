@@ -161,3 +161,12 @@ MEANINGS = {
     "wd_d": "desired angular acceleration (rad/s^2) (E3)", "p_c": "current position (m)",
     "v_c": "current point velocity (m/s)", "r_c": "current orientation quaternion", "w_c": "current angular velocity",
 }
+
+
+def function_meanings(name: str) -> dict:
+    """Argument meanings of one function of :func:`control_functions`: :data:`MEANINGS`, and for a
+    ``rac_<law>_step`` the law's own overrides (:attr:`screwdq.models.laws.Law.meanings`)."""
+    for law in laws.laws("rac"):
+        if law.function_name == name and law.meanings:
+            return {**MEANINGS, **law.meanings}
+    return MEANINGS

@@ -148,8 +148,13 @@ class ScrewTable:
                if self.placed else {}) \
             | (self.extra["dynamics"].to_dict() if "dynamics" in self.extra else {})
 
-    def to_yaml(self) -> str:
-        return yaml.safe_dump(self.to_dict(), sort_keys=False, default_flow_style=None, width=100)
+    def to_yaml(self, relative_to: str | None = None) -> str:
+        """YAML text; with ``relative_to`` (the folder the file will live in) ``source`` is
+        written relative to it, so a folder of tables and URDFs can be moved together."""
+        d = self.to_dict()
+        if relative_to is not None and d["source"] and os.path.isabs(d["source"]):
+            d["source"] = os.path.relpath(d["source"], relative_to)
+        return yaml.safe_dump(d, sort_keys=False, default_flow_style=None, width=100)
 
     def digest(self) -> str:
         """SHA-256 of the canonical JSON of the table (for manifests and caches)."""
@@ -164,6 +169,9 @@ MAX_MAGNITUDE = 1e6
 MAX_NAME = 64
 #: Longest joint/link name (it appears in comments and manifests only).
 MAX_LABEL = 256
+#: Most joints of one chain (a symbolic graph per joint: a table of 10^5 joints would
+#: "hang" the code generator instead of being refused).
+MAX_JOINTS = 128
 
 
 def _short(value) -> str:
@@ -273,6 +281,8 @@ def make_table(name, joints, home_position, home_quaternion_wxyz, base="base", t
     joints = tuple(joints)
     if not joints:
         raise InputError(f"model {name!r} has no joints")
+    if len(joints) > MAX_JOINTS:
+        raise InputError(f"model {name!r} has {len(joints)} joints (at most {MAX_JOINTS})")
     names = [j.name for j in joints]
     dup = {n for n in names if names.count(n) > 1}
     if dup:
@@ -335,6 +345,8 @@ def _table_from_dict(data, source) -> ScrewTable:
     check_keys(data, TABLE_KEYS, "top level", ("joints", "home"))
     if not isinstance(data["joints"], list):
         raise InputError(f"'joints' must be a list, got {_short(data['joints'])}")
+    if len(data["joints"]) > MAX_JOINTS:
+        raise InputError(f"'joints' lists {len(data['joints'])} joints (at most {MAX_JOINTS})")
     joints = []
     for k, jd in enumerate(data["joints"]):
         label = f"joint #{k}" + (f" ({jd['name']})" if isinstance(jd, dict) and isinstance(jd.get("name"), str) else "")
@@ -351,8 +363,11 @@ def _table_from_dict(data, source) -> ScrewTable:
             _name(data[key], f"{key!r} ({key} link)")
     if "source" in data and not isinstance(data["source"], str):
         raise InputError(f"'source' must be a string (a file path), got {_short(data['source'])}")
+    src = data.get("source", source)
+    if src and source and not os.path.isabs(src) and "source" in data:
+        src = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(source)), src))  # the table's folder
     table = make_table(name, joints, home["position"], home["quaternion_wxyz"],
-                       data.get("base", "base"), data.get("tip", "tip"), data.get("source", source))
+                       data.get("base", "base"), data.get("tip", "tip"), src)
     if "placement" in data:
         import dataclasses
 

@@ -16,7 +16,7 @@ import numpy as np
 
 from screwdq.errors import InputError
 
-from .screw_table import MAX_NAME, ScrewTable, make_joint, make_table
+from .screw_table import MAX_MAGNITUDE, MAX_NAME, ScrewTable, make_joint, make_table
 
 
 def example_robot_data_dir() -> str:
@@ -226,19 +226,27 @@ def table_from_urdf(urdf_path: str, base: str, tip: str, name: str | None = None
             kind = "revolute" if revolute else "prismatic"
             lo = model.lowerPositionLimit[jm.idx_q]
             hi = model.upperPositionLimit[jm.idx_q]
-            lo = None if not np.isfinite(lo) or abs(lo) >= 1e10 else lo
-            hi = None if not np.isfinite(hi) or abs(hi) >= 1e10 else hi
+            # a limit beyond any robot (URDFs write 1e10, 1e16 … for "none") is no limit
+            lo = None if not np.isfinite(lo) or abs(lo) > MAX_MAGNITUDE else lo
+            hi = None if not np.isfinite(hi) or abs(hi) > MAX_MAGNITUDE else hi
         vel = model.velocityLimit[jm.idx_v]
         eff = model.effortLimit[jm.idx_v]
-        joints.append(make_joint(jname, kind, axis, point, lo, hi,
-                                 vel if 0 < vel < 1e10 else None, eff if 0 < eff < 1e10 else None))
+        try:
+            joints.append(make_joint(jname, kind, axis, point, lo, hi,
+                                     vel if 0 < vel <= MAX_MAGNITUDE else None,
+                                     eff if 0 < eff <= MAX_MAGNITUDE else None))
+        except InputError as exc:
+            raise InputError(f"URDF {urdf_path}: {exc}") from None
     bMt = oMb.inverse() * data.oMf[tf]
     quat = pin.Quaternion(bMt.rotation).coeffs()  # [x, y, z, w]
     if name is None:  # derived from the file and links; cut to a model name's length
-        name = f"{os.path.splitext(os.path.basename(urdf_path))[0]}_{base}_{tip}"[:MAX_NAME]
-    return make_table(name,
-                      joints, bMt.translation, [quat[3], quat[0], quat[1], quat[2]],
-                      base, tip, os.path.abspath(urdf_path))
+        name = f"{os.path.splitext(os.path.basename(urdf_path))[0]}_{tip}"[:MAX_NAME]
+    try:
+        return make_table(name,
+                          joints, bMt.translation, [quat[3], quat[0], quat[1], quat[2]],
+                          base, tip, os.path.abspath(urdf_path))
+    except InputError as exc:
+        raise InputError(f"URDF {urdf_path}: {exc}") from None
 
 
 def list_urdfs() -> list[str]:

@@ -28,7 +28,10 @@ first-order gain is about ``λ Δt kp/kv`` (see the report in metrics.json).
 from __future__ import annotations
 
 import time
+from functools import lru_cache
+from typing import NamedTuple
 
+import casadi as ca
 import numpy as np
 import pinocchio as pin
 
@@ -57,6 +60,8 @@ GAINS = {law.name: law.gains for law in laws.laws("cts")}
 HAND_GAP = 0.30          # distance between the hands [m]
 STICK = HAND_GAP / 2     # virtual stick length [m]
 MIDPOINT = (0.75, 0.0, 0.25)
+#: The robot whose chapter-2 set-up the others' is scaled from (the thesis' robot).
+REFERENCE_ROBOT = "baxter"
 SETTLE = 1.0             # extra simulated time after the task [s]
 
 
@@ -75,18 +80,205 @@ def _ik(arm, x_d, q):
     raise RuntimeError("initial-pose IK did not converge")
 
 
+class CTSStart(NamedTuple):
+    """The chapter-2 start of a dual arm, in its common frame (see :func:`start_configuration`)."""
+
+    q: np.ndarray            # [q_ref; q_tool]
+    sticks: np.ndarray       # (2, 8) virtual sticks EE → VS tip (EE frames), tips meeting at the mid-point
+    midpoint: np.ndarray     # where the VS tips meet [m]
+    frame: np.ndarray        # rotation of both VS-tip frames (columns: forward, lateral, up)
+    scale: float             # the arms' reach over Baxter's: every length of the set-up scales with it
+    reach: float             # mean reach of the two arms [m] (:func:`reach`)
+    hand_gap: float          # distance between the end-effectors [m]
+    translation: float       # amplitude of cts-abs-translation [m]
+    candidate: int           # which mid-point candidate was taken (0: the scaled chapter-2 one)
+
+
+#: Orientation amplitude of cts-rel-rotation (an angle: the same for every robot) [deg].
+ROTATION_DEG = 40.0
+TRANSLATION = 0.20       # amplitude of cts-abs-translation on Baxter [m] (scaled by reach)
+#: Joint-limit margin of the start and of the task's end poses [rad or m].
+IK_MARGIN = 0.05
+#: The chapter-2 posture that seeds Baxter's IK first (any 7-joint arm; the tool arm's first
+#: joint mirrored), then the mid-range posture, home, random configurations.
+SEED_7 = (0.3, -0.55, 0.0, 1.2, 0.0, 0.9, 0.0)
+#: Forward and height shifts of the mid-point tried after the scaled chapter-2 one (×
+#: Baxter's forward offset / × reach), and the other side of the line between the arms.
+FORWARD_FACTORS = (1.0, 0.8, 0.6, 1.2, 0.4)
+HEIGHT_SHIFTS = (0.0, -0.1, 0.1)
+
+
+def reach(table) -> float:
+    """Length of an arm [m]: the joint origins from the first joint to the tip, summed (home)."""
+    pts = [np.asarray(j.point, float) for j in table.joints] + [np.asarray(table.home_position, float)]
+    return float(sum(np.linalg.norm(b - a) for a, b in zip(pts, pts[1:])))
+
+
+def approach_axis(table) -> np.ndarray:
+    """The tip frame's approach axis (a signed unit axis of the tip frame): from the nearest
+    joint origin more than 1 cm away to the tip, at home, rounded to the closest frame axis
+    (Baxter's and the Pandas' hands: +z; PR2's tool frame: +x)."""
+    tip = np.asarray(table.home_position, float)
+    R = dq_to_se3(np.asarray(models.ChainModel(table).fk(np.zeros(table.n))).reshape(8)).rotation
+    v = None
+    for j in reversed(table.joints):
+        d = tip - np.asarray(j.point, float)
+        if np.linalg.norm(d) > 0.01:
+            v = R.T @ d
+            break
+    if v is None:
+        raise InputError(f"{table.name}: every joint origin is within 1 cm of the tip; no approach axis")
+    k = int(np.argmax(np.abs(v)))
+    return np.eye(3)[k] * np.sign(v[k])
+
+
+def _frame(u1, u2, a, f) -> np.ndarray:
+    """The rotation taking the orthonormal pair ``(a, f)`` to ``(u1, u2)``."""
+    U = np.column_stack([u1, u2, np.cross(u1, u2)])
+    A = np.column_stack([a, f, np.cross(a, f)])
+    return U @ A.T
+
+
+@lru_cache(maxsize=None)
+def _chapter2_offsets() -> tuple[float, float, float, float]:
+    """Baxter's set-up relative to its shoulders: (reach, forward, lateral, up offsets of MIDPOINT)."""
+    d = models.load_robot(REFERENCE_ROBOT).dual
+    c, fwd, lat, up = _arm_frame(d.ref.table, d.tool.table)
+    off = np.asarray(MIDPOINT, float) - c
+    return (0.5 * (reach(d.ref.table) + reach(d.tool.table)), float(off @ fwd), float(off @ lat), float(off @ up))
+
+
+def _arm_frame(ref, tool):
+    """Centre between the arms' first joints; forward, lateral (reference → tool), up axes."""
+    p_r, p_t = np.asarray(ref.joints[0].point, float), np.asarray(tool.joints[0].point, float)
+    up = np.array([0.0, 0.0, 1.0])
+    lat = p_t - p_r
+    lat = lat - (lat @ up) * up
+    if np.linalg.norm(lat) < 1e-6:
+        raise InputError(f"{ref.name}, {tool.name}: the first joints of the two arms are on one vertical "
+                         "line, so the lateral direction between the arms is undefined")
+    lat = lat / np.linalg.norm(lat)
+    return 0.5 * (p_r + p_t), np.cross(lat, up), lat, up
+
+
+def solve_ik(arm, x_d, seeds, margin: float = IK_MARGIN, iterations: int = 2000):
+    """Damped least squares on our FK and screw Jacobian, clipped to the joint limits with
+    ``margin``, from each seed in turn.  Returns the first solution (screw error < 1e-12)
+    that keeps every bounded joint ≥ 5 % of its range from its limits, else the converged
+    one with the widest margin, else None."""
+    lo, hi = arm.lower + margin, arm.upper - margin
+    bounded = np.isfinite(arm.lower) & np.isfinite(arm.upper)
+    err = _screw_error_function()
+    best, best_score = None, -np.inf
+    for q in seeds:
+        q = np.asarray(q, dtype=float)
+        history = []
+        for k in range(iterations):
+            e = np.array(err(x_d, arm.fk(q))).reshape(6)
+            history.append(float(np.linalg.norm(e)))
+            if history[-1] < 1e-12 or (k >= 200 and history[-1] > 0.5 * history[-101]):
+                break                       # converged, or stalled (e.g. against a limit)
+            J = arm.jacobian(q)
+            q = np.clip(q + 0.5 * J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(6), e), lo, hi)
+        if history[-1] >= 1e-12:
+            continue
+        room = np.minimum(q - arm.lower, arm.upper - q)[bounded] / (arm.upper - arm.lower)[bounded]
+        score = float(np.min(room, initial=np.inf))
+        if score >= 0.05:
+            return q
+        if score > best_score:
+            best, best_score = q, score
+    return best
+
+
+@lru_cache(maxsize=None)
+def _screw_error_function():
+    """:func:`~screwdq.symbolic.screw.screw_error` as one CasADi Function (the same numbers
+    as the DM evaluation, bit for bit, ~40× faster)."""
+    a, b = ca.SX.sym("x_d", 8), ca.SX.sym("x_c", 8)
+    return ca.Function("screw_error", [a, b], [screw_error(a, b)])
+
+
+def _seeds(arm, mirror: bool, rng, count: int = 8) -> list[np.ndarray]:
+    lo = np.where(np.isfinite(arm.lower), arm.lower, -np.pi)
+    hi = np.where(np.isfinite(arm.upper), arm.upper, np.pi)
+    out = []
+    if arm.n == len(SEED_7):
+        s = np.array(SEED_7)
+        s[0] = -s[0] if mirror else s[0]
+        out.append(s)
+    out += [0.5 * (lo + hi), np.zeros(arm.n)]
+    return out + [rng.uniform(lo, hi) for _ in range(count)]
+
+
+def _ee_target(R_tip, p_tip, stick) -> "pin.SE3":
+    """EE pose whose virtual stick ends at the tip pose (R_tip, p_tip)."""
+    return pin.SE3(np.asarray(R_tip, float), np.asarray(p_tip, float)) * dq_to_se3(stick).inverse()
+
+
+def start_configuration(dual) -> CTSStart:
+    """The chapter-2 start on any dual arm: the hands face each other in front of the arms.
+
+    Rule: Baxter's set-up (§2.4.3: VS tips meeting at ``MIDPOINT`` (0.75, 0, 0.25) m,
+    hands ``HAND_GAP`` = 0.30 m apart) expressed relative to the centre between the arms'
+    first joints — forward (lateral × up), lateral (reference arm → tool arm, horizontal)
+    and up (the common frame's z) — and scaled by ``s`` = mean arm :func:`reach` / Baxter's.
+    The end-effectors sit at the mid-point ∓ lateral·gap/2, each approach axis
+    (:func:`approach_axis`) pointing at the other hand, the next tip-frame axis forward;
+    the VS-tip frames are (forward, lateral, up).  ``TRANSLATION`` scales by ``s``, the
+    40° rotation does not.  Both arms are solved by :func:`solve_ik` (Baxter's chapter-2
+    posture first for 7-joint arms, then mid-range, home, random seeds); the start, and the
+    end poses of both tasks from it, must be reachable with :data:`IK_MARGIN` — else the
+    next candidate mid-point (forward offset × :data:`FORWARD_FACTORS`, height
+    ± 0.1 reach, then the other side).  InputError when none works.
+
+    Baxter's start is the thesis set-up exactly (s = 1, first candidate, first seed).
+    """
+    ref, tool = dual.ref.table, dual.tool.table
+    c, fwd0, lat, up = _arm_frame(ref, tool)
+    r_b, f_b, l_b, u_b = _chapter2_offsets()
+    r = 0.5 * (reach(ref) + reach(tool))
+    s = r / r_b
+    gap, trans = HAND_GAP * s, TRANSLATION * s
+    a_r, a_t = approach_axis(ref), approach_axis(tool)
+    f_r, f_t = (np.eye(3)[(int(np.argmax(np.abs(a))) + 1) % 3] for a in (a_r, a_t))   # next axis: forward
+    half = np.deg2rad(ROTATION_DEG) / 2
+    Rx = lambda t: np.array([[1, 0, 0], [0, np.cos(t), -np.sin(t)], [0, np.sin(t), np.cos(t)]])  # noqa: E731
+    tried = 0
+    for side in (1.0, -1.0):
+        fwd = side * fwd0
+        F = np.column_stack([fwd, np.cross(up, fwd), up])      # VS-tip frames: forward, lateral, up
+        R_r, R_t = _frame(lat, fwd, a_r, f_r), _frame(-lat, fwd, a_t, f_t)
+        for ff in FORWARD_FACTORS:
+            for dh in HEIGHT_SHIFTS:
+                M = c + s * (ff * f_b * fwd + l_b * lat + u_b * up) + dh * r * up
+                p_r, p_t = M - 0.5 * gap * lat, M + 0.5 * gap * lat
+                rng = np.random.default_rng(tried)
+                q_r = solve_ik(dual.ref, _pose(R_r, p_r), _seeds(dual.ref, False, rng))
+                q_t = None if q_r is None else solve_ik(dual.tool, _pose(R_t, p_t), _seeds(dual.tool, True, rng))
+                if q_t is not None:
+                    q = np.r_[q_r, q_t]
+                    sticks = np.stack(dual.sticks_to_frame(q, _pose(F, M)))
+                    # the end poses of both tasks from this start: absolute frame raised by the
+                    # translation; relative pose turned by the rotation about forward
+                    ends = [(F, M + trans * up, F, M + trans * up),
+                            (F @ Rx(-half), M, F @ Rx(half), M)]
+                    ok = all(solve_ik(dual.ref, se3_to_dq(_ee_target(Rr, pr, sticks[0])), [q_r]) is not None
+                             and solve_ik(dual.tool, se3_to_dq(_ee_target(Rt, pt, sticks[1])), [q_t]) is not None
+                             for Rr, pr, Rt, pt in ends)
+                    if ok:
+                        return CTSStart(q, sticks, M, F, s, r, gap, trans, tried)
+                tried += 1
+    raise InputError(f"{dual.name}: no start found with the hands facing each other {gap:.3g} m apart in "
+                     f"front of the arms (tried {tried} mid-points around {np.round(c, 3).tolist()}; "
+                     "check the placements and that the arms can reach in front of the robot)")
+
+
 def initial_configuration(dual) -> tuple[np.ndarray, np.ndarray]:
-    """Joint vector with the hands facing each other, and the sticks meeting at the mid-point."""
-    mx, my, mz = MIDPOINT
-    # gripper z axes point at each other (±y), x axes forward: the tip frames' x is the
-    # forward axis, so the relative task of Table 2.6 turns the hands like a steering wheel.
-    R_r = np.column_stack([[1, 0, 0], [0, 0, -1], [0, 1, 0]])   # z_r = +y_b, x_r = +x_b
-    R_l = np.column_stack([[1, 0, 0], [0, 0, 1], [0, -1, 0]])   # z_l = −y_b, x_l = +x_b
-    q_r = _ik(dual.ref, _pose(R_r, [mx, my - STICK, mz]), np.array([0.3, -0.55, 0, 1.2, 0, 0.9, 0]))
-    q_t = _ik(dual.tool, _pose(R_l, [mx, my + STICK, mz]), np.array([-0.3, -0.55, 0, 1.2, 0, 0.9, 0]))
-    q = np.r_[q_r, q_t]
-    tip = _pose(np.eye(3), MIDPOINT)   # VS-tip frames aligned with the base: z up, x forward
-    return q, np.stack(dual.sticks_to_frame(q, tip))
+    """Joint vector with the hands facing each other, and the sticks meeting at the mid-point
+    (:func:`start_configuration`)."""
+    st = start_configuration(dual)
+    return st.q, st.sticks
 
 
 class Evaluator:

@@ -24,7 +24,7 @@ def _cmd_model(args) -> int:
     from screwdq.models.urdf_import import table_from_urdf
 
     table = table_from_urdf(args.urdf, args.base, args.tip, name=args.name)
-    text = table.to_yaml()
+    text = table.to_yaml(relative_to=os.path.dirname(os.path.abspath(args.out)) if args.out else os.getcwd())
     if args.out:
         write_atomic(args.out, text, "screw table")
         print(f"wrote {args.out} ({table.n} joints, {table.base} → {table.tip})")

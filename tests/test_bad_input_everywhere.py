@@ -237,7 +237,7 @@ API_CASES = {
     "lib.call matrix": (lambda a: a["lib"].call("fk", np.zeros((7, 2))), "input q must have 7 entries"),
     "lib.call unknown": (lambda a: a["lib"].call("nope", np.zeros(7)), "nope"),
     "lib.call no input": (lambda a: a["lib"].call("fk"), "takes 1 inputs"),
-    "lib.call NaN": (lambda a: a["lib"].call("fk", [np.nan] * 7), "non-finite input"),
+    "lib.call NaN": (lambda a: a["lib"].call("fk", [np.nan] * 7), "NaN"),   # status 1 (emit.STATUS)
     "lib.call words": (lambda a: a["lib"].call("fk", "abcdefg"), "must be numbers"),
     "load unknown": (lambda a: models.load("nope"), "unknown model"),
     "load dual unknown": (lambda a: models.load_dual("nope"), "unknown dual-arm"),

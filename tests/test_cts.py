@@ -440,7 +440,8 @@ def test_verify_runs_the_dual_checks():
 
 
 def test_finite_at_zero_and_half_turn_and_sign_invariant(baxter, rng):
-    """No NaN/Inf at θ_rel = 0, 1e-13, π (E7-style edges); a stick and its negative (same pose) agree."""
+    """No NaN/Inf at θ_rel = 0, 1e-13, π (E7-style edges); a stick and its negative (same pose) agree
+    (but at exactly π, where the half rotation has two answers)."""
     q = random_q(baxter, rng)
     x_abs = baxter.absolute_pose(q, sticks=(IDENT, IDENT))
     s_r, s_t = baxter.sticks_to_frame(q, x_abs)
@@ -453,6 +454,8 @@ def test_finite_at_zero_and_half_turn_and_sign_invariant(baxter, rng):
             assert np.all(np.isfinite(a)), (key, ang)
             if key in ("relative_pose", "x_t"):
                 assert np.allclose(a, -b, atol=1e-15)
+            elif ang == np.pi and key in ("absolute_pose", "absolute_pose_screw", "absolute_jacobian"):
+                continue    # exactly half a turn: two half-way frames, the quaternion sign picks one
             elif key.startswith("absolute_pose"):
                 assert min(np.max(np.abs(a - b)), np.max(np.abs(a + b))) < 1e-12
             else:

@@ -69,6 +69,19 @@ def test_conventional_relative_rotation_runs(tmp_path):
     assert m["rel_orientation_rad_rms"] < 0.05 and m["abs_position_m_rms"] < 0.01
 
 
+def test_exact_and_as_printed_jacobians_track_the_thesis_task_alike():
+    """cts-rel-rotation turns the tips about a fixed relative axis, where (2.33) as printed equals the
+    exact absolute Jacobian (E6): the default ``dq`` and the thesis' ``dq_as_printed`` track alike."""
+    assert ce.CONTROLLERS[0] == "dq" and "dq_as_printed" in ce.CONTROLLERS
+    a = ce.run("cts-rel-rotation", "dq", 1.5, out=None, backend=BACKEND)
+    b = ce.run("cts-rel-rotation", "dq_as_printed", 1.5, out=None, backend=BACKEND)
+    rms = [k for k in a if k.endswith("_rms")]
+    assert len(rms) == 4 and a["controller"] == "dq" and b["controller"] == "dq_as_printed"
+    for k in rms:
+        assert abs(a[k] - b[k]) < 1e-5, (k, a[k], b[k])
+    assert a["rel_orientation_rad_rms"] < 0.05
+
+
 def test_bad_input():
     with pytest.raises(InputError, match="unknown experiment"):
         ce.run("cts-juggling")

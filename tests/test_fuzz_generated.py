@@ -26,6 +26,7 @@ What the fuzzing found (and what was fixed, symbolic layer):
 """
 from __future__ import annotations
 
+import json
 import math
 import os
 
@@ -192,4 +193,27 @@ def test_nan_input_documented_in_header():
     for name in TARGET_NAMES:
         files = target_files(name)
         h = next(v for k, v in files.items() if k.endswith(".h")).decode()
-        assert "1 if an input holds NaN/Inf (outputs untouched), 2 if an output is not finite" in h
+        assert " *    1 if an input holds NaN/Inf or is outside the function's input domain (listed\n" \
+               " *    below per function; outputs untouched), 2 if an output is not finite." in h
+        man = json.loads(files["manifest.json"])
+        for rec in man["functions"]:   # every declared domain is documented beside its function
+            for chk in rec.get("input_checks", ()):
+                assert chk["requires"].split(":")[0] in h, (name, rec["function"], chk)
+
+
+def test_domain_checks_are_fuzzed():
+    """Set-points with a zero / non-unit / non-Pluecker line or a non-unit pose, and the
+    laws with a zero DQ, return status 1 (they returned a non-unit pose with status 0)."""
+    rep = fuzz.fuzz_target("baxter_dual", 8, seed=4, nan_checks=False,
+                           functions={"setpoint_linear", "setpoint_cubic"})
+    assert not rep.failures, rep.summary()
+    assert rep.domain_checks >= 2 * 3 * 4, rep.summary()    # 3 inputs x >= 4 bad variants, both
+    rep = fuzz.fuzz_target("baxter_right", 8, seed=4, nan_checks=False,
+                           functions={"rac_dq_acceleration", "rac_conventional_acceleration"})
+    assert not rep.failures, rep.summary()
+    assert rep.domain_checks >= 2 * 2 * 2, rep.summary()
+    lib = load_target_library("baxter_dual")
+    ident = np.r_[1.0, np.zeros(7)]
+    for line in (np.zeros(6), np.r_[0, 0, 2.0, 0, 0, 0], np.r_[0, 0, 1.0, 0, 0, 0.3]):
+        status, outs = fuzz.raw_call(lib, "setpoint_linear", [line, ident, ident, [0.5], [0.1], [1.0], [2.0]])
+        assert status == 1 and all(np.all(o == fuzz.SENTINEL) for o in outs), line

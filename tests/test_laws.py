@@ -186,3 +186,91 @@ def test_e3_printed_law_breaks_the_orientation_loop():
 def test_closed_loop_robot_needs_six_joints():
     with pytest.raises(InputError, match="n ≥ 6"):
         check_closed_loop_robot(M.load("test_chain"))
+
+
+# -- the control-law registry (models/laws/) ---------------------------------------------
+
+def test_registry_built_in_laws_and_defaults():
+    from screwdq.models import laws
+
+    assert laws.names("cts") == ("dq", "dq_as_printed", "conventional")
+    assert laws.names("rac") == ("dq", "conventional")
+    assert tuple(laws.get("cts", "dq").gains) == (250.0, 250.0, 250.0, 250.0)            # Table 2.5
+    assert laws.get("cts", "conventional").gains._asdict() == {
+        "lambda_abs_o": 300.0, "lambda_abs_p": 300.0, "lambda_rel_o": 500.0, "lambda_rel_p": 100.0}
+    assert laws.get("rac", "dq").gains[:2] == (190.0, 6.0)                                # Table 4.1
+    assert laws.get("rac", "conventional").gains[:4] == (270.0, 7.5, 270.0, 7.5)
+    assert DQ_GAINS == laws.get("rac", "dq").gains._fields and TABLE_4_1["dq"] == laws.get("rac", "dq").gains
+    with pytest.raises(InputError) as e:
+        laws.get("cts", "dq_exact")
+    assert "\n" not in str(e.value) and "dq_as_printed" in str(e.value)
+    with pytest.raises(InputError):
+        laws.laws("pid")
+
+
+def test_registry_rejects_malformed_laws():
+    from screwdq.models import laws
+    from screwdq.symbolic.kinematic_control import CTSGains
+
+    dq = laws.get("cts", "dq")
+    with pytest.raises(ValueError, match="twice"):
+        laws.register(laws.Law("dq", laws.CTS, dq.gains, dq.step, "again"))
+    with pytest.raises(ValueError, match="NamedTuple"):
+        laws.register(laws.Law("plain", laws.CTS, (1.0, 1.0, 1.0, 1.0), dq.step, "tuple gains"))
+    with pytest.raises(ValueError, match="mu, k_p, k_d"):
+        laws.register(laws.Law("nomu", laws.RAC, CTSGains(1, 1, 1, 1), dq.step, "no damping"))
+    with pytest.raises(ValueError, match="identifier"):
+        laws.register(laws.Law("a-b", laws.CTS, dq.gains, dq.step, "bad name"))
+    assert laws.names("cts") == ("dq", "dq_as_printed", "conventional")
+
+
+_NEW_LAW = '''
+"""A test law: the DQ CTS law with every gain doubled."""
+from screwdq.symbolic.kinematic_control import CTSGains, cts_dq_command
+
+from screwdq.models.laws import CTS, Law, register
+
+register(Law("dq_double", CTS, CTSGains(1.0, 2.0, 3.0, 4.0),
+             lambda terms, x_abs_d, x_rel_d, g: cts_dq_command(terms, x_abs_d, x_rel_d, 2 * g),
+             "test: DQ CTS step with doubled gains", ("(A.73)",)))
+'''
+
+_PROBE = '''
+import json, sys
+import numpy as np
+import screwdq.models.laws as L
+L.__path__.append(sys.argv[1])
+L._load()                                       # as at import: every module of the folder
+from screwdq import models
+from screwdq.runtime import experiments
+d = models.load_dual("baxter_dual")
+q = np.linspace(-0.5, 0.5, 14)
+xa, xr = d.absolute_pose(q), d.relative_pose(q)
+xa2 = d.absolute_pose(q + 0.01)
+g = np.array([1.0, 2.0, 3.0, 4.0])
+J1, xi1, _, _ = d.control_step("dq_double", q, xa2, xr, g)
+J2, xi2, _, _ = d.control_step("dq", q, xa2, xr, 2 * g)
+print(json.dumps({"cts": L.names("cts"),
+                  "entries": [e[0] for e in d.codegen_entries()],
+                  "run": experiments.get("cts-abs-translation").controllers,
+                  "dJ": float(np.max(np.abs(J1 - J2))), "dxi": float(np.max(np.abs(xi1 - xi2))),
+                  "xi": float(np.max(np.abs(xi1)))}))
+'''
+
+
+def test_a_new_law_is_one_file(tmp_path):
+    """A module dropped beside the built-in laws is picked up by the dual-arm model (its control
+    functions and code-generation entries) and by ``screwdq run --controller``."""
+    import json
+    import subprocess
+    import sys
+
+    (tmp_path / "cts_dq_double.py").write_text(_NEW_LAW)
+    out = subprocess.run([sys.executable, "-c", _PROBE, str(tmp_path)], capture_output=True, text=True,
+                         timeout=600)
+    assert out.returncode == 0, out.stderr[-2000:]
+    r = json.loads(out.stdout.strip().splitlines()[-1])
+    assert r["cts"] == ["dq", "dq_as_printed", "conventional", "dq_double"]
+    assert "cts_step_dq_double" in r["entries"] and "dq_double" in r["run"]
+    # the new step equals the built-in DQ step with doubled gains
+    assert r["xi"] > 1e-3 and r["dJ"] == 0.0 and r["dxi"] < 1e-12

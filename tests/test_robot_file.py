@@ -198,3 +198,26 @@ def test_baxter_is_a_robot_file():
 def test_robot_file_rejected_where_a_chain_is_expected(tmp_path):
     with pytest.raises(InputError, match="robot file"):
         models.load(write(tmp_path, two_pandas()))
+
+
+def test_screw_table_source_is_relative_so_the_folder_can_move(tmp_path, capsys):
+    """`screwdq model --out` records the URDF relative to the table; moving both keeps the dynamics."""
+    import shutil
+
+    a = tmp_path / "a"
+    a.mkdir()
+    shutil.copy(PANDA, a / "panda.urdf")
+    assert main(["model", "--urdf", str(a / "panda.urdf"), "--base", "panda_link0", "--tip", "panda_hand_tcp",
+                 "--out", str(a / "arm.yaml")]) == 0
+    data = yaml.safe_load((a / "arm.yaml").read_text())
+    assert data["source"] == "panda.urdf"
+    assert data["name"] == "panda_panda_hand_tcp"          # short default name: <robot>_<tip>
+    shutil.move(str(a), str(tmp_path / "b"))
+    t = models.load_table(str(tmp_path / "b" / "arm.yaml"))
+    assert os.path.samefile(t.source, tmp_path / "b" / "panda.urdf")
+    from screwdq.models.dynamics import DynamicsModel
+
+    tau = DynamicsModel(models.ChainModel(t)).gravity(np.zeros(7))
+    model = pin.buildModelFromUrdf(PANDA)
+    ref = pin.computeGeneralizedGravity(model, model.createData(), pin.neutral(model))[:7]
+    assert np.max(np.abs(tau - ref)) < 1e-10

@@ -28,15 +28,19 @@ from __future__ import annotations
 
 import glob
 import json
+import math
 import os
+import re
 import shutil
 import subprocess
 import sys
 import tempfile
+from typing import NamedTuple
 
+from screwdq import codegen, models
 from screwdq.codegen import default_out
+from screwdq.codegen.emit import c_identifier, stale_files
 from screwdq.errors import InputError
-from screwdq.models.urdf_import import baxter_urdf
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -44,9 +48,169 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 TARGETS = {"fk_jacobian": ("ratio", 3.0), "rnea": ("ratio", 2.0), "cts_step": ("ours_ns", 1000.0),
            "rac_step": ("ours_ns", 3000.0)}
 
-#: The generated function behind each row (for its operation count), per library.
-ROW_FUNCTIONS = {"fk": ("baxter_right", "fk"), "fk_jacobian": ("baxter_right", "fk_jacobian"),
-                 "jacobian_dot": ("baxter_right", "jacobian_dot"), "cts_step": ("baxter_dual", "cts_step_dq_as_printed")}  # Pinocchio side: (2.33)
+#: Largest |ours − Pinocchio| the harness may report for a row's function at the starting
+#: configuration (poses, Jacobians, J̇, RNEA, CRBA, CTS poses); above it the rows would not
+#: time the same computation and the bench fails.
+CHECK_TOL = 1e-8
+
+
+class BenchLibrary(NamedTuple):
+    """One generated library the harness compiles: its sources and manifest, and where they came from."""
+
+    name: str
+    prefix: str          # symbol prefix, ``sdq_<name>``
+    files: dict          # {"sdq_<name>.c"|".h"|"manifest.json": bytes}
+    origin: str          # the generated/ folder read (up to date), or "in memory"
+    manifest: dict
+
+    def record(self, function: str) -> dict | None:
+        return next((r for r in self.manifest["functions"] if r["function"] == function), None)
+
+
+class BenchArm(NamedTuple):
+    """One arm on the Pinocchio side: URDF, chain links, joint names (library order), placement."""
+
+    role: str                   # "ref" or "tool"
+    urdf: str
+    base: str
+    tip: str
+    joints: tuple
+    placement: tuple | None     # (x, y, z, w, qx, qy, qz) of the base in the common frame; None: not placed
+
+
+class BenchPlan(NamedTuple):
+    """What one bench run compiles and times."""
+
+    robot: str
+    arm: BenchLibrary
+    dual: BenchLibrary | None
+    arms: tuple                 # BenchArm: ref (and tool)
+    rows: dict                  # row name → (library name, generated function)
+    defines: tuple              # compile definitions of the harness
+
+
+def _library(target, generated: str) -> BenchLibrary:
+    """A target's sources: from ``generated/<lib>/`` when byte-identical to a fresh generation, else
+    the fresh (in-memory) generation."""
+    files = codegen.build_library(target)
+    man = json.loads(files["manifest.json"])
+    prefix = man["prefix"]
+    wanted = {k: files[k] for k in (f"{prefix}.c", f"{prefix}.h", "manifest.json")}
+    folder = os.path.join(generated, c_identifier(target.name))
+    origin = folder if os.path.isdir(folder) and not stale_files(folder, wanted) else "in memory"
+    if origin != "in memory":
+        wanted = {k: open(os.path.join(folder, k), "rb").read() for k in wanted}
+        man = json.loads(wanted["manifest.json"])
+    return BenchLibrary(target.name, prefix, wanted, origin, man)
+
+
+def cts_step_function(manifest: dict) -> str | None:
+    """The DQ CTS step to time: one whose doc or meanings say *exact* (shortest name first), else
+    ``cts_step_dq``; never an ``as printed`` variant.
+
+    >>> m = {"functions": [{"function": "cts_step_dq", "doc": "DQ step (2.33)"},
+    ...                    {"function": "cts_step_dq_exact", "doc": "DQ step, exact absolute Jacobian"}]}
+    >>> cts_step_function(m)
+    'cts_step_dq_exact'
+    >>> cts_step_function({"functions": [{"function": "cts_step_dq", "doc": "DQ step (2.33)"}]})
+    'cts_step_dq'
+    """
+    recs = [r for r in manifest["functions"]
+            if r["function"].startswith("cts_step_dq") and "printed" not in r["function"]
+            and "thesis" not in r["function"]]
+
+    def text(r):
+        return " ".join([r.get("doc") or ""] + [a.get("meaning") or "" for a in r.get("inputs", []) + r.get("outputs", [])])
+
+    exact = sorted((r["function"] for r in recs if re.search(r"\bexact\b", text(r), re.I)), key=len)
+    if exact:
+        return exact[0]
+    return "cts_step_dq" if any(r["function"] == "cts_step_dq" for r in recs) else None
+
+
+def _signature(row: str, n: int) -> tuple[list, list]:
+    """Argument shapes the harness passes for a row's function (n: the library's joints)."""
+    v = [n, 1]
+    return {"fk": ([v], [[8, 1]]),
+            "fk_jacobian": ([v], [[8, 1], [6, n]]),
+            "jacobian_dot": ([v, v], [[6, n]]),
+            "rnea": ([v, v, v], [v]),
+            "mass_matrix": ([v], [[n, n]]),
+            "rac_step": ([v, v, [8, 1], [6, 1], [6, 1], [5, 1], v], [v, v, [6, 1], [6, 1], [6, 1]]),
+            "cts_step": ([v, [8, 1], [8, 1], [8, 1], [8, 1], [4, 1]], [[12, n], [12, 1], [8, 1], [8, 1]])}[row]
+
+
+def _check_signature(lib: BenchLibrary, row: str, fn: str, n: int) -> None:
+    rec = lib.record(fn)
+    want_in, want_out = _signature(row, n)
+    got_in = [list(a["shape"]) for a in rec.get("inputs", [])]
+    got_out = [list(a["shape"]) for a in rec.get("outputs", [])]
+    if (got_in, got_out) != (want_in, want_out):
+        raise RuntimeError(f"{lib.prefix}_{fn}: arguments {got_in} -> {got_out}, the harness passes "
+                           f"{want_in} -> {want_out}")
+
+
+def _bench_arm(robot, role: str, arm: str) -> BenchArm:
+    spec, table = robot.spec.arm(arm), robot.table(arm)
+    return BenchArm(role, spec.urdf, table.base, table.tip, tuple(table.joint_names),
+                    tuple(float(v) for v in table.placement) if table.placed else None)
+
+
+def plan(model: str | None = None, generated: str | None = None) -> BenchPlan:
+    """Libraries, arms and rows of a bench run for a robot file or shipped robot (default ``baxter``)."""
+    robot = models.load_robot("baxter" if model is None else model)
+    spec = robot.spec
+    generated = generated or default_out()
+    targets = {t.name: t for t in codegen.resolve_targets(spec.path)}
+    ref = spec.dual.reference if spec.dual else spec.arms[0].name
+    arm = _library(targets[spec.chain_name(ref)], generated)
+    n_ref = int(arm.manifest["n"])
+    rows = {}
+    for row, fn in (("fk", "fk"), ("fk_jacobian", "fk_jacobian"), ("jacobian_dot", "jacobian_dot"),
+                    ("rnea", "rnea"), ("mass_matrix", "mass_matrix"), ("rac_step", "rac_dq_step")):
+        if arm.record(fn):
+            _check_signature(arm, row, fn, n_ref)
+            rows[row] = (arm.name, fn)
+    missing = {"fk", "fk_jacobian", "jacobian_dot"} - set(rows)
+    if missing:
+        raise RuntimeError(f"{arm.name}: no {', '.join(sorted(missing))} in the library")
+    if ("rnea" in rows) != ("mass_matrix" in rows):
+        raise RuntimeError(f"{arm.name}: rnea and mass_matrix come together")
+    arms = [_bench_arm(robot, "ref", ref)]
+    if list(arms[0].joints) != list(arm.manifest["joint_names"]):
+        raise RuntimeError(f"{arm.name}: manifest joints differ from the robot file's chain")
+    defines = [f'SDQ_ARM_HEADER="{arm.prefix}.h"', f"SDQ_ARM_PREFIX={arm.prefix}_", f"N_REF={n_ref}"]
+    defines += ["SDQ_HAVE_DYNAMICS"] if "rnea" in rows else []
+    defines += ["SDQ_HAVE_RAC"] if "rac_step" in rows else []
+    dual = None
+    if spec.dual:
+        dual = _library(targets[spec.dual_name], generated)
+        fn = cts_step_function(dual.manifest)
+        if fn is None:
+            raise RuntimeError(f"{dual.name}: no DQ CTS step (cts_step_dq…) in the library")
+        _check_signature(dual, "cts_step", fn, int(dual.manifest["n"]))
+        rows["cts_step"] = (dual.name, fn)
+        arms.append(_bench_arm(robot, "tool", spec.dual.tool))
+        n_tool = len(arms[1].joints)
+        if list(dual.manifest["joint_names"]) != list(arms[0].joints) + list(arms[1].joints):
+            raise RuntimeError(f"{dual.name}: manifest joints differ from the robot file's arms")
+        defines += ["SDQ_HAVE_DUAL", f'SDQ_DUAL_HEADER="{dual.prefix}.h"', f"SDQ_DUAL_PREFIX={dual.prefix}_",
+                    f"N_TOOL={n_tool}", f"SDQ_CTS_STEP={fn}"]
+    return BenchPlan(spec.name, arm, dual, tuple(arms), rows, tuple(defines))
+
+
+def _input_text(p: BenchPlan) -> str:
+    """The harness' input file (see bench_src/harness.cpp)."""
+    lines = []
+    for a in p.arms:
+        lines += [f"arm {a.role}", f"urdf {a.urdf}", f"base {a.base}", f"tip {a.tip}"]
+        lines += [f"joint {j}" for j in a.joints]
+        if a.placement is not None:
+            lines.append("placement " + " ".join(repr(v) for v in a.placement))
+    for line in lines:
+        if "\n" in line or "\r" in line:
+            raise InputError(f"bench: a name or path with a line break: {line!r}")
+    return "\n".join(lines) + "\n"
 
 
 def cmeel_prefix() -> str:
@@ -67,59 +231,27 @@ def _check_headers(prefix: str) -> None:
                          "(pip install cmeel-urdfdom-headers==3.0.0)")
 
 
-def _extra_rows(generated: str) -> tuple[list[str], list[str], dict]:
-    """Compile definitions and sources for the optional dynamics / RAC rows, if generated."""
-    defs, srcs, rows = [], [], {}
-    dyn = _find_function(generated, ("rnea",), ("mass_matrix", "crba", "inertia_matrix", "H"))
-    if dyn:
-        lib, rnea, mass = dyn
-        defs += ["SDQ_HAVE_DYNAMICS", f'SDQ_DYNAMICS_HEADER="sdq_{lib}.h"',
-                 f"SDQ_RNEA=sdq_{lib}_{rnea}", f"SDQ_RNEA_WORK=sdq_{lib}_{rnea}_work",
-                 f"SDQ_MASS=sdq_{lib}_{mass}", f"SDQ_MASS_WORK=sdq_{lib}_{mass}_work"]
-        rows.update({"rnea": (lib, rnea), "mass_matrix": (lib, mass)})
-        if lib not in ("baxter_right", "baxter_dual"):
-            srcs.append(lib)
-    man = os.path.join(generated, "baxter_right", "manifest.json")
-    if os.path.isfile(man) and any(r["function"] == "rac_dq_step" for r in json.load(open(man))["functions"]):
-        defs.append("SDQ_HAVE_RAC")
-        rows["rac_step"] = ("baxter_right", "rac_dq_step")
-    return defs, srcs, rows
-
-
-def _find_function(generated, first_names, second_names):
-    for mf in sorted(glob.glob(os.path.join(generated, "*", "manifest.json"))):
-        lib = os.path.basename(os.path.dirname(mf))
-        if not lib.startswith("baxter_right"):
-            continue
-        names = {r["function"] for r in json.load(open(mf))["functions"]}
-        a = next((n for n in first_names if n in names), None)
-        b = next((n for n in second_names if n in names), None)
-        if a and b:
-            return lib, a, b
-    return None
-
-
-def build(generated: str, work: str, say=print) -> str:
-    """Configure and build the harness in ``work``; returns the executable's path."""
+def build(p: BenchPlan, work: str, say=print) -> str:
+    """Write the sources of ``p`` into ``work``, configure and build the harness; returns its path."""
     prefix = cmeel_prefix()
     _check_headers(prefix)
-    defs, extra_libs, _ = _extra_rows(generated)
-    libs = ["baxter_right", "baxter_dual"] + extra_libs
     srcs = []
-    for lib in libs:
-        for ext in ("c", "h"):
-            src = os.path.join(generated, lib, f"sdq_{lib}.{ext}")
-            if not os.path.isfile(src):
-                raise InputError(f"{src} missing: run `screwdq generate` first")
-            shutil.copy(src, work)
-        srcs.append(f"sdq_{lib}.c")
+    for lib in [p.arm] + ([p.dual] if p.dual else []):
+        for fname, data in lib.files.items():
+            with open(os.path.join(work, fname if fname != "manifest.json" else f"{lib.name}.manifest.json"),
+                      "wb") as fh:
+                fh.write(data)
+        srcs.append(f"{lib.prefix}.c")
     shutil.copy(os.path.join(HERE, "bench_src", "harness.cpp"), work)
+    with open(os.path.join(work, "input.txt"), "w") as fh:
+        fh.write(_input_text(p))
+    defs = " ".join('"' + d.replace('"', '\\"') + '"' for d in p.defines)
     cm = ["cmake_minimum_required(VERSION 3.16)", "project(sdq_bench C CXX)",
           "set(CMAKE_C_STANDARD 99)", "set(CMAKE_CXX_STANDARD 17)",
           "find_package(pinocchio REQUIRED)",
           f"add_executable(harness harness.cpp {' '.join(srcs)})",
           "target_link_libraries(harness pinocchio::pinocchio)",
-          f"target_compile_definitions(harness PRIVATE {' '.join(defs)})" if defs else ""]
+          f"target_compile_definitions(harness PRIVATE {defs})"]
     with open(os.path.join(work, "CMakeLists.txt"), "w") as fh:
         fh.write("\n".join(cm) + "\n")
     env = dict(os.environ)
@@ -127,72 +259,99 @@ def build(generated: str, work: str, say=print) -> str:
            f"-DCMAKE_PREFIX_PATH={prefix}", "-DCMAKE_C_FLAGS_RELEASE=-O3 -DNDEBUG",
            "-DCMAKE_CXX_FLAGS_RELEASE=-O3 -DNDEBUG"]
     say("configuring the harness (CMake, Pinocchio from the pin wheel)")
-    p = subprocess.run(cfg, capture_output=True, text=True, env=env)
-    if p.returncode:
-        raise RuntimeError(f"cmake configure failed:\n{p.stdout[-2000:]}\n{p.stderr[-2000:]}")
-    say("compiling the harness (generated C + Pinocchio C++, -O3 -DNDEBUG)")
-    p = subprocess.run(["cmake", "--build", os.path.join(work, "build"), "-j2"], capture_output=True,
+    r = subprocess.run(cfg, capture_output=True, text=True, env=env)
+    if r.returncode:
+        raise RuntimeError(f"cmake configure failed:\n{r.stdout[-2000:]}\n{r.stderr[-2000:]}")
+    say(f"compiling the harness ({', '.join(lib.name for lib in [p.arm] + ([p.dual] if p.dual else []))} "
+        "+ Pinocchio C++, -O3 -DNDEBUG)")
+    r = subprocess.run(["cmake", "--build", os.path.join(work, "build"), "-j2"], capture_output=True,
                        text=True, env=env)
-    if p.returncode:
-        raise RuntimeError(f"harness build failed:\n{p.stdout[-3000:]}\n{p.stderr[-3000:]}")
+    if r.returncode:
+        raise RuntimeError(f"harness build failed:\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}")
     return os.path.join(work, "build", "harness")
 
 
-def _counts(generated, lib, fn):
-    mf = os.path.join(generated, lib, "manifest.json")
-    for r in json.load(open(mf))["functions"]:
-        if r["function"] == fn:
-            c = r.get("counts", r)
-            return {k: int(c.get(k, 0)) for k in ("mul", "add", "trig", "sqrt", "other")}
-    return None
+def _counts(lib: BenchLibrary, fn: str) -> dict | None:
+    r = lib.record(fn)
+    if r is None:
+        return None
+    c = r.get("counts", r)
+    return {k: int(c.get(k, 0)) for k in ("mul", "add", "trig", "sqrt", "other")}
 
 
-def run_bench(quick: bool = False, say=print, generated: str | None = None) -> dict:
-    """Build and run the harness; returns ``{"rows": [...], "flops_per_ns": .., "sincos_ns": ..}``."""
-    generated = generated or default_out()
-    inner, repeats = (2000, 7) if quick else (20000, 21)
+def measure(model: str | None = None, generated: str | None = None, inner: int = 20000, repeats: int = 21,
+            say=print) -> dict:
+    """Plan, build and run the harness with ``inner`` calls × ``repeats`` timings per row."""
+    p = plan(model, generated)
+    libs = [p.arm] + ([p.dual] if p.dual else [])
+    for lib in libs:
+        say(f"{lib.name}: {'from ' + lib.origin if lib.origin != 'in memory' else 'generated in memory'}")
     work = tempfile.mkdtemp(prefix="screwdq-bench-")
     try:
-        exe = build(generated, work, say)
+        exe = build(p, work, say)
         say(f"timing ({repeats} repeats of {inner} calls per row)")
         env = dict(os.environ)
         env["LD_LIBRARY_PATH"] = os.path.join(cmeel_prefix(), "lib") + ":" + env.get("LD_LIBRARY_PATH", "")
-        p = subprocess.run([exe, baxter_urdf(), str(inner), str(repeats)], capture_output=True, text=True,
-                           env=env)
-        if p.returncode:
-            raise RuntimeError(f"harness failed: {p.stderr[-2000:]}")
+        r = subprocess.run([exe, os.path.join(work, "input.txt"), str(int(inner)), str(int(repeats))],
+                           capture_output=True, text=True, env=env)
+        if r.returncode:
+            raise RuntimeError(f"harness failed: {r.stderr[-2000:]}")
     finally:
         shutil.rmtree(work, ignore_errors=True)
-    _, _, extra = _extra_rows(generated)
-    fns = {**ROW_FUNCTIONS, **extra}
-    rows, flops, sincos = [], None, None
-    for line in p.stdout.splitlines():
+    libs_by_name = {lib.name: lib for lib in libs}
+    rows, checks, flops, sincos = [], {}, None, None
+    for line in r.stdout.splitlines():
         parts = line.split()
         if parts and parts[0] == "FLOPS":
             flops = float(parts[1])
         elif parts and parts[0] == "SINCOS":
             sincos = float(parts[1])
+        elif parts and parts[0] == "CHECK":
+            checks[parts[1]] = float(parts[2])
         elif parts and parts[0] == "ROW":
             name = parts[1]
             o, omin, omax, pm, pmin, pmax = map(float, parts[2:8])
+            lib_name, fn = p.rows[name]
+            lib = libs_by_name[lib_name]
             rec = {"name": name, "ours_ns": o, "pinocchio_ns": pm, "ratio": pm / o,
-                   "ours_min_ns": omin, "ours_max_ns": omax, "pinocchio_min_ns": pmin, "pinocchio_max_ns": pmax}
-            if name in fns:
-                c = _counts(generated, *fns[name])
-                if c and flops:
-                    floor = (c["mul"] + c["add"] + c["other"]) / flops + c["trig"] * sincos / 2 + c["sqrt"] * 5
-                    rec.update({"ops": c, "floor_ns": floor, "over_floor": o / floor})
+                   "ours_min_ns": omin, "ours_max_ns": omax, "pinocchio_min_ns": pmin, "pinocchio_max_ns": pmax,
+                   "library": lib_name, "function": f"{lib.prefix}_{fn}"}
+            c = _counts(lib, fn)
+            if c and flops:
+                floor = (c["mul"] + c["add"] + c["other"]) / flops + c["trig"] * sincos / 2 + c["sqrt"] * 5
+                rec.update({"ops": c, "floor_ns": floor, "over_floor": o / floor})
             if name in TARGETS:
                 kind, val = TARGETS[name]
                 rec["target"] = f"{kind} {'>=' if kind == 'ratio' else '<'} {val:g}"
                 rec["target_met"] = bool(rec[kind] >= val if kind == "ratio" else rec[kind] < val)
             rows.append(rec)
-    return {"rows": rows, "flops_per_ns": flops, "sincos_ns": sincos, "inner": inner, "repeats": repeats}
+    got = [rec["name"] for rec in rows]
+    if sorted(got) != sorted(p.rows) or flops is None or sincos is None:
+        raise RuntimeError(f"harness output incomplete: rows {got}, expected {sorted(p.rows)}")
+    bad = {k: v for k, v in checks.items() if not (math.isfinite(v) and v <= CHECK_TOL)}
+    if bad:
+        raise RuntimeError("generated C and Pinocchio disagree at the bench configuration ("
+                           + ", ".join(f"{k} {v:.2e}" for k, v in bad.items()) + f" > {CHECK_TOL:g}): "
+                           "the rows would not time the same computation")
+    return {"rows": rows, "flops_per_ns": flops, "sincos_ns": sincos, "inner": inner, "repeats": repeats,
+            "robot": p.robot, "libraries": {lib.name: lib.origin for lib in libs}, "checks": checks}
+
+
+def run_bench(quick: bool = False, say=print, generated: str | None = None, model: str | None = None) -> dict:
+    """Build and run the harness for ``model`` (a robot file or shipped robot; default ``baxter``);
+    returns ``{"rows": [...], "flops_per_ns": .., "sincos_ns": .., "checks": {..}, ...}``."""
+    inner, repeats = (2000, 7) if quick else (20000, 21)
+    return measure(model, generated, inner, repeats, say)
 
 
 def format_table(res: dict) -> str:
-    lines = [f"{'row':<14} {'ours ns':>9} {'(min-max)':>17} {'pinocchio ns':>13} {'(min-max)':>17} "
-             f"{'ratio':>6} {'floor ns':>9} {'x floor':>8}  target"]
+    libs = res.get("libraries", {})
+    lines = []
+    if libs:
+        lines.append(f"robot {res.get('robot', '?')}: " + ", ".join(
+            f"{k} ({'generated/ copy' if v != 'in memory' else 'generated in memory'})" for k, v in libs.items()))
+    lines.append(f"{'row':<14} {'ours ns':>9} {'(min-max)':>17} {'pinocchio ns':>13} {'(min-max)':>17} "
+                 f"{'ratio':>6} {'floor ns':>9} {'x floor':>8}  target")
     for r in res["rows"]:
         tgt = f"{r['target']}: {'met' if r['target_met'] else 'NOT met'}" if "target" in r else ""
         floor = f"{r['floor_ns']:9.1f} {r['over_floor']:8.2f}" if "floor_ns" in r else f"{'':9} {'':8}"
@@ -200,4 +359,7 @@ def format_table(res: dict) -> str:
                      f"{r['pinocchio_ns']:13.1f} {r['pinocchio_min_ns']:8.1f}-{r['pinocchio_max_ns']:<8.1f} "
                      f"{r['ratio']:6.2f} {floor}  {tgt}")
     lines.append(f"scalar multiply-add rate {res['flops_per_ns']:.2f} flop/ns; sin+cos {res['sincos_ns']:.1f} ns")
+    if res.get("checks"):
+        lines.append("agreement with Pinocchio (max abs diff): "
+                     + ", ".join(f"{k} {v:.1e}" for k, v in res["checks"].items()))
     return "\n".join(lines)

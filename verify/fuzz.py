@@ -12,6 +12,9 @@ the C was generated from, and checks
 * status 0 and every output finite for finite input (SPEC §10: never NaN);
 * the C equals CasADi within ``atol + rtol |ref|``, ``atol`` scaled by the input
   magnitude (large angles lose ``|q| eps`` in sin/cos);
+* an input outside its declared domain (the manifest's ``input_checks``: a zero or
+  non-unit set-point line or pose, a zero DQ into a control law), the random ones and
+  :func:`domain_cases` built for it: status 1 and the outputs untouched;
 * NaN/±Inf in any input entry: status 1 and the outputs untouched (the documented
   behaviour of the wrappers, ``generated/*/<prefix>.h``).
 

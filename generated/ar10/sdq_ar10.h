@@ -16,7 +16,8 @@
  *
  * Two call styles per function FN:
  *  - sdq_ar10_FN_eval(inputs..., outputs...): plain arrays; returns 0 on success,
- *    1 if an input holds NaN/Inf (outputs untouched), 2 if an output is not finite.
+ *    1 if an input holds NaN/Inf or is outside the function's input domain (listed
+ *    below per function; outputs untouched), 2 if an output is not finite.
  *  - sdq_ar10_FN(arg, res, iw, w, mem): CasADi calling convention; arg/res are arrays
  *    of sdq_ar10_FN_SZ_ARG / _SZ_RES pointers, iw/w caller-owned work arrays of
  *    _SZ_IW ints / _SZ_W doubles (may be NULL when 0); returns 0.
@@ -551,7 +552,7 @@ void sdq_ar10_hand_thumb_sliders_to_joints_decref(void);
 #define sdq_ar10_hand_thumb_sliders_to_joints_SZ_W 2
 
 /* sdq_ar10_hand_arm_J_abs: AR10 hand: hand arm J abs (thesis chapter 3, models/ar10/ar10.yaml)
- *   operations: 1085 mul, 767 add, 42 trig, 1 sqrt, 0 other
+ *   operations: 1206 mul, 863 add, 45 trig, 3 sqrt, 24 other
  *   in  q [11]:
  *       -
  *   out J_abs [6x11, column-major]:
@@ -575,61 +576,61 @@ void sdq_ar10_hand_arm_J_abs_decref(void);
 #define sdq_ar10_hand_arm_J_abs_SZ_ARG 1
 #define sdq_ar10_hand_arm_J_abs_SZ_RES 1
 #define sdq_ar10_hand_arm_J_abs_SZ_IW 0
-#define sdq_ar10_hand_arm_J_abs_SZ_W 116
+#define sdq_ar10_hand_arm_J_abs_SZ_W 168
 
-/* sdq_ar10_hand_arm_J_abs_exact: AR10 hand: hand arm J abs exact (thesis chapter 3, models/ar10/ar10.yaml)
- *   operations: 1206 mul, 863 add, 45 trig, 3 sqrt, 24 other
- *   in  q [11]:
- *       -
- *   out J_abs_exact [6x11, column-major]:
- *       -
- */
-int sdq_ar10_hand_arm_J_abs_exact_eval(const double q[11], double J_abs_exact_out[66]);
-int sdq_ar10_hand_arm_J_abs_exact(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_ar10_hand_arm_J_abs_exact_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_arm_J_abs_exact_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_arm_J_abs_exact_n_in(void);
-int sdq_ar10_hand_arm_J_abs_exact_n_out(void);
-const char* sdq_ar10_hand_arm_J_abs_exact_name_in(int i);
-const char* sdq_ar10_hand_arm_J_abs_exact_name_out(int i);
-const int* sdq_ar10_hand_arm_J_abs_exact_sparsity_in(int i);
-const int* sdq_ar10_hand_arm_J_abs_exact_sparsity_out(int i);
-double sdq_ar10_hand_arm_J_abs_exact_default_in(int i);
-int sdq_ar10_hand_arm_J_abs_exact_checkout(void);
-void sdq_ar10_hand_arm_J_abs_exact_release(int mem);
-void sdq_ar10_hand_arm_J_abs_exact_incref(void);
-void sdq_ar10_hand_arm_J_abs_exact_decref(void);
-#define sdq_ar10_hand_arm_J_abs_exact_SZ_ARG 1
-#define sdq_ar10_hand_arm_J_abs_exact_SZ_RES 1
-#define sdq_ar10_hand_arm_J_abs_exact_SZ_IW 0
-#define sdq_ar10_hand_arm_J_abs_exact_SZ_W 168
-
-/* sdq_ar10_hand_arm_J_abs_printed: AR10 hand: hand arm J abs printed (thesis chapter 3, models/ar10/ar10.yaml)
+/* sdq_ar10_hand_arm_J_abs_as_printed: AR10 hand: hand arm J abs as printed (thesis chapter 3, models/ar10/ar10.yaml)
  *   operations: 1159 mul, 805 add, 42 trig, 1 sqrt, 0 other
  *   in  q [11]:
  *       -
- *   out J_abs_printed [6x11, column-major]:
+ *   out J_abs_as_printed [6x11, column-major]:
  *       -
  */
-int sdq_ar10_hand_arm_J_abs_printed_eval(const double q[11], double J_abs_printed_out[66]);
-int sdq_ar10_hand_arm_J_abs_printed(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_ar10_hand_arm_J_abs_printed_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_arm_J_abs_printed_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_arm_J_abs_printed_n_in(void);
-int sdq_ar10_hand_arm_J_abs_printed_n_out(void);
-const char* sdq_ar10_hand_arm_J_abs_printed_name_in(int i);
-const char* sdq_ar10_hand_arm_J_abs_printed_name_out(int i);
-const int* sdq_ar10_hand_arm_J_abs_printed_sparsity_in(int i);
-const int* sdq_ar10_hand_arm_J_abs_printed_sparsity_out(int i);
-double sdq_ar10_hand_arm_J_abs_printed_default_in(int i);
-int sdq_ar10_hand_arm_J_abs_printed_checkout(void);
-void sdq_ar10_hand_arm_J_abs_printed_release(int mem);
-void sdq_ar10_hand_arm_J_abs_printed_incref(void);
-void sdq_ar10_hand_arm_J_abs_printed_decref(void);
-#define sdq_ar10_hand_arm_J_abs_printed_SZ_ARG 1
-#define sdq_ar10_hand_arm_J_abs_printed_SZ_RES 1
-#define sdq_ar10_hand_arm_J_abs_printed_SZ_IW 0
-#define sdq_ar10_hand_arm_J_abs_printed_SZ_W 162
+int sdq_ar10_hand_arm_J_abs_as_printed_eval(const double q[11], double J_abs_as_printed_out[66]);
+int sdq_ar10_hand_arm_J_abs_as_printed(const double** arg, double** res, int* iw, double* w, int mem);
+int sdq_ar10_hand_arm_J_abs_as_printed_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_ar10_hand_arm_J_abs_as_printed_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_ar10_hand_arm_J_abs_as_printed_n_in(void);
+int sdq_ar10_hand_arm_J_abs_as_printed_n_out(void);
+const char* sdq_ar10_hand_arm_J_abs_as_printed_name_in(int i);
+const char* sdq_ar10_hand_arm_J_abs_as_printed_name_out(int i);
+const int* sdq_ar10_hand_arm_J_abs_as_printed_sparsity_in(int i);
+const int* sdq_ar10_hand_arm_J_abs_as_printed_sparsity_out(int i);
+double sdq_ar10_hand_arm_J_abs_as_printed_default_in(int i);
+int sdq_ar10_hand_arm_J_abs_as_printed_checkout(void);
+void sdq_ar10_hand_arm_J_abs_as_printed_release(int mem);
+void sdq_ar10_hand_arm_J_abs_as_printed_incref(void);
+void sdq_ar10_hand_arm_J_abs_as_printed_decref(void);
+#define sdq_ar10_hand_arm_J_abs_as_printed_SZ_ARG 1
+#define sdq_ar10_hand_arm_J_abs_as_printed_SZ_RES 1
+#define sdq_ar10_hand_arm_J_abs_as_printed_SZ_IW 0
+#define sdq_ar10_hand_arm_J_abs_as_printed_SZ_W 162
+
+/* sdq_ar10_hand_arm_J_abs_fingers_as_printed: AR10 hand: hand arm J abs fingers as printed (thesis chapter 3, models/ar10/ar10.yaml)
+ *   operations: 1085 mul, 767 add, 42 trig, 1 sqrt, 0 other
+ *   in  q [11]:
+ *       -
+ *   out J_abs_fingers_as_printed [6x11, column-major]:
+ *       -
+ */
+int sdq_ar10_hand_arm_J_abs_fingers_as_printed_eval(const double q[11], double J_abs_fingers_as_printed_out[66]);
+int sdq_ar10_hand_arm_J_abs_fingers_as_printed(const double** arg, double** res, int* iw, double* w, int mem);
+int sdq_ar10_hand_arm_J_abs_fingers_as_printed_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_ar10_hand_arm_J_abs_fingers_as_printed_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_ar10_hand_arm_J_abs_fingers_as_printed_n_in(void);
+int sdq_ar10_hand_arm_J_abs_fingers_as_printed_n_out(void);
+const char* sdq_ar10_hand_arm_J_abs_fingers_as_printed_name_in(int i);
+const char* sdq_ar10_hand_arm_J_abs_fingers_as_printed_name_out(int i);
+const int* sdq_ar10_hand_arm_J_abs_fingers_as_printed_sparsity_in(int i);
+const int* sdq_ar10_hand_arm_J_abs_fingers_as_printed_sparsity_out(int i);
+double sdq_ar10_hand_arm_J_abs_fingers_as_printed_default_in(int i);
+int sdq_ar10_hand_arm_J_abs_fingers_as_printed_checkout(void);
+void sdq_ar10_hand_arm_J_abs_fingers_as_printed_release(int mem);
+void sdq_ar10_hand_arm_J_abs_fingers_as_printed_incref(void);
+void sdq_ar10_hand_arm_J_abs_fingers_as_printed_decref(void);
+#define sdq_ar10_hand_arm_J_abs_fingers_as_printed_SZ_ARG 1
+#define sdq_ar10_hand_arm_J_abs_fingers_as_printed_SZ_RES 1
+#define sdq_ar10_hand_arm_J_abs_fingers_as_printed_SZ_IW 0
+#define sdq_ar10_hand_arm_J_abs_fingers_as_printed_SZ_W 116
 
 /* sdq_ar10_hand_arm_x_abs: AR10 hand: hand arm x abs (thesis chapter 3, models/ar10/ar10.yaml)
  *   operations: 669 mul, 470 add, 43 trig, 3 sqrt, 23 other

@@ -16,7 +16,8 @@
  *
  * Two call styles per function FN:
  *  - sdq_baxter_dual_FN_eval(inputs..., outputs...): plain arrays; returns 0 on success,
- *    1 if an input holds NaN/Inf (outputs untouched), 2 if an output is not finite.
+ *    1 if an input holds NaN/Inf or is outside the function's input domain (listed
+ *    below per function; outputs untouched), 2 if an output is not finite.
  *  - sdq_baxter_dual_FN(arg, res, iw, w, mem): CasADi calling convention; arg/res are arrays
  *    of sdq_baxter_dual_FN_SZ_ARG / _SZ_RES pointers, iw/w caller-owned work arrays of
  *    _SZ_IW ints / _SZ_W doubles (may be NULL when 0); returns 0.
@@ -153,7 +154,7 @@ void sdq_baxter_dual_absolute_pose_decref(void);
 #define sdq_baxter_dual_absolute_pose_SZ_IW 0
 #define sdq_baxter_dual_absolute_pose_SZ_W 141
 
-/* sdq_baxter_dual_absolute_pose_dqrobotics: absolute pose, DQ Robotics convention x_r (x_r* x_t)^(1/2) (E9)
+/* sdq_baxter_dual_absolute_pose_screw: absolute pose, screw mid-point x_r (x_r* x_t)^(1/2), screw logarithm (E9)
  *   operations: 851 mul, 615 add, 31 trig, 2 sqrt, 31 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
@@ -161,28 +162,28 @@ void sdq_baxter_dual_absolute_pose_decref(void);
  *       reference virtual stick, UDQ EE -> tip in the EE frame (identity: none)
  *   in  stick_t [8]:
  *       tool virtual stick, UDQ EE -> tip in the EE frame (identity: none)
- *   out absolute_pose_dqrobotics [8]:
- *       absolute pose, DQ Robotics convention x_r (x_r* x_t)^(1/2) (E9)
+ *   out absolute_pose_screw [8]:
+ *       absolute pose, screw mid-point x_r (x_r* x_t)^(1/2), screw logarithm (E9)
  */
-int sdq_baxter_dual_absolute_pose_dqrobotics_eval(const double q[14], const double stick_r[8], const double stick_t[8], double absolute_pose_dqrobotics_out[8]);
-int sdq_baxter_dual_absolute_pose_dqrobotics(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_baxter_dual_absolute_pose_dqrobotics_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_absolute_pose_dqrobotics_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_absolute_pose_dqrobotics_n_in(void);
-int sdq_baxter_dual_absolute_pose_dqrobotics_n_out(void);
-const char* sdq_baxter_dual_absolute_pose_dqrobotics_name_in(int i);
-const char* sdq_baxter_dual_absolute_pose_dqrobotics_name_out(int i);
-const int* sdq_baxter_dual_absolute_pose_dqrobotics_sparsity_in(int i);
-const int* sdq_baxter_dual_absolute_pose_dqrobotics_sparsity_out(int i);
-double sdq_baxter_dual_absolute_pose_dqrobotics_default_in(int i);
-int sdq_baxter_dual_absolute_pose_dqrobotics_checkout(void);
-void sdq_baxter_dual_absolute_pose_dqrobotics_release(int mem);
-void sdq_baxter_dual_absolute_pose_dqrobotics_incref(void);
-void sdq_baxter_dual_absolute_pose_dqrobotics_decref(void);
-#define sdq_baxter_dual_absolute_pose_dqrobotics_SZ_ARG 3
-#define sdq_baxter_dual_absolute_pose_dqrobotics_SZ_RES 1
-#define sdq_baxter_dual_absolute_pose_dqrobotics_SZ_IW 0
-#define sdq_baxter_dual_absolute_pose_dqrobotics_SZ_W 161
+int sdq_baxter_dual_absolute_pose_screw_eval(const double q[14], const double stick_r[8], const double stick_t[8], double absolute_pose_screw_out[8]);
+int sdq_baxter_dual_absolute_pose_screw(const double** arg, double** res, int* iw, double* w, int mem);
+int sdq_baxter_dual_absolute_pose_screw_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_dual_absolute_pose_screw_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_dual_absolute_pose_screw_n_in(void);
+int sdq_baxter_dual_absolute_pose_screw_n_out(void);
+const char* sdq_baxter_dual_absolute_pose_screw_name_in(int i);
+const char* sdq_baxter_dual_absolute_pose_screw_name_out(int i);
+const int* sdq_baxter_dual_absolute_pose_screw_sparsity_in(int i);
+const int* sdq_baxter_dual_absolute_pose_screw_sparsity_out(int i);
+double sdq_baxter_dual_absolute_pose_screw_default_in(int i);
+int sdq_baxter_dual_absolute_pose_screw_checkout(void);
+void sdq_baxter_dual_absolute_pose_screw_release(int mem);
+void sdq_baxter_dual_absolute_pose_screw_incref(void);
+void sdq_baxter_dual_absolute_pose_screw_decref(void);
+#define sdq_baxter_dual_absolute_pose_screw_SZ_ARG 3
+#define sdq_baxter_dual_absolute_pose_screw_SZ_RES 1
+#define sdq_baxter_dual_absolute_pose_screw_SZ_IW 0
+#define sdq_baxter_dual_absolute_pose_screw_SZ_W 161
 
 /* sdq_baxter_dual_relative_jacobian: relative Jacobian 6xn, twist [w; v_o] in the reference-tip frame (2.19-2.20)
  *   operations: 1163 mul, 922 add, 26 trig, 0 sqrt, 0 other
@@ -215,8 +216,8 @@ void sdq_baxter_dual_relative_jacobian_decref(void);
 #define sdq_baxter_dual_relative_jacobian_SZ_IW 0
 #define sdq_baxter_dual_relative_jacobian_SZ_W 142
 
-/* sdq_baxter_dual_absolute_jacobian: absolute Jacobian 6xn as printed (mean angular velocity), base frame (2.33)
- *   operations: 1101 mul, 764 add, 28 trig, 0 sqrt, 0 other
+/* sdq_baxter_dual_absolute_jacobian: exact absolute Jacobian 6xn, derivative of (2.23-2.27), base frame (E6)
+ *   operations: 1322 mul, 980 add, 31 trig, 2 sqrt, 24 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -224,7 +225,7 @@ void sdq_baxter_dual_relative_jacobian_decref(void);
  *   in  stick_t [8]:
  *       tool virtual stick, UDQ EE -> tip in the EE frame (identity: none)
  *   out absolute_jacobian [6x14, column-major]:
- *       absolute Jacobian 6xn as printed (mean angular velocity), base frame (2.33)
+ *       exact absolute Jacobian 6xn, derivative of (2.23-2.27), base frame (E6)
  */
 int sdq_baxter_dual_absolute_jacobian_eval(const double q[14], const double stick_r[8], const double stick_t[8], double absolute_jacobian_out[84]);
 int sdq_baxter_dual_absolute_jacobian(const double** arg, double** res, int* iw, double* w, int mem);
@@ -244,38 +245,38 @@ void sdq_baxter_dual_absolute_jacobian_decref(void);
 #define sdq_baxter_dual_absolute_jacobian_SZ_ARG 3
 #define sdq_baxter_dual_absolute_jacobian_SZ_RES 1
 #define sdq_baxter_dual_absolute_jacobian_SZ_IW 0
-#define sdq_baxter_dual_absolute_jacobian_SZ_W 213
+#define sdq_baxter_dual_absolute_jacobian_SZ_W 225
 
-/* sdq_baxter_dual_absolute_jacobian_exact: exact absolute Jacobian 6xn, derivative of (2.23-2.27), base frame (E6)
- *   operations: 1322 mul, 980 add, 31 trig, 2 sqrt, 24 other
+/* sdq_baxter_dual_absolute_jacobian_as_printed: absolute Jacobian 6xn as printed (mean angular velocity), base frame (2.33)
+ *   operations: 1101 mul, 764 add, 28 trig, 0 sqrt, 0 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
  *       reference virtual stick, UDQ EE -> tip in the EE frame (identity: none)
  *   in  stick_t [8]:
  *       tool virtual stick, UDQ EE -> tip in the EE frame (identity: none)
- *   out absolute_jacobian_exact [6x14, column-major]:
- *       exact absolute Jacobian 6xn, derivative of (2.23-2.27), base frame (E6)
+ *   out absolute_jacobian_as_printed [6x14, column-major]:
+ *       absolute Jacobian 6xn as printed (mean angular velocity), base frame (2.33)
  */
-int sdq_baxter_dual_absolute_jacobian_exact_eval(const double q[14], const double stick_r[8], const double stick_t[8], double absolute_jacobian_exact_out[84]);
-int sdq_baxter_dual_absolute_jacobian_exact(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_baxter_dual_absolute_jacobian_exact_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_absolute_jacobian_exact_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_absolute_jacobian_exact_n_in(void);
-int sdq_baxter_dual_absolute_jacobian_exact_n_out(void);
-const char* sdq_baxter_dual_absolute_jacobian_exact_name_in(int i);
-const char* sdq_baxter_dual_absolute_jacobian_exact_name_out(int i);
-const int* sdq_baxter_dual_absolute_jacobian_exact_sparsity_in(int i);
-const int* sdq_baxter_dual_absolute_jacobian_exact_sparsity_out(int i);
-double sdq_baxter_dual_absolute_jacobian_exact_default_in(int i);
-int sdq_baxter_dual_absolute_jacobian_exact_checkout(void);
-void sdq_baxter_dual_absolute_jacobian_exact_release(int mem);
-void sdq_baxter_dual_absolute_jacobian_exact_incref(void);
-void sdq_baxter_dual_absolute_jacobian_exact_decref(void);
-#define sdq_baxter_dual_absolute_jacobian_exact_SZ_ARG 3
-#define sdq_baxter_dual_absolute_jacobian_exact_SZ_RES 1
-#define sdq_baxter_dual_absolute_jacobian_exact_SZ_IW 0
-#define sdq_baxter_dual_absolute_jacobian_exact_SZ_W 225
+int sdq_baxter_dual_absolute_jacobian_as_printed_eval(const double q[14], const double stick_r[8], const double stick_t[8], double absolute_jacobian_as_printed_out[84]);
+int sdq_baxter_dual_absolute_jacobian_as_printed(const double** arg, double** res, int* iw, double* w, int mem);
+int sdq_baxter_dual_absolute_jacobian_as_printed_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_dual_absolute_jacobian_as_printed_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_dual_absolute_jacobian_as_printed_n_in(void);
+int sdq_baxter_dual_absolute_jacobian_as_printed_n_out(void);
+const char* sdq_baxter_dual_absolute_jacobian_as_printed_name_in(int i);
+const char* sdq_baxter_dual_absolute_jacobian_as_printed_name_out(int i);
+const int* sdq_baxter_dual_absolute_jacobian_as_printed_sparsity_in(int i);
+const int* sdq_baxter_dual_absolute_jacobian_as_printed_sparsity_out(int i);
+double sdq_baxter_dual_absolute_jacobian_as_printed_default_in(int i);
+int sdq_baxter_dual_absolute_jacobian_as_printed_checkout(void);
+void sdq_baxter_dual_absolute_jacobian_as_printed_release(int mem);
+void sdq_baxter_dual_absolute_jacobian_as_printed_incref(void);
+void sdq_baxter_dual_absolute_jacobian_as_printed_decref(void);
+#define sdq_baxter_dual_absolute_jacobian_as_printed_SZ_ARG 3
+#define sdq_baxter_dual_absolute_jacobian_as_printed_SZ_RES 1
+#define sdq_baxter_dual_absolute_jacobian_as_printed_SZ_IW 0
+#define sdq_baxter_dual_absolute_jacobian_as_printed_SZ_W 213
 
 /* sdq_baxter_dual_conventional_relative_jacobian: conventional relative Jacobian 6xn [-J_r J_t], [w; v_tip], base (2.35)
  *   operations: 987 mul, 797 add, 28 trig, 0 sqrt, 0 other
@@ -339,8 +340,8 @@ void sdq_baxter_dual_conventional_absolute_jacobian_decref(void);
 #define sdq_baxter_dual_conventional_absolute_jacobian_SZ_IW 0
 #define sdq_baxter_dual_conventional_absolute_jacobian_SZ_W 131
 
-/* sdq_baxter_dual_cts_step_dq: whole DQ CTS control step: (2.33), (2.20), screw law (A.73)
- *   operations: 1792 mul, 1352 add, 33 trig, 4 sqrt, 93 other
+/* sdq_baxter_dual_cts_step_dq: whole DQ CTS control step: exact absolute Jacobian (E6), (2.20), screw law (A.73)
+ *   operations: 1950 mul, 1529 add, 33 trig, 4 sqrt, 94 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -380,10 +381,10 @@ void sdq_baxter_dual_cts_step_dq_decref(void);
 #define sdq_baxter_dual_cts_step_dq_SZ_ARG 6
 #define sdq_baxter_dual_cts_step_dq_SZ_RES 4
 #define sdq_baxter_dual_cts_step_dq_SZ_IW 0
-#define sdq_baxter_dual_cts_step_dq_SZ_W 217
+#define sdq_baxter_dual_cts_step_dq_SZ_W 247
 
-/* sdq_baxter_dual_cts_step_dq_exact: DQ CTS control step with the exact absolute Jacobian (E6)
- *   operations: 1950 mul, 1529 add, 33 trig, 4 sqrt, 94 other
+/* sdq_baxter_dual_cts_step_dq_as_printed: whole DQ CTS control step as printed: (2.33), (2.20), screw law (A.73)
+ *   operations: 1792 mul, 1352 add, 33 trig, 4 sqrt, 93 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -405,25 +406,25 @@ void sdq_baxter_dual_cts_step_dq_decref(void);
  *   out x_rel [8]:
  *       current relative pose (2.17)
  */
-int sdq_baxter_dual_cts_step_dq_exact_eval(const double q[14], const double stick_r[8], const double stick_t[8], const double x_abs_d[8], const double x_rel_d[8], const double gains[4], double J_out[168], double xi_out[12], double x_abs_out[8], double x_rel_out[8]);
-int sdq_baxter_dual_cts_step_dq_exact(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_baxter_dual_cts_step_dq_exact_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_cts_step_dq_exact_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_cts_step_dq_exact_n_in(void);
-int sdq_baxter_dual_cts_step_dq_exact_n_out(void);
-const char* sdq_baxter_dual_cts_step_dq_exact_name_in(int i);
-const char* sdq_baxter_dual_cts_step_dq_exact_name_out(int i);
-const int* sdq_baxter_dual_cts_step_dq_exact_sparsity_in(int i);
-const int* sdq_baxter_dual_cts_step_dq_exact_sparsity_out(int i);
-double sdq_baxter_dual_cts_step_dq_exact_default_in(int i);
-int sdq_baxter_dual_cts_step_dq_exact_checkout(void);
-void sdq_baxter_dual_cts_step_dq_exact_release(int mem);
-void sdq_baxter_dual_cts_step_dq_exact_incref(void);
-void sdq_baxter_dual_cts_step_dq_exact_decref(void);
-#define sdq_baxter_dual_cts_step_dq_exact_SZ_ARG 6
-#define sdq_baxter_dual_cts_step_dq_exact_SZ_RES 4
-#define sdq_baxter_dual_cts_step_dq_exact_SZ_IW 0
-#define sdq_baxter_dual_cts_step_dq_exact_SZ_W 247
+int sdq_baxter_dual_cts_step_dq_as_printed_eval(const double q[14], const double stick_r[8], const double stick_t[8], const double x_abs_d[8], const double x_rel_d[8], const double gains[4], double J_out[168], double xi_out[12], double x_abs_out[8], double x_rel_out[8]);
+int sdq_baxter_dual_cts_step_dq_as_printed(const double** arg, double** res, int* iw, double* w, int mem);
+int sdq_baxter_dual_cts_step_dq_as_printed_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_dual_cts_step_dq_as_printed_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_dual_cts_step_dq_as_printed_n_in(void);
+int sdq_baxter_dual_cts_step_dq_as_printed_n_out(void);
+const char* sdq_baxter_dual_cts_step_dq_as_printed_name_in(int i);
+const char* sdq_baxter_dual_cts_step_dq_as_printed_name_out(int i);
+const int* sdq_baxter_dual_cts_step_dq_as_printed_sparsity_in(int i);
+const int* sdq_baxter_dual_cts_step_dq_as_printed_sparsity_out(int i);
+double sdq_baxter_dual_cts_step_dq_as_printed_default_in(int i);
+int sdq_baxter_dual_cts_step_dq_as_printed_checkout(void);
+void sdq_baxter_dual_cts_step_dq_as_printed_release(int mem);
+void sdq_baxter_dual_cts_step_dq_as_printed_incref(void);
+void sdq_baxter_dual_cts_step_dq_as_printed_decref(void);
+#define sdq_baxter_dual_cts_step_dq_as_printed_SZ_ARG 6
+#define sdq_baxter_dual_cts_step_dq_as_printed_SZ_RES 4
+#define sdq_baxter_dual_cts_step_dq_as_printed_SZ_IW 0
+#define sdq_baxter_dual_cts_step_dq_as_printed_SZ_W 217
 
 /* sdq_baxter_dual_cts_step_conventional: conventional CTS step: (2.34), (2.35), law (2.36), E11 frame change
  *   operations: 1352 mul, 1014 add, 33 trig, 4 sqrt, 65 other
@@ -470,6 +471,12 @@ void sdq_baxter_dual_cts_step_conventional_decref(void);
 
 /* sdq_baxter_dual_setpoint_linear: screw-task set-point, linear (2.38) profile: pose, twist, twist rate
  *   operations: 126 mul, 87 add, 2 trig, 0 sqrt, 16 other
+ *   input domain (else status 1): line must be a unit Pluecker line [l; m]: |l|^2 within 1e-06
+ *   of 1 and |l.m| <= 1e-06 max(1, |m|) (A.17)
+ *   input domain (else status 1): frame must be a unit DQ [r; d]: |r|^2 within 1e-06 of 1 and
+ *   |r.d| <= 1e-06 max(1, |d|) (A.32-A.33)
+ *   input domain (else status 1): x0 must be a unit DQ [r; d]: |r|^2 within 1e-06 of 1 and |r.d|
+ *   <= 1e-06 max(1, |d|) (A.32-A.33)
  *   in  line [6]:
  *       task screw axis [l; m] (Pluecker line) in frame F
  *   in  frame [8]:
@@ -513,6 +520,12 @@ void sdq_baxter_dual_setpoint_linear_decref(void);
 
 /* sdq_baxter_dual_setpoint_cubic: screw-task set-point, cubic (4.42-4.43) profile: pose, twist, twist rate
  *   operations: 156 mul, 96 add, 2 trig, 0 sqrt, 28 other
+ *   input domain (else status 1): line must be a unit Pluecker line [l; m]: |l|^2 within 1e-06
+ *   of 1 and |l.m| <= 1e-06 max(1, |m|) (A.17)
+ *   input domain (else status 1): frame must be a unit DQ [r; d]: |r|^2 within 1e-06 of 1 and
+ *   |r.d| <= 1e-06 max(1, |d|) (A.32-A.33)
+ *   input domain (else status 1): x0 must be a unit DQ [r; d]: |r|^2 within 1e-06 of 1 and |r.d|
+ *   <= 1e-06 max(1, |d|) (A.32-A.33)
  *   in  line [6]:
  *       task screw axis [l; m] (Pluecker line) in frame F
  *   in  frame [8]:

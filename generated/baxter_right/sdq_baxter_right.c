@@ -25994,6 +25994,22 @@ static int sdq_baxter_right_all_finite(const double* v, int n) {
   return 1;
 }
 
+/* |a|^2 within tol of 1 and (a.b)^2 <= tol^2 max(1, |b|^2): a unit Pluecker line
+ * (a = l, b = m, n = 3) or a unit DQ (a = r, b = d, n = 4).  NaN compares false. */
+static int sdq_baxter_right_unit_pair(const double* a, const double* b, int n, double tol) {
+  double aa = 0.0, ab = 0.0, bb = 0.0;
+  int i;
+  for (i = 0; i < n; ++i) { aa += a[i] * a[i]; ab += a[i] * b[i]; bb += b[i] * b[i]; }
+  return fabs(aa - 1.0) <= tol && ab * ab <= tol * tol * (bb > 1.0 ? bb : 1.0);
+}
+
+static int sdq_baxter_right_nonzero(const double* v, int n, double tol) {
+  double ss = 0.0;
+  int i;
+  for (i = 0; i < n; ++i) ss += v[i] * v[i];
+  return ss >= tol * tol;
+}
+
 int sdq_baxter_right_fk_eval(const double q[7], double x_out[8]) {
   const double* arg[sdq_baxter_right_fk_SZ_ARG + 1];
   double* res[sdq_baxter_right_fk_SZ_RES + 1];
@@ -26221,6 +26237,8 @@ int sdq_baxter_right_rac_dq_acceleration_eval(const double x_d[8], const double 
   if (!sdq_baxter_right_all_finite(x_c, 8)) return 1;
   if (!sdq_baxter_right_all_finite(xi_c, 6)) return 1;
   if (!sdq_baxter_right_all_finite(lam, 2)) return 1;
+  if (!sdq_baxter_right_nonzero(x_d + 0, 4, 1e-06)) return 1;
+  if (!sdq_baxter_right_nonzero(x_c + 0, 4, 1e-06)) return 1;
   arg[0] = x_d;
   arg[1] = xi_d;
   arg[2] = xid_d;
@@ -26249,6 +26267,8 @@ int sdq_baxter_right_rac_conventional_acceleration_eval(const double p_d[3], con
   if (!sdq_baxter_right_all_finite(r_c, 4)) return 1;
   if (!sdq_baxter_right_all_finite(w_c, 3)) return 1;
   if (!sdq_baxter_right_all_finite(lam, 4)) return 1;
+  if (!sdq_baxter_right_nonzero(r_d + 0, 4, 1e-06)) return 1;
+  if (!sdq_baxter_right_nonzero(r_c + 0, 4, 1e-06)) return 1;
   arg[0] = p_d;
   arg[1] = v_d;
   arg[2] = a_d;
@@ -26344,6 +26364,9 @@ int sdq_baxter_right_setpoint_linear_eval(const double line[6], const double fra
   if (!sdq_baxter_right_all_finite(d_f, 1)) return 1;
   if (!sdq_baxter_right_all_finite(t, 1)) return 1;
   if (!sdq_baxter_right_all_finite(t_f, 1)) return 1;
+  if (!sdq_baxter_right_unit_pair(line + 0, line + 3, 3, 1e-06)) return 1;
+  if (!sdq_baxter_right_unit_pair(frame + 0, frame + 4, 4, 1e-06)) return 1;
+  if (!sdq_baxter_right_unit_pair(x0 + 0, x0 + 4, 4, 1e-06)) return 1;
   arg[0] = line;
   arg[1] = frame;
   arg[2] = x0;
@@ -26373,6 +26396,9 @@ int sdq_baxter_right_setpoint_cubic_eval(const double line[6], const double fram
   if (!sdq_baxter_right_all_finite(d_f, 1)) return 1;
   if (!sdq_baxter_right_all_finite(t, 1)) return 1;
   if (!sdq_baxter_right_all_finite(t_f, 1)) return 1;
+  if (!sdq_baxter_right_unit_pair(line + 0, line + 3, 3, 1e-06)) return 1;
+  if (!sdq_baxter_right_unit_pair(frame + 0, frame + 4, 4, 1e-06)) return 1;
+  if (!sdq_baxter_right_unit_pair(x0 + 0, x0 + 4, 4, 1e-06)) return 1;
   arg[0] = line;
   arg[1] = frame;
   arg[2] = x0;

@@ -18,7 +18,8 @@
  *
  * Two call styles per function FN:
  *  - sdq_test_chain_FN_eval(inputs..., outputs...): plain arrays; returns 0 on success,
- *    1 if an input holds NaN/Inf (outputs untouched), 2 if an output is not finite.
+ *    1 if an input holds NaN/Inf or is outside the function's input domain (listed
+ *    below per function; outputs untouched), 2 if an output is not finite.
  *  - sdq_test_chain_FN(arg, res, iw, w, mem): CasADi calling convention; arg/res are arrays
  *    of sdq_test_chain_FN_SZ_ARG / _SZ_RES pointers, iw/w caller-owned work arrays of
  *    _SZ_IW ints / _SZ_W doubles (may be NULL when 0); returns 0.
@@ -474,6 +475,10 @@ void sdq_test_chain_gravity_decref(void);
 
 /* sdq_test_chain_rac_dq_acceleration: rac dq acceleration: dynamics / resolved-acceleration control of test_chain (thesis chapter 4; models/control.py)
  *   operations: 198 mul, 179 add, 1 trig, 1 sqrt, 35 other
+ *   input domain (else status 1): x_d[0:4] must be non-zero: |v| >= 1e-06 over the entries
+ *   checked
+ *   input domain (else status 1): x_c[0:4] must be non-zero: |v| >= 1e-06 over the entries
+ *   checked
  *   in  x_d [8]:
  *       desired pose UDQ in the base frame
  *   in  xi_d [6]:
@@ -511,6 +516,10 @@ void sdq_test_chain_rac_dq_acceleration_decref(void);
 
 /* sdq_test_chain_rac_conventional_acceleration: rac conventional acceleration: dynamics / resolved-acceleration control of test_chain (thesis chapter 4; models/control.py)
  *   operations: 28 mul, 39 add, 0 trig, 0 sqrt, 8 other
+ *   input domain (else status 1): r_d[0:4] must be non-zero: |v| >= 1e-06 over the entries
+ *   checked
+ *   input domain (else status 1): r_c[0:4] must be non-zero: |v| >= 1e-06 over the entries
+ *   checked
  *   in  p_d [3]:
  *       desired position (m)
  *   in  v_d [3]:
@@ -656,6 +665,12 @@ void sdq_test_chain_rac_conventional_step_decref(void);
 
 /* sdq_test_chain_setpoint_linear: screw-task set-point, linear (2.38) profile: pose, twist, twist rate
  *   operations: 126 mul, 87 add, 2 trig, 0 sqrt, 16 other
+ *   input domain (else status 1): line must be a unit Pluecker line [l; m]: |l|^2 within 1e-06
+ *   of 1 and |l.m| <= 1e-06 max(1, |m|) (A.17)
+ *   input domain (else status 1): frame must be a unit DQ [r; d]: |r|^2 within 1e-06 of 1 and
+ *   |r.d| <= 1e-06 max(1, |d|) (A.32-A.33)
+ *   input domain (else status 1): x0 must be a unit DQ [r; d]: |r|^2 within 1e-06 of 1 and |r.d|
+ *   <= 1e-06 max(1, |d|) (A.32-A.33)
  *   in  line [6]:
  *       task screw axis [l; m] (Pluecker line) in frame F
  *   in  frame [8]:
@@ -699,6 +714,12 @@ void sdq_test_chain_setpoint_linear_decref(void);
 
 /* sdq_test_chain_setpoint_cubic: screw-task set-point, cubic (4.42-4.43) profile: pose, twist, twist rate
  *   operations: 156 mul, 96 add, 2 trig, 0 sqrt, 28 other
+ *   input domain (else status 1): line must be a unit Pluecker line [l; m]: |l|^2 within 1e-06
+ *   of 1 and |l.m| <= 1e-06 max(1, |m|) (A.17)
+ *   input domain (else status 1): frame must be a unit DQ [r; d]: |r|^2 within 1e-06 of 1 and
+ *   |r.d| <= 1e-06 max(1, |d|) (A.32-A.33)
+ *   input domain (else status 1): x0 must be a unit DQ [r; d]: |r|^2 within 1e-06 of 1 and |r.d|
+ *   <= 1e-06 max(1, |d|) (A.32-A.33)
  *   in  line [6]:
  *       task screw axis [l; m] (Pluecker line) in frame F
  *   in  frame [8]:
