@@ -28,6 +28,7 @@ from screwdq.models.dynamics import chain_dynamics
 from screwdq.symbolic import chain as sc
 from screwdq.symbolic.trajectory import SETPOINT_CHECKS, SETPOINT_MEANINGS, setpoint_functions
 
+from . import cycle
 from .chains import chain_entries, example_source, generic_chain_functions
 from .matrix_baseline import matrix_functions
 
@@ -46,6 +47,7 @@ class Library(NamedTuple):
     manifest_extra: dict
     notes: str
     example_c: str | None = None
+    sources: Callable | None = None   #: ``sources(prefix, entries)`` → more C files (emit.library_files)
 
 
 @dataclass
@@ -124,8 +126,11 @@ def _dual_library(d) -> Library:
     notes = (f"Dual arm {d.name}: reference {d.ref.name} ({d.n_ref} joints), tool {d.tool.name} "
              f"({d.n_tool} joints); q = [q_ref; q_tool].\nCooperative task space of thesis "
              "chapter 2 at the virtual-stick tips (sticks are inputs), and the whole CTS control "
-             "steps (DQ and conventional).")
-    return Library(d.codegen_entries() + _setpoint_entries(), extra, notes, None)
+             "steps (DQ and conventional).\nWhole control cycles with the redundancy QP (OSQP's "
+             f"generated solver): sdq_{c_identifier(d.name)}_cycle.h.")
+    extra.update(cycle.cycle_manifest(d.n))
+    return Library(d.codegen_entries() + _setpoint_entries(), extra, notes, None,
+                   lambda prefix, entries: cycle.cycle_files(prefix, d.name, entries, d.n))
 
 
 def _hand_library(name: str) -> Library:
@@ -209,7 +214,7 @@ def build_library(target: Target) -> dict[str, bytes]:
     for factory in _EXTRA.get(target.name, []):
         entries += list(factory())
     return library_files(target.name, entries, notes=lib.notes, manifest_extra=lib.manifest_extra,
-                         example=lib.example_c)
+                         example=lib.example_c, sources=lib.sources)
 
 
 def target_files(name) -> dict[str, bytes]:

@@ -27,7 +27,8 @@ from screwdq import models
 from screwdq.errors import InputError
 from screwdq.models import ChainModel, DualArmModel
 
-from . import TARGETS, library_files, target_files
+from . import TARGETS, Target, build_library, library_files, target_files
+from . import _dual_library as dual_library
 from .chains import chain_entries
 from .emit import CFLAGS, STATUS
 
@@ -157,16 +158,12 @@ def load_target_library(name: str) -> CLibrary:
 def load_dual_library(dual: DualArmModel) -> CLibrary:
     """The generated C library of a :class:`~screwdq.models.DualArmModel` (built on first use).
 
-    A registered target of the same name and chains (``screwdq generate``) gives
-    the bytes of ``generated/<name>/``; any other pair is generated in memory.
+    The bytes ``screwdq generate`` writes for a dual arm of this name and these chains
+    (for a built-in one those of ``generated/<name>/``); sticks are inputs, not part of it.
     """
-    digest = dual.ref.table.digest() + ":" + dual.tool.table.digest()
-    key = (digest, dual.name)
+    key = (dual.ref.table.digest() + ":" + dual.tool.table.digest(), dual.name)
     if key not in _LIBS:
-        files = target_files(dual.name) if dual.name in TARGETS else None
-        if files is None or json.loads(files["manifest.json"]).get("source_hash") != digest:
-            files = library_files(dual.name, dual.codegen_entries(), manifest_extra={"source_hash": digest})
-        _LIBS[key] = CLibrary(files)
+        _LIBS[key] = CLibrary(build_library(Target(dual.name, lambda: dual_library(dual))))
     return _LIBS[key]
 
 

@@ -177,6 +177,12 @@ def _rename(f: ca.Function, name: str) -> ca.Function:
 
 
 # -- header ----------------------------------------------------------------------------
+def _eval_params(ins: list[dict], outs: list[dict]) -> list[str]:
+    """The parameters of ``FN_eval``: ``const double x[n]`` per input, ``double y_out[n]`` per output."""
+    return [f"const double {a['name']}[{a['shape'][0] * a['shape'][1]}]" for a in ins] + \
+           [f"double {a['name']}_out[{a['shape'][0] * a['shape'][1]}]" for a in outs]
+
+
 def header_source(lib: str, prefix: str, entries: list[Entry], title: str, notes: str) -> str:
     guard = f"{prefix.upper()}_H"
     title, notes = c_comment(title), c_comment(notes)
@@ -222,8 +228,7 @@ def header_source(lib: str, prefix: str, entries: list[Entry], title: str, notes
                 L.append(f" *   {kind} {a['name']} [{_shape_text(a['shape'])}]:")
                 L += _wrap(c_comment(a["meaning"] or "-"), " *       ")
         L.append(" */")
-        params = [f"const double {a['name']}[{a['shape'][0] * a['shape'][1]}]" for a in ins] + \
-                 [f"double {a['name']}_out[{a['shape'][0] * a['shape'][1]}]" for a in outs]
+        params = _eval_params(ins, outs)
         L.append(f"int {sym}_eval({', '.join(params)});")
         L.append(f"int {sym}(const double** arg, double** res, int* iw, double* w, int mem);")
         L.append(f"int {sym}_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);")
@@ -286,8 +291,7 @@ def wrapper_source(prefix: str, entries: list[Entry]) -> str:
         f = e.function
         sym = f"{prefix}_{e.name}"
         ins, outs = _args(f, e.meaning, False), _args(f, e.meaning, True)
-        params = [f"const double {a['name']}[{a['shape'][0] * a['shape'][1]}]" for a in ins] + \
-                 [f"double {a['name']}_out[{a['shape'][0] * a['shape'][1]}]" for a in outs]
+        params = _eval_params(ins, outs)
         L.append(f"int {sym}_eval({', '.join(params)}) {{")
         L.append(f"  const double* arg[{sym}_SZ_ARG + 1];")
         L.append(f"  double* res[{sym}_SZ_RES + 1];")
@@ -329,13 +333,13 @@ def c_source(prefix: str, entries: list[Entry], title: str) -> str:
 CFLAGS = "-std=c99 -Wall -Wextra -Werror -pedantic -O2"
 
 
-def cmake_source(prefix: str, example: bool) -> str:
+def cmake_source(prefix: str, example: bool, sources: tuple = ()) -> str:
     L = ["cmake_minimum_required(VERSION 3.10)",
          f"project({prefix} C)",
          "set(CMAKE_C_STANDARD 99)",
          "set(CMAKE_C_STANDARD_REQUIRED ON)",
          "set(CMAKE_C_EXTENSIONS OFF)",
-         f"add_library({prefix} {prefix}.c)",
+         f"add_library({' '.join([prefix, f'{prefix}.c', *sources])})",
          f"target_include_directories({prefix} PUBLIC ${{CMAKE_CURRENT_SOURCE_DIR}})",
          "if(NOT MSVC)",
          f"  target_compile_options({prefix} PRIVATE -Wall -Wextra -Werror -pedantic)",
@@ -347,8 +351,9 @@ def cmake_source(prefix: str, example: bool) -> str:
     return "\n".join(L) + "\n"
 
 
-def make_source(prefix: str, example: bool) -> str:
+def make_source(prefix: str, example: bool, sources: tuple = (), headers: tuple = ()) -> str:
     tgt = f"lib{prefix}.a" + (f" {prefix}_example" if example else "")
+    objs = [f"{prefix}.o"] + [c[:-2] + ".o" for c in sources]
     L = ["# Build the generated library (and example) with any C99 compiler: `make`.",
          "CC ?= cc",
          f"CFLAGS ?= {CFLAGS}",
@@ -357,16 +362,20 @@ def make_source(prefix: str, example: bool) -> str:
          "",
          f"{prefix}.o: {prefix}.c {prefix}.h",
          f"\t$(CC) $(CFLAGS) -c {prefix}.c -o {prefix}.o",
-         "",
-         f"lib{prefix}.a: {prefix}.o",
-         f"\t$(AR) rcs lib{prefix}.a {prefix}.o",
          ""]
+    for c in sources:
+        L += [f"{c[:-2]}.o: {c} {' '.join([f'{prefix}.h', *headers])}",
+              f"\t$(CC) $(CFLAGS) -c {c} -o {c[:-2]}.o",
+              ""]
+    L += [f"lib{prefix}.a: {' '.join(objs)}",
+          f"\t$(AR) rcs lib{prefix}.a {' '.join(objs)}",
+          ""]
     if example:
         L += [f"{prefix}_example: example.c lib{prefix}.a",
               f"\t$(CC) $(CFLAGS) example.c -L. -l{prefix} -lm -o {prefix}_example",
               ""]
     L += ["clean:",
-          f"\trm -f {prefix}.o lib{prefix}.a {prefix}_example",
+          f"\trm -f {' '.join(objs)} lib{prefix}.a {prefix}_example",
           "",
           ".PHONY: all clean",
           ""]
@@ -375,13 +384,15 @@ def make_source(prefix: str, example: bool) -> str:
 
 # -- files and manifest ----------------------------------------------------------------
 def library_files(lib: str, entries, title: str = "", notes: str = "", manifest_extra=None,
-                  example: str | None = None) -> dict[str, bytes]:
+                  example: str | None = None, sources=None) -> dict[str, bytes]:
     """All files of one generated library, ``{filename: bytes}`` (nothing written).
 
     ``lib`` names the library (a model); the prefix of every C symbol is
     ``sdq_<lib>``.  ``entries``: :class:`Entry` objects or ``(name, Function, doc)``
     tuples, any SX Function with dense arguments.  ``example``: C source of
-    ``example.c`` (optional).
+    ``example.c`` (optional).  ``sources``: optional ``sources(prefix, entries) →
+    {filename: text}``, more C files and headers of the library (compiled into it by the
+    CMake and Make files; e.g. :func:`screwdq.codegen.cycle.cycle_files`).
     """
     entries = [Entry.of(e) for e in entries]
     names = [e.name for e in entries]
@@ -402,11 +413,15 @@ def library_files(lib: str, entries, title: str = "", notes: str = "", manifest_
     entries = [Entry(e.name, _rename(e.function, f"{prefix}_{e.name}"), e.doc, e.meaning, e.mode, e.n,
                      e.extra, tuple(e.checks)) for e in entries]
     title = title or f"generated kinematics of {lib}"
+    more = dict(sources(prefix, entries)) if sources is not None else {}
+    more_c = tuple(sorted(k for k in more if k.endswith(".c")))
+    more_h = tuple(sorted(k for k in more if k.endswith(".h")))
     files = {
         f"{prefix}.h": header_source(lib, prefix, entries, title, notes),
         f"{prefix}.c": c_source(prefix, entries, title),
-        "CMakeLists.txt": cmake_source(prefix, example is not None),
-        "Makefile": make_source(prefix, example is not None),
+        "CMakeLists.txt": cmake_source(prefix, example is not None, more_c),
+        "Makefile": make_source(prefix, example is not None, more_c, more_h),
+        **more,
     }
     if example is not None:
         files["example.c"] = example

@@ -20,7 +20,7 @@ import numpy as np
 from screwdq.errors import InputError
 
 from .placement import placement_se3
-from .urdf_import import baxter_urdf, frame_id, load_pinocchio_model
+from .urdf_import import frame_id, load_pinocchio_model
 
 #: Position-servo model for the kinematic experiments (E12): kp [N·m/rad], kv [N·m·s/rad]
 #: per joint group of Baxter, with joint damping and armature (rotor inertia) in the MJCF.
@@ -224,17 +224,17 @@ def baxter_servo(lag: float = 1.0) -> dict:
 
 
 def baxter_mjcf(actuator: str = "position", servo_lag: float = 1.0) -> str:
-    """Both Baxter arms (grippers and head locked), URDF inertias, hand-frame sites.
+    """Both Baxter arms (grippers and head locked), URDF inertias, hand-frame sites:
+    :func:`robot_mjcf` of the shipped ``baxter`` robot file with :data:`BAXTER_SERVO`.
 
     ``servo_lag`` scales the position servos' lag (1 = :data:`BAXTER_SERVO`).  The
     position-servo variant has rotor armature and joint damping (servo hardware);
     the torque variant is the URDF's rigid-body model alone (no armature, no
     damping), so a controller with the URDF dynamics has an exact plant.
     """
-    servo = actuator == "position"
-    return mjcf_from_urdf(baxter_urdf(), BAXTER_LOCK, BAXTER_SITES, actuator, baxter_servo(servo_lag),
-                          BAXTER_ARMATURE if servo else 0.0, BAXTER_DAMPING if servo else 0.0,
-                          model_name=f"baxter_{actuator}")
+    from . import load_robot
+
+    return robot_mjcf(load_robot("baxter"), actuator, servo_lag, servo=BAXTER_SERVO)
 
 
 class SceneNames(NamedTuple):
@@ -355,6 +355,31 @@ def derived_servo_gains(robot, start=None, servo_lag: float = 1.0, armature: flo
     return out
 
 
+#: Hand-tuned position servos of known URDFs (example-robot-data path → joint-suffix table):
+#: used instead of :func:`derived_servo_gains` for a robot whose every arm is of that URDF.
+HAND_TUNED_SERVOS = {"baxter_description/urdf/baxter.urdf": BAXTER_SERVO}
+
+
+def hand_tuned_servo(robot) -> dict | None:
+    """The hand-tuned servo table of the robot's URDF (:data:`HAND_TUNED_SERVOS`), or None."""
+    import os
+
+    from .urdf_import import example_robot_data_dir
+
+    urdfs = {os.path.realpath(a.urdf) for a in robot.spec.arms}
+    if len(urdfs) != 1:
+        return None
+    try:
+        erd = example_robot_data_dir()
+    except InputError:
+        return None
+    for rel, table in HAND_TUNED_SERVOS.items():
+        path = os.path.join(erd, rel)
+        if os.path.exists(path) and os.path.realpath(path) in urdfs:
+            return table
+    return None
+
+
 def robot_mjcf(robot, actuator: str = "position", servo_lag: float = 1.0, servo=None, start=None,
                armature: float | None = None, damping: float | None = None, timestep: float = 0.001,
                gravity_compensation: bool | None = None, model_name: str | None = None,
@@ -369,8 +394,10 @@ def robot_mjcf(robot, actuator: str = "position", servo_lag: float = 1.0, servo=
     ``actuator``: ``position`` servos (with rotor ``armature`` and joint ``damping``,
     defaults :data:`SERVO_ARMATURE`/:data:`SERVO_DAMPING`, and gravity compensation),
     ``motor`` (torque, URDF effort limits, the bare rigid-body model) or ``none``.
-    Position gains: ``servo`` (a joint-name-suffix → ``(kp, kv)`` table, lag scaled by
-    ``servo_lag``) or, by default, :func:`derived_servo_gains` at ``start``.
+    Position gains: ``servo`` — a joint-name-suffix → ``(kp, kv)`` table (lag scaled by
+    ``servo_lag``), ``"derived"`` (:func:`derived_servo_gains` at ``start``: ``{arm: q}``),
+    or None: the URDF's hand-tuned table (:func:`hand_tuned_servo`, Baxter's
+    :data:`BAXTER_SERVO`) if it has one, else derived.
     """
     _check_actuator(actuator)
     if not servo_lag > 0:
@@ -382,6 +409,10 @@ def robot_mjcf(robot, actuator: str = "position", servo_lag: float = 1.0, servo=
     gains = {}
     if servos:
         if servo is None:
+            servo = hand_tuned_servo(robot) or "derived"
+        if isinstance(servo, str):
+            if servo != "derived":
+                raise InputError(f"servo must be a gain table, 'derived' or None, got {servo!r}")
             gains = derived_servo_gains(robot, start, servo_lag, armature)
         else:
             table = {k: (kp / servo_lag, kv) for k, (kp, kv) in servo.items()}

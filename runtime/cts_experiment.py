@@ -1,6 +1,6 @@
-"""Chapter-2 experiments: DQ vs conventional cooperative control of Baxter in MuJoCo (SPEC §6 rows 1–2).
+"""Chapter-2 experiments: DQ vs conventional cooperative control of a dual arm in MuJoCo.
 
-Set-up (§2.4.3): the hands face each other 0.30 m apart in front of the robot,
+Set-up (§2.4.3, on Baxter): the hands face each other 0.30 m apart in front of the robot,
 with virtual sticks of 0.15 m along each gripper axis so that the tips meet at
 the mid-point with the same orientation (relative pose = identity), the
 VS-tip frames aligned with the base (z up, x forward).  Tasks
@@ -10,6 +10,14 @@ VS-tip frames aligned with the base (z up, x forward).  Tasks
   initial absolute frame; the relative pose is held;
 * ``cts-rel-rotation``: the relative pose rotates 40° about x of the initial
   right VS-tip frame; the absolute pose is held.
+
+Any robot file with a ``dual:`` pair runs the same tasks (``model=``): the set-up is
+Baxter's relative to the centre between the arms, its lengths (mid-point offset, hand
+gap, the 0.20 m) scaled by the arms' reach over Baxter's, the 40° kept
+(:func:`start_configuration`); the scene is :func:`~screwdq.models.mjcf.robot_mjcf`'s
+(Baxter's hand-tuned servos, any other robot's derived from its inertias with the
+same lag τ ≈ 0.05 s); the control step is the robot's ``<name>_dual`` generated C
+(:func:`dual_library`).
 
 Controllers: the ``cts`` laws of :mod:`screwdq.models.laws`, gains of Table 2.5 —
 ``dq`` (default): exact absolute Jacobian (E6), (2.20), (A.73), λ = 250;
@@ -21,9 +29,11 @@ whole control step in the generated C (J, ξ, poses), resolves redundancy with
 OSQP (damped least squares, joint position and velocity limits) and sends
 ``q_cmd = q + Δt q̇`` to the position servos — the thesis' integrator.  E12:
 with an ideal servo that integrator is unstable for λΔt > 2 (here 2.5–5); the
-simulated servos (kp/kv of :data:`~screwdq.models.mjcf.BAXTER_SERVO`) lag
-like Baxter's, which is what makes the thesis' gains usable; the effective
-first-order gain is about ``λ Δt kp/kv`` (see the report in metrics.json).
+simulated servos (kp/kv of :data:`~screwdq.models.mjcf.BAXTER_SERVO`; other robots:
+:func:`~screwdq.models.mjcf.derived_servo_gains`) lag like Baxter's, which is what makes
+the thesis' gains usable; the effective first-order gain is about ``λ Δt kp/kv`` (see
+the report in metrics.json).  Joint velocity limits are the URDF's, mapped through the
+servo time constants read from the scene's actuators (:func:`command_velocity_limits`).
 """
 from __future__ import annotations
 
@@ -36,10 +46,11 @@ import numpy as np
 import pinocchio as pin
 
 from screwdq import models
-from screwdq.codegen.clib import load_target_library
+from screwdq.codegen import build_library, robot_targets
+from screwdq.codegen.clib import CLibrary, load_target_library
 from screwdq.errors import InputError
 from screwdq.models import laws
-from screwdq.models.mjcf import baxter_mjcf, baxter_servo
+from screwdq.models.mjcf import baxter_servo, hand_tuned_servo, robot_mjcf, scene_names
 from screwdq.models.se3 import dq_to_se3, se3_to_dq
 from screwdq.symbolic.screw import screw_error
 from screwdq.symbolic.trajectory import setpoint_functions
@@ -216,6 +227,9 @@ def _ee_target(R_tip, p_tip, stick) -> "pin.SE3":
     return pin.SE3(np.asarray(R_tip, float), np.asarray(p_tip, float)) * dq_to_se3(stick).inverse()
 
 
+_STARTS: dict = {}
+
+
 def start_configuration(dual) -> CTSStart:
     """The chapter-2 start on any dual arm: the hands face each other in front of the arms.
 
@@ -233,7 +247,16 @@ def start_configuration(dual) -> CTSStart:
     ± 0.1 reach, then the other side).  InputError when none works.
 
     Baxter's start is the thesis set-up exactly (s = 1, first candidate, first seed).
+    Cached per pair of chains (the search does not depend on the sticks).
     """
+    key = (dual.ref.table.digest(), dual.tool.table.digest())
+    if key not in _STARTS:
+        _STARTS[key] = _search_start(dual)
+    st = _STARTS[key]
+    return st._replace(q=st.q.copy(), sticks=st.sticks.copy())
+
+
+def _search_start(dual) -> CTSStart:
     ref, tool = dual.ref.table, dual.tool.table
     c, fwd0, lat, up = _arm_frame(ref, tool)
     r_b, f_b, l_b, u_b = _chapter2_offsets()
@@ -281,14 +304,31 @@ def initial_configuration(dual) -> tuple[np.ndarray, np.ndarray]:
     return st.q, st.sticks
 
 
-class Evaluator:
-    """The control step and the set-points in generated C (``backend="c"``) or the CasADi VM."""
+_DUAL_LIBS: dict = {}
 
-    def __init__(self, dual, kind: str, backend: str = "c"):
+
+def dual_library(robot, dual) -> CLibrary:
+    """The generated C of a robot file's dual arm (``<name>_dual``: the bytes ``screwdq generate
+    --model`` writes; for built-in Baxter those of generated/), compiled into the cache on first use."""
+    key = (robot.spec.path, dual.name, dual.ref.table.digest(), dual.tool.table.digest())
+    if key not in _DUAL_LIBS:
+        target = next(t for t in robot_targets(robot) if t.name == dual.name)
+        _DUAL_LIBS[key] = CLibrary(build_library(target))
+    return _DUAL_LIBS[key]
+
+
+class Evaluator:
+    """The control step and the set-points in generated C (``backend="c"``) or the CasADi VM.
+
+    ``robot``: the robot file the dual arm comes from (its library is generated and compiled
+    on the fly when it is not a registered target); default the registered ``dual.name``.
+    """
+
+    def __init__(self, dual, kind: str, backend: str = "c", robot=None):
         self.kind = f"cts_step_{kind}"
         self.backend = backend
         if backend == "c":
-            self.lib = load_target_library(dual.name)
+            self.lib = load_target_library(dual.name) if robot is None else dual_library(robot, dual)
         elif backend == "casadi":
             self.f = dual.control_functions[self.kind]
             self.sp = setpoint_functions()["setpoint_linear"]
@@ -319,15 +359,17 @@ def servo_time_constants(joint_names, lag: float = 1.0) -> np.ndarray:
     return np.array(out)
 
 
-def command_velocity_limits(dual, dt, lag: float = 1.0) -> np.ndarray:
+def command_velocity_limits(dual, dt, lag: float = 1.0, tau=None) -> np.ndarray:
     """Limits on the commanded rate ``q̇`` of ``q_cmd = q + Δt q̇`` (E12 mapping).
 
     A servo with lag τ driven ``Δt q̇`` ahead of the joint moves it at about
     ``(Δt/τ) q̇``, so the URDF velocity limit ``v_max`` on the joint is
-    ``v_max τ/Δt`` on the command (never less than ``v_max``).
+    ``v_max τ/Δt`` on the command (never less than ``v_max``).  ``tau``: the
+    servos' time constants (e.g. :meth:`~screwdq.runtime.sim.Scene.servo_time_constants`);
+    default Baxter's table scaled by ``lag``.
     """
     v = np.r_[dual.ref.table.velocity_limits, dual.tool.table.velocity_limits]
-    tau = servo_time_constants(dual.joint_names, lag)
+    tau = servo_time_constants(dual.joint_names, lag) if tau is None else np.asarray(tau, dtype=float)
     return v * np.maximum(1.0, tau / dt)
 
 
@@ -338,14 +380,34 @@ def pose_errors(x_d, x_c) -> tuple[float, float]:
             float(np.linalg.norm(pin.log3(Md.rotation @ Mc.rotation.T))))
 
 
+def cts_robot(model):
+    """``(Robot, DualArmModel)`` of a shipped robot's name or a robot-file path with a ``dual:``
+    pair (a fresh dual-arm model: sticks are per-model state); InputError otherwise."""
+    robot = models.load_robot(model)
+    if robot.spec.dual is None:
+        raise InputError(f"{model}: the robot file has no 'dual:' pair (the CTS tasks need a reference "
+                         "and a tool arm)")
+    if not robot.has_scene:
+        raise InputError(f"{model}: the arms do not all come from URDFs, so there is no MuJoCo scene")
+    d = robot.dual
+    return robot, models.DualArmModel(d.ref, d.tool, d.sticks, name=d.name)
+
+
 def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str | None = None,
         backend: str = "c", gains=None, plots: bool = True, servo_lag: float = 1.0,
-        noise: float = 0.0, seed: int = 0, progress: bool = False, log: dict | None = None) -> dict:
+        noise: float = 0.0, seed: int = 0, progress: bool = False, log: dict | None = None,
+        model: str = REFERENCE_ROBOT, servo=None, loop: str = "python") -> dict:
     """Run one experiment; returns the metrics (and writes metrics.json + PNGs into ``out``).
 
-    ``servo_lag`` scales the servos' lag τ; ``noise`` is the standard deviation [rad]
-    of white noise on the joint positions the controller reads (encoders); ``log``,
-    if given, receives the per-cycle time series.
+    ``model``: a shipped robot's name or a robot-file path with a ``dual:`` pair (default
+    Baxter); the set-up is :func:`start_configuration`'s, the scene
+    :func:`~screwdq.models.mjcf.robot_mjcf`'s with position servos (``servo``: as there —
+    default the URDF's hand-tuned table if it has one, else gains derived from the
+    inertias at the start).  ``servo_lag`` scales the servos' lag τ; ``noise`` is the
+    standard deviation [rad] of white noise on the joint positions the controller reads
+    (encoders); ``log``, if given, receives the per-cycle time series.  ``loop="c"`` runs the
+    same experiment as a C program (:mod:`screwdq.runtime.c_loop`: the generated cycle with
+    OSQP's generated solver on MuJoCo's C API) and adds its cycle times to the metrics.
     """
     if experiment not in EXPERIMENTS:
         raise InputError(f"unknown experiment {experiment!r} (known: {', '.join(EXPERIMENTS)})")
@@ -353,38 +415,56 @@ def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str
         raise InputError(f"unknown controller {controller!r} (expected one of {', '.join(CONTROLLERS)})")
     if not (np.isfinite(duration) and duration > 0):
         raise InputError(f"duration must be a positive number of seconds, got {duration}")
-    dual = models.load_dual("baxter_dual")
-    q0, sticks = initial_configuration(dual)
-    s_r, s_t = sticks
-    dual.set_sticks(s_r, s_t)
     if not (np.isfinite(noise) and noise >= 0):
         raise InputError(f"noise must be a finite non-negative standard deviation, got {noise}")
     if not (np.isfinite(servo_lag) and servo_lag > 0):
         raise InputError(f"servo_lag must be a finite positive factor, got {servo_lag}")
-    scene = Scene(baxter_mjcf("position", servo_lag), {"ref": dual.ref.joint_names,
-                                                       "tool": dual.tool.joint_names}, rate=RATE)
+    if loop not in ("python", "c"):
+        raise InputError(f"unknown loop {loop!r} (python or c)")
+    robot, dual = cts_robot(model)
+    start = start_configuration(dual)
+    q0, (s_r, s_t) = start.q, start.sticks
+    dual.set_sticks(s_r, s_t)
+    nr = dual.n_ref
+    arm_r, arm_t = robot.spec.dual.reference, robot.spec.dual.tool
+    names = scene_names(robot)
+    servo_kind = "given" if servo is not None else ("hand-tuned" if hand_tuned_servo(robot) else "derived")
+    xml = robot_mjcf(robot, "position", servo_lag, servo=servo, start={arm_r: q0[:nr], arm_t: q0[nr:]})
+    scene = Scene(xml, {"ref": list(names[arm_r].joints), "tool": list(names[arm_t].joints)}, rate=RATE)
     rng = np.random.default_rng(seed)
-    scene.set_state("ref", q0[:7])
-    scene.set_state("tool", q0[7:])
+    scene.set_state("ref", q0[:nr])
+    scene.set_state("tool", q0[nr:])
     dt = scene.dt
+    tau = np.r_[scene.servo_time_constants("ref"), scene.servo_time_constants("tool")]
     g = np.asarray(GAINS[controller] if gains is None else gains,
                    dtype=float)
-    step = Evaluator(dual, controller, backend)
-    solver = RedundancySolver(dual.n, dual.lower, dual.upper, command_velocity_limits(dual, dt, servo_lag),
+    step = Evaluator(dual, controller, backend, robot)
+    solver = RedundancySolver(dual.n, dual.lower, dual.upper, command_velocity_limits(dual, dt, servo_lag, tau),
                               dt, mu=0.01)
     x_abs0 = dual.absolute_pose(q0)
     x_rel0 = dual.relative_pose(q0)
     ident = np.r_[1.0, 0, 0, 0, 0, 0, 0, 0]
     if experiment == "cts-abs-translation":
-        spec = dict(space="absolute", line=[0, 0, 1, 0, 0, 0], frame=x_abs0, x0=x_abs0, theta=0.0, d=0.20)
+        spec = dict(space="absolute", line=[0, 0, 1, 0, 0, 0], frame=x_abs0, x0=x_abs0, theta=0.0,
+                    d=start.translation)
     else:
         spec = dict(space="relative", line=[1, 0, 0, 0, 0, 0], frame=ident, x0=x_rel0,
-                    theta=np.deg2rad(40.0), d=0.0)
+                    theta=np.deg2rad(ROTATION_DEG), d=0.0)
     n_cycles = int(round((duration + SETTLE) / dt))
-    series = {k: [] for k in ("t", "x_abs", "x_rel", "x_abs_d", "x_rel_d", "q", "step_us", "qp_us")}
+    series = {k: [] for k in ("t", "x_abs", "x_rel", "x_abs_d", "x_rel_d", "q", "step_us", "qp_us",
+                              "q_cmd", "qp_iterations")}
     fallbacks = active = 0
-    bar = Progress(n_cycles, f"{experiment} {controller} {duration:g} s", enabled=progress)
-    for k in range(n_cycles):
+    c_run = None
+    if loop == "c":
+        from .c_loop import cts_experiment_loop, robot_library_files
+
+        c_run = cts_experiment_loop(robot_library_files(robot, dual), xml, scene, controller, g, solver, spec,
+                                    x_abs0, x_rel0, (s_r, s_t), q0, duration, n_cycles,
+                                    rng.normal(0.0, noise, (n_cycles, dual.n)) if noise else None)
+        series = {k: list(c_run.series[k]) for k in series}
+        fallbacks, active = int(np.sum(c_run.series["qp_fallback"])), int(np.sum(c_run.series["qp_active"] > 0))
+    bar = Progress(n_cycles, f"{experiment} {controller} {duration:g} s", enabled=progress and c_run is None)
+    for k in range(n_cycles if c_run is None else 0):
         bar.update(k)
         t = k * dt
         x_task = step.setpoint(spec["line"], spec["frame"], spec["x0"], spec["theta"], spec["d"], t, duration)
@@ -400,14 +480,15 @@ def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str
         fallbacks += sol.fallback
         active += sol.active > 0
         q_cmd = q + dt * sol.dq
-        scene.command("ref", q_cmd[:7])
-        scene.command("tool", q_cmd[7:])
+        scene.command("ref", q_cmd[:nr])
+        scene.command("tool", q_cmd[nr:])
         # the achieved poses are logged from the true joint positions (not the noisy readings)
         if noise:
             qt = np.r_[scene.q("ref"), scene.q("tool")]
             xa, xr = dual.absolute_pose(qt), dual.relative_pose(qt)
         for key, v in (("t", t), ("x_abs", xa), ("x_rel", xr), ("x_abs_d", xad), ("x_rel_d", xrd),
-                       ("q", q), ("step_us", 1e6 * (t1 - t0)), ("qp_us", 1e6 * (t2 - t1))):
+                       ("q", q), ("step_us", 1e6 * (t1 - t0)), ("qp_us", 1e6 * (t2 - t1)),
+                       ("q_cmd", q_cmd), ("qp_iterations", sol.iterations)):
             series[key].append(v)
         scene.step()
     bar.update(n_cycles)
@@ -419,9 +500,21 @@ def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str
     if log is not None:
         log.update(L)
     metrics = _metrics(L, experiment, controller, duration, backend, g, fallbacks, active, n_cycles)
+    if c_run is not None:
+        from .c_loop import loop_metrics
+
+        metrics.update(loop_metrics(c_run))
     metrics.update({"servo_lag_factor": servo_lag, "encoder_noise_rad": noise,
-                    "servo_time_constant_s": float(np.median(servo_time_constants(dual.joint_names,
-                                                                                  servo_lag)))})
+                    "servo_time_constant_s": float(np.median(tau)),
+                    "model": robot.name, "robot_file": robot.spec.path, "dual": dual.name,
+                    "servo_gains": servo_kind,
+                    "setup": {"rule": "Baxter's chapter-2 set-up (mid-point, hand gap, translation) relative "
+                                      "to the centre between the arms' first joints, lengths scaled by "
+                                      "reach_scale = mean arm reach / Baxter's; rotation unscaled",
+                              "reach_scale": start.scale, "reach_m": start.reach,
+                              "midpoint_m": start.midpoint.tolist(), "hand_gap_m": start.hand_gap,
+                              "translation_m": start.translation, "rotation_deg": ROTATION_DEG,
+                              "midpoint_candidate": start.candidate, "q0": q0.tolist()}})
     if out:
         write_metrics(out, metrics)
         if plots:

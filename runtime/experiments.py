@@ -21,6 +21,10 @@ class Experiment:
     controllers: tuple[str, ...]
     default_duration: float | None   # None: the runner sweeps its own durations
     summary: str
+    #: The model it runs on; ``any_model``: ``--model`` may name any dual-arm robot file
+    #: (shipped name or path), else only this one.
+    model: str = "baxter"
+    any_model: bool = False
 
 
 def _cts(name):
@@ -50,14 +54,18 @@ EXPERIMENTS: dict[str, Experiment] = {
     "rac-screw": Experiment("rac-screw", _rac, RAC_CONTROLLERS, 18.0,
                             "§4.4: one arm turns π/2 about a base-frame line, torque control at 200 Hz"),
     "finger-ik": Experiment("finger-ik", _finger_ik, ("dq",), 20.0,
-                            "§3.3: index fingertip IK, λ = 0.1, 0.5, 1 (Table 3.1)"),
+                            "§3.3: index fingertip IK, λ = 0.1, 0.5, 1 (Table 3.1)", model="ar10"),
     "thumb-index": Experiment("thumb-index", _thumb_index, ("dq",), 20.0,
-                              "§3.3: index–thumb relative pose, λ = 0.5, 0.6, 0.8 at 2 and 10 Hz (Table 3.2)"),
+                              "§3.3: index–thumb relative pose, λ = 0.5, 0.6, 0.8 at 2 and 10 Hz (Table 3.2)",
+                              model="ar10"),
     "cts-abs-translation": Experiment("cts-abs-translation", _cts("cts-abs-translation"),
                                       CTS_CONTROLLERS, None,
-                                      "Table 2.6: absolute frame 0.20 m along its z, relative pose held"),
+                                      "Table 2.6: absolute frame 0.20 m along its z, relative pose held "
+                                      "(any dual-arm robot file: lengths scaled to the arms' reach)",
+                                      any_model=True),
     "cts-rel-rotation": Experiment("cts-rel-rotation", _cts("cts-rel-rotation"), CTS_CONTROLLERS, None,
-                                   "Table 2.6: relative pose 40° about x of the right VS tip, absolute held"),
+                                   "Table 2.6: relative pose 40° about x of the right VS tip, absolute held "
+                                   "(any dual-arm robot file)", any_model=True),
 }
 
 
@@ -124,6 +132,21 @@ def check_options(name: str, options: dict) -> None:
                 raise InputError(f"{flag} must be {req}, got {v:g}")
 
 
+def check_model(exp: Experiment, options: dict) -> None:
+    """``options["model"]``: forwarded to a runner that takes any robot file; for the others
+    accepted (and dropped) only when it names their own model, else a one-line InputError."""
+    if options.get("model") is None:
+        options.pop("model", None)
+        return
+    if exp.any_model:
+        return
+    model = options.pop("model")
+    if str(model) != exp.model:
+        takes = ", ".join(n for n, e in EXPERIMENTS.items() if e.any_model)
+        raise InputError(f"{exp.name} runs on {exp.model} only, not --model {model} "
+                         f"(--model applies to {takes})")
+
+
 def run(name: str, controller: str | None, duration: float | None, out: str | None, **options) -> dict:
     """Run one experiment into ``out`` (metrics.json + PNGs); bad arguments are InputErrors.
 
@@ -136,5 +159,6 @@ def run(name: str, controller: str | None, duration: float | None, out: str | No
         raise InputError(f"{name}: unknown controller {controller!r} (expected one of {', '.join(exp.controllers)})")
     duration = exp.default_duration if duration is None else check_duration(duration)
     check_options(name, options)
+    check_model(exp, options)
     with output_folder(out) as tmp:
         return exp.run(controller, duration, tmp, **options)

@@ -29,6 +29,7 @@ from screwdq.errors import InputError
 from screwdq.models import laws
 from screwdq.models.mjcf import baxter_mjcf
 from screwdq.models.se3 import dq_to_se3
+from screwdq.symbolic.dual_quaternion import IDENTITY
 
 from .cts_experiment import _ik, _pose, pose_errors
 from .output import save_figure, write_metrics
@@ -86,7 +87,7 @@ def run(controller: str = "dq", duration: float = DURATION, out: str | None = No
     scene.set_state("arm", q0)
     scene.set_state("other", q_other)
     gains = np.asarray(laws.get("rac", controller).gains, dtype=float)     # Table 4.1 (μ, k_p, k_d ours)
-    frame = np.r_[1.0, 0, 0, 0, 0, 0, 0, 0]
+    frame = IDENTITY                  # the set-point's screw frame: the base
     dt = scene.dt
     n = int(round((duration + SETTLE) / dt))
     keys = ("t", "x", "x_d", "xi", "xi_d", "e", "w_e", "tau", "step_us")

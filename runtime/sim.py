@@ -1,4 +1,4 @@
-"""MuJoCo side of the runtime: the Baxter scene, joint maps, fixed-rate stepping (SPEC §6, E12).
+"""MuJoCo side of the runtime: a robot's scene, joint maps, fixed-rate stepping (E12).
 
 The control loop runs at ``rate`` Hz over MuJoCo's finer physics step: each cycle
 reads the arms' joint positions and velocities, hands them to the controller,
@@ -81,6 +81,14 @@ class Scene:
         idx = self.arms[arm].ctrl
         return bool(np.all(idx >= 0) and np.all(
             self.model.actuator_biastype[idx] == mujoco.mjtBias.mjBIAS_AFFINE))
+
+    def servo_time_constants(self, arm: str) -> np.ndarray:
+        """``τ = kv/kp`` [s] of an arm's position servos, read from the scene's actuators
+        (MuJoCo's position actuator: gain ``kp``, bias ``[0, −kp, −kv]``)."""
+        if not self.position_servo(arm):
+            raise InputError(f"arm {arm!r} has no position servos")
+        idx = self.arms[arm].ctrl
+        return -self.model.actuator_biasprm[idx, 2] / self.model.actuator_gainprm[idx, 0]
 
     def command(self, arm: str, values) -> None:
         """Set an arm's actuator commands (joint positions or torques, per the scene)."""

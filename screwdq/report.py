@@ -10,7 +10,6 @@ the bench table, and the plots (PNG files beside the page).
 from __future__ import annotations
 
 import html
-import json
 import math
 import os
 import sys

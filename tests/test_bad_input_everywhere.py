@@ -182,7 +182,7 @@ def test_interrupted_write_leaves_the_old_file(tmp_path, monkeypatch):
     def boom(src, dst):
         raise OSError("disk full")
     monkeypatch.setattr(emit.os, "replace", boom)
-    with pytest.raises(OSError):
+    with pytest.raises(InputError, match="disk full"):   # one line (exit 2), screwdq/atomic.py
         emit.write_atomic(str(target), b"new contents")
     assert target.read_bytes() == b"old"
     assert not _tmp_leftovers(tmp_path)

@@ -427,7 +427,7 @@ def test_bad_sticks_and_options(baxter):
 def test_verify_runs_the_dual_checks():
     from screwdq.verify.run import DEFAULT_MODELS, run_verify
 
-    assert "baxter_dual" in DEFAULT_MODELS
+    assert "baxter" in DEFAULT_MODELS        # the built-in robot file: its arms and its dual pair
     rep = run_verify(["baxter_dual"], samples=20)
     assert rep["passed"], [c for c in rep["checks"] if not c["passed"]]
     assert all(c["samples"] >= 20 for c in rep["checks"])

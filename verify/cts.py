@@ -26,7 +26,7 @@ from scipy.spatial.transform import Rotation
 from screwdq.models.dual_arm import DualArmModel
 from screwdq.models.se3 import dq_to_se3
 from screwdq.symbolic.cts import CTSTerms
-from screwdq.symbolic.dual_quaternion import dq_mul
+from screwdq.symbolic.dual_quaternion import IDENTITY, dq_mul
 
 from .checks import Check, sample_configurations
 from .pinocchio_ref import PinocchioChain
@@ -100,11 +100,15 @@ def _dqmul(x: np.ndarray, y: np.ndarray) -> np.ndarray:
 
 
 def dqrobotics_log(X: np.ndarray) -> np.ndarray:
-    """DQ Robotics' decoupled log of unit DQs (N,8) → (N,6) ``[½ θ n; ½ t]``, ``θ = 2 acos(s) ∈ [0, 2π]``."""
+    """DQ Robotics' decoupled log of unit DQs (N,8) → (N,6) ``[½ θ n; ½ t]``, ``θ ∈ [0, 2π]``.
+
+    DQ Robotics takes ``θ = 2 acos(s)``; here ``θ = 2 atan2(|v|, s)``, the same angle
+    without acos' loss of precision near θ = 0 (E7).
+    """
     r, d = X[:, :4], X[:, 4:]
-    theta = 2 * np.arccos(np.clip(r[:, 0], -1.0, 1.0))
-    s = np.sin(theta / 2)
-    axis = np.where((s > 0)[:, None], r[:, 1:] / np.where(s > 0, s, 1.0)[:, None], [0.0, 0.0, 1.0])
+    nv = np.linalg.norm(r[:, 1:], axis=1)
+    theta = 2 * np.arctan2(nv, r[:, 0])
+    axis = np.where((nv > 0)[:, None], r[:, 1:] / np.where(nv > 0, nv, 1.0)[:, None], [0.0, 0.0, 1.0])
     t = 2 * _qmul(d, _qconj(r))[:, 1:]
     return np.hstack([0.5 * theta[:, None] * axis, 0.5 * t])
 
@@ -238,8 +242,8 @@ def dual_samples(model: DualArmModel, count: int, seed: int = 0):
     S_r = _random_sticks(rng, count)
     S_t = _random_sticks(rng, count)
     kind = np.arange(count) % 4
-    S_r[kind == 0] = S_t[kind == 0] = np.array([1.0, 0, 0, 0, 0, 0, 0, 0])
-    ident = np.tile([1.0, 0, 0, 0, 0, 0, 0, 0], (count, 1))
+    S_r[kind == 0] = S_t[kind == 0] = IDENTITY
+    ident = np.tile(IDENTITY, (count, 1))
     meet = np.flatnonzero(kind == 1)
     if meet.size:
         X_abs = _batch(model, "absolute_pose", Q[meet], ident[meet], ident[meet])
@@ -257,7 +261,7 @@ def dual_samples(model: DualArmModel, count: int, seed: int = 0):
 
 def _rotate_tool_sticks(model, Q, S_r, S_t, angles, rng):
     """Sticks with the tips coinciding, then the tool tip turned by ``angles`` (rad) about random axes."""
-    ident = np.tile([1.0, 0, 0, 0, 0, 0, 0, 0], (Q.shape[0], 1))
+    ident = np.tile(IDENTITY, (Q.shape[0], 1))
     X_abs = _batch(model, "absolute_pose", Q, ident, ident)
     Sr, St = S_r.copy(), S_t.copy()
     for k in range(Q.shape[0]):
@@ -449,7 +453,7 @@ def check_dual_arm(model: DualArmModel, samples: int = 1000, seed: int = 0):
 
     # --- E9: the thesis convention is DQ Robotics' x_2 (x_2* x_1)^½ (decoupled log); the screw
     # mid-point is a third convention
-    sel = ok_pi & (theta > 1e-3)     # θ = 2 acos(s) of DQ Robotics' log loses precision near 0 (E7)
+    sel = ok_pi
     R_dq, t_dq = _poses_Rt(dqrobotics_absolute_pose(ours.x_r, ours.x_t))
     e_dqrob = max(_max(R_dq[sel] - R_abs[sel]), _max(t_dq[sel] - t_abs[sel])) if sel.any() else 0.0
     # without the sign normalisation, x_t and −x_t (one frame) give DQ Robotics frames half a turn apart
@@ -459,7 +463,7 @@ def check_dual_arm(model: DualArmModel, samples: int = 1000, seed: int = 0):
     checks.append(Check("absolute_pose thesis = DQ Robotics x_2 (x_2* x_1)^½ (E9)", name,
                         "numpy DQ Robotics formula: decoupled log/exp, relative pose sign-normalised",
                         int(sel.sum()), e_dqrob, PIN_TOL,
-                        "rotation matrix and translation entries; θ_rel > 1e-3 (acos precision, E7)",
+                        "rotation matrix and translation entries" + ("; " + note_pi if note_pi else ""),
                         extra={"unnormalised_sign_flip_rotation_rad":
                                [float(flip.min()), float(flip.max())] if sel.any() else None,
                                "unnormalised_sign_flip_translation_m": _max(t_p[sel] - t_m[sel])}))
@@ -489,7 +493,7 @@ def check_dual_arm(model: DualArmModel, samples: int = 1000, seed: int = 0):
                         extra={"max_position_difference_m": float(dpos.max()),
                                "median_position_difference_m": float(np.median(dpos)),
                                "max_orientation_difference": ori}))
-    ident1 = np.array([1.0, 0, 0, 0, 0, 0, 0, 0])
+    ident1 = IDENTITY
     q0 = np.zeros(model.n)
     home_gap = float(np.linalg.norm(
         _poses_Rt(model.absolute_pose(q0, "thesis", sticks=(ident1, ident1))[None])[1]

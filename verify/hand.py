@@ -27,7 +27,6 @@ from screwdq.models.ar10 import Hand, HandArm
 from screwdq.models.ar10.mjcf import ar10_mjcf, ar10_on_baxter_mjcf
 from screwdq.models.se3 import dq_to_se3, se3_to_dq
 from screwdq.symbolic import hand as sh
-from screwdq.symbolic.cts import absolute_pose
 
 from .checks import Check, sample_configurations
 from .pinocchio_ref import pose_error

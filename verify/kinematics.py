@@ -42,14 +42,18 @@ def check_against_pinocchio(model: ChainModel, samples: int = 1000, seed: int = 
     return [Check(f"{k} vs pinocchio", model.name, refs[k], len(Q), v, PIN_TOL) for k, v in errs.items()]
 
 
-def fd_screw_jacobian(model: ChainModel, q, h: float = FD_STEP) -> np.ndarray:
-    """Central differences of our FK: column i = log6(M(q+h eᵢ) M(q−h eᵢ)⁻¹)/(2h), ``[ω; v_o]``."""
-    cols = []
+def _perturbed_poses(model: ChainModel, q, h: float):
+    """``(M(q + h eᵢ), M(q − h eᵢ))`` for each joint i: our FK as Pinocchio SE3s."""
     for i in range(model.n):
         e = np.zeros(model.n)
         e[i] = h
-        Mp = dq_to_se3(model.fk(q + e))
-        Mm = dq_to_se3(model.fk(q - e))
+        yield dq_to_se3(model.fk(q + e)), dq_to_se3(model.fk(q - e))
+
+
+def fd_screw_jacobian(model: ChainModel, q, h: float = FD_STEP) -> np.ndarray:
+    """Central differences of our FK: column i = log6(M(q+h eᵢ) M(q−h eᵢ)⁻¹)/(2h), ``[ω; v_o]``."""
+    cols = []
+    for Mp, Mm in _perturbed_poses(model, q, h):
         nu = pin.log6(Mp * Mm.inverse()).vector / (2 * h)
         cols.append(np.r_[nu[3:], nu[:3]])
     return np.array(cols).T
@@ -58,11 +62,7 @@ def fd_screw_jacobian(model: ChainModel, q, h: float = FD_STEP) -> np.ndarray:
 def fd_conventional_jacobian(model: ChainModel, q, h: float = FD_STEP) -> np.ndarray:
     """Central differences: angular rows as above, linear rows = d(p_ee)/dq."""
     cols = []
-    for i in range(model.n):
-        e = np.zeros(model.n)
-        e[i] = h
-        Mp = dq_to_se3(model.fk(q + e))
-        Mm = dq_to_se3(model.fk(q - e))
+    for Mp, Mm in _perturbed_poses(model, q, h):
         w = pin.log3(Mp.rotation @ Mm.rotation.T) / (2 * h)
         cols.append(np.r_[w, (Mp.translation - Mm.translation) / (2 * h)])
     return np.array(cols).T

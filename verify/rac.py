@@ -22,7 +22,7 @@ from sympy.algebras.quaternion import Quaternion as Qn
 from screwdq.errors import InputError
 from screwdq.models import laws
 from screwdq.models.control import rac_step_function
-from screwdq.symbolic.dual_quaternion import dq_conj, dq_mul, dq_normalize
+from screwdq.symbolic.dual_quaternion import IDENTITY, dq_conj, dq_mul, dq_normalize
 from screwdq.symbolic.laws import dq_rac_acceleration, error_twist, error_twist_rate
 from screwdq.symbolic.screw import dq_exp, dq_log, error_dq
 from screwdq.symbolic.trajectory import cubic_profile, screw_setpoint
@@ -226,7 +226,7 @@ def check_closed_loop(lam_p: float = 190.0, lam_v: float = 6.0, duration: float 
     x_c, xi_c = ca.SX.sym("x", 8), ca.SX.sym("xi", 6)
     line = ca.DM([0.0, 0.6, 0.8, 0.3, 0.4, -0.3])              # l ⊥ m, |l| = 1
     x0 = ca.DM([1, 0, 0, 0, 0, 0.2, -0.1, 0.3])
-    sp_ = screw_setpoint(line, ca.DM([1, 0, 0, 0, 0, 0, 0, 0]), x0, cubic_profile(np.pi / 2, 0.2, tt, 1.5 * duration))
+    sp_ = screw_setpoint(line, ca.DM(IDENTITY), x0, cubic_profile(np.pi / 2, 0.2, tt, 1.5 * duration))
     x_d, xi_d, xid_d = sp_[0:8], sp_[8:14], sp_[14:20]
     a = (law or dq_rac_acceleration)(x_d, xi_d, xid_d, x_c, xi_c, lam_p, lam_v)
     x_e = error_dq(x_d, x_c)
@@ -311,7 +311,7 @@ def check_closed_loop_robot(model, controller: str = "dq", duration: float = 1.0
     tt = ca.SX.sym("t")
     line = ca.DM([0.0, 0.0, 1.0, 0.1, -0.2, 0.0])              # vertical line near the arm
     off = dq_exp([0.02, -0.01, 0.03, 0.01, 0.005, -0.004])      # initial error: ~0.07 rad, ~2 cm
-    sp_ = screw_setpoint(line, ca.DM([1, 0, 0, 0, 0, 0, 0, 0]), dq_mul(off, x0),
+    sp_ = screw_setpoint(line, ca.DM(IDENTITY), dq_mul(off, x0),
                          cubic_profile(0.5, 0.05, tt, 2 * duration))   # still moving at the end
     f_sp = ca.Function("sp", [tt], [sp_])
 

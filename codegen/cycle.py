@@ -1,0 +1,343 @@
+"""The whole control cycle as standalone C: OSQP's generated solver and one cycle per controller.
+
+For a dual-arm library ``sdq_<dual>`` this adds four files to ``generated/<dual>/``:
+
+* ``sdq_<dual>_qp.{h,c}`` -- the redundancy QP of :mod:`screwdq.runtime.redundancy`
+  (damped least squares, position limits one period ahead and velocity limits,
+  warm-started) solved by OSQP's own code generation (``OSQP.codegen``,
+  ``parameters="matrices"``: P, q, l, u updated every cycle), plus the damped
+  pseudo-inverse fallback (Cholesky of ``JᵀJ + (μ² + w) I``).  OSQP's embedded
+  sources are amalgamated into the one ``.c`` with every OSQP symbol renamed
+  ``sdq_<dual>_osqp_*`` (several libraries link into one program), and OSQP's
+  generated workspace -- a set of writable globals in OSQP's output -- becomes one
+  struct in memory the caller owns (an opaque, double-aligned block);
+* ``sdq_<dual>_cycle.{h,c}`` -- ``sdq_<dual>_cts_cycle_<law>``: set-points at ``t``
+  (``setpoint_linear``), the generated ``cts_step_<law>``, and the QP → joint-velocity
+  command with diagnostics, for every ``cts`` law of the library.
+
+Everything is text from pure functions of the library and the installed OSQP (its
+generated files carry a date, which is dropped): two generations give the same bytes.
+"""
+from __future__ import annotations
+
+import functools
+import os
+import re
+import string
+import tempfile
+
+from screwdq._version import __version__
+from screwdq.errors import InputError
+
+TEMPLATES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "templates")
+
+#: OSQP settings of the redundancy QP (the same as :class:`screwdq.runtime.redundancy.RedundancySolver`'s).
+OSQP_SETTINGS = dict(verbose=False, eps_abs=1e-10, eps_rel=1e-10, polishing=False, max_iter=4000,
+                     warm_starting=True)
+
+#: sizeof / alignof on LP64 of the OSQP 1.1.x types its generated workspace declares
+#: (embedded mode 2, double, int indices); tests/test_c_loop.py compiles a probe to check them,
+#: and the generated C refuses to compile if the caller's block were too small.
+OSQP_LP64_TYPES = {
+    "OSQPSettings": (192, 8), "OSQPSolution": (32, 8), "OSQPInfo": (152, 8), "OSQPCscMatrix": (48, 8),
+    "OSQPMatrix": (16, 8), "OSQPVectorf": (16, 8), "OSQPVectori": (16, 8), "OSQPData": (48, 8),
+    "qdldl_solver": (224, 8), "OSQPScaling": (48, 8), "OSQPWorkspace": (272, 8), "OSQPSolver": (32, 8),
+    "OSQPInt": (4, 4), "OSQPFloat": (8, 8), "QDLDL_int": (4, 4), "QDLDL_bool": (4, 4), "QDLDL_float": (8, 8),
+}
+
+_WS = "sdqws_"       # prefix OSQP's generator gives the workspace globals (stripped again)
+
+
+def _template(name: str) -> string.Template:
+    with open(os.path.join(TEMPLATES, name), encoding="utf-8") as fh:
+        return string.Template(fh.read())
+
+
+def upper_pattern(n: int) -> tuple[list[int], list[int]]:
+    """Row and column indices of the dense upper triangle, column by column (CSC order)."""
+    rows = [i for j in range(n) for i in range(j + 1)]
+    cols = [j for j in range(n) for _ in range(j + 1)]
+    return rows, cols
+
+
+def osqp_version() -> str:
+    import osqp
+
+    return osqp.__version__
+
+
+@functools.lru_cache(maxsize=8)
+def _osqp_codegen(n: int) -> tuple[dict, tuple]:
+    """OSQP's generated folder for the n-variable problem: ``{relative path: text}``, settings."""
+    import numpy as np
+    import osqp
+    import scipy.sparse as sp
+
+    rows, cols = upper_pattern(n)
+    # a placeholder problem with the fixed pattern (every entry structurally present); its
+    # numbers are replaced by the first update, like a setup with the first cycle's data
+    vals = [1.0 + (0.5 if i == j else 0.0) / n if i == j else 0.25 / n for i, j in zip(rows, cols)]
+    P = sp.csc_matrix((vals, (rows, cols)), shape=(n, n))
+    if P.nnz != n * (n + 1) // 2:
+        raise RuntimeError("placeholder P lost entries of its pattern")
+    solver = osqp.OSQP()
+    solver.setup(P, np.zeros(n), sp.eye(n, format="csc"), -np.ones(n), np.ones(n), **OSQP_SETTINGS)
+    st = solver.settings
+    settings = tuple((k, getattr(st, k)) for k in (
+        "eps_abs", "eps_rel", "eps_prim_inf", "eps_dual_inf", "max_iter", "check_termination", "polishing",
+        "warm_starting", "scaling", "rho", "sigma", "alpha", "adaptive_rho", "adaptive_rho_interval",
+        "adaptive_rho_tolerance", "scaled_termination", "check_dualgap"))
+    out = {}
+    with tempfile.TemporaryDirectory(prefix="sdq-osqp-") as tmp:
+        folder = os.path.join(tmp, "osqp")
+        solver.codegen(folder, parameters="matrices", extension_name=None, prefix=_WS, force_rewrite=True)
+        for root, _, names in os.walk(folder):
+            for name in names:
+                p = os.path.join(root, name)
+                with open(p, encoding="utf-8") as fh:
+                    out[os.path.relpath(p, folder).replace(os.sep, "/")] = fh.read()
+    return out, settings
+
+
+def _strip_date(text: str) -> str:
+    """OSQP's ``This file was autogenerated by OSQP on <date>`` line removed."""
+    return re.sub(r"^ \* This file was autogenerated by OSQP on .*\n", "", text, flags=re.M)
+
+
+_C_COMMENT = re.compile(r"/\*.*?\*/|//[^\n]*", re.S)
+
+
+def _without_comments(text: str) -> str:
+    return _C_COMMENT.sub(lambda m: "\n" * m.group(0).count("\n"), text)
+
+
+def _amalgamation(files: dict) -> str:
+    """OSQP's embedded sources as one translation unit: each local header inlined once."""
+    heads = {}
+    for path, text in files.items():
+        if path.startswith("inc/") or path == "osqp_configure.h":
+            heads.setdefault(path.rsplit("/", 1)[-1], text)
+    seen: set[str] = set()
+    out: list[str] = []
+
+    def emit(text: str, name: str):
+        for line in text.splitlines(keepends=True):
+            m = re.match(r'\s*#\s*include\s*"([^"]+)"', line)
+            if m and m.group(1) in heads:
+                if m.group(1) not in seen:
+                    seen.add(m.group(1))
+                    out.append(f"/* ---- {m.group(1)} (inlined) ---- */\n")
+                    emit(heads[m.group(1)], m.group(1))
+                continue
+            out.append(line)
+        if not out[-1].endswith("\n"):
+            out.append("\n")
+
+    seen.add("osqp_configure.h")
+    emit(_strip_date(heads["osqp_configure.h"]), "osqp_configure.h")
+    for path in sorted(p for p in files if p.startswith("src/") and p.endswith(".c")):
+        out.append(f"/* ---- {path} ---- */\n")
+        emit(files[path], path)
+    text = "".join(out)
+    # the two message tables are the only data OSQP defines: make them read-only
+    text = re.sub(r"const char\s*\*\s*(OSQP_(?:STATUS|ERROR)_MESSAGE)\s*\[\]", r"const char * const \1[]", text)
+    return text
+
+
+def _external_names(text: str) -> list[str]:
+    """Names OSQP's sources give external linkage (functions and the message tables)."""
+    s = _without_comments(text)
+    names = set(re.findall(r"^(?!static\b|typedef\b|extern\b|return\b|#|else\b|if\b)"
+                           r"[A-Za-z_][\w \t*]*?\b([A-Za-z_]\w*)\s*\(", s, flags=re.M))
+    names |= set(re.findall(r"^const char \* const (\w+)\[\]", s, flags=re.M))
+    return sorted(n for n in names if not n.startswith("sdq_"))
+
+
+# -- OSQP's workspace → a caller-owned struct -------------------------------------------
+_DECL = re.compile(r"^(?P<type>[A-Za-z_]\w*)\s+(?P<name>\w+)\s*(?:\[(?P<len>\d+)\])?\s*(?P<init>=\s*\{)?\s*;?\s*$")
+
+
+def _workspace(text: str, prefix: str):
+    """Parse OSQP's ``*_workspace.c`` into (members, const initial data, init body, layout).
+
+    Every global ``TYPE sdqws_NAME[N] = {…};`` becomes the member ``o_NAME`` of the
+    caller's struct, initialised from a ``static const`` copy; every global struct is
+    built in ``qp_init`` from its initialiser with each workspace name replaced by the
+    member of the caller's struct (C99 allows non-constant initialisers of automatic
+    aggregates).
+    """
+    lines = _strip_date(text).splitlines()
+    decls, i = [], 0
+    while i < len(lines):
+        ln = lines[i].rstrip()
+        i += 1
+        if not ln or ln.startswith(("/*", " *", "#", "*")):
+            continue
+        m = _DECL.match(ln)
+        if not m or not m.group("name").startswith(_WS):
+            raise InputError(f"unexpected line in OSQP's generated workspace: {ln!r}")
+        body = []
+        if m.group("init"):
+            while lines[i].strip() != "};":
+                body.append(lines[i].strip())
+                i += 1
+            i += 1
+        decls.append((m.group("type"), m.group("name")[len(_WS):], m.group("len"), body))
+    names = {d[1] for d in decls}
+
+    def ref(expr: str) -> str:
+        return re.sub(rf"\b{_WS}(\w+)", lambda mm: f"w->o_{mm.group(1)}" if mm.group(1) in names
+                      else mm.group(0), expr)
+
+    members, consts, init, layout = [], [], [], []
+    for typ, name, length, body in decls:
+        if typ not in OSQP_LP64_TYPES:
+            raise InputError(f"OSQP's workspace uses type {typ}, unknown to screwdq (OSQP {osqp_version()})")
+        if length:
+            members.append(f"  {typ} o_{name}[{length}];")
+            layout.append((typ, int(length)))
+            if body:
+                vals = [v.rstrip(",") for v in body]
+                if len(vals) != int(length):
+                    raise InputError(f"OSQP workspace array {name}: {len(vals)} values for length {length}")
+                consts.append(f"static const {typ} {prefix}_qp_init_{name}[{length}] = {{\n  "
+                              + ",\n  ".join(vals) + "\n};")
+                init.append(f"  memcpy(w->o_{name}, {prefix}_qp_init_{name}, sizeof w->o_{name});")
+        else:
+            members.append(f"  {typ} o_{name};")
+            layout.append((typ, 1))
+            items = ref("\n".join(b for b in body)).replace("\n", "\n      ")
+            init.append(f"  {{\n    {typ} t = {{\n      {items}\n    }};\n    w->o_{name} = t;\n  }}")
+    return "\n".join(members), "\n".join(consts) + "\n", "\n".join(init), layout
+
+
+def _lp64_size(layout) -> int:
+    """sizeof a struct of ``(type, count)`` members on LP64 (natural alignment)."""
+    off, align = 0, 1
+    for typ, count in layout:
+        size, a = OSQP_LP64_TYPES[typ] if typ in OSQP_LP64_TYPES else {"double": (8, 8), "int": (4, 4),
+                                                                        "ptr": (8, 8)}[typ]
+        off = (off + a - 1) // a * a + size * count
+        align = max(align, a)
+    return (off + align - 1) // align * align
+
+
+def _settings_doc(settings) -> str:
+    return "\n".join(f" *   {k} = {v:g}" if isinstance(v, float) else f" *   {k} = {v}" for k, v in settings)
+
+
+class QPFiles:
+    """What :func:`qp_files` returns: the files and the numbers the header documents."""
+
+    def __init__(self, files, work_bytes, osqp_bytes, settings):
+        self.files, self.work_bytes, self.osqp_bytes, self.settings = files, work_bytes, osqp_bytes, settings
+
+
+def qp_files(prefix: str, lib: str, n: int) -> QPFiles:
+    """``<prefix>_qp.h`` / ``.c``: OSQP's generated solver of the n-joint redundancy QP."""
+    if not 1 <= n <= 64:
+        raise InputError(f"{lib}: redundancy QP for n = {n} joints (1…64 supported)")
+    gen, settings = _osqp_codegen(n)
+    ws_name = f"{_WS}workspace.c"
+    if ws_name not in gen or "osqp_configure.h" not in gen:
+        raise InputError(f"OSQP {osqp_version()}'s code generator wrote no {ws_name}")
+    amal = _amalgamation(gen)
+    renames = _external_names(amal)
+    members, consts, init, layout = _workspace(gen[ws_name], prefix)
+    nnz = n * (n + 1) // 2
+    osqp_bytes = _lp64_size(layout)
+    work_bytes = _lp64_size(layout + [("OSQPFloat", nnz + 5 * n + n * n + n), ("int", 1)])
+    pu = prefix.upper()
+    common = dict(P=prefix, PU=pu, LIB=lib, N=n, NNZ=nnz, VERSION=__version__, OSQP_VERSION=osqp_version())
+    header = _template("qp.h.in").substitute(
+        common, GUARD=f"{pu}_QP_H", SETTINGS=_settings_doc(settings), WORK_BYTES=work_bytes,
+        WORK_DOUBLES=(work_bytes + 7) // 8, OSQP_BYTES=osqp_bytes, MAX_ITER=dict(settings)["max_iter"])
+    ignored = ("unused-parameter", "unused-function", "unused-variable", "unused-but-set-variable",
+               "empty-body", "parentheses", "sign-compare", "missing-field-initializers")
+    pre = [f"/* {prefix}_qp.c -- the redundancy QP of {lib}; documentation: {prefix}_qp.h.",
+           f" * Generated by screwdq {__version__}; do not edit.  Below: OSQP {osqp_version()}'s embedded",
+           " * sources (its code generator's copy, parameters = matrices), amalgamated into this one",
+           " * file with each OSQP symbol renamed, then OSQP's generated workspace as a caller-owned",
+           " * struct, then the solve.  OSQP (https://osqp.org): Apache License 2.0, (c) the OSQP",
+           " * developers. */",
+           f'#include "{prefix}_qp.h"',
+           "#include <limits.h>", "#include <math.h>", "#include <stddef.h>", "#include <stdlib.h>",
+           "#include <string.h>", "",
+           "/* every OSQP symbol with external linkage gets this library's prefix */"]
+    pre += [f"#define {name} {prefix}_osqp_{name}" for name in renames]
+    pre += ["", "#if defined(__GNUC__)", "#pragma GCC diagnostic push"]
+    pre += [f'#pragma GCC diagnostic ignored "-W{w}"' for w in ignored]
+    pre += ["#endif", ""]
+    body = "\n".join(pre) + "\n" + amal + "\n#if defined(__GNUC__)\n#pragma GCC diagnostic pop\n#endif\n"
+    body += _template("qp.c.in").substitute(common, WS_MEMBERS=members, WS_CONST=consts, WS_INIT=init)
+    return QPFiles({f"{prefix}_qp.h": header, f"{prefix}_qp.c": body}, work_bytes, osqp_bytes, settings)
+
+
+# -- the cycle ---------------------------------------------------------------------------
+def cts_laws(entries) -> list[tuple[str, str]]:
+    """``(law, doc)`` of every ``cts_step_<law>`` among the library's entries, in order."""
+    return [(e.name[len("cts_step_"):], e.doc) for e in entries if e.name.startswith("cts_step_")]
+
+
+def cycle_files(prefix: str, lib: str, entries, n: int) -> dict[str, str]:
+    """``<prefix>_cycle.h`` / ``.c`` and the QP files, for a dual-arm library's entries.
+
+    ``entries``: the library's :class:`~screwdq.codegen.emit.Entry` objects as
+    :func:`~screwdq.codegen.emit.library_files` hands them over (Functions named after
+    their C symbols), with ``setpoint_linear`` and at least one ``cts_step_<law>``;
+    ``n``: the joint count.
+    """
+    laws = cts_laws(entries)
+    byname = {e.name: e for e in entries}
+    if not laws or "setpoint_linear" not in byname:
+        raise InputError(f"{lib}: a cycle needs setpoint_linear and a cts_step_<law> function")
+    qp = qp_files(prefix, lib, n)
+    used = ["setpoint_linear"] + [f"cts_step_{law}" for law, _ in laws]
+    fns = {k: byname[k].function for k in used}
+    ng = None
+    for law, _ in laws:
+        f = fns[f"cts_step_{law}"]
+        shapes = [f.sparsity_in(i).shape for i in range(f.n_in())] + [f.sparsity_out(i).shape for i in range(f.n_out())]
+        if shapes[:5] != [(n, 1), (8, 1), (8, 1), (8, 1), (8, 1)] or shapes[6:] != [(12, n), (12, 1), (8, 1), (8, 1)]:
+            raise InputError(f"{lib}: cts_step_{law} has an unexpected signature {shapes}")
+        if ng is not None and shapes[5] != (ng, 1):
+            raise InputError(f"{lib}: the cts laws take gains of different lengths")
+        ng = shapes[5][0]
+    sz = {k: max(1, max(getattr(f, f"sz_{k}")() for f in fns.values())) for k in ("w", "iw", "arg", "res")}
+    checks = "\n".join(f"typedef char {prefix}_cycle_fits_{k}_{kind}[({prefix}_{k}_SZ_{kind.upper()} <= "
+                       f"{sz[kind]}) ? 1 : -1];" for k in used for kind in ("w", "iw", "arg", "res"))
+    # LP64 layout of the data block (config, QP block, arrays, work)
+    config = [("double", 8 + 8 + ng + 3 * n + 3 + 12 + 16 + 16 + 2 + 2 + 2 + 16), ("int", 2)]
+    data_layout = config + [("double", (qp.work_bytes + 7) // 8), ("double", 12 * n + 12 + 32 + 12 + 1 + sz["w"]),
+                            ("ptr", sz["arg"] + sz["res"]), ("int", sz["iw"])]
+    data_bytes = _lp64_size(data_layout)
+    pu = prefix.upper()
+    common = dict(P=prefix, PU=pu, LIB=lib, N=n, NG=ng, VERSION=__version__)
+    decls = "".join(_template("cycle_law.h.in").substitute(common, LAW=law, DOC=doc.replace("*/", "* /"))
+                    for law, doc in laws)
+    defs = "".join(_template("cycle_law.c.in").substitute(common, LAW=law) for law, _ in laws)
+    header = _template("cycle.h.in").substitute(
+        common, GUARD=f"{pu}_CYCLE_H", LAWS=", ".join(law for law, _ in laws), DATA_BYTES=data_bytes,
+        QP_BYTES=(qp.work_bytes + 7) // 8 * 8, SZ_W=sz["w"], SZ_IW=sz["iw"], SZ_ARG=sz["arg"], SZ_RES=sz["res"],
+        LAW_DECLS=decls)
+    source = _template("cycle.c.in").substitute(common, SIZE_CHECKS=checks, LAW_DEFS=defs)
+    files = dict(qp.files)
+    files[f"{prefix}_cycle.h"] = header
+    files[f"{prefix}_cycle.c"] = source
+    return files
+
+
+def cycle_manifest(n: int) -> dict:
+    """What a dual-arm library's manifest records about its QP (OSQP version and settings)."""
+    _, settings = _osqp_codegen(n)
+    return {"osqp_version": osqp_version(), "qp_settings": {k: v for k, v in settings}}
+
+
+def dual_library_files(dual) -> dict[str, bytes]:
+    """All files of a :class:`~screwdq.models.DualArmModel`'s library (kinematics, CTS steps,
+    set-points, QP and cycles), generated in memory -- for a pair that is not a registered target."""
+    from . import _dual_library, library_files
+
+    lib = _dual_library(dual)
+    return library_files(dual.name, lib.entries, notes=lib.notes, manifest_extra=lib.manifest_extra,
+                         sources=lib.sources)

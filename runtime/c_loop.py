@@ -1,0 +1,276 @@
+"""The CTS experiments as a C closed loop: the generated cycle on MuJoCo's C API.
+
+:func:`run_cts` builds (once, cached) a small C program from
+``templates/c_loop.c.in``, the dual-arm library's generated C (its cycle
+``sdq_<dual>_cts_cycle_<law>`` with OSQP's generated solver) and ``libmujoco``
+from the ``mujoco`` wheel, and runs the same experiment the Python loop runs --
+same scene XML, start, set-points, gains and limits, physics at the scene's step,
+the cycle every ``substeps`` steps, ``q_cmd = q + Δt q̇`` into the position servos.
+The program writes one record per cycle; this module returns them as the Python
+loop's series (``t``, ``q``, poses, ``step_us``, ``qp_us``) plus the joint commands,
+QP diagnostics, cycle times and heap-allocation counts, so the experiment computes
+the same metrics and plots from either loop.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+from typing import NamedTuple
+
+import numpy as np
+
+from screwdq._version import __version__
+from screwdq.codegen import TARGETS, target_files
+from screwdq.codegen.clib import cache_root, compiler
+from screwdq.codegen.cycle import dual_library_files
+from screwdq.codegen.emit import CFLAGS
+from screwdq.errors import InputError
+
+TEMPLATE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "templates", "c_loop.c.in")
+MAGIC = 5171401          # first number of a configuration / log of this program
+REPLAYS = 3              # warm-cache replays of the recorded cycles (timing)
+
+
+class CycleConfig(NamedTuple):
+    """The task of the C cycle (``sdq_<dual>_cts_config``): space 0 absolute, 1 relative;
+    each either follows the linear screw profile (``moving``) or holds ``hold``."""
+
+    stick_r: np.ndarray
+    stick_t: np.ndarray
+    gains: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    vmax: np.ndarray
+    dt: float
+    mu: float
+    w: float
+    moving: tuple            # (absolute, relative): 1 = follow the profile, 0 = hold
+    line: tuple              # per space: 6-vector
+    frame: tuple             # per space: UDQ
+    x0: tuple                # per space: UDQ
+    theta_f: tuple
+    d_f: tuple
+    t_f: tuple
+    hold: tuple              # per space: UDQ
+
+
+class LoopResult(NamedTuple):
+    """What :func:`run_cts` returns."""
+
+    series: dict             # per-cycle arrays (see module docstring)
+    cycle_ns: dict           # {p50, p99, max} of the cycle in the loop (task + QP)
+    replay_cycle_ns: dict    # {p50, p99, max} of the cycle function replayed back to back
+    allocations: int         # heap allocations inside the timed windows (loop and replays)
+    allocation_probe: int    # allocations the counter saw for one malloc/free (must be 2)
+    replay_mismatches: int   # replayed cycles whose command or iterations differ (must be 0)
+    cpu: int                 # CPU the loop was pinned to (-1: not pinned)
+    program: str             # path of the built program
+
+
+def mujoco_paths() -> tuple[str, str]:
+    """``(include dir, libmujoco path)`` inside the installed ``mujoco`` wheel."""
+    import mujoco
+
+    root = os.path.dirname(os.path.abspath(mujoco.__file__))
+    inc = os.path.join(root, "include")
+    libs = sorted(f for f in os.listdir(root) if f.startswith("libmujoco.so"))
+    if not os.path.exists(os.path.join(inc, "mujoco", "mujoco.h")) or not libs:
+        raise RuntimeError(f"the mujoco wheel at {root} ships no C headers or libmujoco")
+    return inc, os.path.join(root, libs[-1])
+
+
+_FILES: dict = {}
+
+
+def robot_library_files(robot, dual) -> dict[str, bytes]:
+    """The generated files of a robot file's dual arm -- the library the Python loop's
+    evaluator compiles (``screwdq generate --model``'s bytes; Baxter's are generated/'s)."""
+    from screwdq.codegen import build_library, robot_targets
+
+    key = (robot.spec.path, dual.name, dual.ref.table.digest(), dual.tool.table.digest())
+    if key not in _FILES:
+        target = next((t for t in robot_targets(robot) if t.name == dual.name), None)
+        _FILES[key] = build_library(target) if target is not None else dual_library_files(dual)
+    return _FILES[key]
+
+
+def _width(n: int) -> int:
+    return 42 + 3 * n
+
+
+def build_program(files: dict[str, bytes]) -> tuple[str, dict]:
+    """Compile the loop program for a library's files (cached by content); returns
+    ``(path, manifest)``."""
+    import json
+
+    manifest = json.loads(files["manifest.json"])
+    prefix, n = manifest["prefix"], int(manifest["n"])
+    names = [f["function"] for f in manifest["functions"]]
+    laws = [k[len("cts_step_"):] for k in names if k.startswith("cts_step_")]
+    if f"{prefix}_cycle.c" not in files:
+        raise InputError(f"{manifest['library']}: the generated library has no cycle (regenerate it)")
+    gains = next(f for f in manifest["functions"] if f["function"] == f"cts_step_{laws[0]}")["inputs"][5]["shape"][0]
+    with open(TEMPLATE, encoding="utf-8") as fh:
+        import string
+
+        main = string.Template(fh.read()).substitute(
+            P=prefix, LIB=manifest["library"], N=n, NG=gains, VERSION=__version__, MAGIC=MAGIC,
+            WIDTH=_width(n), TASKS=", ".join(f"{prefix}_cts_task_{k}" for k in laws),
+            CYCLES=", ".join(f"{prefix}_cts_cycle_{k}" for k in laws))
+    inc, libmj = mujoco_paths()
+    sources = {k: v for k, v in files.items() if k.endswith((".c", ".h"))}
+    digest = hashlib.sha256(b"".join(k.encode() + b"\0" + sources[k] for k in sorted(sources))
+                            + main.encode() + CFLAGS.encode() + libmj.encode()).hexdigest()[:20]
+    folder = os.path.join(cache_root(), f"{prefix}-loop-{digest}")
+    exe = os.path.join(folder, "loop")
+    if os.path.exists(exe):
+        return exe, manifest
+    os.makedirs(folder, exist_ok=True)
+    work = tempfile.mkdtemp(dir=folder, prefix=".build-")
+    try:
+        for name, data in sources.items():
+            with open(os.path.join(work, name), "wb") as fh:
+                fh.write(data)
+        with open(os.path.join(work, "loop.c"), "w", encoding="utf-8") as fh:
+            fh.write(main)
+        cc = compiler()
+        lib_c = sorted(k for k in sources if k.endswith(".c"))
+        procs = [(c, subprocess.Popen([cc, *CFLAGS.split(), "-c", c, "-o", c[:-2] + ".o"], cwd=work,
+                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
+                 for c in lib_c]
+        for c, p in procs:
+            _, err = p.communicate()
+            if p.returncode != 0:
+                raise RuntimeError(f"compiling {c} failed:\n{err[-4000:]}")
+        wrap = "-Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=free"
+        cmd = [cc, "-std=c99", "-O2", "-Wall", "-Wextra", f"-I{inc}", "-I.", "loop.c",
+               *[c[:-2] + ".o" for c in lib_c], libmj, f"-Wl,-rpath,{os.path.dirname(libmj)}", wrap,
+               "-lm", "-o", "loop"]
+        p = subprocess.run(cmd, cwd=work, capture_output=True, text=True)
+        if p.returncode != 0:
+            raise RuntimeError(f"building the C loop failed:\n{p.stderr[-4000:]}")
+        os.replace(os.path.join(work, "loop"), exe)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    return exe, manifest
+
+
+def _pin_cpu() -> int:
+    """The CPU to pin the loop to: the last one this process may run on (-1: unknown)."""
+    try:
+        cpus = sorted(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return -1
+    return cpus[-1] if cpus else -1
+
+
+def _stats(v) -> dict:
+    v = np.asarray(v, dtype=float)
+    return {"p50": float(np.percentile(v, 50)), "p99": float(np.percentile(v, 99)), "max": float(np.max(v))}
+
+
+def _config_text(values) -> str:
+    out = []
+    for v in values:
+        a = np.asarray(v, dtype=float).reshape(-1)
+        out.append(" ".join(repr(float(x)) for x in a))
+    return "\n".join(out) + "\n"
+
+
+def run_cts(files: dict[str, bytes], xml: str, scene, law: str, config: CycleConfig, q0, n_cycles: int,
+            noise=None, replays: int = REPLAYS, pin: bool = True) -> LoopResult:
+    """Run ``n_cycles`` of the CTS loop in C with the library ``files`` (controller ``law``).
+
+    ``scene`` is the Python :class:`~screwdq.runtime.sim.Scene` built from ``xml`` (it gives
+    the joint and actuator indices and the substeps; arms ``"ref"`` and ``"tool"``, the
+    reference arm's joints first in ``q``); ``noise``: ``(n_cycles, n)`` added to the joint
+    readings the controller sees.
+    """
+    exe, manifest = build_program(files)
+    laws = [k[len("cts_step_"):] for k in (f["function"] for f in manifest["functions"])
+            if k.startswith("cts_step_")]
+    if law not in laws:
+        raise InputError(f"{manifest['library']}: no generated controller {law!r} (have {', '.join(laws)})")
+    n = int(manifest["n"])
+    arms = [scene.arms["ref"], scene.arms["tool"]]
+    qadr = np.r_[arms[0].qpos, arms[1].qpos]
+    vadr = np.r_[arms[0].qvel, arms[1].qvel]
+    act = np.r_[arms[0].ctrl, arms[1].ctrl]
+    if len(qadr) != n:
+        raise InputError(f"{manifest['library']}: the scene's arms have {len(qadr)} joints, the library {n}")
+    if np.any(act < 0):
+        raise InputError("the C loop needs an actuator on every arm joint")
+    c = config
+    values = [MAGIC, laws.index(law), n_cycles, scene.substeps, _pin_cpu() if pin else -1, len(arms[0].qpos),
+              replays, qadr, vadr, act, q0, c.stick_r, c.stick_t, c.gains, c.lower, c.upper, c.vmax, c.dt, c.mu,
+              c.w]
+    for s in range(2):
+        values += [c.moving[s], c.line[s], c.frame[s], c.x0[s], c.theta_f[s], c.d_f[s], c.t_f[s], c.hold[s]]
+    if noise is not None:
+        noise = np.asarray(noise, dtype=float).reshape(n_cycles, n)
+        values += [1, noise]
+    else:
+        values += [0]
+    with tempfile.TemporaryDirectory(prefix="sdq-loop-") as tmp:
+        paths = [os.path.join(tmp, k) for k in ("scene.xml", "config.txt", "log.bin")]
+        with open(paths[0], "w", encoding="utf-8") as fh:
+            fh.write(xml)
+        with open(paths[1], "w", encoding="utf-8") as fh:
+            fh.write(_config_text(values))
+        p = subprocess.run([exe, *paths], capture_output=True, text=True)
+        if p.returncode != 0:
+            raise RuntimeError(f"the C loop failed (exit {p.returncode}): {p.stderr.strip()[-2000:]}")
+        raw = np.fromfile(paths[2], dtype=np.float64)
+    head, width = raw[:8], _width(n)
+    if int(head[0]) != MAGIC or int(head[1]) != n_cycles or int(head[2]) != width:
+        raise RuntimeError("the C loop wrote an unexpected log")
+    rec = raw[8:8 + n_cycles * width].reshape(n_cycles, width)
+    rep = raw[8 + n_cycles * width:].reshape(int(head[3]), n_cycles) if int(head[3]) else np.zeros((0, n_cycles))
+    o = 1 + 3 * n
+    L = {"t": rec[:, 0], "q": rec[:, 1:1 + n], "dq": rec[:, 1 + n:1 + 2 * n], "q_cmd": rec[:, 1 + 2 * n:o],
+         "x_abs": rec[:, o:o + 8], "x_rel": rec[:, o + 8:o + 16], "x_abs_d": rec[:, o + 16:o + 24],
+         "x_rel_d": rec[:, o + 24:o + 32], "qp_fallback": rec[:, o + 32].astype(int),
+         "qp_reason": rec[:, o + 33].astype(int), "qp_joint": rec[:, o + 34].astype(int),
+         "qp_status": rec[:, o + 35].astype(int), "qp_iterations": rec[:, o + 36].astype(int),
+         "qp_active": rec[:, o + 37].astype(int), "step_us": rec[:, o + 38] / 1e3, "qp_us": rec[:, o + 39] / 1e3,
+         "allocations": rec[:, o + 40].astype(int)}
+    L["cycle_ns"] = rec[:, o + 38] + rec[:, o + 39]
+    replay = rep.ravel() if len(rep) else L["cycle_ns"]
+    return LoopResult(L, _stats(L["cycle_ns"]), _stats(replay), int(head[6]), int(head[5]), int(head[7]),
+                      int(head[4]), exe)
+
+
+__all__ = ["CycleConfig", "LoopResult", "build_program", "library_sources", "mujoco_paths", "run_cts"]
+
+
+def cts_experiment_loop(files, xml, scene, controller, gains, solver, spec, x_abs0, x_rel0, sticks, q0,
+                        duration, n_cycles, noise=None) -> LoopResult:
+    """The C loop of a CTS experiment from the Python loop's own objects: the redundancy
+    ``solver`` (:class:`~screwdq.runtime.redundancy.RedundancySolver`: limits, Δt, μ, w),
+    the task ``spec`` (``space``, ``line``, ``frame``, ``x0``, ``theta``, ``d``), the held poses."""
+    moving = (1, 0) if spec["space"] == "absolute" else (0, 1)
+    ident = np.r_[1.0, 0, 0, 0, 0, 0, 0, 0]
+    per = lambda v, rest: tuple(v if m else rest for m in moving)   # noqa: E731
+    config = CycleConfig(
+        np.asarray(sticks[0], float), np.asarray(sticks[1], float), np.asarray(gains, float),
+        solver.lower, solver.upper, solver.velocity, solver.dt, solver.mu, solver.w, moving,
+        per(np.asarray(spec["line"], float), np.zeros(6)), per(np.asarray(spec["frame"], float), ident),
+        per(np.asarray(spec["x0"], float), ident), per(float(spec["theta"]), 0.0), per(float(spec["d"]), 0.0),
+        (float(duration),) * 2, (np.asarray(x_abs0, float), np.asarray(x_rel0, float)))
+    return run_cts(files, xml, scene, controller, config, q0, n_cycles, noise)
+
+
+def loop_metrics(res: LoopResult) -> dict:
+    """The C loop's additions to metrics.json: cycle times, allocations, pinning, QP iterations."""
+    it = res.series["qp_iterations"]
+    return {"loop": "c", "cycle_ns": res.cycle_ns, "cycle_ns_replay": res.replay_cycle_ns,
+            "cycle_timing_note": "cycle_ns: the generated cycle (set-points, control step, OSQP QP) timed with "
+                                 "clock_gettime inside the closed loop (physics steps in between); "
+                                 "cycle_ns_replay: the cycle function replayed back to back on the recorded "
+                                 f"inputs (warm cache, {REPLAYS} passes pooled)",
+            "cpu_pinned": res.cpu, "heap_allocations_in_cycles": res.allocations,
+            "allocation_counter_probe": res.allocation_probe, "replay_mismatches": res.replay_mismatches,
+            "qp_iterations": {"median": float(np.median(it)), "max": int(np.max(it)), "total": int(np.sum(it))}}
