@@ -137,7 +137,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     r = sub.add_parser("run", help="run an experiment in MuJoCo (writes DIR/metrics.json and PNG plots)")
     r.add_argument("experiment", metavar="EXPERIMENT")
-    r.add_argument("--controller", help="dq or conventional (default: the experiment's first)")
+    r.add_argument("--controller", help="the experiment's controller: dq (exact Jacobians), dq_as_printed "
+                   "(the thesis' printed (2.33)), conventional, … (default: the experiment's first)")
     r.add_argument("--model", help="cts-*: a dual-arm robot file or shipped robot (default baxter)")
     r.add_argument("--duration", type=float, metavar="S", help="task duration in seconds, at most 600")
     r.add_argument("--out", metavar="DIR", help="output folder (default out/EXPERIMENT-CONTROLLER)")

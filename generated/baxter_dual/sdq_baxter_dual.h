@@ -4,6 +4,7 @@
  *
  * Dual arm baxter_dual: reference baxter_right (7 joints), tool baxter_left (7 joints); q = [q_ref; q_tool].
  * Cooperative task space of thesis chapter 2 at the virtual-stick tips (sticks are inputs), and the whole CTS control steps (DQ and conventional).
+ * Whole control cycles with the redundancy QP (OSQP's generated solver): sdq_baxter_dual_cycle.h.
  *
  * Conventions (SPEC section 2): quaternion [w, x, y, z] (scalar first); dual quaternion
  * (DQ) 8-vector [primary(4); dual(4)], pose x = r + eps 1/2 t r (t in m); dual vector /
