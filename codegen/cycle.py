@@ -307,7 +307,7 @@ def cycle_files(prefix: str, lib: str, entries, n: int) -> dict[str, str]:
     checks = "\n".join(f"typedef char {prefix}_cycle_fits_{k}_{kind}[({prefix}_{k}_SZ_{kind.upper()} <= "
                        f"{sz[kind]}) ? 1 : -1];" for k in used for kind in ("w", "iw", "arg", "res"))
     # LP64 layout of the data block (config, QP block, arrays, work)
-    config = [("double", 8 + 8 + ng + 3 * n + 3 + 12 + 16 + 16 + 2 + 2 + 2 + 16), ("int", 2)]
+    config = [("double", 8 + 8 + ng + 3 * n + 3 + 12 + 16 + 16 + 2 + 2 + 2 + 16), ("int", 3)]
     data_layout = config + [("double", (qp.work_bytes + 7) // 8), ("double", 12 * n + 12 + 32 + 12 + 1 + sz["w"]),
                             ("ptr", sz["arg"] + sz["res"]), ("int", sz["iw"])]
     data_bytes = _lp64_size(data_layout)

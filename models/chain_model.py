@@ -56,6 +56,59 @@ def check_vector(x, n: int, owner: str, what: str = "q", detail: str = "") -> np
     return a
 
 
+def check_rows(x, n: int, owner: str, what: str = "q", detail: str = "") -> np.ndarray:
+    """``x`` as one sample, a float (n,) array (:func:`check_vector`), or a batch, a float
+    (N, n) array with one sample per row; else a one-line InputError.
+
+    >>> check_rows(np.zeros((3, 2)), 2, "arm").shape
+    (3, 2)
+    >>> check_rows([[0, 1, 2]], 2, "arm")
+    Traceback (most recent call last):
+    ...
+    screwdq.errors.InputError: arm: q must have 2 entries (or be an (N, 2) batch), got shape (1, 3)
+    """
+    try:
+        a = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{owner}: {what} must be numbers") from None
+    if a.ndim != 2:
+        return check_vector(a, n, owner, what, detail)
+    if a.shape[1] != n:
+        raise InputError(f"{owner}: {what} must have {n} entries{detail} (or be an (N, {n}) batch), "
+                         f"got shape {a.shape}")
+    finite = np.isfinite(a).all(axis=1)
+    if not finite.all():
+        raise InputError(f"{owner}: {what} contains NaN or Inf (row {int(np.flatnonzero(~finite)[0])})")
+    return a
+
+
+def stacked(function: ca.Function, evaluator, name: str, *args) -> list[np.ndarray]:
+    """Outputs of ``function`` (or the evaluator's function ``name``) for a batch: ``args`` are
+    (N, k) arrays (a sample per row) or single (k,) values shared by every sample; returns
+    per output (N, r) for a vector, (N, r, c) for a matrix.
+
+    The generated C evaluates the batch in one call (``evaluator.batch``); CasADi evaluates
+    ``function.map(N)``; any other evaluator is called once per sample.
+    """
+    N = next(len(a) for a in args if a.ndim == 2)
+    if evaluator is not None and hasattr(evaluator, "batch"):
+        return evaluator.batch(name, *args)
+    shapes = [function.size_out(i) for i in range(function.n_out())]
+    if evaluator is None:
+        if N == 0:
+            return [np.empty((0, r) if c == 1 else (0, r, c)) for r, c in shapes]
+        outs = function.map(N)(*[ca.DM(a.T) if a.ndim == 2 else ca.DM(a) for a in args])
+        outs = outs if isinstance(outs, (list, tuple)) else [outs]
+        res = []
+        for o, (r, c) in zip(outs, shapes):
+            v = np.array(o)
+            res.append(v.T if c == 1 else v.reshape(r, N, c).transpose(1, 0, 2))
+        return res
+    rows = [evaluator(name, *[a[i] if a.ndim == 2 else a for a in args]) for i in range(N)]
+    return [np.array([np.asarray(r[k]).reshape(rc) for r in rows]).reshape((N,) + ((rc[0],) if rc[1] == 1 else rc))
+            for k, rc in enumerate(shapes)]
+
+
 def chain_outputs(S, types, home, q, dq, frame=None) -> dict:
     """The expressions of :data:`FUNCTIONS` for one set of chain inputs (SX or DM)."""
     return {
@@ -187,21 +240,64 @@ class ChainModel:
             return self.evaluator(name, *args)
         return [np.array(v) for v in self.functions[name].call([ca.DM(a) for a in args])]
 
+    def _run(self, name, *args) -> list[np.ndarray]:
+        """Outputs of chain function ``name`` for ``q`` (and ``dq``): one sample, each (n,) →
+        outputs (8,) / (6, n); or a batch, each (N, n) → (N, 8) / (N, 6, n).
+
+        An evaluator with ``fast(name)`` (the generated C) takes a single sample through
+        preallocated buffers and checks NaN/Inf itself (status 1: the Python checks below
+        then name the problem); a batch goes to :func:`stacked` in one call.
+        """
+        fast = self._fast.get(name) if "_fast" in self.__dict__ else None
+        if fast is None and getattr(self.evaluator, "fast", None) is not None:
+            fast = self.__dict__.setdefault("_fast", {})[name] = (self.evaluator.fast(name), (self.n,))
+        if fast is not None:
+            call, shape = fast
+            try:
+                vs = [np.asarray(a, dtype=float) for a in args]
+            except (TypeError, ValueError):
+                vs = ()
+            if vs and vs[0].shape == shape and (len(vs) == 1 or vs[1].shape == shape):
+                status, outs = call(*vs)
+                if status == 0:
+                    return outs
+        what = ("q", "dq")
+        arrays = [check_rows(a, self.n, self.name, w) for a, w in zip(args, what)]
+        if arrays[0].ndim == 1:
+            for a, w in zip(arrays[1:], what[1:]):
+                if a.ndim != 1:
+                    raise InputError(f"{self.name}: q is one sample but {w} has shape {a.shape}")
+            outs = self._eval(name, *arrays)
+            return [np.asarray(o).reshape(8) if np.size(o) == 8 else np.asarray(o).reshape(6, self.n)
+                    for o in outs]
+        for a, w in zip(arrays[1:], what[1:]):
+            if a.shape != arrays[0].shape:
+                raise InputError(f"{self.name}: {w} must have the shape of the q batch {arrays[0].shape}, "
+                                 f"got {a.shape}")
+        return stacked(self.functions[name], self.evaluator, name, *arrays)
+
     def fk(self, q) -> np.ndarray:
-        """End-effector pose UDQ (A.51), shape (8,)."""
-        return self._eval("fk", self.check_q(q))[0].reshape(8)
+        """End-effector pose UDQ (A.51): shape (8,), or (N, 8) for a batch ``q`` of shape (N, n)."""
+        return self._run("fk", q)[0]
 
     def jacobian(self, q) -> np.ndarray:
-        """Screw Jacobian (A.55), shape (6, n), rows ``[ω; v_o]``."""
-        return self._eval("jacobian", self.check_q(q))[0].reshape(6, self.n)
+        """Screw Jacobian (A.55), shape (6, n) (batch: (N, 6, n)), rows ``[ω; v_o]``."""
+        return self._run("jacobian", q)[0]
+
+    def fk_jacobian(self, q) -> tuple[np.ndarray, np.ndarray]:
+        """Pose and screw Jacobian from one pass (A.51, A.55): ``(x (8,), J (6, n))``, or for a
+        batch ``q`` (N, n) ``(x (N, 8), J (N, 6, n))``."""
+        x, J = self._run("fk_jacobian", q)
+        return x, J
 
     def conventional_jacobian(self, q) -> np.ndarray:
-        """Conventional Jacobian (A.68), shape (6, n), rows ``[ω; v_ee]``."""
-        return self._eval("conventional_jacobian", self.check_q(q))[0].reshape(6, self.n)
+        """Conventional Jacobian (A.68), shape (6, n) (batch: (N, 6, n)), rows ``[ω; v_ee]``."""
+        return self._run("conventional_jacobian", q)[0]
 
     def jacobian_dot(self, q, dq) -> np.ndarray:
-        """Time derivative of the screw Jacobian (4.41), shape (6, n)."""
-        return self._eval("jacobian_dot", self.check_q(q), self.check_q(dq, "dq"))[0].reshape(6, self.n)
+        """Time derivative of the screw Jacobian (4.41), shape (6, n); a batch takes ``q`` and
+        ``dq`` of shape (N, n) and gives (N, 6, n)."""
+        return self._run("jacobian_dot", q, dq)[0]
 
 
 def _functions(outs: dict, q, dq, S, home) -> dict[str, ca.Function]:

@@ -29,7 +29,7 @@ from screwdq.symbolic import cts
 from screwdq.symbolic.dual_quaternion import IDENTITY
 
 from . import laws
-from .chain_model import ChainModel, check_vector
+from .chain_model import ChainModel, check_rows, check_vector, stacked
 
 #: Outputs of :func:`screwdq.symbolic.cts.dual_arm_cts` made into Functions (generated in this order).
 OUTPUTS = cts.CTSTerms._fields
@@ -87,7 +87,10 @@ class DualArmModel:
     ``absolute_jacobian(q, as_printed=False)`` (6, n), base-frame ``[ω; v_o]``, the
     exact derivative (E6) or (2.33) as printed; ``conventional_relative_jacobian``
     (2.35) and ``conventional_absolute_jacobian`` (2.34), base frame,
-    ``[ω; v_tip]``.  ``q = [q_ref; q_tool]``, ``n = n_ref + n_tool``.
+    ``[ω; v_tip]``.  ``q = [q_ref; q_tool]``, ``n = n_ref + n_tool``.  Each of these
+    (and ``ee_poses``, ``tip_poses``) also takes a batch ``q`` of shape (N, n) and returns
+    the results stacked, (N, 8) / (N, 6, n), evaluated in one call (the generated C loops
+    over the batch; CasADi maps the Function), the sticks shared by every sample.
     Numbers come from :attr:`functions` / :attr:`control_functions`, or from
     ``evaluator(function, *inputs) → [output arrays]`` over the same names when
     given (the generated C: :func:`screwdq.codegen.clib.c_dual`).
@@ -237,31 +240,37 @@ class DualArmModel:
         return check_vector(q, self.n, self.name, what, f" ({self.n_ref} reference + {self.n_tool} tool)")
 
     def split(self, q) -> tuple[np.ndarray, np.ndarray]:
-        """``(q_ref, q_tool)`` of a joint vector."""
-        a = self.check_q(q)
-        return a[:self.n_ref], a[self.n_ref:]
+        """``(q_ref, q_tool)`` of a joint vector, or of a batch (N, n) (columns split)."""
+        a = check_rows(q, self.n, self.name, "q", f" ({self.n_ref} reference + {self.n_tool} tool)")
+        return a[..., :self.n_ref], a[..., self.n_ref:]
 
     def _eval(self, key, q, sticks):
+        """One output: (8, 1) / (6, n) for one ``q`` (n,); for a batch (N, n): (N, 8, 1) / (N, 6, n),
+        evaluated in one call (:func:`~screwdq.models.chain_model.stacked`), the sticks shared."""
         s_r, s_t = (self._stick_r, self._stick_t) if sticks is None else (
             _unit_dq(sticks[0], f"{self.name}: reference stick"),
             _unit_dq(sticks[1], f"{self.name}: tool stick"))
-        args = (self.check_q(q), s_r, s_t)
+        a = check_rows(q, self.n, self.name, "q", f" ({self.n_ref} reference + {self.n_tool} tool)")
+        if a.ndim == 2:
+            out = stacked(self.functions[key], self.evaluator, key, a, s_r, s_t)[0]
+            return out[..., None] if out.ndim == 2 else out
+        args = (a, s_r, s_t)
         if self.evaluator is not None:
             return np.array(self.evaluator(key, *args)[0])
         return np.array(self.functions[key](*args))
 
     def ee_poses(self, q) -> tuple[np.ndarray, np.ndarray]:
-        """The two EE poses (A.51), without sticks."""
+        """The two EE poses (A.51), without sticks ((N, 8) each for a batch)."""
         q_r, q_t = self.split(q)
         return self.ref.fk(q_r), self.tool.fk(q_t)
 
     def tip_poses(self, q, sticks=None) -> tuple[np.ndarray, np.ndarray]:
         """The two stick-tip poses ``x_r s_r``, ``x_t s_t`` (§2.1)."""
-        return (self._eval("x_r", q, sticks).reshape(8), self._eval("x_t", q, sticks).reshape(8))
+        return (self._eval("x_r", q, sticks)[..., 0], self._eval("x_t", q, sticks)[..., 0])
 
     def relative_pose(self, q, sticks=None) -> np.ndarray:
-        """Relative pose (2.17) ``ʳx_t = x_r* x_t`` of the tips, shape (8,)."""
-        return self._eval("relative_pose", q, sticks).reshape(8)
+        """Relative pose (2.17) ``ʳx_t = x_r* x_t`` of the tips, shape (8,) (batch ``q`` (N, n): (N, 8))."""
+        return self._eval("relative_pose", q, sticks)[..., 0]
 
     def absolute_pose(self, q, convention: str = "thesis", sticks=None) -> np.ndarray:
         """Absolute pose, shape (8,): ``"thesis"`` tip mid-point (2.23–2.27) or ``"screw"`` mid-point (E9).
@@ -274,7 +283,7 @@ class DualArmModel:
             raise InputError(f"unknown absolute-pose convention {convention!r} "
                              f"(expected one of {', '.join(CONVENTIONS)})")
         key = "absolute_pose" if convention == "thesis" else "absolute_pose_screw"
-        return self._eval(key, q, sticks).reshape(8)
+        return self._eval(key, q, sticks)[..., 0]
 
     def relative_jacobian(self, q, sticks=None) -> np.ndarray:
         """Relative Jacobian (2.19–2.20), shape (6, n), in the reference-tip frame."""

@@ -1,4 +1,4 @@
-"""URDF → MJCF for MuJoCo (SPEC §5): kinematic tree and URDF inertias, primitive geometry.
+"""URDF → MJCF for MuJoCo: kinematic trees and URDF inertias, primitive geometry, robot files.
 
 MuJoCo cannot read Baxter's DAE meshes, so the converter works from Pinocchio's
 parsed model instead of the URDF text: every moving joint becomes a body placed
@@ -8,6 +8,19 @@ the URDF inertia of its subtree segment, a hinge or slide joint with the URDF
 limits, capsules between joint origins for looks (no collisions), and a site
 at every requested frame (e.g. the hand frames) so simulated poses can be
 compared with Pinocchio and our FK.
+
+:func:`robot_mjcf` converts a robot file (:mod:`screwdq.models.robot_file`): per arm,
+the reduced model of its URDF with every joint off the arm's chain locked at neutral
+(grippers, head, torso, legs, the other arm), its root mounted at ``placement ∘
+(oMbase at neutral)⁻¹`` so that the base link sits at its placement in the world (the
+robot's common frame: z up, gravity −9.81 m/s² along −z).  Arms of one URDF with the
+same mount and disjoint chains share one tree (Baxter, PR2, TALOS); any other arm is a
+copy of its URDF of its own (two Pandas).  :func:`scene_names` maps each arm to its
+MuJoCo joint and site names (the URDF's, prefixed ``<arm>_`` when arms would share
+them).  Position servos: Baxter's hand-tuned :data:`BAXTER_SERVO` for Baxter's URDF
+(:data:`HAND_TUNED_SERVOS`; derived gains change its chapter-2 errors by up to 2×), for
+every other robot :func:`derived_servo_gains` from the URDF inertias, with Baxter's lag
+τ = kv/kp = 0.05 s.
 """
 from __future__ import annotations
 

@@ -31,8 +31,9 @@ MAX_DEPTH = 64
 _Loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 
-def _prescan(text: str, label: str) -> None:
-    """Bound nesting depth and alias count on the event stream (flat: no recursion, no nodes).
+def _prescan(text: str, label: str) -> int:
+    """Bound nesting depth and alias count on the event stream (flat: no recursion, no nodes);
+    returns the number of aliases.
 
     Runs before composing because libyaml's composer recurses per nesting level and a
     deep enough ``[[[[…`` crashes the interpreter instead of raising.
@@ -52,6 +53,7 @@ def _prescan(text: str, label: str) -> None:
                 aliases += 1
                 if aliases > MAX_ALIASES:
                     raise InputError(f"{label}: more than {MAX_ALIASES} YAML alias references; refused")
+        return aliases
     finally:
         parser.dispose()
 
@@ -118,11 +120,12 @@ def load_yaml(path: str, what: str = "YAML file") -> object:
         raise InputError(f"{label} is not UTF-8 text (expected YAML)") from None
     loader = _Loader(text)
     try:
-        _prescan(text, label)
+        aliases = _prescan(text, label)
         node = loader.get_single_node()
         if node is None:
             return None
-        _check_graph(node, label)
+        if aliases:  # without aliases nothing expands: the graph is the text, already bounded
+            _check_graph(node, label)
         return loader.construct_document(node)
     except InputError:
         raise

@@ -66,6 +66,9 @@ class LoopResult(NamedTuple):
     allocations: int         # heap allocations inside the timed windows (loop and replays)
     allocation_probe: int    # allocations the counter saw for one malloc/free (must be 2)
     replay_mismatches: int   # replayed cycles whose command or iterations differ (must be 0)
+    shortcut_cycle_ns: dict  # {p50, p99, max} replayed with the QP shortcut (OSQP skipped when interior)
+    shortcut_cycles: int     # cycles the shortcut took (no limit active)
+    shortcut_max_dq_diff: float  # max |dq(shortcut) - dq(OSQP)| over the replay
     cpu: int                 # CPU the loop was pinned to (-1: not pinned)
     program: str             # path of the built program
 
@@ -117,7 +120,7 @@ def build_program(files: dict[str, bytes]) -> tuple[str, dict]:
         import string
 
         main = string.Template(fh.read()).substitute(
-            P=prefix, LIB=manifest["library"], N=n, NG=gains, VERSION=__version__, MAGIC=MAGIC,
+            P=prefix, PU=prefix.upper(), LIB=manifest["library"], N=n, NG=gains, VERSION=__version__, MAGIC=MAGIC,
             WIDTH=_width(n), TASKS=", ".join(f"{prefix}_cts_task_{k}" for k in laws),
             CYCLES=", ".join(f"{prefix}_cts_cycle_{k}" for k in laws))
     inc, libmj = mujoco_paths()
@@ -224,11 +227,12 @@ def run_cts(files: dict[str, bytes], xml: str, scene, law: str, config: CycleCon
         if p.returncode != 0:
             raise RuntimeError(f"the C loop failed (exit {p.returncode}): {p.stderr.strip()[-2000:]}")
         raw = np.fromfile(paths[2], dtype=np.float64)
-    head, width = raw[:8], _width(n)
+    head, width = raw[:12], _width(n)
     if int(head[0]) != MAGIC or int(head[1]) != n_cycles or int(head[2]) != width:
         raise RuntimeError("the C loop wrote an unexpected log")
-    rec = raw[8:8 + n_cycles * width].reshape(n_cycles, width)
-    rep = raw[8 + n_cycles * width:].reshape(int(head[3]), n_cycles) if int(head[3]) else np.zeros((0, n_cycles))
+    rec = raw[12:12 + n_cycles * width].reshape(n_cycles, width)
+    reps = raw[12 + n_cycles * width:].reshape(2, int(head[3]), n_cycles)
+    rep, rep_fast = reps[0].ravel(), reps[1].ravel()
     o = 1 + 3 * n
     L = {"t": rec[:, 0], "q": rec[:, 1:1 + n], "dq": rec[:, 1 + n:1 + 2 * n], "q_cmd": rec[:, 1 + 2 * n:o],
          "x_abs": rec[:, o:o + 8], "x_rel": rec[:, o + 8:o + 16], "x_abs_d": rec[:, o + 16:o + 24],
@@ -238,9 +242,10 @@ def run_cts(files: dict[str, bytes], xml: str, scene, law: str, config: CycleCon
          "qp_active": rec[:, o + 37].astype(int), "step_us": rec[:, o + 38] / 1e3, "qp_us": rec[:, o + 39] / 1e3,
          "allocations": rec[:, o + 40].astype(int)}
     L["cycle_ns"] = rec[:, o + 38] + rec[:, o + 39]
-    replay = rep.ravel() if len(rep) else L["cycle_ns"]
+    replay = rep if len(rep) else L["cycle_ns"]
+    fast = rep_fast if len(rep_fast) else L["cycle_ns"]
     return LoopResult(L, _stats(L["cycle_ns"]), _stats(replay), int(head[6]), int(head[5]), int(head[7]),
-                      int(head[4]), exe)
+                      _stats(fast), int(head[9]), float(head[8]), int(head[4]), exe)
 
 
 __all__ = ["CycleConfig", "LoopResult", "build_program", "library_sources", "mujoco_paths", "run_cts"]
@@ -271,6 +276,11 @@ def loop_metrics(res: LoopResult) -> dict:
                                  "clock_gettime inside the closed loop (physics steps in between); "
                                  "cycle_ns_replay: the cycle function replayed back to back on the recorded "
                                  f"inputs (warm cache, {REPLAYS} passes pooled)",
+            "cycle_ns_replay_shortcut": res.shortcut_cycle_ns,
+            "shortcut_note": "the replay with the QP shortcut (sdq_<dual>_qp_solve option SHORTCUT: the damped "
+                             "pseudo-inverse, which is the QP's exact minimiser when strictly inside the "
+                             "bounds, without OSQP; OSQP otherwise)",
+            "shortcut_cycles": res.shortcut_cycles, "shortcut_max_dq_diff": res.shortcut_max_dq_diff,
             "cpu_pinned": res.cpu, "heap_allocations_in_cycles": res.allocations,
             "allocation_counter_probe": res.allocation_probe, "replay_mismatches": res.replay_mismatches,
             "qp_iterations": {"median": float(np.median(it)), "max": int(np.max(it)), "total": int(np.sum(it))}}

@@ -222,6 +222,10 @@ def _seeds(arm, mirror: bool, rng, count: int = 8) -> list[np.ndarray]:
     return out + [rng.uniform(lo, hi) for _ in range(count)]
 
 
+def _rot_x(t: float) -> np.ndarray:
+    return np.array([[1.0, 0.0, 0.0], [0.0, np.cos(t), -np.sin(t)], [0.0, np.sin(t), np.cos(t)]])
+
+
 def _ee_target(R_tip, p_tip, stick) -> "pin.SE3":
     """EE pose whose virtual stick ends at the tip pose (R_tip, p_tip)."""
     return pin.SE3(np.asarray(R_tip, float), np.asarray(p_tip, float)) * dq_to_se3(stick).inverse()
@@ -266,7 +270,6 @@ def _search_start(dual) -> CTSStart:
     a_r, a_t = approach_axis(ref), approach_axis(tool)
     f_r, f_t = (np.eye(3)[(int(np.argmax(np.abs(a))) + 1) % 3] for a in (a_r, a_t))   # next axis: forward
     half = np.deg2rad(ROTATION_DEG) / 2
-    Rx = lambda t: np.array([[1, 0, 0], [0, np.cos(t), -np.sin(t)], [0, np.sin(t), np.cos(t)]])  # noqa: E731
     tried = 0
     for side in (1.0, -1.0):
         fwd = side * fwd0
@@ -285,7 +288,7 @@ def _search_start(dual) -> CTSStart:
                     # the end poses of both tasks from this start: absolute frame raised by the
                     # translation; relative pose turned by the rotation about forward
                     ends = [(F, M + trans * up, F, M + trans * up),
-                            (F @ Rx(-half), M, F @ Rx(half), M)]
+                            (F @ _rot_x(-half), M, F @ _rot_x(half), M)]
                     ok = all(solve_ik(dual.ref, se3_to_dq(_ee_target(Rr, pr, sticks[0])), [q_r]) is not None
                              and solve_ik(dual.tool, se3_to_dq(_ee_target(Rt, pt, sticks[1])), [q_t]) is not None
                              for Rr, pr, Rt, pt in ends)

@@ -95,7 +95,9 @@ OPTION_RULES = {
     "noise": ("--noise", lambda v: math.isfinite(v) and 0 <= v <= 1, "a standard deviation in [0, 1] rad"),
 }
 OPTIONS = {"rac-screw": ("mismatch",), "finger-ik": (), "thumb-index": ("position_only",),
-           "cts-abs-translation": ("servo_lag", "noise"), "cts-rel-rotation": ("servo_lag", "noise")}
+           "cts-abs-translation": ("servo_lag", "noise", "loop"), "cts-rel-rotation": ("servo_lag", "noise", "loop")}
+#: ``--loop``: the closed loop in Python (default) or as a C program (screwdq.runtime.c_loop)
+LOOPS = ("python", "c")
 OPTIONS.update({_name: ("servo_lag",) for _name in PLANNER})
 
 
@@ -122,6 +124,8 @@ def check_options(name: str, options: dict) -> None:
         flag = OPTION_RULES.get(key, (f"--{key.replace('_', '-')}",))[0]
         if allowed is not None and key in restricted and key not in allowed:
             raise InputError(f"{name} does not take {flag}")
+        if key == "loop" and value not in LOOPS:
+            raise InputError(f"--loop must be one of {', '.join(LOOPS)}, got {value!r}")
         if key in OPTION_RULES:
             _, ok, req = OPTION_RULES[key]
             try:

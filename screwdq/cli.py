@@ -71,6 +71,8 @@ def _cmd_run(args) -> int:
         options["position_only"] = True
     if args.mismatch:
         options["mismatch"] = True
+    if args.loop != "python":
+        options["loop"] = args.loop
     if args.model:
         options["model"] = args.model
     m = experiments.run(args.experiment, args.controller, args.duration, out, **options)
@@ -147,6 +149,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--position-only", action="store_true", help="thumb-index: the position-only relative task")
     r.add_argument("--mismatch", action="store_true",
                    help="rac-screw: plant masses/inertias ±10 %% and damping unknown to the controller")
+    r.add_argument("--loop", choices=("python", "c"), default="python",
+                   help="cts-*: run the closed loop in Python (default) or as a C program on MuJoCo's C API "
+                        "(the generated cycle with OSQP's generated solver; adds cycle_ns to metrics.json)")
     r.set_defaults(func=_cmd_run)
 
     b = sub.add_parser("bench", help="time the generated C against Pinocchio's C++ (one process, one run)")

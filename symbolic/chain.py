@@ -37,25 +37,43 @@ JOINT_TYPES = (REVOLUTE, PRISMATIC)
 #: residues stay, so the model is the URDF's).
 SNAP_TOL = 1e-14
 
+#: The values :func:`snap` rounds to: 0, ±½, ±√½, ±1 — the entries of the quaternions and
+#: rotation matrices of right-angle rotations (and of the identity).
+SNAP_VALUES = (0.0, 1.0, -1.0, 0.5, -0.5, float(np.sqrt(0.5)), -float(np.sqrt(0.5)))
+
+#: Tolerance of the *structure-finding* specialisation
+#: (:func:`screwdq.symbolic.local_chain.find_structure`): constants of a chain in its URDF
+#: joint frames within 1e-9 of a value of :data:`SNAP_VALUES` are taken as that value, so
+#: a URDF that prints π/2 as 1.57079632679 (quaternion entries 0.70710678118828,
+#: 0.5000000000024) gets its right angles back and the products with them cost additions
+#: only.  A snapped chain is kept only if it reproduces the unsnapped one within
+#: :data:`~screwdq.symbolic.local_chain.STRUCTURE_CHECK` (else the chain is specialised with
+#: :data:`SNAP_TOL`), so snapping never moves a model by more than that.
+STRUCTURE_TOL = 1e-9
+
 
 def snap(x, tol: float = SNAP_TOL):
-    """Round numeric entries within ``tol`` of 0, 1 or −1 to exactly that value (codegen constants).
+    """Round numeric entries within ``tol`` of a value of :data:`SNAP_VALUES` (0, ±½, ±√½, ±1)
+    to exactly that value (codegen constants).
 
     ``casadi.DM`` in gives DM out, other numbers (lists, numpy arrays) a float
     numpy array; SX/MX graphs are returned unchanged (nothing numeric to round).
     ``tol = 0`` rounds nothing.  Used by every specialised graph (chains, the dual
-    arm, dynamics placements and link frames) with :data:`SNAP_TOL`.
+    arm, dynamics placements and link frames) with :data:`SNAP_TOL`, and with
+    :data:`STRUCTURE_TOL` by the structure-finding specialisation.
 
     >>> snap([1e-17, 0.5, -0.999999999999999, 1 + 1e-15, 4.9e-12]).tolist()
     [0.0, 0.5, -1.0, 1.0, 4.9e-12]
     >>> show(snap(ca.DM([6e-17, 1 - 1e-16, -0.5])))
     [0, 1, -0.5]
+    >>> snap([0.70710678118828, 0.5000000000024, 1.1e-9], STRUCTURE_TOL).tolist() == [0.5 ** 0.5, 0.5, 1.1e-9]
+    True
     """
     if isinstance(x, (ca.SX, ca.MX)):
         return x
     a = np.array(x, dtype=float)
     if tol > 0:
-        for v in (0.0, 1.0, -1.0):
+        for v in SNAP_VALUES:
             a[np.abs(a - v) < tol] = v
         a = a + 0.0                              # no −0.0
     return ca.DM(a) if isinstance(x, ca.DM) else a

@@ -15,7 +15,7 @@ from screwdq.errors import InputError
 from screwdq.models.mjcf import (BAXTER_SERVO, SERVO_TIME_CONSTANT, derived_servo_gains, robot_mjcf,
                                  scene_names)
 from screwdq.models.robot_file import Robot
-from screwdq.models.se3 import se3_to_dq
+from screwdq.models.se3 import dq_to_se3, se3_to_dq
 from screwdq.verify.mujoco_check import TOL, check_mujoco_robot
 from screwdq.verify.pinocchio_ref import PinocchioChain, pose_error
 
@@ -123,10 +123,7 @@ def test_baxter_start_is_the_thesis_setup():
     assert np.allclose(st.midpoint, [0.75, 0.0, 0.25], atol=1e-12)
     for chain, q, y in ((dual.ref, st.q[:7], -0.15), (dual.tool, st.q[7:], 0.15)):
         M = PinocchioChain(chain.table)
-        pose = M.evaluate(q, np.zeros(7))[0]
-        from screwdq.models.se3 import dq_to_se3
-
-        T = dq_to_se3(pose)
+        T = dq_to_se3(M.evaluate(q, np.zeros(7))[0])
         assert np.allclose(T.translation, [0.75, y, 0.25], atol=1e-9)
         assert np.allclose(T.rotation[:, 2], [0, -np.sign(y), 0], atol=1e-9)    # z towards the other hand
         assert np.allclose(T.rotation[:, 0], [1, 0, 0], atol=1e-9)              # x forward
@@ -166,9 +163,11 @@ def test_cts_on_dual_panda_end_to_end(tmp_path):
     assert m["abs_position_m_final"] < 1e-3
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("experiment", ["cts-abs-translation", "cts-rel-rotation"])
-@pytest.mark.parametrize("controller", ["dq", "conventional"])
+@pytest.mark.parametrize("experiment,controller", [
+    ("cts-abs-translation", "dq"),
+    pytest.param("cts-abs-translation", "conventional", marks=pytest.mark.slow),
+    pytest.param("cts-rel-rotation", "dq", marks=pytest.mark.slow),
+    pytest.param("cts-rel-rotation", "conventional", marks=pytest.mark.slow)])
 def test_cts_on_two_ur5s_facing_each_other(tmp_path, experiment, controller):
     """A robot file no code names (tests/data/dual_ur5.yaml): MuJoCo check and both tasks."""
     from screwdq.runtime import experiments

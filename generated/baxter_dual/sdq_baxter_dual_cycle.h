@@ -22,7 +22,7 @@
  * q_cmd = q (hold) and the QP state is unchanged.
  *
  * Memory: the caller owns everything -- one sdq_baxter_dual_cts_data per controller instance
- * (sizeof = 20424 bytes on LP64, the worst case: the QP work block is
+ * (sizeof = 20432 bytes on LP64, the worst case: the QP work block is
  * 15496 bytes of it), filled once by sdq_baxter_dual_cts_init.  No heap allocation, no
  * writable global state.  The CasADi functions are called with the work arrays
  * inside the data block.
@@ -40,7 +40,7 @@ extern "C" {
 #define SDQ_BAXTER_DUAL_CTS_N 14
 #define SDQ_BAXTER_DUAL_CTS_ROWS 12
 #define SDQ_BAXTER_DUAL_CTS_GAINS 4
-#define SDQ_BAXTER_DUAL_CTS_DATA_BYTES 20424
+#define SDQ_BAXTER_DUAL_CTS_DATA_BYTES 20432
 
 /* The task of one cycle, set once.  Space s = 0 absolute (base frame), 1 relative
  * (reference-tip frame): moving[s] = 1 follows the linear screw profile (2.38)
@@ -64,6 +64,7 @@ typedef struct {
   double t_f[2];
   double hold[2][8];
   int moving[2];
+  int qp_options;             /* sdq_baxter_dual_qp_solve options: 0, or SDQ_BAXTER_DUAL_QP_SHORTCUT */
 } sdq_baxter_dual_cts_config;
 
 typedef struct {
@@ -95,7 +96,8 @@ typedef struct {
 } sdq_baxter_dual_cts_data;
 
 /* Check and copy the configuration, reset the QP (cold start).  Returns 0, or 1 for a
- * NULL pointer or a bad configuration (NaN/Inf, dt <= 0, mu or w < 0, moving not 0/1). */
+ * NULL pointer or a bad configuration (NaN/Inf, dt <= 0, mu or w < 0, moving not 0/1,
+ * unknown qp_options). */
 int sdq_baxter_dual_cts_init(sdq_baxter_dual_cts_data* data, const sdq_baxter_dual_cts_config* config);
 
 /* The QP half of a cycle (after a sdq_baxter_dual_cts_task_LAW that returned 0). */

@@ -13187,7 +13187,7 @@ int sdq_baxter_dual_dls(int m, const double* J, const double* xi, double mu, dou
 int sdq_baxter_dual_qp_solve(sdq_baxter_dual_qp_work* work, int m, const double* J, const double* xi,
                   const double q[14], const double lower[14], const double upper[14],
                   const double vmax[14], double dt, double mu, double w,
-                  const double* dq_null, double dq[14], sdq_baxter_dual_qp_info* info) {
+                  const double* dq_null, int options, double dq[14], sdq_baxter_dual_qp_info* info) {
   const int n = 14;
   struct sdq_baxter_dual_qp_ws* ws;
   OSQPSolver* solver;
@@ -13198,6 +13198,7 @@ int sdq_baxter_dual_qp_solve(sdq_baxter_dual_qp_work* work, int m, const double*
   if (!sdq_baxter_dual_qp_finite(J, m * n) || !sdq_baxter_dual_qp_finite(xi, m) || !sdq_baxter_dual_qp_finite(q, n)) return 1;
   if (!sdq_baxter_dual_qp_finite(lower, n) || !sdq_baxter_dual_qp_finite(upper, n) || !sdq_baxter_dual_qp_finite(vmax, n)) return 1;
   if (dq_null && !sdq_baxter_dual_qp_finite(dq_null, n)) return 1;
+  if (options & ~SDQ_BAXTER_DUAL_QP_SHORTCUT) return 1;
   ws = (struct sdq_baxter_dual_qp_ws*)(void*)work;
   solver = &ws->o_solver;
   info->fallback = 0;
@@ -13222,6 +13223,15 @@ int sdq_baxter_dual_qp_solve(sdq_baxter_dual_qp_work* work, int m, const double*
     info->reason = SDQ_BAXTER_DUAL_QP_INFEASIBLE_LIMITS;
     info->joint = bad;
     return status;
+  }
+  if ((options & SDQ_BAXTER_DUAL_QP_SHORTCUT) && status == 0) {
+    for (i = 0; i < n; ++i)
+      if (!(ws->dls[i] > ws->lo[i] + 1e-9 && ws->dls[i] < ws->hi[i] - 1e-9)) break;
+    if (i == n) {
+      for (i = 0; i < n; ++i) dq[i] = ws->dls[i];
+      info->reason = SDQ_BAXTER_DUAL_QP_INTERIOR;
+      return 0;
+    }
   }
   /* P = 2 (J'J + (mu^2 + w) I), upper triangle by columns; c = -2 (J' xi + w dq_null) */
   d = mu * mu + w;

@@ -72,6 +72,13 @@ typedef struct {
 #define SDQ_BAXTER_DUAL_QP_NOT_SOLVED 2         /* OSQP status info.osqp_status is not solved / solved inaccurate */
 #define SDQ_BAXTER_DUAL_QP_UPDATE_REJECTED 3    /* OSQP refused the new data (info.osqp_status: its error code) */
 #define SDQ_BAXTER_DUAL_QP_NONFINITE 4          /* OSQP returned a non-finite solution */
+#define SDQ_BAXTER_DUAL_QP_INTERIOR 5           /* not a fallback: with SDQ_BAXTER_DUAL_QP_SHORTCUT, the damped solution
+                                         was strictly inside the bounds, so it is the QP's minimiser
+                                         (exactly) and OSQP was not run (iterations 0) */
+
+/* Options of sdq_baxter_dual_qp_solve. */
+#define SDQ_BAXTER_DUAL_QP_SHORTCUT 1           /* skip OSQP when the damped solution is strictly feasible
+                                         (the default 0 runs OSQP every call, like the Python solver) */
 
 typedef struct {
   int fallback;     /* 1: dq is the damped pseudo-inverse solution (see reason) */
@@ -89,14 +96,15 @@ int sdq_baxter_dual_qp_init(sdq_baxter_dual_qp_work* work);
 size_t sdq_baxter_dual_qp_work_bytes(void);
 
 /* One solve.  J: m-by-14 column-major (m >= 1); xi: m; q, lower, upper,
- * vmax: 14; dt > 0; mu, w >= 0; dq_null: 14 or NULL (zero).  Writes dq (14) and info.
+ * vmax: 14; dt > 0; mu, w >= 0; dq_null: 14 or NULL (zero); options: 0 or
+ * SDQ_BAXTER_DUAL_QP_SHORTCUT.  Writes dq (14) and info.
  * Returns 0 (QP solution or flagged fallback), 1 for bad arguments (NaN/Inf, sizes,
  * dt <= 0, negative mu or w; outputs untouched), 2 if the damped system is singular
  * (mu = w = 0 and J rank-deficient; dq set to 0). */
 int sdq_baxter_dual_qp_solve(sdq_baxter_dual_qp_work* work, int m, const double* J, const double* xi,
                   const double q[14], const double lower[14], const double upper[14],
                   const double vmax[14], double dt, double mu, double w,
-                  const double* dq_null, double dq[14], sdq_baxter_dual_qp_info* info);
+                  const double* dq_null, int options, double dq[14], sdq_baxter_dual_qp_info* info);
 
 /* The damped pseudo-inverse alone, by Cholesky: dq = (J'J + (mu^2 + w) I)^-1 (J' xi +
  * w dq_null).  work: 14*14 + 14 doubles (caller-owned).  Returns 0, 1 for bad

@@ -1,0 +1,531 @@
+"""Serial-chain kinematics in the chain's own joint frames (A.51, A.55–A.57, (4.41), §A.5).
+
+The screw form of :mod:`screwdq.symbolic.chain` writes a chain as home screws in the base
+frame, ``x = δ_1 ⋯ δ_n x_0`` (A.51).  The same pose factors through the joint frames a
+URDF defines::
+
+    x = C_0 E_1(q_1) C_1 E_2(q_2) ⋯ E_n(q_n) C_n
+
+``C_k = T(p_k) R(ρ_k)`` is the constant placement of joint frame k+1 in joint frame k
+(``C_0``: the first joint frame in the base frame, ``C_n``: the tip frame in the last
+joint frame), a translation ``p_k`` then a rotation ``ρ_k`` (a unit quaternion); ``E_k``
+is joint k's own motion about (along) its axis ``a_k`` given in its frame, turned by
+``q_k + θ_k`` (an offset ``θ_k`` absorbs a constant rotation about the axis).  Each
+``E_k`` is the exponential of (A.36) about a *local* axis, ``cos φ/2 + sin φ/2 a_k``:
+with ``a_k`` a coordinate axis it has two non-zero entries.  A :class:`LocalChain` holds
+these constants; every function below takes one and returns CasADi types (SX graphs for
+code generation, DM numbers), with the same outputs and conventions as the screw form:
+pose UDQ ``[r; d]``, screw Jacobian columns ``[l_i; m_i]`` (twist ``[ω; v_o]`` in the base
+frame, A.55–A.56), conventional columns ``[l_i; (p_i − p_ee) × l_i]`` (A.67–A.68), J̇ by
+(4.41).
+
+What makes the specialised graphs cheap (:func:`find_structure`):
+
+* constants within :data:`~screwdq.symbolic.chain.STRUCTURE_TOL` of 0, ±½, ±√½, ±1 are
+  taken as those values (a URDF's right angles printed to 12 digits);
+* a constant rotation about the next (or previous) joint's axis is moved into that
+  joint's offset; joint frames whose axis is not a coordinate axis are turned so it is;
+* a translation along a joint's axis commutes with the joint's motion and moves to the
+  placement before it (the axis *line* is unchanged), where it often merges;
+* a DQ product with a constant whose non-zero entries share one magnitude (a right-angle
+  rotation: ±½ or ±√½ entries) is a signed sum; the common factor is carried out of the
+  product (bilinearity) and all factors are applied once, folded into the first
+  constant.
+
+Which form each output uses is chosen for cost: the pose alone by DQ products
+(:func:`local_fk`, 16 mults per joint, additions per right-angle placement); anything with
+Jacobian columns by the rotation-matrix recursion (:func:`local_kinematics`: the column
+``l_i`` is a column of ``R``, ``m_i = p_i × l_i`` six products), with the pose quaternion
+carried alongside (8 mults per joint) and ``d = ½ t r`` once at the end.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple, Sequence
+
+import casadi as ca
+import numpy as np
+
+from ._types import column, cross
+from .chain import PRISMATIC, REVOLUTE, SNAP_TOL, STRUCTURE_TOL, snap
+from .dual_quaternion import dual_cross
+from .quaternion import quat_mul
+
+#: A structured chain (:func:`find_structure`) is kept only when its pose and joint screws
+#: stay within this of the chain as given, at a few configurations; otherwise the
+#: constants are rounded with :data:`~screwdq.symbolic.chain.SNAP_TOL` only.
+STRUCTURE_CHECK = 5e-11
+
+_SQRT_HALF = float(np.sqrt(0.5))
+
+
+class LocalChain(NamedTuple):
+    """A chain as constant placements between joint frames: ``x = C_0 E_1 C_1 ⋯ E_n C_n``.
+
+    Numbers only (numpy arrays); ``C_k = T(p_k) R(ρ_k)``.
+    """
+
+    rotations: tuple      #: n + 1 unit quaternions ρ_k ``[w, x, y, z]``
+    translations: tuple   #: n + 1 translations p_k (m), in frame k before ρ_k
+    axes: tuple           #: n unit joint axes a_k, each in its own joint frame
+    types: tuple          #: n joint types (``"revolute"``/``"prismatic"``)
+    offsets: tuple        #: n joint offsets θ_k: joint k moves by q_k + θ_k
+
+    @property
+    def n(self) -> int:
+        return len(self.types)
+
+
+class LocalKinematics(NamedTuple):
+    """What one pass of :func:`local_kinematics` gives (CasADi types)."""
+
+    x: object             #: tip pose UDQ ``[r; d]`` (A.34), or None without ``pose``
+    p: object             #: tip position (3)
+    R: object             #: tip rotation matrix (3×3)
+    screws: object        #: current joint lines ``[l_i; m_i = p_i × l_i]`` (6×n, A.56)
+    points: tuple         #: joint origins p_i (n points on the axes)
+
+
+# -- numeric helpers (constants) ----------------------------------------------------
+def _qmul_np(a, b):
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
+
+
+def _qconj_np(a):
+    return np.array([a[0], -a[1], -a[2], -a[3]])
+
+
+def _rotation(r):
+    """Rotation matrix of a constant unit quaternion, rounding noise removed (:func:`snap`)."""
+    return snap(_rot_np(r), SNAP_TOL)
+
+
+def _rot_np(r):
+    w, x, y, z = np.asarray(r, dtype=float) / np.linalg.norm(r)
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+def _quat_np(R):
+    """Unit quaternion of a rotation matrix (Shepperd's method), scalar ≥ 0."""
+    R = np.asarray(R, dtype=float)
+    t = np.trace(R)
+    k = int(np.argmax([t, R[0, 0], R[1, 1], R[2, 2]]))
+    if k == 0:
+        s = 2 * np.sqrt(1 + t)
+        q = [s / 4, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s]
+    elif k == 1:
+        s = 2 * np.sqrt(1 + 2 * R[0, 0] - t)
+        q = [(R[2, 1] - R[1, 2]) / s, s / 4, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s]
+    elif k == 2:
+        s = 2 * np.sqrt(1 + 2 * R[1, 1] - t)
+        q = [(R[0, 2] - R[2, 0]) / s, (R[0, 1] + R[1, 0]) / s, s / 4, (R[1, 2] + R[2, 1]) / s]
+    else:
+        s = 2 * np.sqrt(1 + 2 * R[2, 2] - t)
+        q = [(R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, s / 4]
+    q = np.array(q)
+    q = q / np.linalg.norm(q)
+    return -q if q[0] < 0 else q
+
+
+def _axis_quat(a, theta):
+    return np.r_[np.cos(theta / 2), np.sin(theta / 2) * np.asarray(a, dtype=float)]
+
+
+def _magnitudes(r, tol=1e-15):
+    """The distinct magnitudes of the non-zero entries of a constant quaternion."""
+    mags = []
+    for v in np.abs(np.asarray(r, dtype=float)):
+        if v > 0 and not any(abs(v - m) <= tol * max(1.0, m) for m in mags):
+            mags.append(v)
+    return mags
+
+
+def _simple(r) -> bool:
+    """True when ``R(r)`` is a signed permutation (a right-angle rotation): entries 0 or ±1."""
+    R = _rotation(r)
+    return bool(np.all((np.abs(R) < 1e-15) | (np.abs(np.abs(R) - 1) < 1e-15)))
+
+
+def _snap_quat(r, tol):
+    s = snap(np.asarray(r, dtype=float), tol)
+    if abs(np.linalg.norm(s) - 1) > 1e-15:           # only partly near the values: zeros only
+        s = np.asarray(r, dtype=float).copy()
+        s[np.abs(s) < tol] = 0.0
+        s = s / np.linalg.norm(s)
+    nz = np.flatnonzero(s)
+    return -s if s[nz[0]] < 0 else s + 0.0            # q ≡ −q: first non-zero entry positive
+
+
+def _coordinate_axis(a):
+    nz = np.flatnonzero(np.asarray(a))
+    return len(nz) == 1
+
+
+def _absorb_right(r, a, tol):
+    """``(ρ', θ)`` with ``ρ = ρ' Rot_a(θ)`` and ρ' a right-angle rotation, or None."""
+    R = _rotation(r)
+    ra = snap(R @ a, tol)
+    if not _coordinate_axis(ra):
+        return None
+    k = int(np.flatnonzero(a)[0]) if _coordinate_axis(a) else 0
+    b = np.zeros(3)
+    b[(k + 1) % 3] = 1.0
+    if abs(np.dot(b, a)) > 0.5:
+        b = np.array([0.0, 0, 1]) if abs(a[2]) < 0.9 else np.array([1.0, 0, 0])
+    b = b - a * np.dot(a, b)
+    b = b / np.linalg.norm(b)
+    Rb, Rab = R @ b, R @ np.cross(a, b)
+    best = None
+    for i in range(3):
+        if abs(ra[i]) > 0.5:
+            continue
+        for sgn in (1.0, -1.0):
+            e = np.zeros(3)
+            e[i] = sgn
+            th = float(np.arctan2(-np.dot(e, Rab), np.dot(e, Rb)))
+            rp = _snap_quat(_qmul_np(r, _axis_quat(a, -th)), tol)
+            if _simple(rp):
+                key = (int(np.count_nonzero(rp)), abs(th))
+                if best is None or key < best[0]:
+                    best = (key, rp, th)
+    return None if best is None else (best[1], best[2])
+
+
+# -- building a chain ----------------------------------------------------------------
+def local_chain(placements, axes, types: Sequence[str], tip) -> LocalChain:
+    """The :class:`LocalChain` of joint placements ``(R_k, p_k)`` (pose of joint frame k in
+    frame k−1, the first in the base frame), joint axes in their frames and the tip
+    placement ``(R, p)`` in the last joint frame: ``C = T(p) R`` (A.34), no offsets.
+
+    >>> c = local_chain([(np.eye(3), [0, 0, 1])], [[0, 0, 1]], ["revolute"], (np.eye(3), [1, 0, 0]))
+    >>> c.n, c.translations[1].tolist()
+    (1, [1.0, 0.0, 0.0])
+    """
+    types = tuple(types)
+    if len(placements) != len(types) or len(axes) != len(types):
+        raise ValueError(f"{len(types)} joint types need as many placements and axes, "
+                         f"got {len(placements)} and {len(axes)}")
+    for t in types:
+        if t not in (REVOLUTE, PRISMATIC):
+            raise ValueError(f"unknown joint type {t!r}")
+    rots = [_quat_np(R) for R, _ in list(placements) + [tip]]
+    trans = [np.asarray(p, dtype=float).reshape(3) for _, p in list(placements) + [tip]]
+    ax = []
+    for a in axes:
+        a = np.asarray(a, dtype=float).reshape(3)
+        if not np.isfinite(a).all() or np.linalg.norm(a) < 1e-12:
+            raise ValueError(f"joint axis {a.tolist()} is not a direction")
+        ax.append(a / np.linalg.norm(a))
+    return LocalChain(tuple(rots), tuple(trans), tuple(ax), types, tuple(0.0 for _ in types))
+
+
+def _cost(trans):
+    """Products the placements' translations cost (first one: folded with the first joint)."""
+    nnz = [int(np.count_nonzero(p)) for p in trans]
+    return 0.5 * nnz[0] + sum(nnz[1:])
+
+
+def _structured(chain: LocalChain, tol: float) -> LocalChain:
+    rots = [np.asarray(r, dtype=float) for r in chain.rotations]
+    trans = [np.asarray(p, dtype=float) for p in chain.translations]
+    axes = [np.asarray(a, dtype=float) for a in chain.axes]
+    offs = [float(o) for o in chain.offsets]
+    types = chain.types
+    n = chain.n
+    # 1. every axis a coordinate axis: turn joint frame k by A (e_z → a) where it is not
+    for k in range(n):
+        a = snap(axes[k], tol)
+        a = a / np.linalg.norm(a)
+        if not _coordinate_axis(a):
+            z = np.array([0.0, 0, 1])
+            v = np.cross(z, a)
+            A = np.r_[1 + a[2], v] if np.linalg.norm(v) > 1e-12 else np.array([0.0, 1, 0, 0])
+            A = A / np.linalg.norm(A)
+            rots[k] = _qmul_np(rots[k], A)
+            trans[k + 1] = _rot_np(A).T @ trans[k + 1]
+            rots[k + 1] = _qmul_np(_qconj_np(A), rots[k + 1])
+            a = z
+        axes[k] = a
+    # 2. constant rotations about an adjacent revolute axis become joint offsets
+    for j in range(n + 1):
+        r = _snap_quat(rots[j], tol)
+        if not _simple(r) and j < n and types[j] == REVOLUTE:
+            got = _absorb_right(r, axes[j], tol)
+            if got is not None:
+                r, th = got
+                offs[j] += th
+        if not _simple(r) and j >= 1 and types[j - 1] == REVOLUTE:
+            got = _absorb_right(_qconj_np(r), axes[j - 1], tol)     # ρ = Rot_a(θ) ρ''
+            if got is not None:
+                rc, th = got
+                r = _snap_quat(_qconj_np(rc), tol)
+                trans[j] = _rot_np(_axis_quat(axes[j - 1], th)).T @ trans[j]
+                offs[j - 1] -= th
+        rots[j] = r
+    trans = [snap(p, tol) for p in trans]
+    offs = [0.0 if abs(o) < tol else o for o in offs]
+    # 3. translations along a joint axis commute with its motion: move them back where cheaper
+    for j in range(n, 0, -1):
+        a = axes[j - 1]
+        beta = float(np.dot(trans[j], a))
+        if beta == 0.0:
+            continue
+        new = list(trans)
+        new[j] = snap(trans[j] - beta * a, tol)
+        new[j - 1] = snap(trans[j - 1] + beta * (_rotation(rots[j - 1]) @ a), tol)
+        if _cost(new) < _cost(trans):
+            trans = new
+    return LocalChain(tuple(rots), tuple(trans), tuple(axes), types, tuple(offs))
+
+
+def _samples(n):
+    rng = np.random.default_rng(15)
+    return [np.zeros(n)] + [rng.uniform(-np.pi, np.pi, n) for _ in range(4)]
+
+
+def _deviation(a: LocalChain, b: LocalChain) -> float:
+    worst = 0.0
+    for q in _samples(a.n):
+        ka, kb = local_kinematics(a, q), local_kinematics(b, q)
+        xa, xb = np.array(ka.x).ravel(), np.array(kb.x).ravel()
+        dx = min(np.abs(xa - xb).max(), np.abs(xa + xb).max())
+        worst = max(worst, dx, float(np.abs(np.array(ka.screws) - np.array(kb.screws)).max()))
+    return worst
+
+
+def find_structure(chain: LocalChain, tol: float = STRUCTURE_TOL) -> LocalChain:
+    """The same chain with constants that cost fewer operations (A.51 in local frames).
+
+    Joint frames turned so every axis is a coordinate axis; constant rotations about an
+    adjacent revolute axis moved into that joint's offset when what is left is a
+    right-angle rotation; constants within ``tol`` of 0, ±½, ±√½, ±1 rounded
+    (:func:`~screwdq.symbolic.chain.snap`); translations along a joint axis moved to the
+    placement before the joint where that removes a non-zero.  Same poses and joint
+    lines: the result is kept only if it stays within :data:`STRUCTURE_CHECK` of ``chain``
+    at a few configurations, else the rounding falls back to
+    :data:`~screwdq.symbolic.chain.SNAP_TOL`.  The pose's quaternion sign at q = 0 is kept.
+
+    >>> c = local_chain([(np.eye(3), [0, 0, 0.1]), (_rot_np([0.5 ** 0.5, -0.5 ** 0.5, 0, 0]), [0.2, 0, 0.3])],
+    ...                 [[0, 0, 1]] * 2, ["revolute"] * 2, (np.eye(3), [0, 0, 0.05]))
+    >>> s = find_structure(c)
+    >>> [p.tolist() for p in s.translations]          # the z offset 0.3 moved into the first placement
+    [[0.0, 0.0, 0.4], [0.2, 0.0, 0.0], [0.0, 0.0, 0.05]]
+    >>> np.round(s.rotations[1] * 2 ** 0.5, 12).tolist()
+    [1.0, -1.0, 0.0, 0.0]
+    """
+    out = _structured(chain, tol)
+    if tol > SNAP_TOL and _deviation(chain, out) > STRUCTURE_CHECK:
+        out = _structured(chain, SNAP_TOL)
+    x0, x1 = home_pose(chain), home_pose(out)
+    if float(np.dot(x0, x1)) < 0:                      # same UDQ sign as the chain given
+        out = out._replace(rotations=(-out.rotations[0],) + out.rotations[1:])
+    return out
+
+
+def home_pose(chain: LocalChain) -> np.ndarray:
+    """The tip pose UDQ at q = 0 (A.51 at the home configuration), numbers.
+
+    >>> home_pose(local_chain([(np.eye(3), [0, 0, 0])], [[0, 0, 1]], ["revolute"], (np.eye(3), [1, 0, 0]))).tolist()
+    [1.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.0, 0.0]
+    """
+    return np.array(local_fk(chain, np.zeros(chain.n))).ravel()
+
+
+# -- the graphs ----------------------------------------------------------------------
+def _factor(r):
+    """``(g, ρ/g)``: a common magnitude g of the constant quaternion's non-zero entries."""
+    mags = _magnitudes(r)
+    counts = [sum(1 for v in np.abs(r) if v > 0 and abs(v - m) <= 1e-15 * max(1.0, m)) for m in mags]
+    g = mags[int(np.argmax(counts))] if mags else 1.0
+    return g, np.asarray(r, dtype=float) / g
+
+
+def _check_q(chain: LocalChain, q, name="q"):
+    return column(q, chain.n, name)
+
+
+def _half_angle(chain, k, q):
+    phi = q[k] if chain.offsets[k] == 0 else q[k] + chain.offsets[k]
+    return phi / 2
+
+
+def local_fk(chain: LocalChain, q):
+    """Tip pose (A.51 in local frames): ``x = C_0 E_1(q_1) C_1 ⋯ E_n(q_n) C_n`` by DQ products.
+
+    ``E_k = cos φ/2 + sin φ/2 a_k`` (revolute, φ = q_k + θ_k) or ``1 + ε ½ q_k a_k``
+    (prismatic); ``X T(p) = (r, d + ½ r p)`` for a placement's translation; a placement's
+    rotation ρ with entries of one magnitude g is applied as the signed sum ``X (ρ/g)``
+    and ``g`` carried out (bilinearity), the product of all carried factors folded into
+    ``C_0``.
+
+    >>> c = local_chain([(np.eye(3), [0, 0, 0])], [[0, 0, 1]], ["revolute"], (np.eye(3), [1, 0, 0]))
+    >>> show(local_fk(c, [ca.pi / 2]))
+    [0.707107, 0, 0, 0.707107, 0, 0.353553, 0.353553, 0]
+    """
+    q = _check_q(chain, q)
+    n = chain.n
+    gains = [_factor(r) for r in chain.rotations[1:]]
+    G = float(np.prod([g for g, _ in gains]))
+    r = ca.DM(chain.rotations[0] * G)
+    d = 0.5 * quat_mul(ca.DM(np.r_[0.0, chain.translations[0]]), r)
+    for k in range(n):
+        a = chain.axes[k]
+        if chain.types[k] == REVOLUTE:
+            h = _half_angle(chain, k, q)
+            e = ca.vertcat(ca.cos(h), ca.sin(h) * ca.DM(a))
+            r, d = quat_mul(r, e), quat_mul(d, e)
+        else:
+            d = d + quat_mul(r, ca.vertcat(0, (0.5 * q[k]) * ca.DM(a)))
+        p = chain.translations[k + 1]
+        if np.any(p != 0):
+            d = d + quat_mul(r, ca.DM(np.r_[0.0, 0.5 * p]))
+        g, rho = gains[k]
+        if not (rho[0] == 1 and not np.any(rho[1:])):
+            r, d = quat_mul(r, ca.DM(rho)), quat_mul(d, ca.DM(rho))
+    return ca.vertcat(r, d)
+
+
+def _rot_about(a, c, s):
+    """Rotation matrix about the unit axis ``a`` with ``cos``/``sin`` given (Rodrigues)."""
+    a = np.asarray(a, dtype=float)
+    K = ca.DM([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    aa = ca.DM(np.outer(a, a))
+    return c * (ca.DM.eye(3) - aa) + s * K + aa
+
+
+def local_kinematics(chain: LocalChain, q, pose: bool = True) -> LocalKinematics:
+    """Joint lines, tip position and rotation, and (``pose``) the tip UDQ in one pass (A.51, A.56).
+
+    Rotation-matrix recursion ``R ← R R(ρ_k) Rot_{a_k}(φ_k)``, ``p ← p + R p_k``; the
+    current line of joint i is ``l_i = R a_i`` (a column of R for a coordinate axis),
+    ``m_i = p_i × l_i`` (A.17) with p_i the joint origin: the screw of (A.56).  With
+    ``pose`` the quaternion ``r`` is carried by the same products as in :func:`local_fk`
+    (the rotation's cos φ, sin φ then come from the half angles: one sin/cos pair per
+    joint) and ``x = r + ε ½ p r`` (A.34).  Prismatic joints: ``p ← p + q_i R a_i``.
+
+    >>> c = local_chain([(np.eye(3), [0, 0, 0]), (np.eye(3), [1, 0, 0])], [[0, 0, 1]] * 2,
+    ...                 ["revolute"] * 2, (np.eye(3), [1, 0, 0]))
+    >>> k = local_kinematics(c, [ca.pi / 2, 0])
+    >>> show(k.p); show(k.screws[:, 1].T)
+    [0, 2, 0]
+    [0, 0, 1, 1, 0, 0]
+    """
+    q = _check_q(chain, q)
+    n = chain.n
+    gains = [_factor(r) for r in chain.rotations[1:]]
+    R = ca.DM(_rotation(chain.rotations[0]))
+    p = ca.DM(chain.translations[0])
+    r = ca.DM(chain.rotations[0] * float(np.prod([g for g, _ in gains]))) if pose else None
+    lines, points = [], []
+    for k in range(n):
+        a = ca.DM(chain.axes[k])
+        l = ca.mtimes(R, a)
+        lines.append(ca.vertcat(l, cross(p, l)))
+        points.append(p)
+        if chain.types[k] == REVOLUTE:
+            if pose:
+                h = _half_angle(chain, k, q)
+                ch, sh = ca.cos(h), ca.sin(h)
+                c, s = ch * ch - sh * sh, 2 * (sh * ch)
+                r = quat_mul(r, ca.vertcat(ch, sh * a))
+            else:
+                phi = q[k] if chain.offsets[k] == 0 else q[k] + chain.offsets[k]
+                c, s = ca.cos(phi), ca.sin(phi)
+            R = ca.mtimes(R, _rot_about(chain.axes[k], c, s))
+        else:
+            p = p + l * q[k]
+        pk = chain.translations[k + 1]
+        if np.any(pk != 0):
+            p = p + ca.mtimes(R, ca.DM(pk))
+        rk = chain.rotations[k + 1]
+        if not (rk[0] == 1 and not np.any(rk[1:])):
+            R = ca.mtimes(R, ca.DM(_rotation(rk)))
+            if pose:
+                r = quat_mul(r, ca.DM(gains[k][1]))
+    x = ca.vertcat(r, quat_mul(ca.vertcat(0, 0.5 * p), r)) if pose else None
+    return LocalKinematics(x, p, R, ca.horzcat(*lines), tuple(points))
+
+
+def _columns(k: LocalKinematics, types):
+    cols = []
+    for i, t in enumerate(types):
+        s = k.screws[:, i]
+        cols.append(s if t == REVOLUTE else ca.vertcat(type(s).zeros(3), s[0:3]))
+    return ca.horzcat(*cols)
+
+
+def local_jacobian(chain: LocalChain, q):
+    """Screw Jacobian (A.55–A.57) from the local frames: column i ``[l_i; m_i]`` (revolute) or
+    ``[0; l_i]`` (prismatic), twist ``[ω; v_o]`` in the base frame.
+
+    >>> c = local_chain([(np.eye(3), [1, 0, 0])], [[0, 0, 1]], ["revolute"], (np.eye(3), [0, 0, 0]))
+    >>> show(local_jacobian(c, [0]).T)                  # z axis through x = 1
+    [0, 0, 1, 0, -1, 0]
+    """
+    return _columns(local_kinematics(chain, q, pose=False), chain.types)
+
+
+def local_fk_jacobian(chain: LocalChain, q):
+    """Tip pose (A.51) and screw Jacobian (A.55) from one pass of :func:`local_kinematics`.
+
+    >>> c = local_chain([(np.eye(3), [0, 0, 0])], [[0, 0, 1]], ["revolute"], (np.eye(3), [1, 0, 0]))
+    >>> x, J = local_fk_jacobian(c, [ca.pi / 2])
+    >>> show(x); show(J.T)
+    [0.707107, 0, 0, 0.707107, 0, 0.353553, 0.353553, 0]
+    [0, 0, 1, 0, 0, 0]
+    """
+    k = local_kinematics(chain, q)
+    return k.x, _columns(k, chain.types)
+
+
+def local_conventional_jacobian(chain: LocalChain, q):
+    """Conventional Jacobian (A.67–A.68): ``[l_i; (p_i − p_ee) × l_i]`` (revolute), ``[0; l_i]``.
+
+    >>> c = local_chain([(np.eye(3), [0, 0, 0])], [[0, 0, 1]], ["revolute"], (np.eye(3), [1, 0, 0]))
+    >>> show(local_conventional_jacobian(c, [0]).T)
+    [0, 0, 1, 0, 1, 0]
+    """
+    k = local_kinematics(chain, q, pose=False)
+    cols = []
+    for i, t in enumerate(chain.types):
+        l = k.screws[0:3, i]
+        if t == REVOLUTE:
+            cols.append(ca.vertcat(l, cross(k.points[i] - k.p, l)))
+        else:
+            cols.append(ca.vertcat(type(l).zeros(3), l))
+    return ca.horzcat(*cols)
+
+
+def local_jacobian_dot(chain: LocalChain, q, dq):
+    """Time derivative of the screw Jacobian (4.41): ``ṡ_i = vec(ω̂_{i−1} ŝ_i)``, ``ω̂_{i−1} = Σ_{j<i} J_j q̇_j``.
+
+    >>> c = local_chain([(np.eye(3), [0, 0, 0]), (np.eye(3), [1, 0, 0])], [[0, 0, 1]] * 2,
+    ...                 ["revolute"] * 2, (np.eye(3), [0, 0, 0]))
+    >>> show(local_jacobian_dot(c, [0, 0], [1, 0])[:, 1].T)
+    [0, 0, 0, 1, 0, 0]
+    """
+    J = local_jacobian(chain, q)
+    dq = column(dq, chain.n, "dq")
+    cols = [type(J).zeros(6)]
+    twist = J[:, 0] * dq[0]
+    for i in range(1, chain.n):
+        cols.append(dual_cross(twist, J[:, i]))
+        twist = twist + J[:, i] * dq[i]
+    return ca.horzcat(*cols)
+
+
+def home_screws(chain: LocalChain):
+    """The screw model of a local chain: home screws (6×n, base frame) and home pose (A.51 at q = 0).
+
+    >>> c = local_chain([(np.eye(3), [1, 0, 0])], [[0, 0, 1]], ["revolute"], (np.eye(3), [0, 0, 0]))
+    >>> S, x0 = home_screws(c)
+    >>> show(S.T); show(x0)
+    [0, 0, 1, 0, -1, 0]
+    [1, 0, 0, 0, 0, 0.5, 0, 0]
+    """
+    k = local_kinematics(chain, np.zeros(chain.n))
+    return k.screws, k.x
