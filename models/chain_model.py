@@ -18,11 +18,18 @@ import numpy as np
 
 from screwdq.errors import InputError
 from screwdq.symbolic import chain as sc
+from screwdq.symbolic import local_chain as lc
 
 from .screw_table import ScrewTable
 
 #: Specialised graphs round constants within this of 0/±1 (:func:`screwdq.symbolic.chain.snap`).
 SNAP_TOL = sc.SNAP_TOL
+#: The local-frame candidate rounds its constants within this of 0, ±½, ±√½, ±1
+#: (:func:`screwdq.symbolic.local_chain.find_structure`, :data:`~screwdq.symbolic.chain.STRUCTURE_TOL`).
+STRUCTURE_TOL = sc.STRUCTURE_TOL
+#: A URDF's joint frames are used only if they reproduce the table's home screws and pose
+#: within this (a table edited after import keeps its own screws).
+LOCAL_MATCH_TOL = 1e-9
 
 #: The chain functions every model exports (name → inputs, outputs).
 FUNCTIONS = {
@@ -120,6 +127,26 @@ def chain_outputs(S, types, home, q, dq, frame=None) -> dict:
     }
 
 
+def local_outputs(chain, q, dq) -> dict:
+    """The expressions of :data:`FUNCTIONS` from a chain in its joint frames
+    (:class:`~screwdq.symbolic.local_chain.LocalChain`)."""
+    return {
+        "fk": [lc.local_fk(chain, q)],
+        "jacobian": [lc.local_jacobian(chain, q)],
+        "conventional_jacobian": [lc.local_conventional_jacobian(chain, q)],
+        "jacobian_dot": [lc.local_jacobian_dot(chain, q, dq)],
+        "fk_jacobian": list(lc.local_fk_jacobian(chain, q)),
+    }
+
+
+def _cost(f: ca.Function) -> int:
+    """Instructions of an SX Function, a sin/cos/sqrt weighted as ten (candidate choice)."""
+    heavy = {ca.OP_SIN, ca.OP_COS, ca.OP_SQRT, ca.OP_ATAN2, ca.OP_ACOS, ca.OP_ASIN}
+    skip = {ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST}
+    return sum(10 if op in heavy else 1 for op in (f.instruction_id(k) for k in range(f.n_instructions()))
+               if op not in skip)
+
+
 class ChainModel:
     """Forward kinematics and Jacobians of one serial chain (SPEC §11).
 
@@ -171,16 +198,70 @@ class ChainModel:
 
         ``generic``: screws (6×n) and home pose (8) are run-time inputs ``S``,
         ``x0`` after ``q`` (and ``dq``): the thesis' cost model, only n and the
-        joint types are fixed.  ``specialised``: this table's constants folded,
-        expressed in whichever of the base frame and the home end-effector frame
-        needs fewer operations (:func:`~screwdq.symbolic.chain.express_in_frame`),
-        constants within ``snap`` of 0/±1 rounded (:data:`SNAP_TOL`).
+        joint types are fixed.  ``specialised``: this table's constants folded; per
+        function the cheapest of the screw form in the base frame or in the home
+        end-effector frame (:func:`~screwdq.symbolic.chain.express_in_frame`), constants
+        within ``snap`` of 0/±1 rounded (:data:`SNAP_TOL`), and, when the table comes
+        from a URDF, the chain in the URDF's joint frames with its structure found
+        (:mod:`screwdq.symbolic.local_chain`, constants within :data:`STRUCTURE_TOL`
+        of 0, ±½, ±√½, ±1 rounded) — :meth:`specialised_formulation` says which.
         """
         if mode == "generic":
             return generic_functions(self.types_key, self.n)
         if mode != "specialised":
             raise InputError(f"unknown code-generation mode {mode!r} (expected 'generic' or 'specialised')")
         return self._specialised(float(snap))[1]
+
+    def specialised_formulation(self, function: str, snap: float = SNAP_TOL) -> str:
+        """How the specialised ``function`` is built: ``"local"`` (URDF joint frames,
+        :mod:`screwdq.symbolic.local_chain`) or ``"screw"`` (home screws in the
+        :meth:`specialised_frame`)."""
+        forms = self._specialised(float(snap))[2]
+        if function not in forms:
+            raise InputError(f"unknown chain function {function!r} (expected one of {', '.join(FUNCTIONS)})")
+        return forms[function]
+
+    def local_chain(self, tol: float = STRUCTURE_TOL):
+        """The chain in its URDF's joint frames, structure found
+        (:func:`~screwdq.symbolic.local_chain.find_structure` with ``tol``), or ``None``
+        when the table has no URDF source or the URDF's frames do not reproduce the
+        table's home screws and pose within :data:`LOCAL_MATCH_TOL`."""
+        cache = self.__dict__.setdefault("_local_cache", {})
+        tol = float(tol)
+        if tol not in cache:
+            cache[tol] = self._build_local_chain(tol)
+        return cache[tol]
+
+    def _build_local_chain(self, tol: float):
+        t = self.table
+        if not (t.source or "").lower().endswith(".urdf"):
+            return None
+        from .local_frames import local_frames
+        try:
+            lf = local_frames(t)
+        except (InputError, OSError, ValueError):
+            return None
+        chain = lc.find_structure(lc.local_chain(lf.placements, lf.axes, lf.types, lf.tip), tol)
+        S, x0 = (np.array(v) for v in lc.home_screws(chain))
+        home = np.asarray(t.home, dtype=float).reshape(8)
+        x0 = x0.reshape(8)
+        if float(np.dot(x0, home)) < 0:                 # the table's UDQ sign (x ≡ −x)
+            chain = chain._replace(rotations=(-chain.rotations[0],) + tuple(chain.rotations[1:]))
+            x0 = -x0
+        if np.abs(S - np.asarray(t.screws, dtype=float)).max() > LOCAL_MATCH_TOL or \
+                np.abs(x0 - home).max() > LOCAL_MATCH_TOL:
+            return None
+        return chain
+
+    def specialised_kinematics(self, q, snap: float = SNAP_TOL) -> dict:
+        """``{"x", "p", "screws"}`` of one kinematics pass on the caller's symbols, as the
+        specialised ``fk_jacobian`` builds it (for composite graphs: dual arm, control
+        steps): tip pose (A.51), tip position, current joint lines (A.56), 6×n."""
+        if self.specialised_formulation("fk_jacobian", snap) == "local":
+            k = lc.local_kinematics(self.local_chain(), q)
+            return {"x": k.x, "p": k.p, "screws": k.screws}
+        S, home, F = self.specialised_screws(snap)
+        return sc.kinematics(S, self.table.types, home, q, F)
 
     @property
     def types_key(self) -> tuple:
@@ -217,7 +298,15 @@ class ChainModel:
             cost = fns["fk_jacobian"].n_instructions() + fns["jacobian_dot"].n_instructions()
             if best is None or cost < best[0]:
                 best = (cost, name, fns)
-        cache[snap] = (best[1], best[2])
+        fns = dict(best[2])
+        forms = dict.fromkeys(fns, "screw")
+        local = self.local_chain()
+        if local is not None:         # per function the cheaper of the screw form and the local frames
+            lf = _functions(local_outputs(local, q, dq), q, dq, None, None)
+            for k in fns:
+                if _cost(lf[k]) < _cost(fns[k]):
+                    fns[k], forms[k] = lf[k], "local"
+        cache[snap] = (best[1], fns, forms)
         return cache[snap]
 
     # -- numeric evaluation ----------------------------------------------------

@@ -171,9 +171,11 @@ class DualArmModel:
         q = ca.SX.sym("q", self.n)
         s_r = ca.SX.sym("stick_r", 8)
         s_t = ca.SX.sym("stick_t", 8)
-        (S_r, h_r, F_r), (S_t, h_t, F_t) = (c.specialised_screws() for c in (self.ref, self.tool))
-        out = cts.dual_arm_cts(S_r, self.ref.table.types, h_r, S_t, self.tool.table.types, h_t,
-                               q[0:self.n_ref], q[self.n_ref:], s_r, s_t, F_r, F_t)
+        # each arm's one kinematics pass as its specialised fk_jacobian builds it (URDF joint
+        # frames or screws), shared by every CTS output
+        k_r = self.ref.specialised_kinematics(q[0:self.n_ref])
+        k_t = self.tool.specialised_kinematics(q[self.n_ref:])
+        out = cts.cts_terms(k_r, self.ref.table.types, k_t, self.tool.table.types, s_r, s_t)
         return DualArmSymbols(q, s_r, s_t, out)
 
     @cached_property

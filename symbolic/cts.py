@@ -447,8 +447,23 @@ def dual_arm_cts(screws_r, types_r, home_r, screws_t, types_t, home_t, q_r, q_t,
     >>> show(c.absolute_pose)                                  # mid-point at the origin
     [0.707107, 0, 0, 0.707107, 0, 0, 0, 0]
     """
-    k_r = kinematics(screws_r, types_r, home_r, q_r, frame_r)
-    k_t = kinematics(screws_t, types_t, home_t, q_t, frame_t)
+    return cts_terms(kinematics(screws_r, types_r, home_r, q_r, frame_r), types_r,
+                     kinematics(screws_t, types_t, home_t, q_t, frame_t), types_t, stick_r, stick_t)
+
+
+def cts_terms(k_r, types_r, k_t, types_t, stick_r=IDENTITY, stick_t=IDENTITY) -> CTSTerms:
+    """All CTS quantities (:func:`dual_arm_cts`) from each arm's kinematics pass (A.51, A.56).
+
+    ``k_r``, ``k_t``: ``{"x": EE pose, "screws": current joint lines 6×n}`` of each arm in
+    the base frame, however computed (:func:`screwdq.symbolic.chain.kinematics`, or
+    :func:`screwdq.symbolic.local_chain.local_kinematics` in a URDF's joint frames);
+    every output shares them.
+
+    >>> S = ca.DM([0, 0, 1, 0, 0, 0]); home = [1, 0, 0, 0, 0, 0.5, 0, 0]
+    >>> k = kinematics(S, ["revolute"], home, [0])
+    >>> show(cts_terms(k, ["revolute"], k, ["revolute"]).relative_pose)
+    [1, 0, 0, 0, 0, 0, 0, 0]
+    """
     x_ee_r, x_ee_t = k_r["x"], k_t["x"]
     x_r = stick_tip_pose(x_ee_r, stick_r)
     x_t = stick_tip_pose(x_ee_t, stick_t)

@@ -125,10 +125,19 @@ def test_generated_qp_matches_python_osqp(qp):
         # agreement far inside OSQP's own tolerance (eps 1e-10 relative to |P dq|, |c| ~ 10-100)
         assert np.max(np.abs(dq - ref.dq)) <= 1e-8 * max(1.0, np.max(np.abs(ref.dq))), k
         assert (info.fallback, info.iterations, info.active) == (int(ref.fallback), ref.iterations, ref.active), k
+        # the SHORTCUT option: its OSQP runs start from other warm starts, so compare what it
+        # minimises: feasible, an objective no worse than the Python solver's, and where it
+        # skipped OSQP, numpy's damped solution
         st, dq_fast, info_fast = fast.solve(J, xi, qk)
-        assert st == 0 and np.max(np.abs(dq_fast - ref.dq)) <= 1e-8 * max(1.0, np.max(np.abs(ref.dq)))
+        assert st == 0 and info_fast.fallback == int(ref.fallback)
+        if not ref.fallback:
+            lo, hi = py.bounds(qk)
+            assert np.all(dq_fast >= lo - 1e-12) and np.all(dq_fast <= hi + 1e-12)
+            f = lambda x: np.sum((J @ x - xi) ** 2) + mu * mu * np.sum(x ** 2)   # noqa: E731
+            assert f(dq_fast) <= f(ref.dq) + 1e-9 * (1.0 + f(ref.dq)), k
         if info_fast.reason == 5:     # interior: the damped solution, OSQP not run
-            assert ref.active == 0 and not ref.fallback and info_fast.iterations == 0
+            dls = np.linalg.solve(J.T @ J + mu * mu * np.eye(N), J.T @ xi)
+            assert info_fast.iterations == 0 and np.max(np.abs(dq_fast - dls)) <= 1e-9 * np.max(np.abs(dls))
             seen["shortcut"] += 1
         if ref.fallback:
             assert info.reason == 1 and info.joint == int(ref.reason.split("joint ")[1].split()[0])

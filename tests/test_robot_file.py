@@ -221,3 +221,103 @@ def test_screw_table_source_is_relative_so_the_folder_can_move(tmp_path, capsys)
     model = pin.buildModelFromUrdf(PANDA)
     ref = pin.computeGeneralizedGravity(model, model.createData(), pin.neutral(model))[:7]
     assert np.max(np.abs(tau - ref)) < 1e-10
+
+
+# ---- property: corrupted robot files keep the promise (issue 16) --------------------------------
+from hypothesis import HealthCheck, event, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from screwdq.models.urdf_import import table_from_urdf  # noqa: E402
+from screwdq.verify.pinocchio_ref import PinocchioChain  # noqa: E402
+
+TEST_URDF = os.path.join(os.path.dirname(models.__file__), "data", "test_chain.urdf")
+_JUNK = st.one_of(st.none(), st.booleans(), st.text(max_size=5), st.integers(-3, 3),
+                  st.lists(st.integers(0, 2), max_size=3), st.dictionaries(st.text(max_size=2), st.integers(), max_size=1),
+                  st.floats(allow_nan=True, allow_infinity=True))
+
+
+def _good_robot():
+    return {"name": "tt", "urdf": TEST_URDF,
+            "arms": [{"name": "a", "base": "base_link", "tip": "tool",
+                      "placement": {"position": [0.0, -0.3, 0.0], "quaternion_wxyz": [1.0, 0.0, 0.0, 0.0]}},
+                     {"name": "b", "base": "base_link", "tip": "tool",
+                      "placement": {"position": [0.0, 0.3, 0.1], "quaternion_wxyz": [0.0, 0.0, 0.0, 1.0]}}]}
+
+
+def _paths(d, prefix=()):
+    """Every (container, key) path of a nested dict/list."""
+    out = []
+    items = d.items() if isinstance(d, dict) else enumerate(d) if isinstance(d, list) else []
+    for k, v in items:
+        out.append(prefix + (k,))
+        out += _paths(v, prefix + (k,))
+    return out
+
+
+@st.composite
+def corrupted_robot(draw):
+    d = _good_robot()
+    for _ in range(draw(st.integers(0, 3))):
+        paths = _paths(d)
+        path = draw(st.sampled_from(paths))
+        parent = d
+        for k in path[:-1]:
+            parent = parent[k]
+        kind = draw(st.sampled_from(["delete", "junk", "scale", "unknown", "dual"]))
+        key = path[-1]
+        if kind == "delete" and isinstance(parent, dict):
+            parent.pop(key)
+        elif kind == "junk":
+            parent[key] = draw(_JUNK)
+        elif kind == "scale" and isinstance(parent[key], (int, float)) and not isinstance(parent[key], bool):
+            parent[key] = parent[key] * 10.0 ** draw(st.integers(-3, 320)) + draw(st.sampled_from([0.0, 1.0]))
+        elif kind == "unknown" and isinstance(parent, dict):
+            parent[draw(st.sampled_from(["lowr", "Name", "arm", "placment"]))] = 1
+        elif kind == "dual":
+            d["dual"] = {"reference": draw(st.sampled_from(["a", "b", "c"])),
+                         "tool": draw(st.sampled_from(["a", "b", "zz"]))}
+    alias = draw(st.booleans())
+    return d, alias
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(corrupted_robot())
+def test_property_corrupted_robot_files_keep_the_promise(tmp_path_factory, case):
+    """exit 0 with placed arms that match Pinocchio, or exit 2 with one line and nothing written."""
+    import contextlib
+    import io
+
+    d, alias = case
+    work = tmp_path_factory.mktemp("prop")
+    text = yaml.safe_dump(d, default_flow_style=False)
+    if alias and "placement:" in text:     # share one placement through an anchor and alias
+        text = text.replace("placement:", "placement: &p", 1) if text.count("placement:") < 2 else \
+            text.replace("placement:", "placement: &p", 1)
+    path = work / "robot.yaml"
+    path.write_text(text)
+    out = work / "gen"
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        rc = main(["generate", "--model", str(path), "--out", str(out)])
+    event(f"exit {rc}")
+    if rc == 0:
+        robot = models.load_robot(str(path))
+        for arm in robot.spec.arms:
+            m = robot.chains[arm.name]
+            assert (out / f"{robot.name}_{arm.name}" / "manifest.json").is_file()
+            P = pin.XYZQUATToSE3(np.r_[arm.placement[:3], arm.placement[4:], arm.placement[3]])
+            q = np.linspace(-0.5, 0.5, m.n)
+            # Pinocchio's pose of the unplaced chain (base frame), then the placement by hand
+            unplaced = PinocchioChain(table_from_urdf(TEST_URDF, "base_link", "tool"))
+            M = P * dq_to_se3(unplaced.evaluate(q, np.zeros(m.n))[0])
+            x = m.fk(q)
+            ref = se3_to_dq(M)
+            assert min(np.max(np.abs(x - ref)), np.max(np.abs(x + ref))) < 1e-9 * max(1.0, np.abs(ref).max())
+    else:
+        assert rc == 2, err.getvalue()
+        lines = err.getvalue().strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("screwdq: error: "), err.getvalue()
+        assert not out.exists()
+        assert sorted(os.listdir(work)) == ["robot.yaml"]
+
+

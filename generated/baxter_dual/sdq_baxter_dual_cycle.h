@@ -5,14 +5,14 @@
  *
  * Per controller LAW (dq, dq_as_printed, conventional):
  *
- *   sdq_baxter_dual_cts_cycle_LAW(data, t, q, out)
- *     = sdq_baxter_dual_cts_task_LAW(data, t, q)    set-points x_abs_d(t), x_rel_d(t) by the linear
- *                                        screw profile (2.38) (sdq_baxter_dual_setpoint_linear) or
- *                                        held, then sdq_baxter_dual_cts_step_LAW: task
- *                                        Jacobian J (12x14), twist xi, poses
- *     + sdq_baxter_dual_cts_resolve(data, q, out)   sdq_baxter_dual_qp_solve (sdq_baxter_dual_qp.h): damped least
- *                                        squares with position and velocity limits,
- *                                        warm-started OSQP; fallback flagged
+ *   sdq_baxter_dual_cts_cycle_LAW(data, t, q, out)  =
+ *     sdq_baxter_dual_cts_task_LAW(data, t, q):
+ *       the set-points x_abs_d(t), x_rel_d(t) by the linear screw profile (2.38)
+ *       (sdq_baxter_dual_setpoint_linear) or held, then sdq_baxter_dual_cts_step_LAW:
+ *       task Jacobian J (12x14), twist xi, current poses;
+ *     sdq_baxter_dual_cts_resolve(data, q, out):
+ *       sdq_baxter_dual_qp_solve (sdq_baxter_dual_qp.h): damped least squares with position and
+ *       velocity limits by warm-started OSQP, the damped pseudo-inverse as flagged fallback.
  *
  * out->dq is the joint-velocity command, out->q_cmd = q + dt dq the position command
  * of the thesis' integrator; out->qp holds the diagnostics (active bounds, OSQP
@@ -22,7 +22,7 @@
  * q_cmd = q (hold) and the QP state is unchanged.
  *
  * Memory: the caller owns everything -- one sdq_baxter_dual_cts_data per controller instance
- * (sizeof = 20432 bytes on LP64, the worst case: the QP work block is
+ * (sizeof = 19704 bytes on LP64, the worst case: the QP work block is
  * 15496 bytes of it), filled once by sdq_baxter_dual_cts_init.  No heap allocation, no
  * writable global state.  The CasADi functions are called with the work arrays
  * inside the data block.
@@ -40,7 +40,7 @@ extern "C" {
 #define SDQ_BAXTER_DUAL_CTS_N 14
 #define SDQ_BAXTER_DUAL_CTS_ROWS 12
 #define SDQ_BAXTER_DUAL_CTS_GAINS 4
-#define SDQ_BAXTER_DUAL_CTS_DATA_BYTES 20432
+#define SDQ_BAXTER_DUAL_CTS_DATA_BYTES 19704
 
 /* The task of one cycle, set once.  Space s = 0 absolute (base frame), 1 relative
  * (reference-tip frame): moving[s] = 1 follows the linear screw profile (2.38)
@@ -89,7 +89,7 @@ typedef struct {
   double sp_twist[6];
   double sp_twist_rate[6];
   double t_in;
-  double w[247];
+  double w[156];
   const double* arg[7];
   double* res[4];
   int iw[1];
