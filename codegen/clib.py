@@ -146,6 +146,108 @@ def shim_source(manifest: dict) -> str:
     return "\n".join(L)
 
 
+def pyext_source(manifest: dict, module: str) -> str:
+    """A CPython extension module ``module`` over the library: per function ``FN`` a
+    ``FN(in0, …, out0, …) → status`` taking C-contiguous float64 buffers of the exact
+    sizes (checked; ``ValueError`` otherwise) and returning ``FN_eval``'s status.
+
+    The single-sample fast path of :meth:`CLibrary.fast`: a ``METH_FASTCALL`` call holds
+    the GIL and shares no buffer, so it needs no lock and costs a fraction of a ctypes call.
+    """
+    p = manifest["prefix"]
+    L = ["#define PY_SSIZE_T_CLEAN", "#include <Python.h>", "#include <string.h>", f'#include "{p}.h"', "",
+         "static int sdq_get(PyObject* o, Py_buffer* v, Py_ssize_t n, int writable) {",
+         "  if (PyObject_GetBuffer(o, v, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0)) != 0)",
+         "    return -1;",
+         '  if (v->itemsize != 8 || v->format == NULL || strcmp(v->format, "d") != 0 || v->len != n * 8) {',
+         "    PyBuffer_Release(v);",
+         '    PyErr_SetString(PyExc_ValueError, "expected a contiguous float64 array of the argument\'s size");',
+         "    return -1;", "  }", "  return 0;", "}", ""]
+    names = []
+    for rec in manifest["functions"]:
+        fn = rec["function"]
+        args = rec["inputs"] + rec["outputs"]
+        k, nin = len(args), len(rec["inputs"])
+        sizes = ", ".join(str(a["shape"][0] * a["shape"][1]) for a in args)
+        call = ", ".join([f"(const double*) b[{i}].buf" for i in range(nin)]
+                         + [f"(double*) b[{i}].buf" for i in range(nin, k)])
+        L += [f"static PyObject* py_{fn}(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {{",
+              f"  static const Py_ssize_t size[{k}] = {{{sizes}}};",
+              f"  Py_buffer b[{k}];", "  Py_ssize_t i, got;", "  int s;", "  (void)self;",
+              f'  if (nargs != {k}) {{ PyErr_SetString(PyExc_TypeError, "{fn}: {k} arrays expected"); return NULL; }}',
+              f"  for (got = 0; got < {k}; ++got)",
+              f"    if (sdq_get(args[got], &b[got], size[got], got >= {nin}) != 0) {{",
+              "      for (i = 0; i < got; ++i) PyBuffer_Release(&b[i]);", "      return NULL;", "    }",
+              f"  s = {p}_{fn}_eval({call});",
+              f"  for (i = 0; i < {k}; ++i) PyBuffer_Release(&b[i]);",
+              "  return PyLong_FromLong(s);", "}", ""]
+        names.append(fn)
+    L += ["static PyMethodDef sdq_methods[] = {"]
+    L += [f'  {{"{fn}", (PyCFunction)(void (*)(void)) py_{fn}, METH_FASTCALL, NULL}},' for fn in names]
+    L += ["  {NULL, NULL, 0, NULL}", "};", "",
+          f'static struct PyModuleDef sdq_module = {{PyModuleDef_HEAD_INIT, "{module}", NULL, -1, sdq_methods,',
+          "                                         NULL, NULL, NULL, NULL};",
+          f"PyMODINIT_FUNC PyInit_{module}(void) {{ return PyModule_Create(&sdq_module); }}", ""]
+    return "\n".join(L)
+
+
+def build_extension(library: str, manifest: dict):
+    """The extension module of :func:`pyext_source` for a built ``library`` (linked against
+    it, built once beside it in the cache); ``None`` when it cannot be built (no Python
+    headers): callers then use ctypes."""
+    import importlib.machinery
+    import importlib.util
+    import sysconfig
+
+    folder = os.path.dirname(library)
+    prefix = manifest["prefix"]
+    module = f"_{prefix}_py"
+    path = os.path.join(folder, module + (sysconfig.get_config_var("EXT_SUFFIX") or ".so"))
+    if not os.path.exists(path):
+        include = sysconfig.get_paths().get("include")
+        if not include or not os.path.exists(os.path.join(include, "Python.h")):
+            return None
+        work = tempfile.mkdtemp(dir=folder, prefix=".build-py-")
+        try:
+            src = os.path.join(work, module + ".c")
+            with open(src, "w") as fh:
+                fh.write(pyext_source(manifest, module))
+            out = os.path.join(work, os.path.basename(path))
+            cmd = [compiler(), "-O2", "-fPIC", "-shared", f"-I{include}", f"-I{folder}", src, "-o", out,
+                   f"-L{folder}", f"-l{prefix}", f"-Wl,-rpath,{folder}"]
+            if subprocess.run(cmd, capture_output=True, text=True).returncode != 0:
+                return None
+            os.replace(out, path)
+        finally:
+            shutil.rmtree(work, ignore_errors=True)
+    spec = importlib.util.spec_from_file_location(module, path,
+                                                  loader=importlib.machinery.ExtensionFileLoader(module, path))
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _ext_call(f, rec: dict):
+    """``(*vectors) → (status, outputs)`` through the extension function ``f`` (fresh outputs:
+    (r,) per vector, (r, c) per matrix)."""
+    sizes = [a["shape"][0] * a["shape"][1] for a in rec["outputs"]]
+    shapes = [None if a["shape"][1] == 1 else (a["shape"][1], a["shape"][0]) for a in rec["outputs"]]
+    empty = np.empty
+    if len(sizes) == 1 and shapes[0] is None:
+        n = sizes[0]
+
+        def call1(*vectors):
+            o = empty(n)
+            return f(*vectors, o), [o]
+        return call1
+
+    def call(*vectors):
+        outs = [empty(n) for n in sizes]
+        s = f(*vectors, *outs)
+        return s, [o if sh is None else o.reshape(sh).T for o, sh in zip(outs, shapes)]
+    return call
+
+
 class _FastCall:
     """One generated function called with preallocated buffers (no per-call ctypes conversions).
 
@@ -238,13 +340,27 @@ class CLibrary:
 
     __call__ = call
 
-    def fast(self, name: str) -> _FastCall:
-        """The low-overhead caller of ``name`` (see :class:`_FastCall`; inputs are not checked)."""
+    def fast(self, name: str):
+        """The low-overhead single-sample caller of ``name``: ``(*vectors) → (status, outputs)``.
+
+        Inputs are C-contiguous float64 arrays of the function's sizes, not otherwise
+        checked (the C returns status 1 for NaN/Inf); the outputs are fresh arrays, (r,)
+        per vector and (r, c) per matrix.  Through the extension module of
+        :func:`pyext_source` when Python's headers are there (a wrong type or size is a
+        ``ValueError``/``TypeError``), else ctypes with preallocated buffers (:class:`_FastCall`).
+        """
         f = self._fast.get(name)
         if f is None:
             if name not in self.functions:
                 raise InputError(f"{self.prefix}: no generated function {name!r}")
-            f = self._fast[name] = _FastCall(self._pylib, f"{self.prefix}_{name}_eval", self.functions[name])
+            if "ext" not in self._fast:
+                try:
+                    self._fast["ext"] = build_extension(self.path, self.manifest)
+                except (OSError, ImportError):
+                    self._fast["ext"] = None
+            ext = self._fast["ext"]
+            f = self._fast[name] = (_ext_call(getattr(ext, name), self.functions[name]) if ext is not None
+                                    else _FastCall(self._pylib, f"{self.prefix}_{name}_eval", self.functions[name]))
         return f
 
     def batch(self, name: str, *inputs) -> list[np.ndarray]:

@@ -347,7 +347,10 @@ class ChainModel:
             except (TypeError, ValueError):
                 vs = ()
             if vs and vs[0].shape == shape and (len(vs) == 1 or vs[1].shape == shape):
-                status, outs = call(*vs)
+                try:
+                    status, outs = call(*vs)
+                except (TypeError, ValueError, BufferError):   # e.g. a non-contiguous view
+                    status = None
                 if status == 0:
                     return outs
         what = ("q", "dq")

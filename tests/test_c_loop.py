@@ -199,12 +199,17 @@ def test_library_objects_no_heap_no_writable_globals_prefixed(tmp_path):
         for m in re.finditer(r"^\s*\d+\s+(\.data|\.bss)\s+([0-9a-f]+)", sec, flags=re.M):
             assert int(m.group(2), 16) == 0, (c, m.group(1))
     main = tmp_path / "both.c"
-    main.write_text('#include "sdq_baxter_dual_qp.h"\n#include "sdq_other_qp.h"\n'
+    main.write_text('#include <stdio.h>\n#include "sdq_baxter_dual_cycle.h"\n#include "sdq_other_qp.h"\n'
                     "static sdq_baxter_dual_qp_work a;\nstatic sdq_other_qp_work b;\n"
-                    "int main(void) { return sdq_baxter_dual_qp_init(&a) + sdq_other_qp_init(&b); }\n")
-    subprocess.run(["gcc", *CFLAGS.split(), "both.c", *objs[::2], "-o", "both", "-lm"], cwd=tmp_path, check=True,
-                   capture_output=True)
-    assert subprocess.run([str(tmp_path / "both")]).returncode == 0
+                    "int main(void) {\n"
+                    '  printf("%zu %d\\n", sizeof(sdq_baxter_dual_cts_data), SDQ_BAXTER_DUAL_CTS_DATA_BYTES);\n'
+                    "  return sdq_baxter_dual_qp_init(&a) + sdq_other_qp_init(&b);\n}\n")
+    subprocess.run(["gcc", *CFLAGS.split(), "both.c", "sdq_baxter_dual.c", *objs, "-o", "both", "-lm"],
+                   cwd=tmp_path, check=True, capture_output=True)
+    p = subprocess.run([str(tmp_path / "both")], capture_output=True, text=True)
+    assert p.returncode == 0
+    size, documented = map(int, p.stdout.split())      # the header's work size is the real one (LP64)
+    assert size <= documented and (size == documented or ctypes.sizeof(ctypes.c_void_p) != 8)
 
 
 def _both_loops(experiment, controller, duration):
