@@ -1,4 +1,4 @@
-"""``screwdq bench``: generated C against Pinocchio's C++ in one process and one run (SPEC §9).
+"""``screwdq bench``: generated C against Pinocchio's C++ in one process and one run.
 
 A harness (``bench_src/harness.cpp``) is compiled on the fly against the
 Pinocchio headers and libraries that ship in the ``pin`` wheel (CMake
@@ -40,7 +40,10 @@ from typing import NamedTuple
 from screwdq import codegen, models
 from screwdq.codegen import default_out
 from screwdq.codegen.emit import c_identifier, stale_files
+from screwdq.codegen.matrix_baseline import matrix_entries
 from screwdq.errors import InputError
+from screwdq.verify.dynamics import DYN_TOL
+from screwdq.verify.kinematics import PIN_TOL
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -48,10 +51,11 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 TARGETS = {"fk_jacobian": ("ratio", 3.0), "rnea": ("ratio", 2.0), "cts_step": ("ours_ns", 1000.0),
            "rac_step": ("ours_ns", 3000.0)}
 
-#: Largest |ours − Pinocchio| the harness may report for a row's function at the starting
-#: configuration (poses, Jacobians, J̇, RNEA, CRBA, CTS poses); above it the rows would not
-#: time the same computation and the bench fails.
-CHECK_TOL = 1e-8
+def check_tolerance(name: str) -> float:
+    """Largest |ours − Pinocchio| allowed for a harness agreement check at the bench configuration:
+    ``screwdq verify``'s tolerances (``DYN_TOL`` for RNEA and CRBA, ``PIN_TOL`` for poses and
+    Jacobians).  Above it the rows would not time the same computation and the bench fails."""
+    return DYN_TOL if name in ("rnea", "mass_matrix") else PIN_TOL
 
 
 class BenchLibrary(NamedTuple):
@@ -87,6 +91,23 @@ class BenchPlan(NamedTuple):
     arms: tuple                 # BenchArm: ref (and tool)
     rows: dict                  # row name → (library name, generated function)
     defines: tuple              # compile definitions of the harness
+    matrix: BenchLibrary | None = None   # the matrix baseline of the reference arm (third column)
+
+
+#: Rows with a matrix-baseline column: row → baseline function (codegen/matrix_baseline.py).
+MATRIX_ROWS = {"fk": "matrix_fk", "fk_jacobian": "matrix_fk_jacobian", "jacobian_dot": "matrix_jacobian_dot"}
+
+
+def _matrix_library(name: str, table) -> BenchLibrary:
+    """The matrix baseline of one chain as a C library of its own (not part of generated/)."""
+    lib = f"{name}_matrix"
+    files = codegen.library_files(lib, matrix_entries(table),
+                                  notes=f"Matrix baseline of {name} (Pinocchio's algorithm structure in CasADi SX).",
+                                  manifest_extra={"model": lib, "n": table.n})
+    man = json.loads(files["manifest.json"])
+    prefix = man["prefix"]
+    return BenchLibrary(lib, prefix, {k: files[k] for k in (f"{prefix}.c", f"{prefix}.h", "manifest.json")},
+                        "in memory", man)
 
 
 def _library(target, generated: str) -> BenchLibrary:
@@ -196,7 +217,12 @@ def plan(model: str | None = None, generated: str | None = None) -> BenchPlan:
             raise RuntimeError(f"{dual.name}: manifest joints differ from the robot file's arms")
         defines += ["SDQ_HAVE_DUAL", f'SDQ_DUAL_HEADER="{dual.prefix}.h"', f"SDQ_DUAL_PREFIX={dual.prefix}_",
                     f"N_TOOL={n_tool}", f"SDQ_CTS_STEP={fn}"]
-    return BenchPlan(spec.name, arm, dual, tuple(arms), rows, tuple(defines))
+    matrix = None
+    table = robot.table(ref)
+    if table.source.lower().endswith(".urdf"):
+        matrix = _matrix_library(arm.name, table)
+        defines += ["SDQ_HAVE_MATRIX", f'SDQ_MATRIX_HEADER="{matrix.prefix}.h"', f"SDQ_MATRIX_PREFIX={matrix.prefix}_"]
+    return BenchPlan(spec.name, arm, dual, tuple(arms), rows, tuple(defines), matrix)
 
 
 def _input_text(p: BenchPlan) -> str:
@@ -236,7 +262,7 @@ def build(p: BenchPlan, work: str, say=print) -> str:
     prefix = cmeel_prefix()
     _check_headers(prefix)
     srcs = []
-    for lib in [p.arm] + ([p.dual] if p.dual else []):
+    for lib in [p.arm] + ([p.dual] if p.dual else []) + ([p.matrix] if p.matrix else []):
         for fname, data in lib.files.items():
             with open(os.path.join(work, fname if fname != "manifest.json" else f"{lib.name}.manifest.json"),
                       "wb") as fh:
@@ -299,10 +325,12 @@ def measure(model: str | None = None, generated: str | None = None, inner: int =
     finally:
         shutil.rmtree(work, ignore_errors=True)
     libs_by_name = {lib.name: lib for lib in libs}
-    rows, checks, flops, sincos = [], {}, None, None
+    rows, checks, flops, sincos, matrix = [], {}, None, None, {}
     for line in r.stdout.splitlines():
         parts = line.split()
-        if parts and parts[0] == "FLOPS":
+        if parts and parts[0] == "MATRIX":
+            matrix[parts[1]] = tuple(map(float, parts[2:5]))
+        elif parts and parts[0] == "FLOPS":
             flops = float(parts[1])
         elif parts and parts[0] == "SINCOS":
             sincos = float(parts[1])
@@ -325,14 +353,20 @@ def measure(model: str | None = None, generated: str | None = None, inner: int =
                 rec["target"] = f"{kind} {'>=' if kind == 'ratio' else '<'} {val:g}"
                 rec["target_met"] = bool(rec[kind] >= val if kind == "ratio" else rec[kind] < val)
             rows.append(rec)
+    for rec in rows:
+        if rec["name"] in matrix and p.matrix is not None:
+            m, mmin, mmax = matrix[rec["name"]]
+            rec.update({"matrix_ns": m, "matrix_min_ns": mmin, "matrix_max_ns": mmax,
+                        "matrix_ops": _counts(p.matrix, MATRIX_ROWS[rec["name"]]),
+                        "matrix_function": f"{p.matrix.prefix}_{MATRIX_ROWS[rec['name']]}"})
     got = [rec["name"] for rec in rows]
     if sorted(got) != sorted(p.rows) or flops is None or sincos is None:
         raise RuntimeError(f"harness output incomplete: rows {got}, expected {sorted(p.rows)}")
-    bad = {k: v for k, v in checks.items() if not (math.isfinite(v) and v <= CHECK_TOL)}
+    bad = {k: v for k, v in checks.items() if not (math.isfinite(v) and v <= check_tolerance(k))}
     if bad:
         raise RuntimeError("generated C and Pinocchio disagree at the bench configuration ("
-                           + ", ".join(f"{k} {v:.2e}" for k, v in bad.items()) + f" > {CHECK_TOL:g}): "
-                           "the rows would not time the same computation")
+                           + ", ".join(f"{k} {v:.2e} > {check_tolerance(k):g}" for k, v in bad.items())
+                           + "): the rows would not time the same computation")
     return {"rows": rows, "flops_per_ns": flops, "sincos_ns": sincos, "inner": inner, "repeats": repeats,
             "robot": p.robot, "libraries": {lib.name: lib.origin for lib in libs}, "checks": checks}
 
@@ -341,7 +375,114 @@ def run_bench(quick: bool = False, say=print, generated: str | None = None, mode
     """Build and run the harness for ``model`` (a robot file or shipped robot; default ``baxter``);
     returns ``{"rows": [...], "flops_per_ns": .., "sincos_ns": .., "checks": {..}, ...}``."""
     inner, repeats = (2000, 7) if quick else (20000, 21)
-    return measure(model, generated, inner, repeats, say)
+    res = measure(model, generated, inner, repeats, say)
+    res["rows"] += python_rows(model, quick, res["rows"], say)   # the Python section (issue 17)
+    return res
+
+
+#: Targets of the Python rows (issue 17), checked in :func:`python_rows`.
+PY_BATCH_N = 100_000
+PY_TARGETS = {"py_batch_fk_jacobian_100k": "ours_ns < 1e8 (0.1 s) and ratio >= 4",
+              "py_single_fk": "ratio >= 0.5 (within 2x) and overhead_ns < 2000"}
+
+
+def _timings(fn, calls: int, repeats: int) -> tuple[float, float, float]:
+    """(median, min, max) ns per call of ``fn()`` over ``repeats`` timings of ``calls`` calls."""
+    import time
+
+    ts = []
+    for _ in range(repeats):
+        t0 = time.perf_counter_ns()
+        for _ in range(calls):
+            fn()
+        ts.append((time.perf_counter_ns() - t0) / calls)
+    ts.sort()
+    return ts[len(ts) // 2], ts[0], ts[-1]
+
+
+def python_rows(model: str | None = None, quick: bool = False, c_rows=(), say=print) -> list[dict]:
+    """The Python section of the bench: the C backend from Python against Pinocchio's Python bindings.
+
+    ``py_batch_fk_jacobian_100k``: ``fk_jacobian`` of 100 000 configurations of the arm the
+    harness times (its dual pair's reference arm), one call into the generated C's batch
+    loop, against a Python loop over Pinocchio (``computeFrameJacobian`` +
+    ``updateFramePlacement`` per configuration on the arm-reduced model; with ``quick`` the
+    loop runs 10 000 and is scaled).  ``py_single_fk``: one ``fk(q)`` call against
+    ``pinocchio.forwardKinematics(model, data, q)`` (joint placements only; ``pinocchio_frame_ns``
+    adds ``updateFramePlacement``, the same output as ours); ``overhead_ns`` = the call minus
+    the harness' C ``fk`` row.  Both sides get new configurations drawn beforehand.
+    """
+    import numpy as np
+    import pinocchio as pin
+
+    from screwdq.codegen.clib import c_chain
+    from screwdq.models.urdf_import import load_pinocchio_model
+
+    robot = models.load_robot("baxter" if model is None else model)
+    ref = robot.spec.dual.reference if robot.spec.dual else robot.spec.arms[0].name
+    table = robot.table(ref)
+    arm = c_chain(models.ChainModel(table))
+    full = load_pinocchio_model(table.source)
+    keep = {full.getJointId(j) for j in table.joint_names}
+    red = pin.buildReducedModel(full, [i for i in range(1, full.njoints) if i not in keep], pin.neutral(full))
+    data, fid = red.createData(), red.getFrameId(table.tip)
+    idx = [(red.joints[red.getJointId(j)].idx_q, red.joints[red.getJointId(j)].nq) for j in table.joint_names]
+    rng = np.random.default_rng(0)
+    lo = np.where(np.isfinite(arm.lower), arm.lower, -np.pi)
+    hi = np.where(np.isfinite(arm.upper), arm.upper, np.pi)
+
+    def pin_q(q):
+        qp = pin.neutral(red)
+        for (iq, nq), v in zip(idx, q):
+            qp[iq:iq + nq] = (np.cos(v), np.sin(v)) if nq == 2 else v
+        return qp
+
+    repeats = 3 if quick else 7
+    say(f"python: {PY_BATCH_N} fk_jacobian of {arm.name} in one batch call, and a Python loop over Pinocchio")
+    Q = rng.uniform(lo, hi, (PY_BATCH_N, arm.n))
+    arm.fk_jacobian(Q[:10])                                      # compile / load once
+    ours = _timings(lambda: arm.fk_jacobian(Q), 1, repeats)
+    n_loop = 10_000 if quick else PY_BATCH_N
+    P = [pin_q(q) for q in Q[:n_loop]]
+
+    def pin_loop():
+        for qp in P:
+            pin.computeFrameJacobian(red, data, qp, fid, pin.LOCAL_WORLD_ALIGNED)
+            pin.updateFramePlacement(red, data, fid)
+    scale = PY_BATCH_N / n_loop
+    theirs = tuple(scale * t for t in _timings(pin_loop, 1, 1 if quick else 3))
+    rows = [{"name": "py_batch_fk_jacobian_100k", "ours_ns": ours[0], "ours_min_ns": ours[1], "ours_max_ns": ours[2],
+             "pinocchio_ns": theirs[0], "pinocchio_min_ns": theirs[1], "pinocchio_max_ns": theirs[2],
+             "ratio": theirs[0] / ours[0], "library": arm.name, "function": f"sdq_{arm.name}_fk_jacobian_batch",
+             "section": "python", "samples": PY_BATCH_N, "pinocchio_loop_samples": n_loop}]
+    say("python: single fk calls, C backend and pinocchio.forwardKinematics")
+    calls = 5000 if quick else 50000
+    qs = rng.uniform(lo, hi, (64, arm.n))
+    ps = [pin_q(q) for q in qs]
+    it = iter(range(1 << 62))
+    arm.fk(qs[0])
+    ours = _timings(lambda: arm.fk(qs[next(it) & 63]), calls, repeats)
+    theirs = _timings(lambda: pin.forwardKinematics(red, data, ps[next(it) & 63]), calls, repeats)
+
+    def pin_frame():
+        pin.forwardKinematics(red, data, ps[next(it) & 63])
+        pin.updateFramePlacement(red, data, fid)
+    frame = _timings(pin_frame, calls, repeats)
+    index = _timings(lambda: qs[next(it) & 63], calls, repeats)[0]   # the loop's own cost, taken off both
+    ours, theirs, frame = [tuple(max(v - index, 1e-3) for v in t) for t in (ours, theirs, frame)]
+    c_fk = next((r["ours_ns"] for r in c_rows if r["name"] == "fk"), None)
+    rows.append({"name": "py_single_fk", "ours_ns": ours[0], "ours_min_ns": ours[1], "ours_max_ns": ours[2],
+                 "pinocchio_ns": theirs[0], "pinocchio_min_ns": theirs[1], "pinocchio_max_ns": theirs[2],
+                 "ratio": theirs[0] / ours[0], "pinocchio_frame_ns": frame[0], "library": arm.name,
+                 "function": f"{arm.name}.fk (C backend)", "section": "python",
+                 "overhead_ns": ours[0] - c_fk if c_fk is not None else ours[0]})
+    for r in rows:
+        r["target"] = PY_TARGETS[r["name"]]
+        if r["name"] == "py_single_fk":
+            r["target_met"] = bool(r["ratio"] >= 0.5 and r["overhead_ns"] < 2000)
+        else:
+            r["target_met"] = bool(r["ours_ns"] < 1e8 and r["ratio"] >= 4)
+    return rows
 
 
 def format_table(res: dict) -> str:
@@ -351,13 +492,17 @@ def format_table(res: dict) -> str:
         lines.append(f"robot {res.get('robot', '?')}: " + ", ".join(
             f"{k} ({'generated/ copy' if v != 'in memory' else 'generated in memory'})" for k, v in libs.items()))
     lines.append(f"{'row':<14} {'ours ns':>9} {'(min-max)':>17} {'pinocchio ns':>13} {'(min-max)':>17} "
-                 f"{'ratio':>6} {'floor ns':>9} {'x floor':>8}  target")
+                 f"{'ratio':>6} {'floor ns':>9} {'x floor':>8} {'matrix ns':>10} {'mults ours/matrix':>17}  target")
     for r in res["rows"]:
+        if r.get("section") == "python" and not lines[-1].startswith("python"):
+            lines.append("python, per call (py_batch: the whole batch; ratio: Pinocchio's Python / ours):")
         tgt = f"{r['target']}: {'met' if r['target_met'] else 'NOT met'}" if "target" in r else ""
         floor = f"{r['floor_ns']:9.1f} {r['over_floor']:8.2f}" if "floor_ns" in r else f"{'':9} {'':8}"
+        mx = (f"{r['matrix_ns']:10.1f} {str(r['ops']['mul']) + '/' + str(r['matrix_ops']['mul']):>17}"
+              if "matrix_ns" in r and r.get("ops") and r.get("matrix_ops") else f"{'':10} {'':17}")
         lines.append(f"{r['name']:<14} {r['ours_ns']:9.1f} {r['ours_min_ns']:8.1f}-{r['ours_max_ns']:<8.1f} "
                      f"{r['pinocchio_ns']:13.1f} {r['pinocchio_min_ns']:8.1f}-{r['pinocchio_max_ns']:<8.1f} "
-                     f"{r['ratio']:6.2f} {floor}  {tgt}")
+                     f"{r['ratio']:6.2f} {floor} {mx}  {tgt}")
     lines.append(f"scalar multiply-add rate {res['flops_per_ns']:.2f} flop/ns; sin+cos {res['sincos_ns']:.1f} ns")
     if res.get("checks"):
         lines.append("agreement with Pinocchio (max abs diff): "

@@ -50,8 +50,16 @@
 #define DUAL_WORK(fn) SDQ_XCAT(DUAL_FN(fn), _work)
 #endif
 
+#ifdef SDQ_HAVE_MATRIX  // the matrix baseline (Pinocchio's algorithm structure in CasADi SX), third column
+#define MAT_FN(fn) SDQ_XCAT(SDQ_MATRIX_PREFIX, fn)
+#define MAT_WORK(fn) SDQ_XCAT(MAT_FN(fn), _work)
+#endif
+
 extern "C" {
 #include SDQ_ARM_HEADER
+#ifdef SDQ_HAVE_MATRIX
+#include SDQ_MATRIX_HEADER
+#endif
 #ifdef SDQ_HAVE_DUAL
 #include SDQ_DUAL_HEADER
 #endif
@@ -289,7 +297,38 @@ int main(int argc, char** argv) {
     check("fk", dq_err(x.data(), dr.oMf[fr]));
     check("jacobian", twist_cols_err(J.data(), 6, 0, Jp, 0, NR));
     check("jacobian_dot", twist_cols_err(Jd.data(), 6, 0, Jdp, 0, NR));
+#ifdef SDQ_HAVE_MATRIX
+    {  // the baseline computes the same pose and WORLD Jacobian
+      std::vector<double> Rm(9), pm(3), Jm(6 * NR);
+      Call m(MAT_WORK(matrix_fk_jacobian));
+      m.arg[0] = qa.data(); m.res[0] = Rm.data(); m.res[1] = pm.data(); m.res[2] = Jm.data();
+      MAT_FN(matrix_fk_jacobian)(m.arg.data(), m.res.data(), m.iw.data(), m.w.data(), 0);
+      check("matrix_fk", (Eigen::Map<Eigen::Vector3d>(pm.data()) - dr.oMf[fr].translation()).cwiseAbs().maxCoeff());
+      check("matrix_jacobian", twist_cols_err(Jm.data(), 6, 0, Jp, 0, NR));
+    }
+#endif
+#ifdef SDQ_HAVE_DYNAMICS
+    std::vector<double> tau(NR), H(NR * NR);
+    Call cr(ARM_WORK(rnea));
+    cr.arg[0] = qa.data(); cr.arg[1] = dqa.data(); cr.arg[2] = ta.data(); cr.res[0] = tau.data();
+    Call ch(ARM_WORK(mass_matrix));
+    ch.arg[0] = qa.data(); ch.res[0] = H.data();
+    ARM_FN(rnea)(cr.arg.data(), cr.res.data(), cr.iw.data(), cr.w.data(), 0);
+    ARM_FN(mass_matrix)(ch.arg.data(), ch.res.data(), ch.iw.data(), ch.w.data(), 0);
+    pinocchio::rnea(mr, dr, q, v, a);
+    pinocchio::crba(mr, dr, q);
+    double et = 0, eh = 0;
+    for (int i = 0; i < NR; ++i) {
+      et = std::max(et, std::fabs(tau[i] - dr.tau[i]));
+      for (int j = i; j < NR; ++j) eh = std::max(eh, std::fabs(H[i + NR * j] - dr.M(i, j)));  // crba: upper triangle
+    }
+    check("rnea", et);
+    check("mass_matrix", eh);
+#endif
   }
+  // The timed calls below move a continuous joint's cos entry directly (cheap, a different input
+  // each call): our joint angles and Pinocchio's configuration agree only up to that drift, so
+  // every agreement check runs before the first timed call (the CTS one on its own fresh inputs).
 
   // ---- FK ----------------------------------------------------------------------------
   {
@@ -298,6 +337,13 @@ int main(int argc, char** argv) {
     Stats ours = time_it([&](int i) { sync(i); ARM_FN(fk)(c.arg.data(), c.res.data(), c.iw.data(), c.w.data(), 0); g_sink += x[0]; }, inner, repeats);
     Stats pin = time_it([&](int i) { sync(i); pinocchio::forwardKinematics(mr, dr, q); pinocchio::updateFramePlacement(mr, dr, fr); g_sink += dr.oMf[fr].translation()[0]; }, inner, repeats);
     row("fk", ours, pin);
+#ifdef SDQ_HAVE_MATRIX
+    std::vector<double> Rm(9), pm(3);
+    Call m(MAT_WORK(matrix_fk));
+    m.arg[0] = qa.data(); m.res[0] = Rm.data(); m.res[1] = pm.data();
+    Stats mat = time_it([&](int i) { sync(i); MAT_FN(matrix_fk)(m.arg.data(), m.res.data(), m.iw.data(), m.w.data(), 0); g_sink += pm[0]; }, inner, repeats);
+    std::printf("MATRIX fk %.3f %.3f %.3f\n", mat.median, mat.min, mat.max);
+#endif
   }
   // ---- FK + screw Jacobian vs joint Jacobians + frame Jacobian ------------------------
   {
@@ -309,6 +355,13 @@ int main(int argc, char** argv) {
       Jp.setZero(); pinocchio::getFrameJacobian(mr, dr, fr, pinocchio::WORLD, Jp); g_sink += Jp(5, NR - 1);
     }, inner, repeats);
     row("fk_jacobian", ours, pin);
+#ifdef SDQ_HAVE_MATRIX
+    std::vector<double> Rm(9), pm(3), Jm(6 * NR);
+    Call m(MAT_WORK(matrix_fk_jacobian));
+    m.arg[0] = qa.data(); m.res[0] = Rm.data(); m.res[1] = pm.data(); m.res[2] = Jm.data();
+    Stats mat = time_it([&](int i) { sync(i); MAT_FN(matrix_fk_jacobian)(m.arg.data(), m.res.data(), m.iw.data(), m.w.data(), 0); g_sink += Jm[6 * NR - 1] + pm[0]; }, inner, repeats);
+    std::printf("MATRIX fk_jacobian %.3f %.3f %.3f\n", mat.median, mat.min, mat.max);
+#endif
   }
   // ---- Jdot --------------------------------------------------------------------------
   {
@@ -320,6 +373,13 @@ int main(int argc, char** argv) {
       Jdp.setZero(); pinocchio::getFrameJacobianTimeVariation(mr, dr, fr, pinocchio::WORLD, Jdp); g_sink += Jdp(5, NR - 1);
     }, inner, repeats);
     row("jacobian_dot", ours, pin);
+#ifdef SDQ_HAVE_MATRIX
+    std::vector<double> Jdm(6 * NR);
+    Call m(MAT_WORK(matrix_jacobian_dot));
+    m.arg[0] = qa.data(); m.arg[1] = dqa.data(); m.res[0] = Jdm.data();
+    Stats mat = time_it([&](int i) { sync(i); MAT_FN(matrix_jacobian_dot)(m.arg.data(), m.res.data(), m.iw.data(), m.w.data(), 0); g_sink += Jdm[6 * NR - 1]; }, inner, repeats);
+    std::printf("MATRIX jacobian_dot %.3f %.3f %.3f\n", mat.median, mat.min, mat.max);
+#endif
   }
 #ifdef SDQ_HAVE_DYNAMICS
   {
@@ -328,19 +388,6 @@ int main(int argc, char** argv) {
     c.arg[0] = qa.data(); c.arg[1] = dqa.data(); c.arg[2] = ta.data(); c.res[0] = tau.data();
     Call h(ARM_WORK(mass_matrix));
     h.arg[0] = qa.data(); h.res[0] = H.data();
-    {  // agreement (Pinocchio's crba fills the upper triangle)
-      ARM_FN(rnea)(c.arg.data(), c.res.data(), c.iw.data(), c.w.data(), 0);
-      ARM_FN(mass_matrix)(h.arg.data(), h.res.data(), h.iw.data(), h.w.data(), 0);
-      pinocchio::rnea(mr, dr, q, v, a);
-      pinocchio::crba(mr, dr, q);
-      double et = 0, eh = 0;
-      for (int i = 0; i < NR; ++i) {
-        et = std::max(et, std::fabs(tau[i] - dr.tau[i]));
-        for (int j = i; j < NR; ++j) eh = std::max(eh, std::fabs(H[i + NR * j] - dr.M(i, j)));
-      }
-      check("rnea", et);
-      check("mass_matrix", eh);
-    }
     Stats ours = time_it([&](int i) { sync(i); ARM_FN(rnea)(c.arg.data(), c.res.data(), c.iw.data(), c.w.data(), 0); g_sink += tau[0]; }, inner, repeats);
     Stats pin = time_it([&](int i) { sync(i); pinocchio::rnea(mr, dr, q, v, a); g_sink += dr.tau[0]; }, inner, repeats);
     row("rnea", ours, pin);
