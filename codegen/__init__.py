@@ -115,6 +115,9 @@ def _chain_library(name: str, m, inertias: bool) -> Library:
                           n=m.n, checks=LAW_CHECKS.get(k, ()))
                     for k, f in control_functions(m)]
         entries += _setpoint_entries(m.n)
+        return Library(entries, extra, notes + f"\nWhole resolved-acceleration cycles: {prefix}_cycle.h.",
+                       example_source(prefix, m),
+                       lambda p, es: cycle.rac_cycle_files(p, name, es, m.n))
     return Library(entries, extra, notes, example_source(prefix, m))
 
 
@@ -245,9 +248,9 @@ def generate(names=None, out: str | None = None, check: bool = False, say=print)
             if bad:
                 status = 1
                 say(f"{folder}: stale: {', '.join(bad)}")
-                note = casadi_version_note(folder)
-                if note:
-                    say(f"{folder}: {note}")
+                for note in (casadi_version_note(folder), cycle.osqp_version_note(folder)):
+                    if note:
+                        say(f"{folder}: {note}")
             else:
                 say(f"{folder}: up to date ({len(files)} files)")
             continue

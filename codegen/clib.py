@@ -17,6 +17,7 @@ import ctypes
 import hashlib
 import json
 import os
+import re
 import shutil
 import subprocess
 import tempfile
@@ -148,60 +149,75 @@ def shim_source(manifest: dict) -> str:
 
 def pyext_source(manifest: dict, module: str) -> str:
     """A CPython extension module ``module`` over the library: per function ``FN`` a
-    ``FN(in0, …, out0, …) → status`` taking C-contiguous float64 buffers of the exact
-    sizes (checked; ``ValueError`` otherwise) and returning ``FN_eval``'s status.
+    ``FN(in0, …) → (out0, …)`` (fresh NumPy arrays: (r,) per vector, (r, c) Fortran-ordered
+    per matrix, written in place by the C) or, when an input is not numbers of the right
+    size or the C's status is not 0, that status as an ``int`` (-1: wrong input).
 
-    The single-sample fast path of :meth:`CLibrary.fast`: a ``METH_FASTCALL`` call holds
-    the GIL and shares no buffer, so it needs no lock and costs a fraction of a ctypes call.
+    The single-sample path of :meth:`CLibrary.fast`: one ``METH_FASTCALL`` call that holds
+    the GIL and shares no buffer (no lock), at a fraction of a ctypes call's cost.
     """
     p = manifest["prefix"]
-    L = ["#define PY_SSIZE_T_CLEAN", "#include <Python.h>", "#include <string.h>", f'#include "{p}.h"', "",
-         "static int sdq_get(PyObject* o, Py_buffer* v, Py_ssize_t n, int writable) {",
-         "  if (PyObject_GetBuffer(o, v, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0)) != 0)",
-         "    return -1;",
-         '  if (v->itemsize != 8 || v->format == NULL || strcmp(v->format, "d") != 0 || v->len != n * 8) {',
-         "    PyBuffer_Release(v);",
-         '    PyErr_SetString(PyExc_ValueError, "expected a contiguous float64 array of the argument\'s size");',
-         "    return -1;", "  }", "  return 0;", "}", ""]
+    L = ["#define PY_SSIZE_T_CLEAN", "#include <Python.h>",
+         "#define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION", "#include <numpy/arrayobject.h>",
+         f'#include "{p}.h"', "",
+         "/* a new reference to o as a contiguous float64 array of n entries, or NULL (error cleared) */",
+         "static PyArrayObject* sdq_in(PyObject* o, npy_intp n) {",
+         "  PyArrayObject* a = (PyArrayObject*) PyArray_FROMANY(o, NPY_DOUBLE, 0, 2, NPY_ARRAY_IN_ARRAY);",
+         "  if (a == NULL) { PyErr_Clear(); return NULL; }",
+         "  if (PyArray_NDIM(a) != 1 || PyArray_DIM(a, 0) != n) { Py_DECREF(a); return NULL; }",
+         "  return a;", "}", ""]
     names = []
     for rec in manifest["functions"]:
-        fn = rec["function"]
-        args = rec["inputs"] + rec["outputs"]
-        k, nin = len(args), len(rec["inputs"])
-        sizes = ", ".join(str(a["shape"][0] * a["shape"][1]) for a in args)
-        call = ", ".join([f"(const double*) b[{i}].buf" for i in range(nin)]
-                         + [f"(double*) b[{i}].buf" for i in range(nin, k)])
+        fn, ins, outs = rec["function"], rec["inputs"], rec["outputs"]
+        k, m = len(ins), len(outs)
+        call = ", ".join([f"(const double*) PyArray_DATA(a[{i}])" for i in range(k)]
+                         + [f"(double*) PyArray_DATA(o[{j}])" for j in range(m)])
         L += [f"static PyObject* py_{fn}(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {{",
-              f"  static const Py_ssize_t size[{k}] = {{{sizes}}};",
-              f"  Py_buffer b[{k}];", "  Py_ssize_t i, got;", "  int s;", "  (void)self;",
-              f'  if (nargs != {k}) {{ PyErr_SetString(PyExc_TypeError, "{fn}: {k} arrays expected"); return NULL; }}',
-              f"  for (got = 0; got < {k}; ++got)",
-              f"    if (sdq_get(args[got], &b[got], size[got], got >= {nin}) != 0) {{",
-              "      for (i = 0; i < got; ++i) PyBuffer_Release(&b[i]);", "      return NULL;", "    }",
+              f"  PyArrayObject* a[{k}];", f"  PyArrayObject* o[{m}];", "  PyObject* t;", "  int i, s;",
+              "  (void)self;",
+              f"  if (nargs != {k}) return PyLong_FromLong(-1);"]
+        for i, a in enumerate(ins):
+            L.append(f"  a[{i}] = sdq_in(args[{i}], {a['shape'][0] * a['shape'][1]});")
+            L.append(f"  if (a[{i}] == NULL) {{ for (i = 0; i < {i}; ++i) Py_DECREF(a[i]); return PyLong_FromLong(-1); }}")
+        for j, a in enumerate(outs):
+            r, c = a["shape"]
+            if c == 1:
+                L.append(f"  {{ npy_intp d[1] = {{{r}}}; o[{j}] = (PyArrayObject*) PyArray_SimpleNew(1, d, NPY_DOUBLE); }}")
+            else:
+                L.append(f"  {{ npy_intp d[2] = {{{r}, {c}}}; o[{j}] = (PyArrayObject*) PyArray_New(&PyArray_Type, 2, d, "
+                         "NPY_DOUBLE, NULL, NULL, 0, NPY_ARRAY_F_CONTIGUOUS, NULL); }")
+        L += [f"  for (i = 0; i < {m}; ++i) if (o[i] == NULL) {{",
+              f"    for (i = 0; i < {k}; ++i) Py_DECREF(a[i]);",
+              f"    for (i = 0; i < {m}; ++i) Py_XDECREF(o[i]);", "    return NULL;", "  }",
               f"  s = {p}_{fn}_eval({call});",
-              f"  for (i = 0; i < {k}; ++i) PyBuffer_Release(&b[i]);",
-              "  return PyLong_FromLong(s);", "}", ""]
+              f"  for (i = 0; i < {k}; ++i) Py_DECREF(a[i]);",
+              f"  if (s != 0) {{ for (i = 0; i < {m}; ++i) Py_DECREF(o[i]); return PyLong_FromLong(s); }}",
+              f"  t = PyTuple_New({m});",
+              f"  if (t == NULL) {{ for (i = 0; i < {m}; ++i) Py_DECREF(o[i]); return NULL; }}",
+              f"  for (i = 0; i < {m}; ++i) PyTuple_SET_ITEM(t, i, (PyObject*) o[i]);",
+              "  return t;", "}", ""]
         names.append(fn)
     L += ["static PyMethodDef sdq_methods[] = {"]
     L += [f'  {{"{fn}", (PyCFunction)(void (*)(void)) py_{fn}, METH_FASTCALL, NULL}},' for fn in names]
     L += ["  {NULL, NULL, 0, NULL}", "};", "",
           f'static struct PyModuleDef sdq_module = {{PyModuleDef_HEAD_INIT, "{module}", NULL, -1, sdq_methods,',
           "                                         NULL, NULL, NULL, NULL};",
-          f"PyMODINIT_FUNC PyInit_{module}(void) {{ return PyModule_Create(&sdq_module); }}", ""]
+          f"PyMODINIT_FUNC PyInit_{module}(void) {{",
+          "  import_array();", "  return PyModule_Create(&sdq_module);", "}", ""]
     return "\n".join(L)
 
 
 def build_extension(library: str, manifest: dict):
-    """The extension module of :func:`pyext_source` for a built ``library`` (linked against
-    it, built once beside it in the cache); ``None`` when it cannot be built (no Python
-    headers): callers then use ctypes."""
+    """The extension module of :func:`pyext_source` for a built ``library`` (linked against it,
+    built once beside it in the cache, per Python and NumPy version); ``None`` when it cannot
+    be built (no Python or NumPy headers): callers then use ctypes."""
     import importlib.machinery
     import importlib.util
     import sysconfig
 
     folder = os.path.dirname(library)
     prefix = manifest["prefix"]
-    module = f"_{prefix}_py"
+    module = f"_{prefix}_py_np" + re.sub(r"\W", "_", np.__version__)
     path = os.path.join(folder, module + (sysconfig.get_config_var("EXT_SUFFIX") or ".so"))
     if not os.path.exists(path):
         include = sysconfig.get_paths().get("include")
@@ -213,8 +229,8 @@ def build_extension(library: str, manifest: dict):
             with open(src, "w") as fh:
                 fh.write(pyext_source(manifest, module))
             out = os.path.join(work, os.path.basename(path))
-            cmd = [compiler(), "-O2", "-fPIC", "-shared", f"-I{include}", f"-I{folder}", src, "-o", out,
-                   f"-L{folder}", f"-l{prefix}", f"-Wl,-rpath,{folder}"]
+            cmd = [compiler(), "-O2", "-fPIC", "-shared", f"-I{include}", f"-I{np.get_include()}", f"-I{folder}",
+                   src, "-o", out, f"-L{folder}", f"-l{prefix}", f"-Wl,-rpath,{folder}"]
             if subprocess.run(cmd, capture_output=True, text=True).returncode != 0:
                 return None
             os.replace(out, path)
@@ -227,38 +243,17 @@ def build_extension(library: str, manifest: dict):
     return mod
 
 
-def _ext_call(f, rec: dict):
-    """``(*vectors) → (status, outputs)`` through the extension function ``f`` (fresh outputs:
-    (r,) per vector, (r, c) per matrix)."""
-    sizes = [a["shape"][0] * a["shape"][1] for a in rec["outputs"]]
-    shapes = [None if a["shape"][1] == 1 else (a["shape"][1], a["shape"][0]) for a in rec["outputs"]]
-    empty = np.empty
-    if len(sizes) == 1 and shapes[0] is None:
-        n = sizes[0]
-
-        def call1(*vectors):
-            o = empty(n)
-            return f(*vectors, o), [o]
-        return call1
-
-    def call(*vectors):
-        outs = [empty(n) for n in sizes]
-        s = f(*vectors, *outs)
-        return s, [o if sh is None else o.reshape(sh).T for o, sh in zip(outs, shapes)]
-    return call
-
-
 class _FastCall:
-    """One generated function called with preallocated buffers (no per-call ctypes conversions).
+    """One generated function called through ctypes with preallocated buffers: the fallback
+    of :meth:`CLibrary.fast` when the extension module cannot be built.
 
-    ``fast(*vectors)`` copies each input (float arrays of the right size, column-major for
-    matrices) into its buffer, calls ``FN_eval`` and returns ``(status, outputs)``: fresh
-    arrays, (r,) for a vector output and (r, c) for a matrix.  The call holds the GIL
-    (``ctypes.PyDLL``: a call this short gains nothing from releasing it) and a lock, so
-    threads may share a model.
+    ``fast(*vectors)`` copies each input into its buffer, calls ``FN_eval`` and returns the
+    outputs as a tuple of fresh arrays ((r,) per vector, (r, c) per matrix), or the status
+    as an ``int`` (-1: an input is not numbers of its size).  The call holds the GIL
+    (``ctypes.PyDLL``) and a lock, so threads may share a model.
     """
 
-    __slots__ = ("f", "ins", "outs", "args", "lock", "shapes", "one")
+    __slots__ = ("f", "ins", "outs", "args", "lock", "shapes")
 
     def __init__(self, pylib, symbol: str, rec: dict):
         import threading
@@ -273,19 +268,50 @@ class _FastCall:
         self.lock = threading.Lock()
         # a matrix output is read column-major: (c, r) rows, transposed (a view, no copy)
         self.shapes = [None if a["shape"][1] == 1 else (a["shape"][1], a["shape"][0]) for a in rec["outputs"]]
-        self.one = len(self.ins) == 1 and len(self.outs) == 1 and self.shapes[0] is None
 
     def __call__(self, *vectors):
+        if len(vectors) != len(self.ins):
+            return -1
+        try:
+            vs = [np.asarray(v, dtype=float) for v in vectors]
+        except (TypeError, ValueError):
+            return -1
+        if any(v.shape != b.shape for v, b in zip(vs, self.ins)):
+            return -1
         with self.lock:
-            if self.one:                       # the common case (fk): no loops
-                self.ins[0][:] = vectors[0]
-                status = self.f(*self.args)
-                return status, [self.outs[0].copy()]
-            for buf, v in zip(self.ins, vectors):
+            for buf, v in zip(self.ins, vs):
                 buf[:] = v
             status = self.f(*self.args)
-            return status, [o.copy() if s is None else o.copy().reshape(s).T
-                            for o, s in zip(self.outs, self.shapes)]
+            if status != 0:
+                return status
+            return tuple(o.copy() if s is None else o.copy().reshape(s).T for o, s in zip(self.outs, self.shapes))
+
+
+#: Samples per thread below which a batch runs in the calling thread.
+BATCH_CHUNK = 8192
+_POOL = None
+
+
+def batch_threads(n: int) -> int:
+    """Threads a batch of ``n`` samples is split over: one per :data:`BATCH_CHUNK` samples, at most
+    the CPUs this process may use (``SCREWDQ_THREADS`` caps it; 1: always one thread)."""
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        cpus = os.cpu_count() or 1
+    cap = os.environ.get("SCREWDQ_THREADS", "")
+    if cap.isdigit() and int(cap) > 0:
+        cpus = min(cpus, int(cap))
+    return max(1, min(cpus, n // BATCH_CHUNK))
+
+
+def _pool():
+    global _POOL
+    if _POOL is None:
+        from concurrent.futures import ThreadPoolExecutor
+
+        _POOL = ThreadPoolExecutor(max_workers=max(1, os.cpu_count() or 1), thread_name_prefix="screwdq-batch")
+    return _POOL
 
 
 class CLibrary:
@@ -341,13 +367,13 @@ class CLibrary:
     __call__ = call
 
     def fast(self, name: str):
-        """The low-overhead single-sample caller of ``name``: ``(*vectors) → (status, outputs)``.
+        """The low-overhead single-sample caller of ``name``: ``(*vectors) → outputs``, a tuple
+        of fresh arrays ((r,) per vector, (r, c) per matrix), or an ``int`` status instead:
+        -1 when an input is not numbers of its size (a flat vector, matrices column-major),
+        else the C's (1: NaN/Inf or outside the domain, 2: non-finite output).
 
-        Inputs are C-contiguous float64 arrays of the function's sizes, not otherwise
-        checked (the C returns status 1 for NaN/Inf); the outputs are fresh arrays, (r,)
-        per vector and (r, c) per matrix.  Through the extension module of
-        :func:`pyext_source` when Python's headers are there (a wrong type or size is a
-        ``ValueError``/``TypeError``), else ctypes with preallocated buffers (:class:`_FastCall`).
+        Through the extension module of :func:`pyext_source` when Python's and NumPy's
+        headers are there, else ctypes with preallocated buffers (:class:`_FastCall`).
         """
         f = self._fast.get(name)
         if f is None:
@@ -359,7 +385,7 @@ class CLibrary:
                 except (OSError, ImportError):
                     self._fast["ext"] = None
             ext = self._fast["ext"]
-            f = self._fast[name] = (_ext_call(getattr(ext, name), self.functions[name]) if ext is not None
+            f = self._fast[name] = (getattr(ext, name) if ext is not None
                                     else _FastCall(self._pylib, f"{self.prefix}_{name}_eval", self.functions[name]))
         return f
 
@@ -370,7 +396,8 @@ class CLibrary:
         row) or a single value of the function's input size, shared by every sample.
         Returns per output ``(N, r)`` for a vector and ``(N, r, c)`` for a matrix.  A sample
         the C rejects (status 1: NaN/Inf or outside the input domain, 2: non-finite
-        output) is an :class:`~screwdq.errors.InputError` naming its row.
+        output) is an :class:`~screwdq.errors.InputError` naming its row.  A large batch is
+        split over threads (:func:`batch_threads`), each running the C loop on its rows.
         """
         if name not in self.functions:
             raise InputError(f"{self.prefix}: no generated function {name!r}")
@@ -402,12 +429,20 @@ class CLibrary:
                           + [ctypes.c_void_p] * len(outs) + [ctypes.POINTER(ctypes.c_int)])
             f.restype = ctypes.c_long
             self._batch[name] = f
-        status = ctypes.c_int(0)
-        args = [N] + [x for v, stride in arrays for x in (v.ctypes.data, stride)] + [o.ctypes.data for o in outs]
-        done = f(*args, ctypes.byref(status))
-        if status.value != 0:
+        def run(i0, i1):   # samples i0..i1-1; ctypes releases the GIL, so chunks run in parallel
+            status = ctypes.c_int(0)
+            args = ([i1 - i0] + [x for v, stride in arrays for x in (v.ctypes.data + 8 * stride * i0, stride)]
+                    + [o.ctypes.data + 8 * o.shape[1] * i0 for o in outs])
+            done = f(*args, ctypes.byref(status))
+            return i0 + done, status.value
+        k = batch_threads(N)
+        cuts = [N * j // k for j in range(k + 1)]
+        parts = [run(0, N)] if k == 1 else list(_pool().map(run, cuts[:-1], cuts[1:]))
+        bad = [(done, st) for done, st in parts if st != 0]
+        if bad:
+            done, st = min(bad)
             raise InputError(f"{self.prefix}_{name}: sample {done} (row {done} of the batch): "
-                             f"{STATUS.get(status.value, f'status {status.value}')}")
+                             f"{STATUS.get(st, f'status {st}')}")
         res = []
         for o, s in zip(outs, rec["outputs"]):
             r, c = s["shape"]

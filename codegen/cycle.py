@@ -25,6 +25,7 @@ import os
 import re
 import string
 import tempfile
+from typing import NamedTuple
 
 from screwdq._version import __version__
 from screwdq.errors import InputError
@@ -175,7 +176,7 @@ def _workspace(text: str, prefix: str):
             continue
         m = _DECL.match(ln)
         if not m or not m.group("name").startswith(_WS):
-            raise InputError(f"unexpected line in OSQP's generated workspace: {ln!r}")
+            raise RuntimeError(f"unexpected line in OSQP's generated workspace: {ln!r}")
         body = []
         if m.group("init"):
             while lines[i].strip() != "};":
@@ -192,14 +193,14 @@ def _workspace(text: str, prefix: str):
     members, consts, init, layout = [], [], [], []
     for typ, name, length, body in decls:
         if typ not in OSQP_LP64_TYPES:
-            raise InputError(f"OSQP's workspace uses type {typ}, unknown to screwdq (OSQP {osqp_version()})")
+            raise RuntimeError(f"OSQP's workspace uses type {typ}, unknown to screwdq (OSQP {osqp_version()})")
         if length:
             members.append(f"  {typ} o_{name}[{length}];")
             layout.append((typ, int(length)))
             if body:
                 vals = [v.rstrip(",") for v in body]
                 if len(vals) != int(length):
-                    raise InputError(f"OSQP workspace array {name}: {len(vals)} values for length {length}")
+                    raise RuntimeError(f"OSQP workspace array {name}: {len(vals)} values for length {length}")
                 consts.append(f"static const {typ} {prefix}_qp_init_{name}[{length}] = {{\n  "
                               + ",\n  ".join(vals) + "\n};")
                 init.append(f"  memcpy(w->o_{name}, {prefix}_qp_init_{name}, sizeof w->o_{name});")
@@ -226,11 +227,13 @@ def _settings_doc(settings) -> str:
     return "\n".join(f" *   {k} = {v:g}" if isinstance(v, float) else f" *   {k} = {v}" for k, v in settings)
 
 
-class QPFiles:
+class QPFiles(NamedTuple):
     """What :func:`qp_files` returns: the files and the numbers the header documents."""
 
-    def __init__(self, files, work_bytes, osqp_bytes, settings):
-        self.files, self.work_bytes, self.osqp_bytes, self.settings = files, work_bytes, osqp_bytes, settings
+    files: dict          #: ``{<prefix>_qp.h, <prefix>_qp.c: text}``
+    work_bytes: int      #: sizeof the caller's work block on LP64
+    osqp_bytes: int      #: of which OSQP's workspace
+    settings: tuple      #: ``(name, value)`` of the OSQP settings
 
 
 def qp_files(prefix: str, lib: str, n: int) -> QPFiles:
@@ -240,7 +243,7 @@ def qp_files(prefix: str, lib: str, n: int) -> QPFiles:
     gen, settings = _osqp_codegen(n)
     ws_name = f"{_WS}workspace.c"
     if ws_name not in gen or "osqp_configure.h" not in gen:
-        raise InputError(f"OSQP {osqp_version()}'s code generator wrote no {ws_name}")
+        raise RuntimeError(f"OSQP {osqp_version()}'s code generator wrote no {ws_name}")
     amal = _amalgamation(gen)
     renames = _external_names(amal)
     members, consts, init, layout = _workspace(gen[ws_name], prefix)
@@ -325,6 +328,70 @@ def cycle_files(prefix: str, lib: str, entries, n: int) -> dict[str, str]:
     files[f"{prefix}_cycle.h"] = header
     files[f"{prefix}_cycle.c"] = source
     return files
+
+
+def rac_cycle_files(prefix: str, lib: str, entries, n: int) -> dict[str, str]:
+    """``<prefix>_cycle.h`` / ``.c`` of a chain library with dynamics: one thin cycle per
+    ``rac_<law>_step`` (set-point at t, then the step; the step holds its damped solve)."""
+    from screwdq.models import laws as law_registry
+
+    byname = {e.name: e for e in entries}
+    rac = [(e.name[len("rac_"):-len("_step")], e.doc) for e in entries
+           if e.name.startswith("rac_") and e.name.endswith("_step")]
+    if not rac or "setpoint_cubic" not in byname or "setpoint_linear" not in byname:
+        raise InputError(f"{lib}: a RAC cycle needs setpoint_cubic, setpoint_linear and a rac_<law>_step")
+    used = ["setpoint_cubic", "setpoint_linear"] + [f"rac_{law}_step" for law, _ in rac]
+    fns = {k: byname[k].function for k in used}
+    gains = {}
+    for law, _ in rac:
+        f = fns[f"rac_{law}_step"]
+        shapes = [f.sparsity_in(i).shape for i in range(f.n_in())] + [f.sparsity_out(i).shape for i in range(f.n_out())]
+        if shapes[:5] + shapes[6:] != [(n, 1), (n, 1), (8, 1), (6, 1), (6, 1), (n, 1), (n, 1), (n, 1), (6, 1),
+                                       (6, 1), (6, 1)]:
+            raise InputError(f"{lib}: rac_{law}_step has an unexpected signature {shapes}")
+        gains[law] = shapes[5][0]
+    ng = max(gains.values())
+    sz = {k: max(1, max(getattr(f, f"sz_{k}")() for f in fns.values())) for k in ("w", "iw", "arg", "res")}
+    checks = "\n".join(f"typedef char {prefix}_cycle_fits_{k}_{kind}[({prefix}_{k}_SZ_{kind.upper()} <= "
+                       f"{sz[kind]}) ? 1 : -1];" for k in used for kind in ("w", "iw", "arg", "res"))
+
+    def gain_names(law):
+        try:
+            return ", ".join(law_registry.get("rac", law).gain_names)
+        except Exception:          # a law registered elsewhere: its count only
+            return f"{gains[law]} values"
+
+    out_doubles = 2 * n + 18 + 20
+    layout = [("double", ng + n + 6 + 8 + 8 + 3), ("int", 1), ("double", out_doubles + 1 + sz["w"]),
+              ("ptr", sz["arg"] + sz["res"]), ("int", sz["iw"])]
+    pu = prefix.upper()
+    common = dict(P=prefix, PU=pu, LIB=lib, N=n, NG=ng, VERSION=__version__)
+    decls = "".join(_template("rac_law.h.in").substitute(common, LAW=law, GAINS=gain_names(law),
+                                                         DOC=doc.replace("*/", "* /"))
+                    for law, doc in rac)
+    defs = "".join(_template("rac_law.c.in").substitute(common, LAW=law) for law, _ in rac)
+    header = _template("rac_cycle.h.in").substitute(
+        common, GUARD=f"{pu}_CYCLE_H", LAWS=", ".join(law for law, _ in rac), DATA_BYTES=_lp64_size(layout),
+        SZ_W=sz["w"], SZ_IW=sz["iw"], SZ_ARG=sz["arg"], SZ_RES=sz["res"], LAW_DECLS=decls,
+        GAIN_DOC="; ".join(f"{law}: {gain_names(law)}" for law, _ in rac))
+    source = _template("rac_cycle.c.in").substitute(common, SIZE_CHECKS=checks, LAW_DEFS=defs)
+    return {f"{prefix}_cycle.h": header, f"{prefix}_cycle.c": source}
+
+
+def osqp_version_note(folder: str) -> str:
+    """When ``folder/manifest.json`` records another OSQP than the installed one, a sentence
+    saying both (OSQP's generated solver differs between releases); else ``""``."""
+    import json
+
+    try:
+        with open(os.path.join(folder, "manifest.json"), encoding="utf-8") as fh:
+            made = json.load(fh).get("osqp_version")
+    except (OSError, ValueError, AttributeError):
+        return ""
+    if made and made != osqp_version():
+        return (f"generated with OSQP {made}, installed OSQP is {osqp_version()} "
+                f"(install osqp=={made} to reproduce the files, or regenerate)")
+    return ""
 
 
 def cycle_manifest(n: int) -> dict:

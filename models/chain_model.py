@@ -63,9 +63,10 @@ def check_vector(x, n: int, owner: str, what: str = "q", detail: str = "") -> np
     return a
 
 
-def check_rows(x, n: int, owner: str, what: str = "q", detail: str = "") -> np.ndarray:
+def check_rows(x, n: int, owner: str, what: str = "q", detail: str = "", finite: bool = True) -> np.ndarray:
     """``x`` as one sample, a float (n,) array (:func:`check_vector`), or a batch, a float
-    (N, n) array with one sample per row; else a one-line InputError.
+    (N, n) array with one sample per row; else a one-line InputError.  ``finite=False``
+    leaves NaN/Inf in a batch to the evaluator (the generated C names the row).
 
     >>> check_rows(np.zeros((3, 2)), 2, "arm").shape
     (3, 2)
@@ -83,9 +84,10 @@ def check_rows(x, n: int, owner: str, what: str = "q", detail: str = "") -> np.n
     if a.shape[1] != n:
         raise InputError(f"{owner}: {what} must have {n} entries{detail} (or be an (N, {n}) batch), "
                          f"got shape {a.shape}")
-    finite = np.isfinite(a).all(axis=1)
-    if not finite.all():
-        raise InputError(f"{owner}: {what} contains NaN or Inf (row {int(np.flatnonzero(~finite)[0])})")
+    if finite:
+        ok = np.isfinite(a).all(axis=1)
+        if not ok.all():
+            raise InputError(f"{owner}: {what} contains NaN or Inf (row {int(np.flatnonzero(~ok)[0])})")
     return a
 
 
@@ -139,7 +141,7 @@ def local_outputs(chain, q, dq) -> dict:
     }
 
 
-def _cost(f: ca.Function) -> int:
+def graph_cost(f: ca.Function) -> int:
     """Instructions of an SX Function, a sin/cos/sqrt weighted as ten (candidate choice)."""
     heavy = {ca.OP_SIN, ca.OP_COS, ca.OP_SQRT, ca.OP_ATAN2, ca.OP_ACOS, ca.OP_ASIN}
     skip = {ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST}
@@ -214,8 +216,10 @@ class ChainModel:
 
     def specialised_formulation(self, function: str, snap: float = SNAP_TOL) -> str:
         """How the specialised ``function`` is built: ``"local"`` (URDF joint frames,
-        :mod:`screwdq.symbolic.local_chain`) or ``"screw"`` (home screws in the
-        :meth:`specialised_frame`)."""
+        :mod:`screwdq.symbolic.local_chain`: DQ products for ``fk``, the rotation-matrix
+        pass for the Jacobians), ``"local-matrix"`` (``fk`` from the rotation-matrix pass,
+        :func:`~screwdq.symbolic.local_chain.local_kinematics`) or ``"screw"`` (home screws
+        in the :meth:`specialised_frame`).  Chosen by instruction count (sin/cos/sqrt ×10)."""
         forms = self._specialised(float(snap))[2]
         if function not in forms:
             raise InputError(f"unknown chain function {function!r} (expected one of {', '.join(FUNCTIONS)})")
@@ -253,15 +257,34 @@ class ChainModel:
             return None
         return chain
 
-    def specialised_kinematics(self, q, snap: float = SNAP_TOL) -> dict:
-        """``{"x", "p", "screws"}`` of one kinematics pass on the caller's symbols, as the
-        specialised ``fk_jacobian`` builds it (for composite graphs: dual arm, control
-        steps): tip pose (A.51), tip position, current joint lines (A.56), 6×n."""
+    def specialised_kinematics(self, q, snap: float = SNAP_TOL, scale: float = 1.0) -> dict:
+        """``{"x", "p", "screws", "line_scale", "J"}`` of one kinematics pass on the caller's
+        symbols, as the specialised ``fk_jacobian`` builds it (for composite graphs: dual
+        arm, control steps): tip pose (A.51), tip position, current joint lines (A.56, 6×n)
+        times ``scale`` (free in the joint frames: the recursion carries ``scale·R``), and the
+        screw Jacobian (A.55, true size)."""
         if self.specialised_formulation("fk_jacobian", snap) == "local":
-            k = lc.local_kinematics(self.local_chain(), q)
-            return {"x": k.x, "p": k.p, "screws": k.screws}
+            k = lc.local_kinematics(self.local_chain(), q, scale=scale)
+            out = {"x": k.x, "p": k.p, "screws": k.screws}
+        else:
+            S, home, F = self.specialised_screws(snap)
+            out = dict(sc.kinematics(S, self.table.types, home, q, F))
+            if scale != 1:
+                out["screws"] = scale * out["screws"]
+        out["line_scale"] = float(scale)
+        lines = out["screws"] if scale == 1 else out["screws"] / scale
+        out["J"] = sc.jacobian_from_lines(lines, self.table.types)
+        return out
+
+    def specialised_fk(self, q, snap: float = SNAP_TOL):
+        """The tip pose (A.51) on the caller's symbols, as the specialised ``fk`` builds it."""
+        form = self.specialised_formulation("fk", snap)
+        if form == "local":
+            return lc.local_fk(self.local_chain(), q)
+        if form == "local-matrix":
+            return lc.local_kinematics(self.local_chain(), q).x
         S, home, F = self.specialised_screws(snap)
-        return sc.kinematics(S, self.table.types, home, q, F)
+        return sc.forward_kinematics(S, self.table.types, home, q, F)
 
     @property
     def types_key(self) -> tuple:
@@ -301,11 +324,13 @@ class ChainModel:
         fns = dict(best[2])
         forms = dict.fromkeys(fns, "screw")
         local = self.local_chain()
-        if local is not None:         # per function the cheaper of the screw form and the local frames
+        if local is not None:         # per function the cheapest of the screw form and the local frames
             lf = _functions(local_outputs(local, q, dq), q, dq, None, None)
+            lf_pose = ca.Function("fk", [q], [lc.local_kinematics(local, q).x], ["q"], ["x"], {"cse": True})
             for k in fns:
-                if _cost(lf[k]) < _cost(fns[k]):
-                    fns[k], forms[k] = lf[k], "local"
+                for form, f in (("local", lf[k]), ("local-matrix", lf_pose if k == "fk" else None)):
+                    if f is not None and graph_cost(f) < graph_cost(fns[k]):
+                        fns[k], forms[k] = f, form
         cache[snap] = (best[1], fns, forms)
         return cache[snap]
 
@@ -333,28 +358,23 @@ class ChainModel:
         """Outputs of chain function ``name`` for ``q`` (and ``dq``): one sample, each (n,) →
         outputs (8,) / (6, n); or a batch, each (N, n) → (N, 8) / (N, 6, n).
 
-        An evaluator with ``fast(name)`` (the generated C) takes a single sample through
-        preallocated buffers and checks NaN/Inf itself (status 1: the Python checks below
-        then name the problem); a batch goes to :func:`stacked` in one call.
+        An evaluator with ``fast(name)`` (the generated C) takes a single sample first: one
+        call that converts, checks sizes and NaN/Inf in C and returns a tuple of outputs, or
+        a status (then the checks below name the problem); a batch goes to :func:`stacked`,
+        one call for all samples.
         """
-        fast = self._fast.get(name) if "_fast" in self.__dict__ else None
-        if fast is None and getattr(self.evaluator, "fast", None) is not None:
-            fast = self.__dict__.setdefault("_fast", {})[name] = (self.evaluator.fast(name), (self.n,))
-        if fast is not None:
-            call, shape = fast
-            try:
-                vs = [np.asarray(a, dtype=float) for a in args]
-            except (TypeError, ValueError):
-                vs = ()
-            if vs and vs[0].shape == shape and (len(vs) == 1 or vs[1].shape == shape):
-                try:
-                    status, outs = call(*vs)
-                except (TypeError, ValueError, BufferError):   # e.g. a non-contiguous view
-                    status = None
-                if status == 0:
-                    return outs
+        fast = self.__dict__.get("_fast")
+        call = fast.get(name) if fast is not None else None
+        if call is None:
+            call = self.__dict__.setdefault("_fast", {})[name] = (
+                self.evaluator.fast(name) if getattr(self.evaluator, "fast", None) is not None else False)
+        if call:
+            outs = call(*args)
+            if type(outs) is tuple:
+                return outs
         what = ("q", "dq")
-        arrays = [check_rows(a, self.n, self.name, w) for a, w in zip(args, what)]
+        in_c = getattr(self.evaluator, "batch", None) is not None   # the C checks every sample itself
+        arrays = [check_rows(a, self.n, self.name, w, finite=not in_c) for a, w in zip(args, what)]
         if arrays[0].ndim == 1:
             for a, w in zip(arrays[1:], what[1:]):
                 if a.ndim != 1:

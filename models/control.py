@@ -70,9 +70,9 @@ def rac_step_expressions(model, dyn: DynamicsModel, controller: str, q, dq, x_d,
             raise InputError(f"rac law {controller!r} has no as-printed form")
         step = law.as_printed
     S, types, home = _chain(model)
-    x_c = sc.kinematics(S, types, home, q)["x"]   # the one pass whose screws J and J̇ share (CSE)
-    J = sc.screw_jacobian(S, types, q)
-    Jdq = ca.mtimes(sc.jacobian_dot(S, types, q, dq), dq)
+    k = model.specialised_kinematics(q)           # the chain's one pass (x, J), as its fk_jacobian
+    x_c, J = k["x"], k["J"]
+    Jdq = sc.velocity_product(J, dq)              # J̇ q̇ of (4.41) on the same columns
     xi_c = ca.mtimes(J, dq)
     g = law.gains_of(gains)
     task = step(laws.RACContext(S, tuple(types), home, q, dq, x_c, J, Jdq, xi_c, x_d, xi_d, xid_d), g)

@@ -29,7 +29,7 @@ from screwdq.symbolic import cts
 from screwdq.symbolic.dual_quaternion import IDENTITY
 
 from . import laws
-from .chain_model import ChainModel, check_rows, check_vector, stacked
+from .chain_model import ChainModel, check_rows, check_vector, graph_cost, stacked
 
 #: Outputs of :func:`screwdq.symbolic.cts.dual_arm_cts` made into Functions (generated in this order).
 OUTPUTS = cts.CTSTerms._fields
@@ -179,13 +179,29 @@ class DualArmModel:
         return DualArmSymbols(q, s_r, s_t, out)
 
     @cached_property
+    def _candidates(self) -> tuple:
+        """The CTS expressions on :attr:`symbols` from other kinematics passes of the same arms:
+        lines halved (free in the joint frames; the Jacobians then skip their halvings), and
+        poses from the cheapest FK alone.  Each output keeps the cheapest (same values)."""
+        s = self.symbols
+        q_r, q_t = s.q[0:self.n_ref], s.q[self.n_ref:]
+        types_r, types_t = self.ref.table.types, self.tool.table.types
+        half = cts.cts_terms(self.ref.specialised_kinematics(q_r, scale=0.5), types_r,
+                             self.tool.specialised_kinematics(q_t, scale=0.5), types_t, s.stick_r, s.stick_t)
+        k_r, k_t = (dict(c.specialised_kinematics(qq)) for c, qq in ((self.ref, q_r), (self.tool, q_t)))
+        k_r["x"], k_t["x"] = self.ref.specialised_fk(q_r), self.tool.specialised_fk(q_t)
+        poses = cts.cts_terms(k_r, types_r, k_t, types_t, s.stick_r, s.stick_t)
+        return (s.cts, half, poses)
+
+    @cached_property
     def functions(self) -> dict[str, ca.Function]:
         """Named CasADi Functions ``f(q, stick_r, stick_t)``, one per CTS output (for codegen too)."""
         s = self.symbols
         ins = [s.q, s.stick_r, s.stick_t]
         names = ["q", "stick_r", "stick_t"]
         opts = {"cse": True}
-        return {k: ca.Function(f"cts_{k}", ins, [getattr(s.cts, k)], names, [k], opts) for k in OUTPUTS}
+        return {k: min((ca.Function(f"cts_{k}", ins, [getattr(t, k)], names, [k], opts) for t in self._candidates),
+                       key=graph_cost) for k in OUTPUTS}
 
     @cached_property
     def control_functions(self) -> dict[str, ca.Function]:
@@ -203,11 +219,14 @@ class DualArmModel:
         out = {}
         for law in laws.laws("cts"):
             gains = ca.SX.sym("gains", len(law.gains))
-            J, xi = law.step(s.cts, x_abs_d, x_rel_d, gains)
-            out[law.function_name] = ca.Function(
-                law.function_name, [s.q, s.stick_r, s.stick_t, x_abs_d, x_rel_d, gains],
-                [J, xi, s.cts.absolute_pose, s.cts.relative_pose], list(laws.CTS.inputs),
-                list(laws.CTS.outputs), {"cse": True})
+            fns = []
+            for terms in self._candidates:           # the cheapest of the equivalent passes
+                J, xi = law.step(terms, x_abs_d, x_rel_d, gains)
+                fns.append(ca.Function(
+                    law.function_name, [s.q, s.stick_r, s.stick_t, x_abs_d, x_rel_d, gains],
+                    [J, xi, terms.absolute_pose, terms.relative_pose], list(laws.CTS.inputs),
+                    list(laws.CTS.outputs), {"cse": True}))
+            out[law.function_name] = min(fns, key=graph_cost)
         return out
 
     def control_step(self, kind: str, q, x_abs_d, x_rel_d, gains, sticks=None):
@@ -252,6 +271,11 @@ class DualArmModel:
         s_r, s_t = (self._stick_r, self._stick_t) if sticks is None else (
             _unit_dq(sticks[0], f"{self.name}: reference stick"),
             _unit_dq(sticks[1], f"{self.name}: tool stick"))
+        fast = getattr(self.evaluator, "fast", None)
+        if fast is not None:   # the generated C in one call (see ChainModel._run); a status: checks below
+            out = fast(key)(q, s_r, s_t)
+            if type(out) is tuple:
+                return out[0][:, None] if out[0].ndim == 1 else out[0]
         a = check_rows(q, self.n, self.name, "q", f" ({self.n_ref} reference + {self.n_tool} tool)")
         if a.ndim == 2:
             out = stacked(self.functions[key], self.evaluator, key, a, s_r, s_t)[0]

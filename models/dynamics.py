@@ -19,12 +19,16 @@ from the home configuration like every chain function.
 
 ``frames="local"`` (default) runs the algorithm in Denavit–Hartenberg-like link
 frames (:func:`~screwdq.symbolic.dynamics.local_frames`), placement constants
-within ``snap`` of 0/±1 rounded: the cheap specialised graphs.  The default
-``snap`` (1e-14) only removes rounding noise, so the model is the URDF's;
-``snap=ROUND_RIGHT_ANGLES`` (1e-10) also folds Baxter's right angles, which its
-URDF writes as 1.57079632679 (cos = 4.9e-12): ~17 % fewer operations, torques
-moved by up to ~6e-10 N m.  ``frames="screw"`` is the plain screw form on the
-home screws and base-frame inertias — the reference formulation.
+within ``snap`` of 0, ±½, ±√½, ±1 rounded: the cheap specialised graphs.  The default
+``snap`` is the structure tolerance of the kinematics
+(:data:`~screwdq.symbolic.chain.STRUCTURE_TOL`, 1e-9): it folds Baxter's right angles,
+which its URDF writes as 1.57079632679 (cos = 4.9e-12) — ~25 % fewer operations than
+rounding noise only, torques moved by up to ~3e-10 N m (measured against the unrounded
+model) — and is kept only while the rounded model stays within :data:`STRUCTURE_CHECK`
+of the unrounded one at a few samples (else constants are rounded at
+:data:`SNAP_TOL`, noise only).  ``snap=SNAP_TOL`` (1e-14) keeps the URDF's values.
+``frames="screw"`` is the plain screw form on the home screws and base-frame
+inertias — the reference formulation.
 """
 from __future__ import annotations
 
@@ -35,13 +39,20 @@ import numpy as np
 
 from screwdq.errors import InputError
 from screwdq.symbolic import dynamics as sd
+from screwdq.symbolic.chain import STRUCTURE_TOL as STRUCTURE_TOL_
 
 from .inertia import ChainDynamics, dynamics_from_urdf
 from .placement import place_dynamics
 
-#: Rounding of the local-frame placement constants: noise only by default (the one
-#: tolerance of every specialised graph, :data:`screwdq.symbolic.chain.SNAP_TOL`).
+#: Rounding of noise only (:data:`screwdq.symbolic.chain.SNAP_TOL`).
 SNAP_TOL = sd.SNAP_TOL
+#: Default rounding of the local-frame placement constants: the structure tolerance of
+#: the specialised kinematics (:data:`screwdq.symbolic.chain.STRUCTURE_TOL`).
+STRUCTURE_TOL = STRUCTURE_TOL_
+#: A structure-rounded model is kept only if its torques and inertia matrix stay within
+#: this (N m; half the verification tolerance against Pinocchio) of the noise-only one at
+#: a few random (q, q̇, q̈).
+STRUCTURE_CHECK = 5e-10
 #: Rounding that also folds right angles printed to 12 digits (Baxter's URDF):
 #: moves Baxter's torques by up to ~6e-10 N m (measured against Pinocchio).
 ROUND_RIGHT_ANGLES = 1e-10
@@ -76,7 +87,7 @@ class DynamicsModel:
     """Inverse dynamics, joint-space inertia and bias torques of one chain."""
 
     def __init__(self, model, dynamics: ChainDynamics | None = None, frames: str = "local",
-                 snap: float = SNAP_TOL):
+                 snap: float = STRUCTURE_TOL):
         if frames not in ("local", "screw"):
             raise InputError(f"unknown dynamics frames {frames!r} (expected 'local' or 'screw')")
         self.model = model
@@ -102,8 +113,26 @@ class DynamicsModel:
         types = self.model.table.types
         if self.frames == "screw":
             return S, types, I, None
-        Sl, C, Il = sd.local_frames(S, types, I, self.snap)
+        if "_local" not in self.__dict__:
+            self.__dict__["_local"] = self._local_constants(S, types, I)
+        Sl, C, Il = self.__dict__["_local"]
         return Sl, types, Il, C
+
+    def _local_constants(self, S, types, I):
+        out = sd.local_frames(S, types, I, self.snap)
+        if self.snap <= SNAP_TOL:
+            return out
+        ref = sd.local_frames(S, types, I, SNAP_TOL)
+        g = ca.DM(self.gravity_vector)
+        rng = np.random.default_rng(6)
+        for _ in range(3):
+            q, dq, ddq = (ca.DM(v) for v in rng.normal(0.0, 1.0, (3, self.n)))
+            a = [sd.rnea(c[0], types, c[2], g, q, dq, ddq, c[1]) for c in (out, ref)]
+            b = [sd.inertia_matrix(c[0], types, c[2], q, c[1]) for c in (out, ref)]
+            if max(float(ca.norm_inf(a[0] - a[1])), float(ca.norm_inf(b[0] - b[1]))) > STRUCTURE_CHECK:
+                self.snap = SNAP_TOL
+                return ref
+        return out
 
     @cached_property
     def symbols(self) -> dict:

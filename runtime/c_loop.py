@@ -30,6 +30,7 @@ from screwdq.codegen.emit import CFLAGS
 from screwdq.errors import InputError
 
 TEMPLATE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "templates", "c_loop.c.in")
+RAC_TEMPLATE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "templates", "rac_loop.c.in")
 MAGIC = 5171401          # first number of a configuration / log of this program
 REPLAYS = 3              # warm-cache replays of the recorded cycles (timing)
 
@@ -123,14 +124,21 @@ def build_program(files: dict[str, bytes]) -> tuple[str, dict]:
             P=prefix, PU=prefix.upper(), LIB=manifest["library"], N=n, NG=gains, VERSION=__version__, MAGIC=MAGIC,
             WIDTH=_width(n), TASKS=", ".join(f"{prefix}_cts_task_{k}" for k in laws),
             CYCLES=", ".join(f"{prefix}_cts_cycle_{k}" for k in laws))
-    inc, libmj = mujoco_paths()
     sources = {k: v for k, v in files.items() if k.endswith((".c", ".h"))}
+    return _compile(prefix, sources, sorted(k for k in sources if k.endswith(".c")), main), manifest
+
+
+def _compile(tag: str, sources: dict[str, bytes], c_files: list[str], main: str) -> str:
+    """Compile ``c_files`` of ``sources`` with the generated Makefile's flags and link them with
+    ``main`` and libmujoco into a cached program (one folder per SHA-256 of everything)."""
+    inc, libmj = mujoco_paths()
     digest = hashlib.sha256(b"".join(k.encode() + b"\0" + sources[k] for k in sorted(sources))
-                            + main.encode() + CFLAGS.encode() + libmj.encode()).hexdigest()[:20]
-    folder = os.path.join(cache_root(), f"{prefix}-loop-{digest}")
+                            + "\0".join(c_files).encode() + main.encode() + CFLAGS.encode()
+                            + libmj.encode()).hexdigest()[:20]
+    folder = os.path.join(cache_root(), f"{tag}-loop-{digest}")
     exe = os.path.join(folder, "loop")
     if os.path.exists(exe):
-        return exe, manifest
+        return exe
     os.makedirs(folder, exist_ok=True)
     work = tempfile.mkdtemp(dir=folder, prefix=".build-")
     try:
@@ -140,17 +148,16 @@ def build_program(files: dict[str, bytes]) -> tuple[str, dict]:
         with open(os.path.join(work, "loop.c"), "w", encoding="utf-8") as fh:
             fh.write(main)
         cc = compiler()
-        lib_c = sorted(k for k in sources if k.endswith(".c"))
         procs = [(c, subprocess.Popen([cc, *CFLAGS.split(), "-c", c, "-o", c[:-2] + ".o"], cwd=work,
                                       stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
-                 for c in lib_c]
+                 for c in c_files]
         for c, p in procs:
             _, err = p.communicate()
             if p.returncode != 0:
                 raise RuntimeError(f"compiling {c} failed:\n{err[-4000:]}")
         wrap = "-Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=free"
         cmd = [cc, "-std=c99", "-O2", "-Wall", "-Wextra", f"-I{inc}", "-I.", "loop.c",
-               *[c[:-2] + ".o" for c in lib_c], libmj, f"-Wl,-rpath,{os.path.dirname(libmj)}", wrap,
+               *[c[:-2] + ".o" for c in c_files], libmj, f"-Wl,-rpath,{os.path.dirname(libmj)}", wrap,
                "-lm", "-o", "loop"]
         p = subprocess.run(cmd, cwd=work, capture_output=True, text=True)
         if p.returncode != 0:
@@ -158,7 +165,26 @@ def build_program(files: dict[str, bytes]) -> tuple[str, dict]:
         os.replace(os.path.join(work, "loop"), exe)
     finally:
         shutil.rmtree(work, ignore_errors=True)
-    return exe, manifest
+    return exe
+
+
+def _run(exe: str, xml: str, values, n_cycles: int, width: int):
+    """Run a loop program; returns ``(head, records, replay timings)``."""
+    with tempfile.TemporaryDirectory(prefix="sdq-loop-") as tmp:
+        paths = [os.path.join(tmp, k) for k in ("scene.xml", "config.txt", "log.bin")]
+        with open(paths[0], "w", encoding="utf-8") as fh:
+            fh.write(xml)
+        with open(paths[1], "w", encoding="utf-8") as fh:
+            fh.write(_config_text(values))
+        p = subprocess.run([exe, *paths], capture_output=True, text=True)
+        if p.returncode != 0:
+            raise RuntimeError(f"the C loop failed (exit {p.returncode}): {p.stderr.strip()[-2000:]}")
+        raw = np.fromfile(paths[2], dtype=np.float64)
+    head = raw[:12]
+    if len(raw) < 12 or int(head[0]) != MAGIC or int(head[1]) != n_cycles or int(head[2]) != width:
+        raise RuntimeError("the C loop wrote an unexpected log")
+    rec = raw[12:12 + n_cycles * width].reshape(n_cycles, width)
+    return head, rec, raw[12 + n_cycles * width:]
 
 
 def _pin_cpu() -> int:
@@ -217,21 +243,9 @@ def run_cts(files: dict[str, bytes], xml: str, scene, law: str, config: CycleCon
         values += [1, noise]
     else:
         values += [0]
-    with tempfile.TemporaryDirectory(prefix="sdq-loop-") as tmp:
-        paths = [os.path.join(tmp, k) for k in ("scene.xml", "config.txt", "log.bin")]
-        with open(paths[0], "w", encoding="utf-8") as fh:
-            fh.write(xml)
-        with open(paths[1], "w", encoding="utf-8") as fh:
-            fh.write(_config_text(values))
-        p = subprocess.run([exe, *paths], capture_output=True, text=True)
-        if p.returncode != 0:
-            raise RuntimeError(f"the C loop failed (exit {p.returncode}): {p.stderr.strip()[-2000:]}")
-        raw = np.fromfile(paths[2], dtype=np.float64)
-    head, width = raw[:12], _width(n)
-    if int(head[0]) != MAGIC or int(head[1]) != n_cycles or int(head[2]) != width:
-        raise RuntimeError("the C loop wrote an unexpected log")
-    rec = raw[12:12 + n_cycles * width].reshape(n_cycles, width)
-    reps = raw[12 + n_cycles * width:].reshape(2, int(head[3]), n_cycles)
+    width = _width(n)
+    head, rec, rest = _run(exe, xml, values, n_cycles, width)
+    reps = rest.reshape(2, int(head[3]), n_cycles)
     rep, rep_fast = reps[0].ravel(), reps[1].ravel()
     o = 1 + 3 * n
     L = {"t": rec[:, 0], "q": rec[:, 1:1 + n], "dq": rec[:, 1 + n:1 + 2 * n], "q_cmd": rec[:, 1 + 2 * n:o],
@@ -246,9 +260,6 @@ def run_cts(files: dict[str, bytes], xml: str, scene, law: str, config: CycleCon
     fast = rep_fast if len(rep_fast) else L["cycle_ns"]
     return LoopResult(L, _stats(L["cycle_ns"]), _stats(replay), int(head[6]), int(head[5]), int(head[7]),
                       _stats(fast), int(head[9]), float(head[8]), int(head[4]), exe)
-
-
-__all__ = ["CycleConfig", "LoopResult", "build_program", "library_sources", "mujoco_paths", "run_cts"]
 
 
 def cts_experiment_loop(files, xml, scene, controller, gains, solver, spec, x_abs0, x_rel0, sticks, q0,
@@ -284,3 +295,88 @@ def loop_metrics(res: LoopResult) -> dict:
             "cpu_pinned": res.cpu, "heap_allocations_in_cycles": res.allocations,
             "allocation_counter_probe": res.allocation_probe, "replay_mismatches": res.replay_mismatches,
             "qp_iterations": {"median": float(np.median(it)), "max": int(np.max(it)), "total": int(np.sum(it))}}
+
+
+# -- chapter 4: the resolved-acceleration loop -------------------------------------------
+class RACLoopResult(NamedTuple):
+    """What :func:`run_rac` returns (the fields as in :class:`LoopResult`)."""
+
+    series: dict
+    cycle_ns: dict
+    replay_cycle_ns: dict
+    allocations: int
+    allocation_probe: int
+    replay_mismatches: int
+    cpu: int
+    program: str
+
+
+def _rac_width(n: int) -> int:
+    return 43 + 3 * n
+
+
+def build_rac_program(files: dict[str, bytes], other: dict[str, bytes]) -> tuple[str, dict]:
+    """The RAC loop program: the arm's library (its cycle, FK, Jacobian) and the other arm's
+    (gravity, for its hold); returns ``(path, arm manifest)``."""
+    import json
+    import string
+
+    man, man_o = json.loads(files["manifest.json"]), json.loads(other["manifest.json"])
+    prefix, po, n = man["prefix"], man_o["prefix"], int(man["n"])
+    if f"{prefix}_cycle.c" not in files:
+        raise InputError(f"{man['library']}: the generated library has no RAC cycle (no dynamics?)")
+    steps = [f for f in man["functions"] if f["function"].startswith("rac_") and f["function"].endswith("_step")]
+    laws = [f["function"][4:-5] for f in steps]
+    with open(RAC_TEMPLATE, encoding="utf-8") as fh:
+        main = string.Template(fh.read()).substitute(
+            P=prefix, PO=po, LIB=man["library"], OTHER=man_o["library"], N=n, NO=int(man_o["n"]),
+            NG=max(f["inputs"][5]["shape"][0] for f in steps), VERSION=__version__, MAGIC=MAGIC,
+            WIDTH=_rac_width(n), CYCLES=", ".join(f"{prefix}_rac_cycle_{k}" for k in laws))
+    sources = {k: v for k, v in files.items() if k.endswith((".c", ".h"))}
+    sources.update({k: v for k, v in other.items() if k.endswith((".c", ".h"))})
+    return _compile(prefix, sources, [f"{prefix}.c", f"{prefix}_cycle.c", f"{po}.c"], main), man
+
+
+def run_rac(files, other, xml: str, scene, law: str, gains, q_rest, line, frame, x0, theta_f: float, d_f: float,
+            t_f: float, q0, q_hold, kp: float, kd: float, n_cycles: int, replays: int = REPLAYS,
+            pin: bool = True) -> RACLoopResult:
+    """``n_cycles`` of the torque loop in C: arm ``"arm"`` of ``scene`` under ``sdq_<arm>_rac_cycle_<law>``
+    (cubic set-point), arm ``"other"`` held at ``q_hold`` by gravity + PD (``kp``, ``kd``)."""
+    exe, man = build_rac_program(files, other)
+    laws = [f["function"][4:-5] for f in man["functions"]
+            if f["function"].startswith("rac_") and f["function"].endswith("_step")]
+    if law not in laws:
+        raise InputError(f"{man['library']}: no generated law {law!r} (have {', '.join(laws)})")
+    n = int(man["n"])
+    a, o = scene.arms["arm"], scene.arms["other"]
+    ng = max(f["inputs"][5]["shape"][0] for f in man["functions"] if f["function"] in [f"rac_{k}_step" for k in laws])
+    g = np.zeros(ng)
+    g[:len(gains)] = gains
+    values = [MAGIC, laws.index(law), n_cycles, scene.substeps, _pin_cpu() if pin else -1, replays,
+              a.qpos, a.qvel, a.ctrl, o.qpos, o.qvel, o.ctrl, q0, q_hold, kp, kd,
+              g, q_rest, line, frame, x0, theta_f, d_f, t_f, 0]
+    width = _rac_width(n)
+    head, rec, rest = _run(exe, xml, values, n_cycles, width)
+    rep = rest.reshape(int(head[3]), n_cycles).ravel()
+    b = 1 + 3 * n
+    L = {"t": rec[:, 0], "q": rec[:, 1:1 + n], "dq": rec[:, 1 + n:1 + 2 * n], "tau": rec[:, 1 + 2 * n:b],
+         "x": rec[:, b:b + 8], "xi": rec[:, b + 8:b + 14], "x_d": rec[:, b + 14:b + 22],
+         "xi_d": rec[:, b + 22:b + 28], "e": rec[:, b + 28:b + 34], "w_e": rec[:, b + 34:b + 40],
+         "step_us": rec[:, b + 40] / 1e3, "allocations": rec[:, b + 41].astype(int)}
+    return RACLoopResult(L, _stats(rec[:, b + 40]), _stats(rep if len(rep) else rec[:, b + 40]), int(head[6]),
+                         int(head[5]), int(head[7]), int(head[4]), exe)
+
+
+def rac_loop_metrics(res: RACLoopResult) -> dict:
+    """The RAC C loop's additions to metrics.json."""
+    return {"loop": "c", "cycle_ns": res.cycle_ns, "cycle_ns_replay": res.replay_cycle_ns,
+            "cycle_timing_note": "cycle_ns: the generated RAC cycle (cubic set-point + the whole step) timed "
+                                 "with clock_gettime inside the closed loop; cycle_ns_replay: replayed back to "
+                                 f"back on the recorded inputs (warm cache, {REPLAYS} passes pooled)",
+            "cpu_pinned": res.cpu, "heap_allocations_in_cycles": res.allocations,
+            "allocation_counter_probe": res.allocation_probe, "replay_mismatches": res.replay_mismatches}
+
+
+__all__ = ["CycleConfig", "LoopResult", "RACLoopResult", "build_program", "build_rac_program",
+           "cts_experiment_loop", "loop_metrics", "mujoco_paths", "rac_loop_metrics", "robot_library_files",
+           "run_cts", "run_rac"]

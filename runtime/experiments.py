@@ -46,8 +46,8 @@ def _thumb_index(controller, duration, out, position_only=False, **_):
                        rot_offset_deg=20.0 if position_only else 0.0)
 
 
-def _rac(controller, duration, out, mismatch=False, progress=True, **_):
-    return rac_run(controller, duration, out=out, mismatch=mismatch, progress=progress)
+def _rac(controller, duration, out, mismatch=False, progress=True, loop="python", **_):
+    return rac_run(controller, duration, out=out, mismatch=mismatch, progress=progress, loop=loop)
 
 
 EXPERIMENTS: dict[str, Experiment] = {
@@ -94,7 +94,7 @@ OPTION_RULES = {
     "servo_lag": ("--servo-lag", lambda v: math.isfinite(v) and 0 < v <= 100, "a factor in (0, 100]"),
     "noise": ("--noise", lambda v: math.isfinite(v) and 0 <= v <= 1, "a standard deviation in [0, 1] rad"),
 }
-OPTIONS = {"rac-screw": ("mismatch",), "finger-ik": (), "thumb-index": ("position_only",),
+OPTIONS = {"rac-screw": ("mismatch", "loop"), "finger-ik": (), "thumb-index": ("position_only",),
            "cts-abs-translation": ("servo_lag", "noise", "loop"), "cts-rel-rotation": ("servo_lag", "noise", "loop")}
 #: ``--loop``: the closed loop in Python (default) or as a C program (screwdq.runtime.c_loop)
 LOOPS = ("python", "c")

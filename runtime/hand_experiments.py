@@ -175,7 +175,7 @@ def finger_ik(out: str, gains=(0.1, 0.5, 1.0), rate: float = 2.0, duration: floa
                             "final_screw_error_norm": E[-1],
                             "t_below_1mm": next((tt for tt, pp in zip(T, P)
                                                  if np.linalg.norm(pp - p_d) < 1e-3), duration)}
-    fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig, ax = plt.subplots(1, 2, figsize=(12, 4.4), layout="constrained")
     for lam, r in runs.items():
         ax[0].plot(r["tip"][:, 0] * 1e3, r["tip"][:, 1] * 1e3, ".-", label=f"λ = {lam}")
         ax[1].semilogy(r["t"], np.maximum(r["norm"], 1e-9), label=f"λ = {lam}")
@@ -195,7 +195,10 @@ def finger_ik(out: str, gains=(0.1, 0.5, 1.0), rate: float = 2.0, duration: floa
                                    "z_error_mm": r["final_error_mm"][2],
                                    "screw_error_norm": r["final_screw_error_norm"],
                                    "mujoco_site_error_mm": np.linalg.norm(r["site_error_mm"]),
-                                   "time_to_1mm_s": r["t_below_1mm"]} for lam, r in runs.items()}}
+                                   "time_to_1mm_s": r["t_below_1mm"],
+                                   # control steps where the screw-error norm grows (> 0.1 % of its start): oscillation
+                                   "norm_rises": int(np.sum(np.diff(r["norm"]) > 1e-3 * r["norm"][0]))}
+                             for lam, r in runs.items()}}
     write_metrics(out, metrics)
     return metrics
 
@@ -263,7 +266,7 @@ def thumb_index(out: str, gains=(0.5, 0.6, 0.8), rates=(2.0, 10.0), duration: fl
                                  "final_rotation_error_deg": rot, "final_joints": qf,
                                  "joints_at_limit": int(np.sum((qf < sim.beta_lo + 1e-3)
                                                                | (qf > sim.beta_hi - 1e-3)))}
-    fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig, ax = plt.subplots(1, 2, figsize=(12, 4.4), layout="constrained")   # no overlapping labels
     for (rate, lam), r in runs.items():
         ls = "-" if rate == rates[0] else "--"
         ax[0].plot(r["p"][:, 0] * 1e3, r["p"][:, 1] * 1e3, ls, label=f"{rate:g} Hz, λ = {lam:g}")
@@ -275,7 +278,7 @@ def thumb_index(out: str, gains=(0.5, 0.6, 0.8), rates=(2.0, 10.0), duration: fl
               title=("position-only task" if position_only else "relative pose task")
               + (f", target turned {rot_offset_deg:g}°" if rot_offset_deg else ""))
     for a in ax:
-        a.legend(fontsize=7)
+        a.legend(fontsize=7, numpoints=1)
         a.grid(alpha=0.3)
     name = ("thumb_index" + ("_position_only" if position_only else "")
             + (f"_rot{rot_offset_deg:g}" if rot_offset_deg else "") + ("_integrated" if command == "integrated" else ""))

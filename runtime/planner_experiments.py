@@ -339,6 +339,10 @@ def _plots(L, out, name, duration):
             ax.plot(L["t"], L[d_key][:, i], "k--", lw=1, label="desired")
             ax.plot(L["t"], L[c_key][:, i], lw=1.2, label="achieved")
             ax.set_title(labels[i], fontsize=9)
+        for k in range(4):
+            axes[1, k].set_xlabel("t [s]")
+        axes[0, 0].set_ylabel("primary part r [-]")
+        axes[1, 0].set_ylabel("dual part d = ½ t r [m]")
         axes[0, 0].legend(fontsize=8)
         fig.suptitle(f"{name}: {title} pose DQ components")
         save_figure(fig, out, f"{space}_dq_components")

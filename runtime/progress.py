@@ -1,4 +1,4 @@
-"""A plain text progress bar on stderr (no dependency), silent when not wanted."""
+"""A plain text progress bar on stderr (no dependency): redrawn on a terminal, one line in a log."""
 from __future__ import annotations
 
 import sys
@@ -11,8 +11,11 @@ class Progress:
     def __init__(self, total: int, label: str = "", enabled: bool = True, stream=None, width: int = 30):
         self.total = max(int(total), 1)
         self.label = label
-        self.enabled = enabled
         self.stream = stream or sys.stderr
+        # the bar is redrawn with carriage returns: only on a terminal; a log gets one line at the end
+        tty = getattr(self.stream, "isatty", lambda: False)()
+        self.enabled = enabled and tty
+        self.log_line = enabled and not tty
         self.width = width
         self._last = 0.0
         self._t0 = time.perf_counter()
@@ -34,6 +37,9 @@ class Progress:
         return self
 
     def __exit__(self, *exc):
+        if self.log_line and exc[0] is None:
+            self.stream.write(f"{self.label}: done in {time.perf_counter() - self._t0:.1f} s\n")
+            self.stream.flush()
         if self.enabled:
             self.update(self.total)
             self.stream.write("\n")

@@ -71,12 +71,19 @@ def _task(arm):
 
 
 def run(controller: str = "dq", duration: float = DURATION, out: str | None = None, mismatch: bool = False,
-        seed: int = 0, progress: bool = False, plots: bool = True) -> dict:
-    """One run; returns metrics (and writes metrics.json + PNGs into ``out``)."""
+        seed: int = 0, progress: bool = False, plots: bool = True, loop: str = "python",
+        log: dict | None = None) -> dict:
+    """One run; returns metrics (and writes metrics.json + PNGs into ``out``).
+
+    ``loop="c"``: the same run as a C program (:func:`screwdq.runtime.c_loop.run_rac`: the
+    generated ``rac_cycle`` on MuJoCo's C API), with its cycle times in the metrics; ``log``,
+    if given, receives the per-cycle series."""
     if controller not in CONTROLLERS:
         raise InputError(f"unknown controller {controller!r} (expected one of {', '.join(CONTROLLERS)})")
     if not (np.isfinite(duration) and duration > 0):
         raise InputError(f"duration must be a positive number of seconds, got {duration}")
+    if loop not in ("python", "c"):
+        raise InputError(f"unknown loop {loop!r} (python or c)")
     arm, other = models.load("baxter_right"), models.load("baxter_left")
     lib, lib_l = load_target_library("baxter_right"), load_target_library("baxter_left")
     q0, x0, line, centre = _task(arm)
@@ -94,8 +101,18 @@ def run(controller: str = "dq", duration: float = DURATION, out: str | None = No
     L = {k: [] for k in keys}
     sat = 0
     lim = scene.model.actuator_ctrlrange[scene.arms["arm"].ctrl, 1]
-    bar = Progress(n, f"rac-screw {controller}{' mismatch' if mismatch else ''}", enabled=progress)
-    for k in range(n):
+    c_run = None
+    if loop == "c":
+        from screwdq.codegen import target_files
+
+        from .c_loop import run_rac
+
+        c_run = run_rac(target_files("baxter_right"), target_files("baxter_left"), xml, scene, controller, gains,
+                        q0, line, frame, x0, ANGLE, 0.0, duration, q0, q_other, HOLD_KP, HOLD_KD, n)
+        L = {k: list(c_run.series[k]) for k in keys}
+        sat = int(np.sum(np.any(np.abs(c_run.series["tau"]) > lim, axis=1)))
+    bar = Progress(n, f"rac-screw {controller}{' mismatch' if mismatch else ''}", enabled=progress and c_run is None)
+    for k in range(n if c_run is None else 0):
         bar.update(k)
         t = k * dt
         q, dq = scene.q("arm"), scene.dq("arm")
@@ -118,7 +135,13 @@ def run(controller: str = "dq", duration: float = DURATION, out: str | None = No
     if progress:
         bar.__exit__(None, None, None)
     L = {k: np.array(v) for k, v in L.items()}
+    if log is not None:
+        log.update(L)
     metrics = _metrics(L, controller, duration, mismatch, sat, dt)
+    if c_run is not None:
+        from .c_loop import rac_loop_metrics
+
+        metrics.update(rac_loop_metrics(c_run))
     metrics.update({"line_point_m": centre, "line_direction": [0.0, 0.0, 1.0], "angle_rad": ANGLE,
                     "gains": gains.tolist(), "plant": "mismatched (masses/inertias ±10 %, +1 N m s/rad damping)"
                     if mismatch else "exact"})
@@ -160,21 +183,24 @@ def _plots(L, out, controller, mismatch, centre, duration):
     tag = f"{controller}{', mismatched plant' if mismatch else ''}"
     t = L["t"]
     fig, ax = plt.subplots(2, 1, figsize=(10, 5), sharex=True)
-    ax[0].plot(t, L["e"][:, :3]); ax[0].set_ylabel("pose error, angular part")
-    ax[1].plot(t, L["e"][:, 3:]); ax[1].set_ylabel("pose error, linear part")
+    ax[0].plot(t, L["e"][:, :3], label=["x", "y", "z"]); ax[0].set_ylabel("pose error, angular part [rad]")
+    ax[1].plot(t, L["e"][:, 3:], label=["x", "y", "z"]); ax[1].set_ylabel("pose error, linear part [m]")
+    ax[0].legend(fontsize=8, ncol=3); ax[1].legend(fontsize=8, ncol=3)
     ax[1].set_xlabel("t [s]"); fig.suptitle(f"rac-screw {tag}: pose error (Fig. 4.4)")
     save_figure(fig, out, "pose_error")
     fig, ax = plt.subplots(2, 1, figsize=(10, 5), sharex=True)
-    ax[0].plot(t, L["w_e"][:, :3]); ax[0].set_ylabel("twist error, angular [rad/s]")
-    ax[1].plot(t, L["w_e"][:, 3:]); ax[1].set_ylabel("twist error, linear [m/s]")
+    ax[0].plot(t, L["w_e"][:, :3], label=["ω_x", "ω_y", "ω_z"]); ax[0].set_ylabel("twist error, angular [rad/s]")
+    ax[1].plot(t, L["w_e"][:, 3:], label=["v_x", "v_y", "v_z"]); ax[1].set_ylabel("twist error, linear [m/s]")
+    ax[0].legend(fontsize=8, ncol=3); ax[1].legend(fontsize=8, ncol=3)
     ax[1].set_xlabel("t [s]"); fig.suptitle(f"rac-screw {tag}: twist error (Fig. 4.5)")
     save_figure(fig, out, "twist_error")
     pe = _pose_err(L["x_d"], L["x"])
     fig, ax = plt.subplots(1, 2, figsize=(11, 3.5))
-    ax[0].plot(t, 1e3 * pe[:, 0]); ax[0].set_ylabel("position error [mm]")
-    ax[1].plot(t, pe[:, 1]); ax[1].set_ylabel("orientation error [rad]")
+    ax[0].plot(t, 1e3 * pe[:, 0], label=controller); ax[0].set_ylabel("position error [mm]")
+    ax[1].plot(t, pe[:, 1], label=controller); ax[1].set_ylabel("orientation error [rad]")
     for a in ax:
-        a.axvline(duration, color="gray", ls=":", lw=0.8); a.set_xlabel("t [s]")
+        a.axvline(duration, color="gray", ls=":", lw=0.8, label="end of motion"); a.set_xlabel("t [s]")
+        a.legend(fontsize=8)
     fig.suptitle(f"rac-screw {tag}: error norms (Fig. 4.6)")
     save_figure(fig, out, "error_norms")
     P = np.array([dq_to_se3(x).translation for x in L["x"]])

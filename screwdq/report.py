@@ -1,11 +1,16 @@
 """``screwdq report``: verify, count, bench and every experiment, in one HTML (and Markdown) page.
 
-Stages run in order under a progress bar; a stage that fails is shown as
-failed with its error and the others still run.  ``--quick`` runs the shortest
-durations and fewer samples.  The page lists the op-count table beside Table
-2.1, the verification table, every erratum of SPEC §4 marked confirmed or
-refuted with its evidence, the experiment metrics beside the thesis' claims,
-the bench table, and the plots (PNG files beside the page).
+Stages run in order (a progress bar on a terminal, one line per stage in a log); a stage that
+fails is shown as failed with its error and the others still run; a bench whose rows miss a
+target is marked "targets missed".  ``--quick`` runs the shortest durations and fewer samples.
+
+The page leads with verdicts: every thesis claim of chapters 2–5 and of Table 2.1
+(:func:`screwdq.claims.thesis_claims`: thesis figure, ours, reproduced / not reproduced /
+contradicted, a reason and a link to its evidence) beside the errata E1–E14 (confirmed or
+refuted with the run's evidence).  Below: the stages, the bench as a bar chart, the operation
+counts as a plot beside Table 2.1 (full table folded), the verification table, DQ and
+conventional runs side by side per task, and every plot.  Files are world-readable (folders
+0755, files 0644).
 """
 from __future__ import annotations
 
@@ -17,51 +22,31 @@ import time
 import traceback
 
 from screwdq.atomic import atomic_folder, write_atomic
+from screwdq.claims import ERRATA, VERDICTS, thesis_claims  # noqa: F401  (ERRATA re-exported)
 from screwdq.codegen import count_records
 from screwdq.codegen.ops import format_counts
 from screwdq.runtime import experiments
 from screwdq.verify.bench import format_table, run_bench
 from screwdq.verify.run import DEFAULT_MODELS, run_verify, write_json_atomic
 
-#: What the thesis claims, per experiment (shown beside the measured metrics).
-THESIS_CLAIMS = {
-    "cts": "DQ (screw) controller better in the relative task space; the conventional one "
-           "oscillates at 1.5 s (Figs 2.8–2.15).",
-    "finger-ik": "Table 3.1: final fingertip error falls with λ (0.1, 0.5, 1); λ = 1 oscillates (Fig. 3.3).",
-    "thumb-index": "Table 3.2: a residual remains (4 dof for a 6-D task); position-only removes it.",
-    "rac": "DQ resolved-acceleration control tracks better and oscillates less than the conventional law "
-           "(Figs 4.4–4.8).",
-    "planner": "Foam: max ≈ 7 mm / 0.02 rad tracking error; rope U: ≈ 2.5 cm relative error (§5.3).",
-}
-
-ERRATA = {
-    "E1": "Table 2.4 prints the same EE position for both arms",
-    "E2": "factor two in ln between (A.73) and (4.39)",
-    "E3": "(4.45) uses ω_d where ω̇_d is meant",
-    "E4": "(3.15)/(3.16) cross-term signs; arm block should be [L_r; M_r]",
-    "E5": "Algorithm 1 lines 9, 10, 12 use total instead of current displacement",
-    "E6": "(2.28)/(2.33) mean angular velocity is exact only for a fixed relative axis",
-    "E7": "θ = 2 arccos(s) loses precision near θ = 0",
-    "E8": "Table 2.3 axes rounded (norms off by ~1e-6)",
-    "E9": "absolute pose: the thesis' tip mid-point is DQ Robotics' x2 (x2* x1)^½ (decoupled log) when the "
-          "relative scalar is ≥ 0 (else its pow turns the long way); the screw mid-point is a third convention",
-    "E10": "(2.14) lists velocity before angular velocity",
-    "E11": "(2.35) lives in the base frame; the relative error must be rotated",
-    "E12": "λ = 250 at 100 Hz: a pure integrator is unstable for λΔt > 2",
-    "E13": "§A.5.2 says 2 trigonometric operations where Table 2.1 says 2n",
-    "E14": "§5.3.1 BOC had the absolute pose 10 cm off the foam centre",
-}
-
 
 class Stage:
+    """One stage of the report: ``status`` is "ok", "FAILED" or (bench) "targets missed"."""
+
     def __init__(self, name, fn):
         self.name, self.fn = name, fn
         self.ok, self.result, self.error, self.seconds = None, None, "", 0.0
+        self.status = ""
 
 
-def _bar(done, total, label, stream=sys.stderr, width=30):
-    frac = done / max(total, 1)
-    stream.write(f"\r[{'#' * int(width * frac):<{width}}] {done}/{total} {label[:50]:<50}")
+def _bar(done, total, label, stream=None, width=30):
+    """Progress: a redrawn bar on a terminal, else one plain line per call (no carriage returns)."""
+    stream = stream or sys.stderr
+    if stream.isatty():
+        frac = done / max(total, 1)
+        stream.write(f"\r[{'#' * int(width * frac):<{width}}] {done}/{total} {label[:50]:<50}")
+    else:
+        stream.write(f"report [{done}/{total}] {label}\n")
     stream.flush()
 
 
@@ -73,8 +58,8 @@ def _stage_count(quick):
     return count_records()
 
 
-def _stage_bench(quick):
-    return run_bench(quick=quick, say=lambda m: None)
+def _stage_bench(quick, say=lambda m: None):
+    return run_bench(quick=quick, say=say)
 
 
 def _stage_experiments(out, quick):
@@ -172,96 +157,379 @@ def _images(folder, root):
     for dp, _, files in os.walk(folder):
         for f in sorted(files):
             if f.endswith(".png"):
-                imgs.append(os.path.relpath(os.path.join(dp, f), root))
+                imgs.append(os.path.relpath(os.path.join(dp, f), root).replace(os.sep, "/"))
     return sorted(imgs)
 
 
-def _html(stages, errata, out) -> str:
+# -- bench ----------------------------------------------------------------------------------------
+def _matrix_ns(row):
+    """The matrix-baseline time of a bench row, when the row has one (``matrix_ns`` or ``matrix``)."""
+    for k in ("matrix_ns", "matrix"):
+        v = row.get(k)
+        if isinstance(v, dict):
+            v = v.get("ns", v.get("ours_ns"))
+        if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v):
+            return float(v)
+    return None
+
+
+def _target_ns(row, c_rows=()):
+    """The time the row's ``ours`` must stay under to meet its target, or None."""
+    t = row.get("target", "")
+    if row["name"] == "py_single_fk":
+        c_fk = next((r["ours_ns"] for r in c_rows if r["name"] == "fk"), 0.0)
+        return min(2 * row["pinocchio_ns"], c_fk + 2000.0)
+    if row["name"] == "py_batch_fk_jacobian_100k":
+        return min(1e8, row["pinocchio_ns"] / 4)
+    if t.startswith("ratio >="):
+        return row["pinocchio_ns"] / float(t.split(">=")[1])
+    if t.startswith("ours_ns <"):
+        return float(t.split("<")[1])
+    return None
+
+
+def bench_status(bench: dict) -> str:
+    """``"ok"`` or ``"targets missed"`` (a row's ``target_met`` is False)."""
+    return "targets missed" if any(r.get("target_met") is False for r in bench.get("rows", [])) else "ok"
+
+
+def _bench_chart(bench: dict, folder: str) -> str:
+    """Bar chart of the bench rows (ours, matrix baseline where the rows have it, Pinocchio),
+    targets drawn, missed targets hatched and labelled; returns the PNG's file name."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from screwdq.runtime.output import save_figure
+
+    rows = bench["rows"]
+    c_rows = [r for r in rows if r.get("section") != "python"]
+    groups = [("generated C vs Pinocchio C++ (one process)", c_rows, 1.0, "time per call [ns]", True)]
+    single = [r for r in rows if r.get("section") == "python" and r["name"] != "py_batch_fk_jacobian_100k"]
+    batch = [r for r in rows if r["name"] == "py_batch_fk_jacobian_100k"]
+    if single:
+        groups.append(("from Python: one call", single, 1.0, "time per call [ns]", False))
+    if batch:
+        groups.append(("from Python: 100 000 FK + J", batch, 1e-6, "time for the batch [ms]", False))
+    widths = [max(len(g[1]), 1) + (2 if i else 0) for i, g in enumerate(groups)]
+    fig, axes = plt.subplots(1, len(groups), figsize=(4 + 1.25 * sum(widths), 4.6), squeeze=False,
+                             gridspec_kw={"width_ratios": widths})
+    for ax, (title, rs, scale, ylabel, log) in zip(axes[0], groups):
+        series = [("ours (generated C)", "ours_ns", "#1f77b4"), ("Pinocchio", "pinocchio_ns", "#ff7f0e")]
+        if any(_matrix_ns(r) is not None for r in rs):
+            series.insert(1, ("matrix baseline (C)", None, "#2ca02c"))
+        w = 0.8 / len(series)
+        for j, (label, key, color) in enumerate(series):
+            xs = [i + (j - (len(series) - 1) / 2) * w for i in range(len(rs))]
+            vals = [(r[key] if key else (_matrix_ns(r) or 0.0)) * scale for r in rs]
+            bars = ax.bar(xs, vals, w, label=label, color=color)
+            if key == "ours_ns":
+                for bar, r in zip(bars, rs):
+                    if r.get("target_met") is False:
+                        bar.set_hatch("//")
+                        bar.set_edgecolor("#b00000")
+                        ax.annotate("missed", (bar.get_x() + bar.get_width() / 2, bar.get_height()),
+                                    ha="center", va="bottom", color="#b00000", fontsize=8, fontweight="bold")
+        for i, r in enumerate(rs):
+            t = _target_ns(r, c_rows)
+            if t is not None:
+                ax.hlines(t * scale, i - 0.45, i + 0.45, colors="#b00000", linestyles="--",
+                          label="target (ours below)" if i == next(k for k, x in enumerate(rs)
+                                                                  if _target_ns(x, c_rows) is not None) else None)
+        ax.set_xticks(range(len(rs)), [r["name"] for r in rs], rotation=25, ha="right", fontsize=8)
+        ax.set_xlabel("bench row")
+        ax.set_ylabel(ylabel)
+        if log:
+            ax.set_yscale("log")
+        ax.set_title(title, fontsize=10)
+        ax.legend(fontsize=7)
+        ax.grid(axis="y", alpha=0.3)
+    fig.suptitle(f"screwdq bench ({bench.get('robot', 'baxter')}): median of the repeats")
+    fig.tight_layout()
+    save_figure(fig, folder, "bench")
+    return "bench.png"
+
+
+# -- operation counts ----------------------------------------------------------------------------
+def _count_chart(records: list, folder: str) -> str:
+    """Multiplications vs n: ours (generic chains, the thesis' scope and with the home pose) beside
+    Table 2.1's DQwScrew and HTMwDH formulas, FK and Jacobian; the specialised Baxter arm at n = 7."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from screwdq.codegen.ops import thesis_fk, thesis_jacobian
+    from screwdq.runtime.output import save_figure
+
+    ns = list(range(1, 11))
+
+    def ours(fn, mode):
+        by = {r["n"]: r["mul"] for r in records if r["model"].startswith("generic_n") and r["function"] == fn
+              and r["mode"] == mode}
+        return [by.get(n, float("nan")) for n in ns]
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    for ax, fn, thesis, htm, title in ((axes[0], "fk", thesis_fk, lambda n: 70 * n - 64, "forward kinematics"),
+                                       (axes[1], "fk_jacobian", thesis_jacobian, lambda n: 155 * n - 64,
+                                        "FK + Jacobian")):
+        ax.plot(ns, [thesis(n)["mul"] for n in ns], "k--", label="Table 2.1 DQwScrew")
+        ax.plot(ns, [htm(n) for n in ns], ":", color="gray", label="Table 2.1 HTMwDH")
+        ax.plot(ns, ours(fn, "generic_home_identity"), "o-", label="ours, generic (thesis scope, x0 = 1)")
+        ax.plot(ns, ours(fn, "generic"), "s-", ms=4, label="ours, generic with home pose")
+        spec = [r for r in records if r["model"] == "baxter_right" and r["function"] == fn]
+        for mode, marker, dx in (("specialised", "*", -0.15), ("matrix", "P", 0.15)):
+            r = next((x for x in spec if x["mode"] == mode), None)
+            if r:
+                ax.plot([r["n"] + dx], [r["mul"]], marker, ms=11,
+                        label=f"Baxter arm (n = {r['n']}), {'ours specialised' if mode == 'specialised' else 'matrix baseline'}")
+        ax.set_xlabel("joints n")
+        ax.set_ylabel("multiplications")
+        ax.set_title(title)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle("operation counts (CasADi SX, CSE on) vs the thesis' Table 2.1")
+    fig.tight_layout()
+    save_figure(fig, folder, "op_counts")
+    return "op_counts.png"
+
+
+# -- page ---------------------------------------------------------------------------------------------
+CSS = ("body{font-family:sans-serif;margin:1.5em;max-width:1500px}table{border-collapse:collapse;margin:.6em 0}"
+       "td,th{border:1px solid #ccc;padding:2px 6px;font-size:13px;vertical-align:top}th{background:#f3f3f3}"
+       ".fail,.v-contradicted{color:#b00;font-weight:bold}.ok,.v-reproduced{color:#070;font-weight:bold}"
+       ".warn,.v-not-reproduced{color:#a60;font-weight:bold}.v-not-checked{color:#777}"
+       ".summary{display:flex;gap:1.5em;align-items:flex-start;flex-wrap:wrap}.summary>div{flex:1 1 420px}"
+       "#claims{flex:3 1 760px}img{max-width:100%;border:1px solid #ddd}figure{margin:4px}"
+       ".pair{display:grid;grid-template-columns:1fr 1fr;gap:8px}.pair h4{margin:.2em 0}pre{font-size:12px}"
+       "details{margin:.5em 0}")
+
+
+def _img(src, caption=None):
+    c = html.escape(caption or src)
+    return f"<figure><img src='{html.escape(src)}' alt='{c}'><figcaption>{c}</figcaption></figure>"
+
+
+def _pair(left_title, left, right_title, right, shown):
+    """Two folders' plots side by side, matched by file name; ``shown`` collects what is placed."""
+    names = sorted({os.path.basename(p) for p in left + right})
+    h = [f"<div class='pair'><h4>{html.escape(left_title)}</h4><h4>{html.escape(right_title)}</h4>"]
+    for n in names:
+        for side in (left, right):
+            p = next((x for x in side if os.path.basename(x) == n), None)
+            h.append(_img(p) if p else "<div></div>")
+            if p:
+                shown.add(p)
+    h.append("</div>")
+    return "".join(h)
+
+
+def _under(imgs, prefix):
+    return [p for p in imgs if p.startswith(prefix)]
+
+
+def _metric_rows(runs: dict, keys) -> str:
+    """A table: metric per row, one column per run."""
+    h = ["<table><tr><th>metric</th>" + "".join(f"<th>{html.escape(k)}</th>" for k in runs) + "</tr>"]
+    for key in keys:
+        vals = [m.get(key) if isinstance(m, dict) else None for m in runs.values()]
+        if all(v is None for v in vals):
+            continue
+        h.append(f"<tr><td>{html.escape(key)}</td>" + "".join(f"<td>{_fmt(v) if v is not None else '—'}</td>"
+                                                             for v in vals) + "</tr>")
+    h.append("</table>")
+    return "".join(h)
+
+
+CTS_KEYS = [f"{s}_{k}_{a}" for s in ("abs", "rel") for k in ("position_m", "orientation_rad")
+            for a in ("rms", "max", "oscillation")]
+
+
+def _experiments_html(exps: dict, imgs: list, shown: set) -> list:
+    h = []
+    from screwdq.claims import CTS_TASKS, _cts_runs
+
+    for task, what in CTS_TASKS.items():
+        runs = _cts_runs(exps, task)
+        h.append(f"<h3 id='ev-{task}'>Chapter 2, {html.escape(task)}: {html.escape(what)} — DQ | conventional</h3>")
+        if not runs:
+            h.append("<p>No runs of both controllers.</p>")
+        for T, r in runs.items():
+            h.append(f"<h4>{T:g} s</h4>" + _metric_rows({"DQ": r["dq"], "conventional": r["conventional"]}, CTS_KEYS))
+            h.append(_pair("DQ", _under(imgs, f"experiments/{task}/dq/{T:g}s/"), "conventional",
+                           _under(imgs, f"experiments/{task}/conventional/{T:g}s/"), shown))
+    h.append("<h3 id='ev-finger-ik'>Chapter 3: finger-ik (Table 3.1)</h3>")
+    fi = exps.get("finger-ik")
+    if isinstance(fi, dict):
+        h.append(_metric_rows({f"λ {k}": v for k, v in fi.get("table_3_1", {}).items()},
+                              ["x_error_mm", "y_error_mm", "screw_error_norm", "time_to_1mm_s", "norm_rises"]))
+    h += [_img(p) for p in _under(imgs, "experiments/finger-ik/")]
+    shown.update(_under(imgs, "experiments/finger-ik/"))
+    h.append("<h3 id='ev-thumb-index'>Chapter 3: thumb-index (Table 3.2) | position-only</h3>")
+    for key in ("thumb-index", "thumb-index/position-only"):
+        m = exps.get(key)
+        if isinstance(m, dict):
+            for rate, t in m.get("table_3_2", {}).items():
+                h.append(f"<p>{html.escape(key)}, {html.escape(rate)}</p>" + _metric_rows(
+                    {f"λ {k}": v for k, v in t.items()}, ["x_error_mm", "y_error_mm", "z_error_mm",
+                                                          "rotation_error_deg", "screw_error_norm"]))
+    h.append(_pair("6-D relative pose", _under(imgs, "experiments/thumb-index/"), "position-only",
+                   _under(imgs, "experiments/thumb-index-position-only/"), shown))
+    h.append("<h3 id='ev-rac'>Chapter 4: rac-screw — DQ | conventional</h3>")
+    rac = {c: exps.get(f"rac-screw/{c}") for c in ("dq", "conventional")}
+    if all(isinstance(v, dict) for v in rac.values()):
+        h.append(_metric_rows(rac, ["position_m_rms", "position_m_max", "orientation_rad_rms", "orientation_rad_max",
+                                    "twist_angular_rms", "twist_linear_rms", "torque_rate_rms", "torque_rms"]))
+    h.append(_pair("DQ", _under(imgs, "experiments/rac-screw/dq/"), "conventional",
+                   _under(imgs, "experiments/rac-screw/conventional/"), shown))
+    keys = ["abs_position_m_max", "abs_orientation_rad_max", "rel_position_m_max", "rel_orientation_rad_max",
+            "shape_error_max_m_final", "planned_bend_deg", "achieved_end_tangent_angle_deg"]
+    for anchor, a, b, title in (("ev-foam", "foam-bc", "foam-boc", "Chapter 5: foam, bend at the centre | off centre"),
+                                ("ev-rope", "rope-u", "rope-s", "Chapter 5: rope, U | S shape")):
+        h.append(f"<h3 id='{anchor}'>{html.escape(title)}</h3>")
+        runs = {k: exps.get(f"{k}/dq") for k in (a, b) if isinstance(exps.get(f"{k}/dq"), dict)}
+        if runs:
+            h.append(_metric_rows(runs, keys))
+        h.append(_pair(a, _under(imgs, f"experiments/{a}/"), b, _under(imgs, f"experiments/{b}/"), shown))
+    return h
+
+
+def _claims_table(claims) -> str:
+    n = {v: sum(c.verdict == v for c in claims) for v in VERDICTS}
+    h = [f"<div id='claims'><h2>Thesis claims: {n['reproduced']} reproduced, {n['not reproduced']} not reproduced, "
+         f"{n['contradicted']} contradicted, {n['not checked']} not checked</h2>",
+         "<table id='claims-table'><tr><th>where</th><th>claim</th><th>thesis</th><th>ours</th><th>verdict</th>"
+         "<th>reason</th></tr>"]
+    for c in claims:
+        cls = "v-" + c.verdict.replace(" ", "-")
+        h.append(f"<tr id='{c.key}' data-verdict='{c.verdict}'><td>{html.escape(c.chapter)}</td>"
+                 f"<td>{html.escape(c.claim)}</td><td>{html.escape(c.thesis)}</td><td>{html.escape(c.ours)}</td>"
+                 f"<td class='{cls}'>{c.verdict}</td><td>{html.escape(c.reason)} "
+                 f"<a href='{html.escape(c.evidence)}'>evidence</a></td></tr>")
+    h.append("</table></div>")
+    return "".join(h)
+
+
+def _errata_table(errata) -> str:
+    h = ["<div id='errata'><h2>Errata of the thesis</h2><table id='errata-table'><tr><th></th><th>erratum</th>"
+         "<th>status</th></tr>"]
+    for k, text in ERRATA.items():
+        st = errata[k]["status"]
+        cls = "ok" if st.startswith("confirmed") else "fail" if st == "refuted" else "v-not-checked"
+        h.append(f"<tr><td><a href='#erratum-{k}'>{k}</a></td><td>{html.escape(text)}</td>"
+                 f"<td class='{cls}'>{html.escape(st)}</td></tr>")
+    h.append("</table><p>Stated in full in <code>docs/errata.md</code> of the repository; evidence below.</p></div>")
+    return "".join(h)
+
+
+def _html(stages, errata, out, claims=None) -> str:
     S = {s.name: s for s in stages}
+    claims = claims or []
     h = ["<!DOCTYPE html><html><head><meta charset='utf-8'><title>screwdq report</title>",
-         "<style>body{font-family:sans-serif;margin:2em;max-width:1300px}table{border-collapse:collapse;"
-         "margin:1em 0}td,th{border:1px solid #ccc;padding:2px 6px;font-size:13px}.fail{color:#b00}"
-         ".ok{color:#070}img{max-width:640px;margin:4px;border:1px solid #ddd}pre{font-size:12px}</style>",
-         "</head><body><h1>screwdq report</h1>",
-         f"<p>Generated {time.strftime('%Y-%m-%d %H:%M:%S')}.</p><h2>Stages</h2><table>"
-         "<tr><th>stage</th><th>result</th><th>seconds</th></tr>"]
+         f"<style>{CSS}</style></head><body><h1>screwdq report</h1>",
+         f"<p>Generated {time.strftime('%Y-%m-%d %H:%M:%S')}. Stages: "
+         + ", ".join(f"{s.name} <span class='{'ok' if s.status == 'ok' else 'warn' if s.ok else 'fail'}'>"
+                     f"{html.escape(s.status)}</span>" for s in stages) + ".</p>",
+         "<div class='summary'>", _claims_table(claims), _errata_table(errata), "</div>",
+         "<h2 id='stages'>Stages</h2><table><tr><th>stage</th><th>result</th><th>seconds</th></tr>"]
     for s in stages:
-        cls = "ok" if s.ok else "fail"
-        h.append(f"<tr><td>{s.name}</td><td class='{cls}'>{'ok' if s.ok else 'FAILED'}</td>"
-                 f"<td>{s.seconds:.1f}</td></tr>")
+        cls = "ok" if s.status == "ok" else "warn" if s.ok else "fail"
+        h.append(f"<tr><td>{s.name}</td><td class='{cls}'>{html.escape(s.status)}</td><td>{s.seconds:.1f}</td></tr>")
     h.append("</table>")
     for s in stages:
         if not s.ok:
             h.append(f"<h3 class='fail'>{s.name} failed</h3><pre>{html.escape(s.error[-3000:])}</pre>")
+    if S["bench"].ok:
+        missed = [r["name"] for r in S["bench"].result["rows"] if r.get("target_met") is False]
+        h.append("<h2 id='ev-bench'>Bench: generated C vs Pinocchio</h2>"
+                 + (f"<p class='warn'>Targets missed: {html.escape(', '.join(missed))}.</p>" if missed else
+                    "<p class='ok'>Every target met.</p>"))
+        try:
+            h.append(_img(_bench_chart(S["bench"].result, out), "bench: ours, matrix baseline (where measured), "
+                          "Pinocchio; dashed: targets; hatched: missed"))
+        except Exception as exc:  # a chart failure must not lose the table
+            h.append(f"<p class='fail'>bench chart failed: {html.escape(str(exc))}</p>")
+        h.append("<details><summary>bench table</summary><pre>" + html.escape(format_table(S["bench"].result))
+                 + "</pre></details>")
     if S["count"].ok:
-        h.append("<h2>Operation counts vs Table 2.1</h2><pre>" + html.escape(format_counts(S["count"].result))
-                 + "</pre>")
-    if S["verify"].ok:
+        h.append("<h2 id='ev-cost'>Operation counts vs Table 2.1</h2>")
+        try:
+            h.append(_img(_count_chart(S["count"].result, out), "multiplications vs joints: ours vs Table 2.1"))
+        except Exception as exc:
+            h.append(f"<p class='fail'>count chart failed: {html.escape(str(exc))}</p>")
+        h.append("<details><summary>full operation-count table</summary><pre>"
+                 + html.escape(format_counts(S["count"].result)) + "</pre></details>")
+    if S["verify"].ok or S["verify"].result:
         v = S["verify"].result
-        h.append(f"<h2>Verification</h2><p>{sum(c['passed'] for c in v['checks'])} of {len(v['checks'])} "
-                 f"checks passed ({v['samples']} samples per check).</p><table><tr><th>model</th><th>check</th>"
-                 "<th>reference</th><th>max error</th><th>tolerance</th><th>result</th></tr>")
+        h.append(f"<h2 id='ev-verify'>Verification</h2><p>{sum(c['passed'] for c in v['checks'])} of "
+                 f"{len(v['checks'])} checks passed ({v['samples']} samples per check).</p><details open>"
+                 "<summary>checks</summary><table><tr><th>model</th><th>check</th><th>reference</th>"
+                 "<th>max error</th><th>tolerance</th><th>result</th></tr>")
         for c in v["checks"]:
             cls = "ok" if c["passed"] else "fail"
             h.append(f"<tr><td>{c['model']}</td><td>{html.escape(c['name'])}</td><td>{html.escape(c['reference'])}"
                      f"</td><td>{c['max_error']:.2e}</td><td>{c['tolerance']:.0e}</td>"
                      f"<td class='{cls}'>{'pass' if c['passed'] else 'FAIL'}</td></tr>")
-        h.append("</table>")
-    h.append("<h2>Errata (SPEC §4)</h2><table><tr><th></th><th>claim</th><th>status</th><th>evidence</th></tr>")
+        h.append("</table></details>")
+    h.append("<h2 id='ev-errata'>Errata: evidence</h2><table><tr><th></th><th>erratum</th><th>status</th>"
+             "<th>evidence</th></tr>")
     for k, text in ERRATA.items():
         e = errata[k]
-        h.append(f"<tr><td>{k}</td><td>{html.escape(text)}</td><td>{html.escape(e['status'])}</td>"
+        h.append(f"<tr id='erratum-{k}'><td>{k}</td><td>{html.escape(text)}</td><td>{html.escape(e['status'])}</td>"
                  f"<td>{html.escape(e['evidence'])}</td></tr>")
     h.append("</table>")
-    if S["experiments"].ok:
-        h.append("<h2>Experiments</h2>")
-        for key, claim in THESIS_CLAIMS.items():
-            h.append(f"<p><b>Thesis ({key}):</b> {html.escape(claim)}</p>")
-        h.append("<table><tr><th>run</th><th>metric</th><th>value</th></tr>")
-        for run, m in S["experiments"].result.items():
-            flat = {k: v for k, v in (m.items() if isinstance(m, dict) else []) if isinstance(v, (int, float))
-                    and not isinstance(v, bool)}
-            for k, v in flat.items():
-                if k.endswith(("_rms", "_max", "_median", "fallbacks")) or "error" in k:
-                    h.append(f"<tr><td>{html.escape(run)}</td><td>{html.escape(k)}</td><td>{_fmt(v)}</td></tr>")
-        h.append("</table>")
-    if S["bench"].ok:
-        h.append("<h2>Bench: generated C vs Pinocchio C++</h2><pre>" + html.escape(format_table(S["bench"].result))
-                 + "</pre>")
     imgs = _images(os.path.join(out, "experiments"), out)
-    if imgs:
-        h.append("<h2>Plots</h2>")
-        for im in imgs:
-            h.append(f"<figure style='display:inline-block'><img src='{html.escape(im)}' alt='{html.escape(im)}'>"
-                     f"<figcaption>{html.escape(im)}</figcaption></figure>")
+    shown: set = set()
+    if S["experiments"].ok:
+        h.append("<h2 id='ev-experiments'>Experiments</h2>")
+        h += _experiments_html(S["experiments"].result, imgs, shown)
+    rest = [p for p in imgs if p not in shown]
+    if rest:
+        h.append("<h2>Other plots</h2>" + "".join(_img(p) for p in rest))
     h.append("<script>window.addEventListener('load',function(){var im=document.images,ok=0;"
              "for(var i=0;i<im.length;i++){if(im[i].complete&&im[i].naturalWidth>0)ok++;}"
              "document.title='screwdq report: images '+ok+'/'+im.length;});</script></body></html>")
     return "\n".join(h)
 
 
-def _markdown(stages, errata) -> str:
+def _markdown(stages, errata, claims=()) -> str:
     S = {s.name: s for s in stages}
-    md = ["# screwdq report", "", "| stage | result | seconds |", "|---|---|---|"]
-    md += [f"| {s.name} | {'ok' if s.ok else 'FAILED'} | {s.seconds:.1f} |" for s in stages]
-    md += ["", "## Errata", "", "| | status | evidence |", "|---|---|---|"]
-    md += [f"| {k} | {errata[k]['status']} | {errata[k]['evidence']} |" for k in ERRATA]
+    md = ["# screwdq report", "", "## Thesis claims", "", "| where | claim | thesis | ours | verdict | reason |",
+          "|---|---|---|---|---|---|"]
+    md += [f"| {c.chapter} | {c.claim} | {c.thesis} | {c.ours} | **{c.verdict}** | {c.reason} |" for c in claims]
+    md += ["", "## Errata", "", "| | erratum | status | evidence |", "|---|---|---|---|"]
+    md += [f"| {k} | {ERRATA[k]} | {errata[k]['status']} | {errata[k]['evidence']} |" for k in ERRATA]
+    md += ["", "## Stages", "", "| stage | result | seconds |", "|---|---|---|"]
+    md += [f"| {s.name} | {s.status} | {s.seconds:.1f} |" for s in stages]
     if S["bench"].ok:
         md += ["", "## Bench", "", "```", format_table(S["bench"].result), "```"]
     return "\n".join(md) + "\n"
 
 
+def _readable(folder: str) -> None:
+    """Folders 0755, files 0644 under ``folder`` (whatever the umask made of them)."""
+    for dp, dirs, files in os.walk(folder):
+        os.chmod(dp, 0o755)
+        for f in files:
+            os.chmod(os.path.join(dp, f), 0o644)
+
+
 def report(out: str = "report", quick: bool = False, progress: bool = True) -> int:
-    """Run every stage into ``out``; returns 0 when every stage passed, 1 otherwise."""
+    """Run every stage into ``out``; returns 0 when every stage ran (a bench that misses a target
+    is "targets missed", not a failure), 1 otherwise."""
     final = os.path.abspath(out)
+    say = (lambda m: None)
     # the page appears complete or not at all; an existing folder is replaced only if it is a report
     with atomic_folder(final, "report folder", marker="report.json") as work:
         stages = [Stage("verify", lambda: _stage_verify(quick)), Stage("count", lambda: _stage_count(quick)),
-                  Stage("bench", lambda: _stage_bench(quick)),
+                  Stage("bench", lambda: _stage_bench(quick, say=say)),
                   Stage("experiments", lambda: _stage_experiments(work, quick))]
         for k, s in enumerate(stages):
             if progress:
                 _bar(k, len(stages), f"running {s.name}")
+                if s.name == "bench":     # the bench's own steps, while it runs
+                    say = (lambda m, k=k: _bar(k, len(stages), f"bench: {m}"))
             t0 = time.perf_counter()
             try:
                 s.result = s.fn()
@@ -271,22 +539,31 @@ def report(out: str = "report", quick: bool = False, progress: bool = True) -> i
                         f"{c['model']}: {c['name']}" for c in s.result["checks"] if not c["passed"])
             except Exception:  # a failed stage is reported, the rest still run
                 s.ok, s.error = False, traceback.format_exc()
+            s.status = ("FAILED" if not s.ok else bench_status(s.result) if s.name == "bench" else "ok")
             s.seconds = time.perf_counter() - t0
         if progress:
             _bar(len(stages), len(stages), "writing the page")
-            sys.stderr.write("\n")
+            if sys.stderr.isatty():
+                sys.stderr.write("\n")
         S = {s.name: s for s in stages}
-        errata = _errata(S["verify"].result if S["verify"].ok else None,
-                         S["count"].result if S["count"].ok else None,
+        verify = S["verify"].result if S["verify"].result else None
+        errata = _errata(verify, S["count"].result if S["count"].ok else None,
                          S["experiments"].result if S["experiments"].ok else None)
-        write_atomic(os.path.join(work, "index.html"), _html(stages, errata, work))
-        write_atomic(os.path.join(work, "report.md"), _markdown(stages, errata))
+        claims = thesis_claims(verify, S["count"].result if S["count"].ok else None,
+                               S["experiments"].result if S["experiments"].ok else None)
+        write_atomic(os.path.join(work, "index.html"), _html(stages, errata, work, claims))
+        write_atomic(os.path.join(work, "report.md"), _markdown(stages, errata, claims))
         write_json_atomic(os.path.join(work, "report.json"),
-                          {"stages": {s.name: {"ok": s.ok, "seconds": s.seconds, "error": s.error} for s in stages},
+                          {"stages": {s.name: {"ok": s.ok, "status": s.status, "seconds": s.seconds,
+                                               "error": s.error} for s in stages},
+                           "claims": [c._asdict() for c in claims],
                            "errata": errata,
                            "bench": S["bench"].result["rows"] if S["bench"].ok else None,
                            "experiments": S["experiments"].result if S["experiments"].ok else None})
+        _readable(work)
     for s in stages:
-        print(f"{s.name:<12} {'ok' if s.ok else 'FAILED'}  {s.seconds:6.1f} s")
+        print(f"{s.name:<12} {s.status:<14} {s.seconds:6.1f} s")
+    n = {v: sum(c.verdict == v for c in claims) for v in VERDICTS}
+    print("thesis claims: " + ", ".join(f"{n[v]} {v}" for v in VERDICTS))
     print(f"wrote {os.path.join(final, 'index.html')}")
     return 0 if all(s.ok for s in stages) else 1

@@ -270,12 +270,43 @@ def joint_screws(screws, types: Sequence[str], q, frame=None):
     return kinematics(screws, types, IDENTITY, q, frame)["screws"]
 
 
-def _jacobian_from_screws(cur, types):
+def jacobian_from_lines(cur, types: Sequence[str]):
+    """Screw Jacobian (A.55, A.58) from the current joint lines (A.56): column i is the line
+    ``[l_i; m_i]`` (revolute) or ``[0; l_i]`` (prismatic).
+
+    >>> show(jacobian_from_lines(ca.DM([[0, 1], [0, 0], [1, 0], [0, 0], [1, 0], [0, 2]]),
+    ...                          ["revolute", "prismatic"]).T)
+    [[0, 0, 1, 0, 1, 0], [0, 0, 0, 1, 0, 0]]
+    """
     cols = []
     for i, t in enumerate(types):
         s = cur[:, i]
-        cols.append(s if t == REVOLUTE else ca.vertcat(ca.DM.zeros(3), s[0:3]))
+        cols.append(s if t == REVOLUTE else ca.vertcat(type(s).zeros(3), s[0:3]))
     return ca.horzcat(*cols)
+
+
+_jacobian_from_screws = jacobian_from_lines
+
+
+def velocity_product(J, dq):
+    """``J̇ q̇`` of (4.41) from the screw Jacobian: ``Σ_i vec(ω̂_{i−1} ŝ_i) q̇_i = Σ_i ω̂_{i−1} × (J_i q̇_i)``
+    with ``ω̂_{i−1} = Σ_{j<i} J_j q̇_j`` (the dual cross product of (4.41); the column
+    ``J_i q̇_i`` is formed once, for the sum and the product).
+
+    >>> J = ca.DM([[0, 0], [0, 0], [1, 1], [0, 0], [0, -1], [0, 0]])   # z axes at 0 and x = 1
+    >>> show(velocity_product(J, [1, 1]))
+    [0, 0, 0, 1, 0, 0]
+    """
+    J = _matrix(J)
+    dq = column(dq, J.shape[1], "dq")
+    twist = J[:, 0] * dq[0]
+    out = None
+    for i in range(1, J.shape[1]):
+        col = J[:, i] * dq[i]
+        term = dual_cross(twist, col)
+        out = term if out is None else out + term
+        twist = twist + col
+    return type(twist).zeros(6) if out is None else out
 
 
 def fk_jacobian(screws, types: Sequence[str], home, q, frame=None):

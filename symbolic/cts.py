@@ -40,8 +40,8 @@ import casadi as ca
 from ._types import column, cross
 from .chain import PRISMATIC, REVOLUTE, kinematics
 from .dual_quaternion import (IDENTITY, adjoint, dq_conj, dq_from_rotation_translation, dq_mul,
-                              dq_translation)
-from .quaternion import quat_conj, quat_mul, quat_rotate
+                              dq_translation, line_transform_rt)
+from .quaternion import quat_conj, quat_mul, quat_rotate, quat_to_rotation_matrix
 from .screw import dq_exp, dq_log
 
 
@@ -163,12 +163,13 @@ def relative_pose(x_r, x_t):
     return dq_mul(dq_conj(column(x_r, 8, "reference pose")), column(x_t, 8, "tool pose"))
 
 
-def reference_frame_screws(x_r, screws):
+def reference_frame_screws(x_r, screws, scale: float = 1.0):
     """Joint screws in the reference frame (2.19): ``ʳŝ_i = x_r* ᵇŝ_i (x_r*)*`` for each column.
 
     ``screws`` is a 6×n matrix of base-frame Plücker lines (current joint
     screws, A.56); the line transform (A.50) by ``x_r* = ʳx_b`` is applied to
-    each column.
+    each column, with its rotation matrix times ``scale`` (formed once): lines given
+    multiplied by ``1/scale`` come out at their true size.
 
     >>> x_r = dq_from_rotation_translation([1, 0, 0, 0], [1, 0, 0])
     >>> show(reference_frame_screws(x_r, ca.DM([0, 0, 1, 0, 0, 0])))   # z axis seen from x = 1
@@ -180,7 +181,10 @@ def reference_frame_screws(x_r, screws):
     if screws.shape[0] != 6:
         raise ValueError(f"screws must have 6 rows, got shape {screws.shape}")
     xb = dq_conj(x_r)
-    return ca.horzcat(*[adjoint(xb, screws[:, i]) for i in range(screws.shape[1])])
+    if scale == 1:
+        return ca.horzcat(*[adjoint(xb, screws[:, i]) for i in range(screws.shape[1])])
+    R, t = scale * quat_to_rotation_matrix(xb[0:4]), dq_translation(xb)
+    return ca.horzcat(*[line_transform_rt(R, t, screws[:, i]) for i in range(screws.shape[1])])
 
 
 def relative_jacobian(screws_r, types_r: Sequence[str], screws_t, types_t: Sequence[str]):
@@ -289,22 +293,30 @@ def absolute_pose_screw(x_r, x_t):
 
 # -- absolute Jacobian (§2.3.2, E6) ----------------------------------------------
 
-def _abs_columns(screws, types, sign, p_self, p_other, p_abs, g, as_printed):
+def _skew(a):
+    return ca.vertcat(ca.horzcat(0, -a[2], a[1]), ca.horzcat(a[2], 0, -a[0]), ca.horzcat(-a[1], a[0], 0))
+
+
+def _abs_columns(screws, types, sign, quarter, gh, B, as_printed, c0):
+    """Columns of one arm from its lines ``[L; M] = s [l; m]`` (``c0 = ½/s``): ``quarter =
+    ±¼ (p_t − p_r)/s`` (+ for the reference arm), ``gh = ½ g/s`` and ``B = [quarter]× +
+    [p_abs]×[gh]×`` (reference arm; the tool arm's is −B), so that (exact) ``w = ½ l ± ½ g × l
+    = c0 L ± gh × L`` and ``v = ½ (m + l × p_self) + p_abs × w = c0 M ± B L``: the per-arm
+    constants are formed once, each column costs 21 products (15 for s = ½)."""
     cols = []
     for i, kind in enumerate(types):
         l, m = screws[0:3, i], screws[3:6, i]
         if kind == PRISMATIC:
-            cols.append(ca.vertcat(_zeros(l, 3), 0.5 * l))
-        elif as_printed:
-            cols.append(ca.vertcat(0.5 * l, 0.25 * (2 * m + cross(l, p_self - p_other))))
+            cols.append(ca.vertcat(_zeros(l, 3), c0 * l))
+        elif as_printed:       # ½ l;  ¼ (2 m + l × (p_self − p_other)) = ½ m − l × (±¼ (p_t − p_r))
+            cols.append(ca.vertcat(c0 * l, c0 * m - cross(l, quarter)))
         else:
-            w = 0.5 * (l + sign * cross(g, l))
-            cols.append(ca.vertcat(w, 0.5 * (m + cross(l, p_self)) + cross(p_abs, w)))
+            cols.append(ca.vertcat(c0 * l + sign * cross(gh, l), c0 * m + sign * ca.mtimes(B, l)))
     return cols
 
 
 def absolute_jacobian(screws_r, types_r: Sequence[str], screws_t, types_t: Sequence[str],
-                      x_r, x_t, *, as_printed: bool = False):
+                      x_r, x_t, *, as_printed: bool = False, line_scale: float = 1.0):
     """Absolute Jacobian (2.33): the exact derivative of (2.23)–(2.27) (E6); ``as_printed=True``: as printed.
 
     ``screws_r``, ``screws_t``: current base-frame joint screws (A.56); ``x_r``,
@@ -324,7 +336,8 @@ def absolute_jacobian(screws_r, types_r: Sequence[str], screws_t, types_t: Seque
     ``v_abs0 = v_abs − ω_abs × p_abs`` (2.30).  The two agree when
     ``ω_t − ω_r`` is parallel to the relative axis (fixed relative axis), in
     particular at ``θ_rel = 0``; otherwise the angular rows differ by
-    ``½ tan(θ_rel/4) l_rel × (ω_t − ω_r)``.
+    ``½ tan(θ_rel/4) l_rel × (ω_t − ω_r)``.  ``line_scale`` s: the screws are given
+    multiplied by s (s = ½ saves the halving of every column; the constants absorb 1/s).
 
     >>> S = ca.DM([0, 0, 1, 0, 0, 0])                          # z axis through the origin
     >>> x_r = [1, 0, 0, 0, 0, 0, -0.5, 0]
@@ -346,16 +359,23 @@ def absolute_jacobian(screws_r, types_r: Sequence[str], screws_t, types_t: Seque
     x_r = column(x_r, 8, "reference pose")
     x_t = column(x_t, 8, "tool pose")
     p_r, p_t = dq_translation(x_r), dq_translation(x_t)
-    p_abs = 0.5 * (p_r + p_t)
-    g = None
+    sc_ = float(line_scale)
+    # ½ (p_abs − p_r) = ¼ (p_t − p_r) = −½ (p_abs − p_t), divided by the line scale
+    quarter = (0.25 / sc_) * (p_t - p_r)
+    gh = B = None
     if not as_printed:
         k = quat_mul(quat_mul(x_r[0:4], half_relative_rotation(x_r[0:4], x_t[0:4])),
                      quat_conj(x_r[0:4]))
         # k[0] = |q_r|² cos(θ_rel/4) ≥ 0.7 |q_r|² > 0 for θ_rel ≤ π; the floor keeps a
         # degenerate (zero or subnormal, non-unit) reference quaternion finite.
-        g = k[1:4] / ca.fmax(k[0], 1e-300)
-    cols = (_abs_columns(screws_r, types_r, 1, p_r, p_t, p_abs, g, as_printed)
-            + _abs_columns(screws_t, types_t, -1, p_t, p_r, p_abs, g, as_printed))
+        den = ca.fmax(k[0], 1e-300) if sc_ == 0.5 else (2 * sc_) * ca.fmax(k[0], 1e-300)
+        gh = k[1:4] / den                                      # ½ g / s
+        p_abs = 0.5 * (p_r + p_t)
+        # [p_abs]×[gh]× = gh p_absᵀ − (p_abs·gh) 1
+        B = _skew(quarter) + ca.mtimes(gh, p_abs.T) - ca.dot(p_abs, gh) * ca.DM.eye(3)
+    c0 = 0.5 / sc_
+    cols = (_abs_columns(screws_r, types_r, 1, quarter, gh, B, as_printed, c0)
+            + _abs_columns(screws_t, types_t, -1, -quarter, gh, B, as_printed, c0))
     return ca.horzcat(*cols)
 
 
@@ -457,7 +477,8 @@ def cts_terms(k_r, types_r, k_t, types_t, stick_r=IDENTITY, stick_t=IDENTITY) ->
     ``k_r``, ``k_t``: ``{"x": EE pose, "screws": current joint lines 6×n}`` of each arm in
     the base frame, however computed (:func:`screwdq.symbolic.chain.kinematics`, or
     :func:`screwdq.symbolic.local_chain.local_kinematics` in a URDF's joint frames);
-    every output shares them.
+    every output shares them.  An optional ``"line_scale"`` s says the lines are given
+    multiplied by s (the Jacobians then fold 1/s into their once-formed constants).
 
     >>> S = ca.DM([0, 0, 1, 0, 0, 0]); home = [1, 0, 0, 0, 0, 0.5, 0, 0]
     >>> k = kinematics(S, ["revolute"], home, [0])
@@ -468,20 +489,24 @@ def cts_terms(k_r, types_r, k_t, types_t, stick_r=IDENTITY, stick_t=IDENTITY) ->
     x_r = stick_tip_pose(x_ee_r, stick_r)
     x_t = stick_tip_pose(x_ee_t, stick_t)
     cur_r, cur_t = k_r["screws"], k_t["screws"]
+    s_r, s_t = float(k_r.get("line_scale", 1.0)), float(k_t.get("line_scale", 1.0))
+    if s_r != s_t:
+        raise ValueError(f"both arms' lines must have one scale, got {s_r} and {s_t}")
     p_r, p_t = dq_translation(x_r), dq_translation(x_t)
     # The arms' conventional Jacobians (A.68) at the tips: [l; m + l × p_tip] (A.67, A.77).
-    Jc_r = _conventional_at(cur_r, types_r, p_r)
-    Jc_t = _conventional_at(cur_t, types_t, p_t)
+    full_r, full_t = (cur_r, cur_t) if s_r == 1 else (cur_r / s_r, cur_t / s_t)
+    Jc_r = _conventional_at(full_r, types_r, p_r)
+    Jc_t = _conventional_at(full_t, types_t, p_t)
     return CTSTerms(
         x_r=x_r, x_t=x_t,
         relative_pose=relative_pose(x_r, x_t),
         absolute_pose=absolute_pose(x_r, x_t),
         absolute_pose_screw=absolute_pose_screw(x_r, x_t),
-        relative_jacobian=relative_jacobian(reference_frame_screws(x_r, cur_r), types_r,
-                                            reference_frame_screws(x_r, cur_t), types_t),
-        absolute_jacobian=absolute_jacobian(cur_r, types_r, cur_t, types_t, x_r, x_t),
+        relative_jacobian=relative_jacobian(reference_frame_screws(x_r, cur_r, 1 / s_r), types_r,
+                                            reference_frame_screws(x_r, cur_t, 1 / s_r), types_t),
+        absolute_jacobian=absolute_jacobian(cur_r, types_r, cur_t, types_t, x_r, x_t, line_scale=s_r),
         absolute_jacobian_as_printed=absolute_jacobian(cur_r, types_r, cur_t, types_t, x_r, x_t,
-                                                       as_printed=True),
+                                                       as_printed=True, line_scale=s_r),
         conventional_relative_jacobian=conventional_relative_jacobian(Jc_r, Jc_t),
         conventional_absolute_jacobian=conventional_absolute_jacobian(Jc_r, Jc_t),
     )

@@ -194,16 +194,18 @@ def _ldl_solve(A, B):
     n = A.shape[0]
     L = [[None] * n for _ in range(n)]
     D = [None] * n
+    LD = [[None] * n for _ in range(n)]          # L[j][k] D[k], shared by column j's updates
     for j in range(n):
         d = A[j, j]
         for k in range(j):
-            d = d - L[j][k] * L[j][k] * D[k]
+            d = d - L[j][k] * LD[j][k]
         D[j] = d
         for i in range(j + 1, n):
             s = A[i, j]
             for k in range(j):
-                s = s - L[i][k] * L[j][k] * D[k]
+                s = s - L[i][k] * LD[j][k]
             L[i][j] = s / d
+            LD[i][j] = s
     cols = []
     for c in range(B.shape[1]):
         y = [None] * n
@@ -248,13 +250,15 @@ def joint_acceleration(J, Jdot_dq, a, mu, ddq0=None):
     [1, 2, 5]
     """
     J = as_casadi(J)
-    Jp = damped_pinv(J, mu)
+    mu = as_casadi(mu)
     r = column(a, J.shape[0], "acceleration") - column(Jdot_dq, J.shape[0], "J̇ q̇")
-    out = ca.mtimes(Jp, r)
-    if ddq0 is not None:
-        z = column(ddq0, J.shape[1], "q̈₀")
-        out = out + z - ca.mtimes(Jp, ca.mtimes(J, z))
-    return out
+    z = None if ddq0 is None else column(ddq0, J.shape[1], "q̈₀")
+    if z is not None:
+        r = r - ca.mtimes(J, z)
+    # J⁺ r + (1 − J⁺ J) z = Jᵀ (J Jᵀ + μ² 1)⁻¹ (r − J z) + z: one right-hand side, no J⁺
+    A = ca.mtimes(J, J.T) + (mu * mu) * ca.DM.eye(J.shape[0])
+    out = ca.mtimes(J.T, _ldl_solve(A, r))
+    return out if z is None else out + z
 
 
 def posture_acceleration(q, dq, q_rest, k_p, k_d):

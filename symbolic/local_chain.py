@@ -80,8 +80,8 @@ class LocalKinematics(NamedTuple):
 
     x: object             #: tip pose UDQ ``[r; d]`` (A.34), or None without ``pose``
     p: object             #: tip position (3)
-    R: object             #: tip rotation matrix (3×3)
-    screws: object        #: current joint lines ``[l_i; m_i = p_i × l_i]`` (6×n, A.56)
+    R: object             #: tip rotation matrix (3×3), times ``scale``
+    screws: object        #: current joint lines ``[l_i; m_i = p_i × l_i]`` (6×n, A.56), times ``scale``
     points: tuple         #: joint origins p_i (n points on the axes)
 
 
@@ -251,23 +251,46 @@ def _structured(chain: LocalChain, tol: float) -> LocalChain:
             a = z
         axes[k] = a
     # 2. constant rotations about an adjacent revolute axis become joint offsets
+    exact = list(rots)
     for j in range(n + 1):
         r = _snap_quat(rots[j], tol)
+        th_r = th_l = 0.0
         if not _simple(r) and j < n and types[j] == REVOLUTE:
             got = _absorb_right(r, axes[j], tol)
             if got is not None:
-                r, th = got
-                offs[j] += th
+                r, th_r = got
         if not _simple(r) and j >= 1 and types[j - 1] == REVOLUTE:
             got = _absorb_right(_qconj_np(r), axes[j - 1], tol)     # ρ = Rot_a(θ) ρ''
             if got is not None:
                 rc, th = got
-                r = _snap_quat(_qconj_np(rc), tol)
-                trans[j] = _rot_np(_axis_quat(axes[j - 1], th)).T @ trans[j]
-                offs[j - 1] -= th
+                r, th_l = _snap_quat(_qconj_np(rc), tol), -th
+        # what rounding left, ρ = Rot_{a_{j−1}}(θ_l) r δ Rot_{a_j}(θ_r) with δ ≈ 1 + ½ ω: its
+        # components along the two adjacent revolute axes are joint offsets too (first order)
+        left = _axis_quat(axes[j - 1], th_l) if j >= 1 else np.array([1.0, 0, 0, 0])
+        right = _axis_quat(axes[j], th_r) if j < n else np.array([1.0, 0, 0, 0])
+        d = _qmul_np(_qmul_np(_qmul_np(_qconj_np(r), _qconj_np(left)), exact[j]), _qconj_np(right))
+        w = 2 * (d[1:] if d[0] >= 0 else -d[1:])
+        basis = []
+        if j < n and types[j] == REVOLUTE:
+            basis.append(("r", axes[j]))
+        if j >= 1 and types[j - 1] == REVOLUTE:
+            basis.append(("l", _rotation(r).T @ axes[j - 1]))
+        if basis and np.abs(w).max() > 0:
+            A = np.column_stack([b for _, b in basis])
+            coef = np.linalg.lstsq(A, w, rcond=None)[0]
+            for (side, _), c in zip(basis, coef):
+                if side == "r":
+                    th_r += float(c)
+                else:
+                    th_l += float(c)
+        if j < n:
+            offs[j] += th_r
+        if j >= 1 and th_l != 0.0:
+            offs[j - 1] += th_l
+            trans[j] = _rot_np(_axis_quat(axes[j - 1], -th_l)) @ trans[j]
         rots[j] = r
     trans = [snap(p, tol) for p in trans]
-    offs = [0.0 if abs(o) < tol else o for o in offs]
+    offs = [0.0 if abs(o) < SNAP_TOL else o for o in offs]
     # 3. translations along a joint axis commute with its motion: move them back where cheaper
     for j in range(n, 0, -1):
         a = axes[j - 1]
@@ -344,6 +367,44 @@ def _factor(r):
     return g, np.asarray(r, dtype=float) / g
 
 
+class _Plan(NamedTuple):
+    """The placements' rotations carried to the right of the running product (X = X̃ Q)."""
+
+    axes: tuple      #: joint axes turned by the pending rotation Q
+    trans: tuple     #: placement translations turned by Q
+    flush: tuple     #: per joint: the constant (÷ its factor) applied after it, or None
+    final: object    #: the last pending rotation (÷ its factor), or None
+    gain: float      #: the product of the carried factors (folded into C_0)
+
+
+def _plan(chain: LocalChain) -> _Plan:
+    """Right-angle rotations need not be multiplied at all: with ``X = X̃ Q`` (Q a pending
+    constant rotation), ``X E_k = X̃ (Q E_k Q*) Q`` is an exponential about the turned axis
+    ``R(Q) a_k`` (still a coordinate axis), ``X T(p) = X̃ T(R(Q) p) Q`` and ``X ρ = X̃ (Q ρ)``;
+    Q absorbs every right-angle ρ exactly and is applied once at the end.  Other rotations are
+    applied where they stand (with Q), their common factor carried out."""
+    Q = np.array([1.0, 0, 0, 0])
+    axes, trans, flush, gains = [], [], [], []
+    for k in range(chain.n):
+        RQ = _rotation(Q)
+        axes.append(snap(RQ @ chain.axes[k], SNAP_TOL))
+        trans.append(snap(RQ @ chain.translations[k + 1], SNAP_TOL))
+        rho = np.asarray(chain.rotations[k + 1], dtype=float)
+        if _simple(rho):
+            Q = snap(_qmul_np(Q, rho), SNAP_TOL)
+            flush.append(None)
+        else:
+            g, F = _factor(_qmul_np(Q, rho))
+            gains.append(g)
+            flush.append(F)
+            Q = np.array([1.0, 0, 0, 0])
+    final = None
+    if not (Q[0] == 1 and not np.any(Q[1:])):
+        g, final = _factor(Q)
+        gains.append(g)
+    return _Plan(tuple(axes), tuple(trans), tuple(flush), final, float(np.prod(gains)))
+
+
 def _check_q(chain: LocalChain, q, name="q"):
     return column(q, chain.n, name)
 
@@ -357,35 +418,35 @@ def local_fk(chain: LocalChain, q):
     """Tip pose (A.51 in local frames): ``x = C_0 E_1(q_1) C_1 ⋯ E_n(q_n) C_n`` by DQ products.
 
     ``E_k = cos φ/2 + sin φ/2 a_k`` (revolute, φ = q_k + θ_k) or ``1 + ε ½ q_k a_k``
-    (prismatic); ``X T(p) = (r, d + ½ r p)`` for a placement's translation; a placement's
-    rotation ρ with entries of one magnitude g is applied as the signed sum ``X (ρ/g)``
-    and ``g`` carried out (bilinearity), the product of all carried factors folded into
-    ``C_0``.
+    (prismatic); ``X T(p) = (r, d + ½ r p)`` for a placement's translation; right-angle
+    rotations are carried to the end (``X = X̃ Q``: the joint axes and translations turned
+    by the pending Q instead, no products); a rotation with entries of one magnitude g is
+    applied as the signed sum ``X (ρ/g)`` and ``g`` carried out (bilinearity), the product
+    of all carried factors folded into ``C_0``.
 
     >>> c = local_chain([(np.eye(3), [0, 0, 0])], [[0, 0, 1]], ["revolute"], (np.eye(3), [1, 0, 0]))
     >>> show(local_fk(c, [ca.pi / 2]))
     [0.707107, 0, 0, 0.707107, 0, 0.353553, 0.353553, 0]
     """
     q = _check_q(chain, q)
-    n = chain.n
-    gains = [_factor(r) for r in chain.rotations[1:]]
-    G = float(np.prod([g for g, _ in gains]))
-    r = ca.DM(chain.rotations[0] * G)
+    plan = _plan(chain)
+    r = ca.DM(chain.rotations[0] * plan.gain)
     d = 0.5 * quat_mul(ca.DM(np.r_[0.0, chain.translations[0]]), r)
-    for k in range(n):
-        a = chain.axes[k]
+    for k in range(chain.n):
+        a = plan.axes[k]
         if chain.types[k] == REVOLUTE:
             h = _half_angle(chain, k, q)
             e = ca.vertcat(ca.cos(h), ca.sin(h) * ca.DM(a))
             r, d = quat_mul(r, e), quat_mul(d, e)
         else:
             d = d + quat_mul(r, ca.vertcat(0, (0.5 * q[k]) * ca.DM(a)))
-        p = chain.translations[k + 1]
+        p = plan.trans[k]
         if np.any(p != 0):
             d = d + quat_mul(r, ca.DM(np.r_[0.0, 0.5 * p]))
-        g, rho = gains[k]
-        if not (rho[0] == 1 and not np.any(rho[1:])):
-            r, d = quat_mul(r, ca.DM(rho)), quat_mul(d, ca.DM(rho))
+        if plan.flush[k] is not None:
+            r, d = quat_mul(r, ca.DM(plan.flush[k])), quat_mul(d, ca.DM(plan.flush[k]))
+    if plan.final is not None:
+        r, d = quat_mul(r, ca.DM(plan.final)), quat_mul(d, ca.DM(plan.final))
     return ca.vertcat(r, d)
 
 
@@ -397,7 +458,7 @@ def _rot_about(a, c, s):
     return c * (ca.DM.eye(3) - aa) + s * K + aa
 
 
-def local_kinematics(chain: LocalChain, q, pose: bool = True) -> LocalKinematics:
+def local_kinematics(chain: LocalChain, q, pose: bool = True, scale: float = 1.0) -> LocalKinematics:
     """Joint lines, tip position and rotation, and (``pose``) the tip UDQ in one pass (A.51, A.56).
 
     Rotation-matrix recursion ``R ← R R(ρ_k) Rot_{a_k}(φ_k)``, ``p ← p + R p_k``; the
@@ -406,6 +467,9 @@ def local_kinematics(chain: LocalChain, q, pose: bool = True) -> LocalKinematics
     ``pose`` the quaternion ``r`` is carried by the same products as in :func:`local_fk`
     (the rotation's cos φ, sin φ then come from the half angles: one sin/cos pair per
     joint) and ``x = r + ε ½ p r`` (A.34).  Prismatic joints: ``p ← p + q_i R a_i``.
+    ``scale`` s carries ``s R`` instead of R (``p ← p + (s R)(p_k / s)``, the constant
+    folded): the lines and ``R`` come out multiplied by s at no cost (``s = ½`` for
+    formulas that halve the lines, :func:`screwdq.symbolic.cts.absolute_jacobian`).
 
     >>> c = local_chain([(np.eye(3), [0, 0, 0]), (np.eye(3), [1, 0, 0])], [[0, 0, 1]] * 2,
     ...                 ["revolute"] * 2, (np.eye(3), [1, 0, 0]))
@@ -416,10 +480,10 @@ def local_kinematics(chain: LocalChain, q, pose: bool = True) -> LocalKinematics
     """
     q = _check_q(chain, q)
     n = chain.n
-    gains = [_factor(r) for r in chain.rotations[1:]]
-    R = ca.DM(_rotation(chain.rotations[0]))
+    plan = _plan(chain)
+    R = ca.DM(_rotation(chain.rotations[0])) * float(scale)
     p = ca.DM(chain.translations[0])
-    r = ca.DM(chain.rotations[0] * float(np.prod([g for g, _ in gains]))) if pose else None
+    r = ca.DM(chain.rotations[0] * plan.gain) if pose else None
     lines, points = [], []
     for k in range(n):
         a = ca.DM(chain.axes[k])
@@ -431,21 +495,23 @@ def local_kinematics(chain: LocalChain, q, pose: bool = True) -> LocalKinematics
                 h = _half_angle(chain, k, q)
                 ch, sh = ca.cos(h), ca.sin(h)
                 c, s = ch * ch - sh * sh, 2 * (sh * ch)
-                r = quat_mul(r, ca.vertcat(ch, sh * a))
+                r = quat_mul(r, ca.vertcat(ch, sh * ca.DM(plan.axes[k])))
             else:
                 phi = q[k] if chain.offsets[k] == 0 else q[k] + chain.offsets[k]
                 c, s = ca.cos(phi), ca.sin(phi)
             R = ca.mtimes(R, _rot_about(chain.axes[k], c, s))
         else:
-            p = p + l * q[k]
+            p = p + l * (q[k] if scale == 1 else q[k] / scale)
         pk = chain.translations[k + 1]
         if np.any(pk != 0):
-            p = p + ca.mtimes(R, ca.DM(pk))
+            p = p + ca.mtimes(R, ca.DM(pk / scale))
         rk = chain.rotations[k + 1]
         if not (rk[0] == 1 and not np.any(rk[1:])):
             R = ca.mtimes(R, ca.DM(_rotation(rk)))
-            if pose:
-                r = quat_mul(r, ca.DM(gains[k][1]))
+        if pose and plan.flush[k] is not None:
+            r = quat_mul(r, ca.DM(plan.flush[k]))
+    if pose and plan.final is not None:
+        r = quat_mul(r, ca.DM(plan.final))
     x = ca.vertcat(r, quat_mul(ca.vertcat(0, 0.5 * p), r)) if pose else None
     return LocalKinematics(x, p, R, ca.horzcat(*lines), tuple(points))
 

@@ -217,7 +217,9 @@ API_CASES = {
     "fk 6 joints": (lambda a: a["m"].fk(np.zeros(6)), "7 entries"),
     "fk 8 joints": (lambda a: a["m"].fk(np.zeros(8)), "7 entries"),
     "fk column": (lambda a: a["m"].fk(np.zeros((7, 1))), "7 entries"),
-    "fk matrix": (lambda a: a["m"].fk(np.zeros((2, 7))), "7 entries"),
+    "fk batch of 6": (lambda a: a["m"].fk(np.zeros((2, 6))), "7 entries"),   # (N, 7) is a batch
+    "C fk batch NaN": (lambda a: a["mc"].fk(np.r_[np.zeros((2, 7)), [[np.nan] * 7]]), "row 2"),
+    "fk 3-D": (lambda a: a["m"].fk(np.zeros((2, 2, 7))), "7 entries"),
     "fk scalar": (lambda a: a["m"].fk(0.0), "7 entries"),
     "fk NaN": (lambda a: a["m"].fk([np.nan] * 7), "NaN"),
     "fk Inf": (lambda a: a["m"].fk([np.inf] * 7), "NaN or Inf"),

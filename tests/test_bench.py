@@ -4,7 +4,7 @@ Each harness build compiles Pinocchio's C++ (a minute or two), so there are two 
 two-Panda robot file through the CLI (every row) and a one-arm robot file in process (tiny
 inner counts).  Before timing, the harness compares the generated C with Pinocchio (poses,
 Jacobians, J̇, RNEA, CRBA, CTS poses, relative and exact absolute Jacobians) on models built
-from the same URDFs and placements; a disagreement above ``CHECK_TOL`` fails the bench.
+from the same URDFs and placements; a disagreement above verify's tolerances fails the bench.
 """
 from __future__ import annotations
 
@@ -33,7 +33,7 @@ def test_bench_quick_dual_panda(tmp_path):
     p = subprocess.run([sys.executable, "-m", "screwdq.cli", "bench", "--quick", "--model", "dual_panda",
                         "--json", str(out)], capture_output=True, text=True)
     assert p.returncode == 0, p.stderr[-2000:]
-    rows = json.loads(out.read_text())
+    rows = [r for r in json.loads(out.read_text()) if r.get("section") != "python"]   # the harness' rows
     assert [r["name"] for r in rows] == ["fk", "fk_jacobian", "jacobian_dot", "rnea", "mass_matrix",
                                          "cts_step", "rac_step"]
     for r in rows:
@@ -57,7 +57,7 @@ def test_bench_robot_file_without_dual(tmp_path):
         assert _timings_ok(r), r
         assert r["library"] == "ur5_arm"
     assert set(res["checks"]) == ARM_CHECKS
-    assert all(v < 1e-9 for v in res["checks"].values()), res["checks"]
+    assert all(v <= bench.check_tolerance(k) for k, v in res["checks"].items()), res["checks"]
 
 
 def test_bench_default_is_baxter():

@@ -179,12 +179,13 @@ def test_library_objects_no_heap_no_writable_globals_prefixed(tmp_path):
     calls the heap, and there is no writable data; two libraries link into one program."""
     files = target_files("baxter_dual")
     assert {"sdq_baxter_dual_qp.c", "sdq_baxter_dual_cycle.c"} <= set(files)
+    arm = target_files("baxter_right")
     other = cycle.qp_files("sdq_other", "other", N).files
-    srcs = {k: v for k, v in files.items() if k.endswith((".c", ".h"))} | other
+    srcs = {k: v for k, v in (files | arm).items() if k.endswith((".c", ".h"))} | other
     for name, data in srcs.items():
         (tmp_path / name).write_bytes(data if isinstance(data, bytes) else data.encode())
     objs = []
-    for c in ("sdq_baxter_dual_qp.c", "sdq_baxter_dual_cycle.c", "sdq_other_qp.c"):
+    for c in ("sdq_baxter_dual_qp.c", "sdq_baxter_dual_cycle.c", "sdq_other_qp.c", "sdq_baxter_right_cycle.c"):
         o = c[:-2] + ".o"
         subprocess.run(["gcc", *CFLAGS.split(), "-c", c, "-o", o], cwd=tmp_path, check=True, capture_output=True)
         objs.append(str(tmp_path / o))
@@ -200,16 +201,19 @@ def test_library_objects_no_heap_no_writable_globals_prefixed(tmp_path):
             assert int(m.group(2), 16) == 0, (c, m.group(1))
     main = tmp_path / "both.c"
     main.write_text('#include <stdio.h>\n#include "sdq_baxter_dual_cycle.h"\n#include "sdq_other_qp.h"\n'
+                    '#include "sdq_baxter_right_cycle.h"\n'
                     "static sdq_baxter_dual_qp_work a;\nstatic sdq_other_qp_work b;\n"
                     "int main(void) {\n"
                     '  printf("%zu %d\\n", sizeof(sdq_baxter_dual_cts_data), SDQ_BAXTER_DUAL_CTS_DATA_BYTES);\n'
+                    '  printf("%zu %d\\n", sizeof(sdq_baxter_right_rac_data), SDQ_BAXTER_RIGHT_RAC_DATA_BYTES);\n'
                     "  return sdq_baxter_dual_qp_init(&a) + sdq_other_qp_init(&b);\n}\n")
-    subprocess.run(["gcc", *CFLAGS.split(), "both.c", "sdq_baxter_dual.c", *objs, "-o", "both", "-lm"],
+    subprocess.run(["gcc", *CFLAGS.split(), "both.c", objs[0], objs[2], "-o", "both", "-lm"],
                    cwd=tmp_path, check=True, capture_output=True)
     p = subprocess.run([str(tmp_path / "both")], capture_output=True, text=True)
     assert p.returncode == 0
-    size, documented = map(int, p.stdout.split())      # the header's work size is the real one (LP64)
-    assert size <= documented and (size == documented or ctypes.sizeof(ctypes.c_void_p) != 8)
+    for line in p.stdout.splitlines():     # the headers' work sizes are the real ones (LP64)
+        size, documented = map(int, line.split())
+        assert size <= documented and (size == documented or ctypes.sizeof(ctypes.c_void_p) != 8)
 
 
 def _both_loops(experiment, controller, duration):
@@ -254,3 +258,17 @@ def test_loop_option_rejected_where_not_supported(tmp_path):
     p = subprocess.run(["screwdq", "run", "cts-abs-translation", "--loop", "fortran", "--out", str(tmp_path / "o")],
                        capture_output=True, text=True)
     assert p.returncode == 2 and "Traceback" not in p.stderr and not (tmp_path / "o").exists()
+
+
+def test_rac_c_loop_reproduces_python_loop():
+    from screwdq.runtime import rac_experiment
+
+    Lp, Lc = {}, {}
+    mp = rac_experiment.run("dq", 0.3, plots=False, log=Lp)
+    mc = rac_experiment.run("dq", 0.3, plots=False, log=Lc, loop="c")
+    assert Lp["tau"].shape == Lc["tau"].shape and len(Lp["tau"]) == mp["cycles"]
+    assert np.max(np.abs(Lp["tau"] - Lc["tau"])) < 1e-9
+    assert np.max(np.abs(Lp["x"] - Lc["x"])) < 1e-12
+    assert set(mp) <= set(mc) and mc["loop"] == "c"
+    assert mc["heap_allocations_in_cycles"] == 0 and mc["allocation_counter_probe"] == 2
+    assert mc["replay_mismatches"] == 0

@@ -279,7 +279,7 @@ def _fmt(a):
 @needs_cc
 def test_c_program_against_python_and_pinocchio(tmp_path):
     """One C program links all three libraries (distinct prefixes) and matches CasADi/Pinocchio."""
-    from screwdq.verify.pinocchio_ref import PinocchioChain
+    from screwdq.verify.pinocchio_ref import PinocchioChain, pose_error
 
     r, left, t = (models.load(n) for n in MODELS)
     rng = np.random.default_rng(7)
@@ -304,7 +304,9 @@ def test_c_program_against_python_and_pinocchio(tmp_path):
     assert np.abs(J - Jw).max() < 1e-10
     assert np.abs(vals["Jc"].reshape(6, 7, order="F") - Jl).max() < 1e-10
     assert np.abs(vals["Jd"].reshape(6, 7, order="F") - Jd).max() < 1e-10
-    assert np.abs(vals["xg"] - r.fk(q)).max() < 1e-12
+    # generic = the URDF's screws as given; the specialised model folds right angles snapped
+    # within STRUCTURE_TOL (moves it by ~1e-11): compare the generic one with Pinocchio
+    assert pose_error(vals["xg"], x) < 1e-10
     assert np.abs(vals["Jg"].reshape(6, 7, order="F") - Jw).max() < 1e-10
     assert np.abs(vals["xt"] - t.fk(qt)).max() < 1e-12
     assert np.abs(vals["xl"] - left.fk(q)).max() < 1e-12

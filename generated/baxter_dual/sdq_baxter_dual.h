@@ -32,7 +32,7 @@ extern "C" {
 #endif
 
 /* sdq_baxter_dual_x_r: reference stick-tip pose x_r s_r, UDQ in the base frame (A.51, sec. 2.1)
- *   operations: 196 mul, 172 add, 14 trig, 0 sqrt, 0 other
+ *   operations: 196 mul, 175 add, 14 trig, 0 sqrt, 0 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -63,7 +63,7 @@ void sdq_baxter_dual_x_r_decref(void);
 #define sdq_baxter_dual_x_r_SZ_W 38
 
 /* sdq_baxter_dual_x_t: tool stick-tip pose x_t s_t, UDQ in the base frame (A.51, sec. 2.1)
- *   operations: 196 mul, 172 add, 14 trig, 0 sqrt, 0 other
+ *   operations: 196 mul, 175 add, 14 trig, 0 sqrt, 0 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -94,7 +94,7 @@ void sdq_baxter_dual_x_t_decref(void);
 #define sdq_baxter_dual_x_t_SZ_W 38
 
 /* sdq_baxter_dual_relative_pose: relative pose x_r* x_t of the tips, UDQ in the reference-tip frame (2.17)
- *   operations: 440 mul, 384 add, 28 trig, 0 sqrt, 0 other
+ *   operations: 440 mul, 390 add, 28 trig, 0 sqrt, 0 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -125,7 +125,7 @@ void sdq_baxter_dual_relative_pose_decref(void);
 #define sdq_baxter_dual_relative_pose_SZ_W 69
 
 /* sdq_baxter_dual_absolute_pose: absolute pose, thesis convention: tip mid-point, q_r q_rel^(1/2) (2.23-2.27)
- *   operations: 507 mul, 423 add, 31 trig, 2 sqrt, 23 other
+ *   operations: 507 mul, 429 add, 31 trig, 2 sqrt, 23 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -156,7 +156,7 @@ void sdq_baxter_dual_absolute_pose_decref(void);
 #define sdq_baxter_dual_absolute_pose_SZ_W 74
 
 /* sdq_baxter_dual_absolute_pose_screw: absolute pose, screw mid-point x_r (x_r* x_t)^(1/2), screw logarithm (E9)
- *   operations: 584 mul, 473 add, 31 trig, 2 sqrt, 31 other
+ *   operations: 584 mul, 479 add, 31 trig, 2 sqrt, 31 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -187,7 +187,7 @@ void sdq_baxter_dual_absolute_pose_screw_decref(void);
 #define sdq_baxter_dual_absolute_pose_screw_SZ_W 94
 
 /* sdq_baxter_dual_relative_jacobian: relative Jacobian 6xn, twist [w; v_o] in the reference-tip frame (2.19-2.20)
- *   operations: 685 mul, 541 add, 26 trig, 0 sqrt, 0 other
+ *   operations: 685 mul, 547 add, 26 trig, 0 sqrt, 0 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -215,10 +215,10 @@ void sdq_baxter_dual_relative_jacobian_decref(void);
 #define sdq_baxter_dual_relative_jacobian_SZ_ARG 3
 #define sdq_baxter_dual_relative_jacobian_SZ_RES 1
 #define sdq_baxter_dual_relative_jacobian_SZ_IW 0
-#define sdq_baxter_dual_relative_jacobian_SZ_W 92
+#define sdq_baxter_dual_relative_jacobian_SZ_W 94
 
 /* sdq_baxter_dual_absolute_jacobian: exact absolute Jacobian 6xn, derivative of (2.23-2.27), base frame (E6)
- *   operations: 879 mul, 680 add, 31 trig, 2 sqrt, 24 other
+ *   operations: 778 mul, 658 add, 31 trig, 2 sqrt, 24 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -246,10 +246,10 @@ void sdq_baxter_dual_absolute_jacobian_decref(void);
 #define sdq_baxter_dual_absolute_jacobian_SZ_ARG 3
 #define sdq_baxter_dual_absolute_jacobian_SZ_RES 1
 #define sdq_baxter_dual_absolute_jacobian_SZ_IW 0
-#define sdq_baxter_dual_absolute_jacobian_SZ_W 124
+#define sdq_baxter_dual_absolute_jacobian_SZ_W 122
 
 /* sdq_baxter_dual_absolute_jacobian_as_printed: absolute Jacobian 6xn as printed (mean angular velocity), base frame (2.33)
- *   operations: 676 mul, 492 add, 28 trig, 0 sqrt, 0 other
+ *   operations: 577 mul, 494 add, 28 trig, 0 sqrt, 0 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -277,10 +277,10 @@ void sdq_baxter_dual_absolute_jacobian_as_printed_decref(void);
 #define sdq_baxter_dual_absolute_jacobian_as_printed_SZ_ARG 3
 #define sdq_baxter_dual_absolute_jacobian_as_printed_SZ_RES 1
 #define sdq_baxter_dual_absolute_jacobian_as_printed_SZ_IW 0
-#define sdq_baxter_dual_absolute_jacobian_as_printed_SZ_W 117
+#define sdq_baxter_dual_absolute_jacobian_as_printed_SZ_W 115
 
 /* sdq_baxter_dual_conventional_relative_jacobian: conventional relative Jacobian 6xn [-J_r J_t], [w; v_tip], base (2.35)
- *   operations: 570 mul, 509 add, 28 trig, 0 sqrt, 0 other
+ *   operations: 570 mul, 515 add, 28 trig, 0 sqrt, 0 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -308,10 +308,10 @@ void sdq_baxter_dual_conventional_relative_jacobian_decref(void);
 #define sdq_baxter_dual_conventional_relative_jacobian_SZ_ARG 3
 #define sdq_baxter_dual_conventional_relative_jacobian_SZ_RES 1
 #define sdq_baxter_dual_conventional_relative_jacobian_SZ_IW 0
-#define sdq_baxter_dual_conventional_relative_jacobian_SZ_W 78
+#define sdq_baxter_dual_conventional_relative_jacobian_SZ_W 80
 
 /* sdq_baxter_dual_conventional_absolute_jacobian: conventional absolute Jacobian 6xn 1/2 [J_r J_t], [w; v_tip], base (2.34)
- *   operations: 640 mul, 478 add, 28 trig, 0 sqrt, 0 other
+ *   operations: 640 mul, 484 add, 28 trig, 0 sqrt, 0 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -339,10 +339,10 @@ void sdq_baxter_dual_conventional_absolute_jacobian_decref(void);
 #define sdq_baxter_dual_conventional_absolute_jacobian_SZ_ARG 3
 #define sdq_baxter_dual_conventional_absolute_jacobian_SZ_RES 1
 #define sdq_baxter_dual_conventional_absolute_jacobian_SZ_IW 0
-#define sdq_baxter_dual_conventional_absolute_jacobian_SZ_W 79
+#define sdq_baxter_dual_conventional_absolute_jacobian_SZ_W 81
 
 /* sdq_baxter_dual_cts_step_dq: whole DQ CTS control step: exact absolute Jacobian (E6), (2.20), screw law (A.73)
- *   operations: 1471 mul, 1202 add, 33 trig, 4 sqrt, 94 other
+ *   operations: 1379 mul, 1182 add, 33 trig, 4 sqrt, 94 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -382,10 +382,10 @@ void sdq_baxter_dual_cts_step_dq_decref(void);
 #define sdq_baxter_dual_cts_step_dq_SZ_ARG 6
 #define sdq_baxter_dual_cts_step_dq_SZ_RES 4
 #define sdq_baxter_dual_cts_step_dq_SZ_IW 0
-#define sdq_baxter_dual_cts_step_dq_SZ_W 156
+#define sdq_baxter_dual_cts_step_dq_SZ_W 157
 
 /* sdq_baxter_dual_cts_step_dq_as_printed: whole DQ CTS control step as printed: (2.33), (2.20), screw law (A.73)
- *   operations: 1331 mul, 1053 add, 33 trig, 4 sqrt, 93 other
+ *   operations: 1241 mul, 1057 add, 33 trig, 4 sqrt, 93 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -425,10 +425,10 @@ void sdq_baxter_dual_cts_step_dq_as_printed_decref(void);
 #define sdq_baxter_dual_cts_step_dq_as_printed_SZ_ARG 6
 #define sdq_baxter_dual_cts_step_dq_as_printed_SZ_RES 4
 #define sdq_baxter_dual_cts_step_dq_as_printed_SZ_IW 0
-#define sdq_baxter_dual_cts_step_dq_as_printed_SZ_W 138
+#define sdq_baxter_dual_cts_step_dq_as_printed_SZ_W 136
 
 /* sdq_baxter_dual_cts_step_conventional: conventional CTS step: (2.34), (2.35), law (2.36), E11 frame change
- *   operations: 927 mul, 732 add, 33 trig, 4 sqrt, 65 other
+ *   operations: 927 mul, 738 add, 33 trig, 4 sqrt, 65 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:

@@ -6,19 +6,19 @@
 #include <string.h>
 
 /* the work arrays in the data block hold every function's (fails to compile otherwise) */
-typedef char sdq_baxter_dual_cycle_fits_setpoint_linear_w[(sdq_baxter_dual_setpoint_linear_SZ_W <= 156) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_setpoint_linear_w[(sdq_baxter_dual_setpoint_linear_SZ_W <= 157) ? 1 : -1];
 typedef char sdq_baxter_dual_cycle_fits_setpoint_linear_iw[(sdq_baxter_dual_setpoint_linear_SZ_IW <= 1) ? 1 : -1];
 typedef char sdq_baxter_dual_cycle_fits_setpoint_linear_arg[(sdq_baxter_dual_setpoint_linear_SZ_ARG <= 7) ? 1 : -1];
 typedef char sdq_baxter_dual_cycle_fits_setpoint_linear_res[(sdq_baxter_dual_setpoint_linear_SZ_RES <= 4) ? 1 : -1];
-typedef char sdq_baxter_dual_cycle_fits_cts_step_dq_w[(sdq_baxter_dual_cts_step_dq_SZ_W <= 156) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_cts_step_dq_w[(sdq_baxter_dual_cts_step_dq_SZ_W <= 157) ? 1 : -1];
 typedef char sdq_baxter_dual_cycle_fits_cts_step_dq_iw[(sdq_baxter_dual_cts_step_dq_SZ_IW <= 1) ? 1 : -1];
 typedef char sdq_baxter_dual_cycle_fits_cts_step_dq_arg[(sdq_baxter_dual_cts_step_dq_SZ_ARG <= 7) ? 1 : -1];
 typedef char sdq_baxter_dual_cycle_fits_cts_step_dq_res[(sdq_baxter_dual_cts_step_dq_SZ_RES <= 4) ? 1 : -1];
-typedef char sdq_baxter_dual_cycle_fits_cts_step_dq_as_printed_w[(sdq_baxter_dual_cts_step_dq_as_printed_SZ_W <= 156) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_cts_step_dq_as_printed_w[(sdq_baxter_dual_cts_step_dq_as_printed_SZ_W <= 157) ? 1 : -1];
 typedef char sdq_baxter_dual_cycle_fits_cts_step_dq_as_printed_iw[(sdq_baxter_dual_cts_step_dq_as_printed_SZ_IW <= 1) ? 1 : -1];
 typedef char sdq_baxter_dual_cycle_fits_cts_step_dq_as_printed_arg[(sdq_baxter_dual_cts_step_dq_as_printed_SZ_ARG <= 7) ? 1 : -1];
 typedef char sdq_baxter_dual_cycle_fits_cts_step_dq_as_printed_res[(sdq_baxter_dual_cts_step_dq_as_printed_SZ_RES <= 4) ? 1 : -1];
-typedef char sdq_baxter_dual_cycle_fits_cts_step_conventional_w[(sdq_baxter_dual_cts_step_conventional_SZ_W <= 156) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_cts_step_conventional_w[(sdq_baxter_dual_cts_step_conventional_SZ_W <= 157) ? 1 : -1];
 typedef char sdq_baxter_dual_cycle_fits_cts_step_conventional_iw[(sdq_baxter_dual_cts_step_conventional_SZ_IW <= 1) ? 1 : -1];
 typedef char sdq_baxter_dual_cycle_fits_cts_step_conventional_arg[(sdq_baxter_dual_cts_step_conventional_SZ_ARG <= 7) ? 1 : -1];
 typedef char sdq_baxter_dual_cycle_fits_cts_step_conventional_res[(sdq_baxter_dual_cts_step_conventional_SZ_RES <= 4) ? 1 : -1];

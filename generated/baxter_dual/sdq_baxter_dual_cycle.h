@@ -22,7 +22,7 @@
  * q_cmd = q (hold) and the QP state is unchanged.
  *
  * Memory: the caller owns everything -- one sdq_baxter_dual_cts_data per controller instance
- * (sizeof = 19704 bytes on LP64, the worst case: the QP work block is
+ * (sizeof = 19712 bytes on LP64, the worst case: the QP work block is
  * 15496 bytes of it), filled once by sdq_baxter_dual_cts_init.  No heap allocation, no
  * writable global state.  The CasADi functions are called with the work arrays
  * inside the data block.
@@ -40,7 +40,7 @@ extern "C" {
 #define SDQ_BAXTER_DUAL_CTS_N 14
 #define SDQ_BAXTER_DUAL_CTS_ROWS 12
 #define SDQ_BAXTER_DUAL_CTS_GAINS 4
-#define SDQ_BAXTER_DUAL_CTS_DATA_BYTES 19704
+#define SDQ_BAXTER_DUAL_CTS_DATA_BYTES 19712
 
 /* The task of one cycle, set once.  Space s = 0 absolute (base frame), 1 relative
  * (reference-tip frame): moving[s] = 1 follows the linear screw profile (2.38)
@@ -89,7 +89,7 @@ typedef struct {
   double sp_twist[6];
   double sp_twist_rate[6];
   double t_in;
-  double w[156];
+  double w[157];
   const double* arg[7];
   double* res[4];
   int iw[1];

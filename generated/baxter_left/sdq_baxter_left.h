@@ -6,6 +6,7 @@
  * Screw-table SHA-256: a7249af191f6924a596d0d9e4b9bc4025b42383e7aea11c42c5f95b3902a75bc.
  * Specialised functions fold this model's constants (axes expressed in the home frame,
  * constants within 1e-14 of 0 or +-1 rounded); FN_generic take the screws S and home pose x0 at run time.
+ * Whole resolved-acceleration cycles: sdq_baxter_left_cycle.h.
  *
  * Conventions (SPEC section 2): quaternion [w, x, y, z] (scalar first); dual quaternion
  * (DQ) 8-vector [primary(4); dual(4)], pose x = r + eps 1/2 t r (t in m); dual vector /
@@ -33,7 +34,7 @@ extern "C" {
 #endif
 
 /* sdq_baxter_left_fk: end-effector pose (A.51); baxter_left constants folded
- *   operations: 280 mul, 196 add, 14 trig, 0 sqrt, 0 other
+ *   operations: 148 mul, 136 add, 14 trig, 0 sqrt, 0 other
  *   in  q [7]:
  *       joint positions, 7 entries in model joint order, rad (revolute) or m (prismatic), measured
  *       from the home configuration
@@ -58,10 +59,10 @@ void sdq_baxter_left_fk_decref(void);
 #define sdq_baxter_left_fk_SZ_ARG 1
 #define sdq_baxter_left_fk_SZ_RES 1
 #define sdq_baxter_left_fk_SZ_IW 0
-#define sdq_baxter_left_fk_SZ_W 56
+#define sdq_baxter_left_fk_SZ_W 29
 
 /* sdq_baxter_left_jacobian: screw Jacobian (A.55-A.57), spatial twist [omega; v_o] in the base frame; baxter_left constants folded
- *   operations: 365 mul, 276 add, 12 trig, 0 sqrt, 0 other
+ *   operations: 95 mul, 63 add, 12 trig, 0 sqrt, 0 other
  *   in  q [7]:
  *       joint positions, 7 entries in model joint order, rad (revolute) or m (prismatic), measured
  *       from the home configuration
@@ -88,10 +89,10 @@ void sdq_baxter_left_jacobian_decref(void);
 #define sdq_baxter_left_jacobian_SZ_ARG 1
 #define sdq_baxter_left_jacobian_SZ_RES 1
 #define sdq_baxter_left_jacobian_SZ_IW 0
-#define sdq_baxter_left_jacobian_SZ_W 43
+#define sdq_baxter_left_jacobian_SZ_W 21
 
 /* sdq_baxter_left_conventional_jacobian: conventional Jacobian (A.67-A.68), twist [omega; v_ee] in the base frame; baxter_left constants folded
- *   operations: 405 mul, 318 add, 12 trig, 0 sqrt, 0 other
+ *   operations: 89 mul, 75 add, 12 trig, 0 sqrt, 0 other
  *   in  q [7]:
  *       joint positions, 7 entries in model joint order, rad (revolute) or m (prismatic), measured
  *       from the home configuration
@@ -118,10 +119,10 @@ void sdq_baxter_left_conventional_jacobian_decref(void);
 #define sdq_baxter_left_conventional_jacobian_SZ_ARG 1
 #define sdq_baxter_left_conventional_jacobian_SZ_RES 1
 #define sdq_baxter_left_conventional_jacobian_SZ_IW 0
-#define sdq_baxter_left_conventional_jacobian_SZ_W 112
+#define sdq_baxter_left_conventional_jacobian_SZ_W 43
 
 /* sdq_baxter_left_jacobian_dot: time derivative of the screw Jacobian (4.41); baxter_left constants folded
- *   operations: 508 mul, 378 add, 12 trig, 0 sqrt, 0 other
+ *   operations: 222 mul, 149 add, 12 trig, 0 sqrt, 0 other
  *   in  q [7]:
  *       joint positions, 7 entries in model joint order, rad (revolute) or m (prismatic), measured
  *       from the home configuration
@@ -149,10 +150,10 @@ void sdq_baxter_left_jacobian_dot_decref(void);
 #define sdq_baxter_left_jacobian_dot_SZ_ARG 2
 #define sdq_baxter_left_jacobian_dot_SZ_RES 1
 #define sdq_baxter_left_jacobian_dot_SZ_IW 0
-#define sdq_baxter_left_jacobian_dot_SZ_W 53
+#define sdq_baxter_left_jacobian_dot_SZ_W 32
 
 /* sdq_baxter_left_fk_jacobian: end-effector pose and screw Jacobian together (shared subexpressions); baxter_left constants folded
- *   operations: 389 mul, 289 add, 14 trig, 0 sqrt, 0 other
+ *   operations: 188 mul, 162 add, 14 trig, 0 sqrt, 0 other
  *   in  q [7]:
  *       joint positions, 7 entries in model joint order, rad (revolute) or m (prismatic), measured
  *       from the home configuration
@@ -181,7 +182,7 @@ void sdq_baxter_left_fk_jacobian_decref(void);
 #define sdq_baxter_left_fk_jacobian_SZ_ARG 1
 #define sdq_baxter_left_fk_jacobian_SZ_RES 2
 #define sdq_baxter_left_fk_jacobian_SZ_IW 0
-#define sdq_baxter_left_fk_jacobian_SZ_W 112
+#define sdq_baxter_left_fk_jacobian_SZ_W 52
 
 /* sdq_baxter_left_fk_generic: end-effector pose (A.51); screws and home pose are run-time inputs
  *   operations: 357 mul, 252 add, 14 trig, 0 sqrt, 0 other
@@ -360,7 +361,7 @@ void sdq_baxter_left_fk_jacobian_generic_decref(void);
 #define sdq_baxter_left_fk_jacobian_generic_SZ_W 166
 
 /* sdq_baxter_left_rnea: rnea: dynamics / resolved-acceleration control of baxter_left (thesis chapter 4; models/control.py)
- *   operations: 576 mul, 489 add, 12 trig, 0 sqrt, 0 other
+ *   operations: 485 mul, 395 add, 12 trig, 0 sqrt, 0 other
  *   in  q [7]:
  *       joint positions (rad or m), model joint order, from the home configuration
  *   in  dq [7]:
@@ -388,10 +389,10 @@ void sdq_baxter_left_rnea_decref(void);
 #define sdq_baxter_left_rnea_SZ_ARG 3
 #define sdq_baxter_left_rnea_SZ_RES 1
 #define sdq_baxter_left_rnea_SZ_IW 0
-#define sdq_baxter_left_rnea_SZ_W 180
+#define sdq_baxter_left_rnea_SZ_W 163
 
 /* sdq_baxter_left_mass_matrix: mass matrix: dynamics / resolved-acceleration control of baxter_left (thesis chapter 4; models/control.py)
- *   operations: 443 mul, 452 add, 12 trig, 0 sqrt, 0 other
+ *   operations: 267 mul, 253 add, 12 trig, 0 sqrt, 0 other
  *   in  q [7]:
  *       joint positions (rad or m), model joint order, from the home configuration
  *   out H [7x7, column-major]:
@@ -415,10 +416,10 @@ void sdq_baxter_left_mass_matrix_decref(void);
 #define sdq_baxter_left_mass_matrix_SZ_ARG 1
 #define sdq_baxter_left_mass_matrix_SZ_RES 1
 #define sdq_baxter_left_mass_matrix_SZ_IW 0
-#define sdq_baxter_left_mass_matrix_SZ_W 90
+#define sdq_baxter_left_mass_matrix_SZ_W 65
 
 /* sdq_baxter_left_bias: bias: dynamics / resolved-acceleration control of baxter_left (thesis chapter 4; models/control.py)
- *   operations: 561 mul, 468 add, 12 trig, 0 sqrt, 0 other
+ *   operations: 470 mul, 375 add, 12 trig, 0 sqrt, 0 other
  *   in  q [7]:
  *       joint positions (rad or m), model joint order, from the home configuration
  *   in  dq [7]:
@@ -444,10 +445,10 @@ void sdq_baxter_left_bias_decref(void);
 #define sdq_baxter_left_bias_SZ_ARG 2
 #define sdq_baxter_left_bias_SZ_RES 1
 #define sdq_baxter_left_bias_SZ_IW 0
-#define sdq_baxter_left_bias_SZ_W 174
+#define sdq_baxter_left_bias_SZ_W 155
 
 /* sdq_baxter_left_gravity: gravity: dynamics / resolved-acceleration control of baxter_left (thesis chapter 4; models/control.py)
- *   operations: 157 mul, 124 add, 12 trig, 0 sqrt, 0 other
+ *   operations: 117 mul, 81 add, 12 trig, 0 sqrt, 0 other
  *   in  q [7]:
  *       joint positions (rad or m), model joint order, from the home configuration
  *   out G [7]:
@@ -471,7 +472,7 @@ void sdq_baxter_left_gravity_decref(void);
 #define sdq_baxter_left_gravity_SZ_ARG 1
 #define sdq_baxter_left_gravity_SZ_RES 1
 #define sdq_baxter_left_gravity_SZ_IW 0
-#define sdq_baxter_left_gravity_SZ_W 59
+#define sdq_baxter_left_gravity_SZ_W 50
 
 /* sdq_baxter_left_rac_dq_acceleration: rac dq acceleration: dynamics / resolved-acceleration control of baxter_left (thesis chapter 4; models/control.py)
  *   operations: 198 mul, 179 add, 1 trig, 1 sqrt, 35 other
@@ -566,7 +567,7 @@ void sdq_baxter_left_rac_conventional_acceleration_decref(void);
 #define sdq_baxter_left_rac_conventional_acceleration_SZ_W 16
 
 /* sdq_baxter_left_rac_dq_step: rac dq step: dynamics / resolved-acceleration control of baxter_left (thesis chapter 4; models/control.py)
- *   operations: 2481 mul, 2091 add, 27 trig, 1 sqrt, 35 other
+ *   operations: 1600 mul, 1390 add, 27 trig, 1 sqrt, 35 other
  *   in  q [7]:
  *       joint positions (rad or m), model joint order, from the home configuration
  *   in  dq [7]:
@@ -612,10 +613,10 @@ void sdq_baxter_left_rac_dq_step_decref(void);
 #define sdq_baxter_left_rac_dq_step_SZ_ARG 7
 #define sdq_baxter_left_rac_dq_step_SZ_RES 5
 #define sdq_baxter_left_rac_dq_step_SZ_IW 0
-#define sdq_baxter_left_rac_dq_step_SZ_W 259
+#define sdq_baxter_left_rac_dq_step_SZ_W 262
 
 /* sdq_baxter_left_rac_conventional_step: rac conventional step: dynamics / resolved-acceleration control of baxter_left (thesis chapter 4; models/control.py)
- *   operations: 2428 mul, 2055 add, 26 trig, 0 sqrt, 8 other
+ *   operations: 1545 mul, 1352 add, 26 trig, 0 sqrt, 8 other
  *   in  q [7]:
  *       joint positions (rad or m), model joint order, from the home configuration
  *   in  dq [7]:
@@ -661,7 +662,7 @@ void sdq_baxter_left_rac_conventional_step_decref(void);
 #define sdq_baxter_left_rac_conventional_step_SZ_ARG 7
 #define sdq_baxter_left_rac_conventional_step_SZ_RES 5
 #define sdq_baxter_left_rac_conventional_step_SZ_IW 0
-#define sdq_baxter_left_rac_conventional_step_SZ_W 263
+#define sdq_baxter_left_rac_conventional_step_SZ_W 258
 
 /* sdq_baxter_left_setpoint_linear: screw-task set-point, linear (2.38) profile: pose, twist, twist rate
  *   operations: 126 mul, 87 add, 2 trig, 0 sqrt, 16 other

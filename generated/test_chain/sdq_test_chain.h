@@ -6,6 +6,7 @@
  * Screw-table SHA-256: 3a74bf6bd3f3e94dabd6d9d4c9aea85684a4f4b228816d59fddd841fa73b55bc.
  * Specialised functions fold this model's constants (axes expressed in the base frame,
  * constants within 1e-14 of 0 or +-1 rounded); FN_generic take the screws S and home pose x0 at run time.
+ * Whole resolved-acceleration cycles: sdq_test_chain_cycle.h.
  *
  * Conventions (SPEC section 2): quaternion [w, x, y, z] (scalar first); dual quaternion
  * (DQ) 8-vector [primary(4); dual(4)], pose x = r + eps 1/2 t r (t in m); dual vector /
@@ -61,7 +62,7 @@ void sdq_test_chain_fk_decref(void);
 #define sdq_test_chain_fk_SZ_W 44
 
 /* sdq_test_chain_jacobian: screw Jacobian (A.55-A.57), spatial twist [omega; v_o] in the base frame; test_chain constants folded
- *   operations: 84 mul, 53 add, 4 trig, 0 sqrt, 0 other
+ *   operations: 65 mul, 42 add, 4 trig, 0 sqrt, 0 other
  *   in  q [4]:
  *       joint positions, 4 entries in model joint order, rad (revolute) or m (prismatic), measured
  *       from the home configuration
@@ -88,10 +89,10 @@ void sdq_test_chain_jacobian_decref(void);
 #define sdq_test_chain_jacobian_SZ_ARG 1
 #define sdq_test_chain_jacobian_SZ_RES 1
 #define sdq_test_chain_jacobian_SZ_IW 0
-#define sdq_test_chain_jacobian_SZ_W 27
+#define sdq_test_chain_jacobian_SZ_W 21
 
 /* sdq_test_chain_conventional_jacobian: conventional Jacobian (A.67-A.68), twist [omega; v_ee] in the base frame; test_chain constants folded
- *   operations: 211 mul, 147 add, 6 trig, 0 sqrt, 0 other
+ *   operations: 99 mul, 70 add, 6 trig, 0 sqrt, 0 other
  *   in  q [4]:
  *       joint positions, 4 entries in model joint order, rad (revolute) or m (prismatic), measured
  *       from the home configuration
@@ -118,10 +119,10 @@ void sdq_test_chain_conventional_jacobian_decref(void);
 #define sdq_test_chain_conventional_jacobian_SZ_ARG 1
 #define sdq_test_chain_conventional_jacobian_SZ_RES 1
 #define sdq_test_chain_conventional_jacobian_SZ_IW 0
-#define sdq_test_chain_conventional_jacobian_SZ_W 55
+#define sdq_test_chain_conventional_jacobian_SZ_W 39
 
 /* sdq_test_chain_jacobian_dot: time derivative of the screw Jacobian (4.41); test_chain constants folded
- *   operations: 123 mul, 76 add, 4 trig, 0 sqrt, 0 other
+ *   operations: 104 mul, 65 add, 4 trig, 0 sqrt, 0 other
  *   in  q [4]:
  *       joint positions, 4 entries in model joint order, rad (revolute) or m (prismatic), measured
  *       from the home configuration
@@ -149,10 +150,10 @@ void sdq_test_chain_jacobian_dot_decref(void);
 #define sdq_test_chain_jacobian_dot_SZ_ARG 2
 #define sdq_test_chain_jacobian_dot_SZ_RES 1
 #define sdq_test_chain_jacobian_dot_SZ_IW 0
-#define sdq_test_chain_jacobian_dot_SZ_W 38
+#define sdq_test_chain_jacobian_dot_SZ_W 33
 
 /* sdq_test_chain_fk_jacobian: end-effector pose and screw Jacobian together (shared subexpressions); test_chain constants folded
- *   operations: 184 mul, 125 add, 6 trig, 0 sqrt, 0 other
+ *   operations: 184 mul, 122 add, 6 trig, 0 sqrt, 0 other
  *   in  q [4]:
  *       joint positions, 4 entries in model joint order, rad (revolute) or m (prismatic), measured
  *       from the home configuration
@@ -181,7 +182,7 @@ void sdq_test_chain_fk_jacobian_decref(void);
 #define sdq_test_chain_fk_jacobian_SZ_ARG 1
 #define sdq_test_chain_fk_jacobian_SZ_RES 2
 #define sdq_test_chain_fk_jacobian_SZ_IW 0
-#define sdq_test_chain_fk_jacobian_SZ_W 51
+#define sdq_test_chain_fk_jacobian_SZ_W 38
 
 /* sdq_test_chain_fk_generic: end-effector pose (A.51); screws and home pose are run-time inputs
  *   operations: 173 mul, 123 add, 6 trig, 0 sqrt, 0 other
@@ -566,7 +567,7 @@ void sdq_test_chain_rac_conventional_acceleration_decref(void);
 #define sdq_test_chain_rac_conventional_acceleration_SZ_W 16
 
 /* sdq_test_chain_rac_dq_step: rac dq step: dynamics / resolved-acceleration control of test_chain (thesis chapter 4; models/control.py)
- *   operations: 1334 mul, 1068 add, 13 trig, 1 sqrt, 35 other
+ *   operations: 1077 mul, 871 add, 13 trig, 1 sqrt, 35 other
  *   in  q [4]:
  *       joint positions (rad or m), model joint order, from the home configuration
  *   in  dq [4]:
@@ -612,10 +613,10 @@ void sdq_test_chain_rac_dq_step_decref(void);
 #define sdq_test_chain_rac_dq_step_SZ_ARG 7
 #define sdq_test_chain_rac_dq_step_SZ_RES 5
 #define sdq_test_chain_rac_dq_step_SZ_IW 0
-#define sdq_test_chain_rac_dq_step_SZ_W 186
+#define sdq_test_chain_rac_dq_step_SZ_W 176
 
 /* sdq_test_chain_rac_conventional_step: rac conventional step: dynamics / resolved-acceleration control of test_chain (thesis chapter 4; models/control.py)
- *   operations: 1270 mul, 1012 add, 12 trig, 0 sqrt, 8 other
+ *   operations: 1004 mul, 818 add, 12 trig, 0 sqrt, 8 other
  *   in  q [4]:
  *       joint positions (rad or m), model joint order, from the home configuration
  *   in  dq [4]:
@@ -661,7 +662,7 @@ void sdq_test_chain_rac_conventional_step_decref(void);
 #define sdq_test_chain_rac_conventional_step_SZ_ARG 7
 #define sdq_test_chain_rac_conventional_step_SZ_RES 5
 #define sdq_test_chain_rac_conventional_step_SZ_IW 0
-#define sdq_test_chain_rac_conventional_step_SZ_W 170
+#define sdq_test_chain_rac_conventional_step_SZ_W 171
 
 /* sdq_test_chain_setpoint_linear: screw-task set-point, linear (2.38) profile: pose, twist, twist rate
  *   operations: 126 mul, 87 add, 2 trig, 0 sqrt, 16 other

@@ -391,8 +391,8 @@ class HandArm:
         T = self.arm.table
         qr = ca.SX.sym("q_r", T.n)
         bi, bt = ca.SX.sym("beta_i", 2), ca.SX.sym("beta_t", 2)
-        x_arm = forward_kinematics(ca.DM(T.screws), T.types, ca.DM(T.home), qr)
-        J_arm = screw_jacobian(ca.DM(T.screws), T.types, qr)
+        k = self.arm.specialised_kinematics(qr)     # the arm's one pass, as its fk_jacobian
+        x_arm, J_arm = k["x"], k["J"]
         x_h = dq_mul(x_arm, ca.DM(self.x_bh))
         xi = dq_mul(x_h, self.hand.index_fk_sym(bi))
         xt = dq_mul(x_h, self.hand.thumb_fk_sym(bt))

@@ -16,7 +16,6 @@ from typing import NamedTuple
 import casadi as ca
 import numpy as np
 
-from screwdq.symbolic import chain as sc
 from screwdq.symbolic import laws as sl
 from screwdq.symbolic.dual_quaternion import dq_translation
 
@@ -47,7 +46,8 @@ def step(ctx, g, as_printed: bool = False) -> RACTask:
                                          vel_c[0:3], g.lambda_pp, g.lambda_vp, g.lambda_po, g.lambda_vo)
     e = ca.vertcat(sl.quaternion_error(r_d, x_c[0:4]), p_d - p_c)
     w_e = ca.vertcat(w_d - vel_c[0:3], v_d - vel_c[3:6])
-    J = sc.conventional_jacobian(ctx.screws, ctx.types, ctx.home, ctx.q)
+    # conventional Jacobian (A.67-A.68): each screw column's twist seen at the EE point
+    J = ca.horzcat(*[sl.point_velocity(ctx.J[:, i], p_c) for i in range(ctx.J.shape[1])])
     bias = sl.spatial_to_classical_acceleration(ctx.Jdot_dq, ctx.xi_c, p_c)    # J̇_c q̇ (A.79, A.80)
     return RACTask(J, bias, a, e, w_e)
 
