@@ -1,4 +1,4 @@
-"""screwdq.codegen — symbolic functions → embeddable C with exact operation counts (SPEC §7).
+"""screwdq.codegen — symbolic functions → embeddable C with exact operation counts.
 
 * :func:`library_files` turns any list of named SX Functions (:class:`Entry` or
   ``(name, casadi.Function, doc)`` tuples) into the files of one C library;
@@ -26,6 +26,7 @@ from screwdq.models.control import function_meanings
 from screwdq.models.control import LAW_CHECKS, control_functions
 from screwdq.models.dynamics import chain_dynamics
 from screwdq.symbolic import chain as sc
+from screwdq.symbolic.chain import SNAP_TOL, STRUCTURE_TOL
 from screwdq.symbolic.trajectory import SETPOINT_CHECKS, SETPOINT_MEANINGS, setpoint_functions
 
 from . import cycle
@@ -105,8 +106,11 @@ def _chain_library(name: str, m, inertias: bool) -> Library:
                   "in the robot's common frame; every output is in that frame.\n")
     notes = (f"Model {name}: {m.n} joints ({', '.join(m.joint_names)}), base link {t.base}, "
              f"tip link {t.tip}.\n{placed}Screw-table SHA-256: {t.digest()}.\n"
-             "Specialised functions fold this model's constants (axes expressed in the "
-             f"{m.specialised_frame()} frame,\nconstants within 1e-14 of 0 or +-1 rounded); "
+             "Specialised functions fold this model's constants, each function in its cheapest form\n"
+             "(manifest 'formulation'): 'local' / 'local-matrix' = the URDF's joint frames (DQ products or\n"
+             f"the rotation-matrix pass), constants within {STRUCTURE_TOL:g} of 0, +-1/2, +-sqrt(1/2), +-1 rounded\n"
+             "(kept only while the rounded chain matches the unrounded one); 'screw' = the home screws\n"
+             f"in the {m.specialised_frame()} frame, constants within {SNAP_TOL:g} of 0 or +-1 rounded.\n"
              "FN_generic take the screws S and home pose x0 at run time.")
     entries = list(chain_entries(m))
     if inertias:
@@ -181,6 +185,28 @@ def default_out() -> str:
     return os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "generated")
 
 
+def source_tree() -> str | None:
+    """The source checkout screwdq runs from (``pyproject.toml`` beside ``codegen/``), or ``None``
+    when it is installed from a wheel."""
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    return root if os.path.isfile(os.path.join(root, "pyproject.toml")) else None
+
+
+def generation_folder(targets) -> str:
+    """Where ``screwdq generate`` writes without ``--out``.
+
+    The built-in libraries (registered :data:`TARGETS`: no ``--model``, or ``--model`` naming
+    one) go to ``generated/`` of the source tree when screwdq runs from a checkout — the
+    committed C.  Anything else (a robot file, a shipped robot's name, a screw table, a URDF,
+    or an installed screwdq) goes to ``./generated/`` of the current folder: never into the
+    installed package or the source tree.
+    """
+    root = source_tree()
+    if root is not None and all(TARGETS.get(t.name) is t for t in targets):
+        return os.path.join(root, "generated")
+    return os.path.join(os.getcwd(), "generated")
+
+
 def resolve_targets(name: str) -> list[Target]:
     """The libraries behind a ``--model`` value: a registered target, a shipped robot's name,
     a robot file (every arm, and the dual), a built-in chain, or a screw-table ``.yaml``
@@ -233,8 +259,8 @@ def generate(names=None, out: str | None = None, check: bool = False, say=print)
     registered target.  Returns 0, or 1 when ``check`` finds a stale or missing file
     (nothing is written then).
     """
-    out = out or default_out()
     targets = [t for n in names for t in resolve_targets(n)] if names else list(TARGETS.values())
+    out = out or generation_folder(targets)
     status = 0
     if not check:  # a file (or a foreign folder) where a library folder goes: refused before any work
         for target in targets:

@@ -1,12 +1,13 @@
 """Code-generation entries of a serial chain model (FK, Jacobians, J̇) in both modes.
 
 The Functions come from :meth:`screwdq.models.ChainModel.graphs`, which builds
-them from :mod:`screwdq.symbolic.chain` — this module holds no formula.
+them from :mod:`screwdq.symbolic.chain` and :mod:`screwdq.symbolic.local_chain` — this module
+holds no formula.
 """
 from __future__ import annotations
 
 from screwdq.models import ChainModel
-from screwdq.models.chain_model import SNAP_TOL, generic_functions
+from screwdq.models.chain_model import SNAP_TOL, STRUCTURE_TOL, generic_functions
 
 from .emit import Entry, c_comment
 
@@ -54,8 +55,15 @@ def chain_entries(model: ChainModel, modes=MODES, snap: float = SNAP_TOL) -> lis
                              "to [omega (rad/s); v_ee (m/s)] in the base frame, v_ee the velocity "
                              "of the end-effector origin (rows swapped: KDL / Pinocchio "
                              "LOCAL_WORLD_ALIGNED)")
-            extra = {"frame": model.specialised_frame(snap), "snap_tolerance": snap} \
-                if mode == "specialised" else {}
+            extra = {}
+            if mode == "specialised":
+                form = model.specialised_formulation(name, snap)
+                extra = {"formulation": form, "snap_tolerance": snap}
+                if form == "screw":
+                    extra["frame"] = model.specialised_frame(snap)
+                else:               # the URDF's joint frames, constants snapped within STRUCTURE_TOL
+                    extra["frame"] = "urdf joint frames"
+                    extra["structure_tolerance"] = STRUCTURE_TOL
             doc = DOCS[name] + ("; screws and home pose are run-time inputs" if mode == "generic"
                                 else f"; {model.name} constants folded")
             out.append(Entry(name if mode == "specialised" else f"{name}_generic", f, doc, mean,

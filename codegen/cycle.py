@@ -6,7 +6,9 @@ For a dual-arm library ``sdq_<dual>`` this adds four files to ``generated/<dual>
   (damped least squares, position limits one period ahead and velocity limits,
   warm-started) solved by OSQP's own code generation (``OSQP.codegen``,
   ``parameters="matrices"``: P, q, l, u updated every cycle), plus the damped
-  pseudo-inverse fallback (Cholesky of ``JᵀJ + (μ² + w) I``).  OSQP's embedded
+  pseudo-inverse fallback (Cholesky of ``JᵀJ + (μ² + w) I``), which is also returned
+  without running OSQP when it lies strictly inside the bounds (the QP's exact
+  minimiser; the Python solver decides the same way).  OSQP's embedded
   sources are amalgamated into the one ``.c`` with every OSQP symbol renamed
   ``sdq_<dual>_osqp_*`` (several libraries link into one program), and OSQP's
   generated workspace -- a set of writable globals in OSQP's output -- becomes one

@@ -32,7 +32,7 @@ STATUS = {0: "ok", 1: "bad input: NaN/Inf, or outside the function's input domai
           2: "non-finite output"}
 
 CONVENTIONS = (
-    "Conventions (SPEC section 2): quaternion [w, x, y, z] (scalar first); dual quaternion\n"
+    "Conventions: quaternion [w, x, y, z] (scalar first); dual quaternion\n"
     "(DQ) 8-vector [primary(4); dual(4)], pose x = r + eps 1/2 t r (t in m); dual vector /\n"
     "twist 6-vector [angular(3); linear(3)], twist [omega (rad/s); v_o (m/s)] with v_o the\n"
     "velocity of the body point at the base origin (spatial twist); joint screw [l; m],\n"

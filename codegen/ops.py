@@ -1,4 +1,4 @@
-"""Operation counts of a CasADi SX Function, read from its instruction list (SPEC §7).
+"""Operation counts of a CasADi SX Function, read from its instruction list.
 
 Classes: ``mul`` (×, ÷, x², 2·x, 1/x), ``add`` (+, −, unary −), ``trig`` (sin,
 cos, tan, asin, acos, atan, atan2), ``sqrt``, ``other`` (comparisons, branches,

@@ -89,11 +89,19 @@ BUILTIN = tuple([n for n, (r, _) in _shipped_arms().items() if r in DEFAULT_ROBO
 BUILTIN_DUAL = tuple([n for n, r in _shipped_duals().items() if r in DEFAULT_ROBOTS] + ["test_dual"])
 
 __all__ = ["BUILTIN", "BUILTIN_DUAL", "ChainModel", "DualArmModel", "Robot", "RobotFile", "ScrewTable",
-           "builtin_table", "dual_arm", "load", "load_dual", "load_robot", "load_table", "robot_files"]
+           "builtin_table", "dual_arm", "load", "load_dual", "load_robot", "load_table", "model_names",
+           "robot_files"]
 
 
 def _chain_names() -> list[str]:
     return list(_shipped_arms()) + list(BUILTIN_CHAINS)
+
+
+def model_names() -> dict[str, list[str]]:
+    """Every name the loaders accept, by kind: ``robots`` (shipped robot files), ``chains``
+    (:func:`load`), ``dual arms`` (:func:`load_dual`)."""
+    return {"robots": list(robot_files()), "chains": _chain_names(),
+            "dual arms": list(_shipped_duals()) + ["test_dual"]}
 
 
 @lru_cache(maxsize=None)

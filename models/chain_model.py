@@ -2,11 +2,12 @@
 
 :class:`ChainModel` pairs the constant :class:`~screwdq.models.screw_table.ScrewTable`
 (like Pinocchio's ``Model``) with CasADi ``Function`` objects of
-:mod:`screwdq.symbolic.chain` in which the table's constants are folded
-(the *specialised* graphs).  It evaluates them numerically; the same graphs are
-what the code generator emits.  An *evaluator* may replace the CasADi VM: any
-callable ``evaluator(function, *inputs) → [output arrays]`` over the same
-function names, e.g. the compiled generated C (:func:`screwdq.codegen.clib.c_chain`,
+:mod:`screwdq.symbolic.chain` (screw form) or, for a chain from a URDF,
+:mod:`screwdq.symbolic.local_chain` (the URDF's joint frames, structure found), in which
+the table's constants are folded (the *specialised* graphs, per function the cheaper).
+It evaluates them numerically; the same graphs are what the code generator emits.  An
+*evaluator* may replace the CasADi VM: any callable ``evaluator(function, *inputs) →
+[output arrays]`` over the same function names, e.g. the compiled generated C (:func:`screwdq.codegen.clib.c_chain`,
 or ``screwdq.load(name, backend="c")``).
 """
 from __future__ import annotations
@@ -150,7 +151,7 @@ def graph_cost(f: ca.Function) -> int:
 
 
 class ChainModel:
-    """Forward kinematics and Jacobians of one serial chain (SPEC §11).
+    """Forward kinematics and Jacobians of one serial chain.
 
     ``fk(q)`` → (8,) UDQ ``[r; d]``; ``jacobian(q)`` → (6, n) screw Jacobian,
     twist ``[ω; v_o]``; ``conventional_jacobian(q)`` → (6, n), ``[ω; v_ee]``;

@@ -1,4 +1,4 @@
-"""Two serial chains sharing a base: the cooperative task space of chapter 2 (SPEC §11).
+"""Two serial chains sharing a base: the cooperative task space of chapter 2.
 
 :class:`DualArmModel` pairs a reference chain (Baxter's right arm) and a tool
 chain (the left arm) with CasADi ``Function`` objects built from

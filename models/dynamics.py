@@ -22,9 +22,9 @@ frames (:func:`~screwdq.symbolic.dynamics.local_frames`), placement constants
 within ``snap`` of 0, ±½, ±√½, ±1 rounded: the cheap specialised graphs.  The default
 ``snap`` is the structure tolerance of the kinematics
 (:data:`~screwdq.symbolic.chain.STRUCTURE_TOL`, 1e-9): it folds Baxter's right angles,
-which its URDF writes as 1.57079632679 (cos = 4.9e-12) — ~25 % fewer operations than
-rounding noise only, torques moved by up to ~3e-10 N m (measured against the unrounded
-model) — and is kept only while the rounded model stays within :data:`STRUCTURE_CHECK`
+which its URDF writes as 1.57079632679 (cos = 4.9e-12) — Baxter's RNEA 576 → 485 mults,
+mass matrix 443 → 267 against rounding noise only; torques moved by up to ~4e-10 N m
+(measured against Pinocchio on the unrounded URDF) — and is kept only while the rounded model stays within :data:`STRUCTURE_CHECK`
 of the unrounded one at a few samples (else constants are rounded at
 :data:`SNAP_TOL`, noise only).  ``snap=SNAP_TOL`` (1e-14) keeps the URDF's values.
 ``frames="screw"`` is the plain screw form on the home screws and base-frame

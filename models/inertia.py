@@ -1,4 +1,4 @@
-"""Link inertias of a chain, from the URDF through Pinocchio (issue 6, SPEC §3 "Dynamics").
+"""Link inertias of a chain, from the URDF through Pinocchio (issue 6).
 
 For chain joint i the *link* is every body it moves rigidly: its child link, the
 links hanging from it by fixed joints (Pinocchio's URDF parser lumps those into

@@ -1,4 +1,4 @@
-"""Deformable objects held by both Baxter grippers, for the chapter-5 experiments (SPEC §5, §6 rows 6–7).
+"""Deformable objects held by both Baxter grippers, for the chapter-5 experiments (thesis §5.3).
 
 Scene builders that add an object to the Baxter MJCF of
 :func:`screwdq.models.mjcf.baxter_mjcf` by editing its XML tree (that module is

@@ -1,4 +1,4 @@
-"""Screw tables: the constant description of a serial chain (SPEC §2, §11).
+"""Screw tables: the constant description of a serial chain.
 
 A screw table is what (A.51) needs and nothing more: per joint a name, a type
 (revolute, continuous or prismatic), a unit axis ``l`` and a point ``p`` on it,

@@ -1,4 +1,4 @@
-"""Screw tables from URDF, through Pinocchio's parser (SPEC §5, issue 2).
+"""Screw tables from URDF, through Pinocchio's parser (issue 2).
 
 Any serial chain between two links is taken: the joints on the path from
 ``base`` down to ``tip`` (revolute, continuous or prismatic; fixed joints are

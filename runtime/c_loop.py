@@ -56,6 +56,7 @@ class CycleConfig(NamedTuple):
     d_f: tuple
     t_f: tuple
     hold: tuple              # per space: UDQ
+    force_osqp: bool = False  # True: OSQP every cycle (RedundancySolver(shortcut=False))
 
 
 class LoopResult(NamedTuple):
@@ -67,9 +68,9 @@ class LoopResult(NamedTuple):
     allocations: int         # heap allocations inside the timed windows (loop and replays)
     allocation_probe: int    # allocations the counter saw for one malloc/free (must be 2)
     replay_mismatches: int   # replayed cycles whose command or iterations differ (must be 0)
-    shortcut_cycle_ns: dict  # {p50, p99, max} replayed with the QP shortcut (OSQP skipped when interior)
-    shortcut_cycles: int     # cycles the shortcut took (no limit active)
-    shortcut_max_dq_diff: float  # max |dq(shortcut) - dq(OSQP)| over the replay
+    force_osqp_cycle_ns: dict  # {p50, p99, max} replayed with OSQP forced every cycle (no shortcut)
+    shortcut_cycles: int     # loop cycles the shortcut took (damped solution strictly inside: no OSQP)
+    force_osqp_max_dq_diff: float  # max |dq(OSQP forced) - dq(loop)| over the replay
     cpu: int                 # CPU the loop was pinned to (-1: not pinned)
     program: str             # path of the built program
 
@@ -235,7 +236,7 @@ def run_cts(files: dict[str, bytes], xml: str, scene, law: str, config: CycleCon
     c = config
     values = [MAGIC, laws.index(law), n_cycles, scene.substeps, _pin_cpu() if pin else -1, len(arms[0].qpos),
               replays, qadr, vadr, act, q0, c.stick_r, c.stick_t, c.gains, c.lower, c.upper, c.vmax, c.dt, c.mu,
-              c.w]
+              c.w, 1 if c.force_osqp else 0]
     for s in range(2):
         values += [c.moving[s], c.line[s], c.frame[s], c.x0[s], c.theta_f[s], c.d_f[s], c.t_f[s], c.hold[s]]
     if noise is not None:
@@ -275,7 +276,8 @@ def cts_experiment_loop(files, xml, scene, controller, gains, solver, spec, x_ab
         solver.lower, solver.upper, solver.velocity, solver.dt, solver.mu, solver.w, moving,
         per(np.asarray(spec["line"], float), np.zeros(6)), per(np.asarray(spec["frame"], float), ident),
         per(np.asarray(spec["x0"], float), ident), per(float(spec["theta"]), 0.0), per(float(spec["d"]), 0.0),
-        (float(duration),) * 2, (np.asarray(x_abs0, float), np.asarray(x_rel0, float)))
+        (float(duration),) * 2, (np.asarray(x_abs0, float), np.asarray(x_rel0, float)),
+        force_osqp=not getattr(solver, "shortcut", True))
     return run_cts(files, xml, scene, controller, config, q0, n_cycles, noise)
 
 
@@ -283,15 +285,17 @@ def loop_metrics(res: LoopResult) -> dict:
     """The C loop's additions to metrics.json: cycle times, allocations, pinning, QP iterations."""
     it = res.series["qp_iterations"]
     return {"loop": "c", "cycle_ns": res.cycle_ns, "cycle_ns_replay": res.replay_cycle_ns,
-            "cycle_timing_note": "cycle_ns: the generated cycle (set-points, control step, OSQP QP) timed with "
+            "cycle_timing_note": "cycle_ns: the generated cycle (set-points, control step, redundancy QP) timed with "
                                  "clock_gettime inside the closed loop (physics steps in between); "
                                  "cycle_ns_replay: the cycle function replayed back to back on the recorded "
                                  f"inputs (warm cache, {REPLAYS} passes pooled)",
-            "cycle_ns_replay_shortcut": res.shortcut_cycle_ns,
-            "shortcut_note": "the replay with the QP shortcut (sdq_<dual>_qp_solve option SHORTCUT: the damped "
-                             "pseudo-inverse, which is the QP's exact minimiser when strictly inside the "
-                             "bounds, without OSQP; OSQP otherwise)",
-            "shortcut_cycles": res.shortcut_cycles, "shortcut_max_dq_diff": res.shortcut_max_dq_diff,
+            "cycle_ns_replay_force_osqp": res.force_osqp_cycle_ns,
+            "shortcut_note": "the cycle (both loops) returns the damped pseudo-inverse without OSQP when it is "
+                             "strictly inside the bounds -- the QP's exact minimiser (convex problem); "
+                             "shortcut_cycles counts those cycles.  cycle_ns_replay_force_osqp: the replay with "
+                             "OSQP run every cycle (option SDQ_<DUAL>_QP_FORCE_OSQP); force_osqp_max_dq_diff: "
+                             "its largest difference from the loop's commands (OSQP's eps)",
+            "shortcut_cycles": res.shortcut_cycles, "force_osqp_max_dq_diff": res.force_osqp_max_dq_diff,
             "cpu_pinned": res.cpu, "heap_allocations_in_cycles": res.allocations,
             "allocation_counter_probe": res.allocation_probe, "replay_mismatches": res.replay_mismatches,
             "qp_iterations": {"median": float(np.median(it)), "max": int(np.max(it)), "total": int(np.sum(it))}}

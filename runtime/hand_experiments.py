@@ -1,4 +1,4 @@
-"""Chapter 3 experiments on the MuJoCo AR10-like hand (SPEC §6 rows 3–4), self-contained.
+"""Chapter 3 experiments on the MuJoCo AR10-like hand (thesis §3.3), self-contained.
 
 The controller is the thesis' discrete kinematic IK (§3.3): at every control
 tick (rate ``rate`` Hz) the slider lengths are read from the simulator, the

@@ -1,4 +1,4 @@
-"""Chapter-5 experiments: foam bending (BC, BOC) and rope shaping (U, S) in MuJoCo (SPEC §6 rows 6–7).
+"""Chapter-5 experiments: foam bending (BC, BOC) and rope shaping (U, S) in MuJoCo (thesis §5.3).
 
 Set-up: Baxter's hands face each other across the object (gripper z axes along
 ±y of the base, gripper x down), the object spans the two hand sites.  Every 100 Hz

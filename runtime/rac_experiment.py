@@ -1,4 +1,4 @@
-"""Chapter-4 experiment: resolved-acceleration control of one torque-driven Baxter arm (SPEC §6 row 5).
+"""Chapter-4 experiment: resolved-acceleration control of one torque-driven Baxter arm (thesis §4.4).
 
 Task (§4.4): the right hand turns π/2 about a vertical base-frame line 0.25 m
 from it, its x axis (which points at the line) kept pointing at the line — a

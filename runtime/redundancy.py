@@ -1,4 +1,4 @@
-"""Redundancy resolution: damped least squares with joint limits, solved by OSQP (SPEC §3).
+"""Redundancy resolution: damped least squares with joint limits, solved by OSQP.
 
 Each control cycle solves
 
@@ -11,6 +11,16 @@ damped pseudo-inverse solution ``q̇ = (JᵀJ + (μ² + w) I)⁻¹ (Jᵀ ξ + w 
 (for w = 0: ``Jᵀ (J Jᵀ + μ² I)⁻¹ ξ``), which is also the fallback when the
 limits are infeasible (q already outside them) or OSQP fails; the fallback is
 flagged in the result.
+
+Shortcut: the problem is convex, so when the damped solution lies strictly inside
+the bounds (by more than 1e-9 on every joint) it *is* the QP's minimiser, exactly,
+and :meth:`RedundancySolver.solve` returns it without running OSQP (iterations 0,
+no fallback, no active bound) -- OSQP would only approximate it to its eps.  OSQP
+runs (warm-started from its last solve, which a skipped cycle leaves untouched)
+only when a bound would be active.  The generated C solver (``sdq_<dual>_qp_solve``)
+makes the same decision by default, so both loops run OSQP on the same cycles from
+the same state; ``shortcut=False`` (in C the option ``SDQ_<DUAL>_QP_FORCE_OSQP``)
+runs OSQP every cycle.
 """
 from __future__ import annotations
 
@@ -21,6 +31,10 @@ import osqp
 import scipy.sparse as sp
 
 from screwdq.errors import InputError
+
+
+#: how far inside every bound the damped solution must lie for the shortcut (the same in C)
+INTERIOR_MARGIN = 1e-9
 
 
 @dataclass
@@ -43,11 +57,16 @@ def damped_least_squares(J, xi, mu: float, w: float = 0.0, dq_null=None) -> np.n
 
 
 class RedundancySolver:
-    """Warm-started OSQP solve of the damped least-squares problem with limits."""
+    """Warm-started OSQP solve of the damped least-squares problem with limits.
+
+    ``shortcut`` (default True): return the damped solution without OSQP when it is
+    strictly inside the bounds (the exact minimiser, see the module docstring).
+    """
 
     def __init__(self, n: int, lower, upper, velocity, dt: float, mu: float = 1e-2,
-                 w: float = 0.0, eps: float = 1e-10, max_iter: int = 4000):
+                 w: float = 0.0, eps: float = 1e-10, max_iter: int = 4000, shortcut: bool = True):
         self.n = int(n)
+        self.shortcut = bool(shortcut)
         self.lower = np.asarray(lower, dtype=float).reshape(self.n)
         self.upper = np.asarray(upper, dtype=float).reshape(self.n)
         self.velocity = np.asarray(velocity, dtype=float).reshape(self.n)
@@ -85,6 +104,10 @@ class RedundancySolver:
         if np.any(lo > hi + 1e-12):
             i = int(np.argmax(lo - hi))
             return Solution(dls, True, f"infeasible limits at joint {i} (q outside its range)", 0, 0)
+        if self.shortcut and np.all((dls > lo + INTERIOR_MARGIN) & (dls < hi - INTERIOR_MARGIN)):
+            # strictly feasible unconstrained minimiser of a convex QP = the QP's minimiser;
+            # OSQP is not touched, so its warm start stays that of its last solve
+            return Solution(dls, False, "", 0, 0)
         P = 2 * (J.T @ J + (self.mu ** 2 + self.w) * np.eye(self.n))
         c = -2 * (J.T @ xi + self.w * dq_null)
         Px = P[self._pattern]

@@ -1,4 +1,4 @@
-"""The ``screwdq`` command line (SPEC §11).  Exit status: 0 success, 1 a check failed, 2 bad input."""
+"""The ``screwdq`` command line.  Exit status: 0 success, 1 a check failed, 2 bad input."""
 from __future__ import annotations
 
 import argparse
@@ -16,14 +16,49 @@ def _cmd_verify(args) -> int:
         raise InputError(f"--samples must be at least 1, got {args.samples}")
     if (args.base or args.tip) and not (args.model or "").lower().endswith(".urdf"):
         raise InputError("--base/--tip apply to a URDF given with --model FILE.urdf")
+    if (args.model or "").lower().endswith(".urdf") and not (args.base and args.tip):
+        raise InputError(f"{args.model} is a URDF: name its serial chain with --base LINK --tip LINK"
+                         + _urdf_links_hint(args.model))
     names = [args.model] if args.model else list(DEFAULT_MODELS)
     return main(names, args.samples, args.json, base=args.base, tip=args.tip)
 
 
-def _cmd_model(args) -> int:
-    from screwdq.models.urdf_import import table_from_urdf
+def _urdf_links_hint(path: str) -> str:
+    """`` (root link …; leaf links …)`` of a URDF file, read as plain XML; ``""`` if it cannot be read."""
+    import xml.etree.ElementTree as ET
 
-    table = table_from_urdf(args.urdf, args.base, args.tip, name=args.name)
+    try:
+        root = ET.parse(path).getroot()
+    except (OSError, ET.ParseError):
+        return ""
+    links = [e.get("name") for e in root.findall("link") if e.get("name")]
+    parents = {j.find("parent").get("link") for j in root.findall("joint") if j.find("parent") is not None}
+    children = {j.find("child").get("link") for j in root.findall("joint") if j.find("child") is not None}
+    roots = [x for x in links if x not in children]
+    leaves = [x for x in links if x not in parents]
+    more = f", … ({len(leaves)} in all)" if len(leaves) > 8 else ""
+    return f" (root link {', '.join(roots[:3]) or '?'}; leaf links {', '.join(leaves[:8])}{more})" if links else ""
+
+
+def _cmd_model(args) -> int:
+    from screwdq.models.robot_file import resolve_urdf
+    from screwdq.models.urdf_import import example_robot_data_dir, list_urdfs, table_from_urdf
+
+    if args.erd is not None:   # list (and resolve) example-robot-data's URDFs
+        root = example_robot_data_dir()
+        hits = [u for u in list_urdfs() if args.erd.lower() in os.path.relpath(u, root).lower()]
+        if not hits:
+            names = sorted({os.path.relpath(u, root).split(os.sep)[0] for u in list_urdfs()})
+            raise InputError(f"no example-robot-data URDF matches {args.erd!r} (robots: {', '.join(names)})")
+        print(f"# example-robot-data's URDFs are in {root}")
+        for u in hits:
+            print(f"erd:{os.path.relpath(u, root)}  {u}")
+        return 0
+    if not (args.urdf and args.base and args.tip):
+        raise InputError("screwdq model needs --urdf FILE --base LINK --tip LINK "
+                         "(screwdq model --erd [NAME] lists example-robot-data's URDFs)")
+    urdf = resolve_urdf(args.urdf, os.getcwd(), "--urdf") if args.urdf.startswith("erd:") else args.urdf
+    table = table_from_urdf(urdf, args.base, args.tip, name=args.name)
     text = table.to_yaml(relative_to=os.path.dirname(os.path.abspath(args.out)) if args.out else os.getcwd())
     if args.out:
         write_atomic(args.out, text, "screw table")
@@ -77,6 +112,8 @@ def _cmd_run(args) -> int:
         options["model"] = args.model
     m = experiments.run(args.experiment, args.controller, args.duration, out, **options)
     print(f"{args.experiment} → {out}/metrics.json")
+    for line in _table_summary(m):          # chapter 3: the tables of final errors
+        print(line)
     runs = m.get("runs")
     if isinstance(runs, dict) and "controller" not in m.get("runs", {}):
         for label, r in runs.items():
@@ -87,6 +124,18 @@ def _cmd_run(args) -> int:
         keys = [k for k in m if isinstance(m[k], float) and k.endswith(("_rms", "_max"))]
         print("  " + ", ".join(f"{k} {m[k]:.3g}" for k in keys))
     return 0
+
+
+def _table_summary(m: dict) -> list[str]:
+    """Lines for the chapter-3 runs' tables (``table_3_1``: per gain; ``table_3_2``: per rate and gain)."""
+    keys = ("x_error_mm", "y_error_mm", "z_error_mm", "rotation_error_deg", "screw_error_norm", "time_to_1mm_s")
+
+    def line(label, r):
+        return f"  {label}: " + ", ".join(f"{k} {r[k]:.3g}" for k in keys if isinstance(r.get(k), (int, float)))
+    out = [line(f"λ {lam}", r) for lam, r in m.get("table_3_1", {}).items()]
+    for rate, t in m.get("table_3_2", {}).items():
+        out += [line(f"{rate} λ {lam}", r) for lam, r in t.items()]
+    return out
 
 
 def _cmd_bench(args) -> int:
@@ -109,6 +158,20 @@ def _cmd_report(args) -> int:
     return report(args.out, quick=args.quick)
 
 
+class _RunParser(argparse.ArgumentParser):
+    """The ``run`` sub-command's parser: its help ends with every experiment and its one-line summary."""
+
+    def format_help(self) -> str:
+        from screwdq.runtime import experiments
+
+        w = max(len(n) for n in experiments.EXPERIMENTS)
+        lines = ["experiments (EXPERIMENT; --controller: the first is the default):"]
+        for name in sorted(experiments.EXPERIMENTS):
+            e = experiments.get(name)
+            lines.append(f"  {name:<{w}}  {e.summary} [{', '.join(e.controllers)}]")
+        return super().format_help() + "\n" + "\n".join(lines) + "\n"
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="screwdq", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -126,7 +189,8 @@ def build_parser() -> argparse.ArgumentParser:
     g = sub.add_parser("generate", help="write the generated C (per model: .c, .h, manifest, build files)")
     g.add_argument("--model", help="a robot file (writes <name>_<arm>/ per arm and <name>_dual/), a shipped "
                    "robot, a built-in model or a screw-table YAML (default: every built-in model)")
-    g.add_argument("--out", metavar="DIR", help="output folder (default: generated/ of the source tree)")
+    g.add_argument("--out", metavar="DIR", help="output folder (default: for the built-in libraries, generated/ "
+                   "of the source tree when screwdq runs from one; else ./generated/)")
     g.add_argument("--check", action="store_true",
                    help="write nothing; exit 1 when the files on disk differ from a fresh generation")
     g.set_defaults(func=_cmd_generate)
@@ -137,7 +201,10 @@ def build_parser() -> argparse.ArgumentParser:
                    "model or screw-table YAML); default every built-in library")
     c.set_defaults(func=_cmd_count)
 
-    r = sub.add_parser("run", help="run an experiment in MuJoCo (writes DIR/metrics.json and PNG plots)")
+    r = sub.add_parser("run", help="run an experiment in MuJoCo (writes DIR/metrics.json and PNG plots)",
+                       description="Run an experiment in MuJoCo; writes DIR/metrics.json and PNG plots.",
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    r.__class__ = _RunParser   # its help lists the experiments (imported only for `run --help`)
     r.add_argument("experiment", metavar="EXPERIMENT")
     r.add_argument("--controller", help="the experiment's controller: dq (exact Jacobians), dq_as_printed "
                    "(the thesis' printed (2.33)), conventional, … (default: the experiment's first)")
@@ -166,10 +233,14 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--quick", action="store_true", help="shortest durations, fewer samples")
     rp.set_defaults(func=_cmd_report)
 
-    m = sub.add_parser("model", help="screw table (YAML) of a serial chain of a URDF")
-    m.add_argument("--urdf", required=True, metavar="FILE")
-    m.add_argument("--base", required=True, metavar="LINK")
-    m.add_argument("--tip", required=True, metavar="LINK")
+    m = sub.add_parser("model", help="screw table (YAML) of a serial chain of a URDF; --erd lists "
+                       "example-robot-data's URDFs")
+    m.add_argument("--urdf", metavar="FILE", help="the URDF (erd:<path>: inside example-robot-data's robots/)")
+    m.add_argument("--base", metavar="LINK")
+    m.add_argument("--tip", metavar="LINK")
+    m.add_argument("--erd", nargs="?", const="", metavar="NAME",
+                   help="list example-robot-data's URDFs (those whose path contains NAME) as erd:<path> and "
+                        "their absolute paths, and exit")
     m.add_argument("--name", help="model name (default from the file and links)")
     m.add_argument("--out", metavar="FILE", help="write the YAML here instead of stdout")
     m.set_defaults(func=_cmd_model)

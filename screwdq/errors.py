@@ -1,4 +1,4 @@
-"""The one exception type for bad input (SPEC §10)."""
+"""The one exception type for bad input."""
 
 
 class InputError(ValueError):

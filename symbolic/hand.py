@@ -25,7 +25,7 @@ the loop cannot close) numeric input raises
 :class:`~screwdq.errors.InputError`; SX graphs carry no check (document the
 range of your model).  Angles are wrapped to ``(−π, π]``.
 
-Twists are ``[ω; v_o]`` (SPEC §2).
+Twists are ``[ω; v_o]`` (README, Conventions).
 """
 from __future__ import annotations
 

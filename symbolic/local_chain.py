@@ -27,16 +27,19 @@ What makes the specialised graphs cheap (:func:`find_structure`):
   joint's offset; joint frames whose axis is not a coordinate axis are turned so it is;
 * a translation along a joint's axis commutes with the joint's motion and moves to the
   placement before it (the axis *line* is unchanged), where it often merges;
-* a DQ product with a constant whose non-zero entries share one magnitude (a right-angle
-  rotation: ±½ or ±√½ entries) is a signed sum; the common factor is carried out of the
-  product (bilinearity) and all factors are applied once, folded into the first
-  constant.
+* a right-angle rotation (entries ±½ or ±√½) needs no product at all: it is carried to
+  the right of the running product (``X = X̃ Q``) and the later joint axes and
+  translations are turned by Q instead (coordinate axes stay coordinate axes); Q is
+  applied once at the end, as a signed sum whose common factor is carried out of the
+  product (bilinearity) — every carried factor is folded into the first constant.  A
+  general constant rotation is applied where it stands, its entries grouped by magnitude.
 
-Which form each output uses is chosen for cost: the pose alone by DQ products
-(:func:`local_fk`, 16 mults per joint, additions per right-angle placement); anything with
-Jacobian columns by the rotation-matrix recursion (:func:`local_kinematics`: the column
-``l_i`` is a column of ``R``, ``m_i = p_i × l_i`` six products), with the pose quaternion
-carried alongside (8 mults per joint) and ``d = ½ t r`` once at the end.
+Which form each output uses is chosen for cost (by the model layer): the pose alone by DQ
+products (:func:`local_fk`: 16 mults per joint, 4 per translation component) or by the
+rotation-matrix pass; anything with Jacobian columns by the rotation-matrix recursion
+(:func:`local_kinematics`: the line ``l_i`` is a column of ``R``, ``m_i = p_i × l_i`` six
+products), the pose quaternion carried alongside (8 mults per joint) and ``d = ½ t r``
+once at the end.
 """
 from __future__ import annotations
 
@@ -54,8 +57,6 @@ from .quaternion import quat_mul
 #: stay within this of the chain as given, at a few configurations; otherwise the
 #: constants are rounded with :data:`~screwdq.symbolic.chain.SNAP_TOL` only.
 STRUCTURE_CHECK = 5e-11
-
-_SQRT_HALF = float(np.sqrt(0.5))
 
 
 class LocalChain(NamedTuple):

@@ -1,6 +1,6 @@
 """Screw displacements, thesis §A.4.2.1: exp of a screw, screw parameters, ln.
 
-Conventions (README, SPEC §2): ``ln x = ½ θ̂ ŝ`` so that ``exp(ln x) = x``; the
+Conventions (README): ``ln x = ½ θ̂ ŝ`` so that ``exp(ln x) = x``; the
 full screw ``2 ln x = θ l + ε (θ m + d l)`` is what the control laws use (A.73
 writes "ln" for it, (4.39) writes ``2 λ_P ln``: erratum E2).  All functions are
 finite for finite input: the θ = 0 branches are guarded (E7), and θ comes from

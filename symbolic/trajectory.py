@@ -19,7 +19,7 @@ from .screw import exp_screw
 
 
 #: Floor of the duration in the rate denominators (s): keeps the rates of an absurdly short
-#: task finite (SPEC §10: no NaN/Inf for finite input).
+#: task finite (no NaN/Inf for finite input).
 MIN_DURATION = 1e-100
 
 

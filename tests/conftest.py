@@ -1,6 +1,10 @@
 """Shared test helpers: random unit dual quaternions built with Pinocchio (an outside reference)."""
 from __future__ import annotations
 
+import os
+import shutil
+import tempfile
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -14,6 +18,31 @@ def random_se3(rng: np.random.Generator, scale: float = 1.0) -> "pin.SE3":
     q /= np.linalg.norm(q)
     R = pin.Quaternion(q[0], q[1], q[2], q[3]).matrix()
     return pin.SE3(R, rng.normal(scale=scale, size=3))
+
+
+#: Environment variables pointed at this session's temporary folder (see pytest_configure).
+CACHE_VARIABLES = ("SCREWDQ_CACHE", "XDG_CACHE_HOME", "MPLCONFIGDIR")
+
+
+def pytest_configure(config):
+    """Tests never write into ~/.cache: compiled C (``SCREWDQ_CACHE``), matplotlib's caches and
+    anything else honouring XDG_CACHE_HOME go to a temporary folder of this session, set before
+    collection (modules import matplotlib) and inherited by subprocesses; removed at the end."""
+    root = tempfile.mkdtemp(prefix="screwdq-test-cache-")
+    config._screwdq_cache = (root, {k: os.environ.get(k) for k in CACHE_VARIABLES})
+    for k, sub in zip(CACHE_VARIABLES, ("screwdq", "xdg", "matplotlib")):
+        os.environ[k] = os.path.join(root, sub)
+
+
+def pytest_unconfigure(config):
+    root, old = getattr(config, "_screwdq_cache", (None, {}))
+    for k, v in old.items():
+        if v is None:
+            os.environ.pop(k, None)
+        else:
+            os.environ[k] = v
+    if root:
+        shutil.rmtree(root, ignore_errors=True)
 
 
 @pytest.fixture

@@ -1,4 +1,4 @@
-"""Bad input at every entry point (issue 10, SPEC §10/§11): a one-line error naming the
+"""Bad input at every entry point (issue 10): a one-line error naming the
 problem, exit status 2, and nothing half-written.
 
 Found and fixed here: a non-UTF-8 screw table raised UnicodeDecodeError (traceback, exit 1;

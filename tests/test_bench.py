@@ -13,10 +13,12 @@ import math
 import subprocess
 import sys
 
+import pytest
+
 from screwdq.verify import bench
 
 ARM_ROWS = {"fk", "fk_jacobian", "jacobian_dot", "rnea", "mass_matrix", "rac_step"}
-ARM_CHECKS = {"fk", "jacobian", "jacobian_dot", "rnea", "mass_matrix"}
+ARM_CHECKS = {"fk", "jacobian", "jacobian_dot", "rnea", "mass_matrix", "matrix_fk", "matrix_jacobian"}
 DUAL_CHECKS = {"relative_pose", "absolute_pose", "relative_jacobian", "absolute_jacobian_angular"}
 
 
@@ -41,9 +43,11 @@ def test_bench_quick_dual_panda(tmp_path):
         lib = "dual_panda_dual" if r["name"] == "cts_step" else "dual_panda_right"
         assert r["library"] == lib and r["function"].startswith(f"sdq_{lib}_")
         assert r["floor_ns"] > 0 and sum(r["ops"].values()) > 0
+        assert (r["name"] in bench.MATRIX_ROWS) == (r.get("matrix_ns", 0) > 0), r   # third column
     assert "agreement with Pinocchio" in p.stdout and "robot dual_panda" in p.stdout
 
 
+@pytest.mark.slow
 def test_bench_robot_file_without_dual(tmp_path):
     """A one-arm robot file (UR5, placed and tilted, 6 joints): single-arm rows only, in memory."""
     f = tmp_path / "ur5.yaml"
@@ -57,6 +61,8 @@ def test_bench_robot_file_without_dual(tmp_path):
         assert _timings_ok(r), r
         assert r["library"] == "ur5_arm"
     assert set(res["checks"]) == ARM_CHECKS
+    for r in res["rows"]:   # the matrix baseline column (issue 15)
+        assert (r["name"] in bench.MATRIX_ROWS) == ("matrix_ns" in r), r
     assert all(v <= bench.check_tolerance(k) for k, v in res["checks"].items()), res["checks"]
 
 

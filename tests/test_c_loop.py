@@ -99,18 +99,22 @@ def test_osqp_struct_sizes_and_work_bytes(tmp_path):
 
 
 def test_generated_qp_matches_python_osqp(qp):
-    """A warm-started sequence (limits inactive, active, infeasible) through both solvers."""
+    """A warm-started sequence (limits inactive, active, infeasible) through both solvers, in
+    both modes: the default (the damped solution when strictly inside the bounds, OSQP
+    otherwise, warm-started from its last solve) and OSQP forced every call."""
     q_files, lib = qp
     rng = np.random.default_rng(3)
     lower, upper = -np.full(N, 1.5), np.full(N, 1.5)
     vmax, dt, mu = np.full(N, 2.0), 0.01, 0.01
     py = RedundancySolver(N, lower, upper, vmax, dt, mu=mu)
-    c = CSolver(q_files, lib, lower, upper, vmax, dt, mu)
-    fast = CSolver(q_files, lib, lower, upper, vmax, dt, mu, options=1)     # the SHORTCUT option
+    py_osqp = RedundancySolver(N, lower, upper, vmax, dt, mu=mu, shortcut=False)
+    c = CSolver(q_files, lib, lower, upper, vmax, dt, mu)                   # default: shortcut
+    c_osqp = CSolver(q_files, lib, lower, upper, vmax, dt, mu, options=1)   # FORCE_OSQP
     J0 = rng.normal(size=(12, N))
     q = rng.uniform(-1, 1, N)
-    seen = {"active": 0, "infeasible": 0, "free": 0, "shortcut": 0}
-    for k in range(60):
+    seen = {"active": 0, "infeasible": 0, "shortcut": 0, "osqp_after_skip": 0}
+    skipped = False
+    for k in range(80):
         J = J0 + 0.02 * k * np.sin(np.arange(12 * N).reshape(12, N) + k)
         xi = rng.normal(size=12) * (5.0 if k % 7 == 3 else 0.5)
         qk = q.copy()
@@ -118,33 +122,73 @@ def test_generated_qp_matches_python_osqp(qp):
             qk[k % N] = upper[k % N] + 0.2 * dt * vmax[k % N] + 0.05     # outside: infeasible limits
         elif k % 5 == 2:
             qk[k % N] = upper[k % N] - 1e-3                              # at a limit: active bound
-        ref = py.solve(J, xi, qk)
-        st, dq, info = c.solve(J, xi, qk)
-        assert st == 0
-        # same ADMM path on round-off-different data (numpy's BLAS forms J'J, the C its loops):
-        # agreement far inside OSQP's own tolerance (eps 1e-10 relative to |P dq|, |c| ~ 10-100)
-        assert np.max(np.abs(dq - ref.dq)) <= 1e-8 * max(1.0, np.max(np.abs(ref.dq))), k
-        assert (info.fallback, info.iterations, info.active) == (int(ref.fallback), ref.iterations, ref.active), k
-        # the SHORTCUT option: its OSQP runs start from other warm starts, so compare what it
-        # minimises: feasible, an objective no worse than the Python solver's, and where it
-        # skipped OSQP, numpy's damped solution
-        st, dq_fast, info_fast = fast.solve(J, xi, qk)
-        assert st == 0 and info_fast.fallback == int(ref.fallback)
-        if not ref.fallback:
-            lo, hi = py.bounds(qk)
-            assert np.all(dq_fast >= lo - 1e-12) and np.all(dq_fast <= hi + 1e-12)
-            f = lambda x: np.sum((J @ x - xi) ** 2) + mu * mu * np.sum(x ** 2)   # noqa: E731
-            assert f(dq_fast) <= f(ref.dq) + 1e-9 * (1.0 + f(ref.dq)), k
-        if info_fast.reason == 5:     # interior: the damped solution, OSQP not run
-            dls = np.linalg.solve(J.T @ J + mu * mu * np.eye(N), J.T @ xi)
-            assert info_fast.iterations == 0 and np.max(np.abs(dq_fast - dls)) <= 1e-9 * np.max(np.abs(dls))
-            seen["shortcut"] += 1
+        got = []
+        for ps, cs in ((py, c), (py_osqp, c_osqp)):
+            ref = ps.solve(J, xi, qk)
+            st, dq, info = cs.solve(J, xi, qk)
+            assert st == 0
+            # same ADMM path on round-off-different data (numpy's BLAS forms J'J, the C its loops):
+            # agreement far inside OSQP's own tolerance (eps 1e-10 relative to |P dq|, |c| ~ 10-100)
+            assert np.max(np.abs(dq - ref.dq)) <= 1e-8 * max(1.0, np.max(np.abs(ref.dq))), k
+            assert (info.fallback, info.iterations, info.active) == (int(ref.fallback), ref.iterations, ref.active), k
+            got.append((ref, info))
+        (ref, info), (ref_osqp, info_osqp) = got
+        assert info_osqp.reason != 5 and (ref_osqp.fallback or ref_osqp.iterations > 0)
         if ref.fallback:
             assert info.reason == 1 and info.joint == int(ref.reason.split("joint ")[1].split()[0])
             seen["infeasible"] += 1
+            continue
+        lo, hi = py.bounds(qk)
+        dls = np.linalg.solve(J.T @ J + mu * mu * np.eye(N), J.T @ xi)    # independent reference
+        if np.all((dls > lo + 1e-9) & (dls < hi - 1e-9)):
+            # interior: the damped solution itself, OSQP not run; OSQP at eps agrees with it
+            assert info.reason == 5 and ref.iterations == 0 and ref.active == 0
+            assert np.max(np.abs(ref.dq - dls)) <= 1e-12 * max(1.0, np.max(np.abs(dls)))
+            assert np.max(np.abs(ref_osqp.dq - dls)) <= 1e-8 * max(1.0, np.max(np.abs(dls))), k
+            seen["shortcut"] += 1
+            skipped = True
         else:
-            seen["active" if ref.active else "free"] += 1
+            # a bound would be violated: OSQP runs and its answer is feasible and active
+            assert info.reason == 0 and ref.iterations > 0 and ref.active > 0, k
+            assert np.all(ref.dq >= lo - 1e-12) and np.all(ref.dq <= hi + 1e-12)
+            seen["active"] += 1
+            if skipped:
+                seen["osqp_after_skip"] += 1     # its warm start survived the skipped cycles
+            skipped = False
     assert min(seen.values()) > 0, seen
+
+
+def test_osqp_entry_matches_python_osqp(qp):
+    """``sdq_<lib>_qp_osqp`` (OSQP alone on the caller's P, c, bounds) against OSQP's Python
+    interface set up on the same problem: same iterations, same solution."""
+    import osqp
+    import scipy.sparse as sp
+
+    q_files, lib = qp
+    rng = np.random.default_rng(7)
+    J, xi = rng.normal(size=(12, N)), 3.0 * rng.normal(size=12)
+    Pd = 2 * (J.T @ J + 1e-4 * np.eye(N))
+    c = -2 * J.T @ xi
+    lo, hi = -np.full(N, 0.5), np.full(N, 0.5)
+    rows, cols = cycle.upper_pattern(N)
+    Px = np.ascontiguousarray(Pd[rows, cols])
+    ref = osqp.OSQP()
+    ref.setup(sp.csc_matrix((Px, (rows, cols)), shape=(N, N)), c, sp.eye(N, format="csc"), lo, hi,
+              **cycle.OSQP_SETTINGS)
+    r = ref.solve(raise_error=False)
+    work = np.zeros((q_files.work_bytes + 7) // 8)
+    assert lib.sdq_tq_qp_init(work.ctypes.data_as(ctypes.c_void_p)) == 0
+    P = ctypes.POINTER(ctypes.c_double)
+    dq, info = np.zeros(N), Info()
+    st = lib.sdq_tq_qp_osqp(work.ctypes.data_as(ctypes.c_void_p), *[a.ctypes.data_as(P) for a in (Px, c, lo, hi)],
+                            dq.ctypes.data_as(P), ctypes.byref(info))
+    assert st == 0 and info.osqp_status == 1 and info.iterations == r.info.iter > 0
+    assert np.max(np.abs(dq - np.clip(r.x, lo, hi))) < 1e-9 and info.active > 0
+    bad = lo.copy()
+    bad[3] = 1.0                                           # lo > hi: refused, nothing touched
+    st = lib.sdq_tq_qp_osqp(work.ctypes.data_as(ctypes.c_void_p), *[a.ctypes.data_as(P) for a in (Px, c, bad, hi)],
+                            dq.ctypes.data_as(P), ctypes.byref(info))
+    assert st == 1
 
 
 def test_dls_matches_numpy(qp):
@@ -216,22 +260,43 @@ def test_library_objects_no_heap_no_writable_globals_prefixed(tmp_path):
         assert size <= documented and (size == documented or ctypes.sizeof(ctypes.c_void_p) != 8)
 
 
-def _both_loops(experiment, controller, duration):
+def _both_loops(experiment, controller, duration, gains=None):
     from screwdq.runtime import cts_experiment as ce
 
     Lp, Lc = {}, {}
-    mp = ce.run(experiment, controller, duration, plots=False, log=Lp)
-    mc = ce.run(experiment, controller, duration, plots=False, log=Lc, loop="c")
+    mp = ce.run(experiment, controller, duration, plots=False, log=Lp, gains=gains)
+    mc = ce.run(experiment, controller, duration, plots=False, log=Lc, loop="c", gains=gains)
     return mp, mc, Lp, Lc
 
 
-@pytest.mark.parametrize("experiment,controller", [("cts-abs-translation", "dq"), ("cts-rel-rotation", "conventional")])
-def test_c_loop_reproduces_python_loop(experiment, controller):
+@pytest.mark.parametrize("experiment,controller,force_osqp,mixed", [
+    ("cts-abs-translation", "dq", False, True),       # 0.3 s: velocity bounds active in part of the run
+    ("cts-rel-rotation", "dq", False, False),         # no bound ever active: OSQP never runs
+    ("cts-rel-rotation", "conventional", True, False)])   # OSQP forced every cycle (no shortcut)
+def test_c_loop_reproduces_python_loop(experiment, controller, force_osqp, mixed, monkeypatch):
+    import functools
+
+    from screwdq.runtime import cts_experiment as ce
+
+    if force_osqp:
+        monkeypatch.setattr(ce, "RedundancySolver", functools.partial(RedundancySolver, shortcut=False))
     mp, mc, Lp, Lc = _both_loops(experiment, controller, 0.3)
     assert Lp["q_cmd"].shape == Lc["q_cmd"].shape == (mp["cycles"], N)
     assert np.max(np.abs(Lp["q_cmd"] - Lc["q_cmd"])) < 1e-9
     assert np.max(np.abs(Lp["q"] - Lc["q"])) < 1e-9
     np.testing.assert_array_equal(Lp["qp_iterations"], Lc["qp_iterations"])
+    osqp = Lp["qp_iterations"] > 0
+    if force_osqp:
+        assert osqp.all() and mc["shortcut_cycles"] == 0
+    else:   # the shortcut: OSQP exactly where a bound is active, in both loops
+        assert mc["shortcut_cycles"] == int(np.sum(~osqp)) > 0
+        assert int(np.sum(osqp)) == mp["cycles_with_active_limits"]
+        if mixed:   # both kinds of cycle, and OSQP runs again after skipped cycles (warm start kept)
+            assert 0 < np.sum(osqp) < len(osqp) - 10 and np.any(osqp[1:] & ~osqp[:-1])
+        else:
+            assert not osqp.any()
+    # forcing OSQP every cycle changes the commands by OSQP's eps only
+    assert mc["force_osqp_max_dq_diff"] < 1e-6
     assert set(mp) <= set(mc)
     for k in ("abs_position_m_rms", "rel_orientation_rad_rms", "qp_fallbacks", "cycles_with_active_limits"):
         assert mc[k] == pytest.approx(mp[k], rel=1e-6, abs=1e-12)

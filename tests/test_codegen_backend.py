@@ -64,13 +64,19 @@ def test_c_backend_generic_functions_and_cache_location():
     rng = np.random.default_rng(3)
     for _ in range(5):
         q, dq = rng.uniform(-2, 2, 7), rng.normal(size=7)
+        gen = m.graphs("generic")
         x, J = lib.call("fk_jacobian_generic", q, m.table.screws, m.table.home)
-        assert np.abs(x.ravel() - m.fk(q)).max() < 1e-12
-        assert np.abs(J - m.jacobian(q)).max() < 1e-12
+        xg, Jg = (np.array(v) for v in gen["fk_jacobian"](q, m.table.screws, m.table.home))
+        assert np.abs(x.ravel() - xg.ravel()).max() < 1e-12
+        assert np.abs(J - Jg).max() < 1e-12
         Jd = lib.call("jacobian_dot_generic", q, dq, m.table.screws, m.table.home)[0]
-        assert np.abs(Jd - m.jacobian_dot(q, dq)).max() < 1e-12
+        assert np.abs(Jd - np.array(gen["jacobian_dot"](q, dq, m.table.screws, m.table.home))).max() < 1e-12
         xs, Js = lib.call("fk_jacobian", q)
-        assert np.abs(xs - x).max() < 1e-12 and np.abs(Js - J).max() < 1e-12
+        assert np.abs(xs.ravel() - m.fk(q)).max() < 1e-12 and np.abs(Js - m.jacobian(q)).max() < 1e-12
+        # the specialised model folds the URDF's right angles snapped within STRUCTURE_TOL
+        # (moves it by ~1e-11); the generic one takes the table's screws as they are
+        assert np.abs(xs - x).max() < 1e-10 and np.abs(Js - J).max() < 1e-10
+        assert np.abs(Jd - m.jacobian_dot(q, dq)).max() < 1e-10
 
 
 @needs_cc

@@ -63,7 +63,7 @@ def test_fuzz_every_function_long(name, seed):
     _assert_clean(rep)
 
 
-# -- exact edge cases (E7, SPEC §10) ------------------------------------------------------
+# -- exact edge cases (E7) --------------------------------------------------------------
 def _call(lib, fn, *inputs):
     status, outs = fuzz.raw_call(lib, fn, inputs)
     assert status == 0, (fn, status, inputs)

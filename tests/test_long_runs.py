@@ -149,7 +149,8 @@ def test_osqp_fallback_on_infeasible_limits_long_loop(kind):
         vel = -np.ones(n)                               # |q̇| ≤ −1: empty
     elif kind == "osqp_fails":
         max_iter = 1                                    # OSQP stops unsolved
-    s = RedundancySolver(n, lo, hi, vel, 0.01, mu=0.05, max_iter=max_iter)
+    # osqp_fails: OSQP every cycle (no interior shortcut), so every cycle meets the failing solver
+    s = RedundancySolver(n, lo, hi, vel, 0.01, mu=0.05, max_iter=max_iter, shortcut=kind != "osqp_fails")
     rng = np.random.default_rng(0)
     q = np.clip(np.zeros(n), np.minimum(lo, hi), np.maximum(lo, hi))
     cycles = 300 if kind == "osqp_fails" else 2000

@@ -40,6 +40,46 @@ def test_posture_term_and_limits():
     assert q[0] + 0.01 * r.dq[0] <= 1.0 + 1e-9 and not r.fallback
 
 
+def test_shortcut_is_the_exact_minimiser_and_osqp_runs_when_a_bound_is_active():
+    """Strictly inside the bounds the damped solution is returned without OSQP (iterations 0);
+    OSQP run on the same problem at eps 1e-10 agrees to 1e-8; with a bound active OSQP runs."""
+    rng = np.random.default_rng(4)
+    n, mu = 14, 0.02
+    args = (n, -3 * np.ones(n), 3 * np.ones(n), 2 * np.ones(n), 0.01)
+    fast, full = RedundancySolver(*args, mu=mu), RedundancySolver(*args, mu=mu, shortcut=False)
+    for _ in range(30):
+        J, xi, q = rng.normal(size=(12, n)), 0.1 * rng.normal(size=12), rng.uniform(-1, 1, n)
+        a, b = fast.solve(J, xi, q), full.solve(J, xi, q)
+        ref = J.T @ np.linalg.solve(J @ J.T + mu ** 2 * np.eye(12), xi)    # Jᵀ (J Jᵀ + μ² I)⁻¹ ξ
+        assert (a.iterations, a.active, a.fallback) == (0, 0, False)
+        assert np.abs(a.dq - ref).max() < 1e-9 * max(1.0, np.abs(ref).max())   # (conditioning ~1/μ²)
+        assert b.iterations > 0 and not b.fallback and np.abs(b.dq - a.dq).max() < 1e-8
+        # a large twist: the damped solution leaves the velocity box, OSQP runs
+        a, b = fast.solve(J, 100 * xi, q), full.solve(J, 100 * xi, q)
+        assert a.iterations > 0 and a.active > 0 and not a.fallback
+        assert np.all(np.abs(a.dq) <= 2 + 1e-9) and np.abs(a.dq - b.dq).max() < 1e-7
+
+
+def test_skipped_cycles_leave_osqp_warm_start_untouched():
+    """OSQP's state after interior cycles is that of a solver that never saw them: same
+    iterations and the same answer on the next active cycle."""
+    rng = np.random.default_rng(5)
+    n = 7
+    args = (n, -np.ones(n), np.ones(n), 0.5 * np.ones(n), 0.01)
+    fast, only_active = RedundancySolver(*args), RedundancySolver(*args, shortcut=False)
+    J = rng.normal(size=(6, n))
+    xi = rng.normal(size=6)
+    for k in range(12):
+        Jk = J + 0.05 * k * np.cos(np.arange(6 * n).reshape(6, n) + k)
+        big = k % 3 == 0
+        a = fast.solve(Jk, (50.0 if big else 0.01) * xi, np.zeros(n))
+        if big:
+            b = only_active.solve(Jk, 50.0 * xi, np.zeros(n))
+            assert a.iterations == b.iterations > 0 and np.array_equal(a.dq, b.dq), k
+        else:
+            assert a.iterations == 0
+
+
 def test_infeasible_falls_back_flagged():
     n = 3
     s = RedundancySolver(n, -np.ones(n), np.ones(n), np.ones(n), 0.01)

@@ -400,14 +400,22 @@ def _timings(fn, calls: int, repeats: int) -> tuple[float, float, float]:
     return ts[len(ts) // 2], ts[0], ts[-1]
 
 
+def _interleaved(a, b, calls: int, repeats: int):
+    """:func:`_timings` of ``a`` and ``b`` taken in turns (a load on the machine hits both alike)."""
+    ta, tb = [], []
+    for _ in range(repeats):
+        ta.append(_timings(a, calls, 1)[0])
+        tb.append(_timings(b, calls, 1)[0])
+    return [(sorted(t)[len(t) // 2], min(t), max(t)) for t in (ta, tb)]
+
+
 def python_rows(model: str | None = None, quick: bool = False, c_rows=(), say=print) -> list[dict]:
     """The Python section of the bench: the C backend from Python against Pinocchio's Python bindings.
 
     ``py_batch_fk_jacobian_100k``: ``fk_jacobian`` of 100 000 configurations of the arm the
     harness times (its dual pair's reference arm), one call into the generated C's batch
     loop, against a Python loop over Pinocchio (``computeFrameJacobian`` +
-    ``updateFramePlacement`` per configuration on the arm-reduced model; with ``quick`` the
-    loop runs 10 000 and is scaled).  ``py_single_fk``: one ``fk(q)`` call against
+    ``updateFramePlacement`` per configuration on the arm-reduced model), timed in turns.  ``py_single_fk``: one ``fk(q)`` call against
     ``pinocchio.forwardKinematics(model, data, q)`` (joint placements only; ``pinocchio_frame_ns``
     adds ``updateFramePlacement``, the same output as ours); ``overhead_ns`` = the call minus
     the harness' C ``fk`` row.  Both sides get new configurations drawn beforehand.
@@ -441,28 +449,25 @@ def python_rows(model: str | None = None, quick: bool = False, c_rows=(), say=pr
     say(f"python: {PY_BATCH_N} fk_jacobian of {arm.name} in one batch call, and a Python loop over Pinocchio")
     Q = rng.uniform(lo, hi, (PY_BATCH_N, arm.n))
     arm.fk_jacobian(Q[:10])                                      # compile / load once
-    ours = _timings(lambda: arm.fk_jacobian(Q), 1, repeats)
-    n_loop = 10_000 if quick else PY_BATCH_N
-    P = [pin_q(q) for q in Q[:n_loop]]
+    P = [pin_q(q) for q in Q]
 
     def pin_loop():
         for qp in P:
             pin.computeFrameJacobian(red, data, qp, fid, pin.LOCAL_WORLD_ALIGNED)
             pin.updateFramePlacement(red, data, fid)
-    scale = PY_BATCH_N / n_loop
-    theirs = tuple(scale * t for t in _timings(pin_loop, 1, 1 if quick else 3))
+    ours, theirs = _interleaved(lambda: arm.fk_jacobian(Q), pin_loop, 1, repeats)
     rows = [{"name": "py_batch_fk_jacobian_100k", "ours_ns": ours[0], "ours_min_ns": ours[1], "ours_max_ns": ours[2],
              "pinocchio_ns": theirs[0], "pinocchio_min_ns": theirs[1], "pinocchio_max_ns": theirs[2],
              "ratio": theirs[0] / ours[0], "library": arm.name, "function": f"sdq_{arm.name}_fk_jacobian_batch",
-             "section": "python", "samples": PY_BATCH_N, "pinocchio_loop_samples": n_loop}]
+             "section": "python", "samples": PY_BATCH_N}]
     say("python: single fk calls, C backend and pinocchio.forwardKinematics")
     calls = 5000 if quick else 50000
     qs = rng.uniform(lo, hi, (64, arm.n))
     ps = [pin_q(q) for q in qs]
     it = iter(range(1 << 62))
     arm.fk(qs[0])
-    ours = _timings(lambda: arm.fk(qs[next(it) & 63]), calls, repeats)
-    theirs = _timings(lambda: pin.forwardKinematics(red, data, ps[next(it) & 63]), calls, repeats)
+    ours, theirs = _interleaved(lambda: arm.fk(qs[next(it) & 63]),
+                                lambda: pin.forwardKinematics(red, data, ps[next(it) & 63]), calls, repeats)
 
     def pin_frame():
         pin.forwardKinematics(red, data, ps[next(it) & 63])

@@ -1,4 +1,4 @@
-"""Dual-arm cooperative task space checked against Pinocchio and finite differences (SPEC §8).
+"""Dual-arm cooperative task space checked against Pinocchio and finite differences.
 
 References, independent of :mod:`screwdq.symbolic.cts`:
 

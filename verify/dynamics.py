@@ -1,4 +1,4 @@
-"""Chain dynamics checked against Pinocchio (SPEC §8, issue 6).
+"""Chain dynamics checked against Pinocchio (issue 6).
 
 Reference: Pinocchio's ``rnea``, ``crba`` (upper triangle, symmetrised),
 ``computeGeneralizedGravity`` and ``nonLinearEffects`` on the URDF's model with
@@ -162,13 +162,13 @@ def check_dynamics(model: ChainModel, samples: int = 1000, seed: int = 0) -> lis
     out = []
     for k in names:
         out.append(Check(f"{k} vs pinocchio", model.name, refs[k], len(Q), err[k, "spec"], DYN_TOL,
-                         f"specialised (local frames, constants within {spec.snap:g} of 0/±1 rounded)",
+                         f"specialised (local frames, constants within {spec.snap:g} of 0, ±½, ±√½, ±1 rounded)",
                          {"op_counts": counts} if k == "rnea" else {}))
         out.append(Check(f"{k} (screw form) vs pinocchio", model.name, refs[k], len(Q), err[k, "screw"],
                          DYN_TOL, "home screws and base-frame inertias, no rounding"))
         out.append(Check(f"{k} (right angles rounded) vs pinocchio", model.name, refs[k], len(Q),
                          err[k, "rounded"], DYN_TOL,
-                         f"local frames, constants within {ROUND_RIGHT_ANGLES:g} of 0/±1 rounded"))
+                         f"local frames, constants within {ROUND_RIGHT_ANGLES:g} of 0, ±½, ±√½, ±1 rounded"))
     out.append(Check("rnea = H q̈ + C q̇ + G", model.name, "our mass_matrix and bias", len(Q),
                      consistency, DYN_TOL))
     out.append(Check("gravity vector in base frame", model.name, "pinocchio model.gravity", 1, g_err, 1e-12))

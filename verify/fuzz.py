@@ -9,7 +9,7 @@ half-turn screw errors), exact and near half turns of the relative pose — to t
 generated C through its ``<prefix>_<fn>_eval`` wrapper and to the CasADi Function
 the C was generated from, and checks
 
-* status 0 and every output finite for finite input (SPEC §10: never NaN);
+* status 0 and every output finite for finite input (never NaN);
 * the C equals CasADi within ``atol + rtol |ref|``, ``atol`` scaled by the input
   magnitude (large angles lose ``|q| eps`` in sin/cos);
 * an input outside its declared domain (the manifest's ``input_checks``: a zero or

@@ -1,4 +1,4 @@
-"""Chain kinematics checked against Pinocchio and central finite differences (SPEC §8).
+"""Chain kinematics checked against Pinocchio and central finite differences.
 
 References are independent of the code under test: Pinocchio's frame
 placements and Jacobians, and finite differences of our own FK taken through

@@ -1,4 +1,4 @@
-"""Pinocchio as the outside reference for a screw table's chain (SPEC §8).
+"""Pinocchio as the outside reference for a screw table's chain.
 
 Maps our joint vector (n entries, home = 0) to Pinocchio's configuration
 (continuous joints as cos/sin, every other joint at neutral) and returns the

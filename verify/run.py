@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 from screwdq import models
 from screwdq.atomic import write_atomic
+from screwdq.errors import InputError
 from screwdq.codegen import has_inertias
 
 from .checks import Check
@@ -60,7 +61,15 @@ def plan(model_names, base: str | None = None, tip: str | None = None) -> Verify
         elif name in models.BUILTIN_DUAL:
             p.duals.append(models.load_dual(name))
         else:
-            p.chains.append(models.load(name, base, tip))
+            try:
+                p.chains.append(models.load(name, base, tip))
+            except InputError as exc:
+                if not str(exc).startswith("unknown model"):
+                    raise
+                kinds = {**models.model_names(), "hands": list(HANDS)}
+                raise InputError(f"unknown model {name!r}; accepted: " + "; ".join(
+                    f"{k} {', '.join(v)}" for k, v in kinds.items()) + "; or a robot file, a screw-table "
+                    ".yaml, or a .urdf with --base/--tip") from None
     return p
 
 

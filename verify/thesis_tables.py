@@ -1,4 +1,4 @@
-"""The thesis' own tables (2.3, 2.4) against the URDF-derived screw tables (SPEC §8, E1, E8).
+"""The thesis' own tables (2.3, 2.4) against the URDF-derived screw tables (E1, E8).
 
 The numbers below are transcribed from the thesis text (Table 2.3: joint axis
 and point per joint at q = 0; Table 2.4: EE pose at q = 0) — they are the

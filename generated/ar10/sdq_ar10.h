@@ -5,7 +5,7 @@
  * AR10 hand (index finger with the crossed four-bar, thumb with skew axes) and the hand on Baxter's right wrist;
  * dimensions from models/ar10/ar10.yaml (SHA-256 754912860c0b8d302f55f1f952ad817aaf58eef815b44cd85d475aaf0d2d2c33).
  *
- * Conventions (SPEC section 2): quaternion [w, x, y, z] (scalar first); dual quaternion
+ * Conventions: quaternion [w, x, y, z] (scalar first); dual quaternion
  * (DQ) 8-vector [primary(4); dual(4)], pose x = r + eps 1/2 t r (t in m); dual vector /
  * twist 6-vector [angular(3); linear(3)], twist [omega (rad/s); v_o (m/s)] with v_o the
  * velocity of the body point at the base origin (spatial twist); joint screw [l; m],
@@ -552,7 +552,7 @@ void sdq_ar10_hand_thumb_sliders_to_joints_decref(void);
 #define sdq_ar10_hand_thumb_sliders_to_joints_SZ_W 2
 
 /* sdq_ar10_hand_arm_J_abs: AR10 hand: hand arm J abs (thesis chapter 3, models/ar10/ar10.yaml)
- *   operations: 1206 mul, 863 add, 45 trig, 3 sqrt, 24 other
+ *   operations: 780 mul, 515 add, 45 trig, 3 sqrt, 24 other
  *   in  q [11]:
  *       -
  *   out J_abs [6x11, column-major]:
@@ -576,10 +576,10 @@ void sdq_ar10_hand_arm_J_abs_decref(void);
 #define sdq_ar10_hand_arm_J_abs_SZ_ARG 1
 #define sdq_ar10_hand_arm_J_abs_SZ_RES 1
 #define sdq_ar10_hand_arm_J_abs_SZ_IW 0
-#define sdq_ar10_hand_arm_J_abs_SZ_W 168
+#define sdq_ar10_hand_arm_J_abs_SZ_W 100
 
 /* sdq_ar10_hand_arm_J_abs_as_printed: AR10 hand: hand arm J abs as printed (thesis chapter 3, models/ar10/ar10.yaml)
- *   operations: 1159 mul, 805 add, 42 trig, 1 sqrt, 0 other
+ *   operations: 728 mul, 454 add, 42 trig, 1 sqrt, 0 other
  *   in  q [11]:
  *       -
  *   out J_abs_as_printed [6x11, column-major]:
@@ -603,10 +603,10 @@ void sdq_ar10_hand_arm_J_abs_as_printed_decref(void);
 #define sdq_ar10_hand_arm_J_abs_as_printed_SZ_ARG 1
 #define sdq_ar10_hand_arm_J_abs_as_printed_SZ_RES 1
 #define sdq_ar10_hand_arm_J_abs_as_printed_SZ_IW 0
-#define sdq_ar10_hand_arm_J_abs_as_printed_SZ_W 162
+#define sdq_ar10_hand_arm_J_abs_as_printed_SZ_W 120
 
 /* sdq_ar10_hand_arm_J_abs_fingers_as_printed: AR10 hand: hand arm J abs fingers as printed (thesis chapter 3, models/ar10/ar10.yaml)
- *   operations: 1085 mul, 767 add, 42 trig, 1 sqrt, 0 other
+ *   operations: 647 mul, 415 add, 42 trig, 1 sqrt, 0 other
  *   in  q [11]:
  *       -
  *   out J_abs_fingers_as_printed [6x11, column-major]:
@@ -630,10 +630,10 @@ void sdq_ar10_hand_arm_J_abs_fingers_as_printed_decref(void);
 #define sdq_ar10_hand_arm_J_abs_fingers_as_printed_SZ_ARG 1
 #define sdq_ar10_hand_arm_J_abs_fingers_as_printed_SZ_RES 1
 #define sdq_ar10_hand_arm_J_abs_fingers_as_printed_SZ_IW 0
-#define sdq_ar10_hand_arm_J_abs_fingers_as_printed_SZ_W 116
+#define sdq_ar10_hand_arm_J_abs_fingers_as_printed_SZ_W 76
 
 /* sdq_ar10_hand_arm_x_abs: AR10 hand: hand arm x abs (thesis chapter 3, models/ar10/ar10.yaml)
- *   operations: 669 mul, 470 add, 43 trig, 3 sqrt, 23 other
+ *   operations: 481 mul, 311 add, 43 trig, 3 sqrt, 23 other
  *   in  q [11]:
  *       -
  *   out x_abs [8]:
@@ -657,10 +657,10 @@ void sdq_ar10_hand_arm_x_abs_decref(void);
 #define sdq_ar10_hand_arm_x_abs_SZ_ARG 1
 #define sdq_ar10_hand_arm_x_abs_SZ_RES 1
 #define sdq_ar10_hand_arm_x_abs_SZ_IW 0
-#define sdq_ar10_hand_arm_x_abs_SZ_W 142
+#define sdq_ar10_hand_arm_x_abs_SZ_W 78
 
 /* sdq_ar10_hand_arm_x_index: AR10 hand: hand arm x index (thesis chapter 3, models/ar10/ar10.yaml)
- *   operations: 412 mul, 286 add, 36 trig, 1 sqrt, 0 other
+ *   operations: 224 mul, 128 add, 36 trig, 1 sqrt, 0 other
  *   in  q [11]:
  *       -
  *   out x_index [8]:
@@ -684,10 +684,10 @@ void sdq_ar10_hand_arm_x_index_decref(void);
 #define sdq_ar10_hand_arm_x_index_SZ_ARG 1
 #define sdq_ar10_hand_arm_x_index_SZ_RES 1
 #define sdq_ar10_hand_arm_x_index_SZ_IW 0
-#define sdq_ar10_hand_arm_x_index_SZ_W 108
+#define sdq_ar10_hand_arm_x_index_SZ_W 44
 
 /* sdq_ar10_hand_arm_x_thumb: AR10 hand: hand arm x thumb (thesis chapter 3, models/ar10/ar10.yaml)
- *   operations: 497 mul, 355 add, 18 trig, 0 sqrt, 0 other
+ *   operations: 309 mul, 196 add, 18 trig, 0 sqrt, 0 other
  *   in  q [11]:
  *       -
  *   out x_thumb [8]:
@@ -711,7 +711,7 @@ void sdq_ar10_hand_arm_x_thumb_decref(void);
 #define sdq_ar10_hand_arm_x_thumb_SZ_ARG 1
 #define sdq_ar10_hand_arm_x_thumb_SZ_RES 1
 #define sdq_ar10_hand_arm_x_thumb_SZ_IW 0
-#define sdq_ar10_hand_arm_x_thumb_SZ_W 108
+#define sdq_ar10_hand_arm_x_thumb_SZ_W 58
 
 void sdq_ar10_casadi_version(int* major, int* minor, int* patch);
 int sdq_ar10_casadi_int_size(void);

@@ -6,7 +6,7 @@
  * Cooperative task space of thesis chapter 2 at the virtual-stick tips (sticks are inputs), and the whole CTS control steps (DQ and conventional).
  * Whole control cycles with the redundancy QP (OSQP's generated solver): sdq_baxter_dual_cycle.h.
  *
- * Conventions (SPEC section 2): quaternion [w, x, y, z] (scalar first); dual quaternion
+ * Conventions: quaternion [w, x, y, z] (scalar first); dual quaternion
  * (DQ) 8-vector [primary(4); dual(4)], pose x = r + eps 1/2 t r (t in m); dual vector /
  * twist 6-vector [angular(3); linear(3)], twist [omega (rad/s); v_o (m/s)] with v_o the
  * velocity of the body point at the base origin (spatial twist); joint screw [l; m],
@@ -32,7 +32,7 @@ extern "C" {
 #endif
 
 /* sdq_baxter_dual_x_r: reference stick-tip pose x_r s_r, UDQ in the base frame (A.51, sec. 2.1)
- *   operations: 196 mul, 175 add, 14 trig, 0 sqrt, 0 other
+ *   operations: 177 mul, 120 add, 14 trig, 0 sqrt, 0 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -60,10 +60,10 @@ void sdq_baxter_dual_x_r_decref(void);
 #define sdq_baxter_dual_x_r_SZ_ARG 3
 #define sdq_baxter_dual_x_r_SZ_RES 1
 #define sdq_baxter_dual_x_r_SZ_IW 0
-#define sdq_baxter_dual_x_r_SZ_W 38
+#define sdq_baxter_dual_x_r_SZ_W 56
 
 /* sdq_baxter_dual_x_t: tool stick-tip pose x_t s_t, UDQ in the base frame (A.51, sec. 2.1)
- *   operations: 196 mul, 175 add, 14 trig, 0 sqrt, 0 other
+ *   operations: 177 mul, 120 add, 14 trig, 0 sqrt, 0 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -91,10 +91,10 @@ void sdq_baxter_dual_x_t_decref(void);
 #define sdq_baxter_dual_x_t_SZ_ARG 3
 #define sdq_baxter_dual_x_t_SZ_RES 1
 #define sdq_baxter_dual_x_t_SZ_IW 0
-#define sdq_baxter_dual_x_t_SZ_W 38
+#define sdq_baxter_dual_x_t_SZ_W 56
 
 /* sdq_baxter_dual_relative_pose: relative pose x_r* x_t of the tips, UDQ in the reference-tip frame (2.17)
- *   operations: 440 mul, 390 add, 28 trig, 0 sqrt, 0 other
+ *   operations: 402 mul, 280 add, 28 trig, 0 sqrt, 0 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -122,10 +122,10 @@ void sdq_baxter_dual_relative_pose_decref(void);
 #define sdq_baxter_dual_relative_pose_SZ_ARG 3
 #define sdq_baxter_dual_relative_pose_SZ_RES 1
 #define sdq_baxter_dual_relative_pose_SZ_IW 0
-#define sdq_baxter_dual_relative_pose_SZ_W 69
+#define sdq_baxter_dual_relative_pose_SZ_W 106
 
 /* sdq_baxter_dual_absolute_pose: absolute pose, thesis convention: tip mid-point, q_r q_rel^(1/2) (2.23-2.27)
- *   operations: 507 mul, 429 add, 31 trig, 2 sqrt, 23 other
+ *   operations: 469 mul, 319 add, 31 trig, 2 sqrt, 23 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -153,10 +153,10 @@ void sdq_baxter_dual_absolute_pose_decref(void);
 #define sdq_baxter_dual_absolute_pose_SZ_ARG 3
 #define sdq_baxter_dual_absolute_pose_SZ_RES 1
 #define sdq_baxter_dual_absolute_pose_SZ_IW 0
-#define sdq_baxter_dual_absolute_pose_SZ_W 74
+#define sdq_baxter_dual_absolute_pose_SZ_W 111
 
 /* sdq_baxter_dual_absolute_pose_screw: absolute pose, screw mid-point x_r (x_r* x_t)^(1/2), screw logarithm (E9)
- *   operations: 584 mul, 479 add, 31 trig, 2 sqrt, 31 other
+ *   operations: 546 mul, 369 add, 31 trig, 2 sqrt, 31 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -184,10 +184,10 @@ void sdq_baxter_dual_absolute_pose_screw_decref(void);
 #define sdq_baxter_dual_absolute_pose_screw_SZ_ARG 3
 #define sdq_baxter_dual_absolute_pose_screw_SZ_RES 1
 #define sdq_baxter_dual_absolute_pose_screw_SZ_IW 0
-#define sdq_baxter_dual_absolute_pose_screw_SZ_W 94
+#define sdq_baxter_dual_absolute_pose_screw_SZ_W 132
 
 /* sdq_baxter_dual_relative_jacobian: relative Jacobian 6xn, twist [w; v_o] in the reference-tip frame (2.19-2.20)
- *   operations: 685 mul, 547 add, 26 trig, 0 sqrt, 0 other
+ *   operations: 684 mul, 487 add, 26 trig, 0 sqrt, 0 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -218,7 +218,7 @@ void sdq_baxter_dual_relative_jacobian_decref(void);
 #define sdq_baxter_dual_relative_jacobian_SZ_W 94
 
 /* sdq_baxter_dual_absolute_jacobian: exact absolute Jacobian 6xn, derivative of (2.23-2.27), base frame (E6)
- *   operations: 778 mul, 658 add, 31 trig, 2 sqrt, 24 other
+ *   operations: 776 mul, 538 add, 31 trig, 2 sqrt, 24 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -249,7 +249,7 @@ void sdq_baxter_dual_absolute_jacobian_decref(void);
 #define sdq_baxter_dual_absolute_jacobian_SZ_W 122
 
 /* sdq_baxter_dual_absolute_jacobian_as_printed: absolute Jacobian 6xn as printed (mean angular velocity), base frame (2.33)
- *   operations: 577 mul, 494 add, 28 trig, 0 sqrt, 0 other
+ *   operations: 575 mul, 374 add, 28 trig, 0 sqrt, 0 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -280,7 +280,7 @@ void sdq_baxter_dual_absolute_jacobian_as_printed_decref(void);
 #define sdq_baxter_dual_absolute_jacobian_as_printed_SZ_W 115
 
 /* sdq_baxter_dual_conventional_relative_jacobian: conventional relative Jacobian 6xn [-J_r J_t], [w; v_tip], base (2.35)
- *   operations: 570 mul, 515 add, 28 trig, 0 sqrt, 0 other
+ *   operations: 568 mul, 395 add, 28 trig, 0 sqrt, 0 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -311,7 +311,7 @@ void sdq_baxter_dual_conventional_relative_jacobian_decref(void);
 #define sdq_baxter_dual_conventional_relative_jacobian_SZ_W 80
 
 /* sdq_baxter_dual_conventional_absolute_jacobian: conventional absolute Jacobian 6xn 1/2 [J_r J_t], [w; v_tip], base (2.34)
- *   operations: 640 mul, 484 add, 28 trig, 0 sqrt, 0 other
+ *   operations: 638 mul, 364 add, 28 trig, 0 sqrt, 0 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -342,7 +342,7 @@ void sdq_baxter_dual_conventional_absolute_jacobian_decref(void);
 #define sdq_baxter_dual_conventional_absolute_jacobian_SZ_W 81
 
 /* sdq_baxter_dual_cts_step_dq: whole DQ CTS control step: exact absolute Jacobian (E6), (2.20), screw law (A.73)
- *   operations: 1379 mul, 1182 add, 33 trig, 4 sqrt, 94 other
+ *   operations: 1377 mul, 1062 add, 33 trig, 4 sqrt, 94 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -385,7 +385,7 @@ void sdq_baxter_dual_cts_step_dq_decref(void);
 #define sdq_baxter_dual_cts_step_dq_SZ_W 157
 
 /* sdq_baxter_dual_cts_step_dq_as_printed: whole DQ CTS control step as printed: (2.33), (2.20), screw law (A.73)
- *   operations: 1241 mul, 1057 add, 33 trig, 4 sqrt, 93 other
+ *   operations: 1239 mul, 937 add, 33 trig, 4 sqrt, 93 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:
@@ -428,7 +428,7 @@ void sdq_baxter_dual_cts_step_dq_as_printed_decref(void);
 #define sdq_baxter_dual_cts_step_dq_as_printed_SZ_W 136
 
 /* sdq_baxter_dual_cts_step_conventional: conventional CTS step: (2.34), (2.35), law (2.36), E11 frame change
- *   operations: 927 mul, 738 add, 33 trig, 4 sqrt, 65 other
+ *   operations: 925 mul, 618 add, 33 trig, 4 sqrt, 65 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
  *   in  stick_r [8]:

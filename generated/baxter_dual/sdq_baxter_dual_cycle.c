@@ -39,7 +39,7 @@ int sdq_baxter_dual_cts_init(sdq_baxter_dual_cts_data* data, const sdq_baxter_du
     return 1;
   for (s = 0; s < 2; ++s) {
     if (c->moving[s] != 0 && c->moving[s] != 1) return 1;
-    if (c->qp_options != 0 && c->qp_options != SDQ_BAXTER_DUAL_QP_SHORTCUT) return 1;
+    if (c->qp_options != 0 && c->qp_options != SDQ_BAXTER_DUAL_QP_FORCE_OSQP) return 1;
     if (!sdq_baxter_dual_cycle_finite(c->line[s], 6) || !sdq_baxter_dual_cycle_finite(c->frame[s], 8)
         || !sdq_baxter_dual_cycle_finite(c->x0[s], 8) || !isfinite(c->theta_f[s]) || !isfinite(c->d_f[s])
         || !isfinite(c->t_f[s]) || !sdq_baxter_dual_cycle_finite(c->hold[s], 8)) return 1;

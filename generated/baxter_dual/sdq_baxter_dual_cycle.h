@@ -64,7 +64,8 @@ typedef struct {
   double t_f[2];
   double hold[2][8];
   int moving[2];
-  int qp_options;             /* sdq_baxter_dual_qp_solve options: 0, or SDQ_BAXTER_DUAL_QP_SHORTCUT */
+  int qp_options;             /* sdq_baxter_dual_qp_solve options: 0 (OSQP only when a bound is active),
+                                 or SDQ_BAXTER_DUAL_QP_FORCE_OSQP (every cycle) */
 } sdq_baxter_dual_cts_config;
 
 typedef struct {

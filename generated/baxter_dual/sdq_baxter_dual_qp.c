@@ -13198,7 +13198,7 @@ int sdq_baxter_dual_qp_solve(sdq_baxter_dual_qp_work* work, int m, const double*
   if (!sdq_baxter_dual_qp_finite(J, m * n) || !sdq_baxter_dual_qp_finite(xi, m) || !sdq_baxter_dual_qp_finite(q, n)) return 1;
   if (!sdq_baxter_dual_qp_finite(lower, n) || !sdq_baxter_dual_qp_finite(upper, n) || !sdq_baxter_dual_qp_finite(vmax, n)) return 1;
   if (dq_null && !sdq_baxter_dual_qp_finite(dq_null, n)) return 1;
-  if (options & ~SDQ_BAXTER_DUAL_QP_SHORTCUT) return 1;
+  if (options & ~SDQ_BAXTER_DUAL_QP_FORCE_OSQP) return 1;
   ws = (struct sdq_baxter_dual_qp_ws*)(void*)work;
   solver = &ws->o_solver;
   info->fallback = 0;
@@ -13224,7 +13224,9 @@ int sdq_baxter_dual_qp_solve(sdq_baxter_dual_qp_work* work, int m, const double*
     info->joint = bad;
     return status;
   }
-  if ((options & SDQ_BAXTER_DUAL_QP_SHORTCUT) && status == 0) {
+  /* the shortcut: strictly inside the bounds, the damped solution is the minimiser of the
+   * convex QP; OSQP's state (its warm start) is not touched */
+  if (!(options & SDQ_BAXTER_DUAL_QP_FORCE_OSQP) && status == 0) {
     for (i = 0; i < n; ++i)
       if (!(ws->dls[i] > ws->lo[i] + 1e-9 && ws->dls[i] < ws->hi[i] - 1e-9)) break;
     if (i == n) {

@@ -11,9 +11,12 @@
  * (position limits one control period ahead, and velocity limits) as the QP
  * 1/2 dq' P dq + c' dq, P = 2 (J'J + (mu^2 + w) I), c = -2 (J' xi + w dq_null),
  * constraints A = I, P upper triangular dense (105 entries, column-major order of
- * the upper triangle), warm-started from the previous call.  With no limit active the
+ * the upper triangle), warm-started from its previous solve.  With no limit active the
  * minimiser is the damped pseudo-inverse dq = (J'J + (mu^2 + w) I)^-1 (J' xi + w dq_null);
- * that is the fallback, flagged in the info record, when the limits are infeasible
+ * when it lies strictly inside the bounds it is returned as the exact minimiser without
+ * running OSQP (reason SDQ_BAXTER_DUAL_QP_INTERIOR; OSQP would only approximate it to eps), unless
+ * the option SDQ_BAXTER_DUAL_QP_FORCE_OSQP is given (OSQP's warm start is then the last solve's).
+ * It is also the fallback, flagged in the info record, when the limits are infeasible
  * (q outside its range: the unclipped damped solution is returned) or OSQP does not
  * reach "solved" / "solved inaccurate" (the damped solution clipped to the bounds).
  * The solution is clipped to [lo, hi]; a bound is counted active within 1e-9.
@@ -72,13 +75,15 @@ typedef struct {
 #define SDQ_BAXTER_DUAL_QP_NOT_SOLVED 2         /* OSQP status info.osqp_status is not solved / solved inaccurate */
 #define SDQ_BAXTER_DUAL_QP_UPDATE_REJECTED 3    /* OSQP refused the new data (info.osqp_status: its error code) */
 #define SDQ_BAXTER_DUAL_QP_NONFINITE 4          /* OSQP returned a non-finite solution */
-#define SDQ_BAXTER_DUAL_QP_INTERIOR 5           /* not a fallback: with SDQ_BAXTER_DUAL_QP_SHORTCUT, the damped solution
-                                         was strictly inside the bounds, so it is the QP's minimiser
-                                         (exactly) and OSQP was not run (iterations 0) */
+#define SDQ_BAXTER_DUAL_QP_INTERIOR 5           /* not a fallback: the damped solution was strictly inside
+                                         the bounds (by more than 1e-9), so it is the QP's minimiser
+                                         (exactly: the problem is convex) and OSQP was not run
+                                         (iterations 0, its warm start left as it was) */
 
-/* Options of sdq_baxter_dual_qp_solve. */
-#define SDQ_BAXTER_DUAL_QP_SHORTCUT 1           /* skip OSQP when the damped solution is strictly feasible
-                                         (the default 0 runs OSQP every call, like the Python solver) */
+/* Options of sdq_baxter_dual_qp_solve.  The default (0) is the Python solver's
+ * (RedundancySolver, shortcut=True): OSQP runs only when the damped solution is not
+ * strictly inside the bounds.  SDQ_BAXTER_DUAL_QP_FORCE_OSQP runs OSQP every call (shortcut=False). */
+#define SDQ_BAXTER_DUAL_QP_FORCE_OSQP 1
 
 typedef struct {
   int fallback;     /* 1: dq is the damped pseudo-inverse solution (see reason) */
@@ -97,7 +102,7 @@ size_t sdq_baxter_dual_qp_work_bytes(void);
 
 /* One solve.  J: m-by-14 column-major (m >= 1); xi: m; q, lower, upper,
  * vmax: 14; dt > 0; mu, w >= 0; dq_null: 14 or NULL (zero); options: 0 or
- * SDQ_BAXTER_DUAL_QP_SHORTCUT.  Writes dq (14) and info.
+ * SDQ_BAXTER_DUAL_QP_FORCE_OSQP.  Writes dq (14) and info.
  * Returns 0 (QP solution or flagged fallback), 1 for bad arguments (NaN/Inf, sizes,
  * dt <= 0, negative mu or w; outputs untouched), 2 if the damped system is singular
  * (mu = w = 0 and J rank-deficient; dq set to 0). */

@@ -8,7 +8,7 @@
  * constants within 1e-14 of 0 or +-1 rounded); FN_generic take the screws S and home pose x0 at run time.
  * Whole resolved-acceleration cycles: sdq_baxter_right_cycle.h.
  *
- * Conventions (SPEC section 2): quaternion [w, x, y, z] (scalar first); dual quaternion
+ * Conventions: quaternion [w, x, y, z] (scalar first); dual quaternion
  * (DQ) 8-vector [primary(4); dual(4)], pose x = r + eps 1/2 t r (t in m); dual vector /
  * twist 6-vector [angular(3); linear(3)], twist [omega (rad/s); v_o (m/s)] with v_o the
  * velocity of the body point at the base origin (spatial twist); joint screw [l; m],
@@ -34,7 +34,7 @@ extern "C" {
 #endif
 
 /* sdq_baxter_right_fk: end-effector pose (A.51); baxter_right constants folded
- *   operations: 148 mul, 136 add, 14 trig, 0 sqrt, 0 other
+ *   operations: 129 mul, 80 add, 14 trig, 0 sqrt, 0 other
  *   in  q [7]:
  *       joint positions, 7 entries in model joint order, rad (revolute) or m (prismatic), measured
  *       from the home configuration
@@ -59,7 +59,7 @@ void sdq_baxter_right_fk_decref(void);
 #define sdq_baxter_right_fk_SZ_ARG 1
 #define sdq_baxter_right_fk_SZ_RES 1
 #define sdq_baxter_right_fk_SZ_IW 0
-#define sdq_baxter_right_fk_SZ_W 29
+#define sdq_baxter_right_fk_SZ_W 43
 
 /* sdq_baxter_right_jacobian: screw Jacobian (A.55-A.57), spatial twist [omega; v_o] in the base frame; baxter_right constants folded
  *   operations: 95 mul, 63 add, 12 trig, 0 sqrt, 0 other
@@ -153,7 +153,7 @@ void sdq_baxter_right_jacobian_dot_decref(void);
 #define sdq_baxter_right_jacobian_dot_SZ_W 32
 
 /* sdq_baxter_right_fk_jacobian: end-effector pose and screw Jacobian together (shared subexpressions); baxter_right constants folded
- *   operations: 188 mul, 162 add, 14 trig, 0 sqrt, 0 other
+ *   operations: 187 mul, 102 add, 14 trig, 0 sqrt, 0 other
  *   in  q [7]:
  *       joint positions, 7 entries in model joint order, rad (revolute) or m (prismatic), measured
  *       from the home configuration
@@ -567,7 +567,7 @@ void sdq_baxter_right_rac_conventional_acceleration_decref(void);
 #define sdq_baxter_right_rac_conventional_acceleration_SZ_W 16
 
 /* sdq_baxter_right_rac_dq_step: rac dq step: dynamics / resolved-acceleration control of baxter_right (thesis chapter 4; models/control.py)
- *   operations: 1600 mul, 1390 add, 27 trig, 1 sqrt, 35 other
+ *   operations: 1599 mul, 1330 add, 27 trig, 1 sqrt, 35 other
  *   in  q [7]:
  *       joint positions (rad or m), model joint order, from the home configuration
  *   in  dq [7]:
@@ -616,7 +616,7 @@ void sdq_baxter_right_rac_dq_step_decref(void);
 #define sdq_baxter_right_rac_dq_step_SZ_W 262
 
 /* sdq_baxter_right_rac_conventional_step: rac conventional step: dynamics / resolved-acceleration control of baxter_right (thesis chapter 4; models/control.py)
- *   operations: 1545 mul, 1352 add, 26 trig, 0 sqrt, 8 other
+ *   operations: 1544 mul, 1292 add, 26 trig, 0 sqrt, 8 other
  *   in  q [7]:
  *       joint positions (rad or m), model joint order, from the home configuration
  *   in  dq [7]:

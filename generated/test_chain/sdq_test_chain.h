@@ -8,7 +8,7 @@
  * constants within 1e-14 of 0 or +-1 rounded); FN_generic take the screws S and home pose x0 at run time.
  * Whole resolved-acceleration cycles: sdq_test_chain_cycle.h.
  *
- * Conventions (SPEC section 2): quaternion [w, x, y, z] (scalar first); dual quaternion
+ * Conventions: quaternion [w, x, y, z] (scalar first); dual quaternion
  * (DQ) 8-vector [primary(4); dual(4)], pose x = r + eps 1/2 t r (t in m); dual vector /
  * twist 6-vector [angular(3); linear(3)], twist [omega (rad/s); v_o (m/s)] with v_o the
  * velocity of the body point at the base origin (spatial twist); joint screw [l; m],

@@ -1,4 +1,4 @@
-"""MJCF of the AR10-like hand with physical closed loops (SPEC §5), alone or on Baxter's wrist.
+"""MJCF of the AR10-like hand with physical closed loops, alone or on Baxter's wrist.
 
 Every coupling is a mechanism the simulator has to solve, never our formula:
 
