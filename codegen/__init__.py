@@ -134,9 +134,10 @@ def _dual_library(d) -> Library:
              f"({d.n_tool} joints); q = [q_ref; q_tool].\nCooperative task space of thesis "
              "chapter 2 at the virtual-stick tips (sticks are inputs), and the whole CTS control "
              "steps (DQ and conventional).\nWhole control cycles with the redundancy QP (OSQP's "
-             f"generated solver): sdq_{c_identifier(d.name)}_cycle.h.")
+             f"generated solver), and the chapter-5 planner cycles (virtual mechanisms, Algorithms "
+             f"1-4): sdq_{c_identifier(d.name)}_cycle.h.")
     extra.update(cycle.cycle_manifest(d.n))
-    return Library(d.codegen_entries() + _setpoint_entries(), extra, notes, None,
+    return Library(d.codegen_entries() + _setpoint_entries() + cycle.planner_entries(), extra, notes, None,
                    lambda prefix, entries: cycle.cycle_files(prefix, d.name, entries, d.n))
 
 

@@ -278,6 +278,83 @@ def qp_files(prefix: str, lib: str, n: int) -> QPFiles:
     return QPFiles({f"{prefix}_qp.h": header, f"{prefix}_qp.c": body}, work_bytes, osqp_bytes, settings)
 
 
+# -- the chapter-5 planner (Algorithm 1) -------------------------------------------------
+#: Virtual-mechanism shapes a dual-arm library carries a generic planner for (``vm_planner_<shape>``,
+#: one letter per joint: r revolute, p prismatic): the chapter-5 experiments' foam (r) and rope (rr)
+#: and the assembly mechanisms of Fig. 5.3 -- peg-in-hole (p), bolt (rp), planar contact (ppr).
+VM_SHAPES = ("r", "rr", "p", "rp", "ppr")
+VM_MAX = max(len(k) for k in VM_SHAPES)
+_VM_TYPES = {"r": "revolute", "p": "prismatic"}
+
+VM_MEANINGS = {
+    "screws": "VM joint screws [l; m] (column per joint) in the reference-EE frame r at the start",
+    "q_total": "total VM joint displacements (rad or m)",
+    "abs_weights": "line 10 weights: the absolute frame follows FKM(w * q_now) (1: joint moves it, 0.5: "
+                   "half of it, 0: not)",
+    "x_vm_init": "rx_vm^init = bx_r* bx_t at the start (Algorithm 1, line 2)",
+    "x_abs_ref_init": "rx_abs^init, the absolute frame in the r frame at the start",
+    "x_abs_init": "bx_abs^init, the absolute frame in the base frame at the start",
+    "abs_line": "absolute screw [l; m] in the initial absolute frame",
+    "theta_total": "absolute screw total rotation [rad]", "d_total": "absolute screw total translation [m]",
+    "fraction": "t / totalTime (clamped to [0, 1])",
+    "x_abs_d": "desired absolute pose bx_abs^des (line 12)", "stick_r": "reference virtual stick rx_rVS (line 13)",
+    "stick_t": "tool virtual stick tx_tVS (line 13)", "x_vm": "planned VM pose rx_vm^now (line 9)",
+    "x_abs_ref": "absolute frame rx_abs^now (line 10)",
+}
+
+
+def vm_types(shape: str) -> list[str]:
+    """Joint types of a VM shape name (``"rr"`` → two revolute joints)."""
+    if not shape or set(shape) - set(_VM_TYPES):
+        raise InputError(f"VM shape {shape!r}: one letter per joint, r (revolute) or p (prismatic)")
+    return [_VM_TYPES[c] for c in shape]
+
+
+def vm_shape(types) -> str:
+    """The shape name of a list of VM joint types (inverse of :func:`vm_types`)."""
+    inv = {v: k for k, v in _VM_TYPES.items()}
+    try:
+        return "".join(inv[t] for t in types)
+    except KeyError as exc:
+        raise InputError(f"VM joint type {exc.args[0]!r} (revolute or prismatic)") from None
+
+
+def vm_weights(n: int, abs_joints=None) -> list[float]:
+    """Line-10 weights of ``abs_joints`` (default n/2; a multiple of ½): ``[1]*⌊k⌋ + [½]? + [0]*…``."""
+    k = n / 2 if abs_joints is None else float(abs_joints)
+    whole = int(k + 1e-12)
+    if not (0 <= k <= n) or min(abs(k - whole), abs(k - whole - 0.5)) > 1e-12:
+        raise InputError(f"abs_joints must be a multiple of 1/2 in [0, {n}], got {abs_joints}")
+    w = [1.0] * whole + ([0.5] if k - whole > 0.25 else [])
+    return w + [0.0] * (n - len(w))
+
+
+def planner_entries() -> list:
+    """The generic chapter-5 planners of a dual-arm library, one per :data:`VM_SHAPES`."""
+    from screwdq.symbolic import planner as sp
+    from screwdq.symbolic.domain import InputCheck
+
+    from .emit import Entry
+
+    out = []
+    for shape in VM_SHAPES:
+        types = vm_types(shape)
+        f = sp.planner_function(len(types), types, weights=True)
+        checks = tuple(InputCheck("screws", "unit_line", 6 * i) for i in range(len(types))) + (
+            InputCheck("x_vm_init", "unit_dq"), InputCheck("x_abs_ref_init", "unit_dq"),
+            InputCheck("x_abs_init", "unit_dq"), InputCheck("abs_line", "unit_line"))
+        out.append(Entry(f"vm_planner_{shape}", f,
+                         f"chapter-5 planner, Algorithm 1 lines 7-13 (E5 corrected) with Algorithms 3-4, "
+                         f"for a VM of joints {'-'.join(types)}: set-point and virtual sticks of one cycle",
+                         VM_MEANINGS, checks=checks))
+    return out
+
+
+def vm_shapes(entries) -> list[str]:
+    """Shapes of the ``vm_planner_<shape>`` functions among the entries, in order."""
+    return [e.name[len("vm_planner_"):] for e in entries if e.name.startswith("vm_planner_")]
+
+
 # -- the cycle ---------------------------------------------------------------------------
 def cts_laws(entries) -> list[tuple[str, str]]:
     """``(law, doc)`` of every ``cts_step_<law>`` among the library's entries, in order."""
@@ -293,11 +370,12 @@ def cycle_files(prefix: str, lib: str, entries, n: int) -> dict[str, str]:
     ``n``: the joint count.
     """
     laws = cts_laws(entries)
+    vms = vm_shapes(entries)
     byname = {e.name: e for e in entries}
     if not laws or "setpoint_linear" not in byname:
         raise InputError(f"{lib}: a cycle needs setpoint_linear and a cts_step_<law> function")
     qp = qp_files(prefix, lib, n)
-    used = ["setpoint_linear"] + [f"cts_step_{law}" for law, _ in laws]
+    used = ["setpoint_linear"] + [f"cts_step_{law}" for law, _ in laws] + [f"vm_planner_{k}" for k in vms]
     fns = {k: byname[k].function for k in used}
     ng = None
     for law, _ in laws:
@@ -308,6 +386,11 @@ def cycle_files(prefix: str, lib: str, entries, n: int) -> dict[str, str]:
         if ng is not None and shapes[5] != (ng, 1):
             raise InputError(f"{lib}: the cts laws take gains of different lengths")
         ng = shapes[5][0]
+    for shape in vms:
+        f, nv = fns[f"vm_planner_{shape}"], len(shape)
+        sig = [f.sparsity_in(i).shape for i in range(f.n_in())] + [f.sparsity_out(i).shape for i in range(f.n_out())]
+        if nv > VM_MAX or sig != [(6, nv), (nv, 1), (nv, 1)] + [(8, 1)] * 3 + [(6, 1)] + [(1, 1)] * 3 + [(8, 1)] * 5:
+            raise InputError(f"{lib}: vm_planner_{shape} has an unexpected signature {sig}")
     sz = {k: max(1, max(getattr(f, f"sz_{k}")() for f in fns.values())) for k in ("w", "iw", "arg", "res")}
     checks = "\n".join(f"typedef char {prefix}_cycle_fits_{k}_{kind}[({prefix}_{k}_SZ_{kind.upper()} <= "
                        f"{sz[kind]}) ? 1 : -1];" for k in used for kind in ("w", "iw", "arg", "res"))
@@ -321,11 +404,26 @@ def cycle_files(prefix: str, lib: str, entries, n: int) -> dict[str, str]:
     decls = "".join(_template("cycle_law.h.in").substitute(common, LAW=law, DOC=doc.replace("*/", "* /"))
                     for law, doc in laws)
     defs = "".join(_template("cycle_law.c.in").substitute(common, LAW=law) for law, _ in laws)
+    vm_decls = vm_defs = ""
+    if vms:
+        vm_bytes = _lp64_size([("double", 6 * VM_MAX + 2 * VM_MAX + 3 * 8 + 6 + 3)] + config + data_layout
+                              + [("double", 5 * 8 + 1)])
+        per = "".join(_template("vm_law.h.in").substitute(common, LAW=law) for law, _ in laws) + "".join(
+            _template("vm_shape.h.in").substitute(common, S=shape, NV=len(shape), TYPES="-".join(vm_types(shape)))
+            + "".join(_template("vm_cycle_shape_law.h.in").substitute(common, S=shape, LAW=law) for law, _ in laws)
+            for shape in vms)
+        vm_decls = _template("vm_cycle.h.in").substitute(common, VM_MAX=VM_MAX, SHAPES=", ".join(vms),
+                                                         VM_BYTES=vm_bytes, SHAPE_DECLS=per)
+        vm_defs = _template("vm_cycle.c.in").substitute(common, VM_MAX=VM_MAX) + "".join(
+            _template("vm_law.c.in").substitute(common, LAW=law) for law, _ in laws) + "".join(
+            _template("vm_shape.c.in").substitute(common, S=shape, NV=len(shape))
+            + "".join(_template("vm_cycle_shape_law.c.in").substitute(common, S=shape, LAW=law) for law, _ in laws)
+            for shape in vms)
     header = _template("cycle.h.in").substitute(
         common, GUARD=f"{pu}_CYCLE_H", LAWS=", ".join(law for law, _ in laws), DATA_BYTES=data_bytes,
         QP_BYTES=(qp.work_bytes + 7) // 8 * 8, SZ_W=sz["w"], SZ_IW=sz["iw"], SZ_ARG=sz["arg"], SZ_RES=sz["res"],
-        LAW_DECLS=decls)
-    source = _template("cycle.c.in").substitute(common, SIZE_CHECKS=checks, LAW_DEFS=defs)
+        LAW_DECLS=decls, VM_DECLS=vm_decls)
+    source = _template("cycle.c.in").substitute(common, SIZE_CHECKS=checks, LAW_DEFS=defs, VM_DEFS=vm_defs)
     files = dict(qp.files)
     files[f"{prefix}_cycle.h"] = header
     files[f"{prefix}_cycle.c"] = source

@@ -155,9 +155,13 @@ class ChainModel:
 
     ``fk(q)`` → (8,) UDQ ``[r; d]``; ``jacobian(q)`` → (6, n) screw Jacobian,
     twist ``[ω; v_o]``; ``conventional_jacobian(q)`` → (6, n), ``[ω; v_ee]``;
-    ``jacobian_dot(q, dq)`` → (6, n).  ``q`` in rad (revolute) or m (prismatic),
-    measured from the home configuration.  Numbers come from the specialised
-    Functions (:meth:`graphs`), or from ``evaluator(function, *inputs)`` when given.
+    ``jacobian_dot(q, dq)`` → (6, n); ``fk_jacobian(q)`` → both from one pass.  ``q`` in
+    rad (revolute) or m (prismatic), measured from the home configuration; a batch
+    ``q`` of shape (N, n) (one sample per row) gives the results stacked, (N, 8) /
+    (N, 6, n).  Numbers come from the specialised Functions (:meth:`graphs`), or from
+    ``evaluator(function, *inputs)`` when given; an evaluator may add ``batch(function,
+    *inputs)`` (a whole batch in one call) and ``fast(function)`` (a low-overhead single
+    call), as the generated C does (:class:`screwdq.codegen.clib.CLibrary`).
     """
 
     def __init__(self, table: ScrewTable, evaluator: Callable | None = None):

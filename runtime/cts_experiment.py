@@ -525,6 +525,28 @@ def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str
     return metrics
 
 
+def oscillation_index(v, rel: float = 0.2) -> float:
+    """Full swings of an error norm beyond one rise and one fall: its zig-zag legs of at least
+    ``rel`` × its peak (smaller wiggles are ignored), minus 2, halved; 0 for a single hump.
+
+    >>> oscillation_index(np.sin(np.linspace(0, np.pi, 50))), oscillation_index(np.abs(np.sin(np.linspace(0, 4 * np.pi, 200))))
+    (0.0, 3.0)
+    """
+    v = np.asarray(v, dtype=float)
+    peak = float(np.max(v)) if v.size else 0.0
+    if peak <= 0:
+        return 0.0
+    h, legs, lo, hi, up = rel * peak, 0, v[0], v[0], None
+    for x in v[1:]:
+        if up is not False and x < hi - h:     # a fall of h from the running high ends a rise
+            legs, up, lo = legs + (up is True), False, x
+        elif up is not True and x > lo + h:    # a rise of h from the running low ends a fall
+            legs, up, hi = legs + (up is False), True, x
+        hi, lo = (max(hi, x), lo) if up is not False else (hi, min(lo, x))
+    legs += up is not None
+    return max(legs - 2, 0) / 2
+
+
 def _metrics(L, experiment, controller, duration, backend, g, fallbacks, active, n_cycles) -> dict:
     moving = L["t"] <= duration
     res = {"experiment": experiment, "controller": controller, "duration_s": duration,
@@ -540,10 +562,7 @@ def _metrics(L, experiment, controller, duration, backend, g, fallbacks, active,
             res[f"{space}_{kind}_rms"] = float(np.sqrt(np.mean(v ** 2)))
             res[f"{space}_{kind}_max"] = float(np.max(v))
             res[f"{space}_{kind}_final"] = float(e[-1, j])
-            # total variation over twice the peak, minus 1: 0 for one rise and fall, +1 per extra full swing
-            peak = float(np.max(e[:, j]))
-            res[f"{space}_{kind}_oscillation"] = (max(float(np.sum(np.abs(np.diff(e[:, j])))) / (2 * peak) - 1, 0.0)
-                                                  if peak > 0 else 0.0)
+            res[f"{space}_{kind}_oscillation"] = oscillation_index(e[:, j])
     res["control_step_us_median"] = float(np.median(L["step_us"]))
     res["control_step_us_max"] = float(np.max(L["step_us"]))
     res["qp_us_median"] = float(np.median(L["qp_us"]))

@@ -297,7 +297,7 @@ def _count_chart(records: list, folder: str) -> str:
 
 # -- page ---------------------------------------------------------------------------------------------
 CSS = ("body{font-family:sans-serif;margin:1.5em;max-width:1500px}table{border-collapse:collapse;margin:.6em 0}"
-       "td,th{border:1px solid #ccc;padding:2px 6px;font-size:13px;vertical-align:top}th{background:#f3f3f3}"
+       "td,th{border:1px solid #ccc;padding:2px 5px;font-size:12px;vertical-align:top}th{background:#f3f3f3}"
        ".fail,.v-contradicted{color:#b00;font-weight:bold}.ok,.v-reproduced{color:#070;font-weight:bold}"
        ".warn,.v-not-reproduced{color:#a60;font-weight:bold}.v-not-checked{color:#777}"
        ".summary{display:flex;gap:1.5em;align-items:flex-start;flex-wrap:wrap}.summary>div{flex:1 1 420px}"
@@ -399,6 +399,11 @@ def _claims_table(claims) -> str:
     n = {v: sum(c.verdict == v for c in claims) for v in VERDICTS}
     h = [f"<div id='claims'><h2>Thesis claims: {n['reproduced']} reproduced, {n['not reproduced']} not reproduced, "
          f"{n['contradicted']} contradicted, {n['not checked']} not checked</h2>",
+         "<p style='font-size:12px'><span class='v-reproduced'>reproduced</span>: the thesis' effect or figure "
+         "holds in this run; <span class='v-not-reproduced'>not reproduced</span>: no clear effect, or another "
+         "size; <span class='v-contradicted'>contradicted</span>: the opposite holds, or the printed formula is "
+         "wrong (an erratum); <span class='v-not-checked'>not checked</span>: this run lacks the data. The "
+         "simulator is not Baxter: the verdicts are about this simulation.</p>",
          "<table id='claims-table'><tr><th>where</th><th>claim</th><th>thesis</th><th>ours</th><th>verdict</th>"
          "<th>reason</th></tr>"]
     for c in claims:

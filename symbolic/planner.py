@@ -187,7 +187,8 @@ def planner_initial(x_r_init, x_t_init, x_abs_ref=None):
 
 
 def planner_step(screws, types: Sequence[str], q_total, x_vm_init, x_abs_ref_init, x_abs_init,
-                 abs_line, theta_total, d_total, fraction, abs_joints=None, as_printed: bool = False):
+                 abs_line, theta_total, d_total, fraction, abs_joints=None, as_printed: bool = False,
+                 abs_weights=None):
     """One cycle of Algorithm 1 (lines 7–13), E5 corrected: ``[ᵇx_abs^des; ʳx_rVS; ᵗx_tVS; ʳx_vm; ʳx_abs]``.
 
     ``fraction`` = currentTime/totalTime (line 7), clamped to [0, 1] so the end
@@ -196,7 +197,11 @@ def planner_step(screws, types: Sequence[str], q_total, x_vm_init, x_abs_ref_ini
     ``theta_total`` [rad], ``d_total`` [m] (E5: "g_abs" means θ); ``abs_joints``
     the joints moving the absolute frame (default ``n/2``, line 10).
     ``as_printed=True`` evaluates lines 9, 10, 12 as printed (total displacement and
-    total absolute screw: the set-points jump at t = 0, E5).  Output 40-vector.
+    total absolute screw: the set-points jump at t = 0, E5).  ``abs_weights`` (n values,
+    may be symbolic; replaces ``abs_joints``): line 10 as ``FKM(w ∘ q̂_now, ʳx_abs^init, n)``
+    -- ``abs_joints = k`` is the weights ``[1]*⌊k⌋ + [½ if k is half-integer] + [0]*…``
+    (a zero-weight joint is the identity), so one function serves every choice of the
+    absolute frame's link.  Output 40-vector.
 
     >>> x_vm = [1, 0, 0, 0, 0, 0, 0.3, 0]                    # tool 0.6 m along the ref's y
     >>> S = vm_screws_on_segment(x_vm, [[0, 0, 1], [0, 0, 1]])
@@ -207,6 +212,10 @@ def planner_step(screws, types: Sequence[str], q_total, x_vm_init, x_abs_ref_ini
     [0.92388, 0, 0, 0.382683, 0, 0, 0.284776, 0]
     >>> show(planner_step(*args, 0.5, as_printed=True)[24:32])  # printed line 9: already the end
     [0.707107, 0, 0, 0.707107, 0, 0, 0.241421, 0]
+    >>> show(planner_step(*args, 0.5, abs_weights=[1, 0])[32:40])  # weights [1, 0] = abs_joints 1 (n/2)
+    [0.980785, 0, 0, 0.19509, 0, 0.009755, 0.147118, 0]
+    >>> show(planner_step(*args, 0.5)[32:40])
+    [0.980785, 0, 0, 0.19509, 0, 0.009755, 0.147118, 0]
     """
     screws = _mat(screws)
     n = len(types)
@@ -215,8 +224,12 @@ def planner_step(screws, types: Sequence[str], q_total, x_vm_init, x_abs_ref_ini
     q_now = f * q_total                                                # line 8
     q_fk = q_total if as_printed else q_now
     x_vm = vm_forward_kinematics(screws, types, x_vm_init, q_fk)       # line 9
-    k = n / 2 if abs_joints is None else abs_joints
-    x_ar = vm_forward_kinematics(screws, types, x_abs_ref_init, q_fk, joints=k)   # line 10
+    if abs_weights is None:
+        k = n / 2 if abs_joints is None else abs_joints
+        x_ar = vm_forward_kinematics(screws, types, x_abs_ref_init, q_fk, joints=k)   # line 10
+    else:
+        w = column(abs_weights, n, "absolute-frame joint weights")
+        x_ar = forward_kinematics(screws, list(types), x_abs_ref_init, w * q_fk)    # line 10, weighted
     g = 1 if as_printed else f                                            # line 11
     line = column(abs_line, 6, "absolute screw line")
     motion = exp_screw(g * as_casadi(theta_total), g * as_casadi(d_total), line[0:3], line[3:6])
@@ -225,16 +238,23 @@ def planner_step(screws, types: Sequence[str], q_total, x_vm_init, x_abs_ref_ini
     return ca.vertcat(x_abs, sticks, x_vm, x_ar)
 
 
-def planner_function(n: int, types: Sequence[str], as_printed: bool = False, abs_joints=None) -> ca.Function:
+def planner_function(n: int, types: Sequence[str], as_printed: bool = False, abs_joints=None,
+                     weights: bool = False) -> ca.Function:
     """A CasADi Function of :func:`planner_step` for an n-joint VM (generic: screws are inputs).
 
     ``planner(screws 6×n, q_total, x_vm_init, x_abs_ref_init, x_abs_init, abs_line,
-    theta_total, d_total, fraction) → (x_abs_d, stick_r, stick_t, x_vm, x_abs_ref)``.
+    theta_total, d_total, fraction) → (x_abs_d, stick_r, stick_t, x_vm, x_abs_ref)``;
+    ``weights=True`` adds the input ``abs_weights`` (n) after ``q_total`` (line 10 weighted,
+    see :func:`planner_step`; the function is then named ``vm_planner_w``).
 
     >>> f = planner_function(1, ["revolute"])
     >>> out = f(ca.DM([0, 0, 1, 0, 0, 0]), ca.pi / 2, IDENTITY, IDENTITY, IDENTITY,
     ...         [0, 0, 1, 0, 0, 0], 0, 0, 1.0)
     >>> show(out[1])                                          # reference stick turned 45° (half)
+    [0.92388, 0, 0, 0.382683, 0, 0, 0, 0]
+    >>> fw = planner_function(1, ["revolute"], weights=True)
+    >>> show(fw(ca.DM([0, 0, 1, 0, 0, 0]), ca.pi / 2, 0.5, IDENTITY, IDENTITY, IDENTITY,
+    ...         [0, 0, 1, 0, 0, 0], 0, 0, 1.0)[1])            # weight ½ = abs_joints ½
     [0.92388, 0, 0, 0.382683, 0, 0, 0, 0]
     """
     if len(types) != n:
@@ -244,11 +264,12 @@ def planner_function(n: int, types: Sequence[str], as_printed: bool = False, abs
     xv, xa, xb = ca.SX.sym("x_vm_init", 8), ca.SX.sym("x_abs_ref_init", 8), ca.SX.sym("x_abs_init", 8)
     line = ca.SX.sym("abs_line", 6)
     th, d, fr = ca.SX.sym("theta_total"), ca.SX.sym("d_total"), ca.SX.sym("fraction")
-    out = planner_step(S, types, q, xv, xa, xb, line, th, d, fr, abs_joints, as_printed)
-    names = ["screws", "q_total", "x_vm_init", "x_abs_ref_init", "x_abs_init", "abs_line",
-             "theta_total", "d_total", "fraction"]
-    return ca.Function("vm_planner" + ("_as_printed" if as_printed else ""),
-                       [S, q, xv, xa, xb, line, th, d, fr],
+    w = ca.SX.sym("abs_weights", n) if weights else None
+    out = planner_step(S, types, q, xv, xa, xb, line, th, d, fr, abs_joints, as_printed, w)
+    names = ["screws", "q_total"] + (["abs_weights"] if weights else []) + [
+        "x_vm_init", "x_abs_ref_init", "x_abs_init", "abs_line", "theta_total", "d_total", "fraction"]
+    return ca.Function("vm_planner" + ("_w" if weights else "") + ("_as_printed" if as_printed else ""),
+                       [S, q] + ([w] if weights else []) + [xv, xa, xb, line, th, d, fr],
                        [out[0:8], out[8:16], out[16:24], out[24:32], out[32:40]], names,
                        ["x_abs_d", "stick_r", "stick_t", "x_vm", "x_abs_ref"], {"cse": True})
 

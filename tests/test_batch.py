@@ -72,6 +72,25 @@ def test_c_batch_is_one_call_and_names_a_bad_row():
 
 
 @needs_cc
+def test_c_batch_split_over_threads(monkeypatch):
+    """Chunks of a batch run in parallel threads: results as Pinocchio's, the first bad row named."""
+    from screwdq.codegen import clib
+
+    monkeypatch.setattr(clib, "BATCH_CHUNK", 16)
+    monkeypatch.setattr(clib, "batch_threads", lambda n: max(1, min(3, n // 16)))
+    m = screwdq.load("baxter_right", backend="c")
+    ref = PinocchioChain(m.table)
+    Q, _ = _batch(m, np.random.default_rng(3), 100)
+    X, J = m.fk_jacobian(Q)
+    for i in range(0, 100, 7):
+        x, Jw, _, _ = ref.evaluate(Q[i], np.zeros(7))
+        assert pose_error(X[i], x) < 1e-10 and np.abs(J[i] - Jw).max() < 1e-10
+    Q[[90, 40]] = np.nan                       # in the third and the first chunk
+    with pytest.raises(InputError, match="row 40"):
+        m.evaluator.batch("fk", Q)
+
+
+@needs_cc
 def test_fast_single_call_inputs_and_threads():
     """Lists, integer and non-contiguous inputs give the same pose; NaN is refused; threads
     sharing one model get their own results."""

@@ -25,6 +25,17 @@ def _chromium():
 
 @pytest.fixture(scope="module")
 def quick_report(tmp_path_factory):
+    """``screwdq report --quick`` into a temporary folder (a few minutes).
+
+    ``SCREWDQ_TEST_REPORT=DIR`` checks the report a ``screwdq report --quick --out DIR`` of the
+    same tree has just written instead (CI runs that command first, as the README's main job, so
+    the suite does not run it a second time); its exit status was 0 or CI stopped there.
+    """
+    pre = os.environ.get("SCREWDQ_TEST_REPORT")
+    if pre and os.path.isfile(os.path.join(pre, "index.html")):
+        from pathlib import Path
+
+        return Path(pre).resolve(), subprocess.CompletedProcess(["screwdq", "report"], 0, "", "")
     out = tmp_path_factory.mktemp("rep") / "report"
     p = subprocess.run([sys.executable, "-m", "screwdq.cli", "report", "--quick", "--out", str(out)],
                        capture_output=True, text=True)
@@ -63,7 +74,7 @@ def test_report_quick(quick_report):
         assert f"id='{c['evidence'][1:]}'" in page, c
     assert sum(c["verdict"] != "not checked" for c in claims) >= 20
     assert (out / "report.md").exists() and "| **reproduced** |" in (out / "report.md").read_text()
-    assert not [f for f in os.listdir(out.parent) if f.startswith(".report-")]
+    assert not [f for f in os.listdir(out.parent) if f.startswith((f".tmp-{out.name}-", f".old-{out.name}-"))]
     assert not _modes(out)
 
 

@@ -51,10 +51,30 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 TARGETS = {"fk_jacobian": ("ratio", 3.0), "rnea": ("ratio", 2.0), "cts_step": ("ours_ns", 1000.0),
            "rac_step": ("ours_ns", 3000.0)}
 
+#: Target of the whole CTS cycle row (issue 14; reported, not asserted): ours p50 below this, and
+#: at least this ratio.
+CYCLE_TARGET = (10000.0, 2.0)
+
+#: The ``cts_cycle`` row's note (what both sides compute).
+CYCLE_NOTE = ("whole CTS cycle on a cts-abs-translation-like task (0.2 m along z in 8 s, relative pose "
+              "held, limits q0 -/+ 1.5 rad and 2 rad/s, period 0.01 s, mu 0.01, gains 250). Ours: the "
+              "generated sdq_<dual>_cts_cycle_<law> (set-points, CTS step, damped least squares by "
+              "Cholesky, OSQP only when a bound would be active). Pinocchio: exp6 set-point, the cts_step "
+              "row's FK, frame Jacobians and log6, Eigen LDLT of J'J + mu^2 I with the same rule, and "
+              "OSQP when a bound is active -- the generated solver's OSQP sources (OSQP's own library "
+              "code, through sdq_<dual>_qp_osqp on P and c formed by Eigen), since the osqp wheel ships "
+              "no C library. ours_ns/pinocchio_ns: a cycle with no bound active (small tracking error, "
+              "the common case); *_active_ns: velocity bounds active, warm-started OSQP on both sides "
+              "(mean ADMM iterations in *_active_iterations).")
+
 def check_tolerance(name: str) -> float:
     """Largest |ours − Pinocchio| allowed for a harness agreement check at the bench configuration:
     ``screwdq verify``'s tolerances (``DYN_TOL`` for RNEA and CRBA, ``PIN_TOL`` for poses and
     Jacobians).  Above it the rows would not time the same computation and the bench fails."""
+    if name == "cts_cycle_decision":      # the number of cycles on which the two sides' rules differ
+        return 0.0
+    if name == "cts_cycle_qp":            # the same QP solved twice: OSQP at eps 1e-10 on |P dq| ~ 10-100
+        return 1e-8
     return DYN_TOL if name in ("rnea", "mass_matrix") else PIN_TOL
 
 
@@ -110,13 +130,19 @@ def _matrix_library(name: str, table) -> BenchLibrary:
                         "in memory", man)
 
 
-def _library(target, generated: str) -> BenchLibrary:
+#: Files of a dual-arm library's whole cycle (its QP solver and cycle functions), compiled in too.
+CYCLE_FILES = ("_qp.c", "_qp.h", "_cycle.c", "_cycle.h")
+
+
+def _library(target, generated: str, extra=()) -> BenchLibrary:
     """A target's sources: from ``generated/<lib>/`` when byte-identical to a fresh generation, else
-    the fresh (in-memory) generation."""
+    the fresh (in-memory) generation.  ``extra``: suffixes of further files ``<prefix><suffix>``
+    to take along when the library has them (e.g. :data:`CYCLE_FILES`)."""
     files = codegen.build_library(target)
     man = json.loads(files["manifest.json"])
     prefix = man["prefix"]
     wanted = {k: files[k] for k in (f"{prefix}.c", f"{prefix}.h", "manifest.json")}
+    wanted.update({prefix + x: files[prefix + x] for x in extra if prefix + x in files})
     folder = os.path.join(generated, c_identifier(target.name))
     origin = folder if os.path.isdir(folder) and not stale_files(folder, wanted) else "in memory"
     if origin != "in memory":
@@ -205,7 +231,7 @@ def plan(model: str | None = None, generated: str | None = None) -> BenchPlan:
     defines += ["SDQ_HAVE_RAC"] if "rac_step" in rows else []
     dual = None
     if spec.dual:
-        dual = _library(targets[spec.dual_name], generated)
+        dual = _library(targets[spec.dual_name], generated, CYCLE_FILES)
         fn = cts_step_function(dual.manifest)
         if fn is None:
             raise RuntimeError(f"{dual.name}: no DQ CTS step (cts_step_dq…) in the library")
@@ -217,6 +243,10 @@ def plan(model: str | None = None, generated: str | None = None) -> BenchPlan:
             raise RuntimeError(f"{dual.name}: manifest joints differ from the robot file's arms")
         defines += ["SDQ_HAVE_DUAL", f'SDQ_DUAL_HEADER="{dual.prefix}.h"', f"SDQ_DUAL_PREFIX={dual.prefix}_",
                     f"N_TOOL={n_tool}", f"SDQ_CTS_STEP={fn}"]
+        if all(dual.prefix + x in dual.files for x in CYCLE_FILES):
+            cyc = "cts_cycle_" + fn[len("cts_step_"):]
+            rows["cts_cycle"] = (dual.name, cyc)
+            defines += ["SDQ_HAVE_CYCLE", f'SDQ_CYCLE_HEADER="{dual.prefix}_cycle.h"', f"SDQ_CTS_CYCLE={cyc}"]
     matrix = None
     table = robot.table(ref)
     if table.source.lower().endswith(".urdf"):
@@ -267,7 +297,7 @@ def build(p: BenchPlan, work: str, say=print) -> str:
             with open(os.path.join(work, fname if fname != "manifest.json" else f"{lib.name}.manifest.json"),
                       "wb") as fh:
                 fh.write(data)
-        srcs.append(f"{lib.prefix}.c")
+        srcs += sorted(k for k in lib.files if k.endswith(".c"))   # the library (and its QP and cycle)
     shutil.copy(os.path.join(HERE, "bench_src", "harness.cpp"), work)
     with open(os.path.join(work, "input.txt"), "w") as fh:
         fh.write(_input_text(p))
@@ -325,10 +355,12 @@ def measure(model: str | None = None, generated: str | None = None, inner: int =
     finally:
         shutil.rmtree(work, ignore_errors=True)
     libs_by_name = {lib.name: lib for lib in libs}
-    rows, checks, flops, sincos, matrix = [], {}, None, None, {}
+    rows, checks, flops, sincos, matrix, cycle = [], {}, None, None, {}, {}
     for line in r.stdout.splitlines():
         parts = line.split()
-        if parts and parts[0] == "MATRIX":
+        if parts and parts[0] == "CYCLE":
+            cycle[parts[1]] = tuple(map(float, parts[2:12]))
+        elif parts and parts[0] == "MATRIX":
             matrix[parts[1]] = tuple(map(float, parts[2:5]))
         elif parts and parts[0] == "FLOPS":
             flops = float(parts[1])
@@ -354,13 +386,23 @@ def measure(model: str | None = None, generated: str | None = None, inner: int =
                 rec["target_met"] = bool(rec[kind] >= val if kind == "ratio" else rec[kind] < val)
             rows.append(rec)
     for rec in rows:
+        if rec["name"] == "cts_cycle" and "cts_cycle" in cycle:
+            o, omin, omax, pm, pmin, pmax, it_o, it_p, t_int, t_act = cycle["cts_cycle"]
+            ns, ratio = CYCLE_TARGET
+            rec.update({"ours_active_ns": o, "ours_active_min_ns": omin, "ours_active_max_ns": omax,
+                        "pinocchio_active_ns": pm, "pinocchio_active_min_ns": pmin, "pinocchio_active_max_ns": pmax,
+                        "ratio_active": pm / o, "ours_active_iterations": it_o, "pinocchio_active_iterations": it_p,
+                        "t_interior_s": t_int, "t_active_s": t_act, "note": CYCLE_NOTE,
+                        "target": f"ours_ns < {ns:g} and ratio >= {ratio:g}",
+                        "target_met": bool(rec["ours_ns"] < ns and rec["ratio"] >= ratio)})
         if rec["name"] in matrix and p.matrix is not None:
             m, mmin, mmax = matrix[rec["name"]]
             rec.update({"matrix_ns": m, "matrix_min_ns": mmin, "matrix_max_ns": mmax,
                         "matrix_ops": _counts(p.matrix, MATRIX_ROWS[rec["name"]]),
                         "matrix_function": f"{p.matrix.prefix}_{MATRIX_ROWS[rec['name']]}"})
     got = [rec["name"] for rec in rows]
-    if sorted(got) != sorted(p.rows) or flops is None or sincos is None:
+    if sorted(got) != sorted(p.rows) or flops is None or sincos is None \
+            or ("cts_cycle" in p.rows and "cts_cycle" not in cycle):
         raise RuntimeError(f"harness output incomplete: rows {got}, expected {sorted(p.rows)}")
     bad = {k: v for k, v in checks.items() if not (math.isfinite(v) and v <= check_tolerance(k))}
     if bad:
@@ -415,8 +457,9 @@ def python_rows(model: str | None = None, quick: bool = False, c_rows=(), say=pr
     ``py_batch_fk_jacobian_100k``: ``fk_jacobian`` of 100 000 configurations of the arm the
     harness times (its dual pair's reference arm), one call into the generated C's batch
     loop, against a Python loop over Pinocchio (``computeFrameJacobian`` +
-    ``updateFramePlacement`` per configuration on the arm-reduced model), timed in turns.  ``py_single_fk``: one ``fk(q)`` call against
-    ``pinocchio.forwardKinematics(model, data, q)`` (joint placements only; ``pinocchio_frame_ns``
+    ``updateFramePlacement`` per configuration on the arm-reduced model), the two timed in
+    turns.  ``py_single_fk``: one ``fk(q)`` call against ``pinocchio.forwardKinematics(model,
+    data, q)`` (joint placements only; ``pinocchio_frame_ns``
     adds ``updateFramePlacement``, the same output as ours); ``overhead_ns`` = the call minus
     the harness' C ``fk`` row.  Both sides get new configurations drawn beforehand.
     """
@@ -455,7 +498,7 @@ def python_rows(model: str | None = None, quick: bool = False, c_rows=(), say=pr
         for qp in P:
             pin.computeFrameJacobian(red, data, qp, fid, pin.LOCAL_WORLD_ALIGNED)
             pin.updateFramePlacement(red, data, fid)
-    ours, theirs = _interleaved(lambda: arm.fk_jacobian(Q), pin_loop, 1, repeats)
+    ours, theirs = _interleaved(lambda: arm.fk_jacobian(Q), pin_loop, 1, max(repeats, 5))
     rows = [{"name": "py_batch_fk_jacobian_100k", "ours_ns": ours[0], "ours_min_ns": ours[1], "ours_max_ns": ours[2],
              "pinocchio_ns": theirs[0], "pinocchio_min_ns": theirs[1], "pinocchio_max_ns": theirs[2],
              "ratio": theirs[0] / ours[0], "library": arm.name, "function": f"sdq_{arm.name}_fk_jacobian_batch",
@@ -499,7 +542,7 @@ def format_table(res: dict) -> str:
     lines.append(f"{'row':<14} {'ours ns':>9} {'(min-max)':>17} {'pinocchio ns':>13} {'(min-max)':>17} "
                  f"{'ratio':>6} {'floor ns':>9} {'x floor':>8} {'matrix ns':>10} {'mults ours/matrix':>17}  target")
     for r in res["rows"]:
-        if r.get("section") == "python" and not lines[-1].startswith("python"):
+        if r.get("section") == "python" and not any(x.startswith("python, per call") for x in lines):
             lines.append("python, per call (py_batch: the whole batch; ratio: Pinocchio's Python / ours):")
         tgt = f"{r['target']}: {'met' if r['target_met'] else 'NOT met'}" if "target" in r else ""
         floor = f"{r['floor_ns']:9.1f} {r['over_floor']:8.2f}" if "floor_ns" in r else f"{'':9} {'':8}"
@@ -508,6 +551,10 @@ def format_table(res: dict) -> str:
         lines.append(f"{r['name']:<14} {r['ours_ns']:9.1f} {r['ours_min_ns']:8.1f}-{r['ours_max_ns']:<8.1f} "
                      f"{r['pinocchio_ns']:13.1f} {r['pinocchio_min_ns']:8.1f}-{r['pinocchio_max_ns']:<8.1f} "
                      f"{r['ratio']:6.2f} {floor} {mx}  {tgt}")
+        if "ours_active_ns" in r:
+            lines.append(f"{'  bound active':<14} {r['ours_active_ns']:9.1f} {'':17} {r['pinocchio_active_ns']:13.1f} "
+                         f"{'':17} {r['ratio_active']:6.2f}  (OSQP on both sides, mean iterations "
+                         f"{r['ours_active_iterations']:.1f} / {r['pinocchio_active_iterations']:.1f})")
     lines.append(f"scalar multiply-add rate {res['flops_per_ns']:.2f} flop/ns; sin+cos {res['sincos_ns']:.1f} ns")
     if res.get("checks"):
         lines.append("agreement with Pinocchio (max abs diff): "

@@ -32,7 +32,7 @@ import numpy as np
 
 from screwdq.codegen import target_files
 
-from .fuzz import cases_for, make_context, target_functions
+from .fuzz import cases_for, in_domain, make_context, target_functions
 
 
 def _c_array(name: str, values) -> str:
@@ -190,5 +190,7 @@ def harness_inputs(name: str, seed: int = 0) -> tuple[dict, dict, dict]:
     for rec in man["functions"]:
         # a plain random case (index 60: past the all-equal special vectors)
         cases = cases_for(ctx, rec, fns[rec["function"]], 64)
-        inputs[rec["function"]] = cases[60][1]
+        # the first in-domain case from index 60 on (a set-point's line must be a unit line, …)
+        ok = [c for _, c in cases[60:] + cases[:60] if in_domain(rec, c)]
+        inputs[rec["function"]] = ok[0] if ok else cases[60][1]
     return man, inputs, files

@@ -4,8 +4,12 @@
  *
  * Model baxter_left: 7 joints (left_s0, left_s1, left_e0, left_e1, left_w0, left_w1, left_w2), base link base, tip link left_hand_link.
  * Screw-table SHA-256: a7249af191f6924a596d0d9e4b9bc4025b42383e7aea11c42c5f95b3902a75bc.
- * Specialised functions fold this model's constants (axes expressed in the home frame,
- * constants within 1e-14 of 0 or +-1 rounded); FN_generic take the screws S and home pose x0 at run time.
+ * Specialised functions fold this model's constants, each function in its cheapest form
+ * (manifest 'formulation'): 'local' / 'local-matrix' = the URDF's joint frames (DQ products or
+ * the rotation-matrix pass), constants within 1e-09 of 0, +-1/2, +-sqrt(1/2), +-1 rounded
+ * (kept only while the rounded chain matches the unrounded one); 'screw' = the home screws
+ * in the home frame, constants within 1e-14 of 0 or +-1 rounded.
+ * FN_generic take the screws S and home pose x0 at run time.
  * Whole resolved-acceleration cycles: sdq_baxter_left_cycle.h.
  *
  * Conventions: quaternion [w, x, y, z] (scalar first); dual quaternion

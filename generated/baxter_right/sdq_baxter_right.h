@@ -4,8 +4,12 @@
  *
  * Model baxter_right: 7 joints (right_s0, right_s1, right_e0, right_e1, right_w0, right_w1, right_w2), base link base, tip link right_hand_link.
  * Screw-table SHA-256: bb7b0946d8c8b7d5fa3036d43a1b536274eebeebf4328edc0dc23e7ba451c1ea.
- * Specialised functions fold this model's constants (axes expressed in the home frame,
- * constants within 1e-14 of 0 or +-1 rounded); FN_generic take the screws S and home pose x0 at run time.
+ * Specialised functions fold this model's constants, each function in its cheapest form
+ * (manifest 'formulation'): 'local' / 'local-matrix' = the URDF's joint frames (DQ products or
+ * the rotation-matrix pass), constants within 1e-09 of 0, +-1/2, +-sqrt(1/2), +-1 rounded
+ * (kept only while the rounded chain matches the unrounded one); 'screw' = the home screws
+ * in the home frame, constants within 1e-14 of 0 or +-1 rounded.
+ * FN_generic take the screws S and home pose x0 at run time.
  * Whole resolved-acceleration cycles: sdq_baxter_right_cycle.h.
  *
  * Conventions: quaternion [w, x, y, z] (scalar first); dual quaternion

@@ -4,8 +4,12 @@
  *
  * Model test_chain: 4 joints (j1, j2, j3, j4), base link base_link, tip link tool.
  * Screw-table SHA-256: 3a74bf6bd3f3e94dabd6d9d4c9aea85684a4f4b228816d59fddd841fa73b55bc.
- * Specialised functions fold this model's constants (axes expressed in the base frame,
- * constants within 1e-14 of 0 or +-1 rounded); FN_generic take the screws S and home pose x0 at run time.
+ * Specialised functions fold this model's constants, each function in its cheapest form
+ * (manifest 'formulation'): 'local' / 'local-matrix' = the URDF's joint frames (DQ products or
+ * the rotation-matrix pass), constants within 1e-09 of 0, +-1/2, +-sqrt(1/2), +-1 rounded
+ * (kept only while the rounded chain matches the unrounded one); 'screw' = the home screws
+ * in the base frame, constants within 1e-14 of 0 or +-1 rounded.
+ * FN_generic take the screws S and home pose x0 at run time.
  * Whole resolved-acceleration cycles: sdq_test_chain_cycle.h.
  *
  * Conventions: quaternion [w, x, y, z] (scalar first); dual quaternion

@@ -5,6 +5,8 @@
 //   SDQ_HAVE_DYNAMICS, SDQ_HAVE_RAC                                  its rnea/mass_matrix, rac_dq_step
 //   SDQ_HAVE_DUAL, SDQ_DUAL_HEADER, SDQ_DUAL_PREFIX, N_TOOL,
 //   SDQ_CTS_STEP=<function>                                          the dual arm's CTS step
+//   SDQ_HAVE_CYCLE, SDQ_CYCLE_HEADER="sdq_<dual>_cycle.h",
+//   SDQ_CTS_CYCLE=<function>                                         its whole cycle (set-point + step + QP)
 // The arms themselves (URDF, base and tip links, joint names, base placement in the robot's
 // common frame) come from the input file named on the command line:
 //   harness INPUT inner repeats
@@ -27,6 +29,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -62,6 +65,9 @@ extern "C" {
 #endif
 #ifdef SDQ_HAVE_DUAL
 #include SDQ_DUAL_HEADER
+#endif
+#ifdef SDQ_HAVE_CYCLE
+#include SDQ_CYCLE_HEADER
 #endif
 }
 
@@ -499,6 +505,176 @@ int main(int argc, char** argv) {
       g_sink += Jtask(11, NQ - 1) + xip[0];
     }, inner, repeats);
     row("cts_step", ours, pin);
+#ifdef SDQ_HAVE_CYCLE
+    // ---- whole CTS cycle: set-point at t + CTS step + redundancy QP -> joint-velocity command --------
+    // Task (like cts-abs-translation): the absolute frame translates d_f = 0.2 m along base z in
+    // t_f = 8 s (linear screw profile (2.38)), the relative pose held; limits q0 -/+ 1.5 rad, 2 rad/s,
+    // control period 0.01 s, damping mu = 0.01, gains 250.  Ours: SDQ_CTS_CYCLE (set-points,
+    // SDQ_CTS_STEP, the damped solution, OSQP only when a bound would be active).  Pinocchio: exp6
+    // set-point, the CTS step above (FK, frame Jacobians, log6), Eigen's LDLT of J'J + mu^2 I with the
+    // same rule (strictly inside the bounds by 1e-9: done; else OSQP -- the generated solver's OSQP
+    // library code through SDQ_DUAL_PREFIX qp_osqp, on P and c formed by Eigen, warm-started in its
+    // own work block).  Timed twice: at t_int (small tracking error, no bound active: the common
+    // cycle) and at t_act = t_f (a large error: velocity bounds active, OSQP on both sides).
+    {
+      typedef SDQ_XCAT(SDQ_DUAL_PREFIX, cts_data) CycleData;
+      typedef SDQ_XCAT(SDQ_DUAL_PREFIX, cts_config) CycleConfig;
+      typedef SDQ_XCAT(SDQ_DUAL_PREFIX, cts_out) CycleOut;
+      typedef SDQ_XCAT(SDQ_DUAL_PREFIX, qp_work) QPWork;
+      typedef SDQ_XCAT(SDQ_DUAL_PREFIX, qp_info) QPInfo;
+      const double period = 0.01, mu = 0.01, t_f = 8.0, d_f = 0.2, gain = 250.0, vmax = 2.0;
+      const int NP = NQ * (NQ + 1) / 2;
+      to_pin(R, xq.data(), qpr); to_pin(T, xq.data() + NR, qpt);   // realign after the timed perturbations
+      for (int k = 0; k < 8; ++k) { xad[k] = (k == 0); xrd[k] = (k == 0); }
+      DUAL_FN(SDQ_CTS_STEP)(c.arg.data(), c.res.data(), c.iw.data(), c.w.data(), 0);   // xa, xr: the start poses
+      std::unique_ptr<CycleConfig> cfg(new CycleConfig());
+      std::unique_ptr<CycleData> cyc(new CycleData()), cyc_act(new CycleData());
+      std::vector<double> lower(NQ), upper(NQ);
+      for (int k = 0; k < 8; ++k) {
+        cfg->stick_r[k] = stick_r[k]; cfg->stick_t[k] = stick_t[k];
+        cfg->frame[0][k] = xa[k]; cfg->x0[0][k] = xa[k]; cfg->hold[1][k] = xr[k];
+        cfg->frame[1][k] = cfg->x0[1][k] = cfg->hold[0][k] = (k == 0);
+      }
+      for (size_t k = 0; k < sizeof cfg->gains / sizeof cfg->gains[0]; ++k) cfg->gains[k] = gain;
+      for (int k = 0; k < NQ; ++k) {
+        lower[k] = cfg->lower[k] = xq[k] - 1.5; upper[k] = cfg->upper[k] = xq[k] + 1.5; cfg->vmax[k] = vmax;
+      }
+      cfg->dt = period; cfg->mu = mu; cfg->w = 0.0;
+      const double zline[6] = {0, 0, 1, 0, 0, 0};
+      for (int k = 0; k < 6; ++k) cfg->line[0][k] = zline[k];
+      cfg->theta_f[0] = 0.0; cfg->d_f[0] = d_f; cfg->t_f[0] = t_f; cfg->t_f[1] = t_f;
+      cfg->moving[0] = 1; cfg->moving[1] = 0; cfg->qp_options = 0;
+      if (DUAL_FN(cts_init)(cyc.get(), cfg.get()) || DUAL_FN(cts_init)(cyc_act.get(), cfg.get()))
+        throw std::runtime_error("cts_cycle: the generated cycle rejected the configuration");
+      CycleOut out;
+      // Pinocchio's start poses and the task line in the base frame
+      pinocchio::forwardKinematics(mr, dr, qpr); pinocchio::updateFramePlacement(mr, dr, fr);
+      pinocchio::forwardKinematics(mt, dt, qpt); pinocchio::updateFramePlacement(mt, dt, ft);
+      pinocchio::SE3 Mabs0, Trel0;
+      {
+        const pinocchio::SE3 Tr = dr.oMf[fr] * Sr, Tt = dt.oMf[ft] * St;
+        Trel0 = Tr.actInv(Tt);
+        Mabs0 = pinocchio::SE3(Tr.rotation() * pinocchio::exp3(0.5 * pinocchio::log3(Trel0.rotation())),
+                               0.5 * (Tr.translation() + Tt.translation()));
+      }
+      const pinocchio::Motion line0 = Mabs0.act(pinocchio::Motion(Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 1)));
+      auto setpoint = [&](double t) {   // x_d = exp(theta^/2 s^) x0 (A.36): exp6 of the screw displacement
+        const double tau = std::min(std::max(t / t_f, 0.0), 1.0), d = d_f * tau, th = 0.0;
+        return pinocchio::exp6(pinocchio::Motion(th * line0.linear() + d * line0.angular(), th * line0.angular())) * Mabs0;
+      };
+      // The Pinocchio side's QP: Eigen LDLT damped solution; OSQP (the same library code) when a
+      // bound would be active.  Returns 0 interior, 1 OSQP solved, 2 infeasible limits, 3 OSQP failed.
+      Eigen::MatrixXd A(NQ, NQ);
+      Eigen::VectorXd bq(NQ), lo(NQ), hi(NQ), dqp(NQ), cq(NQ);
+      Eigen::LDLT<Eigen::MatrixXd> ldlt(NQ);
+      std::vector<double> Px(NP);
+      std::unique_ptr<QPWork> pwork(new QPWork()), pwork_act(new QPWork());
+      DUAL_FN(qp_init)(pwork.get()); DUAL_FN(qp_init)(pwork_act.get());
+      QPInfo pinfo;
+      auto pin_qp = [&](const auto& Jm, const auto& x, const double* qv, QPWork* work) -> int {
+        A.noalias() = Jm.transpose() * Jm;
+        A.diagonal().array() += mu * mu;
+        bq.noalias() = Jm.transpose() * x;
+        ldlt.compute(A);
+        dqp = ldlt.solve(bq);
+        bool inside = true, feasible = true;
+        for (int k = 0; k < NQ; ++k) {
+          lo[k] = std::max((lower[k] - qv[k]) / period, -vmax);
+          hi[k] = std::min((upper[k] - qv[k]) / period, vmax);
+          feasible = feasible && lo[k] <= hi[k] + 1e-12;
+          inside = inside && dqp[k] > lo[k] + 1e-9 && dqp[k] < hi[k] - 1e-9;
+        }
+        if (!feasible) return 2;
+        if (inside) return 0;
+        for (int j = 0, e = 0; j < NQ; ++j)
+          for (int i = 0; i <= j; ++i) Px[e++] = 2.0 * A(i, j);
+        cq = -2.0 * bq;
+        return DUAL_FN(qp_osqp)(work, Px.data(), cq.data(), lo.data(), hi.data(), dqp.data(), &pinfo) == 0 ? 1 : 3;
+      };
+      Eigen::VectorXd qcmd(NQ);
+      auto pin_cycle = [&](double t, QPWork* work) -> int {
+        pinocchio::computeJointJacobians(mr, dr, qpr); pinocchio::updateFramePlacement(mr, dr, fr);
+        pinocchio::computeJointJacobians(mt, dt, qpt); pinocchio::updateFramePlacement(mt, dt, ft);
+        Jpr.setZero(); Jl.setZero();
+        pinocchio::getFrameJacobian(mr, dr, fr, pinocchio::WORLD, Jpr);
+        pinocchio::getFrameJacobian(mt, dt, ft, pinocchio::WORLD, Jl);
+        const pinocchio::SE3 Tr = dr.oMf[fr] * Sr, Tt = dt.oMf[ft] * St;
+        const pinocchio::SE3 Trel = Tr.actInv(Tt);
+        const Eigen::Matrix<double, 6, 6> Ad = Tr.toActionMatrixInverse();
+        Jtask.block(6, 0, 6, NR).noalias() = -Ad * Jpr;
+        Jtask.block(6, NR, 6, NT).noalias() = Ad * Jl;
+        const Eigen::Vector3d pr = Tr.translation(), pt = Tt.translation(), pm = 0.5 * (pr + pt);
+        const Eigen::Vector3d phi = pinocchio::log3(Trel.rotation());
+        const Eigen::Matrix3d Rabs = Tr.rotation() * pinocchio::exp3(0.5 * phi);
+        const pinocchio::SE3 Mabs(Rabs, pm);
+        const Eigen::Matrix3d Srt = pinocchio::skew(Eigen::Vector3d(pr - pt));
+        pinocchio::Jlog3(Trel.rotation(), Jl3);
+        pinocchio::Jexp3(Eigen::Vector3d(0.5 * phi), Je3);
+        Mw.noalias() = 0.5 * Rabs * Je3 * Jl3 * Tt.rotation().transpose();
+        Jtask.block(0, 0, 3, NR) = Jpr.bottomRows<3>();
+        Jtask.block(0, 0, 3, NR).noalias() -= Mw * Jpr.bottomRows<3>();
+        Jtask.block(0, NR, 3, NT).noalias() = Mw * Jl.bottomRows<3>();
+        Jtask.block(3, 0, 3, NR) = 0.5 * Jpr.topRows<3>();
+        Jtask.block(3, 0, 3, NR).noalias() -= 0.25 * Srt * Jpr.bottomRows<3>();
+        Jtask.block(3, NR, 3, NT) = 0.5 * Jl.topRows<3>();
+        Jtask.block(3, NR, 3, NT).noalias() += 0.25 * Srt * Jl.bottomRows<3>();
+        const pinocchio::Motion ea = pinocchio::log6(setpoint(t) * Mabs.inverse());
+        const pinocchio::Motion er = pinocchio::log6(Trel0 * Trel.inverse());
+        xip << gain * ea.angular(), gain * ea.linear(), gain * er.angular(), gain * er.linear();
+        const int s = pin_qp(Jtask, xip, xq.data(), work);
+        for (int k = 0; k < NQ; ++k) qcmd[k] = xq[k] + period * dqp[k];
+        return s;
+      };
+      // the interior cycle: the largest t <= 0.02 s (0.5 mm of the 0.2 m) at which our cycle takes
+      // the damped solution (t = 0: zero error, always interior)
+      double t_int = 0.02;
+      for (;; t_int *= 0.5) {
+        std::unique_ptr<CycleData> probe(new CycleData());
+        DUAL_FN(cts_init)(probe.get(), cfg.get());
+        if (DUAL_FN(SDQ_CTS_CYCLE)(probe.get(), t_int, xq.data(), &out))
+          throw std::runtime_error("cts_cycle: the generated cycle failed at the bench configuration");
+        if (out.qp.reason == 5 || t_int < 1e-6) { if (t_int < 1e-6) t_int = 0.0; break; }
+      }
+      const double t_act = t_f;
+      {  // agreement: the set-point, and the QP half on our J and xi (interior and active, fresh solvers)
+        double err_sp = 0, err_qp = 0, decide = 0;
+        for (double t : {t_int, t_act}) {
+          std::unique_ptr<CycleData> fresh(new CycleData());
+          std::unique_ptr<QPWork> w(new QPWork());
+          DUAL_FN(cts_init)(fresh.get(), cfg.get()); DUAL_FN(qp_init)(w.get());
+          DUAL_FN(SDQ_CTS_CYCLE)(fresh.get(), t, xq.data(), &out);
+          err_sp = std::max(err_sp, dq_err(out.x_abs_d, setpoint(t)));
+          const Eigen::Map<const Eigen::MatrixXd> Jo(fresh->J, 12, NQ);
+          const Eigen::Map<const Eigen::VectorXd> xo(fresh->xi, 12);
+          const int s = pin_qp(Jo, xo, xq.data(), w.get());
+          for (int k = 0; k < NQ; ++k) err_qp = std::max(err_qp, std::fabs(out.dq[k] - dqp[k]));
+          decide += (s == 0) != (out.qp.reason == 5);                 // the same shortcut decision
+          decide += (t == t_act) && !(s == 1 && out.qp.iterations > 0);  // and OSQP ran at t_act
+          const int sp = pin_cycle(t, w.get());                     // Pinocchio's own cycle decides alike
+          decide += (sp == 0) != (t == t_int);
+        }
+        check("cts_cycle_setpoint", err_sp);
+        check("cts_cycle_qp", err_qp);
+        check("cts_cycle_decision", decide);
+      }
+      to_pin(R, xq.data(), qpr); to_pin(T, xq.data() + NR, qpt);
+      Stats ours = time_it([&](int i) { syncd(i); DUAL_FN(SDQ_CTS_CYCLE)(cyc.get(), t_int, xq.data(), &out); g_sink += out.dq[0] + out.q_cmd[NQ - 1]; }, inner, repeats);
+      Stats pin = time_it([&](int i) { syncd(i); g_sink += pin_cycle(t_int, pwork.get()) + qcmd[0] + qcmd[NQ - 1]; }, inner, repeats);
+      row("cts_cycle", ours, pin);
+      long it_ours = 0, it_pin = 0, n_ours = 0, n_pin = 0;
+      Stats ours_a = time_it([&](int i) {
+        syncd(i); DUAL_FN(SDQ_CTS_CYCLE)(cyc_act.get(), t_act, xq.data(), &out);
+        it_ours += out.qp.iterations; n_ours += 1; g_sink += out.dq[0] + out.q_cmd[NQ - 1];
+      }, inner, repeats);
+      Stats pin_a = time_it([&](int i) {
+        syncd(i); pinfo.iterations = 0; g_sink += pin_cycle(t_act, pwork_act.get()) + qcmd[0] + qcmd[NQ - 1];
+        it_pin += pinfo.iterations; n_pin += 1;
+      }, inner, repeats);
+      std::printf("CYCLE cts_cycle %.3f %.3f %.3f %.3f %.3f %.3f %.6g %.6g %.9g %.9g\n", ours_a.median, ours_a.min,
+                  ours_a.max, pin_a.median, pin_a.min, pin_a.max, (double)it_ours / n_ours, (double)it_pin / n_pin,
+                  t_int, t_act);
+    }
+#endif
   }
 #endif
 #ifdef SDQ_HAVE_RAC
