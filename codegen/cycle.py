@@ -15,7 +15,9 @@ For a dual-arm library ``sdq_<dual>`` this adds four files to ``generated/<dual>
   struct in memory the caller owns (an opaque, double-aligned block);
 * ``sdq_<dual>_cycle.{h,c}`` -- ``sdq_<dual>_cts_cycle_<law>``: set-points at ``t``
   (``setpoint_linear``), the generated ``cts_step_<law>``, and the QP → joint-velocity
-  command with diagnostics, for every ``cts`` law of the library.
+  command with diagnostics, for every ``cts`` law of the library; and the chapter-5
+  planner cycles ``sdq_<dual>_vm_plan_<shape>`` / ``sdq_<dual>_vm_cycle_<shape>_<law>``
+  over the library's generic planners ``vm_planner_<shape>`` (:func:`planner_entries`).
 
 Everything is text from pure functions of the library and the installed OSQP (its
 generated files carry a date, which is dropped): two generations give the same bytes.

@@ -102,6 +102,15 @@ def robot_library_files(robot, dual) -> dict[str, bytes]:
     return _FILES[key]
 
 
+def dual_library_files_cached(dual) -> dict[str, bytes]:
+    """The generated files of a dual arm's library (a registered target's, else generated in
+    memory), cached per process."""
+    key = ("dual", dual.name, dual.ref.table.digest(), dual.tool.table.digest())
+    if key not in _FILES:
+        _FILES[key] = target_files(dual.name) if dual.name in TARGETS else dual_library_files(dual)
+    return _FILES[key]
+
+
 def _width(n: int) -> int:
     return 42 + 3 * n
 
@@ -381,6 +390,168 @@ def rac_loop_metrics(res: RACLoopResult) -> dict:
             "allocation_counter_probe": res.allocation_probe, "replay_mismatches": res.replay_mismatches}
 
 
-__all__ = ["CycleConfig", "LoopResult", "RACLoopResult", "build_program", "build_rac_program",
-           "cts_experiment_loop", "loop_metrics", "mujoco_paths", "rac_loop_metrics", "robot_library_files",
-           "run_cts", "run_rac"]
+# -- chapter 5: the planner loop (virtual mechanisms) ------------------------------------
+VM_TEMPLATE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "templates", "vm_loop.c.in")
+
+
+class VMTask(NamedTuple):
+    """The chapter-5 task of the C cycle (``sdq_<dual>_vm_config``), from a
+    :class:`~screwdq.runtime.planner.VMPlanner`: the VM shape, its screws and totals, the
+    line-10 weights, the start poses, the absolute screw and totalTime."""
+
+    shape: str
+    screws: np.ndarray       # 6 x n
+    q_total: np.ndarray
+    abs_weights: np.ndarray
+    x_vm_init: np.ndarray
+    x_abs_ref_init: np.ndarray
+    x_abs_init: np.ndarray
+    abs_line: np.ndarray
+    theta: float
+    d: float
+    duration: float
+
+
+class VMLoopResult(NamedTuple):
+    """What :func:`run_vm` returns (fields as in :class:`LoopResult`; ``planner_ns`` the plan alone)."""
+
+    series: dict
+    cycle_ns: dict           # {p50, p99, max}: plan + control (CTS step + QP) in the loop
+    replay_cycle_ns: dict    # the same replayed back to back
+    planner_ns: dict         # the plan alone (sdq_<dual>_vm_plan_<shape>) in the loop
+    replay_planner_ns: dict
+    allocations: int
+    allocation_probe: int
+    replay_mismatches: int
+    cpu: int
+    program: str
+
+
+def vm_task(planner) -> VMTask:
+    """The C task of a :class:`~screwdq.runtime.planner.VMPlanner` (E5-corrected only)."""
+    from screwdq.codegen.cycle import vm_shape, vm_weights
+
+    if planner.as_printed:
+        raise InputError("the C planner cycle is Algorithm 1 with E5 corrected (no as-printed variant)")
+    return VMTask(vm_shape(planner.types), np.asarray(planner.screws, float).reshape(6, planner.n),
+                  np.asarray(planner.q_total, float), np.asarray(vm_weights(planner.n, planner.abs_joints)),
+                  planner.x_vm_init, planner.x_abs_ref_init, planner.x_abs_init, planner.abs_line,
+                  planner.theta, planner.d, planner.duration)
+
+
+def _vm_width(n: int) -> int:
+    return 1 + 3 * n + 64 + 9
+
+
+def build_vm_program(files: dict[str, bytes]) -> tuple[str, dict, list, list]:
+    """Compile the planner loop program for a dual library; returns ``(path, manifest, shapes, laws)``."""
+    import json
+    import string
+
+    from screwdq.codegen.cycle import VM_MAX
+
+    manifest = json.loads(files["manifest.json"])
+    prefix, n = manifest["prefix"], int(manifest["n"])
+    names = [f["function"] for f in manifest["functions"]]
+    laws = [k[len("cts_step_"):] for k in names if k.startswith("cts_step_")]
+    shapes = [k[len("vm_planner_"):] for k in names if k.startswith("vm_planner_")]
+    if f"{prefix}_cycle.c" not in files or not shapes:
+        raise InputError(f"{manifest['library']}: the generated library has no planner cycle (regenerate it)")
+    gains = next(f for f in manifest["functions"] if f["function"] == f"cts_step_{laws[0]}")["inputs"][5]["shape"][0]
+    with open(VM_TEMPLATE, encoding="utf-8") as fh:
+        main = string.Template(fh.read()).substitute(
+            P=prefix, PU=prefix.upper(), LIB=manifest["library"], N=n, NG=gains, VERSION=__version__, MAGIC=MAGIC,
+            WIDTH=_vm_width(n), PLANS=", ".join(f"{prefix}_vm_plan_{k}" for k in shapes),
+            CONTROLS=", ".join(f"{prefix}_vm_control_{k}" for k in laws))
+    if max(len(k) for k in shapes) > VM_MAX:
+        raise InputError(f"{manifest['library']}: a VM shape longer than {VM_MAX} joints")
+    sources = {k: v for k, v in files.items() if k.endswith((".c", ".h"))}
+    return _compile(prefix + "-vm", sources, sorted(k for k in sources if k.endswith(".c")), main), manifest, \
+        shapes, laws
+
+
+def run_vm(files, xml: str, scene, law: str, task: VMTask, gains, solver, q0, n_rows: int, anchors=(),
+           bodies=(), log_flex: bool = False, replays: int = REPLAYS, pin: bool = True) -> VMLoopResult:
+    """``n_rows`` cycles of the chapter-5 loop in C (the last one records the end state).
+
+    ``scene``: the Python :class:`~screwdq.runtime.sim.Scene` of ``xml`` (arms ``"ref"``,
+    ``"tool"``); ``solver``: the :class:`~screwdq.runtime.redundancy.RedundancySolver` whose
+    limits, Δt, μ, w and shortcut the C QP takes; ``anchors``: ``(equality id, anchor 3-vector)``
+    written into the model's ``eq_data[3:6]`` after loading; ``bodies``: body ids whose ``xpos``
+    (and, for the last, ``xmat``) each record carries; ``log_flex``: the flex vertices too.
+    Series: ``t, q, dq, q_cmd, x_abs, x_rel, x_abs_d, x_rel_d, stick_r, stick_t, x_vm, x_abs_ref``,
+    QP diagnostics, ``plan_us``, ``control_us``, ``body_xpos`` (rows × nb × 3),
+    ``body_xmat_last`` (rows × 9), ``flexvert_xpos`` (rows × nv × 3).
+    """
+    from screwdq.codegen.cycle import VM_MAX
+
+    exe, manifest, shapes, laws = build_vm_program(files)
+    if law not in laws:
+        raise InputError(f"{manifest['library']}: no generated controller {law!r} (have {', '.join(laws)})")
+    if task.shape not in shapes:
+        raise InputError(f"{manifest['library']}: no planner for the VM shape {task.shape!r} (have {', '.join(shapes)})")
+    n = int(manifest["n"])
+    arms = [scene.arms["ref"], scene.arms["tool"]]
+    qadr, vadr, act = (np.r_[arms[0].qpos, arms[1].qpos], np.r_[arms[0].qvel, arms[1].qvel],
+                       np.r_[arms[0].ctrl, arms[1].ctrl])
+    if len(qadr) != n or np.any(act < 0):
+        raise InputError(f"{manifest['library']}: the scene's arms need {n} actuated joints")
+    nv = len(task.shape)
+    pad = lambda v, k: np.r_[np.asarray(v, float).reshape(-1), np.zeros(k - np.size(v))]   # noqa: E731
+    screws = np.zeros((6, VM_MAX))
+    screws[:, :nv] = task.screws
+    values = [MAGIC, shapes.index(task.shape), laws.index(law), n_rows, scene.substeps, _pin_cpu() if pin else -1,
+              len(arms[0].qpos), replays, qadr, vadr, act, q0, screws.reshape(-1, order="F"),
+              pad(task.q_total, VM_MAX), pad(task.abs_weights, VM_MAX), task.x_vm_init, task.x_abs_ref_init,
+              task.x_abs_init, task.abs_line, task.theta, task.d, task.duration, gains, solver.lower,
+              solver.upper, solver.velocity, solver.dt, solver.mu, solver.w,
+              0 if getattr(solver, "shortcut", True) else 1, len(anchors)]
+    for e, a in anchors:
+        values += [int(e), np.asarray(a, float).reshape(3)]
+    values += [len(bodies), [int(b) for b in bodies] if len(bodies) else [], 1 if log_flex else 0]
+    nb = len(bodies)
+    nflex = int(scene.model.nflexvert) if log_flex else 0
+    width = _vm_width(n) + 3 * nb + (9 if nb else 0) + 3 * nflex
+    head, rec, rest = _run(exe, xml, values, n_rows, width)
+    reps = rest.reshape(2, int(head[3]), n_rows)
+    o = 1 + 3 * n
+    L = {"t": rec[:, 0], "q": rec[:, 1:1 + n], "dq": rec[:, 1 + n:1 + 2 * n], "q_cmd": rec[:, 1 + 2 * n:o]}
+    for j, key in enumerate(("x_abs", "x_rel", "x_abs_d", "x_rel_d", "stick_r", "stick_t", "x_vm", "x_abs_ref")):
+        L[key] = rec[:, o + 8 * j:o + 8 * j + 8]
+    o += 64
+    for j, key in enumerate(("qp_fallback", "qp_reason", "qp_joint", "qp_status", "qp_iterations", "qp_active")):
+        L[key] = rec[:, o + j].astype(int)
+    L["plan_us"], L["control_us"] = rec[:, o + 6] / 1e3, rec[:, o + 7] / 1e3
+    L["allocations"] = rec[:, o + 8].astype(int)
+    o += 9
+    L["body_xpos"] = rec[:, o:o + 3 * nb].reshape(n_rows, nb, 3)
+    o += 3 * nb
+    L["body_xmat_last"] = rec[:, o:o + 9] if nb else np.zeros((n_rows, 0))
+    o += 9 if nb else 0
+    L["flexvert_xpos"] = rec[:, o:o + 3 * nflex].reshape(n_rows, nflex, 3)
+    cyc = rec[:, 1 + 3 * n + 64 + 6] + rec[:, 1 + 3 * n + 64 + 7]
+    rep, rep_plan = reps[0].ravel(), reps[1].ravel()
+    return VMLoopResult(L, _stats(cyc), _stats(rep if len(rep) else cyc), _stats(L["plan_us"] * 1e3),
+                        _stats(rep_plan if len(rep_plan) else L["plan_us"] * 1e3), int(head[6]), int(head[5]),
+                        int(head[7]), int(head[4]), exe)
+
+
+def vm_loop_metrics(res: VMLoopResult) -> dict:
+    """The planner C loop's additions to metrics.json."""
+    it = res.series["qp_iterations"][:-1]
+    return {"loop": "c", "cycle_ns": res.cycle_ns, "cycle_ns_replay": res.replay_cycle_ns,
+            "planner_ns": res.planner_ns, "planner_ns_replay": res.replay_planner_ns,
+            "cycle_timing_note": "cycle_ns: the generated planner cycle (sdq_<dual>_vm_plan_<shape>: Algorithm 1 "
+                                 "and the sticks; then sdq_<dual>_vm_control_<law>: CTS step and redundancy QP) "
+                                 "timed with clock_gettime inside the closed loop; planner_ns: the plan alone; "
+                                 "*_replay: replayed back to back on the recorded inputs (warm cache, "
+                                 f"{REPLAYS} passes pooled)",
+            "shortcut_cycles": int(np.sum(res.series["qp_reason"][:-1] == 5)),
+            "cpu_pinned": res.cpu, "heap_allocations_in_cycles": res.allocations,
+            "allocation_counter_probe": res.allocation_probe, "replay_mismatches": res.replay_mismatches,
+            "qp_iterations": {"median": float(np.median(it)), "max": int(np.max(it)), "total": int(np.sum(it))}}
+
+
+__all__ = ["CycleConfig", "LoopResult", "RACLoopResult", "VMLoopResult", "VMTask", "build_program",
+           "build_rac_program", "build_vm_program", "cts_experiment_loop", "loop_metrics", "mujoco_paths",
+           "rac_loop_metrics", "robot_library_files", "run_cts", "run_rac", "run_vm", "vm_loop_metrics", "vm_task"]

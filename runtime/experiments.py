@@ -98,7 +98,7 @@ OPTIONS = {"rac-screw": ("mismatch", "loop"), "finger-ik": (), "thumb-index": ("
            "cts-abs-translation": ("servo_lag", "noise", "loop"), "cts-rel-rotation": ("servo_lag", "noise", "loop")}
 #: ``--loop``: the closed loop in Python (default) or as a C program (screwdq.runtime.c_loop)
 LOOPS = ("python", "c")
-OPTIONS.update({_name: ("servo_lag",) for _name in PLANNER})
+OPTIONS.update({_name: ("servo_lag", "loop") for _name in PLANNER})
 
 
 def check_duration(duration) -> float:

@@ -145,15 +145,22 @@ def _posts(planner: VMPlanner, rope_radius: float, post_radius: float, shift: fl
 def run(name: str, out: str | None = None, duration: float = 8.0, backend: str = "c", gains=None,
         plots: bool = True, servo_lag: float = 1.0, progress: bool = False, foam_count=(9, 3, 3),
         rope_segments: int = 30, post_shift: float = 0.0, as_printed: bool = False,
-        log: dict | None = None) -> dict:
+        log: dict | None = None, loop: str = "python") -> dict:
     """Run one chapter-5 experiment (``foam-bc``, ``foam-boc``, ``rope-u``, ``rope-s``); returns the metrics.
 
     Writes ``out/metrics.json`` (every number finite) and PNG plots when ``out`` is given.
     ``foam_count``: flex nodes (along, across, up); ``rope_segments``: capsules;
     ``post_shift`` [m]: rope posts moved outwards from the planned hinges (set-up error);
     ``as_printed=True`` drives the robot with Algorithm 1 as printed (E5: the set-points
-    jump to the end state at t = 0), to show what the erratum does.
+    jump to the end state at t = 0), to show what the erratum does.  ``loop="c"`` runs the
+    closed loop as a C program (:func:`screwdq.runtime.c_loop.run_vm`: the generated planner
+    cycle ``sdq_baxter_dual_vm_cycle_<shape>_dq`` on MuJoCo's C API, the object's anchors set
+    as here) and adds its cycle times to the metrics.
     """
+    if loop not in ("python", "c"):
+        raise InputError(f"unknown loop {loop!r} (python or c)")
+    if loop == "c" and as_printed:
+        raise InputError("--loop c runs Algorithm 1 with E5 corrected (no as-printed variant)")
     if name not in EXPERIMENTS:
         raise InputError(f"unknown experiment {name!r} (known: {', '.join(EXPERIMENTS)})")
     if not (np.isfinite(duration) and duration > 0):
@@ -192,8 +199,20 @@ def run(name: str, out: str | None = None, duration: float = 8.0, backend: str =
     snaps = {}
     snap_times = {0.0: 0, duration / 2: int(round(duration / 2 / dt)), duration: int(round(duration / dt))}
     fallbacks = active = 0
-    bar = Progress(n_cycles, f"{name} {duration:g} s", enabled=progress)
-    for k in range(n_cycles + 1):
+    iterations = []                 # OSQP iterations per commanded cycle (0: the damped solution)
+    c_run = None
+    if loop == "c":
+        from .c_loop import dual_library_files_cached, run_vm, vm_loop_metrics, vm_task
+
+        anchors = [(mujoco.mj_name2id(scene.model, mujoco.mjtObj.mjOBJ_EQUALITY, e), a) for e, a in obj.anchors]
+        c_run = run_vm(dual_library_files_cached(dual), obj.xml, scene, "dq", vm_task(planner), g, solver, q0,
+                       n_cycles + 1, anchors, [] if is_foam else node_ids, log_flex=is_foam)
+        C = c_run.series
+        iterations = list(C["qp_iterations"][:-1])
+        fallbacks = int(np.sum(C["qp_fallback"][:-1]))
+        active = int(np.sum(C["qp_active"][:-1] > 0))
+    bar = Progress(n_cycles, f"{name} {duration:g} s", enabled=progress and c_run is None)
+    for k in range(n_cycles + 1 if c_run is None else 0):
         bar.update(k)
         t = k * dt
         q = np.r_[scene.q("ref"), scene.q("tool")]
@@ -218,22 +237,44 @@ def run(name: str, out: str | None = None, duration: float = 8.0, backend: str =
         if k == n_cycles:
             break
         sol = solver.solve(J, xi, q)
+        iterations.append(sol.iterations)
         fallbacks += sol.fallback
         active += sol.active > 0
         q_cmd = q + dt * sol.dq
         scene.command("ref", q_cmd[:7])
         scene.command("tool", q_cmd[7:])
         scene.step()
+    if c_run is not None:   # the same series from the C loop's records
+        for k in range(n_cycles + 1):
+            t = C["t"][k]
+            q = C["q"][k]
+            nodes = _nodes_from(obj, is_foam, C["flexvert_xpos"][k], C["body_xpos"][k], C["body_xmat_last"][k])
+            dist = polyline_distance(nodes, planner.mechanism(t))
+            for ts, ks in snap_times.items():
+                if k == ks:
+                    snaps[ts] = nodes.copy()
+            x_ee_r, x_ee_t = dual.ee_poses(q)
+            for key, v in (("t", t), ("x_abs", C["x_abs"][k]), ("x_rel", C["x_rel"][k]),
+                           ("x_abs_d", C["x_abs_d"][k]), ("x_rel_d", C["x_rel_d"][k]), ("x_vm", C["x_vm"][k]),
+                           ("x_rel_ee", planner.relative(x_ee_r, x_ee_t)), ("q", q), ("shape_mean", dist.mean()),
+                           ("shape_max", dist.max()), ("step_us", C["control_us"][k]), ("plan_us", C["plan_us"][k])):
+                series[key].append(v)
     bar.update(n_cycles)
     if progress:
         bar.__exit__(None, None, None)
     L = {k: np.array(v) for k, v in series.items()}
+    L["qp_iterations"] = np.array(iterations, dtype=int)
     L["errors"] = {sp_: np.array([pose_errors(d, c) for d, c in zip(L[f"x_{sp_}_d"], L[f"x_{sp_}"])])
                    for sp_ in ("abs", "rel")}
     L["errors"]["vm"] = np.array([pose_errors(d, c) for d, c in zip(L["x_vm"], L["x_rel_ee"])])
-    final_nodes = _object_nodes(scene, obj, node_ids, is_foam)
+    final_nodes = _object_nodes(scene, obj, node_ids, is_foam) if c_run is None else _nodes_from(
+        obj, is_foam, C["flexvert_xpos"][-1], C["body_xpos"][-1], C["body_xmat_last"][-1])
     metrics = _metrics(name, L, duration, backend, g, fallbacks, active, n_cycles, planner, obj,
                        final_nodes)
+    if c_run is not None:
+        metrics.update(vm_loop_metrics(c_run))
+        metrics["control_step_note"] = ("C loop: control_step_us_median is the CTS step and the QP "
+                                        "(sdq_<dual>_vm_control_dq), planner_us_median the plan")
     metrics["wall_time_s"] = time.perf_counter() - wall0
     metrics["object"] = obj.info
     if not is_foam:
@@ -262,13 +303,17 @@ def _view_plane() -> tuple[int, int]:
 
 def _object_nodes(scene, obj, node_ids, is_foam) -> np.ndarray:
     d = scene.data
+    return _nodes_from(obj, is_foam, d.flexvert_xpos, d.xpos[node_ids], d.xmat[node_ids[-1]] if node_ids else None)
+
+
+def _nodes_from(obj, is_foam, flexvert_xpos, body_xpos, last_xmat) -> np.ndarray:
+    """The object's nodes from the simulation state: the foam's centre line (its flex vertices),
+    or the rope's segment origins (``body_xpos``) and the tip of the last one (``last_xmat``)."""
     if is_foam:
-        return objects.foam_centreline(d.flexvert_xpos, obj.info["count"])
-    pts = d.xpos[node_ids]
-    last = node_ids[-1]
+        return objects.foam_centreline(flexvert_xpos, obj.info["count"])
     seg = obj.info["length_m"] / obj.info["segments"]
-    tip = d.xpos[last] + d.xmat[last].reshape(3, 3) @ np.array([seg, 0, 0])
-    return np.vstack([pts, tip])
+    tip = body_xpos[-1] + np.asarray(last_xmat).reshape(3, 3) @ np.array([seg, 0, 0])
+    return np.vstack([body_xpos, tip])
 
 
 def _bend_angle(nodes) -> float:

@@ -217,7 +217,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--mismatch", action="store_true",
                    help="rac-screw: plant masses/inertias ±10 %% and damping unknown to the controller")
     r.add_argument("--loop", choices=("python", "c"), default="python",
-                   help="cts-*, rac-screw: the closed loop in Python (default) or as a C program on MuJoCo's "
+                   help="cts-*, rac-screw, foam-*, rope-*: the closed loop in Python (default) or as a C program on MuJoCo's "
                         "C API (the generated cycle; CTS with OSQP's generated solver); adds cycle_ns to metrics.json")
     r.set_defaults(func=_cmd_run)
 

@@ -182,9 +182,9 @@ def _target_ns(row, c_rows=()):
     if row["name"] == "py_batch_fk_jacobian_100k":
         return min(1e8, row["pinocchio_ns"] / 4)
     if t.startswith("ratio >="):
-        return row["pinocchio_ns"] / float(t.split(">=")[1])
-    if t.startswith("ours_ns <"):
-        return float(t.split("<")[1])
+        return row["pinocchio_ns"] / float(t.split(">=")[1].split()[0])
+    if t.startswith("ours_ns <"):   # e.g. "ours_ns < 10000 and ratio >= 2": the first bound drawn
+        return float(t.split("<")[1].split()[0])
     return None
 
 

@@ -250,6 +250,7 @@ def test_library_objects_no_heap_no_writable_globals_prefixed(tmp_path):
                     "int main(void) {\n"
                     '  printf("%zu %d\\n", sizeof(sdq_baxter_dual_cts_data), SDQ_BAXTER_DUAL_CTS_DATA_BYTES);\n'
                     '  printf("%zu %d\\n", sizeof(sdq_baxter_right_rac_data), SDQ_BAXTER_RIGHT_RAC_DATA_BYTES);\n'
+                    '  printf("%zu %d\\n", sizeof(sdq_baxter_dual_vm_data), SDQ_BAXTER_DUAL_VM_DATA_BYTES);\n'
                     "  return sdq_baxter_dual_qp_init(&a) + sdq_other_qp_init(&b);\n}\n")
     subprocess.run(["gcc", *CFLAGS.split(), "both.c", objs[0], objs[2], "-o", "both", "-lm"],
                    cwd=tmp_path, check=True, capture_output=True)
@@ -337,3 +338,79 @@ def test_rac_c_loop_reproduces_python_loop():
     assert set(mp) <= set(mc) and mc["loop"] == "c"
     assert mc["heap_allocations_in_cycles"] == 0 and mc["allocation_counter_probe"] == 2
     assert mc["replay_mismatches"] == 0
+
+
+@pytest.mark.parametrize("experiment", ["rope-u", "foam-bc"])
+def test_planner_c_loop_reproduces_python_loop(experiment):
+    """Chapter 5 in C (the generated planner cycle, the object's anchors set after loading) against
+    the Python loop (VMPlanner's CasADi Function per cycle, OSQP from Python): the same joint
+    trajectory, set-points, sticks and OSQP iterations; no heap in the cycles."""
+    from screwdq.runtime import planner_experiments as pe
+
+    Lp, Lc = {}, {}
+    mp = pe.run(experiment, duration=0.4, plots=False, log=Lp)
+    mc = pe.run(experiment, duration=0.4, plots=False, log=Lc, loop="c")
+    assert Lp["q"].shape == Lc["q"].shape == (mp["cycles"] + 1, N)
+    assert np.max(np.abs(Lp["q"] - Lc["q"])) < 1e-9
+    for k in ("x_abs_d", "x_vm", "x_abs", "x_rel", "x_rel_ee"):
+        assert np.max(np.abs(Lp[k] - Lc[k])) < 1e-9, k
+    assert np.max(np.abs(Lp["shape_mean"] - Lc["shape_mean"])) < 1e-9
+    np.testing.assert_array_equal(Lp["qp_iterations"], Lc["qp_iterations"])
+    assert 0 < np.sum(Lp["qp_iterations"] > 0) < mp["cycles"]        # OSQP in part of the run
+    for k in ("abs_position_m_rms", "rel_orientation_rad_rms", "vm_position_m_max", "shape_error_mean_m_final",
+              "qp_fallbacks", "cycles_with_active_limits"):
+        assert mc[k] == pytest.approx(mp[k], rel=1e-6, abs=1e-12), k
+    assert mc["loop"] == "c" and mc["replay_mismatches"] == 0
+    assert mc["heap_allocations_in_cycles"] == 0 and mc["allocation_counter_probe"] == 2
+    assert 0 < mc["planner_ns"]["p50"] <= mc["planner_ns"]["max"]
+
+
+def test_generated_planner_matches_vm_planner():
+    """``sdq_baxter_dual_vm_planner_<shape>_eval`` (generic: screws and weights as inputs) against
+    the Python planner (its own CasADi Function with the task folded in) on the four chapter-5
+    tasks and Fig. 5.3 mechanisms, across the task (fraction < 0, inside, > 1)."""
+    from screwdq import models
+    from screwdq.codegen.cycle import vm_shape, vm_weights
+    from screwdq.runtime import planner_experiments as pe
+    from screwdq.runtime.planner import VMPlanner
+
+    files = target_files("baxter_dual")
+    import tempfile
+    from pathlib import Path
+    with tempfile.TemporaryDirectory() as tmp:
+        so = _compile(Path(tmp), {k: v for k, v in files.items() if k.endswith((".c", ".h"))}, "libd.so",
+                      ["sdq_baxter_dual.c"], shared=True)
+        lib = ctypes.CDLL(so)
+        dual = models.load_dual("baxter_dual")
+        q0 = pe.initial_configuration(dual, pe.ROPE_LENGTH)
+        plans = [pe.task(name, dual, q0, 4.0)[0] for name in pe.EXPERIMENTS]
+        x_r, x_t = dual.ee_poses(q0)
+        plans += [VMPlanner(x_r, x_t, [[0, 0, 1]], ["prismatic"], [0.05], 4.0, fractions=[1.0]),
+                  VMPlanner(x_r, x_t, [[0, 0, 1], [0, 0, 1]], ["revolute", "prismatic"], [1.0, 0.004], 4.0,
+                            fractions=[1.0, 1.0], theta=0.3, d=0.05, abs_line=[0, 0, 1, 0.1, 0, 0]),
+                  VMPlanner(x_r, x_t, [[1, 0, 0], [0, 1, 0], [0, 0, 1]], ["prismatic", "prismatic", "revolute"],
+                            [0.02, -0.03, 0.4], 4.0, fractions=[1.0, 1.0, 1.0], abs_joints=1.5)]
+        P = ctypes.POINTER(ctypes.c_double)
+        seen = set()
+        for pl in plans:
+            shape = vm_shape(pl.types)
+            seen.add(shape)
+            f = getattr(lib, f"sdq_baxter_dual_vm_planner_{shape}_eval")
+            ins = [np.asarray(pl.screws, float).reshape(-1, order="F"), pl.q_total,
+                   np.asarray(vm_weights(pl.n, pl.abs_joints), float), pl.x_vm_init, pl.x_abs_ref_init,
+                   pl.x_abs_init, pl.abs_line, [pl.theta], [pl.d]]
+            ins = [np.ascontiguousarray(v, dtype=float) for v in ins]
+            for t in (-1.0, 0.0, 1.3, 2.0, 3.9, 5.0):
+                frac = np.array([t / pl.duration])
+                outs = [np.zeros(8) for _ in range(5)]
+                st = f(*[v.ctypes.data_as(P) for v in ins + [frac]], *[o.ctypes.data_as(P) for o in outs])
+                ref = pl(t)
+                assert st == 0
+                for o, key in zip(outs, ("x_abs_d", "stick_r", "stick_t", "x_vm", "x_abs_ref")):
+                    assert np.max(np.abs(o - ref[key])) < 1e-12, (shape, t, key)
+            bad = ins[0].copy()
+            bad[0] = 2.0                                           # a non-unit screw line: status 1
+            st = f(*[v.ctypes.data_as(P) for v in [bad] + ins[1:] + [np.array([0.5])]],
+                   *[np.zeros(8).ctypes.data_as(P) for _ in range(5)])
+            assert st == 1
+        assert seen == {"r", "rr", "p", "rp", "ppr"}

@@ -293,8 +293,9 @@ def cases_for(ctx: Context, rec: dict, f: ca.Function, k: int) -> list[tuple[str
                 v = angles[nm][i % len(angles[nm])]
             elif nm in ("dq", "ddq"):
                 v = random_vectors(rng, size, 5)[i % 5] if i < 20 else rng.normal(size=size) * 10.0 ** rng.integers(-3, 3)
-            elif nm == "S":
-                v = _screws(ctx, c)[i % 4] if i % 3 else rng.normal(size=(r, c))
+            elif nm in ("S", "screws"):    # joint screws (chains; the planner's virtual mechanism)
+                sc = _screws(ctx, c)
+                v = sc[i % len(sc)] if i % 3 else rng.normal(size=(r, c))
             elif size == 8:   # a pose (x0, sticks, set-points, frame)
                 if nm == "x0" and ctx.x0 is not None and i % 2 == 0:
                     v = ctx.x0
@@ -304,7 +305,7 @@ def cases_for(ctx: Context, rec: dict, f: ca.Function, k: int) -> list[tuple[str
                 v = poses[rng.integers(len(poses))][:4] if rng.random() < 0.6 else _unit_quat(rng)
             elif nm in ("gains", "lam"):
                 v = rng.uniform(0, 300, size) if i % 5 else np.full(size, 250.0)
-            elif nm == "line":
+            elif nm in ("line", "abs_line"):
                 l = rng.normal(size=3)
                 l /= np.linalg.norm(l)
                 v = np.concatenate([l, np.cross(rng.normal(size=3), l)])

@@ -4,7 +4,7 @@
  *
  * Dual arm baxter_dual: reference baxter_right (7 joints), tool baxter_left (7 joints); q = [q_ref; q_tool].
  * Cooperative task space of thesis chapter 2 at the virtual-stick tips (sticks are inputs), and the whole CTS control steps (DQ and conventional).
- * Whole control cycles with the redundancy QP (OSQP's generated solver): sdq_baxter_dual_cycle.h.
+ * Whole control cycles with the redundancy QP (OSQP's generated solver), and the chapter-5 planner cycles (virtual mechanisms, Algorithms 1-4): sdq_baxter_dual_cycle.h.
  *
  * Conventions: quaternion [w, x, y, z] (scalar first); dual quaternion
  * (DQ) 8-vector [primary(4); dual(4)], pose x = r + eps 1/2 t r (t in m); dual vector /
@@ -567,6 +567,334 @@ void sdq_baxter_dual_setpoint_cubic_decref(void);
 #define sdq_baxter_dual_setpoint_cubic_SZ_RES 3
 #define sdq_baxter_dual_setpoint_cubic_SZ_IW 0
 #define sdq_baxter_dual_setpoint_cubic_SZ_W 53
+
+/* sdq_baxter_dual_vm_planner_r: chapter-5 planner, Algorithm 1 lines 7-13 (E5 corrected) with Algorithms 3-4, for a VM of joints revolute: set-point and virtual sticks of one cycle
+ *   operations: 215 mul, 155 add, 6 trig, 0 sqrt, 2 other
+ *   input domain (else status 1): screws must be a unit Pluecker line [l; m]: |l|^2 within 1e-06
+ *   of 1 and |l.m| <= 1e-06 max(1, |m|) (A.17)
+ *   input domain (else status 1): x_vm_init must be a unit DQ [r; d]: |r|^2 within 1e-06 of 1
+ *   and |r.d| <= 1e-06 max(1, |d|) (A.32-A.33)
+ *   input domain (else status 1): x_abs_ref_init must be a unit DQ [r; d]: |r|^2 within 1e-06 of
+ *   1 and |r.d| <= 1e-06 max(1, |d|) (A.32-A.33)
+ *   input domain (else status 1): x_abs_init must be a unit DQ [r; d]: |r|^2 within 1e-06 of 1
+ *   and |r.d| <= 1e-06 max(1, |d|) (A.32-A.33)
+ *   input domain (else status 1): abs_line must be a unit Pluecker line [l; m]: |l|^2 within
+ *   1e-06 of 1 and |l.m| <= 1e-06 max(1, |m|) (A.17)
+ *   in  screws [6]:
+ *       VM joint screws [l; m] (column per joint) in the reference-EE frame r at the start
+ *   in  q_total [1]:
+ *       total VM joint displacements (rad or m)
+ *   in  abs_weights [1]:
+ *       line 10 weights: the absolute frame follows FKM(w * q_now) (1: joint moves it, 0.5: half of
+ *       it, 0: not)
+ *   in  x_vm_init [8]:
+ *       rx_vm^init = bx_r* bx_t at the start (Algorithm 1, line 2)
+ *   in  x_abs_ref_init [8]:
+ *       rx_abs^init, the absolute frame in the r frame at the start
+ *   in  x_abs_init [8]:
+ *       bx_abs^init, the absolute frame in the base frame at the start
+ *   in  abs_line [6]:
+ *       absolute screw [l; m] in the initial absolute frame
+ *   in  theta_total [1]:
+ *       absolute screw total rotation [rad]
+ *   in  d_total [1]:
+ *       absolute screw total translation [m]
+ *   in  fraction [1]:
+ *       t / totalTime (clamped to [0, 1])
+ *   out x_abs_d [8]:
+ *       desired absolute pose bx_abs^des (line 12)
+ *   out stick_r [8]:
+ *       reference virtual stick rx_rVS (line 13)
+ *   out stick_t [8]:
+ *       tool virtual stick tx_tVS (line 13)
+ *   out x_vm [8]:
+ *       planned VM pose rx_vm^now (line 9)
+ *   out x_abs_ref [8]:
+ *       absolute frame rx_abs^now (line 10)
+ */
+int sdq_baxter_dual_vm_planner_r_eval(const double screws[6], const double q_total[1], const double abs_weights[1], const double x_vm_init[8], const double x_abs_ref_init[8], const double x_abs_init[8], const double abs_line[6], const double theta_total[1], const double d_total[1], const double fraction[1], double x_abs_d_out[8], double stick_r_out[8], double stick_t_out[8], double x_vm_out[8], double x_abs_ref_out[8]);
+int sdq_baxter_dual_vm_planner_r(const double** arg, double** res, int* iw, double* w, int mem);
+int sdq_baxter_dual_vm_planner_r_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_dual_vm_planner_r_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_dual_vm_planner_r_n_in(void);
+int sdq_baxter_dual_vm_planner_r_n_out(void);
+const char* sdq_baxter_dual_vm_planner_r_name_in(int i);
+const char* sdq_baxter_dual_vm_planner_r_name_out(int i);
+const int* sdq_baxter_dual_vm_planner_r_sparsity_in(int i);
+const int* sdq_baxter_dual_vm_planner_r_sparsity_out(int i);
+double sdq_baxter_dual_vm_planner_r_default_in(int i);
+int sdq_baxter_dual_vm_planner_r_checkout(void);
+void sdq_baxter_dual_vm_planner_r_release(int mem);
+void sdq_baxter_dual_vm_planner_r_incref(void);
+void sdq_baxter_dual_vm_planner_r_decref(void);
+#define sdq_baxter_dual_vm_planner_r_SZ_ARG 10
+#define sdq_baxter_dual_vm_planner_r_SZ_RES 5
+#define sdq_baxter_dual_vm_planner_r_SZ_IW 0
+#define sdq_baxter_dual_vm_planner_r_SZ_W 35
+
+/* sdq_baxter_dual_vm_planner_rr: chapter-5 planner, Algorithm 1 lines 7-13 (E5 corrected) with Algorithms 3-4, for a VM of joints revolute-revolute: set-point and virtual sticks of one cycle
+ *   operations: 319 mul, 227 add, 10 trig, 0 sqrt, 2 other
+ *   input domain (else status 1): screws must be a unit Pluecker line [l; m]: |l|^2 within 1e-06
+ *   of 1 and |l.m| <= 1e-06 max(1, |m|) (A.17)
+ *   input domain (else status 1): screws[6:12] must be a unit Pluecker line [l; m]: |l|^2 within
+ *   1e-06 of 1 and |l.m| <= 1e-06 max(1, |m|) (A.17)
+ *   input domain (else status 1): x_vm_init must be a unit DQ [r; d]: |r|^2 within 1e-06 of 1
+ *   and |r.d| <= 1e-06 max(1, |d|) (A.32-A.33)
+ *   input domain (else status 1): x_abs_ref_init must be a unit DQ [r; d]: |r|^2 within 1e-06 of
+ *   1 and |r.d| <= 1e-06 max(1, |d|) (A.32-A.33)
+ *   input domain (else status 1): x_abs_init must be a unit DQ [r; d]: |r|^2 within 1e-06 of 1
+ *   and |r.d| <= 1e-06 max(1, |d|) (A.32-A.33)
+ *   input domain (else status 1): abs_line must be a unit Pluecker line [l; m]: |l|^2 within
+ *   1e-06 of 1 and |l.m| <= 1e-06 max(1, |m|) (A.17)
+ *   in  screws [6x2, column-major]:
+ *       VM joint screws [l; m] (column per joint) in the reference-EE frame r at the start
+ *   in  q_total [2]:
+ *       total VM joint displacements (rad or m)
+ *   in  abs_weights [2]:
+ *       line 10 weights: the absolute frame follows FKM(w * q_now) (1: joint moves it, 0.5: half of
+ *       it, 0: not)
+ *   in  x_vm_init [8]:
+ *       rx_vm^init = bx_r* bx_t at the start (Algorithm 1, line 2)
+ *   in  x_abs_ref_init [8]:
+ *       rx_abs^init, the absolute frame in the r frame at the start
+ *   in  x_abs_init [8]:
+ *       bx_abs^init, the absolute frame in the base frame at the start
+ *   in  abs_line [6]:
+ *       absolute screw [l; m] in the initial absolute frame
+ *   in  theta_total [1]:
+ *       absolute screw total rotation [rad]
+ *   in  d_total [1]:
+ *       absolute screw total translation [m]
+ *   in  fraction [1]:
+ *       t / totalTime (clamped to [0, 1])
+ *   out x_abs_d [8]:
+ *       desired absolute pose bx_abs^des (line 12)
+ *   out stick_r [8]:
+ *       reference virtual stick rx_rVS (line 13)
+ *   out stick_t [8]:
+ *       tool virtual stick tx_tVS (line 13)
+ *   out x_vm [8]:
+ *       planned VM pose rx_vm^now (line 9)
+ *   out x_abs_ref [8]:
+ *       absolute frame rx_abs^now (line 10)
+ */
+int sdq_baxter_dual_vm_planner_rr_eval(const double screws[12], const double q_total[2], const double abs_weights[2], const double x_vm_init[8], const double x_abs_ref_init[8], const double x_abs_init[8], const double abs_line[6], const double theta_total[1], const double d_total[1], const double fraction[1], double x_abs_d_out[8], double stick_r_out[8], double stick_t_out[8], double x_vm_out[8], double x_abs_ref_out[8]);
+int sdq_baxter_dual_vm_planner_rr(const double** arg, double** res, int* iw, double* w, int mem);
+int sdq_baxter_dual_vm_planner_rr_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_dual_vm_planner_rr_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_dual_vm_planner_rr_n_in(void);
+int sdq_baxter_dual_vm_planner_rr_n_out(void);
+const char* sdq_baxter_dual_vm_planner_rr_name_in(int i);
+const char* sdq_baxter_dual_vm_planner_rr_name_out(int i);
+const int* sdq_baxter_dual_vm_planner_rr_sparsity_in(int i);
+const int* sdq_baxter_dual_vm_planner_rr_sparsity_out(int i);
+double sdq_baxter_dual_vm_planner_rr_default_in(int i);
+int sdq_baxter_dual_vm_planner_rr_checkout(void);
+void sdq_baxter_dual_vm_planner_rr_release(int mem);
+void sdq_baxter_dual_vm_planner_rr_incref(void);
+void sdq_baxter_dual_vm_planner_rr_decref(void);
+#define sdq_baxter_dual_vm_planner_rr_SZ_ARG 10
+#define sdq_baxter_dual_vm_planner_rr_SZ_RES 5
+#define sdq_baxter_dual_vm_planner_rr_SZ_IW 0
+#define sdq_baxter_dual_vm_planner_rr_SZ_W 52
+
+/* sdq_baxter_dual_vm_planner_p: chapter-5 planner, Algorithm 1 lines 7-13 (E5 corrected) with Algorithms 3-4, for a VM of joints prismatic: set-point and virtual sticks of one cycle
+ *   operations: 145 mul, 107 add, 2 trig, 0 sqrt, 2 other
+ *   input domain (else status 1): screws must be a unit Pluecker line [l; m]: |l|^2 within 1e-06
+ *   of 1 and |l.m| <= 1e-06 max(1, |m|) (A.17)
+ *   input domain (else status 1): x_vm_init must be a unit DQ [r; d]: |r|^2 within 1e-06 of 1
+ *   and |r.d| <= 1e-06 max(1, |d|) (A.32-A.33)
+ *   input domain (else status 1): x_abs_ref_init must be a unit DQ [r; d]: |r|^2 within 1e-06 of
+ *   1 and |r.d| <= 1e-06 max(1, |d|) (A.32-A.33)
+ *   input domain (else status 1): x_abs_init must be a unit DQ [r; d]: |r|^2 within 1e-06 of 1
+ *   and |r.d| <= 1e-06 max(1, |d|) (A.32-A.33)
+ *   input domain (else status 1): abs_line must be a unit Pluecker line [l; m]: |l|^2 within
+ *   1e-06 of 1 and |l.m| <= 1e-06 max(1, |m|) (A.17)
+ *   in  screws [6]:
+ *       VM joint screws [l; m] (column per joint) in the reference-EE frame r at the start
+ *   in  q_total [1]:
+ *       total VM joint displacements (rad or m)
+ *   in  abs_weights [1]:
+ *       line 10 weights: the absolute frame follows FKM(w * q_now) (1: joint moves it, 0.5: half of
+ *       it, 0: not)
+ *   in  x_vm_init [8]:
+ *       rx_vm^init = bx_r* bx_t at the start (Algorithm 1, line 2)
+ *   in  x_abs_ref_init [8]:
+ *       rx_abs^init, the absolute frame in the r frame at the start
+ *   in  x_abs_init [8]:
+ *       bx_abs^init, the absolute frame in the base frame at the start
+ *   in  abs_line [6]:
+ *       absolute screw [l; m] in the initial absolute frame
+ *   in  theta_total [1]:
+ *       absolute screw total rotation [rad]
+ *   in  d_total [1]:
+ *       absolute screw total translation [m]
+ *   in  fraction [1]:
+ *       t / totalTime (clamped to [0, 1])
+ *   out x_abs_d [8]:
+ *       desired absolute pose bx_abs^des (line 12)
+ *   out stick_r [8]:
+ *       reference virtual stick rx_rVS (line 13)
+ *   out stick_t [8]:
+ *       tool virtual stick tx_tVS (line 13)
+ *   out x_vm [8]:
+ *       planned VM pose rx_vm^now (line 9)
+ *   out x_abs_ref [8]:
+ *       absolute frame rx_abs^now (line 10)
+ */
+int sdq_baxter_dual_vm_planner_p_eval(const double screws[6], const double q_total[1], const double abs_weights[1], const double x_vm_init[8], const double x_abs_ref_init[8], const double x_abs_init[8], const double abs_line[6], const double theta_total[1], const double d_total[1], const double fraction[1], double x_abs_d_out[8], double stick_r_out[8], double stick_t_out[8], double x_vm_out[8], double x_abs_ref_out[8]);
+int sdq_baxter_dual_vm_planner_p(const double** arg, double** res, int* iw, double* w, int mem);
+int sdq_baxter_dual_vm_planner_p_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_dual_vm_planner_p_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_dual_vm_planner_p_n_in(void);
+int sdq_baxter_dual_vm_planner_p_n_out(void);
+const char* sdq_baxter_dual_vm_planner_p_name_in(int i);
+const char* sdq_baxter_dual_vm_planner_p_name_out(int i);
+const int* sdq_baxter_dual_vm_planner_p_sparsity_in(int i);
+const int* sdq_baxter_dual_vm_planner_p_sparsity_out(int i);
+double sdq_baxter_dual_vm_planner_p_default_in(int i);
+int sdq_baxter_dual_vm_planner_p_checkout(void);
+void sdq_baxter_dual_vm_planner_p_release(int mem);
+void sdq_baxter_dual_vm_planner_p_incref(void);
+void sdq_baxter_dual_vm_planner_p_decref(void);
+#define sdq_baxter_dual_vm_planner_p_SZ_ARG 10
+#define sdq_baxter_dual_vm_planner_p_SZ_RES 5
+#define sdq_baxter_dual_vm_planner_p_SZ_IW 0
+#define sdq_baxter_dual_vm_planner_p_SZ_W 24
+
+/* sdq_baxter_dual_vm_planner_rp: chapter-5 planner, Algorithm 1 lines 7-13 (E5 corrected) with Algorithms 3-4, for a VM of joints revolute-prismatic: set-point and virtual sticks of one cycle
+ *   operations: 257 mul, 185 add, 6 trig, 0 sqrt, 2 other
+ *   input domain (else status 1): screws must be a unit Pluecker line [l; m]: |l|^2 within 1e-06
+ *   of 1 and |l.m| <= 1e-06 max(1, |m|) (A.17)
+ *   input domain (else status 1): screws[6:12] must be a unit Pluecker line [l; m]: |l|^2 within
+ *   1e-06 of 1 and |l.m| <= 1e-06 max(1, |m|) (A.17)
+ *   input domain (else status 1): x_vm_init must be a unit DQ [r; d]: |r|^2 within 1e-06 of 1
+ *   and |r.d| <= 1e-06 max(1, |d|) (A.32-A.33)
+ *   input domain (else status 1): x_abs_ref_init must be a unit DQ [r; d]: |r|^2 within 1e-06 of
+ *   1 and |r.d| <= 1e-06 max(1, |d|) (A.32-A.33)
+ *   input domain (else status 1): x_abs_init must be a unit DQ [r; d]: |r|^2 within 1e-06 of 1
+ *   and |r.d| <= 1e-06 max(1, |d|) (A.32-A.33)
+ *   input domain (else status 1): abs_line must be a unit Pluecker line [l; m]: |l|^2 within
+ *   1e-06 of 1 and |l.m| <= 1e-06 max(1, |m|) (A.17)
+ *   in  screws [6x2, column-major]:
+ *       VM joint screws [l; m] (column per joint) in the reference-EE frame r at the start
+ *   in  q_total [2]:
+ *       total VM joint displacements (rad or m)
+ *   in  abs_weights [2]:
+ *       line 10 weights: the absolute frame follows FKM(w * q_now) (1: joint moves it, 0.5: half of
+ *       it, 0: not)
+ *   in  x_vm_init [8]:
+ *       rx_vm^init = bx_r* bx_t at the start (Algorithm 1, line 2)
+ *   in  x_abs_ref_init [8]:
+ *       rx_abs^init, the absolute frame in the r frame at the start
+ *   in  x_abs_init [8]:
+ *       bx_abs^init, the absolute frame in the base frame at the start
+ *   in  abs_line [6]:
+ *       absolute screw [l; m] in the initial absolute frame
+ *   in  theta_total [1]:
+ *       absolute screw total rotation [rad]
+ *   in  d_total [1]:
+ *       absolute screw total translation [m]
+ *   in  fraction [1]:
+ *       t / totalTime (clamped to [0, 1])
+ *   out x_abs_d [8]:
+ *       desired absolute pose bx_abs^des (line 12)
+ *   out stick_r [8]:
+ *       reference virtual stick rx_rVS (line 13)
+ *   out stick_t [8]:
+ *       tool virtual stick tx_tVS (line 13)
+ *   out x_vm [8]:
+ *       planned VM pose rx_vm^now (line 9)
+ *   out x_abs_ref [8]:
+ *       absolute frame rx_abs^now (line 10)
+ */
+int sdq_baxter_dual_vm_planner_rp_eval(const double screws[12], const double q_total[2], const double abs_weights[2], const double x_vm_init[8], const double x_abs_ref_init[8], const double x_abs_init[8], const double abs_line[6], const double theta_total[1], const double d_total[1], const double fraction[1], double x_abs_d_out[8], double stick_r_out[8], double stick_t_out[8], double x_vm_out[8], double x_abs_ref_out[8]);
+int sdq_baxter_dual_vm_planner_rp(const double** arg, double** res, int* iw, double* w, int mem);
+int sdq_baxter_dual_vm_planner_rp_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_dual_vm_planner_rp_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_dual_vm_planner_rp_n_in(void);
+int sdq_baxter_dual_vm_planner_rp_n_out(void);
+const char* sdq_baxter_dual_vm_planner_rp_name_in(int i);
+const char* sdq_baxter_dual_vm_planner_rp_name_out(int i);
+const int* sdq_baxter_dual_vm_planner_rp_sparsity_in(int i);
+const int* sdq_baxter_dual_vm_planner_rp_sparsity_out(int i);
+double sdq_baxter_dual_vm_planner_rp_default_in(int i);
+int sdq_baxter_dual_vm_planner_rp_checkout(void);
+void sdq_baxter_dual_vm_planner_rp_release(int mem);
+void sdq_baxter_dual_vm_planner_rp_incref(void);
+void sdq_baxter_dual_vm_planner_rp_decref(void);
+#define sdq_baxter_dual_vm_planner_rp_SZ_ARG 10
+#define sdq_baxter_dual_vm_planner_rp_SZ_RES 5
+#define sdq_baxter_dual_vm_planner_rp_SZ_IW 0
+#define sdq_baxter_dual_vm_planner_rp_SZ_W 39
+
+/* sdq_baxter_dual_vm_planner_ppr: chapter-5 planner, Algorithm 1 lines 7-13 (E5 corrected) with Algorithms 3-4, for a VM of joints prismatic-prismatic-revolute: set-point and virtual sticks of one cycle
+ *   operations: 267 mul, 191 add, 6 trig, 0 sqrt, 2 other
+ *   input domain (else status 1): screws must be a unit Pluecker line [l; m]: |l|^2 within 1e-06
+ *   of 1 and |l.m| <= 1e-06 max(1, |m|) (A.17)
+ *   input domain (else status 1): screws[6:12] must be a unit Pluecker line [l; m]: |l|^2 within
+ *   1e-06 of 1 and |l.m| <= 1e-06 max(1, |m|) (A.17)
+ *   input domain (else status 1): screws[12:18] must be a unit Pluecker line [l; m]: |l|^2
+ *   within 1e-06 of 1 and |l.m| <= 1e-06 max(1, |m|) (A.17)
+ *   input domain (else status 1): x_vm_init must be a unit DQ [r; d]: |r|^2 within 1e-06 of 1
+ *   and |r.d| <= 1e-06 max(1, |d|) (A.32-A.33)
+ *   input domain (else status 1): x_abs_ref_init must be a unit DQ [r; d]: |r|^2 within 1e-06 of
+ *   1 and |r.d| <= 1e-06 max(1, |d|) (A.32-A.33)
+ *   input domain (else status 1): x_abs_init must be a unit DQ [r; d]: |r|^2 within 1e-06 of 1
+ *   and |r.d| <= 1e-06 max(1, |d|) (A.32-A.33)
+ *   input domain (else status 1): abs_line must be a unit Pluecker line [l; m]: |l|^2 within
+ *   1e-06 of 1 and |l.m| <= 1e-06 max(1, |m|) (A.17)
+ *   in  screws [6x3, column-major]:
+ *       VM joint screws [l; m] (column per joint) in the reference-EE frame r at the start
+ *   in  q_total [3]:
+ *       total VM joint displacements (rad or m)
+ *   in  abs_weights [3]:
+ *       line 10 weights: the absolute frame follows FKM(w * q_now) (1: joint moves it, 0.5: half of
+ *       it, 0: not)
+ *   in  x_vm_init [8]:
+ *       rx_vm^init = bx_r* bx_t at the start (Algorithm 1, line 2)
+ *   in  x_abs_ref_init [8]:
+ *       rx_abs^init, the absolute frame in the r frame at the start
+ *   in  x_abs_init [8]:
+ *       bx_abs^init, the absolute frame in the base frame at the start
+ *   in  abs_line [6]:
+ *       absolute screw [l; m] in the initial absolute frame
+ *   in  theta_total [1]:
+ *       absolute screw total rotation [rad]
+ *   in  d_total [1]:
+ *       absolute screw total translation [m]
+ *   in  fraction [1]:
+ *       t / totalTime (clamped to [0, 1])
+ *   out x_abs_d [8]:
+ *       desired absolute pose bx_abs^des (line 12)
+ *   out stick_r [8]:
+ *       reference virtual stick rx_rVS (line 13)
+ *   out stick_t [8]:
+ *       tool virtual stick tx_tVS (line 13)
+ *   out x_vm [8]:
+ *       planned VM pose rx_vm^now (line 9)
+ *   out x_abs_ref [8]:
+ *       absolute frame rx_abs^now (line 10)
+ */
+int sdq_baxter_dual_vm_planner_ppr_eval(const double screws[18], const double q_total[3], const double abs_weights[3], const double x_vm_init[8], const double x_abs_ref_init[8], const double x_abs_init[8], const double abs_line[6], const double theta_total[1], const double d_total[1], const double fraction[1], double x_abs_d_out[8], double stick_r_out[8], double stick_t_out[8], double x_vm_out[8], double x_abs_ref_out[8]);
+int sdq_baxter_dual_vm_planner_ppr(const double** arg, double** res, int* iw, double* w, int mem);
+int sdq_baxter_dual_vm_planner_ppr_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_dual_vm_planner_ppr_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
+int sdq_baxter_dual_vm_planner_ppr_n_in(void);
+int sdq_baxter_dual_vm_planner_ppr_n_out(void);
+const char* sdq_baxter_dual_vm_planner_ppr_name_in(int i);
+const char* sdq_baxter_dual_vm_planner_ppr_name_out(int i);
+const int* sdq_baxter_dual_vm_planner_ppr_sparsity_in(int i);
+const int* sdq_baxter_dual_vm_planner_ppr_sparsity_out(int i);
+double sdq_baxter_dual_vm_planner_ppr_default_in(int i);
+int sdq_baxter_dual_vm_planner_ppr_checkout(void);
+void sdq_baxter_dual_vm_planner_ppr_release(int mem);
+void sdq_baxter_dual_vm_planner_ppr_incref(void);
+void sdq_baxter_dual_vm_planner_ppr_decref(void);
+#define sdq_baxter_dual_vm_planner_ppr_SZ_ARG 10
+#define sdq_baxter_dual_vm_planner_ppr_SZ_RES 5
+#define sdq_baxter_dual_vm_planner_ppr_SZ_IW 0
+#define sdq_baxter_dual_vm_planner_ppr_SZ_W 44
 
 void sdq_baxter_dual_casadi_version(int* major, int* minor, int* patch);
 int sdq_baxter_dual_casadi_int_size(void);

@@ -8,20 +8,40 @@
 /* the work arrays in the data block hold every function's (fails to compile otherwise) */
 typedef char sdq_baxter_dual_cycle_fits_setpoint_linear_w[(sdq_baxter_dual_setpoint_linear_SZ_W <= 157) ? 1 : -1];
 typedef char sdq_baxter_dual_cycle_fits_setpoint_linear_iw[(sdq_baxter_dual_setpoint_linear_SZ_IW <= 1) ? 1 : -1];
-typedef char sdq_baxter_dual_cycle_fits_setpoint_linear_arg[(sdq_baxter_dual_setpoint_linear_SZ_ARG <= 7) ? 1 : -1];
-typedef char sdq_baxter_dual_cycle_fits_setpoint_linear_res[(sdq_baxter_dual_setpoint_linear_SZ_RES <= 4) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_setpoint_linear_arg[(sdq_baxter_dual_setpoint_linear_SZ_ARG <= 10) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_setpoint_linear_res[(sdq_baxter_dual_setpoint_linear_SZ_RES <= 5) ? 1 : -1];
 typedef char sdq_baxter_dual_cycle_fits_cts_step_dq_w[(sdq_baxter_dual_cts_step_dq_SZ_W <= 157) ? 1 : -1];
 typedef char sdq_baxter_dual_cycle_fits_cts_step_dq_iw[(sdq_baxter_dual_cts_step_dq_SZ_IW <= 1) ? 1 : -1];
-typedef char sdq_baxter_dual_cycle_fits_cts_step_dq_arg[(sdq_baxter_dual_cts_step_dq_SZ_ARG <= 7) ? 1 : -1];
-typedef char sdq_baxter_dual_cycle_fits_cts_step_dq_res[(sdq_baxter_dual_cts_step_dq_SZ_RES <= 4) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_cts_step_dq_arg[(sdq_baxter_dual_cts_step_dq_SZ_ARG <= 10) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_cts_step_dq_res[(sdq_baxter_dual_cts_step_dq_SZ_RES <= 5) ? 1 : -1];
 typedef char sdq_baxter_dual_cycle_fits_cts_step_dq_as_printed_w[(sdq_baxter_dual_cts_step_dq_as_printed_SZ_W <= 157) ? 1 : -1];
 typedef char sdq_baxter_dual_cycle_fits_cts_step_dq_as_printed_iw[(sdq_baxter_dual_cts_step_dq_as_printed_SZ_IW <= 1) ? 1 : -1];
-typedef char sdq_baxter_dual_cycle_fits_cts_step_dq_as_printed_arg[(sdq_baxter_dual_cts_step_dq_as_printed_SZ_ARG <= 7) ? 1 : -1];
-typedef char sdq_baxter_dual_cycle_fits_cts_step_dq_as_printed_res[(sdq_baxter_dual_cts_step_dq_as_printed_SZ_RES <= 4) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_cts_step_dq_as_printed_arg[(sdq_baxter_dual_cts_step_dq_as_printed_SZ_ARG <= 10) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_cts_step_dq_as_printed_res[(sdq_baxter_dual_cts_step_dq_as_printed_SZ_RES <= 5) ? 1 : -1];
 typedef char sdq_baxter_dual_cycle_fits_cts_step_conventional_w[(sdq_baxter_dual_cts_step_conventional_SZ_W <= 157) ? 1 : -1];
 typedef char sdq_baxter_dual_cycle_fits_cts_step_conventional_iw[(sdq_baxter_dual_cts_step_conventional_SZ_IW <= 1) ? 1 : -1];
-typedef char sdq_baxter_dual_cycle_fits_cts_step_conventional_arg[(sdq_baxter_dual_cts_step_conventional_SZ_ARG <= 7) ? 1 : -1];
-typedef char sdq_baxter_dual_cycle_fits_cts_step_conventional_res[(sdq_baxter_dual_cts_step_conventional_SZ_RES <= 4) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_cts_step_conventional_arg[(sdq_baxter_dual_cts_step_conventional_SZ_ARG <= 10) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_cts_step_conventional_res[(sdq_baxter_dual_cts_step_conventional_SZ_RES <= 5) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_vm_planner_r_w[(sdq_baxter_dual_vm_planner_r_SZ_W <= 157) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_vm_planner_r_iw[(sdq_baxter_dual_vm_planner_r_SZ_IW <= 1) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_vm_planner_r_arg[(sdq_baxter_dual_vm_planner_r_SZ_ARG <= 10) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_vm_planner_r_res[(sdq_baxter_dual_vm_planner_r_SZ_RES <= 5) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_vm_planner_rr_w[(sdq_baxter_dual_vm_planner_rr_SZ_W <= 157) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_vm_planner_rr_iw[(sdq_baxter_dual_vm_planner_rr_SZ_IW <= 1) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_vm_planner_rr_arg[(sdq_baxter_dual_vm_planner_rr_SZ_ARG <= 10) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_vm_planner_rr_res[(sdq_baxter_dual_vm_planner_rr_SZ_RES <= 5) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_vm_planner_p_w[(sdq_baxter_dual_vm_planner_p_SZ_W <= 157) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_vm_planner_p_iw[(sdq_baxter_dual_vm_planner_p_SZ_IW <= 1) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_vm_planner_p_arg[(sdq_baxter_dual_vm_planner_p_SZ_ARG <= 10) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_vm_planner_p_res[(sdq_baxter_dual_vm_planner_p_SZ_RES <= 5) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_vm_planner_rp_w[(sdq_baxter_dual_vm_planner_rp_SZ_W <= 157) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_vm_planner_rp_iw[(sdq_baxter_dual_vm_planner_rp_SZ_IW <= 1) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_vm_planner_rp_arg[(sdq_baxter_dual_vm_planner_rp_SZ_ARG <= 10) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_vm_planner_rp_res[(sdq_baxter_dual_vm_planner_rp_SZ_RES <= 5) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_vm_planner_ppr_w[(sdq_baxter_dual_vm_planner_ppr_SZ_W <= 157) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_vm_planner_ppr_iw[(sdq_baxter_dual_vm_planner_ppr_SZ_IW <= 1) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_vm_planner_ppr_arg[(sdq_baxter_dual_vm_planner_ppr_SZ_ARG <= 10) ? 1 : -1];
+typedef char sdq_baxter_dual_cycle_fits_vm_planner_ppr_res[(sdq_baxter_dual_vm_planner_ppr_SZ_RES <= 5) ? 1 : -1];
 
 static int sdq_baxter_dual_cycle_finite(const double* v, int n) {
   int i;
@@ -208,5 +228,425 @@ int sdq_baxter_dual_cts_cycle_conventional(sdq_baxter_dual_cts_data* d, double t
     return s;
   }
   return sdq_baxter_dual_cts_resolve(d, q, out);
+}
+
+
+/* ---- chapter-5 planner cycles ---- */
+int sdq_baxter_dual_vm_init(sdq_baxter_dual_vm_data* data, const sdq_baxter_dual_vm_config* c) {
+  sdq_baxter_dual_cts_config k;
+  int s, i;
+  if (!data || !c) return 1;
+  if (!sdq_baxter_dual_cycle_finite(c->screws, 6 * 3) || !sdq_baxter_dual_cycle_finite(c->q_total, 3)
+      || !sdq_baxter_dual_cycle_finite(c->abs_weights, 3) || !sdq_baxter_dual_cycle_finite(c->x_vm_init, 8)
+      || !sdq_baxter_dual_cycle_finite(c->x_abs_ref_init, 8) || !sdq_baxter_dual_cycle_finite(c->x_abs_init, 8)
+      || !sdq_baxter_dual_cycle_finite(c->abs_line, 6) || !isfinite(c->theta_total) || !isfinite(c->d_total)
+      || !(c->duration > 0.0) || !isfinite(c->duration)) return 1;
+  k = c->control;
+  for (s = 0; s < 2; ++s) {
+    k.moving[s] = 0;
+    for (i = 0; i < 8; ++i) k.hold[s][i] = (i == 0) ? 1.0 : 0.0;   /* the tips' relative pose: identity */
+  }
+  for (i = 0; i < 8; ++i) k.stick_r[i] = k.stick_t[i] = (i == 0) ? 1.0 : 0.0;
+  if (sdq_baxter_dual_cts_init(&data->cts, &k) != 0) return 1;
+  memmove(&data->config, c, sizeof *c);
+  data->fraction = 0.0;
+  for (i = 0; i < 8; ++i)
+    data->x_abs_d[i] = data->stick_r[i] = data->stick_t[i] = data->x_vm[i] = data->x_abs_ref[i] = (i == 0);
+  return 0;
+}
+
+static void sdq_baxter_dual_vm_copy_plan(const sdq_baxter_dual_vm_data* d, sdq_baxter_dual_vm_out* out) {
+  int i;
+  for (i = 0; i < 8; ++i) {
+    out->stick_r[i] = d->stick_r[i];
+    out->stick_t[i] = d->stick_t[i];
+    out->x_vm[i] = d->x_vm[i];
+    out->x_abs_ref[i] = d->x_abs_ref[i];
+  }
+}
+
+/* ---- the VM cycle with controller dq ---- */
+int sdq_baxter_dual_vm_control_dq(sdq_baxter_dual_vm_data* d, double t, const double q[14], sdq_baxter_dual_vm_out* out) {
+  sdq_baxter_dual_cts_config* k;
+  int s, i;
+  if (!d || !out) return 1;
+  k = &d->cts.config;
+  for (i = 0; i < 8; ++i) {
+    k->stick_r[i] = d->stick_r[i];
+    k->stick_t[i] = d->stick_t[i];
+    k->hold[0][i] = d->x_abs_d[i];
+  }
+  sdq_baxter_dual_vm_copy_plan(d, out);
+  s = sdq_baxter_dual_cts_task_dq(&d->cts, t, q);
+  if (s) {
+    sdq_baxter_dual_cts_hold(&d->cts, q, &out->cts);
+    return s;
+  }
+  return sdq_baxter_dual_cts_resolve(&d->cts, q, &out->cts);
+}
+
+/* ---- the VM cycle with controller dq_as_printed ---- */
+int sdq_baxter_dual_vm_control_dq_as_printed(sdq_baxter_dual_vm_data* d, double t, const double q[14], sdq_baxter_dual_vm_out* out) {
+  sdq_baxter_dual_cts_config* k;
+  int s, i;
+  if (!d || !out) return 1;
+  k = &d->cts.config;
+  for (i = 0; i < 8; ++i) {
+    k->stick_r[i] = d->stick_r[i];
+    k->stick_t[i] = d->stick_t[i];
+    k->hold[0][i] = d->x_abs_d[i];
+  }
+  sdq_baxter_dual_vm_copy_plan(d, out);
+  s = sdq_baxter_dual_cts_task_dq_as_printed(&d->cts, t, q);
+  if (s) {
+    sdq_baxter_dual_cts_hold(&d->cts, q, &out->cts);
+    return s;
+  }
+  return sdq_baxter_dual_cts_resolve(&d->cts, q, &out->cts);
+}
+
+/* ---- the VM cycle with controller conventional ---- */
+int sdq_baxter_dual_vm_control_conventional(sdq_baxter_dual_vm_data* d, double t, const double q[14], sdq_baxter_dual_vm_out* out) {
+  sdq_baxter_dual_cts_config* k;
+  int s, i;
+  if (!d || !out) return 1;
+  k = &d->cts.config;
+  for (i = 0; i < 8; ++i) {
+    k->stick_r[i] = d->stick_r[i];
+    k->stick_t[i] = d->stick_t[i];
+    k->hold[0][i] = d->x_abs_d[i];
+  }
+  sdq_baxter_dual_vm_copy_plan(d, out);
+  s = sdq_baxter_dual_cts_task_conventional(&d->cts, t, q);
+  if (s) {
+    sdq_baxter_dual_cts_hold(&d->cts, q, &out->cts);
+    return s;
+  }
+  return sdq_baxter_dual_cts_resolve(&d->cts, q, &out->cts);
+}
+
+/* ---- VM shape r: sdq_baxter_dual_vm_planner_r ---- */
+int sdq_baxter_dual_vm_plan_r(sdq_baxter_dual_vm_data* d, double t) {
+  const sdq_baxter_dual_vm_config* c;
+  sdq_baxter_dual_cts_data* x;
+  if (!d || !isfinite(t)) return 1;
+  c = &d->config;
+  x = &d->cts;
+  d->fraction = t / c->duration;
+  x->arg[0] = c->screws;
+  x->arg[1] = c->q_total;
+  x->arg[2] = c->abs_weights;
+  x->arg[3] = c->x_vm_init;
+  x->arg[4] = c->x_abs_ref_init;
+  x->arg[5] = c->x_abs_init;
+  x->arg[6] = c->abs_line;
+  x->arg[7] = &c->theta_total;
+  x->arg[8] = &c->d_total;
+  x->arg[9] = &d->fraction;
+  x->res[0] = d->x_abs_d;
+  x->res[1] = d->stick_r;
+  x->res[2] = d->stick_t;
+  x->res[3] = d->x_vm;
+  x->res[4] = d->x_abs_ref;
+  sdq_baxter_dual_vm_planner_r(x->arg, x->res, x->iw, x->w, 0);
+  if (!sdq_baxter_dual_cycle_finite(d->x_abs_d, 8) || !sdq_baxter_dual_cycle_finite(d->stick_r, 8) || !sdq_baxter_dual_cycle_finite(d->stick_t, 8)
+      || !sdq_baxter_dual_cycle_finite(d->x_vm, 8) || !sdq_baxter_dual_cycle_finite(d->x_abs_ref, 8)) return 2;
+  return 0;
+}
+
+int sdq_baxter_dual_vm_cycle_r_dq(sdq_baxter_dual_vm_data* d, double t, const double q[14], sdq_baxter_dual_vm_out* out) {
+  int s;
+  if (!d || !out) return 1;
+  s = sdq_baxter_dual_vm_plan_r(d, t);
+  if (s) {
+    sdq_baxter_dual_vm_copy_plan(d, out);
+    sdq_baxter_dual_cts_hold(&d->cts, q, &out->cts);
+    return s;
+  }
+  return sdq_baxter_dual_vm_control_dq(d, t, q, out);
+}
+
+int sdq_baxter_dual_vm_cycle_r_dq_as_printed(sdq_baxter_dual_vm_data* d, double t, const double q[14], sdq_baxter_dual_vm_out* out) {
+  int s;
+  if (!d || !out) return 1;
+  s = sdq_baxter_dual_vm_plan_r(d, t);
+  if (s) {
+    sdq_baxter_dual_vm_copy_plan(d, out);
+    sdq_baxter_dual_cts_hold(&d->cts, q, &out->cts);
+    return s;
+  }
+  return sdq_baxter_dual_vm_control_dq_as_printed(d, t, q, out);
+}
+
+int sdq_baxter_dual_vm_cycle_r_conventional(sdq_baxter_dual_vm_data* d, double t, const double q[14], sdq_baxter_dual_vm_out* out) {
+  int s;
+  if (!d || !out) return 1;
+  s = sdq_baxter_dual_vm_plan_r(d, t);
+  if (s) {
+    sdq_baxter_dual_vm_copy_plan(d, out);
+    sdq_baxter_dual_cts_hold(&d->cts, q, &out->cts);
+    return s;
+  }
+  return sdq_baxter_dual_vm_control_conventional(d, t, q, out);
+}
+
+/* ---- VM shape rr: sdq_baxter_dual_vm_planner_rr ---- */
+int sdq_baxter_dual_vm_plan_rr(sdq_baxter_dual_vm_data* d, double t) {
+  const sdq_baxter_dual_vm_config* c;
+  sdq_baxter_dual_cts_data* x;
+  if (!d || !isfinite(t)) return 1;
+  c = &d->config;
+  x = &d->cts;
+  d->fraction = t / c->duration;
+  x->arg[0] = c->screws;
+  x->arg[1] = c->q_total;
+  x->arg[2] = c->abs_weights;
+  x->arg[3] = c->x_vm_init;
+  x->arg[4] = c->x_abs_ref_init;
+  x->arg[5] = c->x_abs_init;
+  x->arg[6] = c->abs_line;
+  x->arg[7] = &c->theta_total;
+  x->arg[8] = &c->d_total;
+  x->arg[9] = &d->fraction;
+  x->res[0] = d->x_abs_d;
+  x->res[1] = d->stick_r;
+  x->res[2] = d->stick_t;
+  x->res[3] = d->x_vm;
+  x->res[4] = d->x_abs_ref;
+  sdq_baxter_dual_vm_planner_rr(x->arg, x->res, x->iw, x->w, 0);
+  if (!sdq_baxter_dual_cycle_finite(d->x_abs_d, 8) || !sdq_baxter_dual_cycle_finite(d->stick_r, 8) || !sdq_baxter_dual_cycle_finite(d->stick_t, 8)
+      || !sdq_baxter_dual_cycle_finite(d->x_vm, 8) || !sdq_baxter_dual_cycle_finite(d->x_abs_ref, 8)) return 2;
+  return 0;
+}
+
+int sdq_baxter_dual_vm_cycle_rr_dq(sdq_baxter_dual_vm_data* d, double t, const double q[14], sdq_baxter_dual_vm_out* out) {
+  int s;
+  if (!d || !out) return 1;
+  s = sdq_baxter_dual_vm_plan_rr(d, t);
+  if (s) {
+    sdq_baxter_dual_vm_copy_plan(d, out);
+    sdq_baxter_dual_cts_hold(&d->cts, q, &out->cts);
+    return s;
+  }
+  return sdq_baxter_dual_vm_control_dq(d, t, q, out);
+}
+
+int sdq_baxter_dual_vm_cycle_rr_dq_as_printed(sdq_baxter_dual_vm_data* d, double t, const double q[14], sdq_baxter_dual_vm_out* out) {
+  int s;
+  if (!d || !out) return 1;
+  s = sdq_baxter_dual_vm_plan_rr(d, t);
+  if (s) {
+    sdq_baxter_dual_vm_copy_plan(d, out);
+    sdq_baxter_dual_cts_hold(&d->cts, q, &out->cts);
+    return s;
+  }
+  return sdq_baxter_dual_vm_control_dq_as_printed(d, t, q, out);
+}
+
+int sdq_baxter_dual_vm_cycle_rr_conventional(sdq_baxter_dual_vm_data* d, double t, const double q[14], sdq_baxter_dual_vm_out* out) {
+  int s;
+  if (!d || !out) return 1;
+  s = sdq_baxter_dual_vm_plan_rr(d, t);
+  if (s) {
+    sdq_baxter_dual_vm_copy_plan(d, out);
+    sdq_baxter_dual_cts_hold(&d->cts, q, &out->cts);
+    return s;
+  }
+  return sdq_baxter_dual_vm_control_conventional(d, t, q, out);
+}
+
+/* ---- VM shape p: sdq_baxter_dual_vm_planner_p ---- */
+int sdq_baxter_dual_vm_plan_p(sdq_baxter_dual_vm_data* d, double t) {
+  const sdq_baxter_dual_vm_config* c;
+  sdq_baxter_dual_cts_data* x;
+  if (!d || !isfinite(t)) return 1;
+  c = &d->config;
+  x = &d->cts;
+  d->fraction = t / c->duration;
+  x->arg[0] = c->screws;
+  x->arg[1] = c->q_total;
+  x->arg[2] = c->abs_weights;
+  x->arg[3] = c->x_vm_init;
+  x->arg[4] = c->x_abs_ref_init;
+  x->arg[5] = c->x_abs_init;
+  x->arg[6] = c->abs_line;
+  x->arg[7] = &c->theta_total;
+  x->arg[8] = &c->d_total;
+  x->arg[9] = &d->fraction;
+  x->res[0] = d->x_abs_d;
+  x->res[1] = d->stick_r;
+  x->res[2] = d->stick_t;
+  x->res[3] = d->x_vm;
+  x->res[4] = d->x_abs_ref;
+  sdq_baxter_dual_vm_planner_p(x->arg, x->res, x->iw, x->w, 0);
+  if (!sdq_baxter_dual_cycle_finite(d->x_abs_d, 8) || !sdq_baxter_dual_cycle_finite(d->stick_r, 8) || !sdq_baxter_dual_cycle_finite(d->stick_t, 8)
+      || !sdq_baxter_dual_cycle_finite(d->x_vm, 8) || !sdq_baxter_dual_cycle_finite(d->x_abs_ref, 8)) return 2;
+  return 0;
+}
+
+int sdq_baxter_dual_vm_cycle_p_dq(sdq_baxter_dual_vm_data* d, double t, const double q[14], sdq_baxter_dual_vm_out* out) {
+  int s;
+  if (!d || !out) return 1;
+  s = sdq_baxter_dual_vm_plan_p(d, t);
+  if (s) {
+    sdq_baxter_dual_vm_copy_plan(d, out);
+    sdq_baxter_dual_cts_hold(&d->cts, q, &out->cts);
+    return s;
+  }
+  return sdq_baxter_dual_vm_control_dq(d, t, q, out);
+}
+
+int sdq_baxter_dual_vm_cycle_p_dq_as_printed(sdq_baxter_dual_vm_data* d, double t, const double q[14], sdq_baxter_dual_vm_out* out) {
+  int s;
+  if (!d || !out) return 1;
+  s = sdq_baxter_dual_vm_plan_p(d, t);
+  if (s) {
+    sdq_baxter_dual_vm_copy_plan(d, out);
+    sdq_baxter_dual_cts_hold(&d->cts, q, &out->cts);
+    return s;
+  }
+  return sdq_baxter_dual_vm_control_dq_as_printed(d, t, q, out);
+}
+
+int sdq_baxter_dual_vm_cycle_p_conventional(sdq_baxter_dual_vm_data* d, double t, const double q[14], sdq_baxter_dual_vm_out* out) {
+  int s;
+  if (!d || !out) return 1;
+  s = sdq_baxter_dual_vm_plan_p(d, t);
+  if (s) {
+    sdq_baxter_dual_vm_copy_plan(d, out);
+    sdq_baxter_dual_cts_hold(&d->cts, q, &out->cts);
+    return s;
+  }
+  return sdq_baxter_dual_vm_control_conventional(d, t, q, out);
+}
+
+/* ---- VM shape rp: sdq_baxter_dual_vm_planner_rp ---- */
+int sdq_baxter_dual_vm_plan_rp(sdq_baxter_dual_vm_data* d, double t) {
+  const sdq_baxter_dual_vm_config* c;
+  sdq_baxter_dual_cts_data* x;
+  if (!d || !isfinite(t)) return 1;
+  c = &d->config;
+  x = &d->cts;
+  d->fraction = t / c->duration;
+  x->arg[0] = c->screws;
+  x->arg[1] = c->q_total;
+  x->arg[2] = c->abs_weights;
+  x->arg[3] = c->x_vm_init;
+  x->arg[4] = c->x_abs_ref_init;
+  x->arg[5] = c->x_abs_init;
+  x->arg[6] = c->abs_line;
+  x->arg[7] = &c->theta_total;
+  x->arg[8] = &c->d_total;
+  x->arg[9] = &d->fraction;
+  x->res[0] = d->x_abs_d;
+  x->res[1] = d->stick_r;
+  x->res[2] = d->stick_t;
+  x->res[3] = d->x_vm;
+  x->res[4] = d->x_abs_ref;
+  sdq_baxter_dual_vm_planner_rp(x->arg, x->res, x->iw, x->w, 0);
+  if (!sdq_baxter_dual_cycle_finite(d->x_abs_d, 8) || !sdq_baxter_dual_cycle_finite(d->stick_r, 8) || !sdq_baxter_dual_cycle_finite(d->stick_t, 8)
+      || !sdq_baxter_dual_cycle_finite(d->x_vm, 8) || !sdq_baxter_dual_cycle_finite(d->x_abs_ref, 8)) return 2;
+  return 0;
+}
+
+int sdq_baxter_dual_vm_cycle_rp_dq(sdq_baxter_dual_vm_data* d, double t, const double q[14], sdq_baxter_dual_vm_out* out) {
+  int s;
+  if (!d || !out) return 1;
+  s = sdq_baxter_dual_vm_plan_rp(d, t);
+  if (s) {
+    sdq_baxter_dual_vm_copy_plan(d, out);
+    sdq_baxter_dual_cts_hold(&d->cts, q, &out->cts);
+    return s;
+  }
+  return sdq_baxter_dual_vm_control_dq(d, t, q, out);
+}
+
+int sdq_baxter_dual_vm_cycle_rp_dq_as_printed(sdq_baxter_dual_vm_data* d, double t, const double q[14], sdq_baxter_dual_vm_out* out) {
+  int s;
+  if (!d || !out) return 1;
+  s = sdq_baxter_dual_vm_plan_rp(d, t);
+  if (s) {
+    sdq_baxter_dual_vm_copy_plan(d, out);
+    sdq_baxter_dual_cts_hold(&d->cts, q, &out->cts);
+    return s;
+  }
+  return sdq_baxter_dual_vm_control_dq_as_printed(d, t, q, out);
+}
+
+int sdq_baxter_dual_vm_cycle_rp_conventional(sdq_baxter_dual_vm_data* d, double t, const double q[14], sdq_baxter_dual_vm_out* out) {
+  int s;
+  if (!d || !out) return 1;
+  s = sdq_baxter_dual_vm_plan_rp(d, t);
+  if (s) {
+    sdq_baxter_dual_vm_copy_plan(d, out);
+    sdq_baxter_dual_cts_hold(&d->cts, q, &out->cts);
+    return s;
+  }
+  return sdq_baxter_dual_vm_control_conventional(d, t, q, out);
+}
+
+/* ---- VM shape ppr: sdq_baxter_dual_vm_planner_ppr ---- */
+int sdq_baxter_dual_vm_plan_ppr(sdq_baxter_dual_vm_data* d, double t) {
+  const sdq_baxter_dual_vm_config* c;
+  sdq_baxter_dual_cts_data* x;
+  if (!d || !isfinite(t)) return 1;
+  c = &d->config;
+  x = &d->cts;
+  d->fraction = t / c->duration;
+  x->arg[0] = c->screws;
+  x->arg[1] = c->q_total;
+  x->arg[2] = c->abs_weights;
+  x->arg[3] = c->x_vm_init;
+  x->arg[4] = c->x_abs_ref_init;
+  x->arg[5] = c->x_abs_init;
+  x->arg[6] = c->abs_line;
+  x->arg[7] = &c->theta_total;
+  x->arg[8] = &c->d_total;
+  x->arg[9] = &d->fraction;
+  x->res[0] = d->x_abs_d;
+  x->res[1] = d->stick_r;
+  x->res[2] = d->stick_t;
+  x->res[3] = d->x_vm;
+  x->res[4] = d->x_abs_ref;
+  sdq_baxter_dual_vm_planner_ppr(x->arg, x->res, x->iw, x->w, 0);
+  if (!sdq_baxter_dual_cycle_finite(d->x_abs_d, 8) || !sdq_baxter_dual_cycle_finite(d->stick_r, 8) || !sdq_baxter_dual_cycle_finite(d->stick_t, 8)
+      || !sdq_baxter_dual_cycle_finite(d->x_vm, 8) || !sdq_baxter_dual_cycle_finite(d->x_abs_ref, 8)) return 2;
+  return 0;
+}
+
+int sdq_baxter_dual_vm_cycle_ppr_dq(sdq_baxter_dual_vm_data* d, double t, const double q[14], sdq_baxter_dual_vm_out* out) {
+  int s;
+  if (!d || !out) return 1;
+  s = sdq_baxter_dual_vm_plan_ppr(d, t);
+  if (s) {
+    sdq_baxter_dual_vm_copy_plan(d, out);
+    sdq_baxter_dual_cts_hold(&d->cts, q, &out->cts);
+    return s;
+  }
+  return sdq_baxter_dual_vm_control_dq(d, t, q, out);
+}
+
+int sdq_baxter_dual_vm_cycle_ppr_dq_as_printed(sdq_baxter_dual_vm_data* d, double t, const double q[14], sdq_baxter_dual_vm_out* out) {
+  int s;
+  if (!d || !out) return 1;
+  s = sdq_baxter_dual_vm_plan_ppr(d, t);
+  if (s) {
+    sdq_baxter_dual_vm_copy_plan(d, out);
+    sdq_baxter_dual_cts_hold(&d->cts, q, &out->cts);
+    return s;
+  }
+  return sdq_baxter_dual_vm_control_dq_as_printed(d, t, q, out);
+}
+
+int sdq_baxter_dual_vm_cycle_ppr_conventional(sdq_baxter_dual_vm_data* d, double t, const double q[14], sdq_baxter_dual_vm_out* out) {
+  int s;
+  if (!d || !out) return 1;
+  s = sdq_baxter_dual_vm_plan_ppr(d, t);
+  if (s) {
+    sdq_baxter_dual_vm_copy_plan(d, out);
+    sdq_baxter_dual_cts_hold(&d->cts, q, &out->cts);
+    return s;
+  }
+  return sdq_baxter_dual_vm_control_conventional(d, t, q, out);
 }
 

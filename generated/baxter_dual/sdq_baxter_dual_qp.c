@@ -13130,47 +13130,107 @@ static int sdq_baxter_dual_qp_finite(const double* v, int n) {
   return 1;
 }
 
-/* Cholesky solve of (J'J + (mu^2 + w) I) x = J' xi + w dq_null; work: n*n + n. */
-static int sdq_baxter_dual_dls_solve(int m, const double* J, const double* xi, double mu, double w,
-                          const double* dq_null, double* work, double* x) {
-  const int n = 14;
-  double* A = work;          /* lower triangle, column-major */
-  double* b = work + n * n;
-  double d = mu * mu + w, s;
+/* G = M M' + d I (lower triangle of the r-by-r G, column-major, leading dimension r) for
+ * M r-by-c with entries M[i * si + k * sk], k = 0..c-1 summed in order, four entries at a
+ * time in independent accumulators (no chain of dependent additions bounds the time). */
+static void sdq_baxter_dual_gram(int r, int c, const double* M, int si, int sk, double d, double* G) {
+  double s0, s1, s2, s3;
   int i, j, k;
-  for (j = 0; j < n; ++j) {
-    for (i = j; i < n; ++i) {
-      s = 0.0;
-      for (k = 0; k < m; ++k) s += J[k + m * i] * J[k + m * j];
-      A[i + n * j] = (i == j) ? s + d : s;
+  for (j = 0; j < r; ++j) {
+    const double* mj = M + j * si;
+    for (i = j; i + 3 < r; i += 4) {
+      const double *m0 = M + i * si, *m1 = m0 + si, *m2 = m1 + si, *m3 = m2 + si;
+      s0 = s1 = s2 = s3 = 0.0;
+      for (k = 0; k < c; ++k) {
+        s0 += m0[k * sk] * mj[k * sk];
+        s1 += m1[k * sk] * mj[k * sk];
+        s2 += m2[k * sk] * mj[k * sk];
+        s3 += m3[k * sk] * mj[k * sk];
+      }
+      G[i + r * j] = s0;
+      G[i + 1 + r * j] = s1;
+      G[i + 2 + r * j] = s2;
+      G[i + 3 + r * j] = s3;
     }
+    for (; i < r; ++i) {
+      const double* mi = M + i * si;
+      s0 = 0.0;
+      for (k = 0; k < c; ++k) s0 += mi[k * sk] * mj[k * sk];
+      G[i + r * j] = s0;
+    }
+    G[j + r * j] += d;
+  }
+}
+
+/* In place: G = L L' (r-by-r lower triangle; 1/L_jj on the diagonal), then x = G^-1 x.
+ * Right-looking factorisation, column-oriented substitutions.  Returns 0, or 2 if G is not
+ * positive definite. */
+static int sdq_baxter_dual_chol_solve(int r, double* G, double* x) {
+  double a, s;
+  int i, j, k;
+  for (j = 0; j < r; ++j) {
+    s = G[j + r * j];
+    if (!(s > 0.0) || !isfinite(s)) return 2;
+    a = 1.0 / sqrt(s);
+    G[j + r * j] = a;
+    for (i = j + 1; i < r; ++i) G[i + r * j] *= a;
+    for (k = j + 1; k < r; ++k) {
+      a = G[k + r * j];
+      for (i = k; i < r; ++i) G[i + r * k] -= G[i + r * j] * a;
+    }
+  }
+  for (j = 0; j < r; ++j) {          /* L y = x */
+    x[j] *= G[j + r * j];
+    for (i = j + 1; i < r; ++i) x[i] -= G[i + r * j] * x[j];
+  }
+  for (j = r - 1; j >= 0; --j) {     /* L' x = y */
+    x[j] *= G[j + r * j];
+    for (i = 0; i < j; ++i) x[i] -= G[j + r * i] * x[j];
+  }
+  return 0;
+}
+
+/* b = J' xi + w dq_null (n), J m-by-n column-major, each sum over k = 0..m-1 in order. */
+static void sdq_baxter_dual_rhs(int m, const double* J, const double* xi, double w, const double* dq_null, double* b) {
+  const int n = 14;
+  double s;
+  int j, k;
+  for (j = 0; j < n; ++j) {
     s = 0.0;
     for (k = 0; k < m; ++k) s += J[k + m * j] * xi[k];
     b[j] = (w != 0.0 && dq_null) ? s + w * dq_null[j] : s;
   }
-  for (j = 0; j < n; ++j) {
-    s = A[j + n * j];
-    for (k = 0; k < j; ++k) s -= A[j + n * k] * A[j + n * k];
-    if (!(s > 0.0) || !isfinite(s)) {
+}
+
+/* The damped least-squares solution x = (J'J + (mu^2 + w) I)^-1 (J' xi + w dq_null) by
+ * Cholesky; work: n*n + n.  With fewer task rows than joints (m < n), damping d = mu^2 + w
+ * > 0 and no posture target, the same x is Jt (J J' + d I)^-1 xi (the m-by-m system). */
+static int sdq_baxter_dual_dls_solve(int m, const double* J, const double* xi, double mu, double w,
+                          const double* dq_null, double* work, double* x) {
+  const int n = 14;
+  const double d = mu * mu + w;
+  double* G = work;
+  double* y = work + n * n;
+  int i, k;
+  if (m < n && d > 0.0 && (w == 0.0 || !dq_null)) {
+    sdq_baxter_dual_gram(m, n, J, 1, m, d, G);                /* J J' + d I: rows of J */
+    for (k = 0; k < m; ++k) y[k] = xi[k];
+    if (sdq_baxter_dual_chol_solve(m, G, y)) {
       for (i = 0; i < n; ++i) x[i] = 0.0;
       return 2;
     }
-    A[j + n * j] = sqrt(s);
-    for (i = j + 1; i < n; ++i) {
-      s = A[i + n * j];
-      for (k = 0; k < j; ++k) s -= A[i + n * k] * A[j + n * k];
-      A[i + n * j] = s / A[j + n * j];
+    for (i = 0; i < n; ++i) {                      /* x = J' y */
+      double s = 0.0;
+      for (k = 0; k < m; ++k) s += J[k + m * i] * y[k];
+      x[i] = s;
     }
+    return 0;
   }
-  for (i = 0; i < n; ++i) {          /* L y = b */
-    s = b[i];
-    for (k = 0; k < i; ++k) s -= A[i + n * k] * x[k];
-    x[i] = s / A[i + n * i];
-  }
-  for (i = n - 1; i >= 0; --i) {     /* L' x = y */
-    s = x[i];
-    for (k = i + 1; k < n; ++k) s -= A[k + n * i] * x[k];
-    x[i] = s / A[i + n * i];
+  sdq_baxter_dual_gram(n, m, J, m, 1, d, G);                  /* J'J + d I: columns of J */
+  sdq_baxter_dual_rhs(m, J, xi, w, dq_null, x);
+  if (sdq_baxter_dual_chol_solve(n, G, x)) {
+    for (i = 0; i < n; ++i) x[i] = 0.0;
+    return 2;
   }
   return 0;
 }
@@ -13184,15 +13244,46 @@ int sdq_baxter_dual_dls(int m, const double* J, const double* xi, double mu, dou
   return sdq_baxter_dual_dls_solve(m, J, xi, mu, w, dq_null, work, dq);
 }
 
+/* OSQP on P (upper triangle by columns), c and the bounds [lo, hi] (A = I), warm-started
+ * from the last solve of this work block.  The same calls as the Python interface's
+ * update(): vectors, then the matrix (the first solve also sets A = I, as a setup does).
+ * Returns SDQ_BAXTER_DUAL_QP_OK with dq = the solution clipped to the bounds and info->active set,
+ * else the reason (UPDATE_REJECTED, NOT_SOLVED, NONFINITE; dq untouched). */
+static int sdq_baxter_dual_qp_run(struct sdq_baxter_dual_qp_ws* ws, const double* P_x, const double* c, const double* lo,
+                       const double* hi, double* dq, sdq_baxter_dual_qp_info* info) {
+  OSQPSolver* solver = &ws->o_solver;
+  int i, e;
+  e = (int)osqp_update_data_vec(solver, c, lo, hi);
+  if (e == 0)
+    e = (int)osqp_update_data_mat(solver, P_x, OSQP_NULL, 105,
+                                  ws->first ? ws->A_x : OSQP_NULL, OSQP_NULL, ws->first ? 14 : 0);
+  ws->first = 0;
+  if (e != 0) {
+    info->osqp_status = e;
+    return SDQ_BAXTER_DUAL_QP_UPDATE_REJECTED;
+  }
+  osqp_solve(solver);
+  info->osqp_status = (int)solver->info->status_val;
+  info->iterations = (int)solver->info->iter;
+  if (!(solver->info->status_val == OSQP_SOLVED || solver->info->status_val == OSQP_SOLVED_INACCURATE))
+    return SDQ_BAXTER_DUAL_QP_NOT_SOLVED;
+  if (!sdq_baxter_dual_qp_finite(solver->solution->x, 14)) return SDQ_BAXTER_DUAL_QP_NONFINITE;
+  info->active = 0;
+  for (i = 0; i < 14; ++i) {
+    dq[i] = fmin(fmax(solver->solution->x[i], lo[i]), hi[i]);
+    if (dq[i] <= lo[i] + 1e-9 || dq[i] >= hi[i] - 1e-9) info->active++;
+  }
+  return SDQ_BAXTER_DUAL_QP_OK;
+}
+
 int sdq_baxter_dual_qp_solve(sdq_baxter_dual_qp_work* work, int m, const double* J, const double* xi,
                   const double q[14], const double lower[14], const double upper[14],
                   const double vmax[14], double dt, double mu, double w,
                   const double* dq_null, int options, double dq[14], sdq_baxter_dual_qp_info* info) {
   const int n = 14;
   struct sdq_baxter_dual_qp_ws* ws;
-  OSQPSolver* solver;
-  double d, s, worst = 0.0;
-  int i, j, k, e, status, bad = -1;
+  double worst = 0.0;
+  int i, j, e, status, bad = -1;
   if (!work || !J || !xi || !q || !lower || !upper || !vmax || !dq || !info || m < 1) return 1;
   if (!(dt > 0.0) || !isfinite(dt) || !isfinite(mu) || !isfinite(w) || mu < 0.0 || w < 0.0) return 1;
   if (!sdq_baxter_dual_qp_finite(J, m * n) || !sdq_baxter_dual_qp_finite(xi, m) || !sdq_baxter_dual_qp_finite(q, n)) return 1;
@@ -13200,7 +13291,6 @@ int sdq_baxter_dual_qp_solve(sdq_baxter_dual_qp_work* work, int m, const double*
   if (dq_null && !sdq_baxter_dual_qp_finite(dq_null, n)) return 1;
   if (options & ~SDQ_BAXTER_DUAL_QP_FORCE_OSQP) return 1;
   ws = (struct sdq_baxter_dual_qp_ws*)(void*)work;
-  solver = &ws->o_solver;
   info->fallback = 0;
   info->reason = SDQ_BAXTER_DUAL_QP_OK;
   info->joint = -1;
@@ -13236,46 +13326,35 @@ int sdq_baxter_dual_qp_solve(sdq_baxter_dual_qp_work* work, int m, const double*
     }
   }
   /* P = 2 (J'J + (mu^2 + w) I), upper triangle by columns; c = -2 (J' xi + w dq_null) */
-  d = mu * mu + w;
-  e = 0;
-  for (j = 0; j < n; ++j) {
-    for (i = 0; i <= j; ++i) {
-      s = 0.0;
-      for (k = 0; k < m; ++k) s += J[k + m * i] * J[k + m * j];
-      ws->P_x[e++] = 2.0 * ((i == j) ? s + d : s);
-    }
-    s = 0.0;
-    for (k = 0; k < m; ++k) s += J[k + m * j] * xi[k];
-    ws->c[j] = -2.0 * (s + w * (dq_null ? dq_null[j] : 0.0));
-  }
-  /* the same calls as the Python interface's update(): vectors, then the matrix (the
-   * first solve also sets A = I, as a setup does) */
-  e = (int)osqp_update_data_vec(solver, ws->c, ws->lo, ws->hi);
-  if (e == 0)
-    e = (int)osqp_update_data_mat(solver, ws->P_x, OSQP_NULL, 105,
-                                        ws->first ? ws->A_x : OSQP_NULL, OSQP_NULL, ws->first ? n : 0);
-  ws->first = 0;
-  if (e != 0) {
+  sdq_baxter_dual_gram(n, m, J, m, 1, mu * mu + w, ws->chol);
+  for (j = 0, e = 0; j < n; ++j)
+    for (i = 0; i <= j; ++i) ws->P_x[e++] = 2.0 * ws->chol[j + n * i];
+  sdq_baxter_dual_rhs(m, J, xi, w, dq_null, ws->c);
+  for (j = 0; j < n; ++j) ws->c[j] *= -2.0;
+  e = sdq_baxter_dual_qp_run(ws, ws->P_x, ws->c, ws->lo, ws->hi, dq, info);
+  if (e != SDQ_BAXTER_DUAL_QP_OK) {
     for (i = 0; i < n; ++i) dq[i] = fmin(fmax(ws->dls[i], ws->lo[i]), ws->hi[i]);
     info->fallback = 1;
-    info->reason = SDQ_BAXTER_DUAL_QP_UPDATE_REJECTED;
-    info->osqp_status = e;
+    info->reason = e;
+    info->active = 0;
     return status;
-  }
-  osqp_solve(solver);
-  info->osqp_status = (int)solver->info->status_val;
-  info->iterations = (int)solver->info->iter;
-  if (!(solver->info->status_val == OSQP_SOLVED || solver->info->status_val == OSQP_SOLVED_INACCURATE)
-      || !sdq_baxter_dual_qp_finite(solver->solution->x, n)) {
-    for (i = 0; i < n; ++i) dq[i] = fmin(fmax(ws->dls[i], ws->lo[i]), ws->hi[i]);
-    info->fallback = 1;
-    info->reason = (solver->info->status_val == OSQP_SOLVED || solver->info->status_val == OSQP_SOLVED_INACCURATE)
-                   ? SDQ_BAXTER_DUAL_QP_NONFINITE : SDQ_BAXTER_DUAL_QP_NOT_SOLVED;
-    return status;
-  }
-  for (i = 0; i < n; ++i) {
-    dq[i] = fmin(fmax(solver->solution->x[i], ws->lo[i]), ws->hi[i]);
-    if (dq[i] <= ws->lo[i] + 1e-9 || dq[i] >= ws->hi[i] - 1e-9) info->active++;
   }
   return 0;
+}
+
+int sdq_baxter_dual_qp_osqp(sdq_baxter_dual_qp_work* work, const double P_x[105], const double c[14], const double lo[14],
+                 const double hi[14], double dq[14], sdq_baxter_dual_qp_info* info) {
+  int i, e;
+  if (!work || !P_x || !c || !lo || !hi || !dq || !info) return 1;
+  if (!sdq_baxter_dual_qp_finite(P_x, 105) || !sdq_baxter_dual_qp_finite(c, 14) || !sdq_baxter_dual_qp_finite(lo, 14)
+      || !sdq_baxter_dual_qp_finite(hi, 14)) return 1;
+  for (i = 0; i < 14; ++i) if (lo[i] > hi[i]) return 1;
+  info->fallback = 0;
+  info->joint = -1;
+  info->osqp_status = 0;
+  info->iterations = 0;
+  info->active = 0;
+  e = sdq_baxter_dual_qp_run((struct sdq_baxter_dual_qp_ws*)(void*)work, P_x, c, lo, hi, dq, info);
+  info->reason = e;
+  return e == SDQ_BAXTER_DUAL_QP_OK ? 0 : 3;
 }

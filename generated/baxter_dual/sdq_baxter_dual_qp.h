@@ -111,6 +111,17 @@ int sdq_baxter_dual_qp_solve(sdq_baxter_dual_qp_work* work, int m, const double*
                   const double vmax[14], double dt, double mu, double w,
                   const double* dq_null, int options, double dq[14], sdq_baxter_dual_qp_info* info);
 
+/* OSQP alone, for a caller that forms the QP itself: min 1/2 dq' P dq + c' dq subject to
+ * lo <= dq <= hi, P given as the 105 entries of its upper triangle column by column
+ * (the pattern above; it must be positive semi-definite), warm-started from the last
+ * solve of this work block (shared with sdq_baxter_dual_qp_solve).  No shortcut, no fallback.
+ * Returns 0 with dq = the solution clipped to [lo, hi] and info (iterations, status,
+ * active bounds), 1 for bad arguments (NaN/Inf, lo > hi; nothing touched), 3 if OSQP did
+ * not solve (info.reason: SDQ_BAXTER_DUAL_QP_UPDATE_REJECTED, _NOT_SOLVED or _NONFINITE; dq
+ * untouched). */
+int sdq_baxter_dual_qp_osqp(sdq_baxter_dual_qp_work* work, const double P_x[105], const double c[14],
+                 const double lo[14], const double hi[14], double dq[14], sdq_baxter_dual_qp_info* info);
+
 /* The damped pseudo-inverse alone, by Cholesky: dq = (J'J + (mu^2 + w) I)^-1 (J' xi +
  * w dq_null).  work: 14*14 + 14 doubles (caller-owned).  Returns 0, 1 for bad
  * arguments, 2 if the matrix is not positive definite (dq set to 0). */
