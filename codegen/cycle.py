@@ -33,6 +33,7 @@ from typing import NamedTuple
 
 from screwdq._version import __version__
 from screwdq.errors import InputError
+from screwdq.symbolic.domain import TOL as DOMAIN_TOL   # the cycles check the set-points' input domain
 
 TEMPLATES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "templates")
 
@@ -402,7 +403,7 @@ def cycle_files(prefix: str, lib: str, entries, n: int) -> dict[str, str]:
                             ("ptr", sz["arg"] + sz["res"]), ("int", sz["iw"])]
     data_bytes = _lp64_size(data_layout)
     pu = prefix.upper()
-    common = dict(P=prefix, PU=pu, LIB=lib, N=n, NG=ng, VERSION=__version__)
+    common = dict(P=prefix, PU=pu, LIB=lib, N=n, NG=ng, VERSION=__version__, TOL=repr(DOMAIN_TOL))
     decls = "".join(_template("cycle_law.h.in").substitute(common, LAW=law, DOC=doc.replace("*/", "* /"))
                     for law, doc in laws)
     defs = "".join(_template("cycle_law.c.in").substitute(common, LAW=law) for law, _ in laws)
@@ -467,7 +468,7 @@ def rac_cycle_files(prefix: str, lib: str, entries, n: int) -> dict[str, str]:
     layout = [("double", ng + n + 6 + 8 + 8 + 3), ("int", 1), ("double", out_doubles + 1 + sz["w"]),
               ("ptr", sz["arg"] + sz["res"]), ("int", sz["iw"])]
     pu = prefix.upper()
-    common = dict(P=prefix, PU=pu, LIB=lib, N=n, NG=ng, VERSION=__version__)
+    common = dict(P=prefix, PU=pu, LIB=lib, N=n, NG=ng, VERSION=__version__, TOL=repr(DOMAIN_TOL))
     decls = "".join(_template("rac_law.h.in").substitute(common, LAW=law, GAINS=gain_names(law),
                                                          DOC=doc.replace("*/", "* /"))
                     for law, doc in rac)

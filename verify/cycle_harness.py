@@ -1,0 +1,695 @@
+"""A C test driver for the hand-written-template C: the redundancy QP and the control cycles.
+
+The CasADi-emitted functions of each library are fuzzed by :mod:`screwdq.verify.fuzz` and
+run under the sanitisers by :mod:`screwdq.verify.c_harness`; this module does the same for
+what ``codegen/templates`` adds: ``sdq_<dual>_qp.{h,c}`` (``qp_init``, ``qp_work_bytes``,
+``qp_solve``, ``qp_osqp``, ``dls``), ``sdq_<dual>_cycle.{h,c}`` (``cts_init``,
+``cts_task_<law>``, ``cts_resolve``, ``cts_cycle_<law>``, ``vm_init``, ``vm_plan_<shape>``,
+``vm_control_<law>``, ``vm_cycle_<shape>_<law>``) and each chain's ``sdq_<arm>_cycle.{h,c}``
+(``rac_init``, ``rac_cycle_<law>``).
+
+:func:`harness_source` writes one C99 program that reads commands on stdin, one per line
+(a name, then numbers: C99 hex floats, ``nan``, ``inf``), calls the function with every
+array in a heap buffer of exactly its documented size (so any access beyond it is an
+AddressSanitizer report), the caller-owned blocks (QP work, cycle data) in heap blocks of
+exactly ``sizeof`` filled with 0xFF bytes (NaN doubles: a read before initialisation shows
+up as a non-finite result) and the output records prefilled with :data:`SENTINEL` /
+:data:`ISENTINEL` (so "untouched" can be checked), and prints the status and every output,
+one line per command.  A mask bit per pointer argument passes ``NULL`` instead.  Blocks live
+in numbered slots across commands, so warm-started sequences run as in a control loop.
+
+:class:`CycleHarness` builds it (``-fsanitize=address,undefined -fno-sanitize-recover=all``
+by default) from a folder of generated files, and :meth:`CycleHarness.run` sends a list of
+:class:`Command` and returns the parsed :class:`Reply` records.  The checks (status, finite
+outputs, flags, agreement with the Python reference) are the tests'
+(``tests/test_fuzz_cycles.py``).
+"""
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import subprocess
+from typing import NamedTuple
+
+import numpy as np
+
+#: what the harness writes into an output before the call (doubles / ints)
+SENTINEL = 12345.678
+ISENTINEL = -77
+
+SAN_FLAGS = ("-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer")
+CFLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-g", "-O0")
+SAN_ENV = {"ASAN_OPTIONS": "detect_leaks=1:abort_on_error=0:halt_on_error=1",
+           "UBSAN_OPTIONS": "print_stacktrace=1:halt_on_error=1"}
+
+
+class Layout(NamedTuple):
+    """What the harness needs to know about the libraries (read from their manifests)."""
+
+    dual: str                 #: prefix of the dual-arm library (``sdq_baxter_dual``)
+    n: int                    #: its joint count
+    ng: int                   #: CTS gains
+    laws: tuple               #: CTS laws, in the header's order
+    shapes: tuple             #: VM shapes
+    vm_max: int               #: most VM joints (``<DUAL>_VM_MAX``)
+    arms: tuple               #: ``(prefix, n, max gains, ((law, gains), ...))`` per chain library
+
+
+def layout_of(dual_manifest: dict, arm_manifests=(), vm_max: int = 3) -> Layout:
+    """The :class:`Layout` of a dual-arm library and chain libraries from their manifests."""
+    names = [f["function"] for f in dual_manifest["functions"]]
+    laws = tuple(k[len("cts_step_"):] for k in names if k.startswith("cts_step_"))
+    shapes = tuple(k[len("vm_planner_"):] for k in names if k.startswith("vm_planner_"))
+    step = next(f for f in dual_manifest["functions"] if f["function"] == f"cts_step_{laws[0]}")
+    arms = []
+    for man in arm_manifests:
+        rac = tuple((f["function"][len("rac_"):-len("_step")], f["inputs"][5]["shape"][0])
+                    for f in man["functions"] if f["function"].startswith("rac_") and f["function"].endswith("_step"))
+        arms.append((man["prefix"], int(man["n"]), max(g for _, g in rac), rac))
+    return Layout(dual_manifest["prefix"], int(dual_manifest["n"]), step["inputs"][5]["shape"][0], laws, shapes,
+                  vm_max, tuple(arms))
+
+
+def public_functions(header_text: str) -> list[str]:
+    """Names of the functions a header declares (``int``/``size_t`` prototypes)."""
+    return re.findall(r"^(?:int|size_t)\s+(\w+)\s*\(", header_text, flags=re.M)
+
+
+# -- the records the commands take -------------------------------------------------------
+class CTSConfig(NamedTuple):
+    """``sdq_<dual>_cts_config``, field for field (space 0 absolute, 1 relative)."""
+
+    stick_r: np.ndarray
+    stick_t: np.ndarray
+    gains: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    vmax: np.ndarray
+    dt: float
+    mu: float
+    w: float
+    line: np.ndarray          # 2 x 6
+    frame: np.ndarray         # 2 x 8
+    x0: np.ndarray            # 2 x 8
+    theta_f: np.ndarray       # 2
+    d_f: np.ndarray           # 2
+    t_f: np.ndarray           # 2
+    hold: np.ndarray          # 2 x 8
+    moving: tuple             # 2 ints
+    qp_options: int = 0
+
+    def values(self) -> list:
+        return [self.stick_r, self.stick_t, self.gains, self.lower, self.upper, self.vmax, self.dt, self.mu,
+                self.w, self.line, self.frame, self.x0, self.theta_f, self.d_f, self.t_f, self.hold,
+                list(self.moving), self.qp_options]
+
+
+class VMConfig(NamedTuple):
+    """``sdq_<dual>_vm_config``: screws 6 x VM_MAX (column per joint), totals, weights, poses."""
+
+    screws: np.ndarray
+    q_total: np.ndarray
+    abs_weights: np.ndarray
+    x_vm_init: np.ndarray
+    x_abs_ref_init: np.ndarray
+    x_abs_init: np.ndarray
+    abs_line: np.ndarray
+    theta_total: float
+    d_total: float
+    duration: float
+    control: CTSConfig
+
+    def values(self) -> list:
+        return [np.asarray(self.screws, float).reshape(-1, order="F"), self.q_total, self.abs_weights,
+                self.x_vm_init, self.x_abs_ref_init, self.x_abs_init, self.abs_line, self.theta_total,
+                self.d_total, self.duration] + self.control.values()
+
+
+class RACConfig(NamedTuple):
+    """``sdq_<arm>_rac_config``."""
+
+    gains: np.ndarray         # MAX_GAINS entries (a law reads its first ones)
+    q_rest: np.ndarray
+    line: np.ndarray
+    frame: np.ndarray
+    x0: np.ndarray
+    theta_f: float
+    d_f: float
+    t_f: float
+    linear: int = 0
+
+    def values(self) -> list:
+        return [self.gains, self.q_rest, self.line, self.frame, self.x0, self.theta_f, self.d_f, self.t_f,
+                self.linear]
+
+
+class Command(NamedTuple):
+    """One harness command: its name (``qp_solve``, ``cts_cycle``, …), the selector integers
+    (law / shape / arm index, slot), the NULL mask and the numbers."""
+
+    name: str
+    ints: tuple
+    mask: int
+    values: list
+
+
+class Reply(NamedTuple):
+    """What one command printed: the status and the outputs by name."""
+
+    status: int
+    out: dict
+
+
+def _flat(values) -> list[float]:
+    out: list[float] = []
+    for v in values:
+        out += [float(x) for x in np.asarray(v, dtype=float).reshape(-1)]
+    return out
+
+
+def _tok(x: float) -> str:
+    if x != x:
+        return "nan"
+    if x in (float("inf"), float("-inf")):
+        return "inf" if x > 0 else "-inf"
+    return float(x).hex()
+
+
+# -- outputs of each command, in the order the C prints them -------------------------------
+INFO = ("fallback", "reason", "joint", "osqp_status", "iterations", "active")
+
+
+def _cts_out(n):
+    return [("dq", n), ("q_cmd", n), ("x_abs", 8), ("x_rel", 8), ("x_abs_d", 8), ("x_rel_d", 8)]
+
+
+def reply_fields(lay: Layout, name: str, ints: tuple) -> list[tuple[str, int, bool]]:
+    """``(name, size, is_int)`` of the outputs command ``name`` prints."""
+    n = lay.n
+    info = [(k, 1, True) for k in INFO]
+    cts = [(k, s, False) for k, s in _cts_out(n)] + info
+    plan = [("x_abs_d", 8, False), ("stick_r", 8, False), ("stick_t", 8, False), ("x_vm", 8, False),
+            ("x_abs_ref", 8, False)]
+    if name == "qp_work_bytes":
+        return [("bytes", 1, True), ("sizeof", 1, True)]
+    if name in ("qp_solve", "qp_osqp"):
+        return [("dq", n, False)] + info
+    if name == "dls":
+        return [("dq", n, False)]
+    if name == "cts_task":
+        return [("J", 12 * n, False), ("xi", 12, False), ("x_abs", 8, False), ("x_rel", 8, False),
+                ("x_abs_d", 8, False), ("x_rel_d", 8, False)]
+    if name in ("cts_resolve", "cts_cycle"):
+        return cts
+    if name == "vm_plan":
+        return [("fraction", 1, False)] + plan
+    if name in ("vm_control", "vm_cycle"):
+        return cts + plan[1:]
+    if name.startswith("rac_cycle_"):
+        na = lay.arms[int(name.rsplit("_", 1)[1])][1]
+        return [("tau", na, False), ("ddq", na, False), ("a_cmd", 6, False), ("e", 6, False), ("w_e", 6, False),
+                ("x_d", 8, False), ("xi_d", 6, False), ("xid_d", 6, False)]
+    return []          # the inits: the status only
+
+
+def _parse(lay: Layout, cmd: Command, line: str) -> Reply:
+    tok = line.split()
+    status = int(tok[0])
+    out, k = {}, 1
+    for key, size, is_int in reply_fields(lay, cmd.name, cmd.ints):
+        vals = tok[k:k + size]
+        if len(vals) != size:
+            raise RuntimeError(f"harness reply to {cmd.name} too short: {line[:200]!r}")
+        out[key] = int(vals[0]) if is_int else np.array([float.fromhex(v) for v in vals])
+        k += size
+    if k != len(tok):
+        raise RuntimeError(f"harness reply to {cmd.name} has {len(tok) - k} extra numbers")
+    return Reply(status, out)
+
+
+# -- the C program -------------------------------------------------------------------------
+_HEAD = r"""/* screwdq cycle / QP test driver (generated by screwdq.verify.cycle_harness; not committed). */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+${INCLUDES}
+
+#define SLOTS 8
+#define SENT ${SENT}
+#define ISENT (${ISENT})
+#define N ${N}
+
+static double rd(void) {
+  char tok[128], *end;
+  double v;
+  if (scanf("%127s", tok) != 1) { fprintf(stderr, "harness: input ended\n"); exit(3); }
+  v = strtod(tok, &end);
+  if (*end) { fprintf(stderr, "harness: not a number: %s\n", tok); exit(3); }
+  return v;
+}
+
+static int rdi(void) {
+  double v = rd();
+  if (!(v >= -1e6 && v <= 1e6)) { fprintf(stderr, "harness: integer out of range\n"); exit(3); }
+  return (int)v;
+}
+
+static void rdinto(double* dst, int n) {
+  int i;
+  for (i = 0; i < n; ++i) dst[i] = rd();
+}
+
+/* n numbers into a heap buffer of exactly n doubles (one when n < 1) */
+static double* rdv(int n) {
+  double* p = (double*)malloc((size_t)(n > 0 ? n : 1) * sizeof(double));
+  if (!p) { perror("malloc"); exit(3); }
+  rdinto(p, n);
+  return p;
+}
+
+static double* filled(int n, double x) {
+  int i;
+  double* p = (double*)malloc((size_t)(n > 0 ? n : 1) * sizeof(double));
+  if (!p) { perror("malloc"); exit(3); }
+  for (i = 0; i < n; ++i) p[i] = x;
+  return p;
+}
+
+static void pv(const double* v, int n) {
+  int i;
+  for (i = 0; i < n; ++i) printf(" %a", v[i]);
+}
+
+static void* block(void** table, int k, size_t size, int scrub) {
+  if (k < 0 || k >= SLOTS) { fprintf(stderr, "harness: bad slot %d\n", k); exit(3); }
+  if (!table[k]) {
+    table[k] = malloc(size);
+    if (!table[k]) { perror("malloc"); exit(3); }
+    scrub = 1;
+  }
+  if (scrub) memset(table[k], 0xFF, size);   /* NaN doubles */
+  return table[k];
+}
+
+#define ARG(bit, p) ((mask >> (bit)) & 1 ? NULL : (p))
+
+static void* qp_slots[SLOTS];
+static void* cts_slots[SLOTS];
+static void* vm_slots[SLOTS];
+
+static void sent_info(${P}_qp_info* i) {
+  i->fallback = i->reason = i->joint = i->osqp_status = i->iterations = i->active = ISENT;
+}
+
+static void p_info(const ${P}_qp_info* i) {
+  printf(" %d %d %d %d %d %d", i->fallback, i->reason, i->joint, i->osqp_status, i->iterations, i->active);
+}
+
+static void sent_cts_out(${P}_cts_out* o) {
+  int i;
+  for (i = 0; i < N; ++i) o->dq[i] = o->q_cmd[i] = SENT;
+  for (i = 0; i < 8; ++i) o->x_abs[i] = o->x_rel[i] = o->x_abs_d[i] = o->x_rel_d[i] = SENT;
+  sent_info(&o->qp);
+}
+
+static void p_cts_out(const ${P}_cts_out* o) {
+  pv(o->dq, N); pv(o->q_cmd, N); pv(o->x_abs, 8); pv(o->x_rel, 8); pv(o->x_abs_d, 8); pv(o->x_rel_d, 8);
+  p_info(&o->qp);
+}
+
+static void rd_cts_config(${P}_cts_config* c) {
+  int s;
+  rdinto(c->stick_r, 8); rdinto(c->stick_t, 8); rdinto(c->gains, ${NG});
+  rdinto(c->lower, N); rdinto(c->upper, N); rdinto(c->vmax, N);
+  c->dt = rd(); c->mu = rd(); c->w = rd();
+  for (s = 0; s < 2; ++s) rdinto(c->line[s], 6);
+  for (s = 0; s < 2; ++s) rdinto(c->frame[s], 8);
+  for (s = 0; s < 2; ++s) rdinto(c->x0[s], 8);
+  rdinto(c->theta_f, 2); rdinto(c->d_f, 2); rdinto(c->t_f, 2);
+  for (s = 0; s < 2; ++s) rdinto(c->hold[s], 8);
+  c->moving[0] = rdi(); c->moving[1] = rdi();
+  c->qp_options = rdi();
+}
+
+typedef int (*cts_task_fn)(${P}_cts_data*, double, const double*);
+typedef int (*cts_cycle_fn)(${P}_cts_data*, double, const double*, ${P}_cts_out*);
+static const cts_task_fn cts_tasks[] = {${CTS_TASKS}};
+static const cts_cycle_fn cts_cycles[] = {${CTS_CYCLES}};
+#define NLAWS ((int)(sizeof cts_tasks / sizeof cts_tasks[0]))
+"""
+
+_VM = r"""
+typedef int (*vm_plan_fn)(${P}_vm_data*, double);
+typedef int (*vm_cycle_fn)(${P}_vm_data*, double, const double*, ${P}_vm_out*);
+static const vm_plan_fn vm_plans[] = {${VM_PLANS}};
+static const vm_cycle_fn vm_controls[] = {${VM_CONTROLS}};
+static const vm_cycle_fn vm_cycles[][NLAWS] = {${VM_CYCLES}};
+#define NSHAPES ((int)(sizeof vm_plans / sizeof vm_plans[0]))
+
+static void sent_vm_out(${P}_vm_out* o) {
+  int i;
+  sent_cts_out(&o->cts);
+  for (i = 0; i < 8; ++i) o->stick_r[i] = o->stick_t[i] = o->x_vm[i] = o->x_abs_ref[i] = SENT;
+}
+
+static void p_vm_out(const ${P}_vm_out* o) {
+  p_cts_out(&o->cts);
+  pv(o->stick_r, 8); pv(o->stick_t, 8); pv(o->x_vm, 8); pv(o->x_abs_ref, 8);
+}
+
+static void p_plan(const ${P}_vm_data* d) {
+  printf(" %a", d->fraction);
+  pv(d->x_abs_d, 8); pv(d->stick_r, 8); pv(d->stick_t, 8); pv(d->x_vm, 8); pv(d->x_abs_ref, 8);
+}
+"""
+
+_ARM = r"""
+static void* rac_slots_${I}[SLOTS];
+typedef int (*rac_cycle_fn_${I})(${A}_rac_data*, double, const double*, const double*, ${A}_rac_out*);
+static const rac_cycle_fn_${I} rac_cycles_${I}[] = {${RAC_CYCLES}};
+
+static int rac_init_${I}(int k, int mask, int scrub) {
+  ${A}_rac_config* c = (${A}_rac_config*)malloc(sizeof *c);
+  ${A}_rac_data* d = (${A}_rac_data*)block(rac_slots_${I}, k, sizeof(${A}_rac_data), scrub);
+  int st;
+  if (!c) { perror("malloc"); exit(3); }
+  rdinto(c->gains, ${ANG}); rdinto(c->q_rest, ${AN}); rdinto(c->line, 6); rdinto(c->frame, 8); rdinto(c->x0, 8);
+  c->theta_f = rd(); c->d_f = rd(); c->t_f = rd(); c->linear = rdi();
+  st = ${A}_rac_init(ARG(0, d), ARG(1, c));
+  free(c);
+  return st;
+}
+
+static void rac_cycle_${I}(int law, int k, int mask) {
+  ${A}_rac_data* d = (${A}_rac_data*)block(rac_slots_${I}, k, sizeof(${A}_rac_data), 0);
+  ${A}_rac_out* o = (${A}_rac_out*)malloc(sizeof *o);
+  double t = rd(), *q = rdv(${AN}), *dq = rdv(${AN});
+  int i, st;
+  if (!o) { perror("malloc"); exit(3); }
+  if (law < 0 || law >= (int)(sizeof rac_cycles_${I} / sizeof rac_cycles_${I}[0])) exit(3);
+  for (i = 0; i < ${AN}; ++i) o->tau[i] = o->ddq[i] = SENT;
+  for (i = 0; i < 6; ++i) o->a_cmd[i] = o->e[i] = o->w_e[i] = o->xi_d[i] = o->xid_d[i] = SENT;
+  for (i = 0; i < 8; ++i) o->x_d[i] = SENT;
+  st = rac_cycles_${I}[law](ARG(0, d), t, ARG(1, q), ARG(2, dq), ARG(3, o));
+  printf("%d", st);
+  pv(o->tau, ${AN}); pv(o->ddq, ${AN}); pv(o->a_cmd, 6); pv(o->e, 6); pv(o->w_e, 6); pv(o->x_d, 8);
+  pv(o->xi_d, 6); pv(o->xid_d, 6);
+  free(o); free(q); free(dq);
+}
+"""
+
+_MAIN = r"""
+int main(void) {
+  char name[64];
+  int k;
+  while (scanf("%63s", name) == 1) {
+    int mask, st;
+    if (strcmp(name, "qp_work_bytes") == 0) {
+      mask = rdi();
+      printf("0 %d %d", (int)${P}_qp_work_bytes(), (int)sizeof(${P}_qp_work));
+    } else if (strcmp(name, "qp_init") == 0) {
+      int scrub;
+      k = rdi(); mask = rdi(); scrub = rdi();
+      st = ${P}_qp_init(ARG(0, (${P}_qp_work*)block(qp_slots, k, sizeof(${P}_qp_work), scrub)));
+      printf("%d", st);
+    } else if (strcmp(name, "qp_solve") == 0) {
+      int m, options;
+      double *J, *xi, *q, *lo, *hi, *vmax, dt, mu, w, *dq_null, *dq;
+      ${P}_qp_info* info = (${P}_qp_info*)malloc(sizeof *info);
+      ${P}_qp_work* wk;
+      k = rdi(); mask = rdi(); m = rdi();
+      wk = (${P}_qp_work*)block(qp_slots, k, sizeof(${P}_qp_work), 0);
+      J = rdv(m * N); xi = rdv(m); q = rdv(N); lo = rdv(N); hi = rdv(N); vmax = rdv(N);
+      dt = rd(); mu = rd(); w = rd(); dq_null = rdv(N); options = rdi();
+      dq = filled(N, SENT);
+      if (!info) { perror("malloc"); exit(3); }
+      sent_info(info);
+      st = ${P}_qp_solve(ARG(0, wk), m, ARG(1, J), ARG(2, xi), ARG(3, q), ARG(4, lo), ARG(5, hi), ARG(6, vmax),
+                         dt, mu, w, ARG(7, dq_null), options, ARG(8, dq), ARG(9, info));
+      printf("%d", st); pv(dq, N); p_info(info);
+      free(J); free(xi); free(q); free(lo); free(hi); free(vmax); free(dq_null); free(dq); free(info);
+    } else if (strcmp(name, "qp_osqp") == 0) {
+      double *Px, *c, *lo, *hi, *dq;
+      ${P}_qp_info* info = (${P}_qp_info*)malloc(sizeof *info);
+      ${P}_qp_work* wk;
+      k = rdi(); mask = rdi();
+      wk = (${P}_qp_work*)block(qp_slots, k, sizeof(${P}_qp_work), 0);
+      Px = rdv(${PU}_QP_NNZ_P); c = rdv(N); lo = rdv(N); hi = rdv(N);
+      dq = filled(N, SENT);
+      if (!info) { perror("malloc"); exit(3); }
+      sent_info(info);
+      st = ${P}_qp_osqp(ARG(0, wk), ARG(1, Px), ARG(2, c), ARG(3, lo), ARG(4, hi), ARG(5, dq), ARG(6, info));
+      printf("%d", st); pv(dq, N); p_info(info);
+      free(Px); free(c); free(lo); free(hi); free(dq); free(info);
+    } else if (strcmp(name, "dls") == 0) {
+      int m;
+      double *J, *xi, mu, w, *dq_null, *work, *dq;
+      mask = rdi(); m = rdi();
+      J = rdv(m * N); xi = rdv(m); mu = rd(); w = rd(); dq_null = rdv(N);
+      work = filled(N * N + N, SENT);
+      dq = filled(N, SENT);
+      st = ${P}_dls(m, ARG(0, J), ARG(1, xi), mu, w, ARG(2, dq_null), ARG(3, work), ARG(4, dq));
+      printf("%d", st); pv(dq, N);
+      free(J); free(xi); free(dq_null); free(work); free(dq);
+    } else if (strcmp(name, "cts_init") == 0) {
+      int scrub;
+      ${P}_cts_config* c = (${P}_cts_config*)malloc(sizeof *c);
+      ${P}_cts_data* d;
+      k = rdi(); mask = rdi(); scrub = rdi();
+      d = (${P}_cts_data*)block(cts_slots, k, sizeof(${P}_cts_data), scrub);
+      if (!c) { perror("malloc"); exit(3); }
+      rd_cts_config(c);
+      st = ${P}_cts_init(ARG(0, d), ARG(1, c));
+      printf("%d", st);
+      free(c);
+    } else if (strcmp(name, "cts_task") == 0) {
+      int law;
+      double t, *q;
+      ${P}_cts_data* d;
+      law = rdi(); k = rdi(); mask = rdi();
+      d = (${P}_cts_data*)block(cts_slots, k, sizeof(${P}_cts_data), 0);
+      t = rd(); q = rdv(N);
+      if (law < 0 || law >= NLAWS) exit(3);
+      st = cts_tasks[law](ARG(0, d), t, ARG(1, q));
+      printf("%d", st);
+      pv(d->J, 12 * N); pv(d->xi, 12); pv(d->x_abs, 8); pv(d->x_rel, 8); pv(d->x_abs_d, 8); pv(d->x_rel_d, 8);
+      free(q);
+    } else if (strcmp(name, "cts_resolve") == 0 || strcmp(name, "cts_cycle") == 0) {
+      int law = 0, cyc = name[4] == 'c';
+      double t = 0.0, *q;
+      ${P}_cts_data* d;
+      ${P}_cts_out* o = (${P}_cts_out*)malloc(sizeof *o);
+      if (cyc) law = rdi();
+      k = rdi(); mask = rdi();
+      d = (${P}_cts_data*)block(cts_slots, k, sizeof(${P}_cts_data), 0);
+      if (cyc) t = rd();
+      q = rdv(N);
+      if (!o) { perror("malloc"); exit(3); }
+      if (law < 0 || law >= NLAWS) exit(3);
+      sent_cts_out(o);
+      st = cyc ? cts_cycles[law](ARG(0, d), t, ARG(1, q), ARG(2, o)) : ${P}_cts_resolve(ARG(0, d), ARG(1, q), ARG(2, o));
+      printf("%d", st); p_cts_out(o);
+      free(q); free(o);
+${VM_MAIN}${ARM_MAIN}    } else {
+      fprintf(stderr, "harness: unknown command %s\n", name);
+      return 3;
+    }
+    printf("\n");
+    fflush(stdout);
+  }
+  for (k = 0; k < SLOTS; ++k) {
+    free(qp_slots[k]); free(cts_slots[k]); free(vm_slots[k]);
+${ARM_FREE}  }
+  return 0;
+}
+"""
+
+_VM_MAIN = r"""    } else if (strcmp(name, "vm_init") == 0) {
+      int scrub;
+      ${P}_vm_config* c = (${P}_vm_config*)malloc(sizeof *c);
+      ${P}_vm_data* d;
+      k = rdi(); mask = rdi(); scrub = rdi();
+      d = (${P}_vm_data*)block(vm_slots, k, sizeof(${P}_vm_data), scrub);
+      if (!c) { perror("malloc"); exit(3); }
+      rdinto(c->screws, 6 * ${PU}_VM_MAX); rdinto(c->q_total, ${PU}_VM_MAX); rdinto(c->abs_weights, ${PU}_VM_MAX);
+      rdinto(c->x_vm_init, 8); rdinto(c->x_abs_ref_init, 8); rdinto(c->x_abs_init, 8); rdinto(c->abs_line, 6);
+      c->theta_total = rd(); c->d_total = rd(); c->duration = rd();
+      rd_cts_config(&c->control);
+      st = ${P}_vm_init(ARG(0, d), ARG(1, c));
+      printf("%d", st);
+      free(c);
+    } else if (strcmp(name, "vm_plan") == 0) {
+      int shape;
+      double t;
+      ${P}_vm_data* d;
+      shape = rdi(); k = rdi(); mask = rdi();
+      d = (${P}_vm_data*)block(vm_slots, k, sizeof(${P}_vm_data), 0);
+      t = rd();
+      if (shape < 0 || shape >= NSHAPES) exit(3);
+      st = vm_plans[shape](ARG(0, d), t);
+      printf("%d", st); p_plan(d);
+    } else if (strcmp(name, "vm_control") == 0 || strcmp(name, "vm_cycle") == 0) {
+      int shape = 0, law, cyc = name[3] == 'c' && name[4] == 'y';
+      double t, *q;
+      ${P}_vm_data* d;
+      ${P}_vm_out* o = (${P}_vm_out*)malloc(sizeof *o);
+      if (cyc) shape = rdi();
+      law = rdi(); k = rdi(); mask = rdi();
+      d = (${P}_vm_data*)block(vm_slots, k, sizeof(${P}_vm_data), 0);
+      t = rd(); q = rdv(N);
+      if (!o) { perror("malloc"); exit(3); }
+      if (law < 0 || law >= NLAWS || shape < 0 || shape >= NSHAPES) exit(3);
+      sent_vm_out(o);
+      st = cyc ? vm_cycles[shape][law](ARG(0, d), t, ARG(1, q), ARG(2, o)) : vm_controls[law](ARG(0, d), t, ARG(1, q), ARG(2, o));
+      printf("%d", st); p_vm_out(o);
+      free(q); free(o);
+"""
+
+
+def harness_source(lay: Layout) -> str:
+    """C source of the driver for the libraries of ``lay``."""
+    from string import Template
+
+    P, PU = lay.dual, lay.dual.upper()
+    common = dict(P=P, PU=PU, N=lay.n, NG=lay.ng, SENT=repr(SENTINEL), ISENT=ISENTINEL)
+    includes = [f'#include "{P}_cycle.h"'] + [f'#include "{a[0]}_cycle.h"' for a in lay.arms]
+    text = Template(_HEAD).substitute(
+        common, INCLUDES="\n".join(includes),
+        CTS_TASKS=", ".join(f"{P}_cts_task_{law}" for law in lay.laws),
+        CTS_CYCLES=", ".join(f"{P}_cts_cycle_{law}" for law in lay.laws))
+    vm_main = ""
+    if lay.shapes:
+        text += Template(_VM).substitute(
+            common, VM_PLANS=", ".join(f"{P}_vm_plan_{s}" for s in lay.shapes),
+            VM_CONTROLS=", ".join(f"{P}_vm_control_{law}" for law in lay.laws),
+            VM_CYCLES=", ".join("{" + ", ".join(f"{P}_vm_cycle_{s}_{law}" for law in lay.laws) + "}"
+                                for s in lay.shapes))
+        vm_main = Template(_VM_MAIN).substitute(common)
+    arm_main = arm_free = ""
+    for i, (A, an, ang, rac) in enumerate(lay.arms):
+        text += Template(_ARM).substitute(common, I=i, A=A, AN=an, ANG=ang,
+                                          RAC_CYCLES=", ".join(f"{A}_rac_cycle_{law}" for law, _ in rac))
+        arm_main += (f'    }} else if (strcmp(name, "rac_init_{i}") == 0) {{\n'
+                     "      int scrub;\n"
+                     "      k = rdi(); mask = rdi(); scrub = rdi();\n"
+                     f'      printf("%d", rac_init_{i}(k, mask, scrub));\n'
+                     f'    }} else if (strcmp(name, "rac_cycle_{i}") == 0) {{\n'
+                     "      int law = rdi();\n"
+                     "      k = rdi(); mask = rdi();\n"
+                     f"      rac_cycle_{i}(law, k, mask);\n")
+        arm_free += f"    free(rac_slots_{i}[k]);\n"
+    text += Template(_MAIN).substitute(common, VM_MAIN=vm_main, ARM_MAIN=arm_main, ARM_FREE=arm_free)
+    return text
+
+
+def called_functions(lay: Layout) -> set[str]:
+    """The library functions the driver calls (for a coverage check against the headers)."""
+    P = lay.dual
+    out = {f"{P}_qp_init", f"{P}_qp_work_bytes", f"{P}_qp_solve", f"{P}_qp_osqp", f"{P}_dls", f"{P}_cts_init",
+           f"{P}_cts_resolve"}
+    out |= {f"{P}_cts_task_{law}" for law in lay.laws} | {f"{P}_cts_cycle_{law}" for law in lay.laws}
+    if lay.shapes:
+        out |= {f"{P}_vm_init"} | {f"{P}_vm_control_{law}" for law in lay.laws}
+        out |= {f"{P}_vm_plan_{s}" for s in lay.shapes}
+        out |= {f"{P}_vm_cycle_{s}_{law}" for s in lay.shapes for law in lay.laws}
+    for A, _, _, rac in lay.arms:
+        out |= {f"{A}_rac_init"} | {f"{A}_rac_cycle_{law}" for law, _ in rac}
+    return out
+
+
+def command_function(lay: Layout, cmd: Command) -> str:
+    """The library function a :class:`Command` calls."""
+    P, nm, i = lay.dual, cmd.name, cmd.ints
+    if nm in ("qp_init", "qp_work_bytes", "qp_solve", "qp_osqp", "dls", "cts_init", "cts_resolve", "vm_init"):
+        return f"{P}_{nm}"
+    if nm in ("cts_task", "cts_cycle", "vm_control"):
+        return f"{P}_{nm}_{lay.laws[i[0]]}"
+    if nm == "vm_plan":
+        return f"{P}_vm_plan_{lay.shapes[i[0]]}"
+    if nm == "vm_cycle":
+        return f"{P}_vm_cycle_{lay.shapes[i[0]]}_{lay.laws[i[1]]}"
+    arm = lay.arms[int(nm.rsplit("_", 1)[1])]
+    if nm.startswith("rac_init"):
+        return f"{arm[0]}_rac_init"
+    return f"{arm[0]}_rac_cycle_{arm[3][i[0]][0]}"
+
+
+class CycleHarness:
+    """The driver built from the generated files of ``dual`` (and the chain libraries ``arms``)
+    found under ``gen`` (a ``generated/`` folder), in ``build_dir``."""
+
+    def __init__(self, gen: str, dual: str, arms=(), build_dir: str = ".", sanitize: bool = True, cc=None):
+        cc = cc or shutil.which("gcc") or shutil.which("cc")
+        if not cc:
+            raise RuntimeError("no C compiler")
+        with open(os.path.join(gen, dual, "manifest.json"), encoding="utf-8") as fh:
+            dman = json.load(fh)
+        amans = []
+        for a in arms:
+            with open(os.path.join(gen, a, "manifest.json"), encoding="utf-8") as fh:
+                amans.append(json.load(fh))
+        vm_max = 3
+        head = open(os.path.join(gen, dual, f"{dman['prefix']}_cycle.h"), encoding="utf-8").read()
+        m = re.search(rf"#define {dman['prefix'].upper()}_VM_MAX (\d+)", head)
+        if m:
+            vm_max = int(m.group(1))
+        self.layout = layout_of(dman, amans, vm_max)
+        self.headers = {}
+        sources = []
+        for folder, man in [(dual, dman)] + list(zip(arms, amans)):
+            p = man["prefix"]
+            for fname in os.listdir(os.path.join(gen, folder)):
+                if fname.startswith(p) and fname.endswith((".c", ".h")):
+                    shutil.copy(os.path.join(gen, folder, fname), os.path.join(build_dir, fname))
+                    if fname.endswith(".c"):
+                        sources.append(fname)
+                    elif fname.endswith(("_qp.h", "_cycle.h")):
+                        with open(os.path.join(gen, folder, fname), encoding="utf-8") as fh:
+                            self.headers[fname] = fh.read()
+        with open(os.path.join(build_dir, "cycle_harness.c"), "w", encoding="utf-8") as fh:
+            fh.write(harness_source(self.layout))
+        flags = list(CFLAGS) + (list(SAN_FLAGS) if sanitize else [])
+        objs = []
+        procs = []
+        for src in sorted(sources) + ["cycle_harness.c"]:       # two compilers at a time
+            obj = src[:-2] + (".san.o" if sanitize else ".o")
+            objs.append(obj)
+            procs.append(subprocess.Popen([cc, *flags, "-c", src, "-o", obj], cwd=build_dir,
+                                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
+            if len(procs) >= 2:
+                self._wait(procs.pop(0))
+        for p in procs:
+            self._wait(p)
+        self.exe = os.path.join(build_dir, "cycle_harness" + ("_san" if sanitize else ""))
+        p = subprocess.run([cc, *flags, *objs, "-o", self.exe, "-lm"], cwd=build_dir, capture_output=True, text=True)
+        if p.returncode:
+            raise RuntimeError(f"linking the harness failed:\n{p.stderr[-3000:]}")
+        self.env = dict(os.environ, **SAN_ENV)
+
+    @staticmethod
+    def _wait(p):
+        _, err = p.communicate()
+        if p.returncode:
+            raise RuntimeError(f"compiling failed: {' '.join(p.args)}\n{err[-3000:]}")
+
+    def encode(self, cmd: Command) -> str:
+        return " ".join([cmd.name, *(str(int(i)) for i in cmd.ints), str(int(cmd.mask)),
+                         *(_tok(x) for x in _flat(cmd.values))])
+
+    def run(self, commands: list[Command], timeout: float = 120) -> tuple[list[Reply], str]:
+        """Run the commands in one process: ``(replies, stderr)``; a crash or a sanitiser report
+        raises RuntimeError with the report."""
+        text = "\n".join(self.encode(c) for c in commands) + "\n"
+        p = subprocess.run([self.exe], input=text, capture_output=True, text=True, env=self.env, timeout=timeout)
+        lines = p.stdout.splitlines()
+        if p.returncode != 0 or "runtime error" in p.stderr or "Sanitizer" in p.stderr:
+            last = commands[len(lines)] if len(lines) < len(commands) else None
+            raise RuntimeError(f"harness exit {p.returncode} after {len(lines)} of {len(commands)} commands "
+                               f"(next: {last.name if last else '-'} {last.ints if last else ''}):\n"
+                               f"{p.stderr[-5000:]}")
+        if len(lines) != len(commands):
+            raise RuntimeError(f"harness answered {len(lines)} of {len(commands)} commands")
+        return [_parse(self.layout, c, ln) for c, ln in zip(commands, lines)], p.stderr
