@@ -15,8 +15,9 @@ exactly its documented size, the caller's blocks scrubbed to NaN bytes before ``
   t > t_f, t < 0, t_f = 0, t_f < 0, tiny t_f, huge/tiny/zero gains, identity and zero sticks,
   identity and zero held poses, a relative pose exactly a half turn from the desired one,
   infeasible joint limits (the fallback must be flagged, with the joint), lower > upper,
-  zero and negative rate limits, tiny and huge periods and damping, an ill-conditioned J that
-  runs OSQP to its iteration cap (fixed at generation: no 1-iteration cap is configurable),
+  zero and negative rate limits, tiny and huge periods and damping, an ill-conditioned problem
+  that runs OSQP to its 4000-iteration cap (fixed when the solver is generated: no 1-iteration cap
+  can be configured), OSQP's non-convex and rejected-update exits,
   overflowing J, xi and mu;
 * NaN / +Inf / -Inf in every input array and scalar, NULL for every pointer, values outside
   the declared domain (non-unit lines and poses, bad integer options, lo > hi): the status
@@ -31,7 +32,6 @@ run takes a bounded number of random cases; ``-m slow`` many more.
 """
 from __future__ import annotations
 
-import os
 import shutil
 from typing import Callable, NamedTuple
 
@@ -53,6 +53,7 @@ GEN = codegen.default_out()
 N = 14
 I8 = np.r_[1.0, 0, 0, 0, 0, 0, 0, 0]
 RTOL = 1e-8            # agreement with the Python references, relative to max(1, |reference|)
+MAX_ITER = codegen.cycle.OSQP_SETTINGS["max_iter"]
 BAD = (np.nan, np.inf, -np.inf)
 #: kinds every function with numeric inputs must see
 KINDS = ("finite", "edge", "nonfinite")
@@ -178,7 +179,12 @@ class Plan:
         return fails, cover
 
 
+#: how many comparisons with a Python reference the checks made (the tests require a minimum)
+COMPARED = {"arrays": 0, "qp": 0, "qp_osqp": 0, "qp_osqp_strict": 0}
+
+
 def close(got, ref, tol=RTOL) -> bool:
+    COMPARED["arrays"] += 1
     got, ref = np.asarray(got, float), np.asarray(ref, float)
     return got.shape == ref.shape and bool(np.all(np.abs(got - ref) <= tol * max(1.0, float(np.max(np.abs(ref)))
                                                                                   if ref.size else 1.0)))
@@ -189,8 +195,9 @@ def finite_outputs(rep, skip=()) -> list[str]:
             if k not in skip and isinstance(v, np.ndarray) and not np.all(np.isfinite(v))]
 
 
-def info_consistent(rep, c=None, q=None) -> list[str]:
-    """The documented meaning of the info record of a status-0 (or status-2) QP answer."""
+def info_consistent(rep, c=None, q=None, qp_answer=True) -> list[str]:
+    """The documented meaning of the info record of a QP answer (``qp_answer``: out's dq is the
+    QP's, not a cycle's hold)."""
     o, f = rep.out, []
     if o["fallback"] not in (0, 1) or o["reason"] not in range(6):
         return [f"info out of range: {[o[k] for k in INFO]}"]
@@ -209,7 +216,7 @@ def info_consistent(rep, c=None, q=None) -> list[str]:
                 f.append(f"infeasible joint {o['joint']}, worst is {int(np.argmax(lo - hi))}")
     elif o["joint"] != -1:
         f.append(f"joint {o['joint']} without infeasible limits")
-    if c is not None and o["reason"] in (0, 2, 3, 4, 5) and "dq" in o:
+    if c is not None and qp_answer and o["reason"] in (0, 2, 3, 4, 5) and "dq" in o:
         lo, hi = bounds(c, q)
         if np.any(o["dq"] < lo - 1e-12 * np.maximum(1, abs(lo))) or np.any(o["dq"] > hi + 1e-12 * np.maximum(1, abs(hi))):
             f.append("dq outside its bounds")
@@ -220,19 +227,42 @@ def info_consistent(rep, c=None, q=None) -> list[str]:
     return f
 
 
-def cmp_solution(rep, sol, where="") -> list[str]:
-    """The C QP answer against RedundancySolver's Solution."""
+#: The damped solution (interior shortcut, fallbacks) is compared to RTOL always.  OSQP's answers
+#: agree to RTOL while C and Python follow the same ADMM path (same warm start, same adaptive-rho
+#: decisions); round-off in J'J (numpy's BLAS vs the C's loops) can part the paths, and then both
+#: are OSQP answers at eps 1e-10, within OSQP_TOL of each other on these problems (measured: 6e-6;
+#: both lie up to 1e-5 from the exact minimiser found by BVLS).  Most OSQP answers must agree to
+#: RTOL (:func:`_run`).
+OSQP_TOL = 5e-5
+
+
+def cmp_solution(rep, sol, path=None, where="") -> list[str]:
+    """The C QP answer against RedundancySolver's Solution; ``path``: the sequence's record
+    (``diverged`` set once the two ADMM paths have parted)."""
     o, f = rep.out, []
     if sol is None:
         return f
-    if not close(o["dq"], sol.dq):
-        f.append(f"{where}dq differs from RedundancySolver by {np.max(np.abs(o['dq'] - sol.dq)):.3g} "
-                 f"(|dq| {np.max(np.abs(sol.dq)):.3g})")
-    if (o["fallback"], o["iterations"], o["active"]) != (int(sol.fallback), sol.iterations, sol.active):
-        f.append(f"{where}fallback/iterations/active {(o['fallback'], o['iterations'], o['active'])} vs "
-                 f"Python {(int(sol.fallback), sol.iterations, sol.active)} ({sol.reason})")
-    elif sol.fallback and ("infeasible" in sol.reason) != (o["reason"] == 1):
+    COMPARED["qp"] += 1
+    path = {} if path is None else path
+    if o["fallback"] != int(sol.fallback) or (o["reason"] == 5) != (sol.iterations == 0 and not sol.fallback):
+        return [f"{where}fallback {o['fallback']} reason {o['reason']} vs Python {int(sol.fallback)} "
+                f"after {sol.iterations} iterations ({sol.reason})"]
+    if sol.fallback and ("infeasible" in sol.reason) != (o["reason"] == 1):
         f.append(f"{where}fallback reason {o['reason']} vs Python {sol.reason!r}")
+    gap = np.max(np.abs(o["dq"] - sol.dq))
+    if o["reason"] != 0:                         # the damped solution (clipped or not): no OSQP in it
+        if not close(o["dq"], sol.dq):
+            f.append(f"{where}dq differs from RedundancySolver by {gap:.3g} (|dq| {np.max(np.abs(sol.dq)):.3g})")
+        return f
+    COMPARED["qp_osqp"] += 1
+    same = (o["iterations"], o["active"]) == (sol.iterations, sol.active) and not path.get("diverged")
+    if same and close(o["dq"], sol.dq):
+        COMPARED["qp_osqp_strict"] += 1
+        return f
+    path["diverged"] = True
+    if not close(o["dq"], sol.dq, OSQP_TOL):
+        f.append(f"{where}dq differs from RedundancySolver by {gap:.3g} (|dq| {np.max(np.abs(sol.dq)):.3g}; "
+                 f"{o['iterations']} vs {sol.iterations} iterations)")
     return f
 
 
@@ -310,6 +340,17 @@ def ref():
     return Ref()
 
 
+def _run(plan, minimum: dict) -> tuple[list, dict]:
+    """Run a plan; fail unless its checks compared at least ``minimum`` results with a reference."""
+    before = dict(COMPARED)
+    fails, cover = plan.run()
+    made = {k: COMPARED[k] - before[k] for k in COMPARED}
+    assert all(made[k] >= v for k, v in minimum.items()), f"too few comparisons with the references: {made}"
+    # most OSQP answers agree to RTOL (the same ADMM path as OSQP's Python interface)
+    assert made["qp_osqp_strict"] >= 0.7 * made["qp_osqp"], f"the C and Python QP paths part too often: {made}"
+    return fails, cover
+
+
 def _assert_clean(fails, cover, functions, kinds=KINDS):
     missing = [(fn, k) for fn in functions for k in kinds if not cover.get(fn, {}).get(k)]
     assert not missing, f"not exercised: {missing}"
@@ -347,6 +388,8 @@ def qp_plan(h, R: Ref, rng, scale: int) -> Plan:
                 if not np.all(np.isfinite(G)) or np.linalg.cond(G) > 1e12:
                     return f                       # singular to round-off: no two solvers agree
                 refx = np.linalg.solve(G, J.T @ xi + w * null)
+            if not np.all(np.isfinite(refx)):      # numpy's sums overflowed where the C's did not
+                return f
             return f + ([] if close(r.out["dq"], refx) else
                         [f"dls differs from numpy by {np.max(np.abs(r.out['dq'] - refx)):.3g}"])
         return check
@@ -386,13 +429,13 @@ def qp_plan(h, R: Ref, rng, scale: int) -> Plan:
             c.vmax if vmax is None else vmax, c.dt if dt is None else dt, c.mu if mu is None else mu,
             c.w if w is None else w, null, c.qp_options if options is None else options])
 
-    def solve_check(solver, c, J, xi, q, allow2=False, null=None):
+    def solve_check(solver, c, J, xi, q, allow2=False, null=None, path=None):
         def check(r):
             if r.status == 2 and allow2:
                 return finite_outputs(r) + info_consistent(r, c, q) + ([] if r.out["fallback"] else ["2 unflagged"])
             if r.status != 0:
                 return [f"status {r.status}"]
-            return finite_outputs(r) + info_consistent(r, c, q) + cmp_solution(r, py_solve(solver, J, xi, q, null))
+            return finite_outputs(r) + info_consistent(r, c, q) + cmp_solution(r, py_solve(solver, J, xi, q, null), path)
         return check
 
     slot = 1
@@ -400,7 +443,7 @@ def qp_plan(h, R: Ref, rng, scale: int) -> Plan:
         for k in range(2 * scale):
             c = cfg0._replace(qp_options=opt, mu=float(rng.choice([0.01, 0.05])), w=float(rng.choice([0.0, 0.2])))
             P.add("finite", Command("qp_init", (slot,), 0, [1]))
-            solver = solver_for(c)
+            solver, path = solver_for(c), {}
             J0 = rng.normal(size=(12, N))
             for step, q in enumerate(q_walk(R, rng, rng.uniform(0.6 * d.lower, 0.6 * d.upper), 12)):
                 J = J0 + 0.05 * step * np.sin(np.arange(12 * N).reshape(12, N) + step)
@@ -410,14 +453,14 @@ def qp_plan(h, R: Ref, rng, scale: int) -> Plan:
                     q = q.copy()
                     q[rng.integers(N)] = d.upper[0] + 3.0
                     kind = "edge"
-                P.add(kind, solve_cmd(slot, 0, 12, J, xi, q, c, np.zeros(N)), solve_check(solver, c, J, xi, q))
+                P.add(kind, solve_cmd(slot, 0, 12, J, xi, q, c, np.zeros(N)), solve_check(solver, c, J, xi, q, path=path))
             slot = slot % 7 + 1
     # edges: each on a fresh block and a fresh Python solver
     J, xi = rng.normal(size=(12, N)), rng.normal(size=12) * 5.0
     q_in = rng.uniform(0.5 * d.lower, 0.5 * d.upper)
     q_lim = q_in.copy()
     q_lim[::3] = d.upper[::3]
-    ill = rng.normal(size=(12, N)) * 10.0 ** np.linspace(-6, 6, N)        # OSQP at its iteration cap
+    ill = rng.normal(size=(12, N)) * 10.0 ** np.linspace(-6, 6, N)        # ill-conditioned: many iterations
     edges = [("m = 1", dict(m=1, J=J[:1], xi=xi[:1])), ("m = 20", dict(m=20, J=np.r_[J, J[:8]], xi=np.r_[xi, xi[:8]])),
              ("q at limits", dict(q=q_lim)), ("q = lower", dict(q=d.lower.copy())), ("q = upper", dict(q=d.upper.copy())),
              ("q 1e6 outside", dict(q=np.full(N, 1e6))), ("q -1e300", dict(q=np.full(N, -1e300))),
@@ -497,10 +540,18 @@ def qp_plan(h, R: Ref, rng, scale: int) -> Plan:
                 **codegen.cycle.OSQP_SETTINGS)
         return s.solve(raise_error=False)
 
-    def osqp_check(Pd, cv, lo, hi, compare=True):
+    def osqp_check(Pd, cv, lo, hi, compare=True, cap=False):
         def check(r):
+            if cap and (r.status, r.out["osqp_status"], r.out["iterations"]) != (3, 7, MAX_ITER):
+                return [f"OSQP's iteration cap not reached: {r.status} {[r.out[k] for k in INFO]}"]
             if r.status == 3:
-                return untouched(r, ["dq"]) + ([] if r.out["reason"] in (2, 3, 4) else [f"reason {r.out['reason']}"])
+                f = untouched(r, ["dq"]) + ([] if r.out["reason"] in (2, 3, 4) else [f"reason {r.out['reason']}"])
+                if compare:          # OSQP's Python interface does not solve it either, in as many iterations
+                    res = osqp_ref(Pd, cv, lo, hi)
+                    if res.info.status_val in (1, 2) or (r.out["reason"], r.out["osqp_status"], r.out["iterations"]) \
+                            != (2, res.info.status_val, res.info.iter):
+                        f.append(f"not solved: {[r.out[k] for k in INFO]}, Python {res.info.status} in {res.info.iter}")
+                return f
             if r.status != 0:
                 return [f"status {r.status}"]
             f = finite_outputs(r) + ([] if r.out["osqp_status"] in (1, 2) and r.out["fallback"] == 0 else
@@ -532,9 +583,13 @@ def qp_plan(h, R: Ref, rng, scale: int) -> Plan:
                                    "non-PSD P": (-np.eye(N), cv, lo, hi), "huge P": (1e300 * np.eye(N), cv, lo, hi),
                                    "huge c": (Pd, np.full(N, 1e300), lo, hi), "P = 0": (0 * Pd, cv, lo, hi),
                                    "P 1e308 c 1e308": (np.full((N, N), 1e308), np.full(N, 1e308), lo, hi),
-                                   "ill": (2 * ill.T @ ill, -2 * ill.T @ xi, lo, hi)}.items():
+                                   # OSQP at its iteration cap: at 4000 iterations its dual residual is
+                                   # still ~1e3 times its tolerance (measured with OSQP's Python interface)
+                                   "ill": (1e8 * np.ones((N, N)) + 1e-8 * np.eye(N), np.r_[np.ones(7), -np.ones(7)],
+                                           lo, hi)}.items():
         P.add("edge", Command("qp_init", (slot,), 0, [1]))
-        P.add("edge", osqp_cmd(slot, 0, Pe, ce, le, he), osqp_check(Pe, ce, le, he, compare=name in ("lo = hi", "ill")))
+        P.add("edge", osqp_cmd(slot, 0, Pe, ce, le, he),
+              osqp_check(Pe, ce, le, he, compare=name in ("lo = hi", "ill"), cap=name == "ill"))
         # the next solve of the same block still works (a failed OSQP run does not poison it)
         P.add("state", osqp_cmd(slot, 0, Pd, cv, lo, hi), lambda r: [] if r.status == 0 else [f"after: {r.status}"])
         slot = slot % 7 + 1
@@ -558,7 +613,7 @@ QP_FUNCTIONS = ("sdq_baxter_dual_dls", "sdq_baxter_dual_qp_solve", "sdq_baxter_d
 
 
 def test_qp_fuzz_clean_and_agrees_with_python(harness, ref):
-    fails, cover = qp_plan(harness, ref, np.random.default_rng(16), _n("default")).run()
+    fails, cover = _run(qp_plan(harness, ref, np.random.default_rng(16), _n("default")), {"arrays": 60, "qp": 40})
     _assert_clean(fails, cover, QP_FUNCTIONS)
     assert cover["sdq_baxter_dual_qp_init"].get("null") and cover["sdq_baxter_dual_qp_work_bytes"].get("finite")
 
@@ -590,7 +645,7 @@ def cts_plan(h, R: Ref, rng, scale: int) -> Plan:
             if r.status == 2:
                 f = hold_ok(r, q, rest_untouched=tfin is False)
                 if tfin:       # the QP's damped system failed, or q_cmd overflowed: out->qp tells
-                    f += info_consistent(r, c, q)
+                    f += info_consistent(r, c, q, qp_answer=False)
                     state["ok"] = False
                 return f
             if r.status != 0:
@@ -607,7 +662,7 @@ def cts_plan(h, R: Ref, rng, scale: int) -> Plan:
                 sol = py_solve(solver, task["J"], task["xi"], q)
                 if sol is None:
                     state["ok"] = False
-                f += cmp_solution(r, sol)
+                f += cmp_solution(r, sol, state)
             return f
         return check
 
@@ -670,6 +725,7 @@ def cts_plan(h, R: Ref, rng, scale: int) -> Plan:
                 [(times[(li + j) % len(times)], qs[(li + 2 * j) % len(qs)]) for j in range(3)]
             for t, q in pairs:
                 P.add("edge", Command("cts_cycle", (li, s), 0, [t, q]), cycle_check(solver, c, law, t, q, state))
+            P.add("edge", Command("cts_task", (li, s), 0, list(pairs[-1])), task_check(c, law, *pairs[-1]))
     # -- configuration: non-finite entries, bad numbers, the set-points' domain, NULL
     c, q0 = cts_config(R, rng, moving=(1, 1))
     s = fresh()
@@ -685,7 +741,7 @@ def cts_plan(h, R: Ref, rng, scale: int) -> Plan:
                   lambda r: [] if r.status == 1 else [f"status {r.status}"])
     bad_cfgs = [dict(dt=0.0), dict(dt=-1.0), dict(mu=-1e-3), dict(w=-1.0), dict(moving=(2, 0)), dict(moving=(0, -1)),
                 dict(qp_options=2), dict(line=np.array([np.zeros(6), c.line[1]])),
-                dict(line=np.array([c.line[0], [0, 0, 2, 0, 0, 0]])), dict(line=np.array([c.line[0], [0, 0, 1, 1, 0, 0]])),
+                dict(line=np.array([c.line[0], [0, 0, 2, 0, 0, 0]])), dict(line=np.array([c.line[0], [0, 0, 1, 0, 0, 1]])),
                 dict(frame=np.array([c.frame[0], np.zeros(8)])), dict(x0=np.array([2 * c.x0[0], c.x0[1]])),
                 dict(x0=np.array([c.x0[0], np.r_[1.0, 0, 0, 0, 1, 0, 0, 0]]))]
     for kw in bad_cfgs:
@@ -748,7 +804,7 @@ def cts_plan(h, R: Ref, rng, scale: int) -> Plan:
 
 
 def test_cts_cycle_fuzz_clean_and_agrees_with_python(harness, ref):
-    fails, cover = cts_plan(harness, ref, np.random.default_rng(216), _n("default")).run()
+    fails, cover = _run(cts_plan(harness, ref, np.random.default_rng(216), _n("default")), {"arrays": 400, "qp": 80})
     P = harness.layout.dual
     fns = [f"{P}_cts_init", f"{P}_cts_resolve"] + [f"{P}_cts_{k}_{law}" for law in harness.layout.laws
                                                     for k in ("task", "cycle")]
@@ -817,8 +873,11 @@ def vm_plan_cases(h, R: Ref, rng, scale: int) -> Plan:
         def check(r):
             if plan_first is not None:
                 pr = R.plan(plan_first[0], v, t)
-                if all(np.all(np.isfinite(x)) for x in pr.values()):
-                    last.update(pr)
+                if not all(np.all(np.isfinite(x)) for x in pr.values()):      # the plan fails: 2, hold
+                    return ([] if r.status == 2 else [f"status {r.status} on a non-finite plan"]) + hold_ok(r, q) + [
+                        f"out {k} is not the last plan's" for k in ("stick_r", "stick_t", "x_vm", "x_abs_ref")
+                        if not np.array_equal(r.out[k], last[k])]
+                last.update(pr)
             task = R.step(law, q, last["stick_r"], last["stick_t"], last["x_abs_d"], I8, v.control.gains)
             tfin = all(np.all(np.isfinite(x)) for x in task.values())
             f = [f"out {k} is not the plan's" for k in ("stick_r", "stick_t", "x_vm", "x_abs_ref")
@@ -826,7 +885,8 @@ def vm_plan_cases(h, R: Ref, rng, scale: int) -> Plan:
             if r.status == 2:
                 if tfin:
                     state["ok"] = False
-                return f + hold_ok(r, q, rest_untouched=not tfin) + (info_consistent(r, v.control, q) if tfin else [])
+                return f + hold_ok(r, q, rest_untouched=not tfin) + (
+                    info_consistent(r, v.control, q, qp_answer=False) if tfin else [])
             if r.status != 0:
                 return f + [f"status {r.status}"]
             f += finite_outputs(r) + info_consistent(r, v.control, q)
@@ -838,7 +898,7 @@ def vm_plan_cases(h, R: Ref, rng, scale: int) -> Plan:
                 sol = py_solve(solver, task["J"], task["xi"], q)
                 if sol is None:
                     state["ok"] = False
-                f += cmp_solution(r, sol)
+                f += cmp_solution(r, sol, state)
             return f
         return check
 
@@ -856,7 +916,7 @@ def vm_plan_cases(h, R: Ref, rng, scale: int) -> Plan:
                 solver, state, last = solver_for(control), {"ok": True}, dict(identity_plan)
                 P.add("finite", Command("vm_control", (li, s), 0, [0.0, q0]),      # on the initial (identity) plan
                       control_check(law, v, 0.0, q0, solver, last, state))
-                times = [-1.0, 0.0, 1.3, v.duration, v.duration + 1.0, 1e9]
+                times = [0.4, 0.9, 1.3, 2.2, 3.1, 3.6, -1.0, 0.0, v.duration, v.duration + 1.0, 1e9, -0.5]
                 for j, (t, q) in enumerate(zip(times, q_walk(R, rng, q0, len(times)))):
                     kind = "finite" if 0 < t < v.duration else "edge"
                     if j % 2 == 0:
@@ -873,6 +933,8 @@ def vm_plan_cases(h, R: Ref, rng, scale: int) -> Plan:
         for name, kw in {"q_total huge": dict(q_total=np.full(lay.vm_max, 1e308)), "d huge": dict(d_total=1e308),
                          "theta huge": dict(theta_total=1e308), "duration tiny": dict(duration=5e-324),
                          "duration huge": dict(duration=1e300), "weights 0": dict(abs_weights=np.zeros(lay.vm_max)),
+                         "plan overflows": dict(q_total=np.full(lay.vm_max, 1.7e308),
+                                                abs_weights=np.full(lay.vm_max, 1e308)),
                          "q_total 0": dict(q_total=np.zeros(lay.vm_max))}.items():
             shape, v = vm_config(pl, control, lay.vm_max)
             v = v._replace(**kw)
@@ -924,10 +986,11 @@ def vm_plan_cases(h, R: Ref, rng, scale: int) -> Plan:
             P.add("nonfinite", Command("vm_plan", (si, sa), 0, [bad]),
                   lambda r, p=ref1: ([] if r.status == 1 else [f"status {r.status}"])
                   + [f"{k} not kept" for k in PLAN if not close(r.out[k], p[k])])
-            P.add("nonfinite", Command("vm_cycle", (si, li, sa), 0, [bad, q0]),
-                  lambda r, p=ref1: ([] if r.status == 1 else [f"status {r.status}"]) + hold_ok(r, q0)
-                  + [f"out {k} not the last plan's" for k in ("stick_r", "stick_t", "x_vm", "x_abs_ref")
-                     if not close(r.out[k], p[k])])
+            for lj in range(len(lay.laws)):
+                P.add("nonfinite", Command("vm_cycle", (si, lj, sa), 0, [bad, q0]),
+                      lambda r, p=ref1: ([] if r.status == 1 else [f"status {r.status}"]) + hold_ok(r, q0)
+                      + [f"out {k} not the last plan's" for k in ("stick_r", "stick_t", "x_vm", "x_abs_ref")
+                         if not close(r.out[k], p[k])])
             P.add("nonfinite", Command("vm_control", (li, sa), 0, [bad, q0]),
                   lambda r: ([] if r.status == 1 else [f"status {r.status}"]) + hold_ok(r, q0))
             qb = q0.copy()
@@ -959,7 +1022,8 @@ def vm_plan_cases(h, R: Ref, rng, scale: int) -> Plan:
 
 
 def test_vm_cycle_fuzz_clean_and_agrees_with_python(harness, ref):
-    fails, cover = vm_plan_cases(harness, ref, np.random.default_rng(516), _n("default")).run()
+    fails, cover = _run(vm_plan_cases(harness, ref, np.random.default_rng(516), _n("default")),
+                        {"arrays": 800, "qp": 100})
     lay, P = harness.layout, harness.layout.dual
     fns = [f"{P}_vm_init"] + [f"{P}_vm_plan_{s}" for s in lay.shapes] + [f"{P}_vm_control_{law}" for law in lay.laws] \
         + [f"{P}_vm_cycle_{s}_{law}" for s in lay.shapes for law in lay.laws]
@@ -1047,7 +1111,7 @@ def rac_plan(h, R: Ref, rng, scale: int) -> Plan:
             vv[fi] = arr
             P.add("nonfinite", Command("rac_init_0", (slot,), 0, [1] + vv),
                   lambda r: [] if r.status == 1 else [f"status {r.status}"])
-    for kw in (dict(linear=2), dict(linear=-1), dict(line=np.zeros(6)), dict(line=np.r_[0, 0, 1, 1, 0, 0.0]),
+    for kw in (dict(linear=2), dict(linear=-1), dict(line=np.zeros(6)), dict(line=np.r_[0, 0, 1, 0, 0, 1.0]),
                dict(frame=np.zeros(8)), dict(x0=2 * c.x0), dict(x0=np.r_[1.0, 0, 0, 0, 1, 0, 0, 0])):
         P.add("domain", Command("rac_init_0", (slot,), 0, [1] + c._replace(**kw).values()),
               lambda r: [] if r.status == 1 else [f"status {r.status}"])
@@ -1058,7 +1122,7 @@ def rac_plan(h, R: Ref, rng, scale: int) -> Plan:
 
 
 def test_rac_cycle_fuzz_clean_and_agrees_with_python(harness, ref):
-    fails, cover = rac_plan(harness, ref, np.random.default_rng(416), _n("default")).run()
+    fails, cover = _run(rac_plan(harness, ref, np.random.default_rng(416), _n("default")), {"arrays": 400})
     prefix, _, _, rac = harness.layout.arms[0]
     _assert_clean(fails, cover, [f"{prefix}_rac_init"] + [f"{prefix}_rac_cycle_{law}" for law, _ in rac])
 
@@ -1076,18 +1140,6 @@ def test_every_public_function_is_driven(harness):
 def test_fuzz_cycles_long(harness, ref):
     """Ten times the random cases of every family, other seeds."""
     for seed, plan in ((1016, qp_plan), (1216, cts_plan), (1516, vm_plan_cases), (1416, rac_plan)):
-        fails, _ = plan(harness, ref, np.random.default_rng(seed), _n("slow")).run()
+        fails, _ = _run(plan(harness, ref, np.random.default_rng(seed), _n("slow")), {})
         assert not fails, f"{plan.__name__}: {len(fails)} failures:\n" + "\n".join(fails[:40])
 
-
-if os.environ.get("SCREWDQ_FUZZ_CYCLES_REPORT"):      # pragma: no cover - a summary for the issue's closing note
-    def test_print_coverage(harness, ref):
-        total: dict = {}
-        for seed, plan in ((16, qp_plan), (216, cts_plan), (516, vm_plan_cases), (416, rac_plan)):
-            _, cover = plan(harness, ref, np.random.default_rng(seed), _n("default")).run()
-            for fn, kinds in cover.items():
-                for k, v in kinds.items():
-                    total.setdefault(fn, {}).setdefault(k, 0)
-                    total[fn][k] += v
-        for fn in sorted(total):
-            print(fn, total[fn])

@@ -49,6 +49,15 @@ static int sdq_baxter_dual_cycle_finite(const double* v, int n) {
   return 1;
 }
 
+/* |a|^2 within tol of 1 and (a.b)^2 <= tol^2 max(1, |b|^2): a unit Pluecker line (n = 3) or a
+ * unit DQ (n = 4), the same test as the generated functions' input domain */
+static int sdq_baxter_dual_cycle_unit_pair(const double* a, const double* b, int n, double tol) {
+  double aa = 0.0, ab = 0.0, bb = 0.0;
+  int i;
+  for (i = 0; i < n; ++i) { aa += a[i] * a[i]; ab += a[i] * b[i]; bb += b[i] * b[i]; }
+  return fabs(aa - 1.0) <= tol && ab * ab <= tol * tol * (bb > 1.0 ? bb : 1.0);
+}
+
 int sdq_baxter_dual_cts_init(sdq_baxter_dual_cts_data* data, const sdq_baxter_dual_cts_config* c) {
   int s;
   if (!data || !c) return 1;
@@ -63,6 +72,10 @@ int sdq_baxter_dual_cts_init(sdq_baxter_dual_cts_data* data, const sdq_baxter_du
     if (!sdq_baxter_dual_cycle_finite(c->line[s], 6) || !sdq_baxter_dual_cycle_finite(c->frame[s], 8)
         || !sdq_baxter_dual_cycle_finite(c->x0[s], 8) || !isfinite(c->theta_f[s]) || !isfinite(c->d_f[s])
         || !isfinite(c->t_f[s]) || !sdq_baxter_dual_cycle_finite(c->hold[s], 8)) return 1;
+    /* a moving space's set-point: sdq_baxter_dual_setpoint_linear's input domain */
+    if (c->moving[s] && (!sdq_baxter_dual_cycle_unit_pair(c->line[s], c->line[s] + 3, 3, 1e-06)
+                         || !sdq_baxter_dual_cycle_unit_pair(c->frame[s], c->frame[s] + 4, 4, 1e-06)
+                         || !sdq_baxter_dual_cycle_unit_pair(c->x0[s], c->x0[s] + 4, 4, 1e-06))) return 1;
   }
   memmove(&data->config, c, sizeof *c);
   return sdq_baxter_dual_qp_init(&data->qp);
@@ -107,8 +120,10 @@ static void sdq_baxter_dual_cts_hold(const sdq_baxter_dual_cts_data* d, const do
 }
 
 int sdq_baxter_dual_cts_resolve(sdq_baxter_dual_cts_data* d, const double q[14], sdq_baxter_dual_cts_out* out) {
-  const sdq_baxter_dual_cts_config* c = &d->config;
+  const sdq_baxter_dual_cts_config* c;
   int i, status;
+  if (!d || !out) return 1;
+  c = &d->config;
   status = sdq_baxter_dual_qp_solve(&d->qp, 12, d->J, d->xi, q, c->lower, c->upper, c->vmax, c->dt, c->mu, c->w,
                          NULL, c->qp_options, out->dq, &out->qp);
   if (status == 1) {
@@ -116,12 +131,14 @@ int sdq_baxter_dual_cts_resolve(sdq_baxter_dual_cts_data* d, const double q[14],
     return 1;
   }
   for (i = 0; i < 14; ++i) out->q_cmd[i] = q[i] + c->dt * out->dq[i];
+  if (status == 0 && !sdq_baxter_dual_cycle_finite(out->q_cmd, 14)) status = 2;   /* q + dt dq beyond the double range */
   for (i = 0; i < 8; ++i) {
     out->x_abs[i] = d->x_abs[i];
     out->x_rel[i] = d->x_rel[i];
     out->x_abs_d[i] = d->x_abs_d[i];
     out->x_rel_d[i] = d->x_rel_d[i];
   }
+  if (status) sdq_baxter_dual_cts_hold(d, q, out);   /* 2: no damped solution (out->qp: the fallback) or q_cmd overflowed */
   return status;
 }
 
@@ -241,6 +258,11 @@ int sdq_baxter_dual_vm_init(sdq_baxter_dual_vm_data* data, const sdq_baxter_dual
       || !sdq_baxter_dual_cycle_finite(c->x_abs_ref_init, 8) || !sdq_baxter_dual_cycle_finite(c->x_abs_init, 8)
       || !sdq_baxter_dual_cycle_finite(c->abs_line, 6) || !isfinite(c->theta_total) || !isfinite(c->d_total)
       || !(c->duration > 0.0) || !isfinite(c->duration)) return 1;
+  /* the planners' input domain (the screws are checked per shape by sdq_baxter_dual_vm_plan_S) */
+  if (!sdq_baxter_dual_cycle_unit_pair(c->x_vm_init, c->x_vm_init + 4, 4, 1e-06)
+      || !sdq_baxter_dual_cycle_unit_pair(c->x_abs_ref_init, c->x_abs_ref_init + 4, 4, 1e-06)
+      || !sdq_baxter_dual_cycle_unit_pair(c->x_abs_init, c->x_abs_init + 4, 4, 1e-06)
+      || !sdq_baxter_dual_cycle_unit_pair(c->abs_line, c->abs_line + 3, 3, 1e-06)) return 1;
   k = c->control;
   for (s = 0; s < 2; ++s) {
     k.moving[s] = 0;
@@ -329,10 +351,14 @@ int sdq_baxter_dual_vm_control_conventional(sdq_baxter_dual_vm_data* d, double t
 int sdq_baxter_dual_vm_plan_r(sdq_baxter_dual_vm_data* d, double t) {
   const sdq_baxter_dual_vm_config* c;
   sdq_baxter_dual_cts_data* x;
+  double plan[5][8], fraction;
+  int j, i;
   if (!d || !isfinite(t)) return 1;
   c = &d->config;
   x = &d->cts;
-  d->fraction = t / c->duration;
+  for (j = 0; j < 1; ++j)           /* the shape's joint screws: unit lines (the planner's domain) */
+    if (!sdq_baxter_dual_cycle_unit_pair(c->screws + 6 * j, c->screws + 6 * j + 3, 3, 1e-06)) return 1;
+  fraction = t / c->duration;
   x->arg[0] = c->screws;
   x->arg[1] = c->q_total;
   x->arg[2] = c->abs_weights;
@@ -342,15 +368,19 @@ int sdq_baxter_dual_vm_plan_r(sdq_baxter_dual_vm_data* d, double t) {
   x->arg[6] = c->abs_line;
   x->arg[7] = &c->theta_total;
   x->arg[8] = &c->d_total;
-  x->arg[9] = &d->fraction;
-  x->res[0] = d->x_abs_d;
-  x->res[1] = d->stick_r;
-  x->res[2] = d->stick_t;
-  x->res[3] = d->x_vm;
-  x->res[4] = d->x_abs_ref;
+  x->arg[9] = &fraction;
+  for (j = 0; j < 5; ++j) x->res[j] = plan[j];
   sdq_baxter_dual_vm_planner_r(x->arg, x->res, x->iw, x->w, 0);
-  if (!sdq_baxter_dual_cycle_finite(d->x_abs_d, 8) || !sdq_baxter_dual_cycle_finite(d->stick_r, 8) || !sdq_baxter_dual_cycle_finite(d->stick_t, 8)
-      || !sdq_baxter_dual_cycle_finite(d->x_vm, 8) || !sdq_baxter_dual_cycle_finite(d->x_abs_ref, 8)) return 2;
+  for (j = 0; j < 5; ++j)
+    if (!sdq_baxter_dual_cycle_finite(plan[j], 8)) return 2;   /* the last plan is kept */
+  d->fraction = fraction;
+  for (i = 0; i < 8; ++i) {
+    d->x_abs_d[i] = plan[0][i];
+    d->stick_r[i] = plan[1][i];
+    d->stick_t[i] = plan[2][i];
+    d->x_vm[i] = plan[3][i];
+    d->x_abs_ref[i] = plan[4][i];
+  }
   return 0;
 }
 
@@ -394,10 +424,14 @@ int sdq_baxter_dual_vm_cycle_r_conventional(sdq_baxter_dual_vm_data* d, double t
 int sdq_baxter_dual_vm_plan_rr(sdq_baxter_dual_vm_data* d, double t) {
   const sdq_baxter_dual_vm_config* c;
   sdq_baxter_dual_cts_data* x;
+  double plan[5][8], fraction;
+  int j, i;
   if (!d || !isfinite(t)) return 1;
   c = &d->config;
   x = &d->cts;
-  d->fraction = t / c->duration;
+  for (j = 0; j < 2; ++j)           /* the shape's joint screws: unit lines (the planner's domain) */
+    if (!sdq_baxter_dual_cycle_unit_pair(c->screws + 6 * j, c->screws + 6 * j + 3, 3, 1e-06)) return 1;
+  fraction = t / c->duration;
   x->arg[0] = c->screws;
   x->arg[1] = c->q_total;
   x->arg[2] = c->abs_weights;
@@ -407,15 +441,19 @@ int sdq_baxter_dual_vm_plan_rr(sdq_baxter_dual_vm_data* d, double t) {
   x->arg[6] = c->abs_line;
   x->arg[7] = &c->theta_total;
   x->arg[8] = &c->d_total;
-  x->arg[9] = &d->fraction;
-  x->res[0] = d->x_abs_d;
-  x->res[1] = d->stick_r;
-  x->res[2] = d->stick_t;
-  x->res[3] = d->x_vm;
-  x->res[4] = d->x_abs_ref;
+  x->arg[9] = &fraction;
+  for (j = 0; j < 5; ++j) x->res[j] = plan[j];
   sdq_baxter_dual_vm_planner_rr(x->arg, x->res, x->iw, x->w, 0);
-  if (!sdq_baxter_dual_cycle_finite(d->x_abs_d, 8) || !sdq_baxter_dual_cycle_finite(d->stick_r, 8) || !sdq_baxter_dual_cycle_finite(d->stick_t, 8)
-      || !sdq_baxter_dual_cycle_finite(d->x_vm, 8) || !sdq_baxter_dual_cycle_finite(d->x_abs_ref, 8)) return 2;
+  for (j = 0; j < 5; ++j)
+    if (!sdq_baxter_dual_cycle_finite(plan[j], 8)) return 2;   /* the last plan is kept */
+  d->fraction = fraction;
+  for (i = 0; i < 8; ++i) {
+    d->x_abs_d[i] = plan[0][i];
+    d->stick_r[i] = plan[1][i];
+    d->stick_t[i] = plan[2][i];
+    d->x_vm[i] = plan[3][i];
+    d->x_abs_ref[i] = plan[4][i];
+  }
   return 0;
 }
 
@@ -459,10 +497,14 @@ int sdq_baxter_dual_vm_cycle_rr_conventional(sdq_baxter_dual_vm_data* d, double 
 int sdq_baxter_dual_vm_plan_p(sdq_baxter_dual_vm_data* d, double t) {
   const sdq_baxter_dual_vm_config* c;
   sdq_baxter_dual_cts_data* x;
+  double plan[5][8], fraction;
+  int j, i;
   if (!d || !isfinite(t)) return 1;
   c = &d->config;
   x = &d->cts;
-  d->fraction = t / c->duration;
+  for (j = 0; j < 1; ++j)           /* the shape's joint screws: unit lines (the planner's domain) */
+    if (!sdq_baxter_dual_cycle_unit_pair(c->screws + 6 * j, c->screws + 6 * j + 3, 3, 1e-06)) return 1;
+  fraction = t / c->duration;
   x->arg[0] = c->screws;
   x->arg[1] = c->q_total;
   x->arg[2] = c->abs_weights;
@@ -472,15 +514,19 @@ int sdq_baxter_dual_vm_plan_p(sdq_baxter_dual_vm_data* d, double t) {
   x->arg[6] = c->abs_line;
   x->arg[7] = &c->theta_total;
   x->arg[8] = &c->d_total;
-  x->arg[9] = &d->fraction;
-  x->res[0] = d->x_abs_d;
-  x->res[1] = d->stick_r;
-  x->res[2] = d->stick_t;
-  x->res[3] = d->x_vm;
-  x->res[4] = d->x_abs_ref;
+  x->arg[9] = &fraction;
+  for (j = 0; j < 5; ++j) x->res[j] = plan[j];
   sdq_baxter_dual_vm_planner_p(x->arg, x->res, x->iw, x->w, 0);
-  if (!sdq_baxter_dual_cycle_finite(d->x_abs_d, 8) || !sdq_baxter_dual_cycle_finite(d->stick_r, 8) || !sdq_baxter_dual_cycle_finite(d->stick_t, 8)
-      || !sdq_baxter_dual_cycle_finite(d->x_vm, 8) || !sdq_baxter_dual_cycle_finite(d->x_abs_ref, 8)) return 2;
+  for (j = 0; j < 5; ++j)
+    if (!sdq_baxter_dual_cycle_finite(plan[j], 8)) return 2;   /* the last plan is kept */
+  d->fraction = fraction;
+  for (i = 0; i < 8; ++i) {
+    d->x_abs_d[i] = plan[0][i];
+    d->stick_r[i] = plan[1][i];
+    d->stick_t[i] = plan[2][i];
+    d->x_vm[i] = plan[3][i];
+    d->x_abs_ref[i] = plan[4][i];
+  }
   return 0;
 }
 
@@ -524,10 +570,14 @@ int sdq_baxter_dual_vm_cycle_p_conventional(sdq_baxter_dual_vm_data* d, double t
 int sdq_baxter_dual_vm_plan_rp(sdq_baxter_dual_vm_data* d, double t) {
   const sdq_baxter_dual_vm_config* c;
   sdq_baxter_dual_cts_data* x;
+  double plan[5][8], fraction;
+  int j, i;
   if (!d || !isfinite(t)) return 1;
   c = &d->config;
   x = &d->cts;
-  d->fraction = t / c->duration;
+  for (j = 0; j < 2; ++j)           /* the shape's joint screws: unit lines (the planner's domain) */
+    if (!sdq_baxter_dual_cycle_unit_pair(c->screws + 6 * j, c->screws + 6 * j + 3, 3, 1e-06)) return 1;
+  fraction = t / c->duration;
   x->arg[0] = c->screws;
   x->arg[1] = c->q_total;
   x->arg[2] = c->abs_weights;
@@ -537,15 +587,19 @@ int sdq_baxter_dual_vm_plan_rp(sdq_baxter_dual_vm_data* d, double t) {
   x->arg[6] = c->abs_line;
   x->arg[7] = &c->theta_total;
   x->arg[8] = &c->d_total;
-  x->arg[9] = &d->fraction;
-  x->res[0] = d->x_abs_d;
-  x->res[1] = d->stick_r;
-  x->res[2] = d->stick_t;
-  x->res[3] = d->x_vm;
-  x->res[4] = d->x_abs_ref;
+  x->arg[9] = &fraction;
+  for (j = 0; j < 5; ++j) x->res[j] = plan[j];
   sdq_baxter_dual_vm_planner_rp(x->arg, x->res, x->iw, x->w, 0);
-  if (!sdq_baxter_dual_cycle_finite(d->x_abs_d, 8) || !sdq_baxter_dual_cycle_finite(d->stick_r, 8) || !sdq_baxter_dual_cycle_finite(d->stick_t, 8)
-      || !sdq_baxter_dual_cycle_finite(d->x_vm, 8) || !sdq_baxter_dual_cycle_finite(d->x_abs_ref, 8)) return 2;
+  for (j = 0; j < 5; ++j)
+    if (!sdq_baxter_dual_cycle_finite(plan[j], 8)) return 2;   /* the last plan is kept */
+  d->fraction = fraction;
+  for (i = 0; i < 8; ++i) {
+    d->x_abs_d[i] = plan[0][i];
+    d->stick_r[i] = plan[1][i];
+    d->stick_t[i] = plan[2][i];
+    d->x_vm[i] = plan[3][i];
+    d->x_abs_ref[i] = plan[4][i];
+  }
   return 0;
 }
 
@@ -589,10 +643,14 @@ int sdq_baxter_dual_vm_cycle_rp_conventional(sdq_baxter_dual_vm_data* d, double 
 int sdq_baxter_dual_vm_plan_ppr(sdq_baxter_dual_vm_data* d, double t) {
   const sdq_baxter_dual_vm_config* c;
   sdq_baxter_dual_cts_data* x;
+  double plan[5][8], fraction;
+  int j, i;
   if (!d || !isfinite(t)) return 1;
   c = &d->config;
   x = &d->cts;
-  d->fraction = t / c->duration;
+  for (j = 0; j < 3; ++j)           /* the shape's joint screws: unit lines (the planner's domain) */
+    if (!sdq_baxter_dual_cycle_unit_pair(c->screws + 6 * j, c->screws + 6 * j + 3, 3, 1e-06)) return 1;
+  fraction = t / c->duration;
   x->arg[0] = c->screws;
   x->arg[1] = c->q_total;
   x->arg[2] = c->abs_weights;
@@ -602,15 +660,19 @@ int sdq_baxter_dual_vm_plan_ppr(sdq_baxter_dual_vm_data* d, double t) {
   x->arg[6] = c->abs_line;
   x->arg[7] = &c->theta_total;
   x->arg[8] = &c->d_total;
-  x->arg[9] = &d->fraction;
-  x->res[0] = d->x_abs_d;
-  x->res[1] = d->stick_r;
-  x->res[2] = d->stick_t;
-  x->res[3] = d->x_vm;
-  x->res[4] = d->x_abs_ref;
+  x->arg[9] = &fraction;
+  for (j = 0; j < 5; ++j) x->res[j] = plan[j];
   sdq_baxter_dual_vm_planner_ppr(x->arg, x->res, x->iw, x->w, 0);
-  if (!sdq_baxter_dual_cycle_finite(d->x_abs_d, 8) || !sdq_baxter_dual_cycle_finite(d->stick_r, 8) || !sdq_baxter_dual_cycle_finite(d->stick_t, 8)
-      || !sdq_baxter_dual_cycle_finite(d->x_vm, 8) || !sdq_baxter_dual_cycle_finite(d->x_abs_ref, 8)) return 2;
+  for (j = 0; j < 5; ++j)
+    if (!sdq_baxter_dual_cycle_finite(plan[j], 8)) return 2;   /* the last plan is kept */
+  d->fraction = fraction;
+  for (i = 0; i < 8; ++i) {
+    d->x_abs_d[i] = plan[0][i];
+    d->stick_r[i] = plan[1][i];
+    d->stick_t[i] = plan[2][i];
+    d->x_vm[i] = plan[3][i];
+    d->x_abs_ref[i] = plan[4][i];
+  }
   return 0;
 }
 

@@ -20,9 +20,13 @@
  * out->dq is the joint-velocity command, out->q_cmd = q + dt dq the position command
  * of the thesis' integrator; out->qp holds the diagnostics (active bounds, OSQP
  * iterations and status, fallback flag and reason).  Returns 0 (out->qp.fallback
- * tells whether the QP or the damped pseudo-inverse gave dq), 1 if t or q holds
- * NaN/Inf, 2 if the control step or a set-point is not finite; on 1 and 2, dq = 0 and
- * q_cmd = q (hold) and the QP state is unchanged.
+ * tells whether the QP or the damped pseudo-inverse gave dq), 1 if a pointer is NULL or
+ * t or q holds NaN/Inf, 2 if the control step or a set-point is not finite, or if the
+ * QP's damped system is singular or overflows where its fallback was needed
+ * (sdq_baxter_dual_qp_solve's status 2) or q + dt dq overflows (out->qp and the poses are written
+ * then).  On 1 and 2, dq = 0 and q_cmd = q (hold; 0 where q is not finite); on 1 and on
+ * a failed step or set-point the QP state and the rest of out are unchanged.  Every
+ * output is finite.
  *
  * Memory: the caller owns everything -- one sdq_baxter_dual_cts_data per controller instance
  * (sizeof = 19744 bytes on LP64, the worst case: the QP work block is
@@ -101,10 +105,12 @@ typedef struct {
 
 /* Check and copy the configuration, reset the QP (cold start).  Returns 0, or 1 for a
  * NULL pointer or a bad configuration (NaN/Inf, dt <= 0, mu or w < 0, moving not 0/1,
- * unknown qp_options). */
+ * unknown qp_options, or a moving space outside sdq_baxter_dual_setpoint_linear's input domain: line[s]
+ * not a unit Pluecker line, frame[s] or x0[s] not a unit DQ, tolerance 1e-06). */
 int sdq_baxter_dual_cts_init(sdq_baxter_dual_cts_data* data, const sdq_baxter_dual_cts_config* config);
 
-/* The QP half of a cycle (after a sdq_baxter_dual_cts_task_LAW that returned 0). */
+/* The QP half of a cycle (after a sdq_baxter_dual_cts_task_LAW that returned 0): returns as the cycle
+ * (1 for a NULL pointer or NaN/Inf in q, or in the data's J, xi when no task succeeded). */
 int sdq_baxter_dual_cts_resolve(sdq_baxter_dual_cts_data* data, const double q[14], sdq_baxter_dual_cts_out* out);
 
 /* controller dq: whole DQ CTS control step: exact absolute Jacobian (E6), (2.20), screw law (A.73) */
@@ -131,10 +137,11 @@ int sdq_baxter_dual_cts_cycle_conventional(sdq_baxter_dual_cts_data* data, doubl
  *     these sticks, the planned absolute pose and the identity relative pose of the stick tips
  *     (section 5.2), and the redundancy QP (sdq_baxter_dual_cts_resolve) -> out->cts.dq, out->cts.q_cmd.
  *
- * Returns as the CTS cycle (0; 1 NaN/Inf t or q; 2 a plan, step or set-point not finite: dq = 0,
- * q_cmd = q).  Memory: the caller owns everything -- one sdq_baxter_dual_vm_data per task (sizeof =
- * 21592 bytes on LP64, the worst case), filled once by sdq_baxter_dual_vm_init; no heap, no writable
- * global state. */
+ * Returns as the CTS cycle (0; 1 a NULL pointer, NaN/Inf t or q, a screw that is not a unit
+ * line; 2 a plan, step or set-point not finite or no damped solution: dq = 0, q_cmd = q, and
+ * out's sticks, x_vm and x_abs_ref are the last good plan's).  Memory: the caller owns
+ * everything -- one sdq_baxter_dual_vm_data per task (sizeof = 21592 bytes on LP64, the worst case),
+ * filled once by sdq_baxter_dual_vm_init; no heap, no writable global state. */
 #define SDQ_BAXTER_DUAL_VM_MAX 3
 #define SDQ_BAXTER_DUAL_VM_DATA_BYTES 21592
 
@@ -176,7 +183,9 @@ typedef struct {
 } sdq_baxter_dual_vm_data;
 
 /* Check and copy the task, reset the QP (cold start).  Returns 0, or 1 for a NULL pointer or a
- * bad task (NaN/Inf, duration <= 0, a bad control configuration as sdq_baxter_dual_cts_init). */
+ * bad task (NaN/Inf, duration <= 0, x_vm_init, x_abs_ref_init or x_abs_init not a unit DQ,
+ * abs_line not a unit Pluecker line (the planners' input domain, tolerance 1e-06), a bad
+ * control configuration as sdq_baxter_dual_cts_init). */
 int sdq_baxter_dual_vm_init(sdq_baxter_dual_vm_data* data, const sdq_baxter_dual_vm_config* config);
 /* controller dq: the CTS part of a VM cycle on the last plan (sticks, desired absolute pose;
  * relative pose of the tips: identity), then the QP. */
@@ -187,32 +196,37 @@ int sdq_baxter_dual_vm_control_dq_as_printed(sdq_baxter_dual_vm_data* data, doub
 /* controller conventional: the CTS part of a VM cycle on the last plan (sticks, desired absolute pose;
  * relative pose of the tips: identity), then the QP. */
 int sdq_baxter_dual_vm_control_conventional(sdq_baxter_dual_vm_data* data, double t, const double q[14], sdq_baxter_dual_vm_out* out);
-/* VM shape r: 1 joint(s), revolute.  sdq_baxter_dual_vm_plan_r returns 0, 1 for a NULL pointer or
- * NaN/Inf t, 2 if the plan is not finite. */
+/* VM shape r: 1 joint(s), revolute.  sdq_baxter_dual_vm_plan_r returns 0, 1 for a NULL pointer,
+ * NaN/Inf t or a joint screw (the first 1 columns) that is not a unit Pluecker line, 2 if the
+ * plan is not finite; on 1 and 2 the last plan is kept. */
 int sdq_baxter_dual_vm_plan_r(sdq_baxter_dual_vm_data* data, double t);
 int sdq_baxter_dual_vm_cycle_r_dq(sdq_baxter_dual_vm_data* data, double t, const double q[14], sdq_baxter_dual_vm_out* out);
 int sdq_baxter_dual_vm_cycle_r_dq_as_printed(sdq_baxter_dual_vm_data* data, double t, const double q[14], sdq_baxter_dual_vm_out* out);
 int sdq_baxter_dual_vm_cycle_r_conventional(sdq_baxter_dual_vm_data* data, double t, const double q[14], sdq_baxter_dual_vm_out* out);
-/* VM shape rr: 2 joint(s), revolute-revolute.  sdq_baxter_dual_vm_plan_rr returns 0, 1 for a NULL pointer or
- * NaN/Inf t, 2 if the plan is not finite. */
+/* VM shape rr: 2 joint(s), revolute-revolute.  sdq_baxter_dual_vm_plan_rr returns 0, 1 for a NULL pointer,
+ * NaN/Inf t or a joint screw (the first 2 columns) that is not a unit Pluecker line, 2 if the
+ * plan is not finite; on 1 and 2 the last plan is kept. */
 int sdq_baxter_dual_vm_plan_rr(sdq_baxter_dual_vm_data* data, double t);
 int sdq_baxter_dual_vm_cycle_rr_dq(sdq_baxter_dual_vm_data* data, double t, const double q[14], sdq_baxter_dual_vm_out* out);
 int sdq_baxter_dual_vm_cycle_rr_dq_as_printed(sdq_baxter_dual_vm_data* data, double t, const double q[14], sdq_baxter_dual_vm_out* out);
 int sdq_baxter_dual_vm_cycle_rr_conventional(sdq_baxter_dual_vm_data* data, double t, const double q[14], sdq_baxter_dual_vm_out* out);
-/* VM shape p: 1 joint(s), prismatic.  sdq_baxter_dual_vm_plan_p returns 0, 1 for a NULL pointer or
- * NaN/Inf t, 2 if the plan is not finite. */
+/* VM shape p: 1 joint(s), prismatic.  sdq_baxter_dual_vm_plan_p returns 0, 1 for a NULL pointer,
+ * NaN/Inf t or a joint screw (the first 1 columns) that is not a unit Pluecker line, 2 if the
+ * plan is not finite; on 1 and 2 the last plan is kept. */
 int sdq_baxter_dual_vm_plan_p(sdq_baxter_dual_vm_data* data, double t);
 int sdq_baxter_dual_vm_cycle_p_dq(sdq_baxter_dual_vm_data* data, double t, const double q[14], sdq_baxter_dual_vm_out* out);
 int sdq_baxter_dual_vm_cycle_p_dq_as_printed(sdq_baxter_dual_vm_data* data, double t, const double q[14], sdq_baxter_dual_vm_out* out);
 int sdq_baxter_dual_vm_cycle_p_conventional(sdq_baxter_dual_vm_data* data, double t, const double q[14], sdq_baxter_dual_vm_out* out);
-/* VM shape rp: 2 joint(s), revolute-prismatic.  sdq_baxter_dual_vm_plan_rp returns 0, 1 for a NULL pointer or
- * NaN/Inf t, 2 if the plan is not finite. */
+/* VM shape rp: 2 joint(s), revolute-prismatic.  sdq_baxter_dual_vm_plan_rp returns 0, 1 for a NULL pointer,
+ * NaN/Inf t or a joint screw (the first 2 columns) that is not a unit Pluecker line, 2 if the
+ * plan is not finite; on 1 and 2 the last plan is kept. */
 int sdq_baxter_dual_vm_plan_rp(sdq_baxter_dual_vm_data* data, double t);
 int sdq_baxter_dual_vm_cycle_rp_dq(sdq_baxter_dual_vm_data* data, double t, const double q[14], sdq_baxter_dual_vm_out* out);
 int sdq_baxter_dual_vm_cycle_rp_dq_as_printed(sdq_baxter_dual_vm_data* data, double t, const double q[14], sdq_baxter_dual_vm_out* out);
 int sdq_baxter_dual_vm_cycle_rp_conventional(sdq_baxter_dual_vm_data* data, double t, const double q[14], sdq_baxter_dual_vm_out* out);
-/* VM shape ppr: 3 joint(s), prismatic-prismatic-revolute.  sdq_baxter_dual_vm_plan_ppr returns 0, 1 for a NULL pointer or
- * NaN/Inf t, 2 if the plan is not finite. */
+/* VM shape ppr: 3 joint(s), prismatic-prismatic-revolute.  sdq_baxter_dual_vm_plan_ppr returns 0, 1 for a NULL pointer,
+ * NaN/Inf t or a joint screw (the first 3 columns) that is not a unit Pluecker line, 2 if the
+ * plan is not finite; on 1 and 2 the last plan is kept. */
 int sdq_baxter_dual_vm_plan_ppr(sdq_baxter_dual_vm_data* data, double t);
 int sdq_baxter_dual_vm_cycle_ppr_dq(sdq_baxter_dual_vm_data* data, double t, const double q[14], sdq_baxter_dual_vm_out* out);
 int sdq_baxter_dual_vm_cycle_ppr_dq_as_printed(sdq_baxter_dual_vm_data* data, double t, const double q[14], sdq_baxter_dual_vm_out* out);

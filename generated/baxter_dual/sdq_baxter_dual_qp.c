@@ -13204,7 +13204,9 @@ static void sdq_baxter_dual_rhs(int m, const double* J, const double* xi, double
 
 /* The damped least-squares solution x = (J'J + (mu^2 + w) I)^-1 (J' xi + w dq_null) by
  * Cholesky; work: n*n + n.  With fewer task rows than joints (m < n), damping d = mu^2 + w
- * > 0 and no posture target, the same x is Jt (J J' + d I)^-1 xi (the m-by-m system). */
+ * > 0 and no posture target, the same x is Jt (J J' + d I)^-1 xi (the m-by-m system).
+ * Returns 0, or 2 with x = 0 if the matrix is not positive definite or x is not finite
+ * (finite data that overflows: |J' xi| or 1/pivot beyond the double range). */
 static int sdq_baxter_dual_dls_solve(int m, const double* J, const double* xi, double mu, double w,
                           const double* dq_null, double* work, double* x) {
   const int n = 14;
@@ -13224,11 +13226,15 @@ static int sdq_baxter_dual_dls_solve(int m, const double* J, const double* xi, d
       for (k = 0; k < m; ++k) s += J[k + m * i] * y[k];
       x[i] = s;
     }
-    return 0;
+  } else {
+    sdq_baxter_dual_gram(n, m, J, m, 1, d, G);                /* J'J + d I: columns of J */
+    sdq_baxter_dual_rhs(m, J, xi, w, dq_null, x);
+    if (sdq_baxter_dual_chol_solve(n, G, x)) {
+      for (i = 0; i < n; ++i) x[i] = 0.0;
+      return 2;
+    }
   }
-  sdq_baxter_dual_gram(n, m, J, m, 1, d, G);                  /* J'J + d I: columns of J */
-  sdq_baxter_dual_rhs(m, J, xi, w, dq_null, x);
-  if (sdq_baxter_dual_chol_solve(n, G, x)) {
+  if (!sdq_baxter_dual_qp_finite(x, n)) {                     /* overflow: no damped solution */
     for (i = 0; i < n; ++i) x[i] = 0.0;
     return 2;
   }
@@ -13331,7 +13337,10 @@ int sdq_baxter_dual_qp_solve(sdq_baxter_dual_qp_work* work, int m, const double*
     for (i = 0; i <= j; ++i) ws->P_x[e++] = 2.0 * ws->chol[j + n * i];
   sdq_baxter_dual_rhs(m, J, xi, w, dq_null, ws->c);
   for (j = 0; j < n; ++j) ws->c[j] *= -2.0;
-  e = sdq_baxter_dual_qp_run(ws, ws->P_x, ws->c, ws->lo, ws->hi, dq, info);
+  /* OSQP only on finite data: an overflowed P or c would leave NaN in its iterates, the warm
+   * start of every later solve of this work block */
+  if (!sdq_baxter_dual_qp_finite(ws->P_x, 105) || !sdq_baxter_dual_qp_finite(ws->c, n)) e = SDQ_BAXTER_DUAL_QP_NONFINITE;
+  else e = sdq_baxter_dual_qp_run(ws, ws->P_x, ws->c, ws->lo, ws->hi, dq, info);
   if (e != SDQ_BAXTER_DUAL_QP_OK) {
     for (i = 0; i < n; ++i) dq[i] = fmin(fmax(ws->dls[i], ws->lo[i]), ws->hi[i]);
     info->fallback = 1;

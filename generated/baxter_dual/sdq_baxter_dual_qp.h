@@ -74,7 +74,9 @@ typedef struct {
 #define SDQ_BAXTER_DUAL_QP_INFEASIBLE_LIMITS 1  /* lo > hi + 1e-12 at info.joint (q outside its range) */
 #define SDQ_BAXTER_DUAL_QP_NOT_SOLVED 2         /* OSQP status info.osqp_status is not solved / solved inaccurate */
 #define SDQ_BAXTER_DUAL_QP_UPDATE_REJECTED 3    /* OSQP refused the new data (info.osqp_status: its error code) */
-#define SDQ_BAXTER_DUAL_QP_NONFINITE 4          /* OSQP returned a non-finite solution */
+#define SDQ_BAXTER_DUAL_QP_NONFINITE 4          /* OSQP returned a non-finite solution, or P or c overflowed
+                                         (|J|, |xi| or mu beyond the double range: OSQP not run,
+                                         its warm start left as it was) */
 #define SDQ_BAXTER_DUAL_QP_INTERIOR 5           /* not a fallback: the damped solution was strictly inside
                                          the bounds (by more than 1e-9), so it is the QP's minimiser
                                          (exactly: the problem is convex) and OSQP was not run
@@ -103,9 +105,12 @@ size_t sdq_baxter_dual_qp_work_bytes(void);
 /* One solve.  J: m-by-14 column-major (m >= 1); xi: m; q, lower, upper,
  * vmax: 14; dt > 0; mu, w >= 0; dq_null: 14 or NULL (zero); options: 0 or
  * SDQ_BAXTER_DUAL_QP_FORCE_OSQP.  Writes dq (14) and info.
- * Returns 0 (QP solution or flagged fallback), 1 for bad arguments (NaN/Inf, sizes,
- * dt <= 0, negative mu or w; outputs untouched), 2 if the damped system is singular
- * (mu = w = 0 and J rank-deficient; dq set to 0). */
+ * Returns 0 (QP solution or flagged fallback), 1 for bad arguments (NULL, NaN/Inf, sizes,
+ * dt <= 0, negative mu or w, unknown options; outputs untouched), 2 if the damped system is
+ * singular or its solution overflows (mu = w = 0 and J rank-deficient, or |J' xi|, mu^2
+ * beyond the double range) and OSQP did not solve the QP instead: dq is the flagged
+ * fallback with the damped solution taken as 0 (0 clipped to the bounds; 0 when the limits
+ * are infeasible).  Every output is finite. */
 int sdq_baxter_dual_qp_solve(sdq_baxter_dual_qp_work* work, int m, const double* J, const double* xi,
                   const double q[14], const double lower[14], const double upper[14],
                   const double vmax[14], double dt, double mu, double w,
@@ -124,7 +129,8 @@ int sdq_baxter_dual_qp_osqp(sdq_baxter_dual_qp_work* work, const double P_x[105]
 
 /* The damped pseudo-inverse alone, by Cholesky: dq = (J'J + (mu^2 + w) I)^-1 (J' xi +
  * w dq_null).  work: 14*14 + 14 doubles (caller-owned).  Returns 0, 1 for bad
- * arguments, 2 if the matrix is not positive definite (dq set to 0). */
+ * arguments (NULL, NaN/Inf, m < 1, negative mu or w; dq untouched), 2 if the matrix is not
+ * positive definite or the solution overflows (dq set to 0). */
 int sdq_baxter_dual_dls(int m, const double* J, const double* xi, double mu, double w,
              const double* dq_null, double* work, double dq[14]);
 

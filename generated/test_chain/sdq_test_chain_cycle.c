@@ -29,11 +29,23 @@ static int sdq_test_chain_cycle_finite(const double* v, int n) {
   return 1;
 }
 
+/* |a|^2 within tol of 1 and (a.b)^2 <= tol^2 max(1, |b|^2): a unit Pluecker line (n = 3) or a
+ * unit DQ (n = 4), the same test as the generated functions' input domain */
+static int sdq_test_chain_cycle_unit_pair(const double* a, const double* b, int n, double tol) {
+  double aa = 0.0, ab = 0.0, bb = 0.0;
+  int i;
+  for (i = 0; i < n; ++i) { aa += a[i] * a[i]; ab += a[i] * b[i]; bb += b[i] * b[i]; }
+  return fabs(aa - 1.0) <= tol && ab * ab <= tol * tol * (bb > 1.0 ? bb : 1.0);
+}
+
 int sdq_test_chain_rac_init(sdq_test_chain_rac_data* data, const sdq_test_chain_rac_config* c) {
   if (!data || !c) return 1;
   if (!sdq_test_chain_cycle_finite(c->gains, 7) || !sdq_test_chain_cycle_finite(c->q_rest, 4) || !sdq_test_chain_cycle_finite(c->line, 6)
       || !sdq_test_chain_cycle_finite(c->frame, 8) || !sdq_test_chain_cycle_finite(c->x0, 8) || !isfinite(c->theta_f)
       || !isfinite(c->d_f) || !isfinite(c->t_f) || (c->linear != 0 && c->linear != 1)) return 1;
+  /* the set-points' input domain */
+  if (!sdq_test_chain_cycle_unit_pair(c->line, c->line + 3, 3, 1e-06) || !sdq_test_chain_cycle_unit_pair(c->frame, c->frame + 4, 4, 1e-06)
+      || !sdq_test_chain_cycle_unit_pair(c->x0, c->x0 + 4, 4, 1e-06)) return 1;
   memmove(&data->config, c, sizeof *c);
   return 0;
 }

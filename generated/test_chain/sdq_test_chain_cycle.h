@@ -10,8 +10,8 @@
  *       null-space posture term (4.6) and the torques (4.7): tau, ddq, a_cmd, e, w_e.
  *
  * The step already resolves redundancy (damped, mu in the gains); no joint limits.
- * Returns 0, 1 if t, q or dq holds NaN/Inf, 2 if the set-point or the step is not
- * finite; on 1 and 2 out is left untouched.
+ * Returns 0, 1 if a pointer is NULL or t, q or dq holds NaN/Inf, 2 if the set-point or
+ * the step is not finite; on 1 and 2 out is left untouched.
  *
  * Memory: the caller owns everything -- one sdq_test_chain_rac_data per controller instance
  * (sizeof = 2184 bytes on LP64), filled once by sdq_test_chain_rac_init.  No heap
@@ -63,7 +63,9 @@ typedef struct {
   int iw[1];
 } sdq_test_chain_rac_data;
 
-/* Check and copy the configuration.  Returns 0, or 1 for NULL or NaN/Inf, linear not 0/1. */
+/* Check and copy the configuration.  Returns 0, or 1 for NULL or NaN/Inf, linear not 0/1, or a
+ * set-point outside the input domain of sdq_test_chain_setpoint_cubic / _linear (line not a unit Pluecker
+ * line, frame or x0 not a unit DQ, tolerance 1e-06). */
 int sdq_test_chain_rac_init(sdq_test_chain_rac_data* data, const sdq_test_chain_rac_config* config);
 
 /* law dq (gains lambda_p, lambda_v, mu, k_p, k_d): rac dq step: dynamics / resolved-acceleration control of test_chain (thesis chapter 4; models/control.py) */
