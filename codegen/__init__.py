@@ -24,7 +24,7 @@ from screwdq.errors import InputError
 from screwdq.models.ar10 import PARAMS_FILE, hand_functions
 from screwdq.models.control import function_meanings
 from screwdq.models.control import LAW_CHECKS, control_functions
-from screwdq.models.dynamics import chain_dynamics
+from screwdq.models.dynamics import has_inertias
 from screwdq.symbolic import chain as sc
 from screwdq.symbolic.chain import SNAP_TOL, STRUCTURE_TOL
 from screwdq.symbolic.trajectory import SETPOINT_CHECKS, SETPOINT_MEANINGS, setpoint_functions
@@ -81,15 +81,6 @@ def _setpoint_entries(n: int | None = None) -> list[Entry]:
     return [Entry(k, f, f"screw-task set-point, {'linear (2.38)' if 'linear' in k else 'cubic (4.42-4.43)'} "
                         "profile: pose, twist, twist rate", SETPOINT_MEANINGS, checks=SETPOINT_CHECKS, **kw)
             for k, f in setpoint_functions().items()]
-
-
-def has_inertias(table) -> bool:
-    """True when the chain has link inertias (an ``inertias`` section, or a URDF with masses)."""
-    try:
-        dyn = chain_dynamics(table)
-    except InputError:
-        return False
-    return any(li.mass > 0 for li in dyn.inertias)
 
 
 def _chain_library(name: str, m, inertias: bool) -> Library:

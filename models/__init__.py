@@ -61,6 +61,7 @@ def load_robot(name_or_path) -> Robot:
     return _robot(os.path.abspath(path))
 
 
+@lru_cache(maxsize=None)
 def _shipped_arms() -> dict[str, tuple[str, str]]:
     """``{<robot>_<arm>: (robot name, arm name)}`` of every shipped robot file."""
     out = {}
@@ -70,6 +71,7 @@ def _shipped_arms() -> dict[str, tuple[str, str]]:
     return out
 
 
+@lru_cache(maxsize=None)
 def _shipped_duals() -> dict[str, str]:
     out = {}
     for robot, path in robot_files().items():

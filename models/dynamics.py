@@ -83,6 +83,15 @@ def chain_dynamics(table) -> ChainDynamics:
     return cache["placed"]
 
 
+def has_inertias(table) -> bool:
+    """True when the chain has link inertias (an ``inertias`` section, or a URDF with masses)."""
+    try:
+        dyn = chain_dynamics(table)
+    except InputError:
+        return False
+    return any(li.mass > 0 for li in dyn.inertias)
+
+
 class DynamicsModel:
     """Inverse dynamics, joint-space inertia and bias torques of one chain."""
 

@@ -45,7 +45,7 @@ from screwdq.symbolic.dual_quaternion import dq_from_rotation_translation
 
 from .chain_model import ChainModel
 from .dual_arm import DualArmModel
-from .dynamics import chain_dynamics
+from .dynamics import has_inertias
 from .placement import make_placement, place_table
 from .screw_table import IDENTITY_PLACEMENT, ScrewTable
 from .urdf_import import example_robot_data_dir, table_from_urdf
@@ -258,12 +258,8 @@ class Robot:
                             (_stick_dq(d.stick_reference), _stick_dq(d.stick_tool)), name=self.spec.dual_name)
 
     def has_inertias(self, arm: str) -> bool:
-        """True when the arm's URDF gives every link of the chain a mass (dynamics can be generated)."""
-        cache = self.__dict__.setdefault("_inertial", {})
-        if arm not in cache:
-            dyn = chain_dynamics(self.table(arm))
-            cache[arm] = bool(dyn.n) and any(li.mass > 0 for li in dyn.inertias)
-        return cache[arm]
+        """True when the arm's chain has link masses (dynamics and RAC laws can be generated)."""
+        return has_inertias(self.table(arm))
 
     @property
     def has_scene(self) -> bool:

@@ -17,7 +17,7 @@ gap, the 0.20 m) scaled by the arms' reach over Baxter's, the 40° kept
 (:func:`start_configuration`); the scene is :func:`~screwdq.models.mjcf.robot_mjcf`'s
 (Baxter's hand-tuned servos, any other robot's derived from its inertias with the
 same lag τ ≈ 0.05 s); the control step is the robot's ``<name>_dual`` generated C
-(:func:`dual_library`).
+(:func:`screwdq.codegen.clib.load_dual_library`).
 
 Controllers: the ``cts`` laws of :mod:`screwdq.models.laws`, gains of Table 2.5 —
 ``dq`` (default): exact absolute Jacobian (E6), (2.20), (A.73), λ = 250;
@@ -46,8 +46,7 @@ import numpy as np
 import pinocchio as pin
 
 from screwdq import models
-from screwdq.codegen import build_library, robot_targets
-from screwdq.codegen.clib import CLibrary, load_target_library
+from screwdq.codegen.clib import load_dual_library, load_target_library
 from screwdq.errors import InputError
 from screwdq.models import laws
 from screwdq.models.mjcf import baxter_servo, hand_tuned_servo, robot_mjcf, scene_names
@@ -307,19 +306,6 @@ def initial_configuration(dual) -> tuple[np.ndarray, np.ndarray]:
     return st.q, st.sticks
 
 
-_DUAL_LIBS: dict = {}
-
-
-def dual_library(robot, dual) -> CLibrary:
-    """The generated C of a robot file's dual arm (``<name>_dual``: the bytes ``screwdq generate
-    --model`` writes; for built-in Baxter those of generated/), compiled into the cache on first use."""
-    key = (robot.spec.path, dual.name, dual.ref.table.digest(), dual.tool.table.digest())
-    if key not in _DUAL_LIBS:
-        target = next(t for t in robot_targets(robot) if t.name == dual.name)
-        _DUAL_LIBS[key] = CLibrary(build_library(target))
-    return _DUAL_LIBS[key]
-
-
 class Evaluator:
     """The control step and the set-points in generated C (``backend="c"``) or the CasADi VM.
 
@@ -331,7 +317,7 @@ class Evaluator:
         self.kind = f"cts_step_{kind}"
         self.backend = backend
         if backend == "c":
-            self.lib = load_target_library(dual.name) if robot is None else dual_library(robot, dual)
+            self.lib = load_target_library(dual.name) if robot is None else load_dual_library(dual)
         elif backend == "casadi":
             self.f = dual.control_functions[self.kind]
             self.sp = setpoint_functions()["setpoint_linear"]

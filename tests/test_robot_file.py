@@ -270,7 +270,7 @@ def corrupted_robot(draw):
         elif kind == "junk":
             parent[key] = draw(_JUNK)
         elif kind == "scale" and isinstance(parent[key], (int, float)) and not isinstance(parent[key], bool):
-            parent[key] = parent[key] * 10.0 ** draw(st.integers(-3, 320)) + draw(st.sampled_from([0.0, 1.0]))
+            parent[key] = float(parent[key]) * 10.0 ** draw(st.integers(-3, 308)) + draw(st.sampled_from([0.0, 1.0]))
         elif kind == "unknown" and isinstance(parent, dict):
             parent[draw(st.sampled_from(["lowr", "Name", "arm", "placment"]))] = 1
         elif kind == "dual":
