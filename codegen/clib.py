@@ -21,17 +21,20 @@ import re
 import shutil
 import subprocess
 import tempfile
+import warnings
 
 import numpy as np
 
 from screwdq import models
 from screwdq.errors import InputError
 from screwdq.models import ChainModel, DualArmModel
+from screwdq.models.chain_model import FUNCTIONS as CHAIN_FUNCTIONS
 
 from . import TARGETS, Target, build_library, library_files, target_files
 from . import _dual_library as dual_library
 from .chains import chain_entries
 from .emit import CFLAGS, STATUS
+from .pyext import Kernels, build_extension
 
 
 def cache_root() -> str:
@@ -147,102 +150,6 @@ def shim_source(manifest: dict) -> str:
     return "\n".join(L)
 
 
-def pyext_source(manifest: dict, module: str) -> str:
-    """A CPython extension module ``module`` over the library: per function ``FN`` a
-    ``FN(in0, …) → (out0, …)`` (fresh NumPy arrays: (r,) per vector, (r, c) Fortran-ordered
-    per matrix, written in place by the C) or, when an input is not numbers of the right
-    size or the C's status is not 0, that status as an ``int`` (-1: wrong input).
-
-    The single-sample path of :meth:`CLibrary.fast`: one ``METH_FASTCALL`` call that holds
-    the GIL and shares no buffer (no lock), at a fraction of a ctypes call's cost.
-    """
-    p = manifest["prefix"]
-    L = ["#define PY_SSIZE_T_CLEAN", "#include <Python.h>",
-         "#define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION", "#include <numpy/arrayobject.h>",
-         f'#include "{p}.h"', "",
-         "/* a new reference to o as a contiguous float64 array of n entries, or NULL (error cleared) */",
-         "static PyArrayObject* sdq_in(PyObject* o, npy_intp n) {",
-         "  PyArrayObject* a = (PyArrayObject*) PyArray_FROMANY(o, NPY_DOUBLE, 0, 2, NPY_ARRAY_IN_ARRAY);",
-         "  if (a == NULL) { PyErr_Clear(); return NULL; }",
-         "  if (PyArray_NDIM(a) != 1 || PyArray_DIM(a, 0) != n) { Py_DECREF(a); return NULL; }",
-         "  return a;", "}", ""]
-    names = []
-    for rec in manifest["functions"]:
-        fn, ins, outs = rec["function"], rec["inputs"], rec["outputs"]
-        k, m = len(ins), len(outs)
-        call = ", ".join([f"(const double*) PyArray_DATA(a[{i}])" for i in range(k)]
-                         + [f"(double*) PyArray_DATA(o[{j}])" for j in range(m)])
-        L += [f"static PyObject* py_{fn}(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {{",
-              f"  PyArrayObject* a[{k}];", f"  PyArrayObject* o[{m}];", "  PyObject* t;", "  int i, s;",
-              "  (void)self;",
-              f"  if (nargs != {k}) return PyLong_FromLong(-1);"]
-        for i, a in enumerate(ins):
-            L.append(f"  a[{i}] = sdq_in(args[{i}], {a['shape'][0] * a['shape'][1]});")
-            L.append(f"  if (a[{i}] == NULL) {{ for (i = 0; i < {i}; ++i) Py_DECREF(a[i]); return PyLong_FromLong(-1); }}")
-        for j, a in enumerate(outs):
-            r, c = a["shape"]
-            if c == 1:
-                L.append(f"  {{ npy_intp d[1] = {{{r}}}; o[{j}] = (PyArrayObject*) PyArray_SimpleNew(1, d, NPY_DOUBLE); }}")
-            else:
-                L.append(f"  {{ npy_intp d[2] = {{{r}, {c}}}; o[{j}] = (PyArrayObject*) PyArray_New(&PyArray_Type, 2, d, "
-                         "NPY_DOUBLE, NULL, NULL, 0, NPY_ARRAY_F_CONTIGUOUS, NULL); }")
-        L += [f"  for (i = 0; i < {m}; ++i) if (o[i] == NULL) {{",
-              f"    for (i = 0; i < {k}; ++i) Py_DECREF(a[i]);",
-              f"    for (i = 0; i < {m}; ++i) Py_XDECREF(o[i]);", "    return NULL;", "  }",
-              f"  s = {p}_{fn}_eval({call});",
-              f"  for (i = 0; i < {k}; ++i) Py_DECREF(a[i]);",
-              f"  if (s != 0) {{ for (i = 0; i < {m}; ++i) Py_DECREF(o[i]); return PyLong_FromLong(s); }}",
-              f"  t = PyTuple_New({m});",
-              f"  if (t == NULL) {{ for (i = 0; i < {m}; ++i) Py_DECREF(o[i]); return NULL; }}",
-              f"  for (i = 0; i < {m}; ++i) PyTuple_SET_ITEM(t, i, (PyObject*) o[i]);",
-              "  return t;", "}", ""]
-        names.append(fn)
-    L += ["static PyMethodDef sdq_methods[] = {"]
-    L += [f'  {{"{fn}", (PyCFunction)(void (*)(void)) py_{fn}, METH_FASTCALL, NULL}},' for fn in names]
-    L += ["  {NULL, NULL, 0, NULL}", "};", "",
-          f'static struct PyModuleDef sdq_module = {{PyModuleDef_HEAD_INIT, "{module}", NULL, -1, sdq_methods,',
-          "                                         NULL, NULL, NULL, NULL};",
-          f"PyMODINIT_FUNC PyInit_{module}(void) {{",
-          "  import_array();", "  return PyModule_Create(&sdq_module);", "}", ""]
-    return "\n".join(L)
-
-
-def build_extension(library: str, manifest: dict):
-    """The extension module of :func:`pyext_source` for a built ``library`` (linked against it,
-    built once beside it in the cache, per Python and NumPy version); ``None`` when it cannot
-    be built (no Python or NumPy headers): callers then use ctypes."""
-    import importlib.machinery
-    import importlib.util
-    import sysconfig
-
-    folder = os.path.dirname(library)
-    prefix = manifest["prefix"]
-    module = f"_{prefix}_py_np" + re.sub(r"\W", "_", np.__version__)
-    path = os.path.join(folder, module + (sysconfig.get_config_var("EXT_SUFFIX") or ".so"))
-    if not os.path.exists(path):
-        include = sysconfig.get_paths().get("include")
-        if not include or not os.path.exists(os.path.join(include, "Python.h")):
-            return None
-        work = tempfile.mkdtemp(dir=folder, prefix=".build-py-")
-        try:
-            src = os.path.join(work, module + ".c")
-            with open(src, "w") as fh:
-                fh.write(pyext_source(manifest, module))
-            out = os.path.join(work, os.path.basename(path))
-            cmd = [compiler(), "-O2", "-fPIC", "-shared", f"-I{include}", f"-I{np.get_include()}", f"-I{folder}",
-                   src, "-o", out, f"-L{folder}", f"-l{prefix}", f"-Wl,-rpath,{folder}"]
-            if subprocess.run(cmd, capture_output=True, text=True).returncode != 0:
-                return None
-            os.replace(out, path)
-        finally:
-            shutil.rmtree(work, ignore_errors=True)
-    spec = importlib.util.spec_from_file_location(module, path,
-                                                  loader=importlib.machinery.ExtensionFileLoader(module, path))
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 class _FastCall:
     """One generated function called through ctypes with preallocated buffers: the fallback
     of :meth:`CLibrary.fast` when the extension module cannot be built.
@@ -319,7 +226,8 @@ class CLibrary:
     → list of output arrays; :meth:`batch` evaluates many samples in one C call, :meth:`fast`
     gives a low-overhead single call, :meth:`casadi_function` loads a function back into CasADi."""
 
-    def __init__(self, files: dict[str, bytes]):
+    def __init__(self, files: dict[str, bytes], kernels: Kernels | None = None):
+        self.kernels = kernels     # SX Functions that get a SIMD batch kernel (codegen.pyext)
         self.manifest = json.loads(files["manifest.json"])
         self.prefix = self.manifest["prefix"]
         files = {**files, f"{self.prefix}_shim.c": shim_source(self.manifest).encode("utf-8")}
@@ -379,15 +287,41 @@ class CLibrary:
         if f is None:
             if name not in self.functions:
                 raise InputError(f"{self.prefix}: no generated function {name!r}")
-            if "ext" not in self._fast:
-                try:
-                    self._fast["ext"] = build_extension(self.path, self.manifest)
-                except (OSError, ImportError):
-                    self._fast["ext"] = None
-            ext = self._fast["ext"]
-            f = self._fast[name] = (getattr(ext, name) if ext is not None
+            ext = self.extension()
+            f = self._fast[name] = (ext.caller(self._index[name], None, False) if ext is not None
                                     else _FastCall(self._pylib, f"{self.prefix}_{name}_eval", self.functions[name]))
         return f
+
+    def extension(self):
+        """The extension module of :mod:`screwdq.codegen.pyext` (built on first use), or ``None``
+        — then a warning says why once, and single calls and batches go through ctypes."""
+        if "ext" not in self._fast:
+            try:
+                ext = build_extension(self.path, self.manifest, compiler(), self.kernels)
+            except (OSError, ImportError, RuntimeError) as e:   # no compiler, a failed import
+                ext, reason = None, f"{type(e).__name__}: {e}"
+            else:
+                ext, reason = ext.module, ext.reason
+            if ext is None:
+                warnings.warn(f"{self.prefix}: no Python extension ({reason}); calls go through ctypes "
+                              "(slower)", RuntimeWarning, stacklevel=3)
+            self._fast["ext"] = ext
+            self._index = {k: v[0] for k, v in (ext.functions() if ext is not None else {}).items()}
+        return self._fast["ext"]
+
+    def bind(self, obj) -> None:
+        """Give ``obj`` (a model) instance attributes that call the C directly: for each generated
+        function ``FN`` that is also a method of ``obj``'s class, ``obj.FN`` becomes the
+        extension's caller with ``type(obj).FN`` (bound) as fallback — a float64 vector goes
+        straight to C (one output returned as is, several as a tuple, like the method); any
+        other argument, a batch or a status takes the method.  Nothing without the extension."""
+        ext = self.extension()
+        if ext is None:
+            return
+        for name, rec in self.functions.items():
+            method = getattr(type(obj), name, None)
+            if callable(method) and not isinstance(method, (staticmethod, classmethod, property)):
+                obj.__dict__[name] = ext.caller(self._index[name], method.__get__(obj), len(rec["outputs"]) == 1)
 
     def batch(self, name: str, *inputs) -> list[np.ndarray]:
         """Evaluate ``name`` on a batch in one C call (``FN_batch``, :func:`shim_source`).
@@ -422,22 +356,20 @@ class CLibrary:
             arrays.append((np.ascontiguousarray(v), size))
         N = 1 if N is None else N
         outs = [np.empty((N, s["shape"][0] * s["shape"][1])) for s in rec["outputs"]]
+        ext = self.extension()
         f = self._batch.get(name)
-        if f is None:
+        if ext is not None:   # one call: SIMD kernel when there is one, threads in C, GIL released
+            done, st = ext.batch(self._index[name], N, tuple(v for v, _ in arrays), tuple(s for _, s in arrays),
+                                 tuple(outs), batch_threads(N))
+            parts = [(done, st)]
+        elif f is None:
             f = getattr(self.lib, f"{self.prefix}_{name}_batch")
             f.argtypes = ([ctypes.c_long] + [ctypes.c_void_p, ctypes.c_long] * len(arrays)
                           + [ctypes.c_void_p] * len(outs) + [ctypes.POINTER(ctypes.c_int)])
             f.restype = ctypes.c_long
             self._batch[name] = f
-        def run(i0, i1):   # samples i0..i1-1; ctypes releases the GIL, so chunks run in parallel
-            status = ctypes.c_int(0)
-            args = ([i1 - i0] + [x for v, stride in arrays for x in (v.ctypes.data + 8 * stride * i0, stride)]
-                    + [o.ctypes.data + 8 * o.shape[1] * i0 for o in outs])
-            done = f(*args, ctypes.byref(status))
-            return i0 + done, status.value
-        k = batch_threads(N)
-        cuts = [N * j // k for j in range(k + 1)]
-        parts = [run(0, N)] if k == 1 else list(_pool().map(run, cuts[:-1], cuts[1:]))
+        if ext is None:
+            parts = self._ctypes_batch(f, arrays, outs, N)
         bad = [(done, st) for done, st in parts if st != 0]
         if bad:
             done, st = min(bad)
@@ -448,6 +380,19 @@ class CLibrary:
             r, c = s["shape"]
             res.append(o.reshape(N, r) if c == 1 else o.reshape(N, c, r).transpose(0, 2, 1))
         return res
+
+    @staticmethod
+    def _ctypes_batch(f, arrays, outs, N):
+        """The batch through ctypes (no extension): ``FN_batch`` of the shim per thread's rows."""
+        def run(i0, i1):   # samples i0..i1-1; ctypes releases the GIL, so chunks run in parallel
+            status = ctypes.c_int(0)
+            args = ([i1 - i0] + [x for v, stride in arrays for x in (v.ctypes.data + 8 * stride * i0, stride)]
+                    + [o.ctypes.data + 8 * o.shape[1] * i0 for o in outs])
+            done = f(*args, ctypes.byref(status))
+            return i0 + done, status.value
+        k = batch_threads(N)
+        cuts = [N * j // k for j in range(k + 1)]
+        return [run(0, N)] if k == 1 else list(_pool().map(run, cuts[:-1], cuts[1:]))
 
     def casadi_function(self, name: str):
         """``name`` as a ``casadi.Function`` running this library (``casadi.external`` on the
@@ -472,7 +417,11 @@ def load_model_library(model: ChainModel) -> CLibrary:
         else:
             files = library_files(model.name, chain_entries(model),
                                   manifest_extra={"source_hash": model.table.digest()})
-        _LIBS[key] = CLibrary(files)
+        # the chain functions get a SIMD batch kernel, from the same Functions as the library
+        names = [r["function"] for r in json.loads(files["manifest.json"])["functions"]
+                 if r.get("mode") == "specialised" and r["function"] in CHAIN_FUNCTIONS]
+        _LIBS[key] = CLibrary(files, Kernels(names, lambda: {k: f for k, f in model.graphs("specialised").items()
+                                                              if k in names}))
     return _LIBS[key]
 
 
@@ -497,7 +446,10 @@ def load_dual_library(dual: DualArmModel) -> CLibrary:
 
 def c_chain(model: ChainModel) -> ChainModel:
     """The same chain evaluated through its generated C (specialised functions, compiled on first use)."""
-    return ChainModel(model.table, evaluator=load_model_library(model))
+    lib = load_model_library(model)
+    chain = ChainModel(model.table, evaluator=lib)
+    lib.bind(chain)     # chain.fk(q) etc.: one C call for a float64 vector (CLibrary.bind)
+    return chain
 
 
 def c_dual(dual: DualArmModel) -> DualArmModel:
