@@ -9,7 +9,9 @@ sub-folder per SHA-256 of the sources.  Nothing is written inside the repository
 
 :func:`c_chain` gives a :class:`~screwdq.models.ChainModel` that evaluates
 through its generated C: the model layer takes the compiled library as its
-evaluator (:class:`CLibrary` is callable as ``lib(function, *inputs)``).
+evaluator (:class:`CLibrary` is callable as ``lib(function, *inputs)``), and
+the chain's ``fk``, ``fk_jacobian``, … become the extension's C callers
+(:meth:`CLibrary.bind`): one vectorcall per sample, a batch in one SIMD call.
 """
 from __future__ import annotations
 
@@ -280,7 +282,7 @@ class CLibrary:
         -1 when an input is not numbers of its size (a flat vector, matrices column-major),
         else the C's (1: NaN/Inf or outside the domain, 2: non-finite output).
 
-        Through the extension module of :func:`pyext_source` when Python's and NumPy's
+        Through the extension module of :mod:`screwdq.codegen.pyext` when Python's and NumPy's
         headers are there, else ctypes with preallocated buffers (:class:`_FastCall`).
         """
         f = self._fast.get(name)
@@ -331,7 +333,9 @@ class CLibrary:
         Returns per output ``(N, r)`` for a vector and ``(N, r, c)`` for a matrix.  A sample
         the C rejects (status 1: NaN/Inf or outside the input domain, 2: non-finite
         output) is an :class:`~screwdq.errors.InputError` naming its row.  A large batch is
-        split over threads (:func:`batch_threads`), each running the C loop on its rows.
+        split over threads (:func:`batch_threads`), each running the C loop on its rows: in
+        the extension (:mod:`screwdq.codegen.pyext`; its SIMD kernel for a chain function,
+        POSIX threads, one call) or, without it, the shim's loop through ctypes.
         """
         if name not in self.functions:
             raise InputError(f"{self.prefix}: no generated function {name!r}")

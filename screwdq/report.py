@@ -176,11 +176,6 @@ def _matrix_ns(row):
 def _target_ns(row, c_rows=()):
     """The time the row's ``ours`` must stay under to meet its target, or None."""
     t = row.get("target", "")
-    if row["name"] == "py_single_fk":
-        c_fk = next((r["ours_ns"] for r in c_rows if r["name"] == "fk"), 0.0)
-        return min(2 * row["pinocchio_ns"], c_fk + 2000.0)
-    if row["name"] == "py_batch_fk_jacobian_100k":
-        return min(1e8, row["pinocchio_ns"] / 4)
     if t.startswith("ratio >="):
         return row["pinocchio_ns"] / float(t.split(">=")[1].split()[0])
     if t.startswith("ours_ns <"):   # e.g. "ours_ns < 10000 and ratio >= 2": the first bound drawn

@@ -422,10 +422,11 @@ def run_bench(quick: bool = False, say=print, generated: str | None = None, mode
     return res
 
 
-#: Targets of the Python rows (issue 17), checked in :func:`python_rows`.
+#: Targets of the Python rows (issues 17 and 23), checked in :func:`python_rows`: the batch in
+#: under 5 ms (SIMD kernel and threads, codegen.pyext), one call at least as fast as Pinocchio's.
 PY_BATCH_N = 100_000
-PY_TARGETS = {"py_batch_fk_jacobian_100k": "ours_ns < 1e8 (0.1 s) and ratio >= 4",
-              "py_single_fk": "ratio >= 0.5 (within 2x) and overhead_ns < 2000"}
+PY_TARGETS = {"py_batch_fk_jacobian_100k": "ours_ns < 5e6 (5 ms)",
+              "py_single_fk": "ratio >= 1 (not slower than pinocchio.forwardKinematics)"}
 
 
 def _timings(fn, calls: int, repeats: int) -> tuple[float, float, float]:
@@ -527,9 +528,9 @@ def python_rows(model: str | None = None, quick: bool = False, c_rows=(), say=pr
     for r in rows:
         r["target"] = PY_TARGETS[r["name"]]
         if r["name"] == "py_single_fk":
-            r["target_met"] = bool(r["ratio"] >= 0.5 and r["overhead_ns"] < 2000)
+            r["target_met"] = bool(r["ratio"] >= 1)
         else:
-            r["target_met"] = bool(r["ours_ns"] < 1e8 and r["ratio"] >= 4)
+            r["target_met"] = bool(r["ours_ns"] < 5e6)
     return rows
 
 
