@@ -157,14 +157,20 @@ def build_extension(library: str, manifest: dict, cc: str, kernels=None) -> Exte
         work = tempfile.mkdtemp(dir=folder, prefix=".build-py-")
         try:
             src = os.path.join(work, module + ".c")
-            with open(src, "w", encoding="utf-8") as fh:
-                fh.write(pyext_source(manifest, module, kernels() if kernels else None))
             out = os.path.join(work, os.path.basename(path))
-            cmd = [cc, *FLAGS, f"-I{include}", f"-I{np.get_include()}", f"-I{folder}", src, "-o", out,
-                   f"-L{folder}", f"-l{prefix}", f"-Wl,-rpath,{folder}", *LIBS]
-            p = subprocess.run(cmd, capture_output=True, text=True)
-            if p.returncode != 0:
-                return Extension(None, f"compiling the extension failed: {p.stderr.strip()[-300:]}")
+            err = ""
+            # with the SIMD kernels; else (no libmvec, a compiler without omp simd) without them
+            for kern, libs in ((kernels() if kernels else None, LIBS), (None, ("-lm",))):
+                with open(src, "w", encoding="utf-8") as fh:
+                    fh.write(pyext_source(manifest, module, kern))
+                cmd = [cc, *FLAGS, f"-I{include}", f"-I{np.get_include()}", f"-I{folder}", src, "-o", out,
+                       f"-L{folder}", f"-l{prefix}", f"-Wl,-rpath,{folder}", *libs]
+                p = subprocess.run(cmd, capture_output=True, text=True)
+                if p.returncode == 0:
+                    break
+                err = err or p.stderr.strip()[-300:]
+            else:
+                return Extension(None, f"compiling the extension failed: {err}")
             os.replace(out, path)
         finally:
             shutil.rmtree(work, ignore_errors=True)

@@ -143,3 +143,15 @@ def test_soa_kernel_refuses_what_it_cannot_emit():
     assert pyext.soa_kernel("f", ca.Function("f", [mx], [ca.sin(mx)])) is None
     man = json.loads(target_files("baxter_right")["manifest.json"])
     assert "SDQ_SOA_BEGIN(fk," not in pyext.pyext_source(man, "_m")   # no kernels asked: none emitted
+
+
+def test_without_libmvec_the_extension_has_scalar_loops(monkeypatch, arm):
+    monkeypatch.setattr(pyext, "LIBS", ("-lno_such_library_sdq",))    # the SIMD build fails to link
+    lib = clib.CLibrary(target_files("baxter_right"), arm.evaluator.kernels)
+    ext = lib.extension()
+    assert ext is not None and not any(simd for _, simd in ext.functions().values())
+    Q = _q(arm, np.random.default_rng(8), 11)
+    X, J = lib.batch("fk_jacobian", Q)
+    for i in range(11):      # the scalar C exactly
+        xs, Js = _scalar(arm, "fk_jacobian", Q[i])
+        assert np.array_equal(X[i], xs.ravel()) and np.array_equal(J[i], Js)

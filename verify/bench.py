@@ -429,26 +429,28 @@ PY_TARGETS = {"py_batch_fk_jacobian_100k": "ours_ns < 5e6 (5 ms)",
               "py_single_fk": "ratio >= 1 (not slower than pinocchio.forwardKinematics)"}
 
 
-def _timings(fn, calls: int, repeats: int) -> tuple[float, float, float]:
-    """(median, min, max) ns per call of ``fn()`` over ``repeats`` timings of ``calls`` calls."""
+def _timings(fn, calls: int, repeats: int, clock=None) -> tuple[float, float, float]:
+    """(median, min, max) ns per call of ``fn()`` over ``repeats`` timings of ``calls`` calls;
+    ``clock``: ``time.perf_counter_ns`` (wall, the default) or e.g. ``time.thread_time_ns``."""
     import time
 
+    clock = clock or time.perf_counter_ns
     ts = []
     for _ in range(repeats):
-        t0 = time.perf_counter_ns()
+        t0 = clock()
         for _ in range(calls):
             fn()
-        ts.append((time.perf_counter_ns() - t0) / calls)
+        ts.append((clock() - t0) / calls)
     ts.sort()
     return ts[len(ts) // 2], ts[0], ts[-1]
 
 
-def _interleaved(a, b, calls: int, repeats: int):
+def _interleaved(a, b, calls: int, repeats: int, clock=None):
     """:func:`_timings` of ``a`` and ``b`` taken in turns (a load on the machine hits both alike)."""
     ta, tb = [], []
     for _ in range(repeats):
-        ta.append(_timings(a, calls, 1)[0])
-        tb.append(_timings(b, calls, 1)[0])
+        ta.append(_timings(a, calls, 1, clock)[0])
+        tb.append(_timings(b, calls, 1, clock)[0])
     return [(sorted(t)[len(t) // 2], min(t), max(t)) for t in (ta, tb)]
 
 
@@ -462,8 +464,14 @@ def python_rows(model: str | None = None, quick: bool = False, c_rows=(), say=pr
     turns.  ``py_single_fk``: one ``fk(q)`` call against ``pinocchio.forwardKinematics(model,
     data, q)`` (joint placements only; ``pinocchio_frame_ns``
     adds ``updateFramePlacement``, the same output as ours); ``overhead_ns`` = the call minus
-    the harness' C ``fk`` row.  Both sides get new configurations drawn beforehand.
+    the harness' C ``fk`` row.  Both sides get new configurations drawn beforehand.  The
+    single calls of both sides run in this thread and are timed in its CPU time
+    (``time.thread_time_ns``: other processes on a loaded machine delay both sides but do not
+    enter the figures; ``ratio_wall`` is the same ratio in wall time); the batch, which runs
+    on several threads, in wall time.
     """
+    import time
+
     import numpy as np
     import pinocchio as pin
 
@@ -510,19 +518,23 @@ def python_rows(model: str | None = None, quick: bool = False, c_rows=(), say=pr
     ps = [pin_q(q) for q in qs]
     it = iter(range(1 << 62))
     arm.fk(qs[0])
-    ours, theirs = _interleaved(lambda: arm.fk(qs[next(it) & 63]),
-                                lambda: pin.forwardKinematics(red, data, ps[next(it) & 63]), calls, repeats)
+    single = (lambda: arm.fk(qs[next(it) & 63]), lambda: pin.forwardKinematics(red, data, ps[next(it) & 63]))
+    wall = _interleaved(*single, calls, repeats)
+    ours, theirs = _interleaved(*single, calls, repeats, time.thread_time_ns)
 
     def pin_frame():
         pin.forwardKinematics(red, data, ps[next(it) & 63])
         pin.updateFramePlacement(red, data, fid)
-    frame = _timings(pin_frame, calls, repeats)
-    index = _timings(lambda: qs[next(it) & 63], calls, repeats)[0]   # the loop's own cost, taken off both
+    frame = _timings(pin_frame, calls, repeats, time.thread_time_ns)
+    index = _timings(lambda: qs[next(it) & 63], calls, repeats, time.thread_time_ns)[0]   # the loop's own cost
+    wall_index = _timings(lambda: qs[next(it) & 63], calls, repeats)[0]
     ours, theirs, frame = [tuple(max(v - index, 1e-3) for v in t) for t in (ours, theirs, frame)]
+    ratio_wall = max(wall[1][0] - wall_index, 1e-3) / max(wall[0][0] - wall_index, 1e-3)
     c_fk = next((r["ours_ns"] for r in c_rows if r["name"] == "fk"), None)
     rows.append({"name": "py_single_fk", "ours_ns": ours[0], "ours_min_ns": ours[1], "ours_max_ns": ours[2],
                  "pinocchio_ns": theirs[0], "pinocchio_min_ns": theirs[1], "pinocchio_max_ns": theirs[2],
-                 "ratio": theirs[0] / ours[0], "pinocchio_frame_ns": frame[0], "library": arm.name,
+                 "ratio": theirs[0] / ours[0], "ratio_wall": ratio_wall, "clock": "thread CPU time",
+                 "pinocchio_frame_ns": frame[0], "library": arm.name,
                  "function": f"{arm.name}.fk (C backend)", "section": "python",
                  "overhead_ns": ours[0] - c_fk if c_fk is not None else ours[0]})
     for r in rows:
