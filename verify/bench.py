@@ -514,7 +514,7 @@ def python_rows(model: str | None = None, quick: bool = False, c_rows=(), say=pr
              "section": "python", "samples": PY_BATCH_N}]
     say("python: single fk calls, C backend and pinocchio.forwardKinematics")
     calls = 5000 if quick else 50000
-    qs = rng.uniform(lo, hi, (64, arm.n))
+    qs = [q.copy() for q in rng.uniform(lo, hi, (64, arm.n))]   # a list on both sides: the same indexing cost
     ps = [pin_q(q) for q in qs]
     it = iter(range(1 << 62))
     arm.fk(qs[0])
