@@ -19,6 +19,7 @@ import numpy as np
 
 from screwdq.errors import InputError
 from screwdq.symbolic import chain as sc
+from screwdq.symbolic import exact as E
 from screwdq.symbolic import local_chain as lc
 
 from .screw_table import ScrewTable
@@ -305,11 +306,16 @@ class ChainModel:
         return self._in_frame(self.specialised_frame(snap), float(snap))
 
     def _in_frame(self, frame: str, snap: float) -> tuple:
-        S, home = ca.DM(self.table.screws), ca.DM(self.table.home)
+        """Screws and home pose in ``frame`` (A.50: ``ŝ' = Ad_{F*} ŝ``, ``x0' = F* x0``), exact
+        from the table's exact numbers, snapped exactly, rounded once."""
+        S, home = self.table.exact_screws(), self.table.exact_home_dq()
         F = None if frame == "base" else home
         if F is not None:
-            S, home = sc.express_in_frame(S, home, F)
-        return sc.snap(ca.DM(S), snap), sc.snap(ca.DM(home), snap), F
+            fc = E.dq_conj(F)
+            S = np.array([E.adjoint(fc, S[:, i]) for i in range(S.shape[1])], dtype=object).T
+            home = E.dq_mul(fc, home)
+        return (E.dm(E.snap(S, snap)), E.dm(E.snap(home, snap)),
+                None if F is None else E.dm(F))
 
     def _specialised(self, snap):
         cache = self.__dict__.setdefault("_spec_cache", {})

@@ -39,6 +39,7 @@ import numpy as np
 
 from screwdq.errors import InputError
 from screwdq.symbolic import dynamics as sd
+from screwdq.symbolic import exact as E
 from screwdq.symbolic.chain import STRUCTURE_TOL as STRUCTURE_TOL_
 
 from .inertia import ChainDynamics, dynamics_from_urdf
@@ -117,11 +118,11 @@ class DynamicsModel:
 
     def constants(self):
         """``(screws, types, inertias, placements)`` the specialised graphs are built from."""
-        S = ca.DM(self.model.table.screws)
-        I = ca.DM(self.data.matrix)
+        S = self.model.table.exact_screws()
+        I = self.data.exact_matrix()
         types = self.model.table.types
         if self.frames == "screw":
-            return S, types, I, None
+            return E.dm(S), types, E.dm(I), None
         if "_local" not in self.__dict__:
             self.__dict__["_local"] = self._local_constants(S, types, I)
         Sl, C, Il = self.__dict__["_local"]
@@ -129,6 +130,7 @@ class DynamicsModel:
 
     def _local_constants(self, S, types, I):
         out = sd.local_frames(S, types, I, self.snap)
+        S, I = E.dm(S), E.dm(I)
         if self.snap <= SNAP_TOL:
             return out
         ref = sd.local_frames(S, types, I, SNAP_TOL)

@@ -1,4 +1,4 @@
-"""Link inertias of a chain, from the URDF through Pinocchio (issue 6).
+"""Link inertias of a chain, from the URDF's numbers (exact), Pinocchio the reference.
 
 For chain joint i the *link* is every body it moves rigidly: its child link, the
 links hanging from it by fixed joints (Pinocchio's URDF parser lumps those into
@@ -21,15 +21,16 @@ from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
-import pinocchio as pin
 
 from screwdq.errors import InputError
+from screwdq.symbolic import exact as E
 
 from .screw_table import _number, check_keys
 from .screw_table import _vector as _finite  # one validator for every numeric field
+from .urdf_exact import lumped_inertias, read_tree
 from .urdf_import import frame_id, load_pinocchio_model
 
 #: Keys of one entry of a screw table's ``inertias`` list.
@@ -43,6 +44,23 @@ class LinkInertia:
     mass: float
     com: tuple[float, float, float]
     inertia: tuple[float, float, float, float, float, float]
+    #: ``(mass, com (3), inertia (3×3))`` exact (:mod:`screwdq.symbolic.exact`); the floats are
+    #: their nearest doubles
+    exact: tuple = field(default=None, compare=False, repr=False)
+
+    def exact_parts(self) -> tuple:
+        """``(m, c, J)`` exact: the stored exact numbers, else the floats read as decimals."""
+        if self.exact is not None:
+            return self.exact
+        xx, yy, zz, xy, xz, yz = E.arr(list(self.inertia))
+        J = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]], dtype=object)
+        return (E.num(float(self.mass)), E.arr(list(self.com)), J)
+
+    def exact_vector(self) -> np.ndarray:
+        """The 10-vector of :attr:`vector`, exact."""
+        m, c, J = self.exact_parts()
+        return np.r_[np.array([m], dtype=object), c,
+                     np.array([J[0, 0], J[1, 1], J[2, 2], J[0, 1], J[0, 2], J[1, 2]], dtype=object)]
 
     @property
     def vector(self) -> np.ndarray:
@@ -71,6 +89,10 @@ class ChainDynamics:
         """10×n matrix, column i the link-inertia vector of joint i."""
         return np.array([li.vector for li in self.inertias]).T
 
+    def exact_matrix(self) -> np.ndarray:
+        """:attr:`matrix` in exact numbers (object array)."""
+        return np.array([li.exact_vector() for li in self.inertias], dtype=object).T
+
     def to_dict(self) -> dict:
         return {"gravity": [float(v) for v in self.gravity],
                 "inertias": [{"mass": float(li.mass), "com": [float(v) for v in li.com],
@@ -82,8 +104,12 @@ class ChainDynamics:
     def scaled(self, factors) -> "ChainDynamics":
         """Copy with link i's mass and rotational inertia multiplied by ``factors[i]`` (COM kept)."""
         f = np.broadcast_to(np.asarray(factors, dtype=float), (self.n,))
-        return ChainDynamics(tuple(LinkInertia(li.mass * k, li.com, tuple(np.asarray(li.inertia) * k))
-                                   for li, k in zip(self.inertias, f)), self.gravity)
+        links = []
+        for li, k in zip(self.inertias, f):
+            m, c, J = li.exact_parts()
+            ek = E.num(float(k))
+            links.append(exact_link(m * ek, c, J * ek))
+        return ChainDynamics(tuple(links), self.gravity)
 
 
 def make_link_inertia(mass, com, inertia, what: str = "link") -> LinkInertia:
@@ -93,7 +119,18 @@ def make_link_inertia(mass, com, inertia, what: str = "link") -> LinkInertia:
         raise InputError(f"{what} mass is negative ({m})")
     c = _finite(com, 3, f"{what} com")
     J = _finite(inertia, 6, f"{what} inertia")
-    return LinkInertia(m, tuple(c), tuple(J))
+    xx, yy, zz, xy, xz, yz = E.arr(J.tolist())
+    return exact_link(E.num(m), E.arr(c.tolist()),
+                      np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]], dtype=object))
+
+
+def exact_link(m, c, J) -> LinkInertia:
+    """A :class:`LinkInertia` from exact mass, COM and 3×3 inertia (floats rounded once)."""
+    J = np.asarray(J, dtype=object)
+    six = [J[0, 0], J[1, 1], J[2, 2], J[0, 1], J[0, 2], J[1, 2]]
+    return LinkInertia(float(m), tuple(float(v) + 0.0 for v in E.to_float(c)),
+                       tuple(float(v) + 0.0 for v in E.to_float(np.array(six, dtype=object))),
+                       exact=(m, np.asarray(c, dtype=object), J))
 
 
 def dynamics_from_dict(data: dict, n: int, source: str = "") -> ChainDynamics:
@@ -113,33 +150,32 @@ def dynamics_from_dict(data: dict, n: int, source: str = "") -> ChainDynamics:
     return ChainDynamics(tuple(links), tuple(g))
 
 
-def _from_pin(Y, bMo) -> LinkInertia:
-    Yb = bMo.act(Y)
-    J = Yb.inertia
-    return LinkInertia(float(Yb.mass), tuple(Yb.lever),
-                       (J[0, 0], J[1, 1], J[2, 2], J[0, 1], J[0, 2], J[1, 2]))
-
-
 def dynamics_from_urdf(urdf_path: str, base: str, joint_names) -> ChainDynamics:
-    """Link inertias of the chain whose joints are ``joint_names`` (base → tip order)."""
+    """Link inertias of the chain whose joints are ``joint_names`` (base → tip order), exact
+    from the URDF's numbers (:func:`~screwdq.models.urdf_exact.lumped_inertias`); Pinocchio
+    checks the file and its joint names, and gives the gravity (``model.gravity`` turned into
+    the base frame, which is −9.81 z for every URDF Pinocchio reads)."""
     model = load_pinocchio_model(urdf_path)
-    bf = frame_id(model, base, urdf_path)
-    data = model.createData()
-    q0 = pin.neutral(model)
-    pin.framesForwardKinematics(model, data, q0)
-    bMo = data.oMf[bf].inverse()
-    jids = []
+    frame_id(model, base, urdf_path)
     for name in joint_names:
         if not model.existJointName(name):
             raise InputError(f"joint {name!r} not in {urdf_path}")
-        jids.append(model.getJointId(name))
-    links = []
-    for k, jid in enumerate(jids):
-        nxt = set(model.subtrees[jids[k + 1]]) if k + 1 < len(jids) else set()
-        Y = pin.Inertia.Zero()
-        for j in model.subtrees[jid]:
-            if j not in nxt:
-                Y = Y + data.oMi[j].act(model.inertias[j])
-        links.append(_from_pin(Y, bMo))
-    g = bMo.rotation @ np.asarray(model.gravity.linear)
-    return ChainDynamics(tuple(links), tuple(float(v) for v in g))
+    links = [exact_link(m, c, J) for m, c, J in lumped_inertias(urdf_path, base, list(joint_names))]
+    # gravity in the base link's frame at q = 0: the base's rotation in the URDF root frame
+    Rb = _base_rotation(urdf_path, base)
+    g = E.matvec(Rb.T, E.arr([float(v) for v in model.gravity.linear]))
+    return ChainDynamics(tuple(links), tuple(float(v) + 0.0 for v in E.to_float(g)))
+
+
+def _base_rotation(urdf_path: str, base: str):
+    tree = read_tree(urdf_path)
+    R = E.eye(3)
+    link = base
+    chain = []
+    while link in tree.parent_joint:
+        j = tree.parent_joint[link]
+        chain.append(j)
+        link = j.parent
+    for j in reversed(chain):
+        R = E.matmul(R, j.origin[0])
+    return R

@@ -1,9 +1,10 @@
-"""A chain in the URDF's own joint frames, the way Pinocchio stores it (for the matrix baseline).
+"""A chain in the URDF's own joint frames, the way Pinocchio stores it (matrix baseline, local form).
 
-:func:`local_frames` reads, for the chain ``base → tip`` of a screw table's URDF, every
-joint's constant placement in its parent joint's frame (Pinocchio's ``jointPlacements``
-of the model with every joint off the chain locked at neutral), the joint axis in its
-own frame, and the tip frame's placement in the last joint's frame.  The first
+:func:`local_frames` gives, for the chain ``base → tip`` of a screw table's URDF, every
+joint's constant placement in its parent joint's frame (what Pinocchio's ``jointPlacements``
+hold for the model with every joint off the chain locked at neutral), the joint axis in its
+own frame, and the tip frame's placement in the last joint's frame — exact numbers from
+the file's decimals (:mod:`~screwdq.models.urdf_exact`).  The first
 placement is expressed in the table's frame (base link, or the robot's common frame of
 a placed arm), so :mod:`screwdq.symbolic.matrix_kinematics` gives the same pose and
 Jacobians as the screw table.
@@ -12,14 +13,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-import pinocchio as pin
+import dataclasses
 
 from screwdq.errors import InputError
+from screwdq.symbolic import exact as E
 
-from .placement import placement_se3
+from .placement import exact_placement
 from .screw_table import ScrewTable
-from .urdf_import import frame_id, load_pinocchio_model
+from .urdf_exact import chain_frames
 
 
 @dataclass(frozen=True)
@@ -33,34 +34,23 @@ class LocalFrames:
 
 
 def local_frames(table: ScrewTable) -> LocalFrames:
-    """The chain of ``table`` (from its URDF ``source``) in Pinocchio's joint frames."""
-    if not table.source.lower().endswith(".urdf"):
-        raise InputError(f"{table.name}: the matrix baseline needs the URDF the table came from")
-    full = load_pinocchio_model(table.source)
-    keep = set(table.joint_names)
-    missing = keep - set(full.names)
-    if missing:
-        raise InputError(f"{table.name}: joints {sorted(missing)} are not in {table.source}")
-    lock = [j for j in range(1, full.njoints) if full.names[j] not in keep]
-    model = pin.buildReducedModel(full, lock, pin.neutral(full)) if lock else full
-    data = model.createData()
-    pin.framesForwardKinematics(model, data, pin.neutral(model))
-    base = frame_id(model, table.base, table.source)
-    tip = frame_id(model, table.tip, table.source)
-    cMo = placement_se3(table.placement) * data.oMf[base].inverse()
-    placements, axes = [], []
-    for k, name in enumerate(table.joint_names):
-        jid = model.getJointId(name)
-        M = model.jointPlacements[jid]
-        if k == 0:
-            M = cMo * M
-        placements.append((np.array(M.rotation), np.array(M.translation)))
-        # the joint axis in its own frame: the base-frame axis of the table turned back by the
-        # joint frame's home orientation (no parsing of joint-model names)
-        R_home = (cMo * data.oMi[jid]).rotation
-        axes.append(R_home.T @ np.asarray(table.joints[k].axis))
-    f = model.frames[tip]
-    if model.names[f.parentJoint] != table.joint_names[-1]:
-        raise InputError(f"{table.name}: tip {table.tip!r} is not carried by the last chain joint")
-    return LocalFrames(tuple(placements), tuple(axes), tuple(table.types),
-                       (np.array(f.placement.rotation), np.array(f.placement.translation)))
+    """The chain of ``table`` in its URDF's joint frames, exact numbers (object arrays).
+
+    The table's own exact frames (a table read from a URDF, moved by its placement), else
+    the frames read again from its URDF ``source`` (:func:`~screwdq.models.urdf_exact.chain_frames`)
+    with the table's placement composed on the first.
+    """
+    frames = table.frames
+    if frames is None:
+        if not table.source.lower().endswith(".urdf"):
+            raise InputError(f"{table.name}: the matrix baseline needs the URDF the table came from")
+        try:
+            frames = chain_frames(table.source, table.base, table.tip)
+        except (InputError, OSError) as exc:
+            raise InputError(f"{table.name}: {exc}") from None
+        R, t = exact_placement(table.placement)
+        first = (E.matmul(R, frames.placements[0][0]), E.matvec(R, frames.placements[0][1]) + t)
+        frames = dataclasses.replace(frames, placements=(first,) + tuple(frames.placements[1:]))
+    if list(frames.names) != table.joint_names:
+        raise InputError(f"{table.name}: joints {table.joint_names} are not the URDF chain {list(frames.names)}")
+    return LocalFrames(tuple(frames.placements), tuple(frames.axes), tuple(table.types), frames.tip)

@@ -7,8 +7,9 @@ frame — every joint line ``l + ε (p × l)`` moved by ``P`` (axis ``R l``, poi
 ``R p + t``), the home pose composed as ``P x_ee0`` — so every function generated
 from the table (FK, Jacobians, dynamics, the dual-arm task space) lives in the
 common frame, and two arms with different bases form one cooperative task space.
-Rigid-body algebra is Pinocchio's (``SE3``), not ours: this module is data
-preparation, checked by ``screwdq verify`` against Pinocchio's own placed model.
+The constants are computed in exact arithmetic (:mod:`screwdq.symbolic.exact`) from the
+robot file's decimals and the table's exact values, rounded once; Pinocchio's ``SE3`` is
+only the reference (``screwdq verify`` checks against Pinocchio's own placed model).
 """
 from __future__ import annotations
 
@@ -18,8 +19,9 @@ import numpy as np
 import pinocchio as pin
 
 from screwdq.errors import InputError
+from screwdq.symbolic import exact as E
 
-from .inertia import ChainDynamics, LinkInertia
+from .inertia import ChainDynamics, LinkInertia, exact_link
 from .screw_table import IDENTITY_PLACEMENT, ScrewTable, make_joint, make_table
 
 
@@ -47,6 +49,34 @@ def se3_placement(M: "pin.SE3") -> tuple:
     return tuple(float(v) + 0.0 for v in np.r_[M.translation, q])
 
 
+class Placement(tuple):
+    """A placement ``(x, y, z, w, qx, qy, qz)`` of floats (nearest doubles) that also carries
+    ``exact = (position, unit quaternion)`` in exact numbers (the decimals as given)."""
+
+    exact: tuple
+
+    def __new__(cls, values, exact):
+        obj = super().__new__(cls, values)
+        obj.exact = exact
+        return obj
+
+
+def exact_placement(placement) -> tuple:
+    """``(R, t)`` of a placement, exact (a :class:`Placement`'s own numbers, else its floats
+    read as decimals and the quaternion normalised exactly)."""
+    if isinstance(placement, Placement):
+        t, q = placement.exact
+    else:
+        p = [float(v) for v in placement]
+        t, q = E.arr(p[:3]), E.normalized(E.arr(p[3:]))
+    return (E.rot(q), t)
+
+
+def _from_pose(R, t) -> Placement:
+    q = E.quat(R)
+    return Placement(tuple(float(v) + 0.0 for v in E.to_float(np.r_[t, q])), (t, q))
+
+
 def make_placement(position=(0.0, 0.0, 0.0), quaternion_wxyz=(1.0, 0.0, 0.0, 0.0),
                    what: str = "placement") -> tuple:
     """Validate a placement given as position (m) and unit quaternion ``[w, x, y, z]``.
@@ -69,10 +99,11 @@ def make_placement(position=(0.0, 0.0, 0.0), quaternion_wxyz=(1.0, 0.0, 0.0, 0.0
     nq = float(np.linalg.norm(q))
     if not 1e-9 < nq < 1e150:
         raise InputError(f"{what}: quaternion_wxyz {q.tolist()} is not a rotation (norm {nq:.3g})")
-    q = q / nq
-    if q[0] < 0:
-        q = -q
-    return tuple(float(v) + 0.0 for v in np.r_[t, q])
+    et = E.arr(t.tolist())
+    eq = E.normalized(E.arr(q.tolist()))
+    if eq[0] < 0:
+        eq = -eq
+    return Placement(tuple(float(v) + 0.0 for v in E.to_float(np.r_[et, eq])), (et, eq))
 
 
 def place_table(table: ScrewTable, placement, name: str | None = None) -> ScrewTable:
@@ -89,21 +120,27 @@ def place_table(table: ScrewTable, placement, name: str | None = None) -> ScrewT
     >>> [round(float(v), 12) + 0 for v in p.joints[0].point], [round(float(v), 12) + 0 for v in p.home_position]
     ([-0.1, 1.0, 0.0], [-0.2, 1.0, 0.0])
     """
-    P = placement_se3(placement)
     if tuple(placement) == IDENTITY_PLACEMENT and name is None:
         return table
-    R, t = P.rotation, P.translation
-    joints = [make_joint(j.name, j.type, R @ np.asarray(j.axis), R @ np.asarray(j.point) + t,
-                         None if j.type == "continuous" else j.lower,
-                         None if j.type == "continuous" else j.upper,
-                         j.velocity if np.isfinite(j.velocity) else None,
-                         j.effort if np.isfinite(j.effort) else None)
-              for j in table.joints]
-    H = P * placement_se3(np.r_[table.home_position, table.home_quaternion_wxyz])
-    home = se3_placement(H)
-    placed = make_table(name or table.name, joints, home[:3], home[3:], table.base, table.tip,
-                        table.source)
-    new = dataclasses.replace(placed, placement=se3_placement(P * placement_se3(table.placement)))
+    R, t = exact_placement(placement)
+    joints = []
+    for j in table.joints:
+        a, p = j.exact
+        joints.append(make_joint(j.name, j.type, E.matvec(R, a), E.matvec(R, p) + t,
+                                 None if j.type == "continuous" else j.lower,
+                                 None if j.type == "continuous" else j.upper,
+                                 j.velocity if np.isfinite(j.velocity) else None,
+                                 j.effort if np.isfinite(j.effort) else None))
+    ht, hq = table.exact_home
+    placed = make_table(name or table.name, joints, E.matvec(R, ht) + t, E.qmul(E.quat(R), hq),
+                        table.base, table.tip, table.source)
+    Rt, tt = exact_placement(table.placement)
+    total = _from_pose(E.matmul(R, Rt), E.matvec(R, tt) + t)
+    frames = table.frames
+    if frames is not None:                         # the first joint frame moves with the base
+        first = (E.matmul(R, frames.placements[0][0]), E.matvec(R, frames.placements[0][1]) + t)
+        frames = dataclasses.replace(frames, placements=(first,) + tuple(frames.placements[1:]))
+    new = dataclasses.replace(placed, placement=total, frames=frames)
     new.extra.update({k: v for k, v in table.extra.items() if not k.startswith("_")})
     return new
 
@@ -120,12 +157,10 @@ def place_dynamics(dyn, placement):
     >>> [round(v, 12) + 0 for v in p.inertias[0].com], [round(v, 12) + 0 for v in p.inertias[0].inertia[:3]]
     ([0.0, 0.1, 1.0], [2.0, 1.0, 3.0])
     """
-    P = placement_se3(placement)
+    R, t = exact_placement(placement)
     links = []
     for li in dyn.inertias:
-        Y = P.act(pin.Inertia(li.mass, np.asarray(li.com, dtype=float), li.matrix))
-        J = Y.inertia
-        links.append(LinkInertia(float(Y.mass), tuple(float(v) for v in Y.lever),
-                                 tuple(float(v) for v in (J[0, 0], J[1, 1], J[2, 2], J[0, 1], J[0, 2], J[1, 2]))))
-    g = float(np.linalg.norm(dyn.gravity))
-    return ChainDynamics(tuple(links), (0.0, 0.0, -g if g else 0.0))
+        m, c, J = li.exact_parts()
+        links.append(exact_link(m, E.matvec(R, c) + t, E.matmul(E.matmul(R, J), R.T)))
+    g = E.norm(E.arr(list(dyn.gravity)))
+    return ChainDynamics(tuple(links), (0.0, 0.0, -float(g) if g else 0.0))

@@ -33,6 +33,7 @@ import numpy as np
 import yaml
 
 from screwdq.errors import InputError
+from screwdq.symbolic import exact as E
 
 JOINT_TYPES = ("revolute", "continuous", "prismatic")
 #: ``placement`` of a table whose base link is the common frame.
@@ -51,6 +52,9 @@ class Joint:
     upper: float = math.inf
     velocity: float = math.inf
     effort: float = math.inf
+    #: ``(axis, point)`` exact (:mod:`screwdq.symbolic.exact`): the floats above are their
+    #: nearest doubles; code generation folds these
+    exact: tuple = field(default=None, compare=False, repr=False)
 
     @property
     def screw_type(self) -> str:
@@ -79,6 +83,28 @@ class ScrewTable:
     #: already expressed in that frame (:func:`screwdq.models.placement.place_table`).
     placement: tuple = IDENTITY_PLACEMENT
     extra: dict = field(default_factory=dict, compare=False)
+    #: ``(position, quaternion_wxyz)`` of the home pose, exact (the floats are their nearest doubles)
+    exact_home: tuple = field(default=None, compare=False, repr=False)
+    #: the chain in its URDF joint frames, exact (:class:`~screwdq.models.urdf_exact.ExactFrames`,
+    #: the first placement in this table's frame), or None
+    frames: object = field(default=None, compare=False, repr=False)
+
+    def exact_screws(self) -> np.ndarray:
+        """6×n home screws ``[l_i; p_i × l_i]`` (A.51), exact (object array)."""
+        cols = []
+        for j in self.joints:
+            a, p = j.exact if j.exact is not None else (E.normalized(E.arr(j.axis)), E.arr(j.point))
+            cols.append(np.r_[a, E.cross(p, a)])
+        return np.array(cols, dtype=object).T
+
+    def exact_home_dq(self) -> np.ndarray:
+        """Home pose UDQ ``r + ε ½ t r`` (A.34), exact (object array of 8)."""
+        if self.exact_home is not None:
+            t, r = self.exact_home
+        else:
+            t, r = E.arr(self.home_position), E.normalized(E.arr(self.home_quaternion_wxyz))
+        d = E.qmul(np.r_[E.ZERO, t], r) * E.HALF
+        return np.r_[r, d]
 
     @property
     def placed(self) -> bool:
@@ -217,6 +243,12 @@ def _vector(value, length, what) -> np.ndarray:
     return v
 
 
+def _exact_in(value):
+    """``value`` as exact numbers when it already is (an object array from
+    :mod:`screwdq.symbolic.exact`), else None (plain numbers are validated first)."""
+    return np.asarray(value, dtype=object).reshape(-1) if E.is_exact(value) else None
+
+
 def _unit(value, length, what) -> np.ndarray:
     v = _vector(value, length, what)
     n = np.linalg.norm(v)
@@ -252,8 +284,14 @@ def make_joint(name, type_, axis, point, lower=None, upper=None, velocity=None,
     name = _name(name, "joint name")
     if not isinstance(type_, str) or type_ not in JOINT_TYPES:
         raise InputError(f"joint {name!r}: unknown type {_short(type_)} (expected one of {', '.join(JOINT_TYPES)})")
-    a = _unit(axis, 3, f"joint {name!r} axis")
-    p = _vector(point, 3, f"joint {name!r} point")
+    axis_x, point_x = _exact_in(axis), _exact_in(point)
+    a = _unit(E.to_float(axis_x) if axis_x is not None else axis, 3, f"joint {name!r} axis")
+    p = _vector(E.to_float(point_x) if point_x is not None else point, 3, f"joint {name!r} point")
+    # exact: the given decimals (a float is read as the decimal it was parsed from), the
+    # axis normalised in exact arithmetic (E8); the floats are their nearest doubles
+    ea = E.normalized(axis_x if axis_x is not None else E.arr([float(v) for v in _vector(axis, 3, "axis")]))
+    ep = point_x if point_x is not None else E.arr(p)
+    a, p = E.to_float(ea), E.to_float(ep)
     if not np.all(np.isfinite(np.cross(p, a))):  # cannot happen within the bounds; kept as the invariant
         raise InputError(f"joint {name!r}: moment p x l is not finite")
 
@@ -271,7 +309,7 @@ def make_joint(name, type_, axis, point, lower=None, upper=None, velocity=None,
     for what, v in (("velocity limit", vel), ("effort limit", eff)):
         if v < 0:
             raise InputError(f"joint {name!r}: {what} is negative ({v})")
-    return Joint(name, type_, tuple(a), tuple(p), lo, hi, vel, eff)
+    return Joint(name, type_, tuple(a), tuple(p), lo, hi, vel, eff, exact=(ea, ep))
 
 
 def make_table(name, joints, home_position, home_quaternion_wxyz, base="base", tip="tip",
@@ -287,14 +325,18 @@ def make_table(name, joints, home_position, home_quaternion_wxyz, base="base", t
     dup = {n for n in names if names.count(n) > 1}
     if dup:
         raise InputError(f"model {name!r}: duplicate joint names {sorted(dup)}")
-    t = _vector(home_position, 3, "home position")
-    qh = _unit(home_quaternion_wxyz, 4, "home quaternion_wxyz")
-    if qh[0] < 0:
-        qh = -qh
+    tx, qx = _exact_in(home_position), _exact_in(home_quaternion_wxyz)
+    t = _vector(E.to_float(tx) if tx is not None else home_position, 3, "home position")
+    _unit(E.to_float(qx) if qx is not None else home_quaternion_wxyz, 4, "home quaternion_wxyz")
+    et = tx if tx is not None else E.arr(t)
+    eq = E.normalized(qx if qx is not None else E.arr([float(v) for v in home_quaternion_wxyz]))
+    if eq[0] < 0:
+        eq = -eq
+    t, qh = E.to_float(et), E.to_float(eq)
     base, tip = _name(base, "base link"), _name(tip, "tip link")
     if not isinstance(source, str):
         raise InputError(f"source must be a string (a file path), got {_short(source)}")
-    return ScrewTable(name, joints, tuple(t), tuple(qh), base, tip, source)
+    return ScrewTable(name, joints, tuple(t), tuple(qh), base, tip, source, exact_home=(et, eq))
 
 
 def default_name(path: str) -> str:

@@ -2,11 +2,14 @@
 
 Any serial chain between two links is taken: the joints on the path from
 ``base`` down to ``tip`` (revolute, continuous or prismatic; fixed joints are
-folded into the screws and the home pose).  Screws come from Pinocchio's
-joint Jacobian at the neutral configuration, expressed in the ``base`` frame.
+folded into the screws and the home pose).  Pinocchio parses and checks the file
+(links, the serial path, mimic joints, limits); the screws and the home pose are
+computed exactly from the file's own numbers (:mod:`~screwdq.models.urdf_exact`), in the
+``base`` frame at the neutral configuration.
 """
 from __future__ import annotations
 
+import dataclasses
 import glob
 import os
 import site
@@ -16,7 +19,10 @@ import numpy as np
 
 from screwdq.errors import InputError
 
+from screwdq.symbolic import exact as E
+
 from .screw_table import MAX_MAGNITUDE, MAX_NAME, ScrewTable, make_joint, make_table
+from .urdf_exact import chain_frames, home_frames
 
 
 def example_robot_data_dir() -> str:
@@ -186,12 +192,11 @@ def chain_joints(model, base_fid: int, tip_fid: int, base: str, tip: str) -> lis
 def table_from_urdf(urdf_path: str, base: str, tip: str, name: str | None = None) -> ScrewTable:
     """Screw table of the chain ``base → tip`` of a URDF (A.51's ``ŝ_i0`` and ``x_ee0``).
 
-    For each joint, the WORLD joint-Jacobian column at the neutral configuration
-    is the Plücker line ``[v_o; ω] = [m; l]`` (revolute) or ``[l; 0]`` (prismatic);
-    it is rotated into the base frame, and the joint origin is the stored point.
+    Each joint's line at the neutral configuration is its URDF axis turned into the
+    base frame, through the joint frame's origin (the stored point); exact arithmetic from
+    the file's decimals (:func:`~screwdq.models.urdf_exact.chain_frames`), rounded once.
+    The table carries the exact joint frames (``frames``) for the local-frame graphs.
     """
-    import pinocchio as pin
-
     model = load_pinocchio_model(urdf_path)
     bf = frame_id(model, base, urdf_path)
     tf = frame_id(model, tip, urdf_path)
@@ -202,28 +207,21 @@ def table_from_urdf(urdf_path: str, base: str, tip: str, name: str | None = None
             raise InputError(f"joint {model.names[jid]!r} of {os.path.basename(urdf_path)} is a <mimic> joint "
                              f"(coupled to {mimic[model.names[jid]]!r}); coupled joints on the chain "
                              "are not supported")
-    data = model.createData()
-    q0 = pin.neutral(model)
-    pin.computeJointJacobians(model, data, q0)
-    pin.updateFramePlacements(model, data)
-    oMb = data.oMf[bf]
-    Rb, tb = oMb.rotation, oMb.translation
+    frames = chain_frames(urdf_path, base, tip)
+    if list(frames.names) != [model.names[j] for j in jids]:
+        raise InputError(f"URDF {urdf_path}: the chain {base!r} -> {tip!r} is not one path of joints")
+    poses, tip_pose = home_frames(frames)
     joints = []
-    for jid in jids:
+    for jid, (R, p), a, jtype in zip(jids, poses, frames.axes, frames.types):
         jm = model.joints[jid]
         jname = model.names[jid]
         if jm.nv != 1:
             raise InputError(f"joint {jname!r} ({jm.shortname()}) is not revolute, continuous or prismatic")
-        # A model with nv = 1 gets a 1-D array for its 6x1 Jacobian: always reshape to (6, nv).
-        J = np.reshape(pin.getJointJacobian(model, data, jid, pin.WORLD), (6, model.nv))[:, jm.idx_v]
-        v, w = J[:3], J[3:]
-        revolute = np.linalg.norm(w) > 1e-12
-        axis = Rb.T @ (w if revolute else v)
-        point = Rb.T @ (data.oMi[jid].translation - tb)
-        if jm.nq == 2:
+        axis = E.matvec(R, a)                       # the joint line at home, base frame (exact)
+        if jtype == "continuous":
             kind, lo, hi = "continuous", None, None
         else:
-            kind = "revolute" if revolute else "prismatic"
+            kind = jtype
             lo = model.lowerPositionLimit[jm.idx_q]
             hi = model.upperPositionLimit[jm.idx_q]
             # a limit beyond any robot (URDFs write 1e10, 1e16 … for "none") is no limit
@@ -232,21 +230,19 @@ def table_from_urdf(urdf_path: str, base: str, tip: str, name: str | None = None
         vel = model.velocityLimit[jm.idx_v]
         eff = model.effortLimit[jm.idx_v]
         try:
-            joints.append(make_joint(jname, kind, axis, point, lo, hi,
+            joints.append(make_joint(jname, kind, axis, p, lo, hi,
                                      vel if 0 < vel <= MAX_MAGNITUDE else None,
                                      eff if 0 < eff <= MAX_MAGNITUDE else None))
         except InputError as exc:
             raise InputError(f"URDF {urdf_path}: {exc}") from None
-    bMt = oMb.inverse() * data.oMf[tf]
-    quat = pin.Quaternion(bMt.rotation).coeffs()  # [x, y, z, w]
     if name is None:  # derived from the file and links; cut to a model name's length
         name = f"{os.path.splitext(os.path.basename(urdf_path))[0]}_{tip}"[:MAX_NAME]
     try:
-        return make_table(name,
-                          joints, bMt.translation, [quat[3], quat[0], quat[1], quat[2]],
-                          base, tip, os.path.abspath(urdf_path))
+        table = make_table(name, joints, tip_pose[1], E.quat(tip_pose[0]), base, tip,
+                           os.path.abspath(urdf_path))
     except InputError as exc:
         raise InputError(f"URDF {urdf_path}: {exc}") from None
+    return dataclasses.replace(table, frames=frames)
 
 
 def list_urdfs() -> list[str]:

@@ -18,6 +18,7 @@ from typing import Sequence
 import casadi as ca
 import numpy as np
 
+from . import exact
 from ._types import column, cross
 from .dual_quaternion import (IDENTITY, adjoint, dq_conj, dq_from_rotation_translation, dq_mul,
                               dq_translation, dual_cross, line_transform_rt)
@@ -71,6 +72,8 @@ def snap(x, tol: float = SNAP_TOL):
     """
     if isinstance(x, (ca.SX, ca.MX)):
         return x
+    if exact.is_exact(x):                        # exact numbers stay exact (snapped exactly)
+        return exact.snap(x, tol)
     a = np.array(x, dtype=float)
     if tol > 0:
         for v in SNAP_VALUES:

@@ -49,6 +49,7 @@ from typing import Sequence
 import casadi as ca
 import numpy as np
 
+from . import exact as E
 from ._types import as_casadi, column, cross
 from .chain import JOINT_TYPES, PRISMATIC, REVOLUTE, SNAP_TOL, snap
 from .dual_quaternion import dq_translation, dual_cross
@@ -383,7 +384,8 @@ def local_frames(screws, types: Sequence[str], inertias, tol: float = SNAP_TOL):
     """Re-express a chain in Denavit–Hartenberg-like link frames (numeric data only).
 
     Input: home screws and inertias in the base frame (the ``placements=None``
-    form).  Output ``(screws_l, placements, inertias_l)`` with every joint on the
+    form), exact numbers (:mod:`screwdq.symbolic.exact`) or floats read as decimals; the
+    frames are found in exact arithmetic and every constant is rounded once.  Output ``(screws_l, placements, inertias_l)`` with every joint on the
     local z axis through the origin (``[0, 0, 1, 0, 0, 0]``), ``x_i`` along the
     common normal of axes i and i+1, the origin where the common normal of axes
     i−1 and i meets axis i (so each placement translation is ``a x + d z``), and placements ``C_i = F_{i−1}⁻¹ F_i`` as
@@ -402,75 +404,76 @@ def local_frames(screws, types: Sequence[str], inertias, tol: float = SNAP_TOL):
     >>> show(inertia_matrix(Sl, ["revolute"] * 2, Il, [0, 0.3], C) - inertia_matrix(S, ["revolute"] * 2, I, [0, 0.3]))
     [[0, 0], [0, 0]]
     """
-    S = np.array(ca.DM(screws), dtype=float)
-    P = np.array(ca.DM(inertias), dtype=float)
+    S = screws if E.is_exact(screws) else E.arr(np.array(ca.DM(screws), dtype=float))
+    P = inertias if E.is_exact(inertias) else E.arr(np.array(ca.DM(inertias), dtype=float))
     n = len(types)
     lines = []
     for i in range(n):
-        l = S[0:3, i] / np.linalg.norm(S[0:3, i])
-        p = np.cross(l, S[3:6, i])                # the point of the line [l; m] nearest the origin
+        l = E.normalized(S[0:3, i])
+        p = E.cross(l, S[3:6, i])                 # the point of the line [l; m] nearest the origin
         lines.append((l, p))
     frames = []                                   # (R, o) of F_i in the base frame
-    prev_o = np.zeros(3)
-    prev_x = np.array([1.0, 0, 0])
+    prev_o = E.zeros(3)
+    prev_x = E.arr([1, 0, 0])
     for i in range(n):
         z, p = lines[i]
         # origin: where the common normal with the previous axis meets this one (so the
         # placement translation is a x + d z in the parent frame), else the foot of the
         # perpendicular from the previous origin (first joint, parallel axes)
-        o = p + z * np.dot(prev_o - p, z)
+        o = p + z * E.dot(prev_o - p, z)
         if i > 0:
             z0, p0 = lines[i - 1]
-            if np.linalg.norm(np.cross(z, z0)) > 1e-9:
-                o = p + _closest(p, z, p0, z0) * z
+            if E.norm(E.cross(z, z0)) > 1e-9:
+                o = p + z * _closest(p, z, p0, z0)
         x = None
         if i + 1 < n:
             z2, p2 = lines[i + 1]
-            nrm = np.cross(z, z2)
-            if np.linalg.norm(nrm) > 1e-9:         # skew or intersecting: common normal
-                x = nrm / np.linalg.norm(nrm)
+            nrm = E.cross(z, z2)
+            if E.norm(nrm) > 1e-9:                 # skew or intersecting: common normal
+                x = E.normalized(nrm)
             else:                                  # parallel: the perpendicular between them
-                dvec = (p2 - o) - z * np.dot(p2 - o, z)
-                if np.linalg.norm(dvec) > 1e-9:
-                    x = dvec / np.linalg.norm(dvec)
+                dvec = (p2 - o) - z * E.dot(p2 - o, z)
+                if E.norm(dvec) > 1e-9:
+                    x = E.normalized(dvec)
         if x is None:
-            x = prev_x - z * np.dot(prev_x, z)
-            if np.linalg.norm(x) < 1e-6:
-                x = np.cross(z, [0.0, 0, 1]) if abs(z[2]) < 0.9 else np.cross(z, [0.0, 1, 0])
-            x = x / np.linalg.norm(x)
-        R = np.column_stack([x, np.cross(z, x), z])
+            x = prev_x - z * E.dot(prev_x, z)
+            if E.norm(x) < 1e-6:
+                x = E.cross(z, E.arr([0, 0, 1])) if abs(z[2]) < 0.9 else E.cross(z, E.arr([0, 1, 0]))
+            x = E.normalized(x)
+        R = np.column_stack([x, E.cross(z, x), z])
         frames.append((R, o))
         prev_o, prev_x = o, x
     placements = []
-    Rp, op = np.eye(3), np.zeros(3)
+    Rp, op = E.eye(3), E.zeros(3)
     inert = []
     for i in range(n):
         R, o = frames[i]
-        Rr = Rp.T @ R
-        tr = Rp.T @ (o - op)
+        Rr = E.matmul(Rp.T, R)
+        tr = E.matvec(Rp.T, o - op)
         off = 0.0
-        th = float(np.arctan2(-Rr[0, 1], Rr[0, 0]))
-        c, s_ = np.cos(th), np.sin(th)
+        th = E.atan2(-Rr[0, 1], Rr[0, 0])
+        c, s_ = E.cos(th), E.sin(th)
         # C = Rot_x(α) Rot_z(θ): θ becomes a joint offset (cos(q + θ): one add), unless
         # Rot_z(θ) is a signed permutation after rounding (then it costs nothing in R).
         if types[i] == REVOLUTE and min(abs(c), abs(s_)) >= tol:
-            off = th
-            Rr = Rr @ np.array([[c, s_, 0], [-s_, c, 0], [0, 0, 1.0]])
-        placements.append((ca.DM(snap(Rr, tol)), ca.DM(snap(tr, tol)), off))
+            off = float(th)
+            Rr = E.matmul(Rr, np.array([[c, s_, E.ZERO], [-s_, c, E.ZERO], [E.ZERO, E.ZERO, E.ONE]], dtype=object))
+        placements.append((E.dm(E.snap(Rr, tol)), E.dm(E.snap(tr, tol)), off))
         m, c = P[0, i], P[1:4, i]
-        J = np.array([[P[4, i], P[7, i], P[8, i]], [P[7, i], P[5, i], P[9, i]], [P[8, i], P[9, i], P[6, i]]])
-        cl = R.T @ (c - o)
-        Jl = R.T @ J @ R
+        J = np.array([[P[4, i], P[7, i], P[8, i]], [P[7, i], P[5, i], P[9, i]], [P[8, i], P[9, i], P[6, i]]],
+                     dtype=object)
+        cl = E.matvec(R.T, c - o)
+        Jl = E.matmul(E.matmul(R.T, J), R)
         inert.append([m, *cl, Jl[0, 0], Jl[1, 1], Jl[2, 2], Jl[0, 1], Jl[0, 2], Jl[1, 2]])
         Rp, op = R, o
     Sl = np.zeros((6, n))
     Sl[2, :] = 1.0
-    return ca.DM(Sl), placements, ca.DM(np.array(inert).T)
+    return ca.DM(Sl), placements, E.dm(np.array(inert, dtype=object).T)
 
 
 def _closest(p, z, p2, z2):
     """Parameter s of the point ``p + s z`` of line 1 closest to line 2 (unit, non-parallel axes)."""
     w0 = p - p2
-    b = np.dot(z, z2)
-    d, e = np.dot(z, w0), np.dot(z2, w0)
+    b = E.dot(z, z2)
+    d, e = E.dot(z, w0), E.dot(z2, w0)
     return (b * e - d) / (1 - b * b)

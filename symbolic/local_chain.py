@@ -48,6 +48,7 @@ from typing import NamedTuple, Sequence
 import casadi as ca
 import numpy as np
 
+from . import exact as E
 from ._types import column, cross
 from .chain import PRISMATIC, REVOLUTE, SNAP_TOL, STRUCTURE_TOL, snap
 from .dual_quaternion import dual_cross
@@ -62,7 +63,7 @@ STRUCTURE_CHECK = 5e-11
 class LocalChain(NamedTuple):
     """A chain as constant placements between joint frames: ``x = C_0 E_1 C_1 ⋯ E_n C_n``.
 
-    Numbers only (numpy arrays); ``C_k = T(p_k) R(ρ_k)``.
+    Exact numbers only (object arrays of :mod:`screwdq.symbolic.exact`); ``C_k = T(p_k) R(ρ_k)``.
     """
 
     rotations: tuple      #: n + 1 unit quaternions ρ_k ``[w, x, y, z]``
@@ -86,79 +87,36 @@ class LocalKinematics(NamedTuple):
     points: tuple         #: joint origins p_i (n points on the axes)
 
 
-# -- numeric helpers (constants) ----------------------------------------------------
-def _qmul_np(a, b):
-    w1, x1, y1, z1 = a
-    w2, x2, y2, z2 = b
-    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
-
-
-def _qconj_np(a):
-    return np.array([a[0], -a[1], -a[2], -a[3]])
-
-
+# -- numeric helpers (constants, exact: :mod:`screwdq.symbolic.exact`) ---------------
 def _rotation(r):
-    """Rotation matrix of a constant unit quaternion, rounding noise removed (:func:`snap`)."""
-    return snap(_rot_np(r), SNAP_TOL)
-
-
-def _rot_np(r):
-    w, x, y, z = np.asarray(r, dtype=float) / np.linalg.norm(r)
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
-
-
-def _quat_np(R):
-    """Unit quaternion of a rotation matrix (Shepperd's method), scalar ≥ 0."""
-    R = np.asarray(R, dtype=float)
-    t = np.trace(R)
-    k = int(np.argmax([t, R[0, 0], R[1, 1], R[2, 2]]))
-    if k == 0:
-        s = 2 * np.sqrt(1 + t)
-        q = [s / 4, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s]
-    elif k == 1:
-        s = 2 * np.sqrt(1 + 2 * R[0, 0] - t)
-        q = [(R[2, 1] - R[1, 2]) / s, s / 4, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s]
-    elif k == 2:
-        s = 2 * np.sqrt(1 + 2 * R[1, 1] - t)
-        q = [(R[0, 2] - R[2, 0]) / s, (R[0, 1] + R[1, 0]) / s, s / 4, (R[1, 2] + R[2, 1]) / s]
-    else:
-        s = 2 * np.sqrt(1 + 2 * R[2, 2] - t)
-        q = [(R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, s / 4]
-    q = np.array(q)
-    q = q / np.linalg.norm(q)
-    return -q if q[0] < 0 else q
-
-
-def _axis_quat(a, theta):
-    return np.r_[np.cos(theta / 2), np.sin(theta / 2) * np.asarray(a, dtype=float)]
+    """Rotation matrix of a constant unit quaternion, exact, rounding noise removed (:func:`snap`)."""
+    return E.snap(E.rot(r), SNAP_TOL)
 
 
 def _magnitudes(r, tol=1e-15):
     """The distinct magnitudes of the non-zero entries of a constant quaternion."""
     mags = []
-    for v in np.abs(np.asarray(r, dtype=float)):
-        if v > 0 and not any(abs(v - m) <= tol * max(1.0, m) for m in mags):
+    for v in (abs(x) for x in r):
+        if v > 0 and not any(abs(v - m) <= tol * max(1, m) for m in mags):
             mags.append(v)
     return mags
 
 
 def _simple(r) -> bool:
     """True when ``R(r)`` is a signed permutation (a right-angle rotation): entries 0 or ±1."""
-    R = _rotation(r)
-    return bool(np.all((np.abs(R) < 1e-15) | (np.abs(np.abs(R) - 1) < 1e-15)))
+    return all(abs(x) < 1e-15 or abs(abs(x) - 1) < 1e-15 for x in _rotation(r).ravel())
 
 
 def _snap_quat(r, tol):
-    s = snap(np.asarray(r, dtype=float), tol)
-    if abs(np.linalg.norm(s) - 1) > 1e-15:           # only partly near the values: zeros only
-        s = np.asarray(r, dtype=float).copy()
-        s[np.abs(s) < tol] = 0.0
-        s = s / np.linalg.norm(s)
+    s = E.snap(E.arr(r), tol)
+    if abs(E.norm(s) - 1) > 1e-15:                    # only partly near the values: zeros only
+        s = E.arr(r)
+        for i, x in enumerate(s):
+            if abs(x) < tol:
+                s[i] = E.ZERO
+        s = E.normalized(s)
     nz = np.flatnonzero(s)
-    return -s if s[nz[0]] < 0 else s + 0.0            # q ≡ −q: first non-zero entry positive
+    return -s if s[nz[0]] < 0 else s                  # q ≡ −q: first non-zero entry positive
 
 
 def _coordinate_axis(a):
@@ -166,29 +124,33 @@ def _coordinate_axis(a):
     return len(nz) == 1
 
 
+def _unit_vector(i, sign=1):
+    e = E.zeros(3)
+    e[i] = E.ONE if sign > 0 else -E.ONE
+    return e
+
+
 def _absorb_right(r, a, tol):
     """``(ρ', θ)`` with ``ρ = ρ' Rot_a(θ)`` and ρ' a right-angle rotation, or None."""
     R = _rotation(r)
-    ra = snap(R @ a, tol)
+    ra = E.snap(E.matvec(R, a), tol)
     if not _coordinate_axis(ra):
         return None
     k = int(np.flatnonzero(a)[0]) if _coordinate_axis(a) else 0
-    b = np.zeros(3)
-    b[(k + 1) % 3] = 1.0
-    if abs(np.dot(b, a)) > 0.5:
-        b = np.array([0.0, 0, 1]) if abs(a[2]) < 0.9 else np.array([1.0, 0, 0])
-    b = b - a * np.dot(a, b)
-    b = b / np.linalg.norm(b)
-    Rb, Rab = R @ b, R @ np.cross(a, b)
+    b = _unit_vector((k + 1) % 3)
+    if abs(E.dot(b, a)) > 0.5:
+        b = _unit_vector(2) if abs(a[2]) < 0.9 else _unit_vector(0)
+    b = b - a * E.dot(a, b)
+    b = E.normalized(b)
+    Rb, Rab = E.matvec(R, b), E.matvec(R, E.cross(a, b))
     best = None
     for i in range(3):
         if abs(ra[i]) > 0.5:
             continue
-        for sgn in (1.0, -1.0):
-            e = np.zeros(3)
-            e[i] = sgn
-            th = float(np.arctan2(-np.dot(e, Rab), np.dot(e, Rb)))
-            rp = _snap_quat(_qmul_np(r, _axis_quat(a, -th)), tol)
+        for sgn in (1, -1):
+            e = _unit_vector(i, sgn)
+            th = E.atan2(-E.dot(e, Rab), E.dot(e, Rb))
+            rp = _snap_quat(E.qmul(r, E.axis_quat(a, -th)), tol)
             if _simple(rp):
                 key = (int(np.count_nonzero(rp)), abs(th))
                 if best is None or key < best[0]:
@@ -203,7 +165,7 @@ def local_chain(placements, axes, types: Sequence[str], tip) -> LocalChain:
     placement ``(R, p)`` in the last joint frame: ``C = T(p) R`` (A.34), no offsets.
 
     >>> c = local_chain([(np.eye(3), [0, 0, 1])], [[0, 0, 1]], ["revolute"], (np.eye(3), [1, 0, 0]))
-    >>> c.n, c.translations[1].tolist()
+    >>> c.n, E.to_float(c.translations[1]).tolist()
     (1, [1.0, 0.0, 0.0])
     """
     types = tuple(types)
@@ -213,15 +175,18 @@ def local_chain(placements, axes, types: Sequence[str], tip) -> LocalChain:
     for t in types:
         if t not in (REVOLUTE, PRISMATIC):
             raise ValueError(f"unknown joint type {t!r}")
-    rots = [_quat_np(R) for R, _ in list(placements) + [tip]]
-    trans = [np.asarray(p, dtype=float).reshape(3) for _, p in list(placements) + [tip]]
+    rots = [E.quat(E.arr(R)) for R, _ in list(placements) + [tip]]
+    trans = [E.arr(p).reshape(3) for _, p in list(placements) + [tip]]
     ax = []
     for a in axes:
-        a = np.asarray(a, dtype=float).reshape(3)
-        if not np.isfinite(a).all() or np.linalg.norm(a) < 1e-12:
-            raise ValueError(f"joint axis {a.tolist()} is not a direction")
-        ax.append(a / np.linalg.norm(a))
-    return LocalChain(tuple(rots), tuple(trans), tuple(ax), types, tuple(0.0 for _ in types))
+        try:
+            a = E.arr(a).reshape(3)
+        except ValueError:
+            raise ValueError(f"joint axis {list(a)} is not a direction") from None
+        if E.norm(a) < 1e-12:
+            raise ValueError(f"joint axis {E.to_float(a).tolist()} is not a direction")
+        ax.append(E.normalized(a))
+    return LocalChain(tuple(rots), tuple(trans), tuple(ax), types, tuple(E.ZERO for _ in types))
 
 
 def _cost(trans):
@@ -231,76 +196,75 @@ def _cost(trans):
 
 
 def _structured(chain: LocalChain, tol: float) -> LocalChain:
-    rots = [np.asarray(r, dtype=float) for r in chain.rotations]
-    trans = [np.asarray(p, dtype=float) for p in chain.translations]
-    axes = [np.asarray(a, dtype=float) for a in chain.axes]
-    offs = [float(o) for o in chain.offsets]
+    rots = [E.arr(r) for r in chain.rotations]
+    trans = [E.arr(p) for p in chain.translations]
+    axes = [E.arr(a) for a in chain.axes]
+    offs = [E.num(o) for o in chain.offsets]
     types = chain.types
     n = chain.n
     # 1. every axis a coordinate axis: turn joint frame k by A (e_z → a) where it is not
     for k in range(n):
-        a = snap(axes[k], tol)
-        a = a / np.linalg.norm(a)
+        a = E.normalized(E.snap(axes[k], tol))
         if not _coordinate_axis(a):
-            z = np.array([0.0, 0, 1])
-            v = np.cross(z, a)
-            A = np.r_[1 + a[2], v] if np.linalg.norm(v) > 1e-12 else np.array([0.0, 1, 0, 0])
-            A = A / np.linalg.norm(A)
-            rots[k] = _qmul_np(rots[k], A)
-            trans[k + 1] = _rot_np(A).T @ trans[k + 1]
-            rots[k + 1] = _qmul_np(_qconj_np(A), rots[k + 1])
+            z = _unit_vector(2)
+            v = E.cross(z, a)
+            A = np.r_[np.array([1 + a[2]], dtype=object), v] if E.norm(v) > 1e-12 else E.arr([0, 1, 0, 0])
+            A = E.normalized(A)
+            rots[k] = E.qmul(rots[k], A)
+            trans[k + 1] = E.matvec(E.rot(A).T, trans[k + 1])
+            rots[k + 1] = E.qmul(E.qconj(A), rots[k + 1])
             a = z
         axes[k] = a
     # 2. constant rotations about an adjacent revolute axis become joint offsets
     exact = list(rots)
     for j in range(n + 1):
         r = _snap_quat(rots[j], tol)
-        th_r = th_l = 0.0
+        th_r = th_l = E.ZERO
         if not _simple(r) and j < n and types[j] == REVOLUTE:
             got = _absorb_right(r, axes[j], tol)
             if got is not None:
                 r, th_r = got
         if not _simple(r) and j >= 1 and types[j - 1] == REVOLUTE:
-            got = _absorb_right(_qconj_np(r), axes[j - 1], tol)     # ρ = Rot_a(θ) ρ''
+            got = _absorb_right(E.qconj(r), axes[j - 1], tol)     # ρ = Rot_a(θ) ρ''
             if got is not None:
                 rc, th = got
-                r, th_l = _snap_quat(_qconj_np(rc), tol), -th
+                r, th_l = _snap_quat(E.qconj(rc), tol), -th
         # what rounding left, ρ = Rot_{a_{j−1}}(θ_l) r δ Rot_{a_j}(θ_r) with δ ≈ 1 + ½ ω: its
         # components along the two adjacent revolute axes are joint offsets too (first order)
-        left = _axis_quat(axes[j - 1], th_l) if j >= 1 else np.array([1.0, 0, 0, 0])
-        right = _axis_quat(axes[j], th_r) if j < n else np.array([1.0, 0, 0, 0])
-        d = _qmul_np(_qmul_np(_qmul_np(_qconj_np(r), _qconj_np(left)), exact[j]), _qconj_np(right))
-        w = 2 * (d[1:] if d[0] >= 0 else -d[1:])
+        left = E.axis_quat(axes[j - 1], th_l) if j >= 1 else E.arr([1, 0, 0, 0])
+        right = E.axis_quat(axes[j], th_r) if j < n else E.arr([1, 0, 0, 0])
+        d = E.qmul(E.qmul(E.qmul(E.qconj(r), E.qconj(left)), exact[j]), E.qconj(right))
+        w = (d[1:] if d[0] >= 0 else -d[1:]) * 2
         basis = []
         if j < n and types[j] == REVOLUTE:
             basis.append(("r", axes[j]))
         if j >= 1 and types[j - 1] == REVOLUTE:
-            basis.append(("l", _rotation(r).T @ axes[j - 1]))
-        if basis and np.abs(w).max() > 0:
+            basis.append(("l", E.matvec(_rotation(r).T, axes[j - 1])))
+        if basis and max(abs(x) for x in w) > 0:
             A = np.column_stack([b for _, b in basis])
-            coef = np.linalg.lstsq(A, w, rcond=None)[0]
+            coef = E.lstsq(A, w)
             for (side, _), c in zip(basis, coef):
                 if side == "r":
-                    th_r += float(c)
+                    th_r += c
                 else:
-                    th_l += float(c)
+                    th_l += c
         if j < n:
             offs[j] += th_r
-        if j >= 1 and th_l != 0.0:
+        if j >= 1 and th_l != 0:
             offs[j - 1] += th_l
-            trans[j] = _rot_np(_axis_quat(axes[j - 1], -th_l)) @ trans[j]
+            trans[j] = E.matvec(E.rot(E.axis_quat(axes[j - 1], -th_l)), trans[j])
         rots[j] = r
-    trans = [snap(p, tol) for p in trans]
-    offs = [0.0 if abs(o) < SNAP_TOL else o for o in offs]
+    trans = [E.snap(p, tol) for p in trans]
+    offs = [E.ZERO if abs(o) < SNAP_TOL else o for o in offs]
     # 3. translations along a joint axis commute with its motion: move them back where cheaper
     for j in range(n, 0, -1):
         a = axes[j - 1]
-        beta = float(np.dot(trans[j], a))
-        if beta == 0.0:
+        beta = E.dot(trans[j], a)
+        if beta == 0:
             continue
         new = list(trans)
-        new[j] = snap(trans[j] - beta * a, tol)
-        new[j - 1] = snap(trans[j - 1] + beta * (_rotation(rots[j - 1]) @ a), tol)
+        new[j] = E.snap(trans[j] - a * beta, tol)
+        new[j - 1] = E.snap(trans[j - 1] + E.matvec(_rotation(rots[j - 1]), a) * beta, tol)
         if _cost(new) < _cost(trans):
             trans = new
     return LocalChain(tuple(rots), tuple(trans), tuple(axes), types, tuple(offs))
@@ -333,19 +297,19 @@ def find_structure(chain: LocalChain, tol: float = STRUCTURE_TOL) -> LocalChain:
     at a few configurations, else the rounding falls back to
     :data:`~screwdq.symbolic.chain.SNAP_TOL`.  The pose's quaternion sign at q = 0 is kept.
 
-    >>> c = local_chain([(np.eye(3), [0, 0, 0.1]), (_rot_np([0.5 ** 0.5, -0.5 ** 0.5, 0, 0]), [0.2, 0, 0.3])],
+    >>> c = local_chain([(np.eye(3), [0, 0, 0.1]), (E.rot(E.arr([1, -1, 0, 0])), [0.2, 0, 0.3])],
     ...                 [[0, 0, 1]] * 2, ["revolute"] * 2, (np.eye(3), [0, 0, 0.05]))
     >>> s = find_structure(c)
-    >>> [p.tolist() for p in s.translations]          # the z offset 0.3 moved into the first placement
+    >>> [E.to_float(p).tolist() for p in s.translations]   # the z offset 0.3 moved into the first placement
     [[0.0, 0.0, 0.4], [0.2, 0.0, 0.0], [0.0, 0.0, 0.05]]
-    >>> np.round(s.rotations[1] * 2 ** 0.5, 12).tolist()
+    >>> np.round(E.to_float(s.rotations[1]) * 2 ** 0.5, 12).tolist()
     [1.0, -1.0, 0.0, 0.0]
     """
     out = _structured(chain, tol)
     if tol > SNAP_TOL and _deviation(chain, out) > STRUCTURE_CHECK:
         out = _structured(chain, SNAP_TOL)
     x0, x1 = home_pose(chain), home_pose(out)
-    if float(np.dot(x0, x1)) < 0:                      # same UDQ sign as the chain given
+    if sum(float(u) * float(v) for u, v in zip(x0, x1)) < 0:    # same UDQ sign as the chain given
         out = out._replace(rotations=(-out.rotations[0],) + out.rotations[1:])
     return out
 
@@ -363,9 +327,9 @@ def home_pose(chain: LocalChain) -> np.ndarray:
 def _factor(r):
     """``(g, ρ/g)``: a common magnitude g of the constant quaternion's non-zero entries."""
     mags = _magnitudes(r)
-    counts = [sum(1 for v in np.abs(r) if v > 0 and abs(v - m) <= 1e-15 * max(1.0, m)) for m in mags]
-    g = mags[int(np.argmax(counts))] if mags else 1.0
-    return g, np.asarray(r, dtype=float) / g
+    counts = [sum(1 for v in r if v != 0 and abs(abs(v) - m) <= 1e-15 * max(1, m)) for m in mags]
+    g = mags[int(np.argmax(counts))] if mags else E.ONE
+    return g, np.array([v / g for v in r], dtype=object)
 
 
 class _Plan(NamedTuple):
@@ -375,7 +339,7 @@ class _Plan(NamedTuple):
     trans: tuple     #: placement translations turned by Q
     flush: tuple     #: per joint: the constant (÷ its factor) applied after it, or None
     final: object    #: the last pending rotation (÷ its factor), or None
-    gain: float      #: the product of the carried factors (folded into C_0)
+    gain: object     #: the product of the carried factors (folded into C_0), exact
 
 
 def _plan(chain: LocalChain) -> _Plan:
@@ -384,26 +348,60 @@ def _plan(chain: LocalChain) -> _Plan:
     ``R(Q) a_k`` (still a coordinate axis), ``X T(p) = X̃ T(R(Q) p) Q`` and ``X ρ = X̃ (Q ρ)``;
     Q absorbs every right-angle ρ exactly and is applied once at the end.  Other rotations are
     applied where they stand (with Q), their common factor carried out."""
-    Q = np.array([1.0, 0, 0, 0])
+    Q = E.arr([1, 0, 0, 0])
     axes, trans, flush, gains = [], [], [], []
     for k in range(chain.n):
         RQ = _rotation(Q)
-        axes.append(snap(RQ @ chain.axes[k], SNAP_TOL))
-        trans.append(snap(RQ @ chain.translations[k + 1], SNAP_TOL))
-        rho = np.asarray(chain.rotations[k + 1], dtype=float)
+        axes.append(E.snap(E.matvec(RQ, chain.axes[k]), SNAP_TOL))
+        trans.append(E.snap(E.matvec(RQ, chain.translations[k + 1]), SNAP_TOL))
+        rho = chain.rotations[k + 1]
         if _simple(rho):
-            Q = snap(_qmul_np(Q, rho), SNAP_TOL)
+            Q = E.snap(E.qmul(Q, rho), SNAP_TOL)
             flush.append(None)
         else:
-            g, F = _factor(_qmul_np(Q, rho))
+            g, F = _factor(E.qmul(Q, rho))
             gains.append(g)
             flush.append(F)
-            Q = np.array([1.0, 0, 0, 0])
+            Q = E.arr([1, 0, 0, 0])
     final = None
-    if not (Q[0] == 1 and not np.any(Q[1:])):
+    if not (Q[0] == 1 and not any(Q[1:])):
         g, final = _factor(Q)
         gains.append(g)
-    return _Plan(tuple(axes), tuple(trans), tuple(flush), final, float(np.prod(gains)))
+    gain = E.ONE
+    for g in gains:
+        gain = gain * g
+    return _Plan(tuple(axes), tuple(trans), tuple(flush), final, gain)
+
+
+# -- constants meet symbols: exact while both are constants, one rounding when a graph takes them
+def _ca(x):
+    return E.dm(x) if E.is_exact(x) else x
+
+
+def _qm(a, b):
+    """Quaternion product: exact when both are constants, else the CasADi graph."""
+    if E.is_exact(a) and E.is_exact(b):
+        return E.qmul(a, b)
+    return quat_mul(_ca(a), _ca(b))
+
+
+def _mm(A, B):
+    """Matrix product: exact when both are constants, else the CasADi graph."""
+    if E.is_exact(A) and E.is_exact(B):
+        return E.matmul(A, B) if np.ndim(B) == 2 else E.matvec(A, B)
+    return ca.mtimes(_ca(A), _ca(B))
+
+
+def _add(a, b):
+    if E.is_exact(a) and E.is_exact(b):
+        return a + b
+    return _ca(a) + _ca(b)
+
+
+def _cx(a, b):
+    if E.is_exact(a) and E.is_exact(b):
+        return E.cross(a, b)
+    return cross(_ca(a), _ca(b))
 
 
 def _check_q(chain: LocalChain, q, name="q"):
@@ -411,7 +409,7 @@ def _check_q(chain: LocalChain, q, name="q"):
 
 
 def _half_angle(chain, k, q):
-    phi = q[k] if chain.offsets[k] == 0 else q[k] + chain.offsets[k]
+    phi = q[k] if chain.offsets[k] == 0 else q[k] + float(chain.offsets[k])
     return phi / 2
 
 
@@ -431,32 +429,33 @@ def local_fk(chain: LocalChain, q):
     """
     q = _check_q(chain, q)
     plan = _plan(chain)
-    r = ca.DM(chain.rotations[0] * plan.gain)
-    d = 0.5 * quat_mul(ca.DM(np.r_[0.0, chain.translations[0]]), r)
+    r = chain.rotations[0] * plan.gain
+    d = E.qmul(np.r_[E.ZERO, chain.translations[0]], r) * E.HALF
     for k in range(chain.n):
         a = plan.axes[k]
         if chain.types[k] == REVOLUTE:
             h = _half_angle(chain, k, q)
-            e = ca.vertcat(ca.cos(h), ca.sin(h) * ca.DM(a))
-            r, d = quat_mul(r, e), quat_mul(d, e)
+            e = ca.vertcat(ca.cos(h), ca.sin(h) * E.dm(a))
+            r, d = _qm(r, e), _qm(d, e)
         else:
-            d = d + quat_mul(r, ca.vertcat(0, (0.5 * q[k]) * ca.DM(a)))
+            d = _add(d, _qm(r, ca.vertcat(0, (0.5 * q[k]) * E.dm(a))))
         p = plan.trans[k]
-        if np.any(p != 0):
-            d = d + quat_mul(r, ca.DM(np.r_[0.0, 0.5 * p]))
+        if any(p != 0):
+            d = _add(d, _qm(r, np.r_[E.ZERO, p * E.HALF]))
         if plan.flush[k] is not None:
-            r, d = quat_mul(r, ca.DM(plan.flush[k])), quat_mul(d, ca.DM(plan.flush[k]))
+            r, d = _qm(r, plan.flush[k]), _qm(d, plan.flush[k])
     if plan.final is not None:
-        r, d = quat_mul(r, ca.DM(plan.final)), quat_mul(d, ca.DM(plan.final))
-    return ca.vertcat(r, d)
+        r, d = _qm(r, plan.final), _qm(d, plan.final)
+    return ca.vertcat(_ca(r), _ca(d))
 
 
 def _rot_about(a, c, s):
-    """Rotation matrix about the unit axis ``a`` with ``cos``/``sin`` given (Rodrigues)."""
-    a = np.asarray(a, dtype=float)
-    K = ca.DM([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
-    aa = ca.DM(np.outer(a, a))
-    return c * (ca.DM.eye(3) - aa) + s * K + aa
+    """Rotation matrix about the unit axis ``a`` with ``cos``/``sin`` given (Rodrigues); the
+    constants ``I − a aᵀ``, ``[a]×``, ``a aᵀ`` exact, each rounded once."""
+    a = E.arr(a)
+    K = np.array([[E.ZERO, -a[2], a[1]], [a[2], E.ZERO, -a[0]], [-a[1], a[0], E.ZERO]], dtype=object)
+    aa = np.outer(a, a)
+    return c * E.dm(E.eye(3) - aa) + s * E.dm(K) + E.dm(aa)
 
 
 def local_kinematics(chain: LocalChain, q, pose: bool = True, scale: float = 1.0) -> LocalKinematics:
@@ -482,37 +481,39 @@ def local_kinematics(chain: LocalChain, q, pose: bool = True, scale: float = 1.0
     q = _check_q(chain, q)
     n = chain.n
     plan = _plan(chain)
-    R = ca.DM(_rotation(chain.rotations[0])) * float(scale)
-    p = ca.DM(chain.translations[0])
-    r = ca.DM(chain.rotations[0] * plan.gain) if pose else None
+    sc_ = E.num(float(scale))
+    R = _rotation(chain.rotations[0]) * sc_           # exact while constant (before a revolute joint)
+    p = chain.translations[0]
+    r = chain.rotations[0] * plan.gain if pose else None
     lines, points = [], []
     for k in range(n):
-        a = ca.DM(chain.axes[k])
-        l = ca.mtimes(R, a)
-        lines.append(ca.vertcat(l, cross(p, l)))
-        points.append(p)
+        a = chain.axes[k]
+        l = _mm(R, a)
+        lines.append(ca.vertcat(_ca(l), _ca(_cx(p, l))))
+        points.append(_ca(p))
         if chain.types[k] == REVOLUTE:
             if pose:
                 h = _half_angle(chain, k, q)
                 ch, sh = ca.cos(h), ca.sin(h)
                 c, s = ch * ch - sh * sh, 2 * (sh * ch)
-                r = quat_mul(r, ca.vertcat(ch, sh * ca.DM(plan.axes[k])))
+                r = _qm(r, ca.vertcat(ch, sh * E.dm(plan.axes[k])))
             else:
-                phi = q[k] if chain.offsets[k] == 0 else q[k] + chain.offsets[k]
+                phi = q[k] if chain.offsets[k] == 0 else q[k] + float(chain.offsets[k])
                 c, s = ca.cos(phi), ca.sin(phi)
-            R = ca.mtimes(R, _rot_about(chain.axes[k], c, s))
+            R = _mm(R, _rot_about(chain.axes[k], c, s))
         else:
-            p = p + l * (q[k] if scale == 1 else q[k] / scale)
+            p = _add(p, _ca(l) * (q[k] if scale == 1 else q[k] / scale))
         pk = chain.translations[k + 1]
-        if np.any(pk != 0):
-            p = p + ca.mtimes(R, ca.DM(pk / scale))
+        if any(pk != 0):
+            p = _add(p, _mm(R, pk / sc_))
         rk = chain.rotations[k + 1]
-        if not (rk[0] == 1 and not np.any(rk[1:])):
-            R = ca.mtimes(R, ca.DM(_rotation(rk)))
+        if not (rk[0] == 1 and not any(rk[1:])):
+            R = _mm(R, _rotation(rk))
         if pose and plan.flush[k] is not None:
-            r = quat_mul(r, ca.DM(plan.flush[k]))
+            r = _qm(r, plan.flush[k])
     if pose and plan.final is not None:
-        r = quat_mul(r, ca.DM(plan.final))
+        r = _qm(r, plan.final)
+    p, R, r = _ca(p), _ca(R), _ca(r) if pose else None
     x = ca.vertcat(r, quat_mul(ca.vertcat(0, 0.5 * p), r)) if pose else None
     return LocalKinematics(x, p, R, ca.horzcat(*lines), tuple(points))
 

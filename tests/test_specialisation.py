@@ -11,6 +11,7 @@ import pytest
 
 from screwdq import models
 from screwdq.models.chain_model import chain_outputs, graph_cost, _functions
+from screwdq.symbolic import exact as E
 from screwdq.symbolic import chain as sc
 from screwdq.symbolic import local_chain as lc
 from screwdq.verify.pinocchio_ref import PinocchioChain, pose_error
@@ -54,6 +55,7 @@ def test_baxter_right_angles_are_snapped():
     """Baxter's URDF writes π/2 as 1.57079632679: the structured chain has exact right angles."""
     c = models.load("baxter_right").local_chain()
     for r in c.rotations[1:]:
+        r = E.to_float(r)
         assert set(np.round(np.abs(r[np.abs(r) > 0]), 15)) <= {0.5, np.round(np.sqrt(0.5), 15), 1.0}
         assert lc._simple(r)
     # the translations along the axes merged: one non-zero component per placement after the first
@@ -72,7 +74,7 @@ def test_structure_tolerance_is_documented_and_exclusive():
 
 
 def _placement(angle, axis, p):
-    return (lc._rot_np(lc._axis_quat(np.asarray(axis, float) / np.linalg.norm(axis), angle)), p)
+    return (E.rot(E.axis_quat(E.normalized(E.arr(axis)), angle)), p)
 
 
 def _two_joint_chain(angle):
@@ -96,15 +98,15 @@ def test_a_residue_just_outside_the_tolerance_is_kept():
 
 def _random_chain(rng, n):
     """Right-angle placements turned about the adjacent axes, translations, some skew axes."""
-    cube = [lc._axis_quat(a, t) for a in np.eye(3) for t in (0.0, np.pi / 2, np.pi, -np.pi / 2)]
+    cube = [E.axis_quat(E.arr(a), t) for a in np.eye(3) for t in (0, E.MP.pi / 2, E.MP.pi, -E.MP.pi / 2)]
     placements, axes, types = [], [], []
     for k in range(n + 1):
         r = cube[rng.integers(len(cube))]
-        r = lc._qmul_np(r, cube[rng.integers(len(cube))])
-        r = lc._qmul_np(lc._axis_quat([0, 0, 1], rng.uniform(-1, 1)), r)   # about the parent's z axis
-        r = lc._qmul_np(r, lc._axis_quat([0, 0, 1], rng.uniform(-1, 1)))   # about the child's z axis
+        r = E.qmul(r, cube[rng.integers(len(cube))])
+        r = E.qmul(E.axis_quat(E.arr([0, 0, 1]), rng.uniform(-1, 1)), r)   # about the parent's z axis
+        r = E.qmul(r, E.axis_quat(E.arr([0, 0, 1]), rng.uniform(-1, 1)))   # about the child's z axis
         p = rng.normal(size=3) * (rng.random(3) < 0.6)
-        placements.append((lc._rot_np(r), p))
+        placements.append((E.rot(r), p))
         if k < n:
             a = np.eye(3)[rng.integers(3)] * rng.choice([-1, 1]) if rng.random() < 0.7 else rng.normal(size=3)
             axes.append(a)

@@ -27,6 +27,7 @@ import yaml
 
 from screwdq import models
 from screwdq.errors import InputError
+from screwdq.symbolic import exact as E
 from screwdq.symbolic import hand as sh
 from screwdq.symbolic.chain import forward_kinematics, screw_jacobian
 from screwdq.symbolic.cts import absolute_pose
@@ -37,6 +38,9 @@ from ..screw_table import ScrewTable, make_joint, make_table
 PARAMS_FILE = os.path.join(os.path.dirname(__file__), "ar10.yaml")
 MM = 1e-3
 DEG = np.pi / 180
+#: the same unit factors, exact (the hand's constants are computed exactly and rounded once)
+MM_X = E.ONE / 1000
+DEG_X = E.MP.pi / 180
 
 
 def _num(d, key, what):
@@ -48,10 +52,19 @@ def _num(d, key, what):
     return v
 
 
+def _x(value, factor):
+    """``value × factor`` exact (the file's decimal times an exact unit), rounded once."""
+    return float(E.num(float(value)) * factor)
+
+
+def _xv(values, factor):
+    return E.arr([float(v) for v in np.ravel(values)]) * factor
+
+
 def _triangle(d, what):
-    t = {"b": float(_num(d, "b", what)) * MM, "c": float(_num(d, "c", what)) * MM,
-         "gamma0": float(_num(d, "gamma0", what)) * DEG, "eps_b": float(_num(d, "eps_b", what)) * DEG,
-         "slider_range": tuple(float(v) * MM for v in _num(d, "slider_range", what))}
+    t = {"b": _x(_num(d, "b", what), MM_X), "c": _x(_num(d, "c", what), MM_X),
+         "gamma0": _x(_num(d, "gamma0", what), DEG_X), "eps_b": _x(_num(d, "eps_b", what), DEG_X),
+         "slider_range": tuple(_x(v, MM_X) for v in _num(d, "slider_range", what))}
     lo, hi = t["slider_range"]
     if t["b"] <= 0 or t["c"] <= 0:
         raise InputError(f"AR10 parameters: {what} needs b, c > 0")
@@ -76,112 +89,120 @@ def load_params(path: str | None = None) -> dict:
     P = {
         "name": raw.get("name", "ar10"),
         "index": {
-            "proximal_length": float(ix["proximal_length"]) * MM,
-            "distal_length": float(ix["distal_length"]) * MM,
+            "proximal_length": _x(ix["proximal_length"], MM_X),
+            "distal_length": _x(ix["distal_length"], MM_X),
             "mcp": _triangle(ix["mcp_triangle"], "index.mcp_triangle"),
             "pip": _triangle(ix["pip_triangle"], "index.pip_triangle"),
-            "four_bar": {k: float(fb[k]) * MM for k in "pqgh"} | {"phi0": float(fb["phi0"]) * DEG},
+            "four_bar": {k: _x(fb[k], MM_X) for k in "pqgh"} | {"phi0": _x(fb["phi0"], DEG_X)},
         },
         "thumb": {
-            "base_point": _num(th, "base_point", "thumb") * MM,
-            "axis1": _num(th, "axis1", "thumb"),
-            "proximal_direction": _num(th, "proximal_direction", "thumb"),
-            "proximal_length": float(th["proximal_length"]) * MM,
-            "axis2": _num(th, "axis2", "thumb"),
-            "distal_length": float(th["distal_length"]) * MM,
+            "base_point": _xv(_num(th, "base_point", "thumb"), MM_X),
+            "axis1": _xv(_num(th, "axis1", "thumb"), E.ONE),
+            "proximal_direction": _xv(_num(th, "proximal_direction", "thumb"), E.ONE),
+            "proximal_length": _x(th["proximal_length"], MM_X),
+            "axis2": _xv(_num(th, "axis2", "thumb"), E.ONE),
+            "distal_length": _x(th["distal_length"], MM_X),
             "t1": _triangle(th["t1_triangle"], "thumb.t1_triangle"),
             "t2": _triangle(th["t2_triangle"], "thumb.t2_triangle"),
         },
         "mjcf": dict(mj) | {"masses": {k: float(v) * 1e-3 for k, v in mj["masses"].items()}},
         "mount": {"parent_site": mount["parent_site"],
-                  "position": _num(mount, "position", "mount") * MM,
-                  "quaternion_wxyz": _num(mount, "quaternion_wxyz", "mount")},
+                  "position": E.to_float(_xv(_num(mount, "position", "mount"), MM_X)),
+                  "quaternion_wxyz": _xv(_num(mount, "quaternion_wxyz", "mount"), E.ONE)},
     }
     for k in ("axis1", "axis2", "proximal_direction"):
-        n = np.linalg.norm(P["thumb"][k])
-        if n < 1e-9:
+        if E.norm(P["thumb"][k]) < 1e-9:
             raise InputError(f"AR10 parameters: thumb.{k} is zero")
-        P["thumb"][k] = P["thumb"][k] / n
+        P["thumb"][k] = E.normalized(P["thumb"][k])          # exact (object arrays)
     q = P["mount"]["quaternion_wxyz"]
-    P["mount"]["quaternion_wxyz"] = q / np.linalg.norm(q)
+    if E.norm(q) < 1e-9:
+        raise InputError("AR10 parameters: mount.quaternion_wxyz is zero")
+    P["mount"]["quaternion_wxyz"] = E.to_float(E.normalized(q))
     return P
 
 
 def _frame(z, x_hint):
-    z = np.asarray(z, float) / np.linalg.norm(z)
-    x = np.asarray(x_hint, float) - np.dot(x_hint, z) * z
-    x /= np.linalg.norm(x)
-    return np.column_stack([x, np.cross(z, x), z])
+    """Joint frame with z along ``z`` and x along the part of ``x_hint`` normal to it (exact)."""
+    z = E.normalized(E.arr(z))
+    x = E.arr(x_hint) - z * E.dot(x_hint, z)
+    x = E.normalized(x)
+    return np.column_stack([x, E.cross(z, x), z])
 
 
 def _circle_intersections(c1, r1, c2, r2):
-    d = np.linalg.norm(c2 - c1)
+    d = E.norm(c2 - c1)
     a = (r1 * r1 - r2 * r2 + d * d) / (2 * d)
-    hgt = np.sqrt(max(r1 * r1 - a * a, 0.0))
+    hgt = E.sqrt(max(r1 * r1 - a * a, E.ZERO))
     u = (c2 - c1) / d
-    n = np.array([-u[1], u[0]])
-    m = c1 + a * u
-    return m + hgt * n, m - hgt * n
+    n = np.array([-u[1], u[0]], dtype=object)
+    m = c1 + u * a
+    return m + n * hgt, m - n * hgt
 
 
 def _segments_cross(a, b, c, d):
     def o(p, q, r):
-        return np.sign((q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]))
+        v = (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+        return (v > 0) - (v < 0)
     return o(a, b, c) != o(a, b, d) and o(c, d, a) != o(c, d, b)
 
 
-def geometry(P: dict) -> dict:
+def _planar(radius, angle):
+    return np.array([E.cos(angle), E.sin(angle), E.ZERO], dtype=object) * radius
+
+
+def geometry(P: dict, exact: bool = False) -> dict:
     """Mechanism points and joint frames in the hand frame Σ0 at home (all β = 0).
 
     Joint frames ``R`` have z along the joint axis and x along the child link's
     home direction.  The four-bar point J is placed by intersecting the circles
     ``|FJ| = h`` and ``|KJ| = q`` and keeping the crossed assembly (rod KJ
-    crossing HF) — plain geometry, independent of (3.2).
+    crossing HF) — plain geometry, independent of (3.2).  Computed in exact arithmetic
+    (:mod:`screwdq.symbolic.exact`); floats (nearest doubles) unless ``exact``.
     """
     ix, th = P["index"], P["thumb"]
-    fb = ix["four_bar"]
+    fb = {k: E.num(v) for k, v in ix["four_bar"].items()}
     G: dict = {}
-    I3 = np.eye(3)
-    C = np.zeros(3)
-    H = np.array([ix["proximal_length"], 0, 0])
-    F = H + np.array([fb["p"], 0, 0])
-    tip = F + np.array([ix["distal_length"], 0, 0])
+    I3 = E.eye(3)
+    C = E.zeros(3)
+    H = E.arr([ix["proximal_length"], 0, 0])
+    F = H + E.arr([fb["p"], 0, 0])
+    tip = F + E.arr([ix["distal_length"], 0, 0])
     G["index"] = {"C": C, "H": H, "F": F, "tip": tip, "R": I3}
     for key, O in (("mcp", C), ("pip", H)):
-        t = ix[key]
-        G["index"][key] = {"B": O + t["b"] * np.array([np.cos(t["eps_b"]), np.sin(t["eps_b"]), 0]),
-                           "D": O + t["c"] * np.array([np.cos(t["eps_b"] + t["gamma0"]),
-                                                       np.sin(t["eps_b"] + t["gamma0"]), 0]),
+        t = {k: E.num(v) for k, v in ix[key].items() if k != "slider_range"}
+        G["index"][key] = {"B": O + _planar(t["b"], t["eps_b"]),
+                           "D": O + _planar(t["c"], t["eps_b"] + t["gamma0"]),
                            "O": O, "R": I3}
-    K = H + fb["g"] * np.array([np.cos(-fb["phi0"]), np.sin(-fb["phi0"]), 0])
+    K = H + _planar(fb["g"], -fb["phi0"])
     cands = _circle_intersections(F[:2], fb["h"], K[:2], fb["q"])
     crossed = [c for c in cands if _segments_cross(H[:2], F[:2], K[:2], c)]
     if len(crossed) != 1:
         raise InputError("AR10 parameters: the four-bar has no unique crossed assembly at home")
-    J = np.r_[crossed[0], 0.0]
+    J = np.r_[crossed[0], np.array([E.ZERO], dtype=object)]
     G["index"]["K"], G["index"]["J"] = K, J
     # thumb
-    P1 = th["base_point"]
-    d1 = th["proximal_direction"]
-    P2 = P1 + th["proximal_length"] * d1
+    P1 = E.arr(th["base_point"])
+    d1 = E.arr(th["proximal_direction"])
+    P2 = P1 + d1 * E.num(th["proximal_length"])
     R1 = _frame(th["axis1"], d1)
     R2 = _frame(th["axis2"], d1)
-    G["thumb"] = {"P1": P1, "P2": P2, "R1": R1, "R2": R2, "tip": P2 + th["distal_length"] * d1}
+    G["thumb"] = {"P1": P1, "P2": P2, "R1": R1, "R2": R2, "tip": P2 + d1 * E.num(th["distal_length"])}
     for key, O, R in (("t1", P1, R1), ("t2", P2, R2)):
-        t = th[key]
-        G["thumb"][key] = {"B": O + t["b"] * R @ np.array([np.cos(t["eps_b"]), np.sin(t["eps_b"]), 0]),
-                           "D": O + t["c"] * R @ np.array([np.cos(t["eps_b"] + t["gamma0"]),
-                                                           np.sin(t["eps_b"] + t["gamma0"]), 0]),
+        t = {k: E.num(v) for k, v in th[key].items() if k != "slider_range"}
+        G["thumb"][key] = {"B": O + E.matvec(R, _planar(t["b"], t["eps_b"])),
+                           "D": O + E.matvec(R, _planar(t["c"], t["eps_b"] + t["gamma0"])),
                            "O": O, "R": R}
-    return G
+    if exact:
+        return G
+
+    def floats(v):
+        return {k: floats(x) for k, x in v.items()} if isinstance(v, dict) else E.to_float(v)
+    return floats(G)
 
 
 def _quat_wxyz(R) -> np.ndarray:
-    import mujoco
-
-    q = np.zeros(4)
-    mujoco.mju_mat2Quat(q, np.asarray(R, float).reshape(9))
-    return q if q[0] >= 0 else -q
+    """Unit quaternion ``[w, x, y, z]`` (w ≥ 0) of a rotation matrix, for the MuJoCo scene."""
+    return E.to_float(E.quat(E.arr(np.asarray(R, dtype=float))))
 
 
 @dataclass(frozen=True)
@@ -209,6 +230,7 @@ class Hand:
     def __init__(self, params: dict | None = None):
         self.params = params or load_params()
         self.geo = geometry(self.params)
+        self._exact_geo = geometry(self.params, exact=True)
         ix, th = self.params["index"], self.params["thumb"]
         self.triangles = {k: Triangle(t["b"], t["c"], t["gamma0"], t["slider_range"])
                           for k, t in (("index_1", ix["mcp"]), ("index_2", ix["pip"]),
@@ -218,7 +240,7 @@ class Hand:
     # -- screw tables -------------------------------------------------------------
     @cached_property
     def index_table(self) -> ScrewTable:
-        g = self.geo["index"]
+        g = self._exact_geo["index"]
         (l1, h1), (l2, h2) = (self.triangles[k].beta_range() for k in ("index_1", "index_2"))
         b3 = [float(self.coupled(0.0, b)[2]) for b in (l2, h2)]
         joints = [make_joint("index_j1", "revolute", [0, 0, 1], g["C"], l1, h1),
@@ -229,11 +251,11 @@ class Hand:
 
     @cached_property
     def thumb_table(self) -> ScrewTable:
-        g = self.geo["thumb"]
+        g = self._exact_geo["thumb"]
         (l1, h1), (l2, h2) = (self.triangles[k].beta_range() for k in ("thumb_1", "thumb_2"))
         joints = [make_joint("thumb_j1", "revolute", g["R1"][:, 2], g["P1"], l1, h1),
                   make_joint("thumb_j2", "revolute", g["R2"][:, 2], g["P2"], l2, h2)]
-        return make_table("ar10_thumb", joints, g["tip"], _quat_wxyz(g["R2"]), base="hand",
+        return make_table("ar10_thumb", joints, g["tip"], E.quat(g["R2"]), base="hand",
                           tip="thumb_tip", source=PARAMS_FILE)
 
     # -- symbolic building blocks (constants folded) -------------------------------------
