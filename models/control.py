@@ -35,6 +35,7 @@ import numpy as np
 from screwdq.errors import InputError
 from screwdq.symbolic import chain as sc
 from screwdq.symbolic import laws as sl
+from screwdq.symbolic import exact as E
 from screwdq.symbolic.domain import InputCheck, check_inputs
 
 from . import laws
@@ -49,8 +50,8 @@ TABLE_4_1 = {law.name: law.gains for law in laws.laws("rac")}
 
 
 def _chain(model):
-    S = ca.DM(model.table.screws)
-    return S, model.table.types, ca.DM(model.table.home)
+    S = E.dm(model.table.exact_screws())
+    return S, model.table.types, E.dm(model.table.exact_home_dq())
 
 
 def rac_step_expressions(model, dyn: DynamicsModel, controller: str, q, dq, x_d, xi_d, xid_d, gains, q_rest,

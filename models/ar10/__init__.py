@@ -283,21 +283,21 @@ class Hand:
     def index_fk_sym(self, beta):
         T = self.index_table
         fb = self.four_bar
-        return sh.coupled_finger_fk(ca.DM(T.screws), ca.DM(T.home), beta[0], beta[1], fb["phi0"],
+        return sh.coupled_finger_fk(E.dm(T.exact_screws()), E.dm(T.exact_home_dq()), beta[0], beta[1], fb["phi0"],
                                     fb["p"], fb["q"], fb["g"], fb["h"])
 
     def index_jacobian_sym(self, beta):
         fb = self.four_bar
-        return sh.coupled_finger_jacobian(ca.DM(self.index_table.screws), beta[0], beta[1], fb["phi0"],
+        return sh.coupled_finger_jacobian(E.dm(self.index_table.exact_screws()), beta[0], beta[1], fb["phi0"],
                                           fb["p"], fb["q"], fb["g"], fb["h"])
 
     def thumb_fk_sym(self, beta):
         T = self.thumb_table
-        return forward_kinematics(ca.DM(T.screws), T.types, ca.DM(T.home), beta)
+        return forward_kinematics(E.dm(T.exact_screws()), T.types, E.dm(T.exact_home_dq()), beta)
 
     def thumb_jacobian_sym(self, beta):
         T = self.thumb_table
-        return screw_jacobian(ca.DM(T.screws), T.types, beta)
+        return screw_jacobian(E.dm(T.exact_screws()), T.types, beta)
 
     # -- CasADi functions for the code generator ------------------------------------
     @cached_property
