@@ -25,6 +25,7 @@ import casadi as ca
 from screwdq._version import __version__
 from screwdq.errors import InputError
 
+from .versions import installed as installed_versions
 from .ops import count_ops
 
 #: C status codes returned by the ``*_eval`` wrappers.
@@ -437,7 +438,8 @@ def library_files(lib: str, entries, title: str = "", notes: str = "", manifest_
         rec.update(e.extra)
         records.append(rec)
     manifest = {"library": lib, "prefix": prefix, "generator": f"screwdq {__version__}",
-                "casadi_version": ca.__version__, "status_codes": {str(k): v for k, v in STATUS.items()},
+                "casadi_version": ca.__version__, "generator_versions": installed_versions(),
+                "status_codes": {str(k): v for k, v in STATUS.items()},
                 "conventions": CONVENTIONS.replace("\n", " "), "files": sorted(files) + ["manifest.json"],
                 "functions": records}
     manifest.update(manifest_extra or {})

@@ -69,9 +69,9 @@ def _cmd_model(args) -> int:
 
 
 def _cmd_generate(args) -> int:
-    from screwdq import codegen
+    from screwdq.codegen import generation
 
-    status = codegen.generate([args.model] if args.model else None, args.out, check=args.check)
+    status = generation.generate([args.model] if args.model else None, args.out, check=args.check)
     if args.check and status:
         print("generated code is stale: run `screwdq generate`", file=sys.stderr)
     return status

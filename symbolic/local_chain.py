@@ -50,7 +50,7 @@ import numpy as np
 
 from . import exact as E
 from ._types import column, cross
-from .chain import PRISMATIC, REVOLUTE, SNAP_TOL, STRUCTURE_TOL, snap
+from .chain import PRISMATIC, REVOLUTE, SNAP_TOL, STRUCTURE_TOL
 from .dual_quaternion import dual_cross
 from .quaternion import quat_mul
 

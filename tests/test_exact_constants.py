@@ -17,8 +17,6 @@ import sys
 import textwrap
 import xml.etree.ElementTree as ET
 
-import mpmath
-import numpy as np
 import pytest
 
 from screwdq import models
@@ -50,15 +48,17 @@ NUDGE = textwrap.dedent("""
 """)
 
 
-def _run_nudged(*args):
+def _run_nudged(*args, cwd=ROOT, env=None):
     return subprocess.run([sys.executable, "-c", NUDGE, *args], capture_output=True, text=True,
-                          timeout=600, cwd=ROOT)
+                          timeout=600, cwd=cwd, env=env)
 
 
-def test_nudged_numpy_gives_the_committed_bytes():
+def test_nudged_numpy_gives_the_committed_bytes(tmp_path):
     """Every numpy float routine off by one ulp: `generate --check` still finds every committed
-    library up to date (the constants never pass through them)."""
-    r = _run_nudged("generate", "--check")
+    library up to date (the constants never pass through them) — also under another hash
+    seed, locale, time zone and working folder (nothing of those reaches the bytes)."""
+    env = dict(os.environ, PYTHONHASHSEED="4711", LC_ALL="C.UTF-8", TZ="Pacific/Kiritimati")
+    r = _run_nudged("generate", "--check", cwd=str(tmp_path), env=env)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "stale" not in r.stdout
 
@@ -184,3 +184,44 @@ def test_exact_numbers_are_not_the_float_arithmetic():
     assert 0.1 + 0.2 != 0.3
     # a 1e-3 scale: 0.00086 from 0.86 mm is the nearest double of 0.00086
     assert E.to_float(E.num(0.86) / 1000) == float("0.00086")
+
+
+def _copy_with_other_casadi(tmp_path, lib):
+    import json
+    import shutil
+
+    dst = tmp_path / lib
+    shutil.copytree(os.path.join(GENERATED, lib), dst)
+    m = json.loads((dst / "manifest.json").read_text())
+    m["generator_versions"]["casadi"] = "3.0.0"
+    (dst / "manifest.json").write_text(json.dumps(m, indent=1, sort_keys=True) + "\n")
+    return dst
+
+
+def _check(tmp_path, lib):
+    return subprocess.run([sys.executable, "-m", "screwdq.cli", "generate", "--model", lib, "--out",
+                           str(tmp_path), "--check"], capture_output=True, text=True, timeout=600, cwd=ROOT)
+
+
+def test_check_under_another_generator_compares_by_value(tmp_path):
+    """A library recorded as made by another CasADi: `--check` says so in one line and passes
+    on a numerical comparison of every function (the bytes differ only in the manifest)."""
+    _copy_with_other_casadi(tmp_path, "test_chain")
+    r = _check(tmp_path, "test_chain")
+    assert r.returncode == 0, r.stdout + r.stderr
+    lines = [ln for ln in r.stdout.splitlines() if "other versions" in ln]
+    assert len(lines) == 1 and "casadi 3.0.0 (installed" in lines[0]
+    assert "same functions" in r.stdout
+
+
+def test_check_under_another_generator_still_finds_a_changed_constant(tmp_path):
+    """The numerical fallback can fail: one constant of the committed C moved by 1e-6 relative."""
+    dst = _copy_with_other_casadi(tmp_path, "test_chain")
+    c = dst / "sdq_test_chain.c"
+    text = c.read_text()
+    m = re.search(r"=(-?[1-9]\.\d{16}e[-+]\d+);", text)
+    v = float(m.group(1))
+    c.write_text(text.replace(m.group(0), f"={v * (1 + 1e-6):.16e};"))
+    r = _check(tmp_path, "test_chain")
+    assert r.returncode == 1, r.stdout + r.stderr
+    assert "differs by" in r.stdout

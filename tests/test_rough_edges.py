@@ -161,5 +161,5 @@ def test_ci_installs_a_browser_and_keeps_the_readme_commands():
     ci = open(os.path.join(ROOT, ".ci", "run"), encoding="utf-8").read()
     assert "command -v chromium" in ci and "apt-get update && apt-get install -y chromium" in ci
     block = re.search(r"## Set up \(fresh machine\)\n\n```sh\n(.*?)```", README, re.S).group(1)
-    assert block == 'pip install -e ".[dev]" && screwdq report --quick\npytest -q\n'
-    assert 'pip install -e ".[dev]" && screwdq report --quick' in ci and "\npytest -q" in ci
+    install, test = block.strip().splitlines()          # exactly two commands
+    assert install in ci.splitlines() and test in ci.splitlines()

@@ -1,0 +1,119 @@
+"""``generate --check`` under other generator versions: the committed C against the fresh C, by value.
+
+Another CasADi (or OSQP, Pinocchio, …) writes other bytes for the same functions, so the
+byte comparison cannot tell a stale folder from a foreign generator.  Then every function
+of the library's manifest is evaluated by both compiled libraries — the committed one and
+the one just generated — on the same inputs, drawn inside each function's declared input
+domain (the manifest's ``input_checks``: unit DQs, unit Plücker lines), and must agree to
+:data:`TOL` (relative to max(1, |value|)).
+"""
+from __future__ import annotations
+
+import json
+import os
+from typing import NamedTuple
+
+import numpy as np
+
+from screwdq.errors import InputError
+
+from .clib import CLibrary
+
+#: Agreement required between the committed and the fresh library (relative to max(1, |x|)).
+TOL = 1e-12
+#: Input draws per function.
+SAMPLES = 12
+
+
+class Comparison(NamedTuple):
+    functions: int        #: functions compared
+    evaluations: int      #: evaluations where both libraries returned outputs
+    problems: tuple       #: one line per disagreement (empty: the same functions)
+
+
+def _unit_dq(rng) -> np.ndarray:
+    r = rng.normal(size=4)
+    r /= np.linalg.norm(r)
+    t = rng.uniform(-1, 1, 3)
+    w, x, y, z = r
+    d = 0.5 * np.array([-(t[0] * x + t[1] * y + t[2] * z), t[0] * w + t[1] * z - t[2] * y,
+                        t[1] * w + t[2] * x - t[0] * z, t[2] * w + t[0] * y - t[1] * x])
+    return np.r_[r, d]
+
+
+def _unit_line(rng) -> np.ndarray:
+    l = rng.normal(size=3)
+    l /= np.linalg.norm(l)
+    p = rng.uniform(-1, 1, 3)
+    return np.r_[l, np.cross(p, l)]
+
+
+def sample_inputs(rec: dict, rng) -> list[np.ndarray]:
+    """Inputs of one manifest function record, inside its declared domain."""
+    ins = {}
+    for spec in rec["inputs"]:
+        r, c = spec["shape"]
+        ins[spec["name"]] = rng.uniform(-1.0, 1.0, r * c)
+    for chk in rec.get("input_checks") or []:
+        v = ins.get(chk.get("input"))
+        if v is None:
+            continue
+        a, w = int(chk.get("start", 0)), int(chk.get("width", 0))
+        if chk.get("kind") == "unit_dq" and w == 8:
+            v[a:a + 8] = _unit_dq(rng)
+        elif chk.get("kind") == "unit_line" and w == 6:
+            v[a:a + 6] = _unit_line(rng)
+    return [ins[s["name"]] for s in rec["inputs"]]
+
+
+def read_folder(folder: str) -> dict[str, bytes]:
+    out = {}
+    for name in sorted(os.listdir(folder)):
+        p = os.path.join(folder, name)
+        if os.path.isfile(p):
+            with open(p, "rb") as fh:
+                out[name] = fh.read()
+    return out
+
+
+def compare(folder: str, fresh: dict[str, bytes], seed: int = 20) -> Comparison:
+    """Evaluate every function of ``fresh``'s manifest with the committed library in ``folder``
+    and with ``fresh``, on the same in-domain inputs; a function missing from the committed
+    library, or a disagreement beyond :data:`TOL`, is a problem line."""
+    committed = read_folder(folder)
+    if "manifest.json" not in committed:
+        return Comparison(0, 0, (f"{folder}: no manifest.json",))
+    try:
+        old, new = CLibrary(committed), CLibrary(fresh)
+    except (RuntimeError, KeyError, ValueError) as exc:
+        return Comparison(0, 0, (f"cannot compile for the numerical comparison: {str(exc).splitlines()[0]}",))
+    rng = np.random.default_rng(seed)
+    problems, evals = [], 0
+    recs = json.loads(fresh["manifest.json"])["functions"]
+    for rec in recs:
+        name = rec["function"]
+        if name not in old.functions:
+            problems.append(f"{name}: not in the committed library")
+            continue
+        worst = 0.0
+        for _ in range(SAMPLES):
+            args = sample_inputs(rec, rng)
+            try:
+                a = new.call(name, *args)
+            except InputError as exc:
+                a = str(exc)
+            try:
+                b = old.call(name, *args)
+            except InputError as exc:
+                b = str(exc)
+            if isinstance(a, str) or isinstance(b, str):
+                if isinstance(a, str) != isinstance(b, str):
+                    problems.append(f"{name}: one library refuses the inputs, the other does not")
+                    break
+                continue
+            evals += 1
+            for u, v in zip(a, b):
+                worst = max(worst, float(np.max(np.abs(u - v) / np.maximum(1.0, np.abs(v)), initial=0.0)))
+        if worst > TOL:
+            problems.append(f"{name}: differs by {worst:.2e} (tolerance {TOL:g})")
+    return Comparison(len(recs), evals, tuple(problems))
