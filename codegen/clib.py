@@ -57,10 +57,10 @@ def compiler() -> str:
     return cc
 
 
-def build_shared(files: dict[str, bytes], prefix: str) -> str:
+def build_shared(files: dict[str, bytes], prefix: str, cflags: str = CFLAGS) -> str:
     """Compile ``<prefix>.c`` of ``files`` into a cached shared library; return its path."""
     digest = hashlib.sha256(b"".join(k.encode() + b"\0" + files[k] for k in sorted(files))
-                            + CFLAGS.encode()).hexdigest()[:20]
+                            + cflags.encode()).hexdigest()[:20]
     folder = os.path.join(cache_root(), f"{prefix}-{digest}")
     so = os.path.join(folder, f"lib{prefix}.so")
     if os.path.exists(so):
@@ -74,7 +74,7 @@ def build_shared(files: dict[str, bytes], prefix: str) -> str:
             with open(os.path.join(work, name), "wb") as fh:
                 fh.write(files[name])
         out = os.path.join(work, f"lib{prefix}.so")
-        cmd = [compiler(), *CFLAGS.split(), "-shared", "-fPIC", *sources, "-o", out, "-lm"]
+        cmd = [compiler(), *cflags.split(), "-shared", "-fPIC", *sources, "-o", out, "-lm"]
         p = subprocess.run(cmd, cwd=work, capture_output=True, text=True)
         if p.returncode != 0:
             raise RuntimeError(f"compiling {prefix}.c failed:\n{p.stderr[-4000:]}")
@@ -319,11 +319,11 @@ class CLibrary:
     → list of output arrays; :meth:`batch` evaluates many samples in one C call, :meth:`fast`
     gives a low-overhead single call, :meth:`casadi_function` loads a function back into CasADi."""
 
-    def __init__(self, files: dict[str, bytes]):
+    def __init__(self, files: dict[str, bytes], cflags: str = CFLAGS):
         self.manifest = json.loads(files["manifest.json"])
         self.prefix = self.manifest["prefix"]
         files = {**files, f"{self.prefix}_shim.c": shim_source(self.manifest).encode("utf-8")}
-        self.path = build_shared(files, self.prefix)
+        self.path = build_shared(files, self.prefix, cflags)
         self.lib = ctypes.CDLL(self.path)
         self._pylib = ctypes.PyDLL(self.path)
         self.functions = {r["function"]: r for r in self.manifest["functions"]}

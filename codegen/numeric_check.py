@@ -18,6 +18,11 @@ import numpy as np
 from screwdq.errors import InputError
 
 from .clib import CLibrary
+from .emit import CFLAGS
+
+#: Another CasADi's C need not be warning-free (CasADi 3.7 leaves unused parameters): the
+#: comparison compiles both libraries without -Werror.
+COMPARE_CFLAGS = CFLAGS.replace("-Werror", "").replace("  ", " ")
 
 #: Agreement required between the committed and the fresh library (relative to max(1, |x|)).
 TOL = 1e-12
@@ -49,11 +54,19 @@ def _unit_line(rng) -> np.ndarray:
 
 
 def sample_inputs(rec: dict, rng) -> list[np.ndarray]:
-    """Inputs of one manifest function record, inside its declared domain."""
+    """Inputs of one manifest function record, inside its declared domain: uniform in [−1, 1],
+    poses (8 entries the manifest calls a UDQ) and the ``input_checks`` unit DQs and lines
+    drawn as such, gains positive."""
     ins = {}
     for spec in rec["inputs"]:
         r, c = spec["shape"]
-        ins[spec["name"]] = rng.uniform(-1.0, 1.0, r * c)
+        meaning = str(spec.get("meaning", ""))
+        if r * c == 8 and ("UDQ" in meaning or "unit DQ" in meaning):
+            ins[spec["name"]] = _unit_dq(rng)              # a pose (the laws take any non-zero DQ)
+        elif spec["name"] == "gains":
+            ins[spec["name"]] = rng.uniform(0.5, 2.0, r * c)   # gains and damping: positive
+        else:
+            ins[spec["name"]] = rng.uniform(-1.0, 1.0, r * c)
     for chk in rec.get("input_checks") or []:
         v = ins.get(chk.get("input"))
         if v is None:
@@ -84,7 +97,7 @@ def compare(folder: str, fresh: dict[str, bytes], seed: int = 20) -> Comparison:
     if "manifest.json" not in committed:
         return Comparison(0, 0, (f"{folder}: no manifest.json",))
     try:
-        old, new = CLibrary(committed), CLibrary(fresh)
+        old, new = CLibrary(committed, COMPARE_CFLAGS), CLibrary(fresh, COMPARE_CFLAGS)
     except (RuntimeError, KeyError, ValueError) as exc:
         return Comparison(0, 0, (f"cannot compile for the numerical comparison: {str(exc).splitlines()[0]}",))
     rng = np.random.default_rng(seed)

@@ -63,6 +63,21 @@ def test_nudged_numpy_gives_the_committed_bytes(tmp_path):
     assert "stale" not in r.stdout
 
 
+def test_nudged_numpy_gives_the_same_bytes_for_a_placed_robot(tmp_path):
+    """A robot file whose arms are placed (rotated quaternions, offsets): the libraries written
+    under nudged numpy equal the ones built here without the nudge, file for file."""
+    from screwdq.codegen import build_library, resolve_targets
+
+    r = _run_nudged("generate", "--model", "dual_panda", "--out", str(tmp_path))
+    assert r.returncode == 0, r.stdout + r.stderr
+    targets = resolve_targets("dual_panda")
+    assert len(targets) == 3
+    for t in targets:
+        files = build_library(t)
+        for name, data in files.items():
+            assert (tmp_path / t.name / name).read_bytes() == data, (t.name, name)
+
+
 def test_the_nudge_reaches_numpy_users():
     """The wrapper is live: a numpy-computed number (Pinocchio-free) changes under it."""
     code = NUDGE.split("from screwdq.cli")[0] + "print(repr(float(np.linalg.norm(np.array([0.3, 0.4])))))"
