@@ -62,10 +62,10 @@ def compiler() -> str:
     return cc
 
 
-def build_shared(files: dict[str, bytes], prefix: str) -> str:
+def build_shared(files: dict[str, bytes], prefix: str, cflags: str = CFLAGS) -> str:
     """Compile ``<prefix>.c`` of ``files`` into a cached shared library; return its path."""
     digest = hashlib.sha256(b"".join(k.encode() + b"\0" + files[k] for k in sorted(files))
-                            + CFLAGS.encode()).hexdigest()[:20]
+                            + cflags.encode()).hexdigest()[:20]
     folder = os.path.join(cache_root(), f"{prefix}-{digest}")
     so = os.path.join(folder, f"lib{prefix}.so")
     if os.path.exists(so):
@@ -79,7 +79,7 @@ def build_shared(files: dict[str, bytes], prefix: str) -> str:
             with open(os.path.join(work, name), "wb") as fh:
                 fh.write(files[name])
         out = os.path.join(work, f"lib{prefix}.so")
-        cmd = [compiler(), *CFLAGS.split(), "-shared", "-fPIC", *sources, "-o", out, "-lm"]
+        cmd = [compiler(), *cflags.split(), "-shared", "-fPIC", *sources, "-o", out, "-lm"]
         p = subprocess.run(cmd, cwd=work, capture_output=True, text=True)
         if p.returncode != 0:
             raise RuntimeError(f"compiling {prefix}.c failed:\n{p.stderr[-4000:]}")
@@ -228,12 +228,12 @@ class CLibrary:
     → list of output arrays; :meth:`batch` evaluates many samples in one C call, :meth:`fast`
     gives a low-overhead single call, :meth:`casadi_function` loads a function back into CasADi."""
 
-    def __init__(self, files: dict[str, bytes], kernels: Kernels | None = None):
+    def __init__(self, files: dict[str, bytes], cflags: str = CFLAGS, kernels: Kernels | None = None):
         self.kernels = kernels     # SX Functions that get a SIMD batch kernel (codegen.pyext)
         self.manifest = json.loads(files["manifest.json"])
         self.prefix = self.manifest["prefix"]
         files = {**files, f"{self.prefix}_shim.c": shim_source(self.manifest).encode("utf-8")}
-        self.path = build_shared(files, self.prefix)
+        self.path = build_shared(files, self.prefix, cflags)
         self.lib = ctypes.CDLL(self.path)
         self._pylib = ctypes.PyDLL(self.path)
         self.functions = {r["function"]: r for r in self.manifest["functions"]}
@@ -424,8 +424,8 @@ def load_model_library(model: ChainModel) -> CLibrary:
         # the chain functions get a SIMD batch kernel, from the same Functions as the library
         names = [r["function"] for r in json.loads(files["manifest.json"])["functions"]
                  if r.get("mode") == "specialised" and r["function"] in CHAIN_FUNCTIONS]
-        _LIBS[key] = CLibrary(files, Kernels(names, lambda: {k: f for k, f in model.graphs("specialised").items()
-                                                              if k in names}))
+        graphs = lambda: {k: f for k, f in model.graphs("specialised").items() if k in names}   # noqa: E731
+        _LIBS[key] = CLibrary(files, kernels=Kernels(names, graphs))
     return _LIBS[key]
 
 

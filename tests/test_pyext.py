@@ -147,7 +147,7 @@ def test_soa_kernel_refuses_what_it_cannot_emit():
 
 def test_without_libmvec_the_extension_has_scalar_loops(monkeypatch, arm):
     monkeypatch.setattr(pyext, "LIBS", ("-lno_such_library_sdq",))    # the SIMD build fails to link
-    lib = clib.CLibrary(target_files("baxter_right"), arm.evaluator.kernels)
+    lib = clib.CLibrary(target_files("baxter_right"), kernels=arm.evaluator.kernels)
     ext = lib.extension()
     assert ext is not None and not any(simd for _, simd in ext.functions().values())
     Q = _q(arm, np.random.default_rng(8), 11)
