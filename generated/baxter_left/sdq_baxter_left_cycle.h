@@ -14,7 +14,7 @@
  * the step is not finite; on 1 and 2 out is left untouched.
  *
  * Memory: the caller owns everything -- one sdq_baxter_left_rac_data per controller instance
- * (sizeof = 2944 bytes on LP64), filled once by sdq_baxter_left_rac_init.  No heap
+ * (sizeof = 2936 bytes on LP64), filled once by sdq_baxter_left_rac_init.  No heap
  * allocation, no writable global state.
  */
 #ifndef SDQ_BAXTER_LEFT_CYCLE_H
@@ -28,7 +28,7 @@ extern "C" {
 
 #define SDQ_BAXTER_LEFT_RAC_N 7
 #define SDQ_BAXTER_LEFT_RAC_MAX_GAINS 7
-#define SDQ_BAXTER_LEFT_RAC_DATA_BYTES 2944
+#define SDQ_BAXTER_LEFT_RAC_DATA_BYTES 2936
 
 typedef struct {
   double gains[7];          /* the law's gains in its order (each law below); extra entries unused */
@@ -57,7 +57,7 @@ typedef struct {
   sdq_baxter_left_rac_config config;
   sdq_baxter_left_rac_out tmp;
   double t_in;
-  double w[262];
+  double w[261];
   const double* arg[7];
   double* res[5];
   int iw[1];

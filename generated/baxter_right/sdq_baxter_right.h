@@ -3,7 +3,7 @@
  * (regenerate with `screwdq generate`).
  *
  * Model baxter_right: 7 joints (right_s0, right_s1, right_e0, right_e1, right_w0, right_w1, right_w2), base link base, tip link right_hand_link.
- * Screw-table SHA-256: bb7b0946d8c8b7d5fa3036d43a1b536274eebeebf4328edc0dc23e7ba451c1ea.
+ * Screw-table SHA-256: 3fc2acffa054cc9ab5bda0d5a2ab70c6c2ddd5d6ce2942af0053e1eeb78b5647.
  * Specialised functions fold this model's constants, each function in its cheapest form
  * (manifest 'formulation'): 'local' / 'local-matrix' = the URDF's joint frames (DQ products or
  * the rotation-matrix pass), constants within 1e-09 of 0, +-1/2, +-sqrt(1/2), +-1 rounded
@@ -393,7 +393,7 @@ void sdq_baxter_right_rnea_decref(void);
 #define sdq_baxter_right_rnea_SZ_ARG 3
 #define sdq_baxter_right_rnea_SZ_RES 1
 #define sdq_baxter_right_rnea_SZ_IW 0
-#define sdq_baxter_right_rnea_SZ_W 163
+#define sdq_baxter_right_rnea_SZ_W 162
 
 /* sdq_baxter_right_mass_matrix: mass matrix: dynamics / resolved-acceleration control of baxter_right (thesis chapter 4; models/control.py)
  *   operations: 267 mul, 253 add, 12 trig, 0 sqrt, 0 other
@@ -449,7 +449,7 @@ void sdq_baxter_right_bias_decref(void);
 #define sdq_baxter_right_bias_SZ_ARG 2
 #define sdq_baxter_right_bias_SZ_RES 1
 #define sdq_baxter_right_bias_SZ_IW 0
-#define sdq_baxter_right_bias_SZ_W 155
+#define sdq_baxter_right_bias_SZ_W 154
 
 /* sdq_baxter_right_gravity: gravity: dynamics / resolved-acceleration control of baxter_right (thesis chapter 4; models/control.py)
  *   operations: 117 mul, 81 add, 12 trig, 0 sqrt, 0 other
@@ -476,7 +476,7 @@ void sdq_baxter_right_gravity_decref(void);
 #define sdq_baxter_right_gravity_SZ_ARG 1
 #define sdq_baxter_right_gravity_SZ_RES 1
 #define sdq_baxter_right_gravity_SZ_IW 0
-#define sdq_baxter_right_gravity_SZ_W 50
+#define sdq_baxter_right_gravity_SZ_W 51
 
 /* sdq_baxter_right_rac_dq_acceleration: rac dq acceleration: dynamics / resolved-acceleration control of baxter_right (thesis chapter 4; models/control.py)
  *   operations: 198 mul, 179 add, 1 trig, 1 sqrt, 35 other
@@ -617,7 +617,7 @@ void sdq_baxter_right_rac_dq_step_decref(void);
 #define sdq_baxter_right_rac_dq_step_SZ_ARG 7
 #define sdq_baxter_right_rac_dq_step_SZ_RES 5
 #define sdq_baxter_right_rac_dq_step_SZ_IW 0
-#define sdq_baxter_right_rac_dq_step_SZ_W 262
+#define sdq_baxter_right_rac_dq_step_SZ_W 261
 
 /* sdq_baxter_right_rac_conventional_step: rac conventional step: dynamics / resolved-acceleration control of baxter_right (thesis chapter 4; models/control.py)
  *   operations: 1544 mul, 1292 add, 26 trig, 0 sqrt, 8 other
@@ -666,7 +666,7 @@ void sdq_baxter_right_rac_conventional_step_decref(void);
 #define sdq_baxter_right_rac_conventional_step_SZ_ARG 7
 #define sdq_baxter_right_rac_conventional_step_SZ_RES 5
 #define sdq_baxter_right_rac_conventional_step_SZ_IW 0
-#define sdq_baxter_right_rac_conventional_step_SZ_W 258
+#define sdq_baxter_right_rac_conventional_step_SZ_W 257
 
 /* sdq_baxter_right_setpoint_linear: screw-task set-point, linear (2.38) profile: pose, twist, twist rate
  *   operations: 126 mul, 87 add, 2 trig, 0 sqrt, 16 other

@@ -6,19 +6,19 @@
 #include <string.h>
 
 /* the work arrays in the data block hold every function's (fails to compile otherwise) */
-typedef char sdq_baxter_right_cycle_fits_setpoint_cubic_w[(sdq_baxter_right_setpoint_cubic_SZ_W <= 262) ? 1 : -1];
+typedef char sdq_baxter_right_cycle_fits_setpoint_cubic_w[(sdq_baxter_right_setpoint_cubic_SZ_W <= 261) ? 1 : -1];
 typedef char sdq_baxter_right_cycle_fits_setpoint_cubic_iw[(sdq_baxter_right_setpoint_cubic_SZ_IW <= 1) ? 1 : -1];
 typedef char sdq_baxter_right_cycle_fits_setpoint_cubic_arg[(sdq_baxter_right_setpoint_cubic_SZ_ARG <= 7) ? 1 : -1];
 typedef char sdq_baxter_right_cycle_fits_setpoint_cubic_res[(sdq_baxter_right_setpoint_cubic_SZ_RES <= 5) ? 1 : -1];
-typedef char sdq_baxter_right_cycle_fits_setpoint_linear_w[(sdq_baxter_right_setpoint_linear_SZ_W <= 262) ? 1 : -1];
+typedef char sdq_baxter_right_cycle_fits_setpoint_linear_w[(sdq_baxter_right_setpoint_linear_SZ_W <= 261) ? 1 : -1];
 typedef char sdq_baxter_right_cycle_fits_setpoint_linear_iw[(sdq_baxter_right_setpoint_linear_SZ_IW <= 1) ? 1 : -1];
 typedef char sdq_baxter_right_cycle_fits_setpoint_linear_arg[(sdq_baxter_right_setpoint_linear_SZ_ARG <= 7) ? 1 : -1];
 typedef char sdq_baxter_right_cycle_fits_setpoint_linear_res[(sdq_baxter_right_setpoint_linear_SZ_RES <= 5) ? 1 : -1];
-typedef char sdq_baxter_right_cycle_fits_rac_dq_step_w[(sdq_baxter_right_rac_dq_step_SZ_W <= 262) ? 1 : -1];
+typedef char sdq_baxter_right_cycle_fits_rac_dq_step_w[(sdq_baxter_right_rac_dq_step_SZ_W <= 261) ? 1 : -1];
 typedef char sdq_baxter_right_cycle_fits_rac_dq_step_iw[(sdq_baxter_right_rac_dq_step_SZ_IW <= 1) ? 1 : -1];
 typedef char sdq_baxter_right_cycle_fits_rac_dq_step_arg[(sdq_baxter_right_rac_dq_step_SZ_ARG <= 7) ? 1 : -1];
 typedef char sdq_baxter_right_cycle_fits_rac_dq_step_res[(sdq_baxter_right_rac_dq_step_SZ_RES <= 5) ? 1 : -1];
-typedef char sdq_baxter_right_cycle_fits_rac_conventional_step_w[(sdq_baxter_right_rac_conventional_step_SZ_W <= 262) ? 1 : -1];
+typedef char sdq_baxter_right_cycle_fits_rac_conventional_step_w[(sdq_baxter_right_rac_conventional_step_SZ_W <= 261) ? 1 : -1];
 typedef char sdq_baxter_right_cycle_fits_rac_conventional_step_iw[(sdq_baxter_right_rac_conventional_step_SZ_IW <= 1) ? 1 : -1];
 typedef char sdq_baxter_right_cycle_fits_rac_conventional_step_arg[(sdq_baxter_right_rac_conventional_step_SZ_ARG <= 7) ? 1 : -1];
 typedef char sdq_baxter_right_cycle_fits_rac_conventional_step_res[(sdq_baxter_right_rac_conventional_step_SZ_RES <= 5) ? 1 : -1];

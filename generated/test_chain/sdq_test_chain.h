@@ -3,7 +3,7 @@
  * (regenerate with `screwdq generate`).
  *
  * Model test_chain: 4 joints (j1, j2, j3, j4), base link base_link, tip link tool.
- * Screw-table SHA-256: 3a74bf6bd3f3e94dabd6d9d4c9aea85684a4f4b228816d59fddd841fa73b55bc.
+ * Screw-table SHA-256: e89de0a4461c8669ccc6e089808064feeb82a02f1655d37cc3e2f5ee93d303b2.
  * Specialised functions fold this model's constants, each function in its cheapest form
  * (manifest 'formulation'): 'local' / 'local-matrix' = the URDF's joint frames (DQ products or
  * the rotation-matrix pass), constants within 1e-09 of 0, +-1/2, +-sqrt(1/2), +-1 rounded
@@ -186,7 +186,7 @@ void sdq_test_chain_fk_jacobian_decref(void);
 #define sdq_test_chain_fk_jacobian_SZ_ARG 1
 #define sdq_test_chain_fk_jacobian_SZ_RES 2
 #define sdq_test_chain_fk_jacobian_SZ_IW 0
-#define sdq_test_chain_fk_jacobian_SZ_W 38
+#define sdq_test_chain_fk_jacobian_SZ_W 39
 
 /* sdq_test_chain_fk_generic: end-effector pose (A.51); screws and home pose are run-time inputs
  *   operations: 173 mul, 123 add, 6 trig, 0 sqrt, 0 other
@@ -365,7 +365,7 @@ void sdq_test_chain_fk_jacobian_generic_decref(void);
 #define sdq_test_chain_fk_jacobian_generic_SZ_W 80
 
 /* sdq_test_chain_rnea: rnea: dynamics / resolved-acceleration control of test_chain (thesis chapter 4; models/control.py)
- *   operations: 316 mul, 247 add, 6 trig, 0 sqrt, 0 other
+ *   operations: 302 mul, 237 add, 6 trig, 0 sqrt, 0 other
  *   in  q [4]:
  *       joint positions (rad or m), model joint order, from the home configuration
  *   in  dq [4]:
@@ -393,10 +393,10 @@ void sdq_test_chain_rnea_decref(void);
 #define sdq_test_chain_rnea_SZ_ARG 3
 #define sdq_test_chain_rnea_SZ_RES 1
 #define sdq_test_chain_rnea_SZ_IW 0
-#define sdq_test_chain_rnea_SZ_W 105
+#define sdq_test_chain_rnea_SZ_W 98
 
 /* sdq_test_chain_mass_matrix: mass matrix: dynamics / resolved-acceleration control of test_chain (thesis chapter 4; models/control.py)
- *   operations: 189 mul, 171 add, 4 trig, 0 sqrt, 0 other
+ *   operations: 188 mul, 171 add, 4 trig, 0 sqrt, 0 other
  *   in  q [4]:
  *       joint positions (rad or m), model joint order, from the home configuration
  *   out H [4x4, column-major]:
@@ -420,10 +420,10 @@ void sdq_test_chain_mass_matrix_decref(void);
 #define sdq_test_chain_mass_matrix_SZ_ARG 1
 #define sdq_test_chain_mass_matrix_SZ_RES 1
 #define sdq_test_chain_mass_matrix_SZ_IW 0
-#define sdq_test_chain_mass_matrix_SZ_W 64
+#define sdq_test_chain_mass_matrix_SZ_W 62
 
 /* sdq_test_chain_bias: bias: dynamics / resolved-acceleration control of test_chain (thesis chapter 4; models/control.py)
- *   operations: 274 mul, 207 add, 6 trig, 0 sqrt, 0 other
+ *   operations: 264 mul, 201 add, 6 trig, 0 sqrt, 0 other
  *   in  q [4]:
  *       joint positions (rad or m), model joint order, from the home configuration
  *   in  dq [4]:
@@ -449,10 +449,10 @@ void sdq_test_chain_bias_decref(void);
 #define sdq_test_chain_bias_SZ_ARG 2
 #define sdq_test_chain_bias_SZ_RES 1
 #define sdq_test_chain_bias_SZ_IW 0
-#define sdq_test_chain_bias_SZ_W 89
+#define sdq_test_chain_bias_SZ_W 83
 
 /* sdq_test_chain_gravity: gravity: dynamics / resolved-acceleration control of test_chain (thesis chapter 4; models/control.py)
- *   operations: 100 mul, 68 add, 6 trig, 0 sqrt, 0 other
+ *   operations: 98 mul, 66 add, 6 trig, 0 sqrt, 0 other
  *   in  q [4]:
  *       joint positions (rad or m), model joint order, from the home configuration
  *   out G [4]:
@@ -476,7 +476,7 @@ void sdq_test_chain_gravity_decref(void);
 #define sdq_test_chain_gravity_SZ_ARG 1
 #define sdq_test_chain_gravity_SZ_RES 1
 #define sdq_test_chain_gravity_SZ_IW 0
-#define sdq_test_chain_gravity_SZ_W 44
+#define sdq_test_chain_gravity_SZ_W 41
 
 /* sdq_test_chain_rac_dq_acceleration: rac dq acceleration: dynamics / resolved-acceleration control of test_chain (thesis chapter 4; models/control.py)
  *   operations: 198 mul, 179 add, 1 trig, 1 sqrt, 35 other
@@ -571,7 +571,7 @@ void sdq_test_chain_rac_conventional_acceleration_decref(void);
 #define sdq_test_chain_rac_conventional_acceleration_SZ_W 16
 
 /* sdq_test_chain_rac_dq_step: rac dq step: dynamics / resolved-acceleration control of test_chain (thesis chapter 4; models/control.py)
- *   operations: 1077 mul, 871 add, 13 trig, 1 sqrt, 35 other
+ *   operations: 1066 mul, 865 add, 13 trig, 1 sqrt, 35 other
  *   in  q [4]:
  *       joint positions (rad or m), model joint order, from the home configuration
  *   in  dq [4]:
@@ -620,7 +620,7 @@ void sdq_test_chain_rac_dq_step_decref(void);
 #define sdq_test_chain_rac_dq_step_SZ_W 176
 
 /* sdq_test_chain_rac_conventional_step: rac conventional step: dynamics / resolved-acceleration control of test_chain (thesis chapter 4; models/control.py)
- *   operations: 1004 mul, 818 add, 12 trig, 0 sqrt, 8 other
+ *   operations: 993 mul, 812 add, 12 trig, 0 sqrt, 8 other
  *   in  q [4]:
  *       joint positions (rad or m), model joint order, from the home configuration
  *   in  dq [4]:
