@@ -46,8 +46,8 @@ def _thumb_index(controller, duration, out, position_only=False, **_):
                        rot_offset_deg=20.0 if position_only else 0.0)
 
 
-def _rac(controller, duration, out, mismatch=False, progress=True, loop="python", **_):
-    return rac_run(controller, duration, out=out, mismatch=mismatch, progress=progress, loop=loop)
+def _rac(controller, duration, out, mismatch=False, progress=True, loop="python", gains=None, **_):
+    return rac_run(controller, duration, out=out, mismatch=mismatch, progress=progress, loop=loop, gains=gains)
 
 
 EXPERIMENTS: dict[str, Experiment] = {

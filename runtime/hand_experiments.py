@@ -175,7 +175,7 @@ def finger_ik(out: str, gains=(0.1, 0.5, 1.0), rate: float = 2.0, duration: floa
                             "final_screw_error_norm": E[-1],
                             "t_below_1mm": next((tt for tt, pp in zip(T, P)
                                                  if np.linalg.norm(pp - p_d) < 1e-3), duration)}
-    fig, ax = plt.subplots(1, 2, figsize=(12, 4.4), layout="constrained")
+    fig, ax = plt.subplots(1, 2, figsize=(9, 4), layout="constrained")
     for lam, r in runs.items():
         ax[0].plot(r["tip"][:, 0] * 1e3, r["tip"][:, 1] * 1e3, ".-", label=f"λ = {lam}")
         ax[1].semilogy(r["t"], np.maximum(r["norm"], 1e-9), label=f"λ = {lam}")
@@ -197,10 +197,42 @@ def finger_ik(out: str, gains=(0.1, 0.5, 1.0), rate: float = 2.0, duration: floa
                                    "mujoco_site_error_mm": np.linalg.norm(r["site_error_mm"]),
                                    "time_to_1mm_s": r["t_below_1mm"],
                                    # control steps where the screw-error norm grows (> 0.1 % of its start): oscillation
-                                   "norm_rises": int(np.sum(np.diff(r["norm"]) > 1e-3 * r["norm"][0]))}
+                                   "norm_rises": int(np.sum(np.diff(r["norm"]) > 1e-3 * r["norm"][0])),
+                                   **convergence(r["t"], r["norm"])}
                              for lam, r in runs.items()}}
     write_metrics(out, metrics)
     return metrics
+
+
+def convergence(t, norm) -> dict:
+    """How far a run's screw-error norm has settled, and its exponential rate.
+
+    ``norm_change_last_fifth``: |norm(T) − norm(0.8 T)| / norm(0) (converged when small);
+    ``norm_min``: the smallest norm of the run; ``log_fit_rate_per_s`` and ``log_fit_r2``: a
+    least-squares line through log(norm) while the norm is above 1e-8 of its start (Fig. 3.3's
+    exponential convergence: r² near 1, rate > 0); ``settle_time_s``: first time below 1 %
+    (``settled`` False and the run's end when it never gets there).
+
+    >>> c = convergence(np.linspace(0, 10, 101), np.exp(-np.linspace(0, 10, 101)))
+    >>> round(c["log_fit_rate_per_s"], 6), round(c["log_fit_r2"], 6), c["norm_change_last_fifth"] < 1e-3
+    (1.0, 1.0, True)
+    """
+    t, e = np.asarray(t, float), np.asarray(norm, float)
+    e0 = max(float(e[0]), 1e-300)
+    k = int(round(0.8 * (len(e) - 1)))
+    below = np.flatnonzero(e <= 1e-8 * e0)
+    settled = bool(np.any(e <= 0.01 * e0))
+    out = {"norm_change_last_fifth": float(abs(e[-1] - e[k]) / e0), "norm_min": float(np.min(e)),
+           "settled": settled, "settle_time_s": float(t[np.argmax(e <= 0.01 * e0)] if settled else t[-1])}
+    n = int(below[0]) if below.size else len(e)      # fit until the norm first drops below 1e-8 of its start
+    if n >= 3:
+        y = np.log(np.maximum(e[:n], 1e-300))
+        A = np.column_stack([np.ones(n), t[:n]])
+        coef, *_ = np.linalg.lstsq(A, y, rcond=None)
+        ss = float(np.sum((y - y.mean()) ** 2))
+        out["log_fit_rate_per_s"] = float(-coef[1])
+        out["log_fit_r2"] = float(1 - np.sum((A @ coef - y) ** 2) / ss) if ss > 0 else 1.0
+    return out
 
 
 def _relative_target(hand: Hand, rot_offset_deg: float):
@@ -266,7 +298,7 @@ def thumb_index(out: str, gains=(0.5, 0.6, 0.8), rates=(2.0, 10.0), duration: fl
                                  "final_rotation_error_deg": rot, "final_joints": qf,
                                  "joints_at_limit": int(np.sum((qf < sim.beta_lo + 1e-3)
                                                                | (qf > sim.beta_hi - 1e-3)))}
-    fig, ax = plt.subplots(1, 2, figsize=(12, 4.4), layout="constrained")   # no overlapping labels
+    fig, ax = plt.subplots(1, 2, figsize=(9, 4), layout="constrained")   # no overlapping labels
     for (rate, lam), r in runs.items():
         ls = "-" if rate == rates[0] else "--"
         ax[0].plot(r["p"][:, 0] * 1e3, r["p"][:, 1] * 1e3, ls, label=f"{rate:g} Hz, λ = {lam:g}")
@@ -293,7 +325,9 @@ def thumb_index(out: str, gains=(0.5, 0.6, 0.8), rates=(2.0, 10.0), duration: fl
                                                           "screw_error_norm": r["final_norm"],
                                                           "rotation_error_deg": r["final_rotation_error_deg"],
                                                           "final_joints_rad": r["final_joints"],
-                                                          "joints_at_limit": r["joints_at_limit"]}
+                                                          "joints_at_limit": r["joints_at_limit"],
+                                                          # position-only: the position error converges
+                                                          **convergence(r["t"], np.linalg.norm(r["p"] - p_rd, axis=1) if position_only else r["norm"])}
                                              for (rt, lam), r in runs.items() if rt == rate}
                              for rate in rates}}
     metrics["plot"] = f"{name}.png"

@@ -342,6 +342,9 @@ def _metrics(name, L, duration, backend, g, fallbacks, active, n_cycles, planner
             res[f"{space}_{kind}_rms"] = float(np.sqrt(np.mean(v ** 2)))
             res[f"{space}_{kind}_max"] = float(np.max(v))
             res[f"{space}_{kind}_final"] = float(e[-1, j])
+            # stability: change of the error over the run's last tenth, relative to its peak (> 0: growing)
+            k = int(0.9 * len(e))
+            res[f"{space}_{kind}_tail_growth"] = float((e[-1, j] - e[k, j]) / max(float(np.max(e[:, j])), 1e-300))
     res["shape_error_mean_m_final"] = float(L["shape_mean"][-1])
     res["shape_error_max_m_final"] = float(L["shape_max"][-1])
     res["shape_error_mean_m_max_over_time"] = float(np.max(L["shape_mean"]))
@@ -352,13 +355,15 @@ def _metrics(name, L, duration, backend, g, fallbacks, active, n_cycles, planner
                                if name.startswith("foam") else
                                {"relative_position_error_m_u_shape": 0.025,
                                 "source": "§5.3.2, Fig. 5.14 (Baxter, U shape)"})
+    res["planned_end_to_end_m"] = float(np.linalg.norm(plan_end[-1] - plan_end[0]))
+    res["absolute_frame_offset_from_centre_m"] = float(np.linalg.norm(
+        np.array(dq_translation(L["x_abs_d"][0])).ravel() - np.asarray(CENTRE)))
     if name.startswith("foam"):
         res["planned_bend_deg"] = float(np.rad2deg(planner.q_total[0]))
         res["achieved_end_tangent_angle_deg"] = float(np.rad2deg(_bend_angle(final_nodes)))
     else:
         res["planned_joint_deg"] = np.rad2deg(planner.q_total).tolist()
         res["rope_end_to_end_m_final"] = float(np.linalg.norm(final_nodes[-1] - final_nodes[0]))
-        res["planned_end_to_end_m"] = float(np.linalg.norm(plan_end[-1] - plan_end[0]))
     # E5: the printed Algorithm 1 (lines 9, 10, 12 with totals) vs the corrected one, half-way
     a, b = planner.variant(as_printed=False)(duration / 2), planner.variant(as_printed=True)(duration / 2)
     p_err, o_err = pose_errors(a["x_vm"], b["x_vm"])
@@ -379,19 +384,21 @@ def _plots(L, out, name, duration):
     for space, title in (("abs", "absolute"), ("rel", "relative (VS tips)")):
         d_key, c_key = {"abs": ("x_abs_d", "x_abs"), "rel": ("x_rel_d", "x_rel"),
                         "vm": ("x_vm", "x_rel_ee")}[space]
-        fig, axes = plt.subplots(2, 4, figsize=(13, 5), sharex=True)
-        for i, ax in enumerate(axes.ravel()):
+        # 4 rows (w, x, y, z) × 2 columns (primary r, dual d): readable in half the report's width
+        fig, axes = plt.subplots(4, 2, figsize=(8, 8), sharex=True)
+        for i in range(8):
+            ax = axes[i % 4, i // 4]
             ax.plot(L["t"], L[d_key][:, i], "k--", lw=1, label="desired")
             ax.plot(L["t"], L[c_key][:, i], lw=1.2, label="achieved")
-            ax.set_title(labels[i], fontsize=9)
-        for k in range(4):
-            axes[1, k].set_xlabel("t [s]")
-        axes[0, 0].set_ylabel("primary part r [-]")
-        axes[1, 0].set_ylabel("dual part d = ½ t r [m]")
+            ax.set_ylabel(labels[i])
+        for k in range(2):
+            axes[3, k].set_xlabel("t [s]")
+        axes[0, 0].set_title("primary part r [-]", fontsize=10)
+        axes[0, 1].set_title("dual part d = ½ t r [m]", fontsize=10)
         axes[0, 0].legend(fontsize=8)
         fig.suptitle(f"{name}: {title} pose DQ components")
         save_figure(fig, out, f"{space}_dq_components")
-    fig, axes = plt.subplots(1, 3, figsize=(15, 3.6))
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.6))
     for space in ("abs", "rel", "vm"):
         e = L["errors"][space]
         axes[0].plot(L["t"], 1e3 * e[:, 0], label=space)

@@ -72,12 +72,13 @@ def _task(arm):
 
 def run(controller: str = "dq", duration: float = DURATION, out: str | None = None, mismatch: bool = False,
         seed: int = 0, progress: bool = False, plots: bool = True, loop: str = "python",
-        log: dict | None = None) -> dict:
+        log: dict | None = None, gains=None) -> dict:
     """One run; returns metrics (and writes metrics.json + PNGs into ``out``).
 
     ``loop="c"``: the same run as a C program (:func:`screwdq.runtime.c_loop.run_rac`: the
     generated ``rac_cycle`` on MuJoCo's C API), with its cycle times in the metrics; ``log``,
-    if given, receives the per-cycle series."""
+    if given, receives the per-cycle series; ``gains``: the law's gain vector (default Table 4.1's,
+    μ, k_p, k_d ours), e.g. the matched gains of the method comparison."""
     if controller not in CONTROLLERS:
         raise InputError(f"unknown controller {controller!r} (expected one of {', '.join(CONTROLLERS)})")
     if not (np.isfinite(duration) and duration > 0):
@@ -93,7 +94,7 @@ def run(controller: str = "dq", duration: float = DURATION, out: str | None = No
     q_other[1], q_other[3], q_other[5] = -0.55, 1.2, 0.9
     scene.set_state("arm", q0)
     scene.set_state("other", q_other)
-    gains = np.asarray(laws.get("rac", controller).gains, dtype=float)     # Table 4.1 (μ, k_p, k_d ours)
+    gains = np.asarray(laws.get("rac", controller).gains if gains is None else gains, dtype=float)  # Table 4.1
     frame = IDENTITY                  # the set-point's screw frame: the base
     dt = scene.dt
     n = int(round((duration + SETTLE) / dt))
@@ -169,6 +170,20 @@ def _metrics(L, controller, duration, mismatch, sat, dt) -> dict:
     m["twist_angular_rms"] = float(np.sqrt(np.mean(np.sum(tw[:, :3] ** 2, axis=1))))
     m["twist_linear_rms"] = float(np.sqrt(np.mean(np.sum(tw[:, 3:] ** 2, axis=1))))
     m["torque_rate_rms"] = float(np.sqrt(np.mean(dtau ** 2)))
+    # torque ripple: what is left of τ after a centred 0.1 s moving average (the feed-forward and
+    # gravity torques vary on the motion's time scale of seconds, oscillations faster)
+    w = max(3, int(round(0.1 / dt)) | 1)
+    tau = L["tau"]
+    if len(tau) > w:
+        ker = np.ones(w) / w
+        smooth = np.column_stack([np.convolve(tau[:, j], ker, mode="valid") for j in range(tau.shape[1])])
+        m["torque_ripple_rms"] = float(np.sqrt(np.mean((tau[w // 2: w // 2 + len(smooth)] - smooth) ** 2)))
+    # the cubic profile's (4.42)-(4.43) desired twist at the start and the end of the motion
+    xi_n = np.linalg.norm(L["xi_d"], axis=1)
+    k_end = int(np.argmin(np.abs(L["t"] - duration)))
+    m["setpoint_twist_start"] = float(xi_n[0])
+    m["setpoint_twist_end"] = float(xi_n[k_end])
+    m["setpoint_twist_peak"] = float(np.max(xi_n))
     m["torque_rms"] = float(np.sqrt(np.mean(L["tau"] ** 2)))
     m["control_step_us_median"] = float(np.median(L["step_us"]))
     return m
@@ -182,20 +197,20 @@ def _plots(L, out, controller, mismatch, centre, duration):
 
     tag = f"{controller}{', mismatched plant' if mismatch else ''}"
     t = L["t"]
-    fig, ax = plt.subplots(2, 1, figsize=(10, 5), sharex=True)
+    fig, ax = plt.subplots(2, 1, figsize=(8.5, 5), sharex=True)
     ax[0].plot(t, L["e"][:, :3], label=["x", "y", "z"]); ax[0].set_ylabel("pose error, angular part [rad]")
     ax[1].plot(t, L["e"][:, 3:], label=["x", "y", "z"]); ax[1].set_ylabel("pose error, linear part [m]")
     ax[0].legend(fontsize=8, ncol=3); ax[1].legend(fontsize=8, ncol=3)
     ax[1].set_xlabel("t [s]"); fig.suptitle(f"rac-screw {tag}: pose error (Fig. 4.4)")
     save_figure(fig, out, "pose_error")
-    fig, ax = plt.subplots(2, 1, figsize=(10, 5), sharex=True)
+    fig, ax = plt.subplots(2, 1, figsize=(8.5, 5), sharex=True)
     ax[0].plot(t, L["w_e"][:, :3], label=["ω_x", "ω_y", "ω_z"]); ax[0].set_ylabel("twist error, angular [rad/s]")
     ax[1].plot(t, L["w_e"][:, 3:], label=["v_x", "v_y", "v_z"]); ax[1].set_ylabel("twist error, linear [m/s]")
     ax[0].legend(fontsize=8, ncol=3); ax[1].legend(fontsize=8, ncol=3)
     ax[1].set_xlabel("t [s]"); fig.suptitle(f"rac-screw {tag}: twist error (Fig. 4.5)")
     save_figure(fig, out, "twist_error")
     pe = _pose_err(L["x_d"], L["x"])
-    fig, ax = plt.subplots(1, 2, figsize=(11, 3.5))
+    fig, ax = plt.subplots(1, 2, figsize=(8.5, 3.4))
     ax[0].plot(t, 1e3 * pe[:, 0], label=controller); ax[0].set_ylabel("position error [mm]")
     ax[1].plot(t, pe[:, 1], label=controller); ax[1].set_ylabel("orientation error [rad]")
     for a in ax:
@@ -212,7 +227,7 @@ def _plots(L, out, controller, mismatch, centre, duration):
     a.set_aspect("equal"); a.set_xlabel("x [m]"); a.set_ylabel("y [m]"); a.legend()
     fig.suptitle(f"rac-screw {tag}: tracked path (Fig. 4.7)")
     save_figure(fig, out, "path")
-    fig, ax = plt.subplots(figsize=(10, 4))
+    fig, ax = plt.subplots(figsize=(8.5, 4))
     ax.plot(t, L["tau"]); ax.set_xlabel("t [s]"); ax.set_ylabel("joint torque [N m]")
     ax.legend([f"j{i + 1}" for i in range(L["tau"].shape[1])], ncol=7, fontsize=8)
     fig.suptitle(f"rac-screw {tag}: joint torques (Fig. 4.8)")

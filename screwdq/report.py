@@ -22,9 +22,11 @@ import time
 import traceback
 
 from screwdq.atomic import atomic_folder, write_atomic
-from screwdq.claims import ERRATA, VERDICTS, thesis_claims  # noqa: F401  (ERRATA re-exported)
+from screwdq.claims import (CTS_TASKS, ERRATA, ERRATA_KIND, VERDICTS, _cts_runs, errata,  # noqa: F401
+                            matched_cts_gains, matched_rac_gains, thesis_claims)
 from screwdq.codegen import count_records
 from screwdq.codegen.ops import format_counts
+from screwdq.models import laws
 from screwdq.runtime import experiments
 from screwdq.verify.bench import format_table, run_bench
 from screwdq.verify.run import DEFAULT_MODELS, run_verify, write_json_atomic
@@ -63,87 +65,45 @@ def _stage_bench(quick, say=lambda m: None):
 
 
 def _stage_experiments(out, quick):
+    """Every experiment; ``quick`` runs the chapter-2 tasks at 1.5 s only.  The hand (20 s), RAC
+    (18 s) and chapter-5 (8 s) runs keep the thesis' durations in both modes (seconds each), so
+    their verdicts do not depend on ``--quick``.  Beside the thesis' gains, the conventional laws
+    also run at the DQ laws' linearised gains (:func:`screwdq.claims.matched_cts_gains`,
+    :func:`~screwdq.claims.matched_rac_gains`): the method comparison."""
     res = {}
     durations = (1.5,) if quick else (8.0, 4.5, 1.5)
+    cts_matched = matched_cts_gains(laws.get("cts", "dq").gains)
     for name in ("cts-abs-translation", "cts-rel-rotation"):
-        for c in ("dq", "conventional"):
+        for c, gains in (("dq", None), ("conventional", None), ("conventional-matched", cts_matched)):
             for T in durations:
                 key = f"{name}/{c}/{T:g}s"
-                res[key] = experiments.run(name, c, T, os.path.join(out, "experiments", name, c, f"{T:g}s"),
-                                           progress=False)
-    hand_T = 5.0 if quick else 20.0
+                res[key] = experiments.run(name, "conventional" if c.startswith("conv") else c, T,
+                                           os.path.join(out, "experiments", name, c, f"{T:g}s"), progress=False,
+                                           **({"gains": gains} if gains else {}))
+    hand_T = 20.0
     res["finger-ik"] = experiments.run("finger-ik", None, hand_T, os.path.join(out, "experiments", "finger-ik"))
     res["thumb-index"] = experiments.run("thumb-index", None, hand_T,
                                          os.path.join(out, "experiments", "thumb-index"))
     res["thumb-index/position-only"] = experiments.run(
         "thumb-index", None, hand_T, os.path.join(out, "experiments", "thumb-index-position-only"),
         position_only=True)
+    rac_matched = matched_rac_gains(laws.get("rac", "dq").gains)
     for name in sorted(experiments.EXPERIMENTS):
         if name.startswith(("cts-", "finger-", "thumb-")):
             continue
         exp = experiments.get(name)
         for c in exp.controllers:
-            T = None if exp.default_duration is None else (min(exp.default_duration, 6.0) if quick
-                                                            else exp.default_duration)
-            res[f"{name}/{c}"] = experiments.run(name, c, T, os.path.join(out, "experiments", name, c))
+            res[f"{name}/{c}"] = experiments.run(name, c, exp.default_duration, os.path.join(out, "experiments", name, c))
+        if name == "rac-screw":
+            res[f"{name}/conventional-matched"] = experiments.run(
+                name, "conventional", exp.default_duration,
+                os.path.join(out, "experiments", name, "conventional-matched"), gains=rac_matched)
     return res
 
 
 def _errata(verify, count, exps) -> dict:
-    """Each erratum: status and evidence, from the stages' results where they measure it."""
-    out = {k: {"status": "not checked", "evidence": ""} for k in ERRATA}
-    if verify:
-        for f in verify.get("findings", []):
-            e = f.get("erratum")
-            if e in out and out[e]["status"] in ("not checked",):
-                out[e] = {"status": f["status"], "evidence": f["evidence"]}
-    th = 1e-8
-    s, n = math.cos(th / 2), math.sin(th / 2)
-    rel_acos = abs(2 * math.acos(s) - th) / th
-    rel_atan = abs(2 * math.atan2(n, s) - th) / th
-    out["E7"] = {"status": "confirmed",
-                 "evidence": f"at θ = 1e-8, 2 arccos(cos θ/2) has relative error {rel_acos:.2g}, "
-                             f"2 atan2(sin, cos) {rel_atan:.2g}; screw parameters and ln use atan2 and "
-                             "guarded branches (finite at θ = 0, 1e-12, π in the generated C: tests)"}
-    out["E2"] = {"status": "confirmed",
-                 "evidence": "ln x = ½ θ̂ ŝ (exp(ln x) = x); the laws use 2 ln x_e = θ l + ε(θ m + d l), "
-                             "checked against Pinocchio log6 (tests/test_algebra.py)"}
-    out["E10"] = {"status": "confirmed",
-                  "evidence": "(2.14) orders [v; ω]; every twist here is [ω; v] (README conventions)"}
-    if count:
-        r = next((c for c in count if c["model"] == "baxter_right" and c["function"] == "fk"
-                  and c["mode"] == "specialised"), None)
-        if r:
-            out["E13"] = {"status": "confirmed",
-                          "evidence": f"the generated FK of the 7-joint arm has {r['trig']} trig operations "
-                                      f"(sin and cos of each half angle: 2n), not 2"}
-    out["E12"] = {"status": "confirmed",
-                  "evidence": "e_{k+1} = (1 − λΔt) e_k diverges for λΔt = 2.5 (λ = 250, Δt = 0.01); the CTS "
-                              "runs send q + Δt q̇ to position servos with lag τ = kv/kp ≈ 0.05 s, "
-                              "effective gain λΔt/τ ≈ 50 /s (runtime/cts_experiment.py)"}
-    if verify:
-        e3 = [f for f in verify.get("findings", []) if f.get("erratum") == "E3"]
-        if e3:
-            out["E3"] = {"status": e3[0]["status"], "evidence": e3[0]["evidence"]}
-    if exps:
-        e5 = {k: m for k, m in exps.items() if isinstance(m, dict)
-              and "e5_half_way_vm_position_difference_m" in m}
-        if e5:
-            parts = [f"{k.split('/')[0]}: {1e2 * m['e5_half_way_vm_position_difference_m']:.1f} cm, "
-                     f"{m['e5_half_way_vm_rotation_difference_rad']:.3f} rad" for k, m in e5.items()]
-            out["E5"] = {"status": "confirmed",
-                         "evidence": "printed lines 9, 10, 12 (total displacement) put the mechanism at its "
-                                     "end state from t = 0; half-way difference to the corrected plan: "
-                                     + "; ".join(parts)}
-        bc = next((m for k, m in exps.items() if k.startswith("foam-bc") and isinstance(m, dict)), None)
-        boc = next((m for k, m in exps.items() if k.startswith("foam-boc") and isinstance(m, dict)), None)
-        if bc and boc:
-            out["E14"] = {"status": "confirmed (text vs Fig. 5.6)",
-                          "evidence": "both runs reproduced: absolute frame at the foam centre (BC) and 10 cm "
-                                      f"off (BOC); max relative position error BC "
-                                      f"{1e3 * bc.get('rel_position_m_max', float('nan')):.1f} mm, BOC "
-                                      f"{1e3 * boc.get('rel_position_m_max', float('nan')):.1f} mm"}
-    return out
+    """Each erratum's status, evidence and check (:func:`screwdq.claims.errata`)."""
+    return errata(verify, count, exps)
 
 
 def _fmt(v):
@@ -243,10 +203,9 @@ def _bench_chart(bench: dict, folder: str) -> str:
         if log:
             ax.set_yscale("log")
         ax.set_title(title, fontsize=10)
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=8)
         ax.grid(axis="y", alpha=0.3)
     fig.suptitle(f"screwdq bench ({bench.get('robot', 'baxter')}): median of the repeats")
-    fig.tight_layout()
     save_figure(fig, folder, "bench")
     return "bench.png"
 
@@ -288,9 +247,8 @@ def _count_chart(records: list, folder: str) -> str:
         ax.set_ylabel("multiplications")
         ax.set_title(title)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=8)
     fig.suptitle("operation counts (CasADi SX, CSE on) vs the thesis' Table 2.1")
-    fig.tight_layout()
     save_figure(fig, folder, "op_counts")
     return "op_counts.png"
 
@@ -303,7 +261,27 @@ CSS = ("body{font-family:sans-serif;margin:1.5em;max-width:1500px}table{border-c
        ".summary{display:flex;gap:1.5em;align-items:flex-start;flex-wrap:wrap}.summary>div{flex:1 1 420px}"
        "#claims{flex:3 1 760px}img{max-width:100%;border:1px solid #ddd}figure{margin:4px}"
        ".pair{display:grid;grid-template-columns:1fr 1fr;gap:8px}.pair h4{margin:.2em 0}pre{font-size:12px}"
-       "details{margin:.5em 0}")
+       "details{margin:.5em 0}details.sec>summary h3{display:inline}details.sec>summary{cursor:pointer}"
+       "figcaption{font-size:11px;color:#555}")
+
+
+#: The page's script: counts the images that loaded (the title), opens the folded sections a
+#: link or the address points into, and records for the browser test the page height with every
+#: section folded and the smallest scale any image is shown at with every section open.
+SCRIPT = ("<script>function openTo(h){var e=h&&document.getElementById(decodeURIComponent(h.slice(1)));"
+          "while(e){if(e.tagName==='DETAILS')e.open=true;e=e.parentElement;}}"
+          "window.addEventListener('hashchange',function(){openTo(location.hash);});"
+          "document.addEventListener('click',function(ev){var a=ev.target.closest&&ev.target.closest('a[href^=\"#\"]');"
+          "if(a)openTo(a.getAttribute('href'));});"
+          "window.addEventListener('load',function(){var im=document.images,ok=0,i;"
+          "for(i=0;i<im.length;i++){if(im[i].complete&&im[i].naturalWidth>0)ok++;}"
+          "var b=document.body,d=document.querySelectorAll('details'),was=[];"
+          "b.setAttribute('data-height',document.documentElement.scrollHeight);"
+          "for(i=0;i<d.length;i++){was.push(d[i].open);d[i].open=true;}var s=1e9;"
+          "for(i=0;i<im.length;i++){if(im[i].naturalWidth>0)s=Math.min(s,im[i].getBoundingClientRect().width/im[i].naturalWidth);}"
+          "b.setAttribute('data-min-image-scale',s.toFixed(3));b.setAttribute('data-open-height',"
+          "document.documentElement.scrollHeight);for(i=0;i<d.length;i++){d[i].open=was[i];}"
+          "openTo(location.hash);document.title='screwdq report: images '+ok+'/'+im.length;});</script>")
 
 
 def _img(src, caption=None):
@@ -346,52 +324,85 @@ CTS_KEYS = [f"{s}_{k}_{a}" for s in ("abs", "rel") for k in ("position_m", "orie
             for a in ("rms", "max", "oscillation")]
 
 
+def _open(anchor, title) -> str:
+    """A folded section whose heading carries the anchor (the page's script opens it when a link
+    points there)."""
+    return f"<details class='sec'><summary><h3 id='{html.escape(anchor)}'>{html.escape(title)}</h3></summary>"
+
+
 def _experiments_html(exps: dict, imgs: list, shown: set) -> list:
     h = []
-    from screwdq.claims import CTS_TASKS, _cts_runs
-
     for task, what in CTS_TASKS.items():
         runs = _cts_runs(exps, task)
-        h.append(f"<h3 id='ev-{task}'>Chapter 2, {html.escape(task)}: {html.escape(what)} — DQ | conventional</h3>")
+        matched = _cts_runs(exps, task, "conventional-matched")
+        h.append(_open(f"ev-{task}", f"Chapter 2, {task}: {what} — DQ | conventional"))
         if not runs:
             h.append("<p>No runs of both controllers.</p>")
+        if matched:
+            h.append("<p>Conventional at Table 2.5's gains (the thesis' gain comparison) and at the DQ law's gains "
+                     f"{html.escape(str(next(iter(matched.values()))['conventional'].get('gains')))} (the method "
+                     "comparison: same linearised stiffness per task direction).</p>")
         for T, r in runs.items():
-            h.append(f"<h4>{T:g} s</h4>" + _metric_rows({"DQ": r["dq"], "conventional": r["conventional"]}, CTS_KEYS))
-            h.append(_pair("DQ", _under(imgs, f"experiments/{task}/dq/{T:g}s/"), "conventional",
+            cols = {"DQ": r["dq"], "conventional (Table 2.5)": r["conventional"]}
+            if T in matched:
+                cols["conventional (matched gains)"] = matched[T]["conventional"]
+            h.append(f"<h4>{T:g} s</h4>" + _metric_rows(cols, CTS_KEYS))
+            h.append(_pair("DQ", _under(imgs, f"experiments/{task}/dq/{T:g}s/"), "conventional (Table 2.5)",
                            _under(imgs, f"experiments/{task}/conventional/{T:g}s/"), shown))
-    h.append("<h3 id='ev-finger-ik'>Chapter 3: finger-ik (Table 3.1)</h3>")
+            mi = _under(imgs, f"experiments/{task}/conventional-matched/{T:g}s/")
+            if mi:
+                h.append("<details><summary>conventional at matched gains: plots</summary>"
+                         + _pair("DQ", _under(imgs, f"experiments/{task}/dq/{T:g}s/"), "conventional (matched gains)",
+                                 mi, shown) + "</details>")
+        h.append("</details>")
+    h.append(_open("ev-finger-ik", "Chapter 3: finger-ik (Table 3.1)"))
     fi = exps.get("finger-ik")
     if isinstance(fi, dict):
         h.append(_metric_rows({f"λ {k}": v for k, v in fi.get("table_3_1", {}).items()},
-                              ["x_error_mm", "y_error_mm", "screw_error_norm", "time_to_1mm_s", "norm_rises"]))
-    h += [_img(p) for p in _under(imgs, "experiments/finger-ik/")]
+                              ["x_error_mm", "y_error_mm", "screw_error_norm", "time_to_1mm_s", "norm_rises",
+                               "norm_change_last_fifth", "settle_time_s", "log_fit_rate_per_s", "log_fit_r2"]))
+    h.append("<div class='pair'>" + "".join(_img(p) for p in _under(imgs, "experiments/finger-ik/")) + "</div>")
     shown.update(_under(imgs, "experiments/finger-ik/"))
-    h.append("<h3 id='ev-thumb-index'>Chapter 3: thumb-index (Table 3.2) | position-only</h3>")
+    h.append("</details>")
+    h.append(_open("ev-thumb-index", "Chapter 3: thumb-index (Table 3.2) | position-only"))
     for key in ("thumb-index", "thumb-index/position-only"):
         m = exps.get(key)
         if isinstance(m, dict):
             for rate, t in m.get("table_3_2", {}).items():
                 h.append(f"<p>{html.escape(key)}, {html.escape(rate)}</p>" + _metric_rows(
                     {f"λ {k}": v for k, v in t.items()}, ["x_error_mm", "y_error_mm", "z_error_mm",
-                                                          "rotation_error_deg", "screw_error_norm"]))
+                                                          "rotation_error_deg", "screw_error_norm",
+                                                          "norm_min", "norm_change_last_fifth", "settle_time_s"]))
     h.append(_pair("6-D relative pose", _under(imgs, "experiments/thumb-index/"), "position-only",
                    _under(imgs, "experiments/thumb-index-position-only/"), shown))
-    h.append("<h3 id='ev-rac'>Chapter 4: rac-screw — DQ | conventional</h3>")
-    rac = {c: exps.get(f"rac-screw/{c}") for c in ("dq", "conventional")}
-    if all(isinstance(v, dict) for v in rac.values()):
-        h.append(_metric_rows(rac, ["position_m_rms", "position_m_max", "orientation_rad_rms", "orientation_rad_max",
-                                    "twist_angular_rms", "twist_linear_rms", "torque_rate_rms", "torque_rms"]))
-    h.append(_pair("DQ", _under(imgs, "experiments/rac-screw/dq/"), "conventional",
+    h.append("</details>")
+    h.append(_open("ev-rac", "Chapter 4: rac-screw — DQ | conventional"))
+    rac = {c: exps.get(f"rac-screw/{c}") for c in ("dq", "conventional", "conventional-matched")}
+    rac = {("conventional (matched gains)" if c == "conventional-matched" else
+            "conventional (Table 4.1)" if c == "conventional" else "DQ"): v for c, v in rac.items() if isinstance(v, dict)}
+    if len(rac) >= 2:
+        h.append(_metric_rows(rac, ["gains", "duration_s", "position_m_rms", "position_m_max", "orientation_rad_rms",
+                                    "orientation_rad_max", "twist_angular_rms", "twist_linear_rms", "torque_rate_rms",
+                                    "torque_ripple_rms", "torque_rms", "setpoint_twist_start", "setpoint_twist_end"]))
+    h.append(_pair("DQ", _under(imgs, "experiments/rac-screw/dq/"), "conventional (Table 4.1)",
                    _under(imgs, "experiments/rac-screw/conventional/"), shown))
+    mi = _under(imgs, "experiments/rac-screw/conventional-matched/")
+    if mi:
+        h.append("<details><summary>conventional at matched gains: plots</summary>" + _pair(
+            "DQ", _under(imgs, "experiments/rac-screw/dq/"), "conventional (matched gains)", mi, shown) + "</details>")
+    h.append("</details>")
     keys = ["abs_position_m_max", "abs_orientation_rad_max", "rel_position_m_max", "rel_orientation_rad_max",
-            "shape_error_max_m_final", "planned_bend_deg", "achieved_end_tangent_angle_deg"]
+            "abs_position_m_max_early", "abs_position_m_max_late", "rel_position_m_max_early",
+            "rel_position_m_max_late", "shape_error_mean_m_final", "shape_error_max_m_final", "planned_end_to_end_m",
+            "absolute_frame_offset_from_centre_m", "planned_bend_deg", "achieved_end_tangent_angle_deg"]
     for anchor, a, b, title in (("ev-foam", "foam-bc", "foam-boc", "Chapter 5: foam, bend at the centre | off centre"),
                                 ("ev-rope", "rope-u", "rope-s", "Chapter 5: rope, U | S shape")):
-        h.append(f"<h3 id='{anchor}'>{html.escape(title)}</h3>")
+        h.append(_open(anchor, title))
         runs = {k: exps.get(f"{k}/dq") for k in (a, b) if isinstance(exps.get(f"{k}/dq"), dict)}
         if runs:
             h.append(_metric_rows(runs, keys))
         h.append(_pair(a, _under(imgs, f"experiments/{a}/"), b, _under(imgs, f"experiments/{b}/"), shown))
+        h.append("</details>")
     return h
 
 
@@ -417,14 +428,20 @@ def _claims_table(claims) -> str:
 
 
 def _errata_table(errata) -> str:
-    h = ["<div id='errata'><h2>Errata of the thesis</h2><table id='errata-table'><tr><th></th><th>erratum</th>"
-         "<th>status</th></tr>"]
-    for k, text in ERRATA.items():
-        st = errata[k]["status"]
-        cls = "ok" if st.startswith("confirmed") else "fail" if st == "refuted" else "v-not-checked"
-        h.append(f"<tr><td><a href='#erratum-{k}'>{k}</a></td><td>{html.escape(text)}</td>"
-                 f"<td class='{cls}'>{html.escape(st)}</td></tr>")
-    h.append("</table><p>Stated in full in <code>docs/errata.md</code> of the repository; evidence below.</p></div>")
+    h = ["<div id='errata'><h2>Errata of the thesis</h2>"]
+    for kind, title in (("error", "Thesis errors"), ("note", "Conventions and modelling notes")):
+        h.append(f"<h3>{title}</h3><table id='errata-table-{kind}' class='errata-table'><tr><th></th>"
+                 "<th>erratum</th><th>status</th></tr>")
+        for k, text in ERRATA.items():
+            if ERRATA_KIND[k] != kind:
+                continue
+            st = errata[k]["status"]
+            cls = "ok" if st == "confirmed" else "fail" if st == "refuted" else "v-not-checked"
+            h.append(f"<tr><td><a href='#erratum-{k}'>{k}</a></td><td>{html.escape(text)}</td>"
+                     f"<td class='{cls}' title='{html.escape(errata[k].get('check', ''))}'>{html.escape(st)}</td></tr>")
+        h.append("</table>")
+    h.append("<p>Stated in full, with the thesis lines, in <code>docs/errata.md</code> of the repository; each "
+             "status is the measured condition named beside it in the evidence table below.</p></div>")
     return "".join(h)
 
 
@@ -468,7 +485,7 @@ def _html(stages, errata, out, claims=None) -> str:
     if S["verify"].ok or S["verify"].result:
         v = S["verify"].result
         h.append(f"<h2 id='ev-verify'>Verification</h2><p>{sum(c['passed'] for c in v['checks'])} of "
-                 f"{len(v['checks'])} checks passed ({v['samples']} samples per check).</p><details open>"
+                 f"{len(v['checks'])} checks passed ({v['samples']} samples per check).</p><details>"
                  "<summary>checks</summary><table><tr><th>model</th><th>check</th><th>reference</th>"
                  "<th>max error</th><th>tolerance</th><th>result</th></tr>")
         for c in v["checks"]:
@@ -477,13 +494,15 @@ def _html(stages, errata, out, claims=None) -> str:
                      f"</td><td>{c['max_error']:.2e}</td><td>{c['tolerance']:.0e}</td>"
                      f"<td class='{cls}'>{'pass' if c['passed'] else 'FAIL'}</td></tr>")
         h.append("</table></details>")
-    h.append("<h2 id='ev-errata'>Errata: evidence</h2><table><tr><th></th><th>erratum</th><th>status</th>"
-             "<th>evidence</th></tr>")
+    h.append("<h2 id='ev-errata'>Errata: evidence</h2><details><summary>the measured condition and evidence of "
+             "each erratum</summary><table><tr><th></th><th>kind</th><th>erratum</th>"
+             "<th>status</th><th>check</th><th>evidence</th></tr>")
     for k, text in ERRATA.items():
         e = errata[k]
-        h.append(f"<tr id='erratum-{k}'><td>{k}</td><td>{html.escape(text)}</td><td>{html.escape(e['status'])}</td>"
-                 f"<td>{html.escape(e['evidence'])}</td></tr>")
-    h.append("</table>")
+        h.append(f"<tr id='erratum-{k}'><td>{k}</td><td>{'thesis error' if ERRATA_KIND[k] == 'error' else 'note'}"
+                 f"</td><td>{html.escape(text)}</td><td>{html.escape(e['status'])}</td>"
+                 f"<td>{html.escape(e.get('check', ''))}</td><td>{html.escape(e['evidence'])}</td></tr>")
+    h.append("</table></details>")
     imgs = _images(os.path.join(out, "experiments"), out)
     shown: set = set()
     if S["experiments"].ok:
@@ -491,10 +510,9 @@ def _html(stages, errata, out, claims=None) -> str:
         h += _experiments_html(S["experiments"].result, imgs, shown)
     rest = [p for p in imgs if p not in shown]
     if rest:
-        h.append("<h2>Other plots</h2>" + "".join(_img(p) for p in rest))
-    h.append("<script>window.addEventListener('load',function(){var im=document.images,ok=0;"
-             "for(var i=0;i<im.length;i++){if(im[i].complete&&im[i].naturalWidth>0)ok++;}"
-             "document.title='screwdq report: images '+ok+'/'+im.length;});</script></body></html>")
+        h.append("<h2>Other plots</h2><details><summary>" + f"{len(rest)} plots</summary><div class='pair'>"
+                 + "".join(_img(p) for p in rest) + "</div></details>")
+    h.append(SCRIPT + "</body></html>")
     return "\n".join(h)
 
 
@@ -503,8 +521,9 @@ def _markdown(stages, errata, claims=()) -> str:
     md = ["# screwdq report", "", "## Thesis claims", "", "| where | claim | thesis | ours | verdict | reason |",
           "|---|---|---|---|---|---|"]
     md += [f"| {c.chapter} | {c.claim} | {c.thesis} | {c.ours} | **{c.verdict}** | {c.reason} |" for c in claims]
-    md += ["", "## Errata", "", "| | erratum | status | evidence |", "|---|---|---|---|"]
-    md += [f"| {k} | {ERRATA[k]} | {errata[k]['status']} | {errata[k]['evidence']} |" for k in ERRATA]
+    md += ["", "## Errata", "", "| | kind | erratum | status | check | evidence |", "|---|---|---|---|---|---|"]
+    md += [f"| {k} | {ERRATA_KIND[k]} | {ERRATA[k]} | {errata[k]['status']} | {errata[k].get('check', '')} | "
+           f"{errata[k]['evidence']} |" for k in ERRATA]
     md += ["", "## Stages", "", "| stage | result | seconds |", "|---|---|---|"]
     md += [f"| {s.name} | {s.status} | {s.seconds:.1f} |" for s in stages]
     if S["bench"].ok:

@@ -440,14 +440,21 @@ def check_dual_arm(model: DualArmModel, samples: int = 1000, seed: int = 0):
         rand_rows.append({"theta_deg": [lo, hi], "samples": int(sel.sum()),
                           "max_gap_angular": _max(diff[sel][:, :3]) if sel.any() else None,
                           "max_gap_linear": _max(diff[sel][:, 3:]) if sel.any() else None})
+    # E6 holds when (i) the exact Jacobian matches FD, (ii) (2.33) matches it on the fixed-axis
+    # motions, (iii) off that set (2.33)'s gap exceeds the FD noise of the exact one 100-fold
+    gap_big = max(max(r["max_gap_angular"], r["max_gap_linear"]) for r in table)
+    e6 = (e_fd_table <= FD_TOL and max(e_fixed, e_zero) <= PIN_TOL and gap_big > 100 * max(e_fd_table, FD_TOL))
     findings.append({
-        "erratum": "E6", "status": "confirmed", "model": name,
+        "erratum": "E6", "status": "confirmed" if e6 else "refuted", "model": name,
+        "check": "E6: exact vs FD ≤ FD_TOL, (2.33) = exact on fixed-axis motions, gap > 100 × FD error elsewhere",
+        "measured": {"exact_vs_fd": e_fd_table, "fixed_axis_gap": max(e_fixed, e_zero), "max_gap": gap_big},
         "evidence": (f"(2.33) equals the exact derivative only when ω_t − ω_r lies along the "
                      f"relative axis (gap {max(e_fixed, e_zero):.1e}); otherwise its angular rows "
-                     f"differ by ½ tan(θ_rel/4) l_rel × (ω_t − ω_r): max entry gap "
-                     + ", ".join(f"{r['max_gap_angular']:.3g} at {r['theta_deg']:g}°"
+                     f"differ by ½ tan(θ_rel/4) l_rel × (ω_t − ω_r) and its linear rows by the same order: "
+                     f"max entry gap angular / linear "
+                     + ", ".join(f"{r['max_gap_angular']:.3g} / {r['max_gap_linear']:.3g} at {r['theta_deg']:g}°"
                                  for r in table if r["theta_deg"] in (1.0, 10.0, 45.0, 90.0, 179.0))
-                     + f" (rad/s per rad/s); vs FD of the thesis pose on random configurations "
+                     + f" (per rad/s of joint speed); vs FD of the thesis pose on random configurations "
                        f"(2.33) is off by up to {gap_fd:.3g}, the exact one by {e_fd_abs:.1e}"),
         "gap_table": table, "random_configurations": rand_rows})
 
@@ -498,8 +505,13 @@ def check_dual_arm(model: DualArmModel, samples: int = 1000, seed: int = 0):
     home_gap = float(np.linalg.norm(
         _poses_Rt(model.absolute_pose(q0, "thesis", sticks=(ident1, ident1))[None])[1]
         - _poses_Rt(model.absolute_pose(q0, "screw", sticks=(ident1, ident1))[None])[1]))
+    e9 = e_dqrob <= PIN_TOL and e_pred <= 1e-9 and float(dpos.max()) > 1e-6 and ori <= 1e-9
     findings.append({
-        "erratum": "E9", "status": "confirmed", "model": name, "home_position_difference_m": home_gap,
+        "erratum": "E9", "status": "confirmed" if e9 else "refuted", "model": name,
+        "check": "E9: thesis pose = DQ Robotics' to PIN_TOL, screw mid-point gap = ρ(1 − cos θ/2) to 1e-9 and > 1 µm",
+        "measured": {"dqrobotics_gap": e_dqrob, "closed_form_gap": e_pred, "max_position_difference_m":
+                     float(dpos.max()), "orientation_difference": ori},
+        "home_position_difference_m": home_gap,
         "evidence": (f"the thesis absolute pose (tip mid-point, q_r q_rel^½) equals DQ Robotics' "
                      f"x_2 (x_2* x_1)^½ with its decoupled log to {e_dqrob:.1e} on {int(sel.sum())} "
                      f"configurations once the relative pose is sign-normalised (scalar ≥ 0); without it "
@@ -530,8 +542,11 @@ def check_dual_arm(model: DualArmModel, samples: int = 1000, seed: int = 0):
         dist = max(dist, float(np.linalg.norm(dp)))
     checks.append(Check("E11 relative angular rows: base = R_r · reference frame", name,
                         "pinocchio R_r times the angular rows of (2.20) vs (2.35)", N, e_rot, PIN_TOL))
+    e11 = e_rot <= PIN_TOL and wtm > 1e-6
     findings.append({
-        "erratum": "E11", "status": "confirmed", "model": name,
+        "erratum": "E11", "status": "confirmed" if e11 else "refuted", "model": name,
+        "check": "E11: angular rows of (2.35) = R_r × those of (2.20) to PIN_TOL; missing WTM term > 1e-6 m/s",
+        "measured": {"frame_gap": e_rot, "wtm_term": wtm},
         "evidence": (f"(2.35) is the base-frame [ω_t − ω_r; v_t − v_r] (its angular rows are R_r times "
                      f"those of (2.20), to {e_rot:.1e}); a reference-frame relative error must be "
                      f"rotated to the base (error_twist_to_base) before it; even then it lacks the "
