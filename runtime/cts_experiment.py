@@ -563,19 +563,21 @@ def _plots(L, out, experiment, controller, duration):
 
     labels = ["r_w", "r_x", "r_y", "r_z", "d_w", "d_x", "d_y", "d_z"]
     for space, title in (("abs", "absolute"), ("rel", "relative")):
-        fig, axes = plt.subplots(2, 4, figsize=(13, 5), sharex=True)
-        for i, ax in enumerate(axes.ravel()):
+        # 4 rows (w, x, y, z) × 2 columns (primary r, dual d): readable in half the report's width
+        fig, axes = plt.subplots(4, 2, figsize=(8, 8), sharex=True)
+        for i in range(8):
+            ax = axes[i % 4, i // 4]
             ax.plot(L["t"], L[f"x_{space}_d"][:, i], "k--", lw=1, label="desired")
             ax.plot(L["t"], L[f"x_{space}"][:, i], lw=1.2, label="achieved")
-            ax.set_title(labels[i], fontsize=9)
-        for k in range(4):
-            axes[1, k].set_xlabel("t [s]")
-        axes[0, 0].set_ylabel("primary part r [-]")
-        axes[1, 0].set_ylabel("dual part d = ½ t r [m]")
+            ax.set_ylabel(labels[i])
+        for k in range(2):
+            axes[3, k].set_xlabel("t [s]")
+        axes[0, 0].set_title("primary part r [-]", fontsize=10)
+        axes[0, 1].set_title("dual part d = ½ t r [m]", fontsize=10)
         axes[0, 0].legend(fontsize=8)
         fig.suptitle(f"{experiment}, {controller}, {duration:g} s: {title} pose DQ components")
         save_figure(fig, out, f"{space}_dq_components")
-    fig, axes = plt.subplots(1, 2, figsize=(11, 3.5))
+    fig, axes = plt.subplots(1, 2, figsize=(8.5, 3.4))
     for space in ("abs", "rel"):
         e = L["errors"][space]
         axes[0].plot(L["t"], 1e3 * e[:, 0], label=space)
@@ -616,7 +618,8 @@ def _boxplots(logs, out, experiment, controller):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 4, figsize=(14, 3.6))
+    fig, axes = plt.subplots(2, 2, figsize=(8.5, 6))
+    axes = axes.ravel()
     Ts = list(logs)
     panels = [("abs", 0, 1e3, "absolute position error [mm]"), ("abs", 1, 1.0, "absolute orientation error [rad]"),
               ("rel", 0, 1e3, "relative position error [mm]"), ("rel", 1, 1.0, "relative orientation error [rad]")]

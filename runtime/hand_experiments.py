@@ -207,7 +207,8 @@ def finger_ik(out: str, gains=(0.1, 0.5, 1.0), rate: float = 2.0, duration: floa
 def convergence(t, norm) -> dict:
     """How far a run's screw-error norm has settled, and its exponential rate.
 
-    ``norm_change_last_fifth``: |norm(T) − norm(0.8 T)| / norm(0) (converged when small);
+    ``norm_change_last_fifth``: |norm(T) − norm(0.8 T)| / norm(0) (converged when small against
+    ``norm_final_over_start``, norm(T) / norm(0));
     ``norm_min``: the smallest norm of the run; ``log_fit_rate_per_s`` and ``log_fit_r2``: a
     least-squares line through log(norm) while the norm is above 1e-8 of its start (Fig. 3.3's
     exponential convergence: r² near 1, rate > 0); ``settle_time_s``: first time below 1 %
@@ -223,6 +224,7 @@ def convergence(t, norm) -> dict:
     below = np.flatnonzero(e <= 1e-8 * e0)
     settled = bool(np.any(e <= 0.01 * e0))
     out = {"norm_change_last_fifth": float(abs(e[-1] - e[k]) / e0), "norm_min": float(np.min(e)),
+           "norm_final_over_start": float(e[-1] / e0),
            "settled": settled, "settle_time_s": float(t[np.argmax(e <= 0.01 * e0)] if settled else t[-1])}
     n = int(below[0]) if below.size else len(e)      # fit until the norm first drops below 1e-8 of its start
     if n >= 3:

@@ -36,10 +36,40 @@ def write_metrics(folder: str, metrics: dict) -> str:
                         json.dumps(data, indent=2, sort_keys=True) + "\n", "metrics file")
 
 
+def readable(fig) -> None:
+    """Make a figure readable at the report's width: constrained layout (titles, tick labels and
+    legends get their own space; a figure that already chose a layout keeps it), tick labels
+    without an offset text (which otherwise collides with panel titles: full values instead) and
+    legends at least 8 pt."""
+    from matplotlib.ticker import AutoLocator, MaxNLocator, ScalarFormatter
+
+    try:
+        fig.set_layout_engine("constrained")
+    except RuntimeError:       # a layout engine that cannot be swapped (e.g. colorbars)
+        pass
+    width = fig.get_figwidth()
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            f = axis.get_major_formatter()
+            if isinstance(f, ScalarFormatter):
+                f.set_useOffset(False)
+        # full values are longer than offset ones: about one x tick per inch of the panel
+        if type(ax.xaxis.get_major_locator()) is AutoLocator:
+            ax.xaxis.set_major_locator(MaxNLocator(nbins=max(3, int(width * ax.get_position().width)),
+                                                   steps=[1, 2, 2.5, 5, 10]))
+        leg = ax.get_legend()
+        if leg is not None:
+            for t in leg.get_texts():
+                if t.get_fontsize() < 8:
+                    t.set_fontsize(8)
+
+
 def save_figure(fig, folder: str, name: str) -> str:
-    """Save a matplotlib figure as ``folder/name.png`` (atomically) and close it."""
+    """Save a matplotlib figure as ``folder/name.png`` (atomically, :func:`readable` first) and
+    close it."""
     import matplotlib.pyplot as plt
 
+    readable(fig)
     buf = io.BytesIO()
     try:
         fig.savefig(buf, dpi=110, bbox_inches="tight", format="png")

@@ -194,6 +194,7 @@ def _plots(L, out, controller, mismatch, centre, duration):
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
 
     tag = f"{controller}{', mismatched plant' if mismatch else ''}"
     t = L["t"]
@@ -224,7 +225,8 @@ def _plots(L, out, controller, mismatch, centre, duration):
     a = fig.add_subplot(111)
     a.plot(Pd[:, 0], Pd[:, 1], "k--", label="desired"); a.plot(P[:, 0], P[:, 1], label="achieved")
     a.plot(centre[0], centre[1], "r+", ms=12, label="line")
-    a.set_aspect("equal"); a.set_xlabel("x [m]"); a.set_ylabel("y [m]"); a.legend()
+    a.set_aspect("equal", adjustable="datalim"); a.set_xlabel("x [m]"); a.set_ylabel("y [m]"); a.legend()
+    a.xaxis.set_major_locator(MaxNLocator(4))          # equal aspect: a narrow panel, few x ticks
     fig.suptitle(f"rac-screw {tag}: tracked path (Fig. 4.7)")
     save_figure(fig, out, "path")
     fig, ax = plt.subplots(figsize=(8.5, 4))

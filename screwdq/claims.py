@@ -73,8 +73,9 @@ MARGIN = 0.05
 #: least 20 % of its peak beyond one rise and one fall, halved; 0 for a single hump) above which
 #: a run counts as oscillating.
 OSCILLATION = 0.5
-#: A hand run has converged when its screw-error norm changed by less than this fraction of its
-#: start over the last fifth of the run (``norm_change_last_fifth``).
+#: A hand run has converged when its error norm changed over the last fifth of the run by less
+#: than this fraction of its final value (or than 1e-3 of its start, for a norm at its floor):
+#: a decay still under way changes by about its own size and is not converged.
 CONVERGED = 0.01
 #: Duration of the RAC runs the thesis reports (§4.4) and of the chapter-5 runs: claims on
 #: tracking errors are checked at these durations only (shorter runs move faster).
@@ -562,13 +563,14 @@ def _converged(rows: dict, keys) -> tuple[bool, str]:
     """Every named run's norm settled (``norm_change_last_fifth`` < CONVERGED); the reason if not."""
     bad = []
     for k in keys:
-        c = _num(rows.get(k), "norm_change_last_fifth")
-        if c is None:
+        c, f = _num(rows.get(k), "norm_change_last_fifth"), _num(rows.get(k), "norm_final_over_start")
+        if c is None or f is None:
             return False, "the runs have no convergence metric"
-        if c >= CONVERGED:
-            bad.append(f"λ {k}: {c:.2g}")
-    return (not bad), ("not converged (norm change over the last fifth " + ", ".join(bad)
-                       + f" ≥ {CONVERGED:g} of the start): not checked (quick runs are too short)" if bad else "")
+        if c > max(CONVERGED * f, 1e-3):
+            bad.append(f"λ {k}: {c:.2g} of the start, final {f:.2g}")
+    return (not bad), ("not converged (norm change over the last fifth " + "; ".join(bad)
+                       + f"; converged: ≤ {CONVERGED:g} × final or 1e-3): not checked (the run is too short)"
+                       if bad else "")
 
 
 def _finger(exps) -> list[Claim]:

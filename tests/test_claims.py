@@ -62,7 +62,7 @@ def full_data():
                                                                         else 0.0)
                      for s in ("abs", "rel") for k in ("position_m", "orientation_rad") for a in ("rms", "oscillation")}
                 exps[f"{task}/{c}/{T:g}s"] = dict(m, gains=[250.0] * 4, rate_hz=100.0, duration_s=T)
-    conv = {"norm_change_last_fifth": 1e-4, "norm_rises": 0, "log_fit_rate_per_s": 1.0, "log_fit_r2": 0.99}
+    conv = {"norm_change_last_fifth": 1e-4, "norm_final_over_start": 0.05, "norm_rises": 0, "log_fit_rate_per_s": 1.0, "log_fit_r2": 0.99}
     exps["finger-ik"] = {"duration_s": 20.0, "table_3_1": {
         "0.1": dict(conv, x_error_mm=1.5, y_error_mm=3.9, time_to_1mm_s=20.0, settle_time_s=19.0),
         "0.5": dict(conv, x_error_mm=0.2, y_error_mm=0.37, time_to_1mm_s=4.0, settle_time_s=3.0),
@@ -173,7 +173,7 @@ def test_unconverged_or_short_runs_are_not_checked():
     c = _claims(d)
     for key in ("claim-table-3-2", "claim-table-3-2-magnitude", "claim-thumb-sync", "claim-rac-position",
                 "claim-rac-orientation-method", "claim-rope-u", "claim-rope-stable"):
-        assert c[key].verdict == "not checked" and "quick" in c[key].reason, c[key]
+        assert c[key].verdict == "not checked" and ("quick" in c[key].reason or "too short" in c[key].reason), c[key]
     assert c["claim-position-only"].verdict != "not checked"          # its own run converged
 
 

@@ -97,10 +97,105 @@ def test_report_in_chromium(quick_report):
     table = re.search(r'<table id="claims-table">(.*?)</table>', dom, re.S).group(1)
     rows = re.findall(r'<tr id="(claim-[^"]+)" data-verdict="([^"]+)">', table)
     assert len(rows) >= 25 and {v for _, v in rows} <= set(VERDICTS)
-    errata = re.search(r'<table id="errata-table">(.*?)</table>', dom, re.S).group(1)
-    assert len(re.findall(r"<tr>", errata)) == len(ERRATA) + 1
+    rows = sum(len(re.findall(r"<tr>", t)) - 1 for t in
+               re.findall(r'<table id="errata-table-(?:error|note)" class="errata-table">(.*?)</table>', dom, re.S))
+    assert rows == len(ERRATA)                      # thesis errors and notes, each erratum once
     # the summary is the first thing on the page: before the stages and every plot
     assert dom.index('id="claims-table"') < dom.index('id="stages"') < dom.index("<img")
+
+
+def test_report_readable_at_1400_px(quick_report, tmp_path):
+    """At a 1400 px wide window: the page with its sections folded is under 8000 px, every image
+    is shown at least at half its size with the sections open, every evidence link lands in a
+    section the page can open, and a screenshot of the page is taken (kept in the test's
+    temporary folder)."""
+    out, p = quick_report
+    exe = _chromium()
+    if not exe:
+        if os.environ.get("CI"):
+            pytest.fail("CI is set but no chromium is installed (.ci/run installs Debian's chromium)")
+        pytest.skip("chromium is not installed (Debian package chromium)")
+    args = [exe, "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars", "--window-size=1400,1000",
+            "--virtual-time-budget=10000"]
+    dom = subprocess.run(args + ["--dump-dom", (out / "index.html").as_uri()], capture_output=True, text=True,
+                         timeout=180).stdout
+    body = re.search(r"<body([^>]*)>", dom).group(1)
+    height = int(re.search(r'data-height="(\d+)"', body).group(1))
+    scale = float(re.search(r'data-min-image-scale="([\d.]+)"', body).group(1))
+    assert 1000 <= height < 8000, height
+    assert scale >= 0.5, scale
+    for anchor in re.findall(r'href="#([^"]+)"', dom):       # every in-page link has its target
+        assert f'id="{anchor}"' in dom, anchor
+    shot = tmp_path / "page.png"
+    subprocess.run(args + [f"--screenshot={shot}", (out / "index.html").as_uri()], capture_output=True,
+                   timeout=180)
+    head = shot.read_bytes()[:24]
+    assert head[:8] == b"\x89PNG\r\n\x1a\n" and int.from_bytes(head[16:20], "big") == 1400
+
+
+def _text_overlaps(fig):
+    """Pairs of visible, non-empty texts of a drawn figure whose boxes overlap by more than 2 px²."""
+    from itertools import combinations
+
+    from matplotlib.text import Text
+
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    texts = [fig._suptitle] + list(fig.texts)
+    for ax in fig.axes:
+        texts += [ax.title, ax._left_title, ax._right_title, ax.xaxis.label, ax.yaxis.label,
+                  ax.xaxis.get_offset_text(), ax.yaxis.get_offset_text()] + list(ax.texts)
+        for axis in (ax.xaxis, ax.yaxis):          # the ticks drawn (inside the view), not the tick pool
+            for tick in axis._update_ticks():
+                texts += [tick.label1, tick.label2]
+        if ax.get_legend() is not None:
+            texts += list(ax.get_legend().get_texts())
+    texts = list({id(t): t for t in texts if isinstance(t, Text)}.values())
+    boxes = [(t.get_text(), t.get_window_extent(r)) for t in texts if t.get_visible() and t.get_text().strip()]
+    out = []
+    for (a, ba), (b, bb) in combinations(boxes, 2):
+        w = min(ba.x1, bb.x1) - max(ba.x0, bb.x0)
+        h = min(ba.y1, bb.y1) - max(ba.y0, bb.y0)
+        if w > 0 and h > 0 and w * h > 2:
+            out.append((a, b))
+    return out
+
+
+def test_plots_have_no_overlapping_text(tmp_path, monkeypatch):
+    """The report's plots as saved (screwdq.runtime.output.save_figure): no two texts overlap —
+    titles, tick labels (no offset text), legends — including DQ components that vary in the
+    fifth digit, which an offset formatter would print as "+6.531e-1"."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import numpy as np
+    from matplotlib.figure import Figure
+
+    from screwdq.runtime import cts_experiment, rac_experiment
+
+    seen = []
+    orig = Figure.savefig
+
+    def savefig(self, *a, **k):
+        orig(self, *a, **k)
+        seen.append((self.get_suptitle(), _text_overlaps(self)))
+    monkeypatch.setattr(Figure, "savefig", savefig)
+    t = np.linspace(0, 2.5, 251)
+    x = np.tile([0.6531, 0.2706, 0.6533, -0.2706, 0.1, -0.2, 0.3, 0.05], (t.size, 1))
+    x = x + 1e-5 * np.sin(t)[:, None]
+    L = {"t": t, "x_abs": x, "x_abs_d": x + 1e-6, "x_rel": x, "x_rel_d": x - 1e-6,
+         "errors": {s: np.column_stack([1e-4 * np.abs(np.sin(3 * t)), 1e-3 * np.abs(np.cos(t))]) for s in ("abs", "rel")}}
+    cts_experiment._plots(L, str(tmp_path / "cts"), "cts-rel-rotation", "conventional", 1.5)
+    cts_experiment._boxplots({T: L for T in (8.0, 4.5, 1.5)}, str(tmp_path / "cts"), "cts-rel-rotation", "dq")
+    n = t.size
+    R = {"t": t, "e": 1e-5 * np.ones((n, 6)), "w_e": 1e-5 * np.ones((n, 6)), "tau": np.outer(np.sin(t), np.arange(7)),
+         "x": np.tile([1.0, 0, 0, 0, 0, 0.3, 0.2, 0.1], (n, 1)), "x_d": np.tile([1.0, 0, 0, 0, 0, 0.3, 0.2, 0.1], (n, 1))}
+    rac_experiment._plots(R, str(tmp_path / "rac"), "dq", False, [0.6, 0.1, 0.3], 2.0)
+    rp._bench_chart({"rows": [_row("fk", 100.0, 200.0, "ratio >= 2", False), _row("fk_jacobian", 150.0, 300.0),
+                              _row("py_single_fk", 900.0, 800.0, section="python")]}, str(tmp_path))
+    assert len(seen) >= 8
+    bad = [(title, o) for title, o in seen if o]
+    assert not bad, bad
 
 
 def _stub(monkeypatch, bench_rows=()):
@@ -123,7 +218,10 @@ def test_failed_stage_is_shown_and_others_run(tmp_path, monkeypatch):
     stages = json.loads((tmp_path / "r" / "report.json").read_text())["stages"]
     assert stages["count"]["ok"] and not stages["bench"]["ok"] and stages["bench"]["status"] == "FAILED"
     claims = json.loads((tmp_path / "r" / "report.json").read_text())["claims"]
-    assert {c["verdict"] for c in claims} == {"not checked", "reproduced"}   # only the DQ product is computed
+    # without run data only the costs counted from the symbolic graphs have a verdict
+    assert {c["key"] for c in claims if c["verdict"] != "not checked"} == {
+        "claim-cost-product", "claim-text-dq-cheaper", "claim-cost-screw-exp", "claim-cost-htm-dh-fk",
+        "claim-cost-dq-dh-fk"}
 
 
 def _row(name, ours, pin, target=None, met=None, **kw):
