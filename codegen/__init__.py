@@ -21,7 +21,7 @@ import casadi as ca
 from screwdq import models
 from screwdq.atomic import atomic_folder, check_replaceable
 from screwdq.errors import InputError
-from screwdq.models.ar10 import PARAMS_FILE, hand_functions
+from screwdq.models.ar10 import PARAMS_FILE, hand_functions, load_params
 from screwdq.models.control import function_meanings
 from screwdq.models.control import LAW_CHECKS, control_functions
 from screwdq.models.dynamics import has_inertias
@@ -132,13 +132,20 @@ def _dual_library(d) -> Library:
                    lambda prefix, entries: cycle.cycle_files(prefix, d.name, entries, d.n))
 
 
+#: The shipped hand's library: named after its hand file (models/ar10/ar10.yaml).
+HAND_LIBRARY = os.path.splitext(os.path.basename(PARAMS_FILE))[0]
+
+
 def _hand_library(name: str) -> Library:
-    entries = [(k, f, f"AR10 hand: {k.replace('_', ' ')} (thesis chapter 3, models/ar10/ar10.yaml)")
+    label = name.upper()
+    entries = [(k, f, f"{label} hand: {k.replace('_', ' ')} (thesis chapter 3, models/{name}/{name}.yaml)")
                for k, f in hand_functions()]
     with open(PARAMS_FILE, "rb") as fh:
         digest = hashlib.sha256(fh.read()).hexdigest()
-    notes = ("AR10 hand (index finger with the crossed four-bar, thumb with skew axes) and the hand on "
-             "Baxter's right wrist;\ndimensions from models/ar10/ar10.yaml (SHA-256 " + digest + ").")
+    mount = load_params()["mount"]
+    notes = (f"{label} hand (index finger with the crossed four-bar, thumb with skew axes) and the hand on "
+             f"{mount['robot'].capitalize()}'s {mount['arm']} wrist;\ndimensions from models/{name}/{name}.yaml "
+             "(SHA-256 " + digest + ").")
     return Library(entries, {"model": name, "source_hash": digest}, notes, None)
 
 
@@ -166,7 +173,7 @@ def _register_builtin():
         TARGETS[t.name] = t                    # chains first, then the dual arms, then the hand
     for t in robots:
         TARGETS.setdefault(t.name, t)
-    register_target("ar10", lambda: _hand_library("ar10"))
+    register_target(HAND_LIBRARY, lambda: _hand_library(HAND_LIBRARY))
 
 
 _register_builtin()

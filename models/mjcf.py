@@ -17,10 +17,10 @@ robot's common frame: z up, gravity −9.81 m/s² along −z).  Arms of one URDF
 same mount and disjoint chains share one tree (Baxter, PR2, TALOS); any other arm is a
 copy of its URDF of its own (two Pandas).  :func:`scene_names` maps each arm to its
 MuJoCo joint and site names (the URDF's, prefixed ``<arm>_`` when arms would share
-them).  Position servos: Baxter's hand-tuned :data:`BAXTER_SERVO` for Baxter's URDF
-(:data:`HAND_TUNED_SERVOS`; derived gains change its chapter-2 errors by up to 2×), for
-every other robot :func:`derived_servo_gains` from the URDF inertias, with Baxter's lag
-τ = kv/kp = 0.05 s.
+them).  Position servos: the robot file's ``tasks.servo`` table when it has one (Baxter's
+hand-tuned gains: derived gains change its chapter-2 errors by up to 2×), else
+:func:`derived_servo_gains` from the URDF inertias with the lag τ = kv/kp = 0.05 s of
+the thesis robot's table.
 """
 from __future__ import annotations
 
@@ -35,25 +35,16 @@ from screwdq.errors import InputError
 from .placement import placement_se3
 from .urdf_import import frame_id, load_pinocchio_model
 
-#: Position-servo model for the kinematic experiments (E12): kp [N·m/rad], kv [N·m·s/rad]
-#: per joint group of Baxter, with joint damping and armature (rotor inertia) in the MJCF.
-#: Chosen so each joint settles in ~0.1–0.2 s (a compliant, lagging servo like Baxter's SEAs).
-BAXTER_SERVO = {"s0": (800, 40), "s1": (1200, 60), "e0": (600, 30), "e1": (600, 30),
-                "w0": (200, 8), "w1": (200, 8), "w2": (100, 4)}
-BAXTER_ARMATURE = 0.05
-BAXTER_DAMPING = 0.5
-BAXTER_LOCK = ("head_pan", "l_gripper_l_finger_joint", "l_gripper_r_finger_joint",
-               "r_gripper_l_finger_joint", "r_gripper_r_finger_joint")
-BAXTER_SITES = ("right_hand_link", "left_hand_link")
 #: Height of the (collision-free, decorative) floor plane in the world [m].
 FLOOR_Z = -0.9
 #: Position servos of any robot (:func:`derived_servo_gains`): time constant τ = kv/kp [s]
-#: (Baxter's table: 0.05 s at the shoulders and elbows, 0.04 s at the wrists), damping
-#: ratio ζ of each joint's servo on its reflected inertia, rotor armature and joint damping.
+#: (the thesis robot's hand-tuned table: 0.05 s at the shoulders and elbows, 0.04 s at the
+#: wrists), damping ratio ζ of each joint's servo on its reflected inertia, rotor armature
+#: [kg m²] and joint damping [N m s/rad] of every position-servo scene (servo hardware).
 SERVO_TIME_CONSTANT = 0.05
 SERVO_DAMPING_RATIO = 1.0
-SERVO_ARMATURE = BAXTER_ARMATURE
-SERVO_DAMPING = BAXTER_DAMPING
+SERVO_ARMATURE = 0.05
+SERVO_DAMPING = 0.5
 
 
 def _fmt(v) -> str:
@@ -229,27 +220,6 @@ def _servo_gains(joint: str, servo) -> tuple[float, float]:
     return 100.0, 10.0
 
 
-def baxter_servo(lag: float = 1.0) -> dict:
-    """Servo gains with the lag ``τ = kv/kp`` scaled by ``lag`` (kp divided, kv kept)."""
-    if not lag > 0:
-        raise InputError(f"servo lag factor must be positive, got {lag}")
-    return {k: (kp / lag, kv) for k, (kp, kv) in BAXTER_SERVO.items()}
-
-
-def baxter_mjcf(actuator: str = "position", servo_lag: float = 1.0) -> str:
-    """Both Baxter arms (grippers and head locked), URDF inertias, hand-frame sites:
-    :func:`robot_mjcf` of the shipped ``baxter`` robot file with :data:`BAXTER_SERVO`.
-
-    ``servo_lag`` scales the position servos' lag (1 = :data:`BAXTER_SERVO`).  The
-    position-servo variant has rotor armature and joint damping (servo hardware);
-    the torque variant is the URDF's rigid-body model alone (no armature, no
-    damping), so a controller with the URDF dynamics has an exact plant.
-    """
-    from . import load_robot
-
-    return robot_mjcf(load_robot("baxter"), actuator, servo_lag, servo=BAXTER_SERVO)
-
-
 class SceneNames(NamedTuple):
     """One arm's names in the MuJoCo scene of :func:`robot_mjcf`."""
 
@@ -368,29 +338,11 @@ def derived_servo_gains(robot, start=None, servo_lag: float = 1.0, armature: flo
     return out
 
 
-#: Hand-tuned position servos of known URDFs (example-robot-data path → joint-suffix table):
-#: used instead of :func:`derived_servo_gains` for a robot whose every arm is of that URDF.
-HAND_TUNED_SERVOS = {"baxter_description/urdf/baxter.urdf": BAXTER_SERVO}
-
-
-def hand_tuned_servo(robot) -> dict | None:
-    """The hand-tuned servo table of the robot's URDF (:data:`HAND_TUNED_SERVOS`), or None."""
-    import os
-
-    from .urdf_import import example_robot_data_dir
-
-    urdfs = {os.path.realpath(a.urdf) for a in robot.spec.arms}
-    if len(urdfs) != 1:
-        return None
-    try:
-        erd = example_robot_data_dir()
-    except InputError:
-        return None
-    for rel, table in HAND_TUNED_SERVOS.items():
-        path = os.path.join(erd, rel)
-        if os.path.exists(path) and os.path.realpath(path) in urdfs:
-            return table
-    return None
+def robot_servo(robot) -> dict | None:
+    """The robot file's position-servo table (``tasks.servo``: joint-name suffix → ``(kp, kv)``),
+    or None (the gains are then :func:`derived_servo_gains`)."""
+    tasks = robot.spec.tasks
+    return None if tasks is None else tasks.servo_table()
 
 
 def robot_mjcf(robot, actuator: str = "position", servo_lag: float = 1.0, servo=None, start=None,
@@ -409,8 +361,8 @@ def robot_mjcf(robot, actuator: str = "position", servo_lag: float = 1.0, servo=
     ``motor`` (torque, URDF effort limits, the bare rigid-body model) or ``none``.
     Position gains: ``servo`` — a joint-name-suffix → ``(kp, kv)`` table (lag scaled by
     ``servo_lag``), ``"derived"`` (:func:`derived_servo_gains` at ``start``: ``{arm: q}``),
-    or None: the URDF's hand-tuned table (:func:`hand_tuned_servo`, Baxter's
-    :data:`BAXTER_SERVO`) if it has one, else derived.
+    or None: the robot file's ``tasks.servo`` table (:func:`robot_servo`) if it has one,
+    else derived.  A table must match every joint of the scene (else InputError).
     """
     _check_actuator(actuator)
     if not servo_lag > 0:
@@ -421,14 +373,22 @@ def robot_mjcf(robot, actuator: str = "position", servo_lag: float = 1.0, servo=
     trees = _robot_trees(robot)
     gains = {}
     if servos:
+        from_file = servo is None and robot_servo(robot) is not None
         if servo is None:
-            servo = hand_tuned_servo(robot) or "derived"
+            servo = robot_servo(robot) or "derived"
         if isinstance(servo, str):
             if servo != "derived":
                 raise InputError(f"servo must be a gain table, 'derived' or None, got {servo!r}")
             gains = derived_servo_gains(robot, start, servo_lag, armature)
         else:
             table = {k: (kp / servo_lag, kv) for k, (kp, kv) in servo.items()}
-            gains = {n: _servo_gains(n, table) for t in trees for n in t.names.values()}
+            joints = [t.names.get(n, n) for t in trees for n in list(t.model.names)[1:]]
+            if from_file:
+                bare = [n for n in joints if not any(n.endswith(k) for k in table)]
+                if bare:
+                    raise InputError(f"robot file {robot.spec.path}: tasks.servo has no gains for joint(s) "
+                                     f"{', '.join(bare)} (each joint name must end with one of "
+                                     f"{', '.join(table)})")
+            gains = {n: _servo_gains(n, table) for n in joints}
     return _emit(trees, actuator, gains, armature, damping, model_name or f"{robot.name}_{actuator}", timestep,
                  servos if gravity_compensation is None else gravity_compensation, floor)

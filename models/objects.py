@@ -1,16 +1,16 @@
-"""Deformable objects held by both Baxter grippers, for the chapter-5 experiments (thesis §5.3).
+"""Deformable objects held by the two hands of a dual arm, for the chapter-5 experiments (thesis §5.3).
 
-Scene builders that add an object to the Baxter MJCF of
-:func:`screwdq.models.mjcf.baxter_mjcf` by editing its XML tree (that module is
-not changed).  Everything is computed from the hand-site poses at the initial
-configuration (``right_hand_link`` / ``left_hand_link``, base = MuJoCo world),
-so the same inputs give byte-identical XML.
+Scene builders that add an object to a robot's MJCF (:func:`screwdq.models.mjcf.robot_mjcf`,
+position servos) by editing its XML tree.  Everything is computed from the poses of the two
+hand sites (``sites``: the reference and tool arms' tip sites, e.g. Baxter's
+``right_hand_link`` / ``left_hand_link``; base = MuJoCo world) at the initial configuration,
+so the same inputs give byte-identical XML; the hand bodies are the bodies carrying the sites.
 
 * **Foam** (§5.3.1): a ``flexcomp`` grid, ``dim="3"``, ``dof="full"`` (one body
   with three slide joints per node), linear elasticity (``<elasticity young
   poisson damping>``) spanning the two hand sites.  The nodes of the first
   ``grip`` node layers at each end are held by the grippers with ``connect``
-  equality constraints (node body ↔ ``right_w2`` / ``left_w2``).  MuJoCo
+  equality constraints (node body ↔ the hand bodies, Baxter's ``right_w2`` / ``left_w2``).  MuJoCo
   computes the hand-side anchor of a connect from ``qpos0`` (arms straight), so
   :attr:`ObjectScene.anchors` lists the anchors in the hand-body frame for the
   initial configuration; the runtime writes them into ``eq_data[3:6]``.
@@ -19,7 +19,7 @@ so the same inputs give byte-identical XML.
   discrete-time implicit integrator; also implicit in the servos' kv).
 * **Rope** (§5.3.2): a chain of capsules with ball joints (MuJoCo 4 removed
   ``<composite>`` and does not bundle the cable plugin), root on a free joint;
-  the first segment is welded to ``right_w2``, the last to ``left_w2``
+  the first segment is welded to the reference hand body, the last to the tool's
   (``relpose`` = the initial grasp).  Vertical posts (static capsules) at the
   hinges the rope is to be wound around.  The rope carries ``gravcomp="1"``:
   the task is planar, as if the rope lay on a frictionless table.
@@ -28,26 +28,34 @@ Neither object collides with the robot (the robot's geoms are collision-free);
 the rope collides with the posts only.
 
 >>> import numpy as np
+>>> from screwdq.models import load_robot
+>>> from screwdq.models.mjcf import robot_mjcf
+>>> held = HeldBy(robot_mjcf(load_robot("baxter")), ("right_hand_link", "left_hand_link"))
 >>> R = np.column_stack([[1, 0, 0], [0, 0, -1], [0, 1, 0]])
 >>> L = np.column_stack([[1, 0, 0], [0, 0, 1], [0, -1, 0]])
->>> s = foam_scene((R, [0.75, -0.2, 0.25]), (L, [0.75, 0.2, 0.25]), count=(5, 2, 2))
+>>> s = foam_scene(held, (R, [0.75, -0.2, 0.25]), (L, [0.75, 0.2, 0.25]), count=(5, 2, 2))
 >>> len(s.anchors), s.nodes.shape
 (16, (20, 3))
->>> s.xml == foam_scene((R, [0.75, -0.2, 0.25]), (L, [0.75, 0.2, 0.25]), count=(5, 2, 2)).xml
+>>> s.xml == foam_scene(held, (R, [0.75, -0.2, 0.25]), (L, [0.75, 0.2, 0.25]), count=(5, 2, 2)).xml
 True
 """
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
 from screwdq.errors import InputError
 
-from .mjcf import baxter_mjcf
 
-HAND_BODIES = {"right_hand_link": "right_w2", "left_hand_link": "left_w2"}
+class HeldBy(NamedTuple):
+    """The robot holding an object: its MJCF (position servos) and the two hand sites
+    (reference arm's, tool arm's)."""
+
+    xml: str
+    sites: tuple
 
 
 @dataclass
@@ -106,22 +114,30 @@ def _pose(hand, what):
     return R, p
 
 
-def _hand_body_poses(root, hands) -> dict:
-    """World poses of ``right_w2`` / ``left_w2`` from the hand-site poses (site offset read from the XML)."""
-    out = {}
-    for site, (R, p) in hands.items():
-        body_name = HAND_BODIES[site]
-        body = root.find(f".//body[@name='{body_name}']")
+def _hand_body_poses(root, hands) -> list:
+    """``[(body name, (R, p))]``: the world poses of the bodies carrying the hand sites, from the
+    hand-site poses (site offset read from the XML)."""
+    out = []
+    for site, (R, p) in hands:
+        body = next((b for b in root.iter("body") if b.find(f"site[@name='{site}']") is not None), None)
+        if body is None:
+            raise InputError(f"the robot's MJCF has no body with the hand site {site!r}")
+        body_name = body.get("name")
         s = body.find(f"site[@name='{site}']")
         ps = np.array([float(v) for v in s.get("pos").split()])
         Rs = _rot_from_quat([float(v) for v in s.get("quat", "1 0 0 0").split()])
         Rb = R @ Rs.T
-        out[body_name] = (Rb, p - Rb @ ps)
+        out.append((body_name, (Rb, p - Rb @ ps)))
     return out
 
 
-def _base_tree(servo_lag: float, integrator: str):
-    root = ET.fromstring(baxter_mjcf("position", servo_lag))
+def _base_tree(held: HeldBy, integrator: str):
+    try:
+        xml, sites = held
+        site_r, site_t = sites
+    except (TypeError, ValueError):
+        raise InputError("the holding robot must be a HeldBy(xml, (reference site, tool site))") from None
+    root = ET.fromstring(xml)
     root.find("option").set("integrator", integrator)
     # the arms' joint damping/armature move from <default> onto the arm joints, so that
     # the object's joints (flex nodes may have none) do not inherit them
@@ -156,12 +172,12 @@ def beam_frame(p_r, p_t, up=(0.0, 0.0, 1.0)) -> np.ndarray:
     return np.column_stack([x, np.cross(z, x), z])
 
 
-def foam_scene(hand_r, hand_t, width: float = 0.05, thickness: float = 0.05,
+def foam_scene(held: HeldBy, hand_r, hand_t, width: float = 0.05, thickness: float = 0.05,
                count=(9, 3, 3), young: float = 1.0e5, poisson: float = 0.3, damping: float = 0.002,
-               mass: float = 0.05, grip: int = 2, servo_lag: float = 1.0) -> ObjectScene:
-    """Baxter holding a foam beam between its hand sites (§5.3.1).
+               mass: float = 0.05, grip: int = 2) -> ObjectScene:
+    """A robot (``held``: its MJCF and hand sites) holding a foam beam between its hand sites (§5.3.1).
 
-    ``hand_r``, ``hand_t``: ``(R, p)`` of the right / left hand sites (base frame)
+    ``hand_r``, ``hand_t``: ``(R, p)`` of the reference / tool hand sites (base frame)
     at the initial configuration; the beam spans ``p_r → p_t`` (its length), is
     ``width`` deep along the beam frame's y and ``thickness`` high along z
     (:func:`beam_frame`); ``count`` nodes along (axis, y, z); ``young`` [Pa],
@@ -175,8 +191,8 @@ def foam_scene(hand_r, hand_t, width: float = 0.05, thickness: float = 0.05,
         raise InputError(f"foam count {count} too small for grip = {grip} layers at each end")
     if not (young > 0 and 0 <= poisson < 0.5 and mass > 0 and width > 0 and thickness > 0):
         raise InputError("foam: young, mass and sizes must be positive and 0 ≤ poisson < 0.5")
-    root = _base_tree(servo_lag, "discrete")
-    hands = _hand_body_poses(root, {"right_hand_link": (R_r, p_r), "left_hand_link": (R_t, p_t)})
+    root = _base_tree(held, "discrete")
+    hands = _hand_body_poses(root, [(held.sites[0], (R_r, p_r)), (held.sites[1], (R_t, p_t))])
     length = float(np.linalg.norm(p_t - p_r))
     F = beam_frame(p_r, p_t)
     centre = (p_r + p_t) / 2
@@ -200,8 +216,7 @@ def foam_scene(hand_r, hand_t, width: float = 0.05, thickness: float = 0.05,
     if eq is None:
         eq = ET.SubElement(root, "equality")
     anchors = []
-    for side, body, layers in (("r", "right_w2", range(grip)), ("t", "left_w2", range(nx - grip, nx))):
-        Rb, pb = hands[body]
+    for side, (body, (Rb, pb)), layers in (("r", hands[0], range(grip)), ("t", hands[1], range(nx - grip, nx))):
         for ix in layers:
             for k in range(ny * nz):
                 i = ix * ny * nz + k
@@ -225,11 +240,10 @@ def foam_centreline(node_xyz, count) -> np.ndarray:
     return np.asarray(node_xyz, float).reshape(nx, ny * nz, 3).mean(axis=1)
 
 
-def rope_scene(hand_r, hand_t, posts=(), segments: int = 30, radius: float = 0.006,
+def rope_scene(held: HeldBy, hand_r, hand_t, posts=(), segments: int = 30, radius: float = 0.006,
                mass: float = 0.05, damping: float = 0.002, post_radius: float = 0.012,
-               post_height: float = 0.3, post_axis=(0.0, 0.0, 1.0), friction: float = 0.2,
-               servo_lag: float = 1.0) -> ObjectScene:
-    """Baxter holding a rope (capsule chain, ball joints) between its hand sites, with posts (§5.3.2).
+               post_height: float = 0.3, post_axis=(0.0, 0.0, 1.0), friction: float = 0.2) -> ObjectScene:
+    """A robot (``held``) holding a rope (capsule chain, ball joints) between its hand sites, with posts (§5.3.2).
 
     The rope runs straight from the right hand site to the left one (its
     length), ``segments`` capsules of ``radius``; ``posts`` are base-frame
@@ -241,8 +255,8 @@ def rope_scene(hand_r, hand_t, posts=(), segments: int = 30, radius: float = 0.0
     R_t, p_t = _pose(hand_t, "left hand pose")
     if segments < 3 or not (radius > 0 and mass > 0):
         raise InputError("rope: need ≥ 3 segments, positive radius and mass")
-    root = _base_tree(servo_lag, "implicitfast")
-    hands = _hand_body_poses(root, {"right_hand_link": (R_r, p_r), "left_hand_link": (R_t, p_t)})
+    root = _base_tree(held, "implicitfast")
+    hands = _hand_body_poses(root, [(held.sites[0], (R_r, p_r)), (held.sites[1], (R_t, p_t))])
     length = float(np.linalg.norm(p_t - p_r))
     F = beam_frame(p_r, p_t)
     seg = length / segments
@@ -258,7 +272,7 @@ def rope_scene(hand_r, hand_t, posts=(), segments: int = 30, radius: float = 0.0
             body = ET.SubElement(parent, "body", name=f"rope_{i}", pos=f"{seg:.12g} 0 0", gravcomp="1")
             ET.SubElement(body, "joint", name=f"rope_j{i}", type="ball", damping=f"{damping:g}",
                           armature="1e-5")
-        # the Baxter MJCF compiles with inertiafromgeom="false": explicit rod inertia
+        # the robot MJCF compiles with inertiafromgeom="false": explicit rod inertia
         ET.SubElement(body, "inertial", pos=f"{seg / 2:.12g} 0 0", mass=f"{m_seg:.12g}",
                       diaginertia=_f([m_seg * radius ** 2 / 2] + [m_seg * (3 * radius ** 2 + seg ** 2) / 12] * 2))
         ET.SubElement(body, "geom", type="capsule", size=f"{radius:g}",
@@ -280,8 +294,7 @@ def rope_scene(hand_r, hand_t, posts=(), segments: int = 30, radius: float = 0.0
     eq = root.find("equality")
     if eq is None:
         eq = ET.SubElement(root, "equality")
-    for name, body_name, seg_index in (("grip_r", "right_w2", 0), ("grip_t", "left_w2", segments - 1)):
-        Rb, pb = hands[body_name]
+    for name, (body_name, (Rb, pb)), seg_index in (("grip_r", hands[0], 0), ("grip_t", hands[1], segments - 1)):
         ps = p_r + F[:, 0] * seg * seg_index                 # segment origin, frame F
         Rrel = F.T @ Rb
         prel = F.T @ (pb - ps)

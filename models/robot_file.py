@@ -22,6 +22,9 @@ cooperative dual arm::
     # optional virtual sticks (EE -> stick tip, EE frame), as dual.sticks:
     #   dual: {reference: right, tool: left,
     #          sticks: {reference: {position: [0, 0, 0.1], quaternion_wxyz: [1, 0, 0, 0]}}}
+    # optional experiment set-up (start posture, servo gains, task sizes): see
+    # screwdq.models.robot_tasks
+    #   tasks: {posture: {right: [...]}, servo: {joint1: [100, 5]}, planner: {centre: [...]}}
 
 The common frame is the world of the robot's MuJoCo scene: z up, gravity −9.81 m/s²
 along −z.  ``placement`` (default identity) is the pose of the arm's base link in it.
@@ -47,11 +50,12 @@ from .chain_model import ChainModel
 from .dual_arm import DualArmModel
 from .dynamics import has_inertias
 from .placement import make_placement, place_table
+from .robot_tasks import TaskSpec, task_spec
 from .screw_table import IDENTITY_PLACEMENT, ScrewTable
 from .urdf_import import example_robot_data_dir, table_from_urdf
 from .yaml_io import load_yaml
 
-_TOP_KEYS = {"name", "urdf", "arms", "dual"}
+_TOP_KEYS = {"name", "urdf", "arms", "dual", "tasks"}
 _ARM_KEYS = {"name", "urdf", "base", "tip", "placement"}
 _PLACEMENT_KEYS = {"position", "quaternion_wxyz"}
 _DUAL_KEYS = {"reference", "tool", "sticks"}
@@ -89,6 +93,8 @@ class RobotFile:
     path: str
     arms: tuple[ArmSpec, ...]
     dual: DualSpec | None = None
+    #: the optional ``tasks:`` key (:mod:`screwdq.models.robot_tasks`): experiment set-up
+    tasks: TaskSpec | None = None
 
     def arm(self, name: str) -> ArmSpec:
         for a in self.arms:
@@ -204,7 +210,8 @@ def robot_from_dict(data, path: str) -> RobotFile:
         dual = DualSpec(d["reference"], d["tool"],
                         _placement(sticks.get("reference"), f"{label}: dual.sticks.reference"),
                         _placement(sticks.get("tool"), f"{label}: dual.sticks.tool"))
-    return RobotFile(name, os.path.abspath(path), tuple(arms), dual)
+    tasks = task_spec(data.get("tasks"), label, {n: None for n in names})
+    return RobotFile(name, os.path.abspath(path), tuple(arms), dual, tasks)
 
 
 def read_robot_file(path: str) -> RobotFile:

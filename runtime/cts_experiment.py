@@ -11,13 +11,13 @@ VS-tip frames aligned with the base (z up, x forward).  Tasks
 * ``cts-rel-rotation``: the relative pose rotates 40° about x of the initial
   right VS-tip frame; the absolute pose is held.
 
-Any robot file with a ``dual:`` pair runs the same tasks (``model=``): the set-up is
-Baxter's relative to the centre between the arms, its lengths (mid-point offset, hand
-gap, the 0.20 m) scaled by the arms' reach over Baxter's, the 40° kept
-(:func:`start_configuration`); the scene is :func:`~screwdq.models.mjcf.robot_mjcf`'s
-(Baxter's hand-tuned servos, any other robot's derived from its inertias with the
-same lag τ ≈ 0.05 s); the control step is the robot's ``<name>_dual`` generated C
-(:func:`screwdq.codegen.clib.load_dual_library`).
+Any robot file with a ``dual:`` pair runs the same tasks (``model=``): the set-up is the
+robot file's ``tasks.cts`` (Baxter's: the thesis' mid-point, hand gap and translation), else
+the thesis set-up in units of the arms' reach relative to the centre between the arms, the
+40° kept (:func:`start_configuration`); the scene is :func:`~screwdq.models.mjcf.robot_mjcf`'s
+(the robot file's ``tasks.servo`` gains — Baxter's hand-tuned table — else derived from its
+inertias with the same lag τ ≈ 0.05 s); the control step is the robot's ``<name>_dual``
+generated C (:func:`screwdq.codegen.clib.load_dual_library`).
 
 Controllers: the ``cts`` laws of :mod:`screwdq.models.laws`, gains of Table 2.5 —
 ``dq`` (default): exact absolute Jacobian (E6), (2.20), (A.73), λ = 250;
@@ -29,7 +29,7 @@ whole control step in the generated C (J, ξ, poses), resolves redundancy with
 OSQP (damped least squares, joint position and velocity limits) and sends
 ``q_cmd = q + Δt q̇`` to the position servos — the thesis' integrator.  E12:
 with an ideal servo that integrator is unstable for λΔt > 2 (here 2.5–5); the
-simulated servos (kp/kv of :data:`~screwdq.models.mjcf.BAXTER_SERVO`; other robots:
+simulated servos (kp/kv of the robot file's ``tasks.servo``; else
 :func:`~screwdq.models.mjcf.derived_servo_gains`) lag like Baxter's, which is what makes
 the thesis' gains usable; the effective first-order gain is about ``λ Δt kp/kv`` (see
 the report in metrics.json).  Joint velocity limits are the URDF's, mapped through the
@@ -47,9 +47,10 @@ import pinocchio as pin
 
 from screwdq import models
 from screwdq.codegen.clib import load_dual_library, load_target_library
+from screwdq.models.robot_tasks import check_posture
 from screwdq.errors import InputError
 from screwdq.models import laws
-from screwdq.models.mjcf import baxter_servo, hand_tuned_servo, robot_mjcf, scene_names
+from screwdq.models.mjcf import robot_mjcf, robot_servo, scene_names
 from screwdq.models.se3 import dq_to_se3, se3_to_dq
 from screwdq.symbolic.screw import screw_error
 from screwdq.symbolic.trajectory import setpoint_functions
@@ -67,11 +68,15 @@ RATE = 100.0
 #: Table 2.5 gains of each controller, :class:`~screwdq.symbolic.kinematic_control.CTSGains`.
 GAINS = {law.name: law.gains for law in laws.laws("cts")}
 
-HAND_GAP = 0.30          # distance between the hands [m]
-STICK = HAND_GAP / 2     # virtual stick length [m]
-MIDPOINT = (0.75, 0.0, 0.25)
-#: The robot whose chapter-2 set-up the others' is scaled from (the thesis' robot).
-REFERENCE_ROBOT = "baxter"
+#: The thesis set-up (§2.4.3) in units of the mean arm reach (:func:`reach`), for a robot
+#: file without ``tasks.cts``: the mid-point's (forward, lateral, up) offset from the centre
+#: between the arms' first joints, the hand gap and the cts-abs-translation amplitude
+#: (Baxter's 0.686/0/0.120 m, 0.30 m and 0.20 m over its reach 1.2564 m, 6 digits).
+MIDPOINT_PER_REACH = (0.546002, 0.0, 0.0958120)
+HAND_GAP_PER_REACH = 0.238786
+TRANSLATION_PER_REACH = 0.159191
+#: Mean arm reach of the thesis robot [m]: ``reach_scale`` in the metrics is a robot's over it.
+THESIS_REACH = 1.2563557349271992
 SETTLE = 1.0             # extra simulated time after the task [s]
 
 
@@ -97,7 +102,7 @@ class CTSStart(NamedTuple):
     sticks: np.ndarray       # (2, 8) virtual sticks EE → VS tip (EE frames), tips meeting at the mid-point
     midpoint: np.ndarray     # where the VS tips meet [m]
     frame: np.ndarray        # rotation of both VS-tip frames (columns: forward, lateral, up)
-    scale: float             # the arms' reach over Baxter's: every length of the set-up scales with it
+    scale: float             # the arms' reach over the thesis robot's (:data:`THESIS_REACH`)
     reach: float             # mean reach of the two arms [m] (:func:`reach`)
     hand_gap: float          # distance between the end-effectors [m]
     translation: float       # amplitude of cts-abs-translation [m]
@@ -106,14 +111,10 @@ class CTSStart(NamedTuple):
 
 #: Orientation amplitude of cts-rel-rotation (an angle: the same for every robot) [deg].
 ROTATION_DEG = 40.0
-TRANSLATION = 0.20       # amplitude of cts-abs-translation on Baxter [m] (scaled by reach)
 #: Joint-limit margin of the start and of the task's end poses [rad or m].
 IK_MARGIN = 0.05
-#: The chapter-2 posture that seeds Baxter's IK first (any 7-joint arm; the tool arm's first
-#: joint mirrored), then the mid-range posture, home, random configurations.
-SEED_7 = (0.3, -0.55, 0.0, 1.2, 0.0, 0.9, 0.0)
-#: Forward and height shifts of the mid-point tried after the scaled chapter-2 one (×
-#: Baxter's forward offset / × reach), and the other side of the line between the arms.
+#: Forward and height shifts of the mid-point tried after the first one (× its forward
+#: offset / × reach), and the other side of the line between the arms.
 FORWARD_FACTORS = (1.0, 0.8, 0.6, 1.2, 0.4)
 HEIGHT_SHIFTS = (0.0, -0.1, 0.1)
 
@@ -149,13 +150,22 @@ def _frame(u1, u2, a, f) -> np.ndarray:
     return U @ A.T
 
 
-@lru_cache(maxsize=None)
-def _chapter2_offsets() -> tuple[float, float, float, float]:
-    """Baxter's set-up relative to its shoulders: (reach, forward, lateral, up offsets of MIDPOINT)."""
-    d = models.load_robot(REFERENCE_ROBOT).dual
-    c, fwd, lat, up = _arm_frame(d.ref.table, d.tool.table)
-    off = np.asarray(MIDPOINT, float) - c
-    return (0.5 * (reach(d.ref.table) + reach(d.tool.table)), float(off @ fwd), float(off @ lat), float(off @ up))
+def _setup(robot, ref, tool) -> tuple[float, float, float, float, float, float]:
+    """(reach, forward, lateral, up offsets of the mid-point from the centre between the arms,
+    hand gap, translation) [m]: the robot file's ``tasks.cts`` where given, else the thesis
+    set-up in units of reach (:data:`MIDPOINT_PER_REACH`, …)."""
+    tasks = robot.spec.tasks if robot is not None else None
+    r = 0.5 * (reach(ref) + reach(tool))
+    if tasks is not None and tasks.cts_midpoint is not None:
+        c, fwd, lat, up = _arm_frame(ref, tool)
+        off = np.asarray(tasks.cts_midpoint, float) - c
+        f, l, u = float(off @ fwd), float(off @ lat), float(off @ up)
+    else:
+        f, l, u = (k * r for k in MIDPOINT_PER_REACH)
+    gap = tasks.cts_hand_gap if tasks is not None and tasks.cts_hand_gap is not None else HAND_GAP_PER_REACH * r
+    trans = (tasks.cts_translation if tasks is not None and tasks.cts_translation is not None
+             else TRANSLATION_PER_REACH * r)
+    return r, f, l, u, gap, trans
 
 
 def _arm_frame(ref, tool):
@@ -209,16 +219,19 @@ def _screw_error_function():
     return ca.Function("screw_error", [a, b], [screw_error(a, b)])
 
 
-def _seeds(arm, mirror: bool, rng, count: int = 8) -> list[np.ndarray]:
+def arm_seeds(arm, posture, rng, count: int = 8) -> list[np.ndarray]:
+    """IK seeds of an arm: its robot-file posture (``tasks.posture``, if any), the mid-range
+    posture, home, then ``count`` random configurations within the limits."""
     lo = np.where(np.isfinite(arm.lower), arm.lower, -np.pi)
     hi = np.where(np.isfinite(arm.upper), arm.upper, np.pi)
-    out = []
-    if arm.n == len(SEED_7):
-        s = np.array(SEED_7)
-        s[0] = -s[0] if mirror else s[0]
-        out.append(s)
+    out = [] if posture is None else [np.array(posture, dtype=float)]
     out += [0.5 * (lo + hi), np.zeros(arm.n)]
     return out + [rng.uniform(lo, hi) for _ in range(count)]
+
+
+def posture(robot, arm: str, chain):
+    """The robot file's ``tasks.posture`` of ``arm`` (checked against the chain's joint count) or None."""
+    return None if robot is None else check_posture(robot.spec.tasks, arm, chain.n, robot.spec.path)
 
 
 def _rot_x(t: float) -> np.ndarray:
@@ -233,39 +246,41 @@ def _ee_target(R_tip, p_tip, stick) -> "pin.SE3":
 _STARTS: dict = {}
 
 
-def start_configuration(dual) -> CTSStart:
+def start_configuration(dual, robot=None) -> CTSStart:
     """The chapter-2 start on any dual arm: the hands face each other in front of the arms.
 
-    Rule: Baxter's set-up (§2.4.3: VS tips meeting at ``MIDPOINT`` (0.75, 0, 0.25) m,
-    hands ``HAND_GAP`` = 0.30 m apart) expressed relative to the centre between the arms'
-    first joints — forward (lateral × up), lateral (reference arm → tool arm, horizontal)
-    and up (the common frame's z) — and scaled by ``s`` = mean arm :func:`reach` / Baxter's.
-    The end-effectors sit at the mid-point ∓ lateral·gap/2, each approach axis
-    (:func:`approach_axis`) pointing at the other hand, the next tip-frame axis forward;
-    the VS-tip frames are (forward, lateral, up).  ``TRANSLATION`` scales by ``s``, the
-    40° rotation does not.  Both arms are solved by :func:`solve_ik` (Baxter's chapter-2
-    posture first for 7-joint arms, then mid-range, home, random seeds); the start, and the
-    end poses of both tasks from it, must be reachable with :data:`IK_MARGIN` — else the
-    next candidate mid-point (forward offset × :data:`FORWARD_FACTORS`, height
-    ± 0.1 reach, then the other side).  InputError when none works.
+    Rule: the robot file's ``tasks.cts`` (Baxter's: the thesis set-up, §2.4.3, VS tips
+    meeting at (0.75, 0, 0.25) m, hands 0.30 m apart, 0.20 m translation), else the thesis
+    set-up in units of the mean arm :func:`reach` (:data:`MIDPOINT_PER_REACH`,
+    :data:`HAND_GAP_PER_REACH`, :data:`TRANSLATION_PER_REACH`), the mid-point relative to
+    the centre between the arms' first joints — forward (lateral × up), lateral (reference
+    arm → tool arm, horizontal) and up (the common frame's z).  The end-effectors sit at the
+    mid-point ∓ lateral·gap/2, each approach axis (:func:`approach_axis`) pointing at the
+    other hand, the next tip-frame axis forward; the VS-tip frames are (forward, lateral,
+    up); the 40° rotation is the same for every robot.  Both arms are solved by
+    :func:`solve_ik` (the robot file's ``tasks.posture`` first, then mid-range, home, random
+    seeds: :func:`arm_seeds`); the start, and the end poses of both tasks from it, must be
+    reachable with :data:`IK_MARGIN` — else the next candidate mid-point (forward offset ×
+    :data:`FORWARD_FACTORS`, height ± 0.1 reach, then the other side).  InputError when
+    none works.
 
-    Baxter's start is the thesis set-up exactly (s = 1, first candidate, first seed).
-    Cached per pair of chains (the search does not depend on the sticks).
+    Baxter's start is the thesis set-up exactly (first candidate, first seed).
+    Cached per pair of chains and robot file (the search does not depend on the sticks).
     """
-    key = (dual.ref.table.digest(), dual.tool.table.digest())
+    key = (dual.ref.table.digest(), dual.tool.table.digest(), None if robot is None else robot.spec)
     if key not in _STARTS:
-        _STARTS[key] = _search_start(dual)
+        _STARTS[key] = _search_start(dual, robot)
     st = _STARTS[key]
     return st._replace(q=st.q.copy(), sticks=st.sticks.copy())
 
 
-def _search_start(dual) -> CTSStart:
+def _search_start(dual, robot) -> CTSStart:
     ref, tool = dual.ref.table, dual.tool.table
     c, fwd0, lat, up = _arm_frame(ref, tool)
-    r_b, f_b, l_b, u_b = _chapter2_offsets()
-    r = 0.5 * (reach(ref) + reach(tool))
-    s = r / r_b
-    gap, trans = HAND_GAP * s, TRANSLATION * s
+    r, f_b, l_b, u_b, gap, trans = _setup(robot, ref, tool)
+    s = 1.0
+    seeds_r = posture(robot, robot.spec.dual.reference, dual.ref) if robot is not None else None
+    seeds_t = posture(robot, robot.spec.dual.tool, dual.tool) if robot is not None else None
     a_r, a_t = approach_axis(ref), approach_axis(tool)
     f_r, f_t = (np.eye(3)[(int(np.argmax(np.abs(a))) + 1) % 3] for a in (a_r, a_t))   # next axis: forward
     half = np.deg2rad(ROTATION_DEG) / 2
@@ -279,8 +294,8 @@ def _search_start(dual) -> CTSStart:
                 M = c + s * (ff * f_b * fwd + l_b * lat + u_b * up) + dh * r * up
                 p_r, p_t = M - 0.5 * gap * lat, M + 0.5 * gap * lat
                 rng = np.random.default_rng(tried)
-                q_r = solve_ik(dual.ref, _pose(R_r, p_r), _seeds(dual.ref, False, rng))
-                q_t = None if q_r is None else solve_ik(dual.tool, _pose(R_t, p_t), _seeds(dual.tool, True, rng))
+                q_r = solve_ik(dual.ref, _pose(R_r, p_r), arm_seeds(dual.ref, seeds_r, rng))
+                q_t = None if q_r is None else solve_ik(dual.tool, _pose(R_t, p_t), arm_seeds(dual.tool, seeds_t, rng))
                 if q_t is not None:
                     q = np.r_[q_r, q_t]
                     sticks = np.stack(dual.sticks_to_frame(q, _pose(F, M)))
@@ -292,17 +307,17 @@ def _search_start(dual) -> CTSStart:
                              and solve_ik(dual.tool, se3_to_dq(_ee_target(Rt, pt, sticks[1])), [q_t]) is not None
                              for Rr, pr, Rt, pt in ends)
                     if ok:
-                        return CTSStart(q, sticks, M, F, s, r, gap, trans, tried)
+                        return CTSStart(q, sticks, M, F, r / THESIS_REACH, r, gap, trans, tried)
                 tried += 1
     raise InputError(f"{dual.name}: no start found with the hands facing each other {gap:.3g} m apart in "
                      f"front of the arms (tried {tried} mid-points around {np.round(c, 3).tolist()}; "
                      "check the placements and that the arms can reach in front of the robot)")
 
 
-def initial_configuration(dual) -> tuple[np.ndarray, np.ndarray]:
+def initial_configuration(dual, robot=None) -> tuple[np.ndarray, np.ndarray]:
     """Joint vector with the hands facing each other, and the sticks meeting at the mid-point
     (:func:`start_configuration`)."""
-    st = start_configuration(dual)
+    st = start_configuration(dual, robot)
     return st.q, st.sticks
 
 
@@ -338,27 +353,16 @@ class Evaluator:
         return np.array(self.sp(line, frame, x0, theta_f, d_f, t, t_f)[0]).reshape(8)
 
 
-def servo_time_constants(joint_names, lag: float = 1.0) -> np.ndarray:
-    """``τ = kv/kp`` of each joint's simulated position servo [s] (first-order lag of the servo)."""
-    servo = baxter_servo(lag)
-    out = []
-    for name in joint_names:
-        kp, kv = next(g for suffix, g in servo.items() if name.endswith(suffix))
-        out.append(kv / kp)
-    return np.array(out)
-
-
-def command_velocity_limits(dual, dt, lag: float = 1.0, tau=None) -> np.ndarray:
+def command_velocity_limits(dual, dt, tau) -> np.ndarray:
     """Limits on the commanded rate ``q̇`` of ``q_cmd = q + Δt q̇`` (E12 mapping).
 
     A servo with lag τ driven ``Δt q̇`` ahead of the joint moves it at about
     ``(Δt/τ) q̇``, so the URDF velocity limit ``v_max`` on the joint is
     ``v_max τ/Δt`` on the command (never less than ``v_max``).  ``tau``: the
-    servos' time constants (e.g. :meth:`~screwdq.runtime.sim.Scene.servo_time_constants`);
-    default Baxter's table scaled by ``lag``.
+    servos' time constants [s] (:meth:`~screwdq.runtime.sim.Scene.servo_time_constants`).
     """
     v = np.r_[dual.ref.table.velocity_limits, dual.tool.table.velocity_limits]
-    tau = servo_time_constants(dual.joint_names, lag) if tau is None else np.asarray(tau, dtype=float)
+    tau = np.asarray(tau, dtype=float)
     return v * np.maximum(1.0, tau / dt)
 
 
@@ -372,6 +376,8 @@ def pose_errors(x_d, x_c) -> tuple[float, float]:
 def cts_robot(model):
     """``(Robot, DualArmModel)`` of a shipped robot's name or a robot-file path with a ``dual:``
     pair (a fresh dual-arm model: sticks are per-model state); InputError otherwise."""
+    if model is None:
+        raise InputError("no robot given: name a shipped robot or a robot file (--model)")
     robot = models.load_robot(model)
     if robot.spec.dual is None:
         raise InputError(f"{model}: the robot file has no 'dual:' pair (the CTS tasks need a reference "
@@ -385,14 +391,14 @@ def cts_robot(model):
 def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str | None = None,
         backend: str = "c", gains=None, plots: bool = True, servo_lag: float = 1.0,
         noise: float = 0.0, seed: int = 0, progress: bool = False, log: dict | None = None,
-        model: str = REFERENCE_ROBOT, servo=None, loop: str = "python") -> dict:
+        model: str | None = None, servo=None, loop: str = "python") -> dict:
     """Run one experiment; returns the metrics (and writes metrics.json + PNGs into ``out``).
 
-    ``model``: a shipped robot's name or a robot-file path with a ``dual:`` pair (default
-    Baxter); the set-up is :func:`start_configuration`'s, the scene
+    ``model`` (required): a shipped robot's name or a robot-file path with a ``dual:`` pair;
+    the set-up is :func:`start_configuration`'s, the scene
     :func:`~screwdq.models.mjcf.robot_mjcf`'s with position servos (``servo``: as there —
-    default the URDF's hand-tuned table if it has one, else gains derived from the
-    inertias at the start).  ``servo_lag`` scales the servos' lag τ; ``noise`` is the
+    default the robot file's ``tasks.servo`` table if it has one, else gains derived from
+    the inertias at the start).  ``servo_lag`` scales the servos' lag τ; ``noise`` is the
     standard deviation [rad] of white noise on the joint positions the controller reads
     (encoders); ``log``, if given, receives the per-cycle time series.  ``loop="c"`` runs the
     same experiment as a C program (:mod:`screwdq.runtime.c_loop`: the generated cycle with
@@ -411,13 +417,13 @@ def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str
     if loop not in ("python", "c"):
         raise InputError(f"unknown loop {loop!r} (python or c)")
     robot, dual = cts_robot(model)
-    start = start_configuration(dual)
+    start = start_configuration(dual, robot)
     q0, (s_r, s_t) = start.q, start.sticks
     dual.set_sticks(s_r, s_t)
     nr = dual.n_ref
     arm_r, arm_t = robot.spec.dual.reference, robot.spec.dual.tool
     names = scene_names(robot)
-    servo_kind = "given" if servo is not None else ("hand-tuned" if hand_tuned_servo(robot) else "derived")
+    servo_kind = "given" if servo is not None else ("robot file" if robot_servo(robot) else "derived")
     xml = robot_mjcf(robot, "position", servo_lag, servo=servo, start={arm_r: q0[:nr], arm_t: q0[nr:]})
     scene = Scene(xml, {"ref": list(names[arm_r].joints), "tool": list(names[arm_t].joints)}, rate=RATE)
     rng = np.random.default_rng(seed)
@@ -428,7 +434,7 @@ def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str
     g = np.asarray(GAINS[controller] if gains is None else gains,
                    dtype=float)
     step = Evaluator(dual, controller, backend, robot)
-    solver = RedundancySolver(dual.n, dual.lower, dual.upper, command_velocity_limits(dual, dt, servo_lag, tau),
+    solver = RedundancySolver(dual.n, dual.lower, dual.upper, command_velocity_limits(dual, dt, tau),
                               dt, mu=0.01)
     x_abs0 = dual.absolute_pose(q0)
     x_rel0 = dual.relative_pose(q0)
@@ -496,10 +502,15 @@ def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str
     metrics.update({"servo_lag_factor": servo_lag, "encoder_noise_rad": noise,
                     "servo_time_constant_s": float(np.median(tau)),
                     "model": robot.name, "robot_file": robot.spec.path, "dual": dual.name,
+                    "arm": robot.spec.dual.reference, "tool_arm": robot.spec.dual.tool,
                     "servo_gains": servo_kind,
-                    "setup": {"rule": "Baxter's chapter-2 set-up (mid-point, hand gap, translation) relative "
-                                      "to the centre between the arms' first joints, lengths scaled by "
-                                      "reach_scale = mean arm reach / Baxter's; rotation unscaled",
+                    "setup": {"rule": ("the robot file's tasks.cts (mid-point, hand gap, translation)"
+                                       if robot.spec.tasks is not None and robot.spec.tasks.cts_midpoint
+                                       is not None else
+                                       "the thesis' chapter-2 set-up in units of the mean arm reach, the "
+                                       "mid-point relative to the centre between the arms' first joints")
+                                      + "; rotation the same for every robot; reach_scale = mean arm reach "
+                                      "over the thesis robot's",
                               "reach_scale": start.scale, "reach_m": start.reach,
                               "midpoint_m": start.midpoint.tolist(), "hand_gap_m": start.hand_gap,
                               "translation_m": start.translation, "rotation_deg": ROTATION_DEG,

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 from typing import Callable
 
@@ -21,10 +22,9 @@ class Experiment:
     controllers: tuple[str, ...]
     default_duration: float | None   # None: the runner sweeps its own durations
     summary: str
-    #: The model it runs on; ``any_model``: ``--model`` may name any dual-arm robot file
-    #: (shipped name or path), else only this one.
-    model: str = "baxter"
-    any_model: bool = False
+    #: ``True``: it runs on a robot (``--model``: a shipped robot's name or a robot-file path,
+    #: required); ``False``: on a hand file (``--hand``), no robot.
+    robot: bool = True
 
 
 def _cts(name):
@@ -35,37 +35,38 @@ def _cts(name):
     return run
 
 
-def _finger_ik(controller, duration, out, **_):
-    return finger_ik(out, duration=duration)
+def _finger_ik(controller, duration, out, hand=None, **_):
+    return finger_ik(out, duration=duration, hand_file=hand)
 
 
-def _thumb_index(controller, duration, out, position_only=False, **_):
+def _thumb_index(controller, duration, out, position_only=False, hand=None, **_):
     # the 6-D task on a target turned 20° out of the 4-dof image shows the residual;
     # --position-only removes it (thesis §3.3)
     return thumb_index(out, duration=duration, position_only=position_only,
-                       rot_offset_deg=20.0 if position_only else 0.0)
+                       rot_offset_deg=20.0 if position_only else 0.0, hand_file=hand)
 
 
-def _rac(controller, duration, out, mismatch=False, progress=True, loop="python", **_):
-    return rac_run(controller, duration, out=out, mismatch=mismatch, progress=progress, loop=loop)
+def _rac(controller, duration, out, mismatch=False, progress=True, loop="python", model=None, arm=None, **_):
+    return rac_run(controller, duration, out=out, mismatch=mismatch, progress=progress, loop=loop,
+                   model=model, arm=arm)
 
 
 EXPERIMENTS: dict[str, Experiment] = {
     "rac-screw": Experiment("rac-screw", _rac, RAC_CONTROLLERS, 18.0,
-                            "§4.4: one arm turns π/2 about a base-frame line, torque control at 200 Hz"),
+                            "§4.4: one arm turns π/2 about a base-frame line, torque control at 200 Hz "
+                            "(any robot file with inertias; --arm, default the reference arm)"),
     "finger-ik": Experiment("finger-ik", _finger_ik, ("dq",), 20.0,
-                            "§3.3: index fingertip IK, λ = 0.1, 0.5, 1 (Table 3.1)", model="ar10"),
+                            "§3.3: index fingertip IK, λ = 0.1, 0.5, 1 (Table 3.1)", robot=False),
     "thumb-index": Experiment("thumb-index", _thumb_index, ("dq",), 20.0,
                               "§3.3: index–thumb relative pose, λ = 0.5, 0.6, 0.8 at 2 and 10 Hz (Table 3.2)",
-                              model="ar10"),
+                              robot=False),
     "cts-abs-translation": Experiment("cts-abs-translation", _cts("cts-abs-translation"),
                                       CTS_CONTROLLERS, None,
                                       "Table 2.6: absolute frame 0.20 m along its z, relative pose held "
-                                      "(any dual-arm robot file: lengths scaled to the arms' reach)",
-                                      any_model=True),
+                                      "(any dual-arm robot file: lengths follow the arms' reach)"),
     "cts-rel-rotation": Experiment("cts-rel-rotation", _cts("cts-rel-rotation"), CTS_CONTROLLERS, None,
                                    "Table 2.6: relative pose 40° about x of the right VS tip, absolute held "
-                                   "(any dual-arm robot file)", any_model=True),
+                                   "(any dual-arm robot file)"),
 }
 
 
@@ -94,7 +95,7 @@ OPTION_RULES = {
     "servo_lag": ("--servo-lag", lambda v: math.isfinite(v) and 0 < v <= 100, "a factor in (0, 100]"),
     "noise": ("--noise", lambda v: math.isfinite(v) and 0 <= v <= 1, "a standard deviation in [0, 1] rad"),
 }
-OPTIONS = {"rac-screw": ("mismatch", "loop"), "finger-ik": (), "thumb-index": ("position_only",),
+OPTIONS = {"rac-screw": ("mismatch", "loop", "arm"), "finger-ik": ("hand",), "thumb-index": ("position_only", "hand"),
            "cts-abs-translation": ("servo_lag", "noise", "loop"), "cts-rel-rotation": ("servo_lag", "noise", "loop")}
 #: ``--loop``: the closed loop in Python (default) or as a C program (screwdq.runtime.c_loop)
 LOOPS = ("python", "c")
@@ -116,7 +117,7 @@ def check_options(name: str, options: dict) -> None:
     """InputError for an option the experiment does not take, or a value out of its range.
 
     Only the options named in :data:`OPTIONS` are restricted to their experiments; others
-    (``progress``, ``model``) go to every runner.
+    (``progress``, ``model``) go to every runner (``model``: :func:`check_model`).
     """
     allowed = OPTIONS.get(name)
     restricted = {k for v in OPTIONS.values() for k in v}
@@ -124,6 +125,8 @@ def check_options(name: str, options: dict) -> None:
         flag = OPTION_RULES.get(key, (f"--{key.replace('_', '-')}",))[0]
         if allowed is not None and key in restricted and key not in allowed:
             raise InputError(f"{name} does not take {flag}")
+        if key == "hand" and not (isinstance(value, str) and os.path.isfile(value)):
+            raise InputError(f"--hand must be a hand file (YAML, like models/ar10/ar10.yaml), got {value!r}")
         if key == "loop" and value not in LOOPS:
             raise InputError(f"--loop must be one of {', '.join(LOOPS)}, got {value!r}")
         if key in OPTION_RULES:
@@ -137,18 +140,16 @@ def check_options(name: str, options: dict) -> None:
 
 
 def check_model(exp: Experiment, options: dict) -> None:
-    """``options["model"]``: forwarded to a runner that takes any robot file; for the others
-    accepted (and dropped) only when it names their own model, else a one-line InputError."""
-    if options.get("model") is None:
+    """``options["model"]``: required by an experiment on a robot (forwarded to its runner);
+    an experiment on a hand takes no ``--model``.  One-line InputErrors."""
+    model = options.get("model")
+    if not exp.robot:
+        if model is not None:
+            raise InputError(f"{exp.name} runs on a hand, not a robot: it takes no --model")
         options.pop("model", None)
         return
-    if exp.any_model:
-        return
-    model = options.pop("model")
-    if str(model) != exp.model:
-        takes = ", ".join(n for n, e in EXPERIMENTS.items() if e.any_model)
-        raise InputError(f"{exp.name} runs on {exp.model} only, not --model {model} "
-                         f"(--model applies to {takes})")
+    if model is None:
+        raise InputError(f"{exp.name} needs --model ROBOT (a shipped robot's name or a robot-file path)")
 
 
 def run(name: str, controller: str | None, duration: float | None, out: str | None, **options) -> dict:

@@ -28,10 +28,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from screwdq.codegen.clib import CFunctions, load_target_library  # noqa: E402
+import os  # noqa: E402
+
+from screwdq.codegen import TARGETS, library_files, target_files  # noqa: E402
+from screwdq.codegen.clib import CFunctions, CLibrary  # noqa: E402
 from screwdq.errors import InputError  # noqa: E402
-from screwdq.models.ar10 import Hand  # noqa: E402
-from screwdq.models.ar10.mjcf import SLIDERS, ar10_mjcf  # noqa: E402
+from screwdq.models.ar10 import PARAMS_FILE, Hand, load_params  # noqa: E402
+from screwdq.models.ar10.mjcf import SLIDERS, hand_mjcf  # noqa: E402
 from screwdq.symbolic import hand as sh  # noqa: E402
 from screwdq.symbolic.dual_quaternion import dq_mul, dq_translation  # noqa: E402
 from screwdq.symbolic.screw import screw_error  # noqa: E402
@@ -49,11 +52,30 @@ PINCH_INDEX = np.array([0.80, 1.00])            # a pinch-like configuration (re
 PINCH_THUMB = np.array([0.80, 1.05])
 
 
-def make_hand(backend: str = "c") -> Hand:
-    """The AR10 model whose functions run in the generated C (``"c"``) or the CasADi VM."""
-    hand = Hand()
+_HAND_LIBS: dict = {}
+
+
+def hand_library(hand_file: str | None = None) -> CLibrary:
+    """The generated C of a hand file's functions: the library named after the file
+    (``screwdq generate``'s, for the shipped hand file), else generated in memory."""
+    path = os.path.abspath(hand_file or PARAMS_FILE)
+    if path not in _HAND_LIBS:
+        name = os.path.splitext(os.path.basename(path))[0]
+        if os.path.exists(PARAMS_FILE) and os.path.samefile(path, PARAMS_FILE) and name in TARGETS:
+            files = target_files(name)
+        else:
+            hand = Hand(load_params(path))
+            files = library_files(name, [(k, f, f"hand function {k} ({path})") for k, f in sorted(hand.functions.items())])
+        _HAND_LIBS[path] = CLibrary(files)
+    return _HAND_LIBS[path]
+
+
+def make_hand(backend: str = "c", hand_file: str | None = None) -> Hand:
+    """The hand of a hand file (default the shipped AR10-like hand, ``models/ar10/ar10.yaml``)
+    whose functions run in the generated C (``"c"``) or the CasADi VM."""
+    hand = Hand(load_params(hand_file))
     if backend == "c":
-        hand.__dict__["functions"] = CFunctions(load_target_library("ar10"))
+        hand.__dict__["functions"] = CFunctions(hand_library(hand_file))
     elif backend != "casadi":
         raise InputError(f"unknown backend {backend!r} (c or casadi)")
     return hand
@@ -65,7 +87,7 @@ class HandSim:
     def __init__(self, hand: Hand | None = None, slider_speed: float | None = None):
         self.hand = hand or Hand()
         self.speed = SLIDER_SPEED if slider_speed is None else slider_speed
-        self.m = mujoco.MjModel.from_xml_string(ar10_mjcf(self.hand.params))
+        self.m = mujoco.MjModel.from_xml_string(hand_mjcf(self.hand.params))
         self.d = mujoco.MjData(self.m)
         self.adr = [self.m.joint(n).qposadr[0] for n in SLIDERS]
         self.act = [self.m.actuator(n).id for n in SLIDERS]
@@ -131,7 +153,7 @@ def _check_duration(duration) -> None:
 
 def finger_ik(out: str, gains=(0.1, 0.5, 1.0), rate: float = 2.0, duration: float = 20.0,
               command: str = "measured", max_step: float | None = None,
-              slider_speed: float | None = None, backend: str = "c") -> dict:
+              slider_speed: float | None = None, backend: str = "c", hand_file: str | None = None) -> dict:
     """Index fingertip IK to a reachable target (§3.3, Figs 3.2–3.3, Table 3.1).
 
     ``command``: ``"measured"`` (default, the thesis' scheme) — the measured
@@ -142,7 +164,7 @@ def finger_ik(out: str, gains=(0.1, 0.5, 1.0), rate: float = 2.0, duration: floa
     :data:`MAX_STEP` per joint and tick.
     """
     _check_duration(duration)
-    hand = make_hand(backend)
+    hand = make_hand(backend, hand_file)
     x_d = hand.index_fk(INDEX_TARGET)
     p_d = _translation(x_d)
     runs = {}
@@ -218,7 +240,7 @@ def _relative_target(hand: Hand, rot_offset_deg: float):
 def thumb_index(out: str, gains=(0.5, 0.6, 0.8), rates=(2.0, 10.0), duration: float = 20.0,
                 position_only: bool = False, rot_offset_deg: float = 0.0, command: str = "measured",
                 write: bool = True, max_step: float | None = MAX_STEP, slider_speed: float | None = None,
-                backend: str = "c") -> dict:
+                backend: str = "c", hand_file: str | None = None) -> dict:
     """Index–thumb relative pose IK (§3.3, Figs 3.4–3.6, Table 3.2), or its position-only task.
 
     ``rot_offset_deg`` ≠ 0 turns the (reachable) target by that angle about the
@@ -226,7 +248,7 @@ def thumb_index(out: str, gains=(0.5, 0.6, 0.8), rates=(2.0, 10.0), duration: fl
     whose residual the position-only task removes.  ``command``: see :func:`finger_ik`.
     """
     _check_duration(duration)
-    hand = make_hand(backend)
+    hand = make_hand(backend, hand_file)
     F = hand.functions
     x_rd = _relative_target(hand, rot_offset_deg)
     p_rd = _translation(x_rd)

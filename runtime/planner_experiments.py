@@ -22,13 +22,17 @@ servos — exactly the chapter-2 loop (:mod:`screwdq.runtime.cts_experiment`).
   the middle third stays between the posts;
 * ``rope-s``: the same with +45° / −45° (posts on opposite sides).
 
-Geometry (a choice of this simulation, not the thesis'): the object's centre is
-:data:`CENTRE`, the VM joint axes are the base x axis (:data:`BEND_AXIS`,
-forward), so the objects bend in the vertical y–z plane and the rope posts are
-horizontal bars; with the hands' gripper x pointing down this keeps every joint
-≥ 0.5 rad inside its limits (bending about the vertical, as the thesis' posts
-suggest, runs Baxter's left wrist w1 into its limit on the S shape).  The foam
-carries gravity; the rope is gravity-compensated (planar task).
+Geometry (a choice of this simulation, not the thesis'; :func:`planner_setup`): the
+object's centre is the robot file's ``tasks.planner.centre`` (Baxter's: (0.65, 0, 0.40) m),
+else :data:`CENTRE_PER_REACH` in front of and above the centre between the arms' first
+joints; the VM joint axes are the robot's forward axis (lateral × up; Baxter's base x), so
+the objects bend in the vertical lateral–up plane and the rope posts are horizontal bars;
+each hand's approach axis points at the other hand and its next tip-frame axis (Baxter's
+gripper x) down.  On Baxter this keeps every joint ≥ 0.5 rad inside its limits (bending
+about the vertical, as the thesis' posts suggest, runs Baxter's left wrist w1 into its limit
+on the S shape).  Object lengths and the BOC offset scale with the mean arm reach over the
+thesis robot's (1 on Baxter).  The foam carries gravity; the rope is gravity-compensated
+(planar task).  Any robot file with a ``dual:`` pair runs them (``model=``).
 
 Outputs (``out``): ``metrics.json`` — CTS tracking errors at the stick tips
 (absolute: ``x_abs,d`` vs the tips' absolute pose; relative: identity vs the
@@ -40,17 +44,20 @@ start/middle/end with the object's nodes.
 from __future__ import annotations
 
 import time
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
 
-from screwdq import models
 from screwdq.errors import InputError
 from screwdq.models import objects
+from screwdq.models.mjcf import robot_mjcf, scene_names
 from screwdq.symbolic.dual_quaternion import dq_conj, dq_mul, dq_translation
 from screwdq.symbolic.quaternion import quat_to_rotation_matrix
 
-from .cts_experiment import (GAINS, RATE, Evaluator, _ik, _pose, command_velocity_limits, pose_errors)
+from .c_loop import robot_library_files
+from .cts_experiment import (GAINS, RATE, THESIS_REACH, Evaluator, _arm_frame, _frame, _pose, approach_axis,
+                             arm_seeds, command_velocity_limits, cts_robot, pose_errors, posture, reach, solve_ik)
 from .output import save_figure, write_metrics
 from .planner import VMPlanner, apply_anchors, plot_mechanism, polyline_distance
 from .progress import Progress
@@ -59,27 +66,62 @@ from .sim import Scene
 
 EXPERIMENTS = ("foam-bc", "foam-boc", "rope-u", "rope-s")
 SETTLE = 1.0                      # simulated time after the task [s]
-CENTRE = (0.65, 0.0, 0.40)        # object centre in the base frame [m]
-BEND_AXIS = (1.0, 0.0, 0.0)       # VM joint axes (base frame): bending in the vertical y-z plane
-FOAM_LENGTH = 0.40                # hand-site to hand-site [m]
+#: Object centre of a robot file without ``tasks.planner.centre``: (forward, up) offsets from
+#: the centre between the arms' first joints in units of the mean arm reach (Baxter's
+#: (0.65, 0, 0.40) m over its reach, 5 digits).
+CENTRE_PER_REACH = (0.46641, 0.21521)
+FOAM_LENGTH = 0.40                # hand-site to hand-site on the thesis robot [m] (× reach scale)
 ROPE_LENGTH = 0.60
 FOAM_BEND_DEG = 80.0
 ROPE_JOINT_DEG = 45.0
-BOC_OFFSET = 0.10                 # E14: absolute frame 10 cm off the centre, towards the left hand
-# gripper z axes at each other, gripper x down: the chapter-2 hand orientation rolled by 90° about
-# the gripper axis.  With the centre and bending plane above, this keeps every joint ≥ 0.5 rad from
-# its limits at the start and at the planned end of all four tasks (the chapter-2 orientation,
-# bending about the vertical, runs the left wrist w1 into its limit on the S shape).
-R_RIGHT = np.column_stack([[0, 0, -1], [-1, 0, 0], [0, 1, 0]])  # gripper z = +y_b, x = −z_b
-R_LEFT = np.column_stack([[0, 0, -1], [1, 0, 0], [0, -1, 0]])   # gripper z = −y_b, x = −z_b
+BOC_OFFSET = 0.10                 # E14: absolute frame 10 cm off the centre, towards the tool hand
 
 
-def initial_configuration(dual, length: float, centre=CENTRE):
-    """Joint vector with the hand sites ``length`` apart about ``centre``, facing each other."""
-    c = np.asarray(centre, float)
-    e = np.array([0, length / 2, 0])
-    q_r = _ik(dual.ref, _pose(R_RIGHT, c - e), np.array([0.3, -0.55, 0, 1.2, 0, 0.9, 0]))
-    q_t = _ik(dual.tool, _pose(R_LEFT, c + e), np.array([-0.3, -0.55, 0, 1.2, 0, 0.9, 0]))
+class PlannerSetup(NamedTuple):
+    """Where a robot's chapter-5 object is held (:func:`planner_setup`), common frame."""
+
+    centre: np.ndarray       # the object's centre [m]
+    lateral: np.ndarray      # unit axis from the reference arm to the tool arm (horizontal)
+    bend_axis: np.ndarray    # the VM joint axes: the robot's forward axis
+    R_ref: np.ndarray        # hand orientations: approach axis at the other hand, next axis down
+    R_tool: np.ndarray
+    scale: float             # mean arm reach over the thesis robot's: object lengths scale with it
+    seeds: tuple             # the robot file's postures of the two arms (or None)
+
+
+def planner_setup(robot, dual) -> PlannerSetup:
+    """The chapter-5 set-up of a dual arm: the object's centre (the robot file's
+    ``tasks.planner.centre``, else :data:`CENTRE_PER_REACH` from the centre between the arms),
+    the hands facing each other across it along the lateral axis (each approach axis,
+    :func:`~screwdq.runtime.cts_experiment.approach_axis`, at the other hand, the next
+    tip-frame axis down), bending about the forward axis."""
+    ref, tool = dual.ref.table, dual.tool.table
+    c, fwd, lat, up = _arm_frame(ref, tool)
+    r = 0.5 * (reach(ref) + reach(tool))
+    tasks = robot.spec.tasks
+    if tasks is not None and tasks.planner_centre is not None:
+        centre = np.asarray(tasks.planner_centre, float)
+    else:
+        centre = c + r * (CENTRE_PER_REACH[0] * fwd + CENTRE_PER_REACH[1] * up)
+    a_r, a_t = approach_axis(ref), approach_axis(tool)
+    f_r, f_t = (np.eye(3)[(int(np.argmax(np.abs(a))) + 1) % 3] for a in (a_r, a_t))
+    d = robot.spec.dual
+    return PlannerSetup(centre, lat, fwd, _frame(lat, -up, a_r, f_r), _frame(-lat, -up, a_t, f_t),
+                        r / THESIS_REACH, (posture(robot, d.reference, dual.ref), posture(robot, d.tool, dual.tool)))
+
+
+def initial_configuration(dual, length: float, setup: PlannerSetup):
+    """Joint vector with the hand sites ``length`` apart about the set-up's centre, facing each
+    other (:func:`~screwdq.runtime.cts_experiment.solve_ik`, the robot file's postures first)."""
+    c = np.asarray(setup.centre, float)
+    e = setup.lateral * (length / 2)
+    rng = np.random.default_rng(0)
+    q_r = solve_ik(dual.ref, _pose(setup.R_ref, c - e), arm_seeds(dual.ref, setup.seeds[0], rng))
+    q_t = None if q_r is None else solve_ik(dual.tool, _pose(setup.R_tool, c + e),
+                                            arm_seeds(dual.tool, setup.seeds[1], rng))
+    if q_t is None:
+        raise InputError(f"{dual.name}: the hands cannot hold a {length:.3g} m object about "
+                         f"{np.round(c, 3).tolist()} facing each other (set tasks.planner.centre in the robot file)")
     return np.r_[q_r, q_t]
 
 
@@ -89,16 +131,17 @@ def _rot(x):
     return np.array(quat_to_rotation_matrix(x[0:4])), np.array(dq_translation(x)).reshape(3)
 
 
-def task(name: str, dual, q0, duration: float, as_printed: bool = False) -> tuple[VMPlanner, dict]:
+def task(name: str, dual, q0, duration: float, setup: PlannerSetup,
+         as_printed: bool = False) -> tuple[VMPlanner, dict]:
     """The VM planner of an experiment, and the object-scene parameters."""
     x_r, x_t = dual.ee_poses(q0)
     R_r, p_r = _rot(x_r)
-    up_ref = R_r.T @ np.asarray(BEND_AXIS, float)            # the bending axis in the right-EE frame
-    c = np.asarray(CENTRE, float)
+    up_ref = R_r.T @ np.asarray(setup.bend_axis, float)     # the bending axis in the reference EE frame
+    c = np.asarray(setup.centre, float)
     if name.startswith("foam"):
-        off = BOC_OFFSET if name == "foam-boc" else 0.0
-        frac = 0.5 + off / FOAM_LENGTH
-        point = c + np.array([0, off, 0])
+        off = BOC_OFFSET * setup.scale if name == "foam-boc" else 0.0
+        frac = 0.5 + off / (FOAM_LENGTH * setup.scale)
+        point = c + setup.lateral * off
         # absolute frame (and VS tips) at the bending point, aligned with the base (z up, x forward)
         x_abs_ref = np.array(dual_conj_mul(x_r, _pose(np.eye(3), point))).reshape(8)
         pl = VMPlanner(x_r, x_t, [up_ref], ["revolute"], [np.deg2rad(FOAM_BEND_DEG)], duration,
@@ -118,7 +161,7 @@ def dual_conj_mul(a, b):
     return dq_mul(dq_conj(a), b)
 
 
-def _posts(planner: VMPlanner, rope_radius: float, post_radius: float, shift: float = 0.0) -> list:
+def _posts(planner: VMPlanner, rope_radius: float, post_radius: float, axis, shift: float = 0.0) -> list:
     """Post axes at the VM hinges, on the concave side of each bend (the side the rope turns to).
 
     ``shift`` [m] moves each post along the rope away from the centre (a hinge-distance
@@ -134,7 +177,7 @@ def _posts(planner: VMPlanner, rope_radius: float, post_radius: float, shift: fl
         end = M1[0] if i == 1 else M1[-1]
         start = M0[0] if i == 1 else M0[-1]
         side = end - start
-        for u in (M0[-1] - M0[0], np.asarray(BEND_AXIS, float)):   # off the rope line and the post axis
+        for u in (M0[-1] - M0[0], np.asarray(axis, float)):   # off the rope line and the post axis
             side -= (side @ u) / (u @ u) * u
         side /= np.linalg.norm(side)
         along = (M0[-1] - M0[0]) / np.linalg.norm(M0[-1] - M0[0]) * (-1 if i == 1 else 1)
@@ -145,7 +188,7 @@ def _posts(planner: VMPlanner, rope_radius: float, post_radius: float, shift: fl
 def run(name: str, out: str | None = None, duration: float = 8.0, backend: str = "c", gains=None,
         plots: bool = True, servo_lag: float = 1.0, progress: bool = False, foam_count=(9, 3, 3),
         rope_segments: int = 30, post_shift: float = 0.0, as_printed: bool = False,
-        log: dict | None = None, loop: str = "python") -> dict:
+        log: dict | None = None, loop: str = "python", model: str | None = None) -> dict:
     """Run one chapter-5 experiment (``foam-bc``, ``foam-boc``, ``rope-u``, ``rope-s``); returns the metrics.
 
     Writes ``out/metrics.json`` (every number finite) and PNG plots when ``out`` is given.
@@ -154,8 +197,9 @@ def run(name: str, out: str | None = None, duration: float = 8.0, backend: str =
     ``as_printed=True`` drives the robot with Algorithm 1 as printed (E5: the set-points
     jump to the end state at t = 0), to show what the erratum does.  ``loop="c"`` runs the
     closed loop as a C program (:func:`screwdq.runtime.c_loop.run_vm`: the generated planner
-    cycle ``sdq_baxter_dual_vm_cycle_<shape>_dq`` on MuJoCo's C API, the object's anchors set
-    as here) and adds its cycle times to the metrics.
+    cycle ``sdq_<robot>_dual_vm_cycle_<shape>_dq`` on MuJoCo's C API, the object's anchors set
+    as here) and adds its cycle times to the metrics.  ``model`` (required): a shipped robot's
+    name or a robot-file path with a ``dual:`` pair (:func:`planner_setup`).
     """
     if loop not in ("python", "c"):
         raise InputError(f"unknown loop {loop!r} (python or c)")
@@ -168,29 +212,36 @@ def run(name: str, out: str | None = None, duration: float = 8.0, backend: str =
     if not (np.isfinite(servo_lag) and servo_lag > 0):
         raise InputError(f"servo_lag must be a finite positive factor, got {servo_lag}")
     wall0 = time.perf_counter()
-    dual = models.load_dual("baxter_dual")
+    robot, dual = cts_robot(model)
+    setup = planner_setup(robot, dual)
     is_foam = name.startswith("foam")
-    length = FOAM_LENGTH if is_foam else ROPE_LENGTH
-    q0 = initial_configuration(dual, length)
-    planner, extra = task(name, dual, q0, duration, as_printed=as_printed)
+    length = (FOAM_LENGTH if is_foam else ROPE_LENGTH) * setup.scale
+    q0 = initial_configuration(dual, length, setup)
+    nr = dual.n_ref
+    planner, extra = task(name, dual, q0, duration, setup, as_printed=as_printed)
     x_r0, x_t0 = dual.ee_poses(q0)
     hands = (_rot(x_r0), _rot(x_t0))
+    arm_r, arm_t = robot.spec.dual.reference, robot.spec.dual.tool
+    names = scene_names(robot)
+    held = objects.HeldBy(robot_mjcf(robot, "position", servo_lag, start={arm_r: q0[:nr], arm_t: q0[nr:]}),
+                          (names[arm_r].site, names[arm_t].site))
     if is_foam:
-        obj = objects.foam_scene(hands[0], hands[1], count=foam_count, servo_lag=servo_lag)
+        obj = objects.foam_scene(held, hands[0], hands[1], count=foam_count)
     else:
         rr, pr = 0.006, 0.012
-        posts = _posts(planner, rr, pr, post_shift)
-        obj = objects.rope_scene(hands[0], hands[1], posts=posts, segments=rope_segments, radius=rr,
-                                 post_radius=pr, post_axis=BEND_AXIS, servo_lag=servo_lag)
-    scene = Scene(obj.xml, {"ref": dual.ref.joint_names, "tool": dual.tool.joint_names}, rate=RATE)
+        posts = _posts(planner, rr, pr, setup.bend_axis, post_shift)
+        obj = objects.rope_scene(held, hands[0], hands[1], posts=posts, segments=rope_segments, radius=rr,
+                                 post_radius=pr, post_axis=tuple(setup.bend_axis))
+    scene = Scene(obj.xml, {"ref": list(names[arm_r].joints), "tool": list(names[arm_t].joints)}, rate=RATE)
     apply_anchors(scene.model, obj.anchors)
-    scene.set_state("ref", q0[:7])
-    scene.set_state("tool", q0[7:])
+    scene.set_state("ref", q0[:nr])
+    scene.set_state("tool", q0[nr:])
     node_ids = [mujoco.mj_name2id(scene.model, mujoco.mjtObj.mjOBJ_BODY, b) for b in obj.node_bodies]
     dt = scene.dt
     g = np.asarray(GAINS["dq"] if gains is None else gains, dtype=float)
-    step = Evaluator(dual, "dq", backend)
-    solver = RedundancySolver(dual.n, dual.lower, dual.upper, command_velocity_limits(dual, dt, servo_lag),
+    step = Evaluator(dual, "dq", backend, robot)
+    tau = np.r_[scene.servo_time_constants("ref"), scene.servo_time_constants("tool")]
+    solver = RedundancySolver(dual.n, dual.lower, dual.upper, command_velocity_limits(dual, dt, tau),
                               dt, mu=0.01)
     n_cycles = int(round((duration + SETTLE) / dt))
     keys = ("t", "x_abs", "x_rel", "x_abs_d", "x_rel_d", "x_vm", "x_rel_ee", "q", "shape_mean", "shape_max",
@@ -202,10 +253,10 @@ def run(name: str, out: str | None = None, duration: float = 8.0, backend: str =
     iterations = []                 # OSQP iterations per commanded cycle (0: the damped solution)
     c_run = None
     if loop == "c":
-        from .c_loop import dual_library_files_cached, run_vm, vm_loop_metrics, vm_task
+        from .c_loop import run_vm, vm_loop_metrics, vm_task
 
         anchors = [(mujoco.mj_name2id(scene.model, mujoco.mjtObj.mjOBJ_EQUALITY, e), a) for e, a in obj.anchors]
-        c_run = run_vm(dual_library_files_cached(dual), obj.xml, scene, "dq", vm_task(planner), g, solver, q0,
+        c_run = run_vm(robot_library_files(robot, dual), obj.xml, scene, "dq", vm_task(planner), g, solver, q0,
                        n_cycles + 1, anchors, [] if is_foam else node_ids, log_flex=is_foam)
         C = c_run.series
         iterations = list(C["qp_iterations"][:-1])
@@ -241,8 +292,8 @@ def run(name: str, out: str | None = None, duration: float = 8.0, backend: str =
         fallbacks += sol.fallback
         active += sol.active > 0
         q_cmd = q + dt * sol.dq
-        scene.command("ref", q_cmd[:7])
-        scene.command("tool", q_cmd[7:])
+        scene.command("ref", q_cmd[:nr])
+        scene.command("tool", q_cmd[nr:])
         scene.step()
     if c_run is not None:   # the same series from the C loop's records
         for k in range(n_cycles + 1):
@@ -277,6 +328,14 @@ def run(name: str, out: str | None = None, duration: float = 8.0, backend: str =
                                         "(sdq_<dual>_vm_control_dq), planner_us_median the plan")
     metrics["wall_time_s"] = time.perf_counter() - wall0
     metrics["object"] = obj.info
+    metrics.update({"model": robot.name, "robot_file": robot.spec.path, "dual": dual.name, "arm": arm_r,
+                    "tool_arm": arm_t, "setup": {"centre_m": setup.centre.tolist(),
+                                                 "bend_axis": setup.bend_axis.tolist(),
+                                                 "reach_scale": setup.scale, "q0": q0.tolist(),
+                                                 "rule": "the robot file's tasks.planner.centre" if
+                                                 robot.spec.tasks is not None and
+                                                 robot.spec.tasks.planner_centre is not None else
+                                                 "centre derived from the arms' reach"}})
     if not is_foam:
         metrics["post_shift_m"] = float(post_shift)
     if log is not None:
@@ -289,15 +348,15 @@ def run(name: str, out: str | None = None, duration: float = 8.0, backend: str =
             snaps[duration] = snaps.get(duration, final_nodes)
             plot_mechanism(planner, out, "mechanism", f"{name}: planned VM (yellow start, blue middle, "
                            f"magenta end) and simulated object nodes", objects=snaps,
-                           plane=_view_plane(), markers=obj.info.get("posts"))
+                           plane=_view_plane(setup.bend_axis), markers=obj.info.get("posts"))
         metrics["wall_time_s"] = time.perf_counter() - wall0
         write_metrics(out, metrics)
     return metrics
 
 
-def _view_plane() -> tuple[int, int]:
-    """The two base axes spanning the bending plane (the ones not along :data:`BEND_AXIS`)."""
-    k = int(np.argmax(np.abs(BEND_AXIS)))
+def _view_plane(bend_axis) -> tuple[int, int]:
+    """The two base axes spanning the bending plane (the ones not along the bending axis)."""
+    k = int(np.argmax(np.abs(bend_axis)))
     return tuple(i for i in (1, 2, 0) if i != k)[:2]
 
 

@@ -1,11 +1,11 @@
-"""Chapter-4 experiment: resolved-acceleration control of one torque-driven Baxter arm (thesis §4.4).
+"""Chapter-4 experiment: resolved-acceleration control of one torque-driven arm (thesis §4.4, on Baxter).
 
 Task (§4.4): the right hand turns π/2 about a vertical base-frame line 0.25 m
 from it, its x axis (which points at the line) kept pointing at the line — a
 rigid screw motion about that line, so the set-point is ``exp(θ(t)/2 ŝ) x0``
 with the cubic profile (4.42)–(4.43) over 18 s; pose, twist and twist-rate
 set-points come from the generated C (``setpoint_cubic``).  The controllers
-run at 200 Hz on MuJoCo's torque-actuated arm (1 kHz physics), the left arm
+run at 200 Hz on MuJoCo's torque-actuated arm (1 kHz physics), every other arm
 held by a PD + gravity torque: ``dq`` — (4.39), (4.6), (4.7) with Table 4.1's
 190/6; ``conventional`` — (4.44)–(4.45) with ω̇_d (E3), 270/7.5.  The whole
 step (FK, J, J̇, law, damped pseudo-inverse with a null-space posture term,
@@ -15,23 +15,32 @@ H and C q̇ + G) is the generated C ``rac_<controller>_step``.
 their model: every link mass and rotational inertia scaled by a factor drawn
 in [0.9, 1.1] (seeded) and joint damping of 1 N·m·s/rad the controller does
 not know.
+
+Any robot file runs it (``model=``, ``arm=``: default the dual pair's reference arm, else
+the first arm), when the arm's URDF has link inertias (:func:`rac_task`): the hand starts at
+the robot file's ``tasks.rac.start`` (Baxter's (0.75, −0.50, 0.20) m) or
+:data:`START_PER_REACH` in front of the arm's first joint, the line :data:`RADIUS_PER_REACH`
+× reach (``tasks.rac.radius``; Baxter's 0.25 m) towards the other arm; the hand's approach
+axis points down, its next tip-frame axis (Baxter's x) at the line.
 """
 from __future__ import annotations
 
 import time
 import xml.etree.ElementTree as ET
+from typing import NamedTuple
 
 import numpy as np
 
 from screwdq import models
-from screwdq.codegen.clib import load_target_library
+from screwdq.codegen import robot_targets, target_files
+from screwdq.codegen.clib import CLibrary
 from screwdq.errors import InputError
 from screwdq.models import laws
-from screwdq.models.mjcf import baxter_mjcf
+from screwdq.models.mjcf import robot_mjcf, scene_names
 from screwdq.models.se3 import dq_to_se3
 from screwdq.symbolic.dual_quaternion import IDENTITY
 
-from .cts_experiment import _ik, _pose, pose_errors
+from .cts_experiment import _arm_frame, _frame, _pose, approach_axis, arm_seeds, pose_errors, posture, reach, solve_ik
 from .output import save_figure, write_metrics
 from .progress import Progress
 from .sim import Scene
@@ -40,15 +49,21 @@ CONTROLLERS = laws.names("rac")
 RATE = 200.0
 DURATION = 18.0
 SETTLE = 1.0
-START = (0.75, -0.50, 0.20)        # hand position at the start [m]
-RADIUS = 0.25                      # distance of the line from the hand [m]
+#: Hand start of a robot file without ``tasks.rac.start``: (forward, outward, up) offsets
+#: from the arm's first joint in units of its reach (Baxter's right hand (0.75, −0.50, 0.20) m
+#: from its shoulder, 5 digits); then the candidates' forward factors and height shifts (× reach).
+START_PER_REACH = (0.54601, 0.19180, 0.056014)
+RADIUS_PER_REACH = 0.19899         # distance of the line from the hand over the reach (Baxter's 0.25 m)
+FORWARD_FACTORS = (1.0, 0.8, 1.2, 0.6)
+HEIGHT_SHIFTS = (0.0, 0.1, -0.1)
 ANGLE = -np.pi / 2                 # rotation about the (vertical) line
-HOLD_KP, HOLD_KD = 200.0, 20.0     # the other arm's PD hold
+HOLD_KP, HOLD_KD = 200.0, 20.0     # the other arms' PD hold
 
 
-def perturbed_mjcf(seed: int = 0, spread: float = 0.1, damping: float = 1.0) -> str:
-    """Torque-actuated Baxter with link masses/inertias scaled by U[1−spread, 1+spread] and extra damping."""
-    root = ET.fromstring(baxter_mjcf("motor"))
+def perturbed_mjcf(robot, seed: int = 0, spread: float = 0.1, damping: float = 1.0) -> str:
+    """The robot's torque-actuated scene with link masses/inertias scaled by U[1−spread, 1+spread]
+    and extra damping."""
+    root = ET.fromstring(robot_mjcf(robot, "motor"))
     rng = np.random.default_rng(seed)
     for inertial in root.iter("inertial"):
         f = rng.uniform(1 - spread, 1 + spread)
@@ -61,38 +76,165 @@ def perturbed_mjcf(seed: int = 0, spread: float = 0.1, damping: float = 1.0) -> 
     return ET.tostring(root, encoding="unicode")
 
 
-def _task(arm):
-    R = np.column_stack([[0, 1, 0], [1, 0, 0], [0, 0, -1]])   # tool x → +y (at the line), z down
-    x0 = _pose(R, START)
-    q0 = _ik(arm, x0, np.array([0.3, -0.55, 0, 1.2, 0, 0.9, 0]))
-    c = np.array(START) + RADIUS * R[:, 0]
-    line = np.r_[0.0, 0.0, 1.0, np.cross(c, [0.0, 0.0, 1.0])]
-    return q0, x0, line, c
+class RACTask(NamedTuple):
+    """The chapter-4 task of one arm (:func:`rac_task`)."""
+
+    q0: np.ndarray           # start posture (IK of x0)
+    x0: np.ndarray           # start pose of the hand
+    line: np.ndarray         # the vertical screw line (Plücker: direction, moment)
+    centre: np.ndarray       # the line's point at the hand's height [m]
+    start: np.ndarray        # the hand's start position [m]
+    radius: float            # distance of the line from the hand [m]
+    candidate: int           # which start candidate was taken (0: the first)
+    rule: str
+
+
+def _directions(robot, arm: str):
+    """(forward, inward, up) of an arm: inward is the horizontal axis towards the other arm of
+    the dual pair (or the centre of the other arms; the common frame's y for a lone arm)."""
+    up = np.array([0.0, 0.0, 1.0])
+    d = robot.spec.dual
+    if d is not None:
+        _, fwd, lat, _ = _arm_frame(robot.table(d.reference), robot.table(d.tool))
+        if arm in (d.reference, d.tool):
+            return fwd, (lat if arm == d.reference else -lat), up
+    p = np.asarray(robot.table(arm).joints[0].point, float)
+    others = [np.asarray(robot.table(a.name).joints[0].point, float) for a in robot.spec.arms if a.name != arm]
+    inward = (np.mean(others, axis=0) - p) if others else np.array([0.0, 1.0, 0.0])
+    inward = inward - (inward @ up) * up
+    inward = inward / np.linalg.norm(inward) if np.linalg.norm(inward) > 1e-6 else np.array([0.0, 1.0, 0.0])
+    return np.cross(inward, up), inward, up
+
+
+def _line_through(c, up) -> np.ndarray:
+    return np.r_[up, np.cross(c, up)]
+
+
+def rac_task(robot, arm: str, chain) -> RACTask:
+    """The §4.4 task on ``arm``: the hand at the start (``tasks.rac.start``, else candidates
+    :data:`START_PER_REACH` × reach from the arm's first joint, forward × :data:`FORWARD_FACTORS`,
+    height + :data:`HEIGHT_SHIFTS` × reach), approach axis down, next tip axis at the vertical
+    line ``radius`` towards the other arm; the start, the half-way and the end pose of the
+    π/2 turn must be reachable with the IK margin (:func:`~screwdq.runtime.cts_experiment.solve_ik`,
+    the robot file's ``tasks.posture`` first).  InputError when no candidate is."""
+    table = chain.table
+    fwd, inward, up = _directions(robot, arm)
+    a = approach_axis(table)
+    f = np.eye(3)[(int(np.argmax(np.abs(a))) + 1) % 3]
+    R = _frame(inward, -up, f, a)                 # next axis at the line, approach axis down
+    tasks = robot.spec.tasks
+    r = reach(table)
+    radius = tasks.rac_radius if tasks is not None and tasks.rac_radius is not None else RADIUS_PER_REACH * r
+    if tasks is not None and tasks.rac_start is not None:
+        starts, rule = [np.asarray(tasks.rac_start, float)], "the robot file's tasks.rac.start"
+    else:
+        b = np.asarray(table.joints[0].point, float)
+        kf, ko, ku = START_PER_REACH
+        starts = [b + r * (ff * kf * fwd - ko * inward + (ku + dh) * up)
+                  for ff in FORWARD_FACTORS for dh in HEIGHT_SHIFTS]
+        rule = "derived from the arm's reach"
+    seeds = arm_seeds(chain, posture(robot, arm, chain), np.random.default_rng(0))
+    for k, p in enumerate(starts):
+        x0 = _pose(R, p)
+        q0 = solve_ik(chain, x0, seeds)
+        if q0 is None:
+            continue
+        c = p + radius * inward
+        ok = True
+        for th in (ANGLE / 2, ANGLE):              # half-way and end of the turn about the line
+            Rz = np.array([[np.cos(th), -np.sin(th), 0], [np.sin(th), np.cos(th), 0], [0, 0, 1]])
+            if solve_ik(chain, _pose(Rz @ R, c + Rz @ (p - c)), [q0]) is None:
+                ok = False
+                break
+        if ok:
+            return RACTask(q0, x0, _line_through(c, up), c, p, float(radius), k, rule)
+    raise InputError(f"{robot.name}: arm {arm!r} cannot make the π/2 turn about a vertical line "
+                     f"{radius:.3g} m from its hand anywhere tried (set tasks.rac.start in the robot file)")
+
+
+def rac_robot(model, arm: str | None = None):
+    """``(Robot, arm name)`` for RAC: a shipped robot's name or a robot-file path, the arm
+    (default the dual pair's reference arm, else the first); one-line InputError when the arm
+    does not exist, has no link inertias, or the arms do not come from URDFs (no scene)."""
+    if model is None:
+        raise InputError("no robot given: name a shipped robot or a robot file (--model)")
+    robot = models.load_robot(model)
+    if arm is None:
+        arm = robot.spec.dual.reference if robot.spec.dual is not None else robot.spec.arms[0].name
+    names = [a.name for a in robot.spec.arms]
+    if arm not in names:
+        raise InputError(f"{robot.spec.path}: --arm {arm!r} is not an arm of {robot.name} (arms: {', '.join(names)})")
+    if not robot.has_inertias(arm):
+        raise InputError(f"{robot.spec.path}: arm {arm!r} has no link inertias (masses) in its URDF; "
+                         "rac-screw needs them (torque control with the arm's dynamics)")
+    if not robot.has_scene:
+        raise InputError(f"{robot.spec.path}: the arms do not all come from URDFs, so there is no MuJoCo scene")
+    return robot, arm
+
+
+_LIBS: dict = {}
+
+
+def arm_library_files(robot, arm: str) -> dict[str, bytes]:
+    """The generated files of ``<robot>_<arm>`` (``screwdq generate --model``'s bytes), cached."""
+    name = robot.spec.chain_name(arm)
+    key = (robot.spec, name, robot.table(arm).digest())
+    if key not in _LIBS:
+        _LIBS[key] = target_files(next(t for t in robot_targets(robot) if t.name == name))
+    return _LIBS[key]
+
+
+def _library(robot, arm: str) -> CLibrary:
+    key = ("lib", robot.spec, arm, robot.table(arm).digest())
+    if key not in _LIBS:
+        _LIBS[key] = CLibrary(arm_library_files(robot, arm))
+    return _LIBS[key]
+
+
+def hold_posture(robot, arm: str, chain) -> np.ndarray:
+    """Where a held arm stays: its robot-file posture, else mid-range (0 for an unbounded joint)."""
+    q = posture(robot, arm, chain)
+    if q is not None:
+        return np.array(q, dtype=float)
+    bounded = np.isfinite(chain.lower) & np.isfinite(chain.upper)
+    return np.where(bounded, 0.5 * (np.where(bounded, chain.lower, 0) + np.where(bounded, chain.upper, 0)), 0.0)
 
 
 def run(controller: str = "dq", duration: float = DURATION, out: str | None = None, mismatch: bool = False,
         seed: int = 0, progress: bool = False, plots: bool = True, loop: str = "python",
-        log: dict | None = None) -> dict:
+        log: dict | None = None, model: str | None = None, arm: str | None = None) -> dict:
     """One run; returns metrics (and writes metrics.json + PNGs into ``out``).
 
-    ``loop="c"``: the same run as a C program (:func:`screwdq.runtime.c_loop.run_rac`: the
-    generated ``rac_cycle`` on MuJoCo's C API), with its cycle times in the metrics; ``log``,
-    if given, receives the per-cycle series."""
+    ``model`` (required): a shipped robot's name or a robot-file path; ``arm``: the arm under
+    RAC (:func:`rac_robot`; the other arms are held).  ``loop="c"``: the same run as a C
+    program (:func:`screwdq.runtime.c_loop.run_rac`: the generated ``rac_cycle`` on MuJoCo's
+    C API; one held arm with inertias), with its cycle times in the metrics; ``log``, if
+    given, receives the per-cycle series."""
     if controller not in CONTROLLERS:
         raise InputError(f"unknown controller {controller!r} (expected one of {', '.join(CONTROLLERS)})")
     if not (np.isfinite(duration) and duration > 0):
         raise InputError(f"duration must be a positive number of seconds, got {duration}")
     if loop not in ("python", "c"):
         raise InputError(f"unknown loop {loop!r} (python or c)")
-    arm, other = models.load("baxter_right"), models.load("baxter_left")
-    lib, lib_l = load_target_library("baxter_right"), load_target_library("baxter_left")
-    q0, x0, line, centre = _task(arm)
-    xml = perturbed_mjcf(seed) if mismatch else baxter_mjcf("motor")
-    scene = Scene(xml, {"arm": arm.joint_names, "other": other.joint_names}, rate=RATE)
-    q_other = np.zeros(other.n)
-    q_other[1], q_other[3], q_other[5] = -0.55, 1.2, 0.9
+    robot, arm_name = rac_robot(model, arm)
+    arm = robot.chains[arm_name]
+    held = [a.name for a in robot.spec.arms if a.name != arm_name]
+    if loop == "c" and (len(held) != 1 or not robot.has_inertias(held[0])):
+        raise InputError(f"--loop c runs rac-screw with exactly one other arm, with inertias ({robot.name}: "
+                         f"{len(held)} other arm(s))")
+    task = rac_task(robot, arm_name, arm)
+    lib = _library(robot, arm_name)
+    q0, x0, line, centre = task.q0, task.x0, task.line, task.centre
+    xml = perturbed_mjcf(robot, seed) if mismatch else robot_mjcf(robot, "motor")
+    names = scene_names(robot)
+    keys_held = ["other"] + [f"other_{k}" for k in range(1, len(held))]
+    scene = Scene(xml, {"arm": list(names[arm_name].joints),
+                        **{k: list(names[h].joints) for k, h in zip(keys_held, held)}}, rate=RATE)
+    holds = [(k, hold_posture(robot, h, robot.chains[h]), _library(robot, h) if robot.has_inertias(h) else None)
+             for k, h in zip(keys_held, held)]
     scene.set_state("arm", q0)
-    scene.set_state("other", q_other)
+    for k, qh, _ in holds:
+        scene.set_state(k, qh)
     gains = np.asarray(laws.get("rac", controller).gains, dtype=float)     # Table 4.1 (μ, k_p, k_d ours)
     frame = IDENTITY                  # the set-point's screw frame: the base
     dt = scene.dt
@@ -103,15 +245,14 @@ def run(controller: str = "dq", duration: float = DURATION, out: str | None = No
     lim = scene.model.actuator_ctrlrange[scene.arms["arm"].ctrl, 1]
     c_run = None
     if loop == "c":
-        from screwdq.codegen import target_files
-
         from .c_loop import run_rac
 
-        c_run = run_rac(target_files("baxter_right"), target_files("baxter_left"), xml, scene, controller, gains,
-                        q0, line, frame, x0, ANGLE, 0.0, duration, q0, q_other, HOLD_KP, HOLD_KD, n)
+        c_run = run_rac(arm_library_files(robot, arm_name), arm_library_files(robot, held[0]), xml, scene, controller,
+                        gains, q0, line, frame, x0, ANGLE, 0.0, duration, q0, holds[0][1], HOLD_KP, HOLD_KD, n)
         L = {k: list(c_run.series[k]) for k in keys}
         sat = int(np.sum(np.any(np.abs(c_run.series["tau"]) > lim, axis=1)))
-    bar = Progress(n, f"rac-screw {controller}{' mismatch' if mismatch else ''}", enabled=progress and c_run is None)
+    bar = Progress(n, f"rac-screw {robot.name} {arm_name} {controller}{' mismatch' if mismatch else ''}",
+                   enabled=progress and c_run is None)
     for k in range(n if c_run is None else 0):
         bar.update(k)
         t = k * dt
@@ -123,9 +264,10 @@ def run(controller: str = "dq", duration: float = DURATION, out: str | None = No
         tau = tau.reshape(-1)
         sat += int(np.any(np.abs(tau) > lim))
         scene.command("arm", tau)
-        qo, dqo = scene.q("other"), scene.dq("other")
-        g_o = lib_l.call("gravity", qo)[0].reshape(-1)
-        scene.command("other", g_o + HOLD_KP * (q_other - qo) - HOLD_KD * dqo)
+        for key, q_hold, lib_h in holds:
+            qo, dqo = scene.q(key), scene.dq(key)
+            g_o = lib_h.call("gravity", qo)[0].reshape(-1) if lib_h is not None else 0.0
+            scene.command(key, g_o + HOLD_KP * (q_hold - qo) - HOLD_KD * dqo)
         x = lib.call("fk", q)[0].reshape(8)
         xi = lib.call("jacobian", q)[0] @ dq
         for key, v in (("t", t), ("x", x), ("x_d", x_d.reshape(8)), ("xi", xi), ("xi_d", xi_d.reshape(6)),
@@ -142,7 +284,10 @@ def run(controller: str = "dq", duration: float = DURATION, out: str | None = No
         from .c_loop import rac_loop_metrics
 
         metrics.update(rac_loop_metrics(c_run))
-    metrics.update({"line_point_m": centre, "line_direction": [0.0, 0.0, 1.0], "angle_rad": ANGLE,
+    metrics.update({"model": robot.name, "robot_file": robot.spec.path, "arm": arm_name,
+                    "task": {"rule": task.rule, "start_m": task.start.tolist(), "radius_m": task.radius,
+                             "candidate": task.candidate, "q0": q0.tolist()},
+                    "line_point_m": centre, "line_direction": [0.0, 0.0, 1.0], "angle_rad": ANGLE,
                     "gains": gains.tolist(), "plant": "mismatched (masses/inertias ±10 %, +1 N m s/rad damping)"
                     if mismatch else "exact"})
     if out:

@@ -97,7 +97,18 @@ def _count(count, model, function, mode):
                  and r["mode"] == mode), None)
 
 
-def _cost_claim(count, function, formula, key, claim, thesis) -> Claim:
+def recorded_chain(exps) -> str | None:
+    """The chain library (``<model>_<arm>``) of the experiments' robot arm, as their metrics record
+    it (``model`` and ``arm``), or None."""
+    for m in (exps or {}).values():
+        runs = [m] + list((m.get("runs") or {}).values()) if isinstance(m, dict) else []
+        for r in runs:
+            if isinstance(r, dict) and r.get("model") and r.get("arm"):
+                return f"{r['model']}_{r['arm']}"
+    return None
+
+
+def _cost_claim(count, function, formula, key, claim, thesis, chain=None) -> Claim:
     chapter = "Table 2.1"
     rows = [(n, _count(count, f"generic_n{n}", function, "generic_home_identity"), formula(n)) for n in range(1, 11)]
     if any(r is None for _, r, _ in rows):
@@ -105,9 +116,9 @@ def _cost_claim(count, function, formula, key, claim, thesis) -> Claim:
     r7 = rows[6][1]
     over = [n for n, r, t in rows if r["mul"] > t["mul"] or r["add"] > t["add"]]
     trig_ok = all(r["trig"] == 2 * n for n, r, _ in rows)
-    spec = _count(count, "baxter_right", function, "specialised")
+    spec = _count(count, chain, function, "specialised")
     ours = f"n = 7: {r7['mul']} ×, {r7['add']} +, {r7['trig']} trig" + (
-        f"; Baxter specialised {spec['mul']} ×, {spec['add']} +" if spec else "")
+        f"; {chain} specialised {spec['mul']} ×, {spec['add']} +" if spec else "")
     t7 = formula(7)
     if not over and trig_ok:
         return Claim(key, chapter, claim, thesis, ours, "reproduced",
@@ -134,7 +145,7 @@ def _product_claim() -> Claim:
                  f"our symbolic product counts {ours} (CSE on)", "#ev-cost")
 
 
-def _htm_claims(count) -> list[Claim]:
+def _htm_claims(count, chain=None) -> list[Claim]:
     out = []
     for fn, claim, thesis, dq_fewer in (
             ("fk", "FK: the DQ screw method needs fewer operations than the matrix (HTM) method",
@@ -142,13 +153,13 @@ def _htm_claims(count) -> list[Claim]:
             ("fk_jacobian", "Jacobian: the matrix (HTM) method needs fewer × and + than the DQ screw method "
              "(its trig count is higher)", "text of §2.3 (Table 2.1)", False)):
         key = f"claim-htm-{fn}"
-        dq, mx = _count(count, "baxter_right", fn, "specialised"), _count(count, "baxter_right", fn, "matrix")
+        dq, mx = _count(count, chain, fn, "specialised"), _count(count, chain, fn, "matrix")
         if dq is None or mx is None:
             out.append(_unchecked(key, "Table 2.1", claim, thesis, "#ev-cost",
-                                  "no specialised or matrix-baseline counts for baxter_right"))
+                                  f"no specialised or matrix-baseline counts for {chain or 'the experiments’ arm'}"))
             continue
         a, b = dq["mul"] + dq["add"], mx["mul"] + mx["add"]
-        ours = f"Baxter arm: DQ {dq['mul']} × + {dq['add']} + = {a}; matrix {mx['mul']} × + {mx['add']} + = {b}"
+        ours = f"{chain}: DQ {dq['mul']} × + {dq['add']} + = {a}; matrix {mx['mul']} × + {mx['add']} + = {b}"
         res = _better([a], [b])
         verdict = ("not reproduced" if res == "mixed" else
                    "reproduced" if (res == "a") == dq_fewer else "contradicted")
@@ -427,12 +438,13 @@ def _planner(exps) -> list[Claim]:
 def thesis_claims(verify=None, count=None, exps=None) -> list[Claim]:
     """Every claim with its verdict, from the results of ``screwdq verify`` (dict), ``screwdq
     count`` (records) and the experiments (``{run: metrics}``); ``None``: that stage did not run."""
+    chain = recorded_chain(exps)
     out = [_cost_claim(count, "fk", thesis_fk, "claim-cost-fk", "FK cost of the DQ screw method",
-                       "61n−48 ×, 43n−40 +, 2n trig"),
+                       "61n−48 ×, 43n−40 +, 2n trig", chain),
            _cost_claim(count, "fk_jacobian", thesis_jacobian, "claim-cost-jacobian",
-                       "Jacobian (with FK) cost of the DQ screw method", "157n−144 ×, 123n−120 +, 2n trig"),
+                       "Jacobian (with FK) cost of the DQ screw method", "157n−144 ×, 123n−120 +, 2n trig", chain),
            _product_claim()]
-    out += _htm_claims(count)
+    out += _htm_claims(count, chain)
     out += [_check_claim(verify, "claim-table-2-3", "Table 2.3", "Baxter's joint screws (axes, points) at home",
                          "14 axes and points", ["Table 2.3"]),
             _table_2_4(verify),

@@ -9,6 +9,10 @@ from screwdq.atomic import write_atomic
 from screwdq.errors import InputError
 
 
+#: The robot ``screwdq run`` and ``screwdq report`` use when ``--model`` is not given (the
+#: thesis' robot; a shipped robot file, models/robots/).
+DEFAULT_MODEL = "baxter"
+
 def _cmd_verify(args) -> int:
     from screwdq.verify.run import DEFAULT_MODELS, main
 
@@ -108,8 +112,15 @@ def _cmd_run(args) -> int:
         options["mismatch"] = True
     if args.loop != "python":
         options["loop"] = args.loop
+    if args.arm is not None:
+        options["arm"] = args.arm
+    if args.hand is not None:
+        options["hand"] = args.hand
+    exp = experiments.get(args.experiment)
     if args.model:
         options["model"] = args.model
+    elif exp.robot:
+        options["model"] = DEFAULT_MODEL
     m = experiments.run(args.experiment, args.controller, args.duration, out, **options)
     print(f"{args.experiment} → {out}/metrics.json")
     for line in _table_summary(m):          # chapter 3: the tables of final errors
@@ -155,7 +166,7 @@ def _cmd_bench(args) -> int:
 def _cmd_report(args) -> int:
     from screwdq.report import report
 
-    return report(args.out, quick=args.quick)
+    return report(args.out, quick=args.quick, model=DEFAULT_MODEL)
 
 
 class _RunParser(argparse.ArgumentParser):
@@ -208,7 +219,13 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("experiment", metavar="EXPERIMENT")
     r.add_argument("--controller", help="the experiment's controller: dq (exact Jacobians), dq_as_printed "
                    "(the thesis' printed (2.33)), conventional, … (default: the experiment's first)")
-    r.add_argument("--model", help="cts-*: a dual-arm robot file or shipped robot (default baxter)")
+    r.add_argument("--model", help="the robot: a shipped robot (baxter, pr2, talos, dual_panda) or a robot file "
+                   f"(.yaml with arms:); cts-*, foam-*, rope-* need a dual: pair, rac-screw inertias "
+                   f"(default {DEFAULT_MODEL})")
+    r.add_argument("--arm", metavar="NAME", help="rac-screw: the arm under control (default the robot file's "
+                   "dual reference arm, else its first)")
+    r.add_argument("--hand", metavar="FILE", help="finger-ik, thumb-index: the hand file (default the shipped "
+                   "AR10-like hand, models/ar10/ar10.yaml)")
     r.add_argument("--duration", type=float, metavar="S", help="task duration in seconds, at most 600")
     r.add_argument("--out", metavar="DIR", help="output folder (default out/EXPERIMENT-CONTROLLER)")
     r.add_argument("--servo-lag", type=float, metavar="X", help="scale the simulated servo lag, in (0, 100] (CTS and planner runs)")

@@ -22,7 +22,7 @@ import time
 import traceback
 
 from screwdq.atomic import atomic_folder, write_atomic
-from screwdq.claims import ERRATA, VERDICTS, thesis_claims  # noqa: F401  (ERRATA re-exported)
+from screwdq.claims import ERRATA, VERDICTS, recorded_chain, thesis_claims  # noqa: F401  (ERRATA re-exported)
 from screwdq.codegen import count_records
 from screwdq.codegen.ops import format_counts
 from screwdq.runtime import experiments
@@ -62,7 +62,7 @@ def _stage_bench(quick, say=lambda m: None):
     return run_bench(quick=quick, say=say)
 
 
-def _stage_experiments(out, quick):
+def _stage_experiments(out, quick, model):
     res = {}
     durations = (1.5,) if quick else (8.0, 4.5, 1.5)
     for name in ("cts-abs-translation", "cts-rel-rotation"):
@@ -70,7 +70,7 @@ def _stage_experiments(out, quick):
             for T in durations:
                 key = f"{name}/{c}/{T:g}s"
                 res[key] = experiments.run(name, c, T, os.path.join(out, "experiments", name, c, f"{T:g}s"),
-                                           progress=False)
+                                           progress=False, model=model)
     hand_T = 5.0 if quick else 20.0
     res["finger-ik"] = experiments.run("finger-ik", None, hand_T, os.path.join(out, "experiments", "finger-ik"))
     res["thumb-index"] = experiments.run("thumb-index", None, hand_T,
@@ -85,7 +85,8 @@ def _stage_experiments(out, quick):
         for c in exp.controllers:
             T = None if exp.default_duration is None else (min(exp.default_duration, 6.0) if quick
                                                             else exp.default_duration)
-            res[f"{name}/{c}"] = experiments.run(name, c, T, os.path.join(out, "experiments", name, c))
+            res[f"{name}/{c}"] = experiments.run(name, c, T, os.path.join(out, "experiments", name, c),
+                                                 **({"model": model} if exp.robot else {}))
     return res
 
 
@@ -111,7 +112,8 @@ def _errata(verify, count, exps) -> dict:
     out["E10"] = {"status": "confirmed",
                   "evidence": "(2.14) orders [v; ω]; every twist here is [ω; v] (README conventions)"}
     if count:
-        r = next((c for c in count if c["model"] == "baxter_right" and c["function"] == "fk"
+        chain = recorded_chain(exps)
+        r = next((c for c in count if c["model"] == chain and c["function"] == "fk"
                   and c["mode"] == "specialised"), None)
         if r:
             out["E13"] = {"status": "confirmed",
@@ -252,7 +254,7 @@ def _bench_chart(bench: dict, folder: str) -> str:
 
 
 # -- operation counts ----------------------------------------------------------------------------
-def _count_chart(records: list, folder: str) -> str:
+def _count_chart(records: list, folder: str, chain: str | None = None) -> str:
     """Multiplications vs n: ours (generic chains, the thesis' scope and with the home pose) beside
     Table 2.1's DQwScrew and HTMwDH formulas, FK and Jacobian; the specialised Baxter arm at n = 7."""
     import matplotlib
@@ -278,12 +280,12 @@ def _count_chart(records: list, folder: str) -> str:
         ax.plot(ns, [htm(n) for n in ns], ":", color="gray", label="Table 2.1 HTMwDH")
         ax.plot(ns, ours(fn, "generic_home_identity"), "o-", label="ours, generic (thesis scope, x0 = 1)")
         ax.plot(ns, ours(fn, "generic"), "s-", ms=4, label="ours, generic with home pose")
-        spec = [r for r in records if r["model"] == "baxter_right" and r["function"] == fn]
+        spec = [r for r in records if r["model"] == chain and r["function"] == fn]
         for mode, marker, dx in (("specialised", "*", -0.15), ("matrix", "P", 0.15)):
             r = next((x for x in spec if x["mode"] == mode), None)
             if r:
                 ax.plot([r["n"] + dx], [r["mul"]], marker, ms=11,
-                        label=f"Baxter arm (n = {r['n']}), {'ours specialised' if mode == 'specialised' else 'matrix baseline'}")
+                        label=f"{chain} (n = {r['n']}), {'ours specialised' if mode == 'specialised' else 'matrix baseline'}")
         ax.set_xlabel("joints n")
         ax.set_ylabel("multiplications")
         ax.set_title(title)
@@ -460,7 +462,8 @@ def _html(stages, errata, out, claims=None) -> str:
     if S["count"].ok:
         h.append("<h2 id='ev-cost'>Operation counts vs Table 2.1</h2>")
         try:
-            h.append(_img(_count_chart(S["count"].result, out), "multiplications vs joints: ours vs Table 2.1"))
+            h.append(_img(_count_chart(S["count"].result, out, recorded_chain(S["experiments"].result)),
+                          "multiplications vs joints: ours vs Table 2.1"))
         except Exception as exc:
             h.append(f"<p class='fail'>count chart failed: {html.escape(str(exc))}</p>")
         h.append("<details><summary>full operation-count table</summary><pre>"
@@ -520,8 +523,9 @@ def _readable(folder: str) -> None:
             os.chmod(os.path.join(dp, f), 0o644)
 
 
-def report(out: str = "report", quick: bool = False, progress: bool = True) -> int:
-    """Run every stage into ``out``; returns 0 when every stage ran (a bench that misses a target
+def report(out: str = "report", quick: bool = False, progress: bool = True, *, model: str) -> int:
+    """Run every stage into ``out``, the experiments on the robot ``model`` (a shipped robot's
+    name or a robot-file path); returns 0 when every stage ran (a bench that misses a target
     is "targets missed", not a failure), 1 otherwise."""
     final = os.path.abspath(out)
     say = (lambda m: None)
@@ -529,7 +533,7 @@ def report(out: str = "report", quick: bool = False, progress: bool = True) -> i
     with atomic_folder(final, "report folder", marker="report.json") as work:
         stages = [Stage("verify", lambda: _stage_verify(quick)), Stage("count", lambda: _stage_count(quick)),
                   Stage("bench", lambda: _stage_bench(quick, say=say)),
-                  Stage("experiments", lambda: _stage_experiments(work, quick))]
+                  Stage("experiments", lambda: _stage_experiments(work, quick, model))]
         for k, s in enumerate(stages):
             if progress:
                 _bar(k, len(stages), f"running {s.name}")

@@ -265,8 +265,8 @@ def _both_loops(experiment, controller, duration, gains=None):
     from screwdq.runtime import cts_experiment as ce
 
     Lp, Lc = {}, {}
-    mp = ce.run(experiment, controller, duration, plots=False, log=Lp, gains=gains)
-    mc = ce.run(experiment, controller, duration, plots=False, log=Lc, loop="c", gains=gains)
+    mp = ce.run(experiment, controller, duration, plots=False, log=Lp, gains=gains, model="baxter")
+    mc = ce.run(experiment, controller, duration, plots=False, log=Lc, loop="c", gains=gains, model="baxter")
     return mp, mc, Lp, Lc
 
 
@@ -311,7 +311,7 @@ def test_cycle_does_not_allocate():
     """Heap allocations inside the timed cycles: zero; the counter itself sees a malloc/free."""
     from screwdq.runtime import cts_experiment as ce
 
-    m = ce.run("cts-abs-translation", "dq", 0.1, plots=False, loop="c", noise=1e-4)
+    m = ce.run("cts-abs-translation", "dq", 0.1, plots=False, loop="c", noise=1e-4, model="baxter")
     assert m["allocation_counter_probe"] == 2
     assert m["heap_allocations_in_cycles"] == 0
 
@@ -330,8 +330,8 @@ def test_rac_c_loop_reproduces_python_loop():
     from screwdq.runtime import rac_experiment
 
     Lp, Lc = {}, {}
-    mp = rac_experiment.run("dq", 0.3, plots=False, log=Lp)
-    mc = rac_experiment.run("dq", 0.3, plots=False, log=Lc, loop="c")
+    mp = rac_experiment.run("dq", 0.3, plots=False, log=Lp, model="baxter")
+    mc = rac_experiment.run("dq", 0.3, plots=False, log=Lc, loop="c", model="baxter")
     assert Lp["tau"].shape == Lc["tau"].shape and len(Lp["tau"]) == mp["cycles"]
     assert np.max(np.abs(Lp["tau"] - Lc["tau"])) < 1e-9
     assert np.max(np.abs(Lp["x"] - Lc["x"])) < 1e-12
@@ -348,8 +348,8 @@ def test_planner_c_loop_reproduces_python_loop(experiment):
     from screwdq.runtime import planner_experiments as pe
 
     Lp, Lc = {}, {}
-    mp = pe.run(experiment, duration=0.4, plots=False, log=Lp)
-    mc = pe.run(experiment, duration=0.4, plots=False, log=Lc, loop="c")
+    mp = pe.run(experiment, duration=0.4, plots=False, log=Lp, model="baxter")
+    mc = pe.run(experiment, duration=0.4, plots=False, log=Lc, loop="c", model="baxter")
     assert Lp["q"].shape == Lc["q"].shape == (mp["cycles"] + 1, N)
     assert np.max(np.abs(Lp["q"] - Lc["q"])) < 1e-9
     for k in ("x_abs_d", "x_vm", "x_abs", "x_rel", "x_rel_ee"):
@@ -381,9 +381,10 @@ def test_generated_planner_matches_vm_planner():
         so = _compile(Path(tmp), {k: v for k, v in files.items() if k.endswith((".c", ".h"))}, "libd.so",
                       ["sdq_baxter_dual.c"], shared=True)
         lib = ctypes.CDLL(so)
-        dual = models.load_dual("baxter_dual")
-        q0 = pe.initial_configuration(dual, pe.ROPE_LENGTH)
-        plans = [pe.task(name, dual, q0, 4.0)[0] for name in pe.EXPERIMENTS]
+        robot, dual = pe.cts_robot("baxter")
+        setup = pe.planner_setup(robot, dual)
+        q0 = pe.initial_configuration(dual, pe.ROPE_LENGTH, setup)
+        plans = [pe.task(name, dual, q0, 4.0, setup)[0] for name in pe.EXPERIMENTS]
         x_r, x_t = dual.ee_poses(q0)
         plans += [VMPlanner(x_r, x_t, [[0, 0, 1]], ["prismatic"], [0.05], 4.0, fractions=[1.0]),
                   VMPlanner(x_r, x_t, [[0, 0, 1], [0, 0, 1]], ["revolute", "prismatic"], [1.0, 0.004], 4.0,

@@ -93,7 +93,11 @@ def test_cost_claims_follow_the_counts():
     assert "n = 3" in c["claim-cost-fk"].reason
     m = [{"model": "baxter_right", "function": "fk", "mode": mode, "n": 7, "mul": mul, "add": 100, "trig": 14}
          for mode, mul in (("specialised", 100), ("matrix", 200))]
-    assert _by_key(thesis_claims(count=m))["claim-htm-fk"].verdict == "reproduced"
+    # the arm is the one the experiments recorded (metrics.json model + arm), not a name in the code
+    exps = {"rac-screw/dq": {"model": "baxter", "arm": "right"}}
+    assert _by_key(thesis_claims(count=m, exps=exps))["claim-htm-fk"].verdict == "reproduced"
+    other = {"rac-screw/dq": {"model": "dual_panda", "arm": "right"}}
+    assert _by_key(thesis_claims(count=m, exps=other))["claim-htm-fk"].verdict == "not checked"
 
 
 def test_every_claim_has_a_verdict_without_data():

@@ -22,7 +22,7 @@ def abs_run(tmp_path_factory):
         scene_log["hands"] = (self.site_pose("right_hand_link"), self.site_pose("left_hand_link"))
     ce.Scene.step = step
     try:
-        m = ce.run("cts-abs-translation", "dq", 1.5, out=out, backend=BACKEND)
+        m = ce.run("cts-abs-translation", "dq", 1.5, out=out, backend=BACKEND, model="baxter")
     finally:
         ce.Scene.step = orig
     return out, m, scene_log
@@ -44,11 +44,11 @@ def test_absolute_frame_moved_20cm_in_mujoco(abs_run):
     _, m, log = abs_run
     (R_r, p_r), (R_l, p_l) = log["hands"]
     mid = (p_r + p_l) / 2
-    start = np.array(ce.MIDPOINT) - np.array([0, 0, 0])  # hands were placed symmetrically about it
+    start = np.array([0.75, 0.0, 0.25])   # the thesis mid-point (§2.4.3): the hands were placed about it
     # the sticks put the tips at the mid-point of the hands at the start: z rose by 0.2 m
     assert abs(mid[2] - (start[2] + 0.20)) < 5e-3
     assert abs(mid[0] - start[0]) < 5e-3 and abs(mid[1] - start[1]) < 5e-3
-    assert abs(np.linalg.norm(p_r - p_l) - ce.HAND_GAP) < 5e-3
+    assert abs(np.linalg.norm(p_r - p_l) - 0.30) < 5e-3        # the thesis' 0.30 m hand gap
     assert m["abs_position_m_rms"] < 0.01 and m["rel_position_m_rms"] < 0.01
     assert m["qp_fallbacks"] == 0
 
@@ -56,16 +56,16 @@ def test_absolute_frame_moved_20cm_in_mujoco(abs_run):
 def test_fastest_pair_conventional(abs_run):
     """The 1.5 s pair: the conventional controller on the same task, compared with the DQ run."""
     _, m_dq, _ = abs_run
-    m = ce.run("cts-abs-translation", "conventional", 1.5, out=None, backend=BACKEND)
+    m = ce.run("cts-abs-translation", "conventional", 1.5, out=None, backend=BACKEND, model="baxter")
     assert m["abs_position_m_rms"] < 0.01 and m["rel_position_m_rms"] < 0.01
     # with equal gains the two controllers resolve the same 12-D task on 14 joints identically
     # to first order (a full-row-rank task is invariant to row transformations of J and e)
-    m_eq = ce.run("cts-abs-translation", "conventional", 1.5, out=None, backend=BACKEND, gains=ce.GAINS["dq"])
+    m_eq = ce.run("cts-abs-translation", "conventional", 1.5, out=None, backend=BACKEND, gains=ce.GAINS["dq"], model="baxter")
     assert abs(m_eq["abs_position_m_rms"] - m_dq["abs_position_m_rms"]) < 1e-4
 
 
 def test_conventional_relative_rotation_runs(tmp_path):
-    m = ce.run("cts-rel-rotation", "conventional", 1.5, out=None, backend=BACKEND)
+    m = ce.run("cts-rel-rotation", "conventional", 1.5, out=None, backend=BACKEND, model="baxter")
     assert m["rel_orientation_rad_rms"] < 0.05 and m["abs_position_m_rms"] < 0.01
 
 
@@ -73,8 +73,8 @@ def test_exact_and_as_printed_jacobians_track_the_thesis_task_alike():
     """cts-rel-rotation turns the tips about a fixed relative axis, where (2.33) as printed equals the
     exact absolute Jacobian (E6): the default ``dq`` and the thesis' ``dq_as_printed`` track alike."""
     assert ce.CONTROLLERS[0] == "dq" and "dq_as_printed" in ce.CONTROLLERS
-    a = ce.run("cts-rel-rotation", "dq", 1.5, out=None, backend=BACKEND)
-    b = ce.run("cts-rel-rotation", "dq_as_printed", 1.5, out=None, backend=BACKEND)
+    a = ce.run("cts-rel-rotation", "dq", 1.5, out=None, backend=BACKEND, model="baxter")
+    b = ce.run("cts-rel-rotation", "dq_as_printed", 1.5, out=None, backend=BACKEND, model="baxter")
     rms = [k for k in a if k.endswith("_rms")]
     assert len(rms) == 4 and a["controller"] == "dq" and b["controller"] == "dq_as_printed"
     for k in rms:

@@ -12,7 +12,7 @@ import pytest
 from screwdq.errors import InputError
 from screwdq.models import ar10
 from screwdq.models.ar10 import Hand, HandArm, hand_functions, load_params
-from screwdq.models.ar10.mjcf import CONNECTS, SLIDERS, ar10_mjcf, ar10_on_baxter_mjcf
+from screwdq.models.ar10.mjcf import CONNECTS, SLIDERS, hand_mjcf, hand_on_arm_mjcf
 from screwdq.symbolic import hand as sh
 from screwdq.symbolic._types import show
 from screwdq.verify import hand as vh
@@ -120,8 +120,8 @@ def test_thumb_axes_are_skew(hand):
 
 
 def test_mjcf_structure_and_determinism():
-    xml = ar10_mjcf()
-    assert xml == ar10_mjcf()
+    xml = hand_mjcf()
+    assert xml == hand_mjcf()
     m = mujoco.MjModel.from_xml_string(xml)
     assert m.neq == len(CONNECTS)
     assert all(m.eq_type[i] == mujoco.mjtEq.mjEQ_CONNECT for i in range(m.neq))
@@ -130,7 +130,7 @@ def test_mjcf_structure_and_determinism():
         act = m.actuator(name)
         assert m.jnt_type[act.trnid[0]] == mujoco.mjtJoint.mjJNT_SLIDE
         assert act.gainprm[0] > 0                      # position servo
-    mb = mujoco.MjModel.from_xml_string(ar10_on_baxter_mjcf())
+    mb = mujoco.MjModel.from_xml_string(hand_on_arm_mjcf(load_robot("baxter")))
     assert mb.nu == 14 + 4 and mb.neq == 5 and mb.nq == 14 + m.nq
 
 

@@ -7,13 +7,22 @@ import pinocchio as pin
 import pytest
 
 from screwdq.errors import InputError
-from screwdq.models.mjcf import BAXTER_LOCK, baxter_mjcf, mjcf_from_urdf
+from screwdq.models import load_robot
+from screwdq.models.mjcf import mjcf_from_urdf, robot_mjcf
 from screwdq.models.urdf_import import baxter_urdf
-from screwdq.verify.mujoco_check import check_mujoco_baxter
+from screwdq.verify.mujoco_check import check_mujoco_robot
+
+#: Every joint of Baxter's URDF off its two arm chains (the scene locks them at neutral).
+BAXTER_LOCK = ("head_pan", "l_gripper_l_finger_joint", "l_gripper_r_finger_joint",
+               "r_gripper_l_finger_joint", "r_gripper_r_finger_joint")
+
+
+def baxter_mjcf(actuator: str = "position") -> str:
+    return robot_mjcf(load_robot("baxter"), actuator)
 
 
 def test_mujoco_poses_match_fk_and_pinocchio():
-    for c in check_mujoco_baxter(100, seed=4):
+    for c in check_mujoco_robot(load_robot("baxter"), 100, seed=4):
         assert c.passed, (c.name, c.model, c.max_error)
 
 

@@ -262,11 +262,20 @@ R_L = np.column_stack([[0, 0, -1], [1, 0, 0], [0, -1, 0]])
 
 @pytest.fixture(scope="module")
 def arms():
-    from screwdq import models
-    from screwdq.runtime.planner_experiments import initial_configuration
+    from screwdq.runtime.cts_experiment import cts_robot
+    from screwdq.runtime.planner_experiments import initial_configuration, planner_setup
 
-    dual = models.load_dual("baxter_dual")
-    return dual, {L: initial_configuration(dual, L) for L in (0.4, 0.6)}
+    robot, dual = cts_robot("baxter")
+    setup = planner_setup(robot, dual)
+    return dual, {L: initial_configuration(dual, L, setup) for L in (0.4, 0.6)}
+
+
+@pytest.fixture(scope="module")
+def held():
+    from screwdq.models import load_robot
+    from screwdq.models.mjcf import robot_mjcf
+
+    return objects.HeldBy(robot_mjcf(load_robot("baxter")), ("right_hand_link", "left_hand_link"))
 
 
 def _hands(dual, q):
@@ -305,11 +314,11 @@ def _in_hand(scene, names):
     return np.array(out)
 
 
-def test_foam_scene_loads_and_grippers_hold_it(arms):
+def test_foam_scene_loads_and_grippers_hold_it(arms, held):
     dual, q = arms
     hands = _hands(dual, q[0.4])
-    sc = objects.foam_scene(*hands, count=(7, 2, 2))
-    assert sc.xml == objects.foam_scene(*hands, count=(7, 2, 2)).xml   # deterministic
+    sc = objects.foam_scene(held, *hands, count=(7, 2, 2))
+    assert sc.xml == objects.foam_scene(held, *hands, count=(7, 2, 2)).xml   # deterministic
     m = mujoco.MjModel.from_xml_string(sc.xml)
     assert m.nflex == 1 and m.nflexvert == 28 and m.opt.integrator == mujoco.mjtIntegrator.mjINT_DISCRETE
     d = mujoco.MjData(m)
@@ -319,10 +328,10 @@ def test_foam_scene_loads_and_grippers_hold_it(arms):
     _hold_check(sc.xml, sc.anchors, dual, q[0.4], lambda s: _in_hand(s, grip))
 
 
-def test_rope_scene_loads_and_grippers_hold_it(arms):
+def test_rope_scene_loads_and_grippers_hold_it(arms, held):
     dual, q = arms
     hands = _hands(dual, q[0.6])
-    sc = objects.rope_scene(*hands, posts=[hands[0][1] + [0, 0.2, -0.02]], segments=12,
+    sc = objects.rope_scene(held, *hands, posts=[hands[0][1] + [0, 0.2, -0.02]], segments=12,
                             post_axis=(1, 0, 0))
     m = mujoco.MjModel.from_xml_string(sc.xml)
     assert m.neq == 2 and m.ngeom >= 12 + 1
@@ -330,13 +339,16 @@ def test_rope_scene_loads_and_grippers_hold_it(arms):
     _hold_check(sc.xml, [], dual, q[0.6], lambda s: _in_hand(s, grip))
 
 
-def test_object_scene_bad_input():
+def test_object_scene_bad_input(held):
     with pytest.raises(InputError, match="rotation"):
-        objects.foam_scene((np.ones((3, 3)), [0, 0, 0]), (np.eye(3), [0, 0.4, 0]))
+        objects.foam_scene(held, (np.ones((3, 3)), [0, 0, 0]), (np.eye(3), [0, 0.4, 0]))
     with pytest.raises(InputError, match="too small"):
-        objects.foam_scene((np.eye(3), [0, 0, 0]), (np.eye(3), [0, 0.4, 0]), count=(3, 2, 2))
+        objects.foam_scene(held, (np.eye(3), [0, 0, 0]), (np.eye(3), [0, 0.4, 0]), count=(3, 2, 2))
     with pytest.raises(InputError, match="same place"):
-        objects.rope_scene((np.eye(3), [0, 0, 0]), (np.eye(3), [0, 0, 0]))
+        objects.rope_scene(held, (np.eye(3), [0, 0, 0]), (np.eye(3), [0, 0, 0]))
+    with pytest.raises(InputError, match="no body with the hand site"):
+        objects.foam_scene(held._replace(sites=("nowhere", "left_hand_link")), (np.eye(3), [0, 0, 0]),
+                           (np.eye(3), [0, 0.4, 0]))
 
 
 # -- experiments ------------------------------------------------------------------
@@ -353,7 +365,7 @@ def test_short_rope_u_run(tmp_path):
     from screwdq.runtime import planner_experiments as pe
 
     out = str(tmp_path / "rope-u")
-    m = pe.run("rope-u", out=out, duration=2.0, rope_segments=15)
+    m = pe.run("rope-u", out=out, duration=2.0, rope_segments=15, model="baxter")
     data = json.load(open(os.path.join(out, "metrics.json")))
     assert _finite(data) and data["experiment"] == "rope-u"
     for name in ("abs_dq_components.png", "rel_dq_components.png", "error_norms.png", "mechanism.png"):
@@ -380,7 +392,7 @@ def test_experiment_bad_input():
 def test_full_runs(name, tmp_path):
     from screwdq.runtime import planner_experiments as pe
 
-    m = pe.run(name, out=str(tmp_path))
+    m = pe.run(name, out=str(tmp_path), model="baxter")
     assert _finite(json.load(open(tmp_path / "metrics.json")))
     assert m["cycles_with_active_limits"] == 0 and m["qp_fallbacks"] == 0
     assert m["abs_position_m_max"] < 0.01 and m["abs_orientation_rad_max"] < 0.02

@@ -106,7 +106,7 @@ def test_report_in_chromium(quick_report):
 def _stub(monkeypatch, bench_rows=()):
     monkeypatch.setattr(rp, "_stage_verify", lambda quick: {"checks": [], "findings": [], "passed": True,
                                                              "samples": 0, "seconds": 0.0})
-    monkeypatch.setattr(rp, "_stage_experiments", lambda out, quick: {})
+    monkeypatch.setattr(rp, "_stage_experiments", lambda out, quick, model: {})
     monkeypatch.setattr(rp, "_stage_count", lambda quick: [])
     if bench_rows:
         monkeypatch.setattr(rp, "_stage_bench", lambda quick, **kw: {
@@ -116,7 +116,7 @@ def _stub(monkeypatch, bench_rows=()):
 def test_failed_stage_is_shown_and_others_run(tmp_path, monkeypatch):
     _stub(monkeypatch)
     monkeypatch.setattr(rp, "_stage_bench", lambda quick, **kw: (_ for _ in ()).throw(RuntimeError("no compiler")))
-    code = rp.report(str(tmp_path / "r"), quick=True, progress=False)
+    code = rp.report(str(tmp_path / "r"), quick=True, progress=False, model="baxter")
     assert code == 1
     page = (tmp_path / "r" / "index.html").read_text()
     assert "bench failed" in page and "no compiler" in page
@@ -141,7 +141,7 @@ def test_missed_target_is_not_ok_and_drawn(tmp_path, monkeypatch, capsys):
                                                        matrix_ns=170.0)])
     old = os.umask(0o077)
     try:
-        code = rp.report(str(tmp_path / "r"), quick=True, progress=True)
+        code = rp.report(str(tmp_path / "r"), quick=True, progress=True, model="baxter")
     finally:
         os.umask(old)
     assert code == 0
@@ -154,6 +154,6 @@ def test_missed_target_is_not_ok_and_drawn(tmp_path, monkeypatch, capsys):
     err = capsys.readouterr().err
     assert "report [2/4] running bench" in err and "\r" not in err
     _stub(monkeypatch, [_row("fk", 100.0, 200.0), _row("fk_jacobian", 90.0, 300.0, "ratio >= 3", True)])
-    rp.report(str(tmp_path / "r2"), quick=True, progress=False)
+    rp.report(str(tmp_path / "r2"), quick=True, progress=False, model="baxter")
     data = json.loads((tmp_path / "r2" / "report.json").read_text())
     assert data["stages"]["bench"]["status"] == "ok"

@@ -96,9 +96,9 @@ def test_bench_stage_reports_progress(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(rp, "_stage_verify", lambda quick: {"checks": [], "findings": [], "passed": True,
                                                              "samples": 0, "seconds": 0.0})
     monkeypatch.setattr(rp, "_stage_count", lambda quick: [])
-    monkeypatch.setattr(rp, "_stage_experiments", lambda out, quick: {})
+    monkeypatch.setattr(rp, "_stage_experiments", lambda out, quick, model: {})
     monkeypatch.setattr(rp, "_stage_bench", bench)
-    rp.report(str(tmp_path / "r"), quick=True, progress=True)
+    rp.report(str(tmp_path / "r"), quick=True, progress=True, model="baxter")
     err = capsys.readouterr().err
     assert "report [2/4] bench: compiling the harness" in err and "\r" not in err
 

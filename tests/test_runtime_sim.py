@@ -8,10 +8,14 @@ import pytest
 
 import screwdq.models as M
 from screwdq.errors import InputError
-from screwdq.models.mjcf import baxter_mjcf
+from screwdq.models.mjcf import robot_mjcf
 from screwdq.models.se3 import dq_to_se3
 from screwdq.runtime.output import write_metrics
 from screwdq.runtime.sim import Scene
+
+def baxter_mjcf(actuator: str) -> str:
+    return robot_mjcf(M.load_robot("baxter"), actuator)
+
 
 ARMS = {"right": M.load("baxter_right").joint_names, "left": M.load("baxter_left").joint_names}
 

@@ -12,8 +12,7 @@ import pytest
 
 from screwdq import models
 from screwdq.errors import InputError
-from screwdq.models.mjcf import (BAXTER_SERVO, SERVO_TIME_CONSTANT, derived_servo_gains, robot_mjcf,
-                                 scene_names)
+from screwdq.models.mjcf import SERVO_TIME_CONSTANT, derived_servo_gains, robot_mjcf, scene_names
 from screwdq.models.robot_file import Robot
 from screwdq.models.se3 import dq_to_se3, se3_to_dq
 from screwdq.verify.mujoco_check import TOL, check_mujoco_robot
@@ -58,6 +57,12 @@ def test_scene_names_prefix_only_when_needed():
         ("right_s0", "right_s1", "right_e0", "right_e1", "right_w0", "right_w1", "right_w2"), "right_hand_link")
     panda = scene_names(models.load_robot("dual_panda"))
     assert panda["left"].site == "left_panda_hand_tcp" and panda["right"].joints[0] == "right_panda_joint1"
+
+
+#: Baxter's hand-tuned position servos before they moved into models/robots/baxter.yaml
+#: (kp [N m/rad], kv [N m s/rad] per joint group).
+BAXTER_SERVO = {"s0": (800, 40), "s1": (1200, 60), "e0": (600, 30), "e1": (600, 30),
+                "w0": (200, 8), "w1": (200, 8), "w2": (100, 4)}
 
 
 def test_baxter_scene_is_the_hand_tuned_one():

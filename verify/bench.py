@@ -205,7 +205,7 @@ def _bench_arm(robot, role: str, arm: str) -> BenchArm:
 
 def plan(model: str | None = None, generated: str | None = None) -> BenchPlan:
     """Libraries, arms and rows of a bench run for a robot file or shipped robot (default ``baxter``)."""
-    robot = models.load_robot("baxter" if model is None else model)
+    robot = models.load_robot(models.DEFAULT_ROBOTS[0] if model is None else model)
     spec = robot.spec
     generated = generated or default_out()
     targets = {t.name: t for t in codegen.resolve_targets(spec.path)}
@@ -469,7 +469,7 @@ def python_rows(model: str | None = None, quick: bool = False, c_rows=(), say=pr
     from screwdq.codegen.clib import c_chain
     from screwdq.models.urdf_import import load_pinocchio_model
 
-    robot = models.load_robot("baxter" if model is None else model)
+    robot = models.load_robot(models.DEFAULT_ROBOTS[0] if model is None else model)
     ref = robot.spec.dual.reference if robot.spec.dual else robot.spec.arms[0].name
     table = robot.table(ref)
     arm = c_chain(models.ChainModel(table))

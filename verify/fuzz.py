@@ -204,19 +204,23 @@ class Context:
     rng: np.random.Generator
     S: np.ndarray | None = None        # model screws 6×n (chain targets)
     x0: np.ndarray | None = None       # model home pose
-    dual: object = None                # DualArmModel for baxter_dual
+    dual: object = None                # DualArmModel of a dual-arm target
     hand_ranges: dict = field(default_factory=dict)
 
 
-def make_context(name: str, rng) -> Context:
+def make_context(name: str, rng, functions=None) -> Context:
+    """``functions``: the target's function names (default its library manifest's); a target
+    with hand functions (``hand_*``) gets the hand's input ranges."""
     ctx = Context(name, rng)
+    if functions is None:
+        functions = [f["function"] for f in load_target_library(name).manifest["functions"]]
     if name in models.BUILTIN:
         m = models.load(name)
         ctx.S = np.array(m.table.screws, dtype=float)
         ctx.x0 = np.array(m.table.home, dtype=float).reshape(-1)
     if name in models.BUILTIN_DUAL:
         ctx.dual = models.load_dual(name)
-    if name == "ar10":
+    if any(str(f).startswith("hand_") for f in functions):
         ctx.hand_ranges = hand_domain()
     return ctx
 
@@ -454,7 +458,7 @@ def fuzz_target(name: str, n_random: int = 60, seed: int = 0, nan_checks: bool =
     rng = np.random.default_rng(seed)
     lib = load_target_library(name)
     fns = target_functions(name)
-    ctx = make_context(name, rng)
+    ctx = make_context(name, rng, list(fns))
     rep = FuzzReport(name)
     for rec in lib.manifest["functions"]:
         fn = rec["function"]

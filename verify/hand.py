@@ -19,12 +19,16 @@
 """
 from __future__ import annotations
 
+import dataclasses
+import os
+
 import mujoco
 import numpy as np
 import pinocchio as pin
 
-from screwdq.models.ar10 import Hand, HandArm
-from screwdq.models.ar10.mjcf import ar10_mjcf, ar10_on_baxter_mjcf
+from screwdq.models import load_robot
+from screwdq.models.ar10 import PARAMS_FILE, Hand, HandArm, load_params
+from screwdq.models.ar10.mjcf import hand_mjcf, hand_on_arm_mjcf
 from screwdq.models.se3 import dq_to_se3, se3_to_dq
 from screwdq.symbolic import hand as sh
 
@@ -33,7 +37,13 @@ from .pinocchio_ref import pose_error
 
 FD_STEP = 1e-6
 FD_TOL = 1e-7
-MODEL = "ar10"
+
+def hand_label(path: str | None = None) -> str:
+    """The ``model`` of a hand's checks: its hand file's name without the extension."""
+    return os.path.splitext(os.path.basename(path or PARAMS_FILE))[0]
+
+
+MODEL = hand_label()
 SETTLE = 0.3          # s of simulation per slider sample
 SAFETY = 1.5          # first-order residual → angle bound, times this
 
@@ -60,7 +70,7 @@ def mujoco_sweep(samples: int = 41, hand: Hand | None = None, settle: float = SE
     rod angle ``rod`` (N, rad, the rod hinge), and ``vel`` (max |qvel|).
     """
     hand = hand or Hand()
-    m = mujoco.MjModel.from_xml_string(ar10_mjcf(hand.params, gravity=gravity))
+    m = mujoco.MjModel.from_xml_string(hand_mjcf(hand.params, gravity=gravity))
     d = mujoco.MjData(m)
     sl = ["index_slider1", "index_slider2", "thumb_slider1", "thumb_slider2"]
     hg = ["index_j1", "index_j2", "index_j3", "thumb_j1", "thumb_j2"]
@@ -142,17 +152,20 @@ def check_mujoco_closure(samples: int = 41, hand: Hand | None = None,
     return out
 
 
-def check_mujoco_hand_arm(samples: int = 5, seed: int = 0) -> list[Check]:
-    """Fingertip sites of the hand-on-Baxter scene (Fig. 3.7) vs our hand–arm FK.
+def check_mujoco_hand_arm(samples: int = 5, seed: int = 0, hand: Hand | None = None,
+                          label: str = MODEL) -> list[Check]:
+    """Fingertip sites of the hand-on-arm scene (Fig. 3.7: on Baxter's right wrist) vs our hand–arm
+    FK; the robot and arm are the hand file's mount (``mount.robot``, ``mount.arm``).
 
     Arm joints and sliders are commanded to random values and settle (position
     servos); our FK takes MuJoCo's arm angles and its MCP/PIP/thumb angles,
     the DIP from (3.2).  Tolerance: the four-bar's residual bound on the DIP
     (as in :func:`check_mujoco_closure`) times ``1 + |p_tip|`` (UDQ entries).
     """
-    ha = HandArm()
+    ha = HandArm(hand)
     fb = ha.hand.four_bar
-    m = mujoco.MjModel.from_xml_string(ar10_on_baxter_mjcf(ha.hand.params))
+    robot = load_robot(ha.hand.params["mount"]["robot"])
+    m = mujoco.MjModel.from_xml_string(hand_on_arm_mjcf(robot, ha.hand.params))
     d = mujoco.MjData(m)
     rng = np.random.default_rng(seed)
     arm = [m.joint(n).qposadr[0] for n in ha.arm.joint_names]
@@ -182,8 +195,8 @@ def check_mujoco_hand_arm(samples: int = 5, seed: int = 0) -> list[Check]:
             x = se3_to_dq(pin.SE3(d.site_xmat[sid].reshape(3, 3).copy(), d.site_xpos[sid].copy()))
             err[site] = max(err[site], pose_error(x, ha(key, qq).ravel()))
             tol = max(tol, SAFETY * d3 * (1 + np.linalg.norm(d.site_xpos[sid])) + 1e-9)
-    return [Check(f"hand on Baxter: MuJoCo {site} pose vs hand–arm FK", "baxter_right+ar10",
-                  "MuJoCo scene ar10_on_baxter_mjcf (settled)", samples, e, tol,
+    return [Check(f"hand on {robot.name}: MuJoCo {site} pose vs hand–arm FK", f"{ha.arm.name}+{label}",
+                  "MuJoCo scene hand_on_arm_mjcf (settled)", samples, e, tol,
                   note="max |UDQ difference|; tolerance from the four-bar connect residual")
             for site, e in err.items()]
 
@@ -269,7 +282,8 @@ def hand_arm_errors(samples: int = 200, seed: int = 0, ha: HandArm | None = None
     return err
 
 
-def check_finite_differences(samples: int = 200, seed: int = 0, hand: Hand | None = None) -> list[Check]:
+def check_finite_differences(samples: int = 200, seed: int = 0, hand: Hand | None = None,
+                             label: str = MODEL) -> list[Check]:
     """Every hand Jacobian against central differences of what it differentiates."""
     hand = hand or Hand()
     rng = np.random.default_rng(seed)
@@ -326,12 +340,12 @@ def check_finite_differences(samples: int = 200, seed: int = 0, hand: Hand | Non
     he = hand_arm_errors(max(samples // 4, 10), seed, ha)
     n2 = he["samples"]
     out += [
-        Check("hand–arm absolute Jacobian, exact (E6) vs FD", "baxter_right+ar10", "FD of absolute pose (log6)",
+        Check("hand–arm absolute Jacobian, exact (E6) vs FD", f"{ha.arm.name}+{label}", "FD of absolute pose (log6)",
               n2, he["exact_all"], FD_TOL, "all 11 columns, all rows"),
-        Check("hand–arm absolute Jacobian (E4-corrected) arm block vs FD", "baxter_right+ar10",
+        Check("hand–arm absolute Jacobian (E4-corrected) arm block vs FD", f"{ha.arm.name}+{label}",
               "FD of absolute pose (log6)", n2, he["corrected_arm_block"], FD_TOL,
               "arm block = [L_r; M_r], all rows"),
-        Check("hand–arm absolute Jacobian (E4-corrected) mid-point velocity vs FD", "baxter_right+ar10",
+        Check("hand–arm absolute Jacobian (E4-corrected) mid-point velocity vs FD", f"{ha.arm.name}+{label}",
               "FD of the fingertips' mid-point", n2, he["corrected_mid_velocity"], FD_TOL,
               "v_o + ω × p_abs, all 11 columns",
               extra={"finger_angular_rows_vs_fd (E6, mean ω)": he["corrected_finger_angular"]}),
@@ -388,7 +402,8 @@ def e4_finding(samples: int = 100, seed: int = 0) -> dict:
     he = hand_arm_errors(samples, seed)
     confirmed = he["as_printed_arm_v_rows"] > 1e-4 and he["corrected_arm_block"] < FD_TOL
     return {"erratum": "E4", "status": "confirmed" if confirmed else "refuted",
-            "evidence": (f"on {samples} random Baxter-right + AR10 configurations: printed (3.16) arm block "
+            "evidence": (f"on {samples} random configurations of the hand on the arm (thesis Fig. 3.7): "
+                         f"printed (3.16) arm block "
                          f"off finite differences by up to {he['as_printed_arm_v_rows']:.3g} m/s per rad/s "
                          f"(= |L_r × (p_i − p_t)|/2), its index columns by {he['as_printed_index_v_rows']:.3g} "
                          f"(mid-point velocity), against {he['corrected_arm_block']:.2g} for the arm block "
@@ -398,11 +413,16 @@ def e4_finding(samples: int = 100, seed: int = 0) -> dict:
             "numbers": he}
 
 
-def check_hand(samples: int = 200, seed: int = 0, mujoco_samples: int = 41) -> list[Check]:
-    """All hand checks (MuJoCo closure, finite differences, sympy)."""
-    hand = Hand()
-    return (check_mujoco_closure(mujoco_samples, hand)
-            + check_mujoco_closure(mujoco_samples, hand, (0.0, -9.81, 0.0), ", in-plane gravity")
-            + check_mujoco_hand_arm(5, seed)
-            + check_finite_differences(samples, seed, hand)
-            + check_sympy_coupling_derivative())
+def check_hand(samples: int = 200, seed: int = 0, mujoco_samples: int = 41,
+               hand_file: str | None = None) -> list[Check]:
+    """All hand checks (MuJoCo closure, finite differences, sympy) of a hand file (default the
+    shipped one, :data:`~screwdq.models.ar10.PARAMS_FILE`); the checks' ``model`` is the file's
+    name (:func:`hand_label`)."""
+    hand = Hand(load_params(hand_file))
+    label = hand_label(hand_file)
+    return [dataclasses.replace(c, model=label) if c.model == MODEL else c for c in (
+        check_mujoco_closure(mujoco_samples, hand)
+        + check_mujoco_closure(mujoco_samples, hand, (0.0, -9.81, 0.0), ", in-plane gravity")
+        + check_mujoco_hand_arm(5, seed, hand, label)
+        + check_finite_differences(samples, seed, hand, label)
+        + check_sympy_coupling_derivative())]

@@ -58,8 +58,3 @@ def check_mujoco_robot(robot, samples: int = 1000, seed: int = 0) -> list[Check]
         out.append(Check("MuJoCo site pose vs pinocchio", arm.name, "MuJoCo vs pinocchio oMf",
                          samples, e_pin[k], TOL))
     return out
-
-
-def check_mujoco_baxter(samples: int = 1000, seed: int = 0) -> list[Check]:
-    """:func:`check_mujoco_robot` on the shipped Baxter robot file."""
-    return check_mujoco_robot(models.load_robot("baxter"), samples, seed)

@@ -23,17 +23,18 @@ from screwdq.codegen import has_inertias
 from .checks import Check
 from .cts import check_dual_arm
 from .dynamics import check_dynamics
-from .hand import check_hand, e4_finding
+from .hand import check_hand, e4_finding, hand_label
 from .kinematics import check_against_pinocchio, check_finite_differences
 from .mujoco_check import check_mujoco_robot
 from .rac import check_rac
 from .thesis_tables import check_table_2_3, check_table_2_4, describes
 
-#: What ``screwdq verify`` checks by default: the Baxter robot file (both arms, the dual
-#: arm, its MuJoCo scene), the test chain, a mixed dual arm, the AR10 hand.
-DEFAULT_MODELS = ("baxter", "test_chain", "test_dual", "ar10")
-#: Models that are hands (chapter 3), not chains.
-HANDS = ("ar10",)
+#: Models that are hands (chapter 3), not chains: the shipped hand file's name.
+HANDS = (hand_label(),)
+#: What ``screwdq verify`` checks by default: the shipped robot files of the generated
+#: libraries (Baxter: both arms, the dual arm, its MuJoCo scene), the test chain, a mixed
+#: dual arm, the shipped hand.
+DEFAULT_MODELS = (*models.DEFAULT_ROBOTS, "test_chain", "test_dual", *HANDS)
 
 
 @dataclass

@@ -94,6 +94,8 @@ def load_params(path: str | None = None) -> dict:
         },
         "mjcf": dict(mj) | {"masses": {k: float(v) * 1e-3 for k, v in mj["masses"].items()}},
         "mount": {"parent_site": mount["parent_site"],
+                  # the robot file (shipped name or path) and arm the hand is mounted on
+                  "robot": str(mount.get("robot", "")), "arm": str(mount.get("arm", "")),
                   "position": _num(mount, "position", "mount") * MM,
                   "quaternion_wxyz": _num(mount, "quaternion_wxyz", "mount")},
     }
@@ -377,8 +379,13 @@ class HandArm:
     ``x_arm(q_r) x_bh`` with ``x_bh`` the mount pose of ``ar10.yaml``.
     """
 
-    def __init__(self, hand: Hand | None = None, arm: str = "baxter_right"):
+    def __init__(self, hand: Hand | None = None, arm: str | None = None):
         self.hand = hand or Hand()
+        if arm is None:            # the hand file's mount: robot file and arm
+            m = self.hand.params["mount"]
+            if not (m["robot"] and m["arm"]):
+                raise InputError("the hand file's mount names no robot and arm (mount.robot, mount.arm)")
+            arm = models.load_robot(m["robot"]).spec.chain_name(m["arm"])
         self.arm = models.load(arm)
         m = self.hand.params["mount"]
         if m["parent_site"] != self.arm.table.tip:

@@ -78,6 +78,8 @@ mjcf:
 
 # Mount on Baxter's right wrist (Fig. 3.7): pose of Σ0 in right_hand_link.
 mount:
+  robot: baxter                                 # the robot file (shipped name or path) ...
+  arm: right                                    # ... and its arm whose tip carries the hand
   parent_site: right_hand_link
   position: [0.0, 0.0, 30.0]                    # mm
   quaternion_wxyz: [0.70710678, 0.0, -0.70710678, 0.0]   # hand x → link z (fingers point out)

@@ -23,7 +23,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 
 from screwdq.errors import InputError
-from screwdq.models.mjcf import baxter_mjcf
+from screwdq.models.mjcf import robot_mjcf
 
 from . import Hand, _quat_wxyz
 
@@ -162,7 +162,7 @@ def _scene_root(name, timestep):
     return root
 
 
-def ar10_mjcf(params: dict | None = None, gravity=True) -> str:
+def hand_mjcf(params: dict | None = None, gravity=True) -> str:
     """MJCF text of the hand alone, palm fixed at the world origin (world = hand frame Σ0).
 
     ``gravity``: True (−z, normal to the index plane), False (none) or a 3-vector.
@@ -201,16 +201,17 @@ def _quat_mat(q):
     return R.reshape(3, 3)
 
 
-def ar10_on_baxter_mjcf(params: dict | None = None) -> str:
-    """Baxter (position servos, both arms) with the hand on the right wrist (Fig. 3.7).
+def hand_on_arm_mjcf(robot, params: dict | None = None) -> str:
+    """A robot's scene (:func:`~screwdq.models.mjcf.robot_mjcf`, position servos) with the hand
+    on the wrist its hand file names (Fig. 3.7: Baxter's right wrist).
 
-    The palm (hand frame Σ0) is placed at ``right_hand_link ∘ mount`` (mount
-    pose from ``ar10.yaml``); the scene's timestep is the hand's.
+    The palm (hand frame Σ0) is placed at ``parent_site ∘ mount`` (mount pose from the
+    hand file, e.g. ``ar10.yaml``); the scene's timestep is the hand's.
     """
     hand = Hand(params)
     mount = hand.params["mount"]
-    root = ET.fromstring(baxter_mjcf("position"))
-    root.set("model", "baxter_ar10")
+    root = ET.fromstring(robot_mjcf(robot, "position"))
+    root.set("model", f"{robot.name}_hand")
     root.find("option").set("timestep", f"{hand.params['mjcf']['timestep']:g}")
     site_name = mount["parent_site"]
     parent = site = None
@@ -219,7 +220,7 @@ def ar10_on_baxter_mjcf(params: dict | None = None) -> str:
             if s.get("name") == site_name:
                 parent, site = b, s
     if site is None:
-        raise InputError(f"Baxter MJCF has no site {site_name!r}")
+        raise InputError(f"the MJCF of robot {robot.name} has no site {site_name!r} (the hand's mount)")
     ps = np.array([float(v) for v in site.get("pos").split()])
     qs = np.array([float(v) for v in site.get("quat").split()])
     pos = ps + _quat_mat(qs) @ mount["position"]

@@ -7,3 +7,17 @@ arms:
   - {name: right, base: base, tip: right_hand_link}
   - {name: left, base: base, tip: left_hand_link}
 dual: {reference: right, tool: left}
+# The set-up of the thesis' experiments on Baxter (every other robot derives its own):
+# chapter-2/5 IK seed posture (left: first joint mirrored), the hand-tuned position servos
+# (kp [N m/rad], kv [N m s/rad] per joint group: each joint settles in ~0.1-0.2 s, a compliant,
+# lagging servo like Baxter's SEAs), the chapter-2 mid-point, hand gap and translation
+# (section 2.4.3), the chapter-5 object centre and the chapter-4 hand start and line distance.
+tasks:
+  posture:
+    right: [0.3, -0.55, 0, 1.2, 0, 0.9, 0]
+    left: [-0.3, -0.55, 0, 1.2, 0, 0.9, 0]
+  servo: {s0: [800, 40], s1: [1200, 60], e0: [600, 30], e1: [600, 30], w0: [200, 8], w1: [200, 8],
+          w2: [100, 4]}
+  cts: {midpoint: [0.75, 0.0, 0.25], hand_gap: 0.30, translation: 0.20}
+  planner: {centre: [0.65, 0.0, 0.40]}
+  rac: {start: [0.75, -0.50, 0.20], radius: 0.25}
