@@ -126,7 +126,7 @@ def check_options(name: str, options: dict) -> None:
         if allowed is not None and key in restricted and key not in allowed:
             raise InputError(f"{name} does not take {flag}")
         if key == "hand" and not (isinstance(value, str) and os.path.isfile(value)):
-            raise InputError(f"--hand must be a hand file (YAML, like models/ar10/ar10.yaml), got {value!r}")
+            raise InputError(f"--hand must be a hand file (YAML, like the shipped hand file), got {value!r}")
         if key == "loop" and value not in LOOPS:
             raise InputError(f"--loop must be one of {', '.join(LOOPS)}, got {value!r}")
         if key in OPTION_RULES:

@@ -122,8 +122,10 @@ def test_baxter_start_is_the_thesis_setup():
     """The generic start on Baxter: hands at (0.75, ∓0.15, 0.25), gripper z axes facing (Pinocchio FK)."""
     from screwdq.runtime.cts_experiment import start_configuration
 
-    dual = models.load_dual("baxter_dual")
-    st = start_configuration(dual)
+    from screwdq.runtime.cts_experiment import cts_robot
+
+    robot, dual = cts_robot("baxter")
+    st = start_configuration(dual, robot)
     assert st.scale == pytest.approx(1.0, abs=1e-12) and st.candidate == 0
     assert np.allclose(st.midpoint, [0.75, 0.0, 0.25], atol=1e-12)
     for chain, q, y in ((dual.ref, st.q[:7], -0.15), (dual.tool, st.q[7:], 0.15)):
@@ -144,8 +146,8 @@ def test_cts_model_errors_are_one_line(tmp_path):
         experiments.run("cts-abs-translation", "dq", 1.0, None, model=str(single), progress=False)
     with pytest.raises(InputError, match="not a robot file"):
         experiments.run("cts-rel-rotation", "dq", 1.0, None, model="nobody", progress=False)
-    with pytest.raises(InputError, match="runs on baxter only"):
-        experiments.run("rac-screw", "dq", 1.0, None, model="pr2", progress=False)
+    with pytest.raises(InputError, match="takes no --model"):
+        experiments.run("finger-ik", "dq", 1.0, None, model="pr2", progress=False)
 
 
 def test_cts_on_dual_panda_end_to_end(tmp_path):

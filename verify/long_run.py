@@ -24,9 +24,10 @@ import subprocess
 
 import casadi as ca
 
+from screwdq import models
 from screwdq.codegen import library_files, target_files
 from screwdq.codegen.clib import compiler
-from screwdq.codegen.emit import CFLAGS
+from screwdq.codegen.emit import CFLAGS, c_identifier
 from screwdq.symbolic.dual_quaternion import dq_mul, dq_normalize, dq_unit_residual
 from screwdq.symbolic.screw import dq_exp, screw_error
 
@@ -36,7 +37,7 @@ PROGRAM = r"""
 #include <stdlib.h>
 #include <string.h>
 #include "sdq_longrun.h"
-#include "sdq_baxter_dual.h"
+#include "@DUAL@.h"
 
 static void track(const double* x, double* r_max, double* d_max) {
   double res[2];
@@ -74,7 +75,7 @@ int main(int argc, char** argv) {
       if (k > n / 2) { double e = 0; for (i = 0; i < 6; ++i) e += fb[i] * fb[i]; e = sqrt(e) / lam;
                        if (e > e_max) e_max = e; }
     } else if (strcmp(mode, "target") == 0) {
-      if (sdq_baxter_dual_setpoint_linear_eval(line, ident, x, &theta, &dist, &tt, &tf, xn, twist, rate) != 0)
+      if (@DUAL@_setpoint_linear_eval(line, ident, x, &theta, &dist, &tt, &tf, xn, twist, rate) != 0)
         return 1;
     } else { fprintf(stderr, "unknown mode %s\n", mode); return 2; }
     if (every > 0 && k % every == 0) { if (sdq_longrun_normalize_eval(xn, x) != 0) return 1; }
@@ -111,15 +112,17 @@ def loop_functions() -> list[tuple[str, ca.Function, str]]:
 def build_program(work: str) -> str:
     """Write and compile the loop program in ``work``; returns the executable's path."""
     files = dict(library_files("longrun", loop_functions()))
-    dual = target_files("baxter_dual")
+    name = models.load_robot(models.DEFAULT_ROBOTS[0]).spec.dual_name     # the committed dual library
+    prefix = f"sdq_{c_identifier(name)}"
+    dual = target_files(name)
     for name, data in list(files.items()) + [(k, v) for k, v in dual.items() if k.startswith("sdq_")]:
         if name.endswith((".c", ".h")):
             with open(os.path.join(work, name), "wb") as fh:
                 fh.write(data)
     with open(os.path.join(work, "loop.c"), "w") as fh:
-        fh.write(PROGRAM)
+        fh.write(PROGRAM.replace("@DUAL@", prefix))
     exe = os.path.join(work, "loop")
-    cmd = [compiler(), *CFLAGS.split(), "loop.c", "sdq_longrun.c", "sdq_baxter_dual.c", "-o", exe, "-lm"]
+    cmd = [compiler(), *CFLAGS.split(), "loop.c", "sdq_longrun.c", f"{prefix}.c", "-o", exe, "-lm"]
     p = subprocess.run(cmd, cwd=work, capture_output=True, text=True)
     if p.returncode:
         raise RuntimeError(p.stderr[-3000:])

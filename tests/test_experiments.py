@@ -1,0 +1,124 @@
+"""The ``screwdq run`` registry (runtime/experiments.py): every experiment on a robot no code names
+(two Pandas, short runs, the achieved motion checked in MuJoCo itself against Pinocchio), and the
+one-line errors for a missing arm, a robot without inertias, options an experiment does not take."""
+from __future__ import annotations
+
+import json
+import math
+import os
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from screwdq.cli import main
+from screwdq.errors import InputError
+from screwdq.models.se3 import dq_to_se3
+from screwdq.runtime import experiments, rac_experiment as rx
+
+T = 1.0                      # task duration of the short runs [s] (+ 1 s settling)
+PANDAS = "dual_panda"
+ROBOT_EXPERIMENTS = ("rac-screw", "cts-abs-translation", "cts-rel-rotation", "foam-bc", "foam-boc",
+                     "rope-u", "rope-s")
+
+
+def _finite(v):
+    if isinstance(v, dict):
+        return all(_finite(x) for x in v.values())
+    if isinstance(v, list):
+        return all(_finite(x) for x in v)
+    return not isinstance(v, float) or math.isfinite(v)
+
+
+def _run_logging_sites(name, out, sites, **options):
+    """Run an experiment, recording the MuJoCo site poses after every physics step."""
+    seen = {}
+    orig = rx.Scene.step
+
+    def step(self):
+        orig(self)
+        seen.update({s: self.site_pose(s) for s in sites})
+    rx.Scene.step = step
+    try:
+        m = experiments.run(name, None, T, str(out), progress=False, **options)
+    finally:
+        rx.Scene.step = orig
+    return m, seen
+
+
+def test_every_robot_experiment_is_registered_for_any_robot():
+    assert {n for n, e in experiments.EXPERIMENTS.items() if e.robot} == set(ROBOT_EXPERIMENTS)
+
+
+def test_rac_on_two_pandas_ends_on_the_screw_in_mujoco(tmp_path):
+    """RAC on the Panda pair's reference arm (derived task): the hand site in MuJoCo ends where
+    Pinocchio's exp6 of the π/2 screw about the line puts the start pose."""
+    m, seen = _run_logging_sites("rac-screw", tmp_path, ["right_panda_hand_tcp"], model=PANDAS)
+    data = json.loads((tmp_path / "metrics.json").read_text())
+    assert _finite(data) and data["model"] == PANDAS and data["arm"] == "right"
+    assert data["task"]["rule"] == "derived from the arm's reach" and data["torque_saturated_cycles"] == 0
+    robot, arm = rx.rac_robot(PANDAS)
+    task = rx.rac_task(robot, arm, robot.chains[arm])
+    Mf = pin.exp6(pin.Motion(rx.ANGLE * task.line[3:], rx.ANGLE * task.line[:3])) * dq_to_se3(task.x0)
+    R, p = seen["right_panda_hand_tcp"]
+    assert np.linalg.norm(p - Mf.translation) < 2e-3 and np.linalg.norm(pin.log3(R @ Mf.rotation.T)) < 1e-2
+    assert abs(np.linalg.norm((p - task.centre)[:2]) - task.radius) < 2e-3
+    assert m["position_m_max"] < 5e-3
+
+
+def test_rac_on_the_other_arm(tmp_path):
+    m = experiments.run("rac-screw", "conventional", T, None, progress=False, model=PANDAS, arm="left")
+    assert m["arm"] == "left" and m["position_m_max"] < 5e-3 and m["torque_saturated_cycles"] == 0
+
+
+def test_cts_translation_on_two_pandas_moves_the_hands_in_mujoco(tmp_path):
+    sites = ["right_panda_hand_tcp", "left_panda_hand_tcp"]
+    m, seen = _run_logging_sites("cts-abs-translation", tmp_path, sites, model=PANDAS)
+    data = json.loads((tmp_path / "metrics.json").read_text())
+    assert _finite(data) and data["model"] == PANDAS and data["arm"] == "right" and data["qp_fallbacks"] == 0
+    (_, p_r), (_, p_l) = seen[sites[0]], seen[sites[1]]
+    mid0 = np.asarray(data["setup"]["midpoint_m"])          # where the tips met at the start
+    # the hands' mid-point (MuJoCo) rose by the translation; their distance held
+    assert np.linalg.norm((p_r + p_l) / 2 - (mid0 + [0, 0, data["setup"]["translation_m"]])) < 5e-3
+    assert abs(np.linalg.norm(p_r - p_l) - data["setup"]["hand_gap_m"]) < 5e-3
+
+
+@pytest.mark.parametrize("name", ["cts-rel-rotation", "foam-bc", "foam-boc", "rope-u", "rope-s"])
+def test_experiment_on_two_pandas(name, tmp_path):
+    m = experiments.run(name, None, T, str(tmp_path), progress=False, model=PANDAS)
+    data = json.loads((tmp_path / "metrics.json").read_text())
+    assert _finite(data) and data["model"] == PANDAS and data["arm"] == "right" and data["tool_arm"] == "left"
+    assert m["qp_fallbacks"] == 0
+    assert m["abs_position_m_max"] < 1e-2 and m["rel_position_m_max"] < 2e-2
+    if "shape_error_mean_m_final" in m:
+        assert m["shape_error_mean_m_final"] < 2e-2
+
+
+def _massless_robot(tmp_path):
+    """Two 2-joint arms whose URDF has no inertial elements (no dynamics)."""
+    links = "".join(f'<link name="l{k}"/>' for k in range(3))
+    joints = "".join(f'<joint name="j{k}" type="revolute"><parent link="l{k}"/><child link="l{k + 1}"/>'
+                     f'<origin xyz="0 0 0.3"/><axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="10" '
+                     f'velocity="1"/></joint>' for k in range(2))
+    (tmp_path / "bare.urdf").write_text(f'<robot name="bare">{links}{joints}</robot>')
+    (tmp_path / "bare.yaml").write_text(
+        "name: bare\nurdf: bare.urdf\narms:\n  - {name: a, base: l0, tip: l2}\n")
+    return str(tmp_path / "bare.yaml")
+
+
+def test_bad_input_is_one_line_exit_2(tmp_path, capsys):
+    cases = [(["run", "rac-screw", "--model", PANDAS, "--arm", "middle"], "'middle' is not an arm of dual_panda"),
+             (["run", "rac-screw", "--model", _massless_robot(tmp_path)], "no link inertias"),
+             (["run", "cts-abs-translation", "--model", PANDAS, "--arm", "left"], "does not take --arm"),
+             (["run", "foam-bc", "--model", _massless_robot(tmp_path)], "no 'dual:' pair"),
+             (["run", "finger-ik", "--model", PANDAS], "takes no --model"),
+             (["run", "finger-ik", "--hand", str(tmp_path / "none.yaml")], "--hand must be a hand file"),
+             (["run", "rac-screw", "--hand", str(tmp_path / "bare.yaml")], "does not take --hand")]
+    for argv, words in cases:
+        out = tmp_path / "out"
+        assert main(argv + ["--duration", "0.1", "--out", str(out)]) == 2, argv
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and words in err[0], (argv, err)
+        assert not out.exists()
+    with pytest.raises(InputError, match="needs --model"):
+        experiments.run("rope-s", None, 0.1, None)
