@@ -84,17 +84,6 @@ def _pose(R, p) -> np.ndarray:
     return se3_to_dq(pin.SE3(np.asarray(R, float), np.asarray(p, float)))
 
 
-def _ik(arm, x_d, q):
-    for _ in range(1000):
-        e = np.array(screw_error(x_d, arm.fk(q))).reshape(6)
-        if np.linalg.norm(e) < 1e-12:
-            return q
-        J = arm.jacobian(q)
-        q = np.clip(q + 0.5 * J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(6), e),
-                    arm.lower + 0.05, arm.upper - 0.05)
-    raise RuntimeError("initial-pose IK did not converge")
-
-
 class CTSStart(NamedTuple):
     """The chapter-2 start of a dual arm, in its common frame (see :func:`start_configuration`)."""
 

@@ -36,6 +36,7 @@ from screwdq.codegen import robot_targets, target_files
 from screwdq.codegen.clib import CLibrary
 from screwdq.errors import InputError
 from screwdq.models import laws
+from screwdq.models.dynamics import dynamics
 from screwdq.models.mjcf import robot_mjcf, scene_names
 from screwdq.models.se3 import dq_to_se3
 from screwdq.symbolic.dual_quaternion import IDENTITY
@@ -55,7 +56,14 @@ SETTLE = 1.0
 START_PER_REACH = (0.54601, 0.19180, 0.056014)
 RADIUS_PER_REACH = 0.19899         # distance of the line from the hand over the reach (Baxter's 0.25 m)
 FORWARD_FACTORS = (1.0, 0.8, 1.2, 0.6)
-HEIGHT_SHIFTS = (0.0, 0.1, -0.1)
+HEIGHT_SHIFTS = (0.0, 0.1, -0.1, -0.2, -0.4, -0.6)
+#: A start is taken when the gravity torque at the start, half-way and end poses is at most
+#: this fraction of each joint's URDF effort limit (Baxter's thesis start: 91 % at the shoulder;
+#: an arm whose URDF limits cannot hold it up, as PR2's without its counterbalance, gets a lower
+#: start) and the
+#: screw Jacobian's smallest singular value at least :data:`MIN_SINGULAR` (away from singularities).
+EFFORT_FRACTION = 0.95
+MIN_SINGULAR = 0.02
 ANGLE = -np.pi / 2                 # rotation about the (vertical) line
 HOLD_KP, HOLD_KD = 200.0, 20.0     # the other arms' PD hold
 
@@ -134,22 +142,32 @@ def rac_task(robot, arm: str, chain) -> RACTask:
                   for ff in FORWARD_FACTORS for dh in HEIGHT_SHIFTS]
         rule = "derived from the arm's reach"
     seeds = arm_seeds(chain, posture(robot, arm, chain), np.random.default_rng(0))
+    effort = np.array([j.effort for j in table.joints], dtype=float)
+    dyn = dynamics(chain)
+
+    def fit(q) -> bool:                          # holdable and away from singularities
+        return bool(np.all(np.abs(dyn.gravity(q)) <= EFFORT_FRACTION * effort)
+                    and np.linalg.svd(chain.jacobian(q), compute_uv=False)[-1] >= MIN_SINGULAR)
+
     for k, p in enumerate(starts):
         x0 = _pose(R, p)
         q0 = solve_ik(chain, x0, seeds)
-        if q0 is None:
+        if q0 is None or not fit(q0):
             continue
         c = p + radius * inward
         ok = True
         for th in (ANGLE / 2, ANGLE):              # half-way and end of the turn about the line
             Rz = np.array([[np.cos(th), -np.sin(th), 0], [np.sin(th), np.cos(th), 0], [0, 0, 1]])
-            if solve_ik(chain, _pose(Rz @ R, c + Rz @ (p - c)), [q0]) is None:
+            q = solve_ik(chain, _pose(Rz @ R, c + Rz @ (p - c)), [q0])
+            if q is None or not fit(q):
                 ok = False
                 break
         if ok:
             return RACTask(q0, x0, _line_through(c, up), c, p, float(radius), k, rule)
     raise InputError(f"{robot.name}: arm {arm!r} cannot make the π/2 turn about a vertical line "
-                     f"{radius:.3g} m from its hand anywhere tried (set tasks.rac.start in the robot file)")
+                     f"{radius:.3g} m from its hand anywhere tried (reachable with joint-limit margin, gravity "
+                     f"within {EFFORT_FRACTION:g} of the effort limits, away from singularities; set "
+                     "tasks.rac.start in the robot file)")
 
 
 def rac_robot(model, arm: str | None = None):

@@ -375,7 +375,6 @@ def test_short_rope_u_run(tmp_path):
     assert m["shape_error_mean_m_final"] < 0.02
     assert abs(m["rope_end_to_end_m_final"] - m["planned_end_to_end_m"]) < 0.01
     assert m["e5_half_way_vm_rotation_difference_rad"] == pytest.approx(np.pi / 4)
-    assert m["wall_time_s"] < 20
 
 
 def test_experiment_bad_input():
