@@ -23,7 +23,10 @@ def _cmd_verify(args) -> int:
     if (args.model or "").lower().endswith(".urdf") and not (args.base and args.tip):
         raise InputError(f"{args.model} is a URDF: name its serial chain with --base LINK --tip LINK"
                          + _urdf_links_hint(args.model))
-    names = [args.model] if args.model else list(DEFAULT_MODELS)
+    if args.hand is not None and not os.path.isfile(args.hand):
+        raise InputError(f"--hand must be a hand file (YAML, like the shipped hand file), got {args.hand!r}")
+    names = [args.model] if args.model else ([] if args.hand else list(DEFAULT_MODELS))
+    names += [args.hand] if args.hand else []
     return main(names, args.samples, args.json, base=args.base, tip=args.tip)
 
 
@@ -191,6 +194,8 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--model", help="a robot file (.yaml with arms:), a shipped robot (baxter, pr2, talos, "
                    "dual_panda), a built-in chain or dual arm, a screw-table .yaml, a .urdf with --base/--tip, "
                    "or ar10 (default: baxter, test_chain, test_dual, ar10)")
+    v.add_argument("--hand", metavar="FILE", help="the hand checks on this hand file (YAML like "
+                   "models/ar10/ar10.yaml; the shipped hand is part of the default models)")
     v.add_argument("--base", metavar="LINK", help="base link, with --model FILE.urdf")
     v.add_argument("--tip", metavar="LINK", help="tip link, with --model FILE.urdf")
     v.add_argument("--samples", type=int, default=1000, help="configurations per check (default 1000)")

@@ -216,3 +216,32 @@ def test_experiments_smoke(tmp_path):
     for d in ("f", "r"):
         assert json.load(open(tmp_path / d / "metrics.json"))
         assert any(p.suffix == ".png" for p in (tmp_path / d).iterdir())
+
+
+def _longer_finger(tmp_path):
+    """A user's hand file: the shipped one with a 10 mm longer proximal phalanx."""
+    text = open(ar10.PARAMS_FILE, encoding="utf-8").read()
+    assert "proximal_length: 45.0" in text
+    path = tmp_path / "long_finger.yaml"
+    path.write_text(text.replace("proximal_length: 45.0", "proximal_length: 55.0"))
+    return str(path)
+
+
+def test_hand_experiments_use_the_hand_file(tmp_path):
+    """--hand FILE: the experiments' hand is the file's (its generated C, built in memory, evaluates
+    that file's CasADi graph; the shipped hand's index tip is 10 mm nearer at home)."""
+    from screwdq.runtime import hand_experiments as hx
+
+    path = _longer_finger(tmp_path)
+    c, vm, shipped = hx.make_hand("c", path), hx.make_hand("casadi", path), hx.make_hand("c")
+    beta = np.array([0.3, 0.5])
+    assert np.allclose(c.index_fk(beta), vm.index_fk(beta), atol=1e-14)
+    tip = lambda h: np.array(h.index_fk([0.0, 0.0])).reshape(8)[4:8] * 2   # t = 2 d r* at r = 1
+    assert np.isclose(tip(c)[1] - tip(shipped)[1], 0.010, atol=1e-12)
+
+
+def test_verify_hand_file(tmp_path):
+    from screwdq.verify.run import run_verify
+
+    rep = run_verify([_longer_finger(tmp_path)], samples=20)
+    assert rep["passed"] and {c["model"] for c in rep["checks"]} == {"long_finger", "baxter_right+long_finger"}

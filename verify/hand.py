@@ -397,9 +397,10 @@ def check_sympy_coupling_derivative() -> list[Check]:
 
 # -- E4 ----------------------------------------------------------------------------------
 
-def e4_finding(samples: int = 100, seed: int = 0) -> dict:
-    """Erratum E4: how far the printed (3.16) is from finite differences, beside the corrected one."""
-    he = hand_arm_errors(samples, seed)
+def e4_finding(samples: int = 100, seed: int = 0, hand_file: str | None = None) -> dict:
+    """Erratum E4: how far the printed (3.16) is from finite differences, beside the corrected one
+    (the hand of ``hand_file``, default the shipped one, on the arm its mount names)."""
+    he = hand_arm_errors(samples, seed, HandArm(Hand(load_params(hand_file))))
     confirmed = he["as_printed_arm_v_rows"] > 1e-4 and he["corrected_arm_block"] < FD_TOL
     return {"erratum": "E4", "status": "confirmed" if confirmed else "refuted",
             "evidence": (f"on {samples} random configurations of the hand on the arm (thesis Fig. 3.7): "

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import sys
 import time
 from dataclasses import dataclass, field
@@ -18,6 +19,7 @@ from dataclasses import dataclass, field
 from screwdq import models
 from screwdq.atomic import write_atomic
 from screwdq.errors import InputError
+from screwdq.models.yaml_io import load_yaml
 from screwdq.codegen import has_inertias
 
 from .checks import Check
@@ -47,11 +49,19 @@ class VerifyPlan:
     hands: list = field(default_factory=list)
 
 
+def is_hand_file(path) -> bool:
+    """True for a YAML hand file (top level ``index:`` and ``thumb:``, like models/ar10/ar10.yaml)."""
+    if not str(path).lower().endswith((".yaml", ".yml")) or not os.path.isfile(path):
+        return False
+    data = load_yaml(path, "hand file")
+    return isinstance(data, dict) and "index" in data and "thumb" in data
+
+
 def plan(model_names, base: str | None = None, tip: str | None = None) -> VerifyPlan:
     """Resolve every name first (bad names fail before any work)."""
     p = VerifyPlan()
     for name in model_names:
-        if name in HANDS:
+        if name in HANDS or is_hand_file(name):
             p.hands.append(name)
         elif models.robot_path(name) is not None:
             robot = models.load_robot(name)
@@ -121,8 +131,8 @@ def run_verify(model_names=DEFAULT_MODELS, samples: int = 1000, seed: int = 0, p
         findings += f
     for hand in p.hands:
         say(f"{hand} hand: four-bar vs MuJoCo closure, Jacobians vs finite differences ({samples} samples), sympy")
-        checks += check_hand(samples, seed)
-        findings.append(e4_finding(min(samples, 200), seed))
+        checks += check_hand(samples, seed, hand_file=None if hand in HANDS else hand)
+        findings.append(e4_finding(min(samples, 200), seed, hand_file=None if hand in HANDS else hand))
     return {"checks": [c.to_dict() for c in checks], "findings": findings,
             "passed": all(c.passed for c in checks), "seconds": time.perf_counter() - t0,
             "samples": samples}
