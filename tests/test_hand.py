@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from screwdq.errors import InputError
-from screwdq.models import ar10
+from screwdq.models import ar10, load_robot
 from screwdq.models.ar10 import Hand, HandArm, hand_functions, load_params
 from screwdq.models.ar10.mjcf import CONNECTS, SLIDERS, hand_mjcf, hand_on_arm_mjcf
 from screwdq.symbolic import hand as sh

@@ -503,12 +503,12 @@ def test_experiment_folder_appears_only_when_the_run_finished(tmp_path, monkeypa
         return {"x": 2.0}
 
     monkeypatch.setitem(experiments.EXPERIMENTS, "fake",
-                        experiments.Experiment("fake", half_run, ("dq",), 1.0, "test"))
+                        experiments.Experiment("fake", half_run, ("dq",), 1.0, "test", robot=False))
     with pytest.raises(RuntimeError):
         experiments.run("fake", None, None, str(tmp_path / "o"))
     assert os.listdir(tmp_path) == []
     monkeypatch.setitem(experiments.EXPERIMENTS, "fake",
-                        experiments.Experiment("fake", full_run, ("dq",), 1.0, "test"))
+                        experiments.Experiment("fake", full_run, ("dq",), 1.0, "test", robot=False))
     experiments.run("fake", None, None, str(tmp_path / "o"))
     assert sorted(os.listdir(tmp_path / "o")) == ["metrics.json", "plot.png"]
     assert json.load(open(tmp_path / "o" / "metrics.json")) == {"x": 2.0}
