@@ -70,6 +70,10 @@ SETTLE = 1.0                      # simulated time after the task [s]
 #: the centre between the arms' first joints in units of the mean arm reach (Baxter's
 #: (0.65, 0, 0.40) m over its reach, 5 digits).
 CENTRE_PER_REACH = (0.46641, 0.21521)
+#: Further candidate centres when the first one's task is not reachable: forward offset ×
+#: factor, height + shift × reach.
+CENTRE_FORWARD_FACTORS = (1.0, 0.8, 1.2, 0.6)
+CENTRE_HEIGHT_SHIFTS = (0.0, -0.1, 0.1, -0.2)
 FOAM_LENGTH = 0.40                # hand-site to hand-site on the thesis robot [m] (× reach scale)
 ROPE_LENGTH = 0.60
 FOAM_BEND_DEG = 80.0
@@ -87,27 +91,60 @@ class PlannerSetup(NamedTuple):
     R_tool: np.ndarray
     scale: float             # mean arm reach over the thesis robot's: object lengths scale with it
     seeds: tuple             # the robot file's postures of the two arms (or None)
+    candidate: int = 0       # which candidate centre (0: the robot file's or the first derived one)
 
 
-def planner_setup(robot, dual) -> PlannerSetup:
+def planner_setup(robot, dual, candidate: int = 0) -> PlannerSetup | None:
     """The chapter-5 set-up of a dual arm: the object's centre (the robot file's
     ``tasks.planner.centre``, else :data:`CENTRE_PER_REACH` from the centre between the arms),
     the hands facing each other across it along the lateral axis (each approach axis,
     :func:`~screwdq.runtime.cts_experiment.approach_axis`, at the other hand, the next
-    tip-frame axis down), bending about the forward axis."""
+    tip-frame axis down), bending about the forward axis.  ``candidate`` > 0: the next derived
+    centres (:data:`CENTRE_FORWARD_FACTORS` × :data:`CENTRE_HEIGHT_SHIFTS`); None when there is
+    no such candidate (a robot file's centre is the only one)."""
     ref, tool = dual.ref.table, dual.tool.table
     c, fwd, lat, up = _arm_frame(ref, tool)
     r = 0.5 * (reach(ref) + reach(tool))
     tasks = robot.spec.tasks
     if tasks is not None and tasks.planner_centre is not None:
+        if candidate:
+            return None
         centre = np.asarray(tasks.planner_centre, float)
     else:
-        centre = c + r * (CENTRE_PER_REACH[0] * fwd + CENTRE_PER_REACH[1] * up)
+        grid = [(ff, dh) for ff in CENTRE_FORWARD_FACTORS for dh in CENTRE_HEIGHT_SHIFTS]
+        if candidate >= len(grid):
+            return None
+        ff, dh = grid[candidate]
+        centre = c + r * (ff * CENTRE_PER_REACH[0] * fwd + (CENTRE_PER_REACH[1] + dh) * up)
     a_r, a_t = approach_axis(ref), approach_axis(tool)
     f_r, f_t = (np.eye(3)[(int(np.argmax(np.abs(a))) + 1) % 3] for a in (a_r, a_t))
     d = robot.spec.dual
     return PlannerSetup(centre, lat, fwd, _frame(lat, -up, a_r, f_r), _frame(-lat, -up, a_t, f_t),
-                        r / THESIS_REACH, (posture(robot, d.reference, dual.ref), posture(robot, d.tool, dual.tool)))
+                        r / THESIS_REACH, (posture(robot, d.reference, dual.ref), posture(robot, d.tool, dual.tool)),
+                        candidate)
+
+
+def placed_task(name: str, robot, dual, duration: float, as_printed: bool = False):
+    """``(setup, q0, planner, extra)``: the first candidate set-up (:func:`planner_setup`) whose
+    start is solvable and whose planned end-effector poses half-way and at the end are
+    reachable from it within the joint-limit margin
+    (:func:`~screwdq.runtime.cts_experiment.solve_ik`); InputError when none is."""
+    nr = dual.n_ref
+    k = 0
+    while (setup := planner_setup(robot, dual, k)) is not None:
+        k += 1
+        length = (FOAM_LENGTH if name.startswith("foam") else ROPE_LENGTH) * setup.scale
+        try:
+            q0 = initial_configuration(dual, length, setup)
+        except InputError:
+            continue
+        planner, extra = task(name, dual, q0, duration, setup, as_printed=as_printed)
+        ends = [planner.variant(as_printed=False).desired_ee(t) for t in (duration / 2, duration)]
+        if all(solve_ik(dual.ref, np.asarray(x_r).reshape(8), [q0[:nr]]) is not None
+               and solve_ik(dual.tool, np.asarray(x_t).reshape(8), [q0[nr:]]) is not None for x_r, x_t in ends):
+            return setup, q0, planner, extra
+    raise InputError(f"{dual.name}: no object centre tried lets the hands make {name} within the joint limits "
+                     "(set tasks.planner.centre in the robot file)")
 
 
 def initial_configuration(dual, length: float, setup: PlannerSetup):
@@ -213,12 +250,9 @@ def run(name: str, out: str | None = None, duration: float = 8.0, backend: str =
         raise InputError(f"servo_lag must be a finite positive factor, got {servo_lag}")
     wall0 = time.perf_counter()
     robot, dual = cts_robot(model)
-    setup = planner_setup(robot, dual)
     is_foam = name.startswith("foam")
-    length = (FOAM_LENGTH if is_foam else ROPE_LENGTH) * setup.scale
-    q0 = initial_configuration(dual, length, setup)
+    setup, q0, planner, extra = placed_task(name, robot, dual, duration, as_printed)
     nr = dual.n_ref
-    planner, extra = task(name, dual, q0, duration, setup, as_printed=as_printed)
     x_r0, x_t0 = dual.ee_poses(q0)
     hands = (_rot(x_r0), _rot(x_t0))
     arm_r, arm_t = robot.spec.dual.reference, robot.spec.dual.tool
@@ -332,6 +366,7 @@ def run(name: str, out: str | None = None, duration: float = 8.0, backend: str =
                     "tool_arm": arm_t, "setup": {"centre_m": setup.centre.tolist(),
                                                  "bend_axis": setup.bend_axis.tolist(),
                                                  "reach_scale": setup.scale, "q0": q0.tolist(),
+                                                 "candidate": setup.candidate,
                                                  "rule": "the robot file's tasks.planner.centre" if
                                                  robot.spec.tasks is not None and
                                                  robot.spec.tasks.planner_centre is not None else
