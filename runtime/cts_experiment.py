@@ -602,8 +602,9 @@ def run_durations(experiment: str, controller: str = "dq", durations=DURATIONS, 
         logs[T] = {}
         sub = None if out is None else f"{out}/{T:g}s"
         runs[f"{T:g}"] = run(experiment, controller, T, out=sub, progress=progress, log=logs[T], **options)
+    first = next(iter(runs.values()))
     metrics = {"experiment": experiment, "controller": controller, "durations_s": list(durations),
-               "runs": runs}
+               "model": first["model"], "arm": first["arm"], "runs": runs}
     if out:
         write_metrics(out, metrics)
         _boxplots(logs, out, experiment, controller)
