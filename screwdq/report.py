@@ -23,7 +23,7 @@ import traceback
 
 from screwdq.atomic import atomic_folder, write_atomic
 from screwdq.claims import (CTS_TASKS, ERRATA, ERRATA_KIND, VERDICTS, _cts_runs, errata,  # noqa: F401
-                            matched_cts_gains, matched_rac_gains, thesis_claims)
+                            matched_cts_gains, matched_rac_gains, recorded_chain, thesis_claims)
 from screwdq.codegen import count_records
 from screwdq.codegen.ops import format_counts
 from screwdq.models import laws
@@ -64,7 +64,7 @@ def _stage_bench(quick, say=lambda m: None):
     return run_bench(quick=quick, say=say)
 
 
-def _stage_experiments(out, quick):
+def _stage_experiments(out, quick, model):
     """Every experiment; ``quick`` runs the chapter-2 tasks at 1.5 s only.  The hand (20 s), RAC
     (18 s) and chapter-5 (8 s) runs keep the thesis' durations in both modes (seconds each), so
     their verdicts do not depend on ``--quick``.  Beside the thesis' gains, the conventional laws
@@ -79,7 +79,7 @@ def _stage_experiments(out, quick):
                 key = f"{name}/{c}/{T:g}s"
                 res[key] = experiments.run(name, "conventional" if c.startswith("conv") else c, T,
                                            os.path.join(out, "experiments", name, c, f"{T:g}s"), progress=False,
-                                           **({"gains": gains} if gains else {}))
+                                           **({"gains": gains} if gains else {}), model=model)
     hand_T = 20.0
     res["finger-ik"] = experiments.run("finger-ik", None, hand_T, os.path.join(out, "experiments", "finger-ik"))
     res["thumb-index"] = experiments.run("thumb-index", None, hand_T,
@@ -93,11 +93,13 @@ def _stage_experiments(out, quick):
             continue
         exp = experiments.get(name)
         for c in exp.controllers:
-            res[f"{name}/{c}"] = experiments.run(name, c, exp.default_duration, os.path.join(out, "experiments", name, c))
+            kw = {"model": model} if exp.robot else {}
+            res[f"{name}/{c}"] = experiments.run(name, c, exp.default_duration, os.path.join(out, "experiments", name, c),
+                                                 **kw)
         if name == "rac-screw":
             res[f"{name}/conventional-matched"] = experiments.run(
                 name, "conventional", exp.default_duration,
-                os.path.join(out, "experiments", name, "conventional-matched"), gains=rac_matched)
+                os.path.join(out, "experiments", name, "conventional-matched"), gains=rac_matched, **kw)
     return res
 
 
@@ -206,7 +208,7 @@ def _bench_chart(bench: dict, folder: str) -> str:
 
 
 # -- operation counts ----------------------------------------------------------------------------
-def _count_chart(records: list, folder: str) -> str:
+def _count_chart(records: list, folder: str, chain: str | None = None) -> str:
     """Multiplications vs n: ours (generic chains, the thesis' scope and with the home pose) beside
     Table 2.1's DQwScrew and HTMwDH formulas, FK and Jacobian; the specialised Baxter arm at n = 7."""
     import matplotlib
@@ -232,12 +234,12 @@ def _count_chart(records: list, folder: str) -> str:
         ax.plot(ns, [htm(n) for n in ns], ":", color="gray", label="Table 2.1 HTMwDH")
         ax.plot(ns, ours(fn, "generic_home_identity"), "o-", label="ours, generic (thesis scope, x0 = 1)")
         ax.plot(ns, ours(fn, "generic"), "s-", ms=4, label="ours, generic with home pose")
-        spec = [r for r in records if r["model"] == "baxter_right" and r["function"] == fn]
+        spec = [r for r in records if r["model"] == chain and r["function"] == fn]
         for mode, marker, dx in (("specialised", "*", -0.15), ("matrix", "P", 0.15)):
             r = next((x for x in spec if x["mode"] == mode), None)
             if r:
                 ax.plot([r["n"] + dx], [r["mul"]], marker, ms=11,
-                        label=f"Baxter arm (n = {r['n']}), {'ours specialised' if mode == 'specialised' else 'matrix baseline'}")
+                        label=f"{chain} (n = {r['n']}), {'ours specialised' if mode == 'specialised' else 'matrix baseline'}")
         ax.set_xlabel("joints n")
         ax.set_ylabel("multiplications")
         ax.set_title(title)
@@ -472,7 +474,8 @@ def _html(stages, errata, out, claims=None) -> str:
     if S["count"].ok:
         h.append("<h2 id='ev-cost'>Operation counts vs Table 2.1</h2>")
         try:
-            h.append(_img(_count_chart(S["count"].result, out), "multiplications vs joints: ours vs Table 2.1"))
+            h.append(_img(_count_chart(S["count"].result, out, recorded_chain(S["experiments"].result)),
+                          "multiplications vs joints: ours vs Table 2.1"))
         except Exception as exc:
             h.append(f"<p class='fail'>count chart failed: {html.escape(str(exc))}</p>")
         h.append("<details><summary>full operation-count table</summary><pre>"
@@ -534,8 +537,9 @@ def _readable(folder: str) -> None:
             os.chmod(os.path.join(dp, f), 0o644)
 
 
-def report(out: str = "report", quick: bool = False, progress: bool = True) -> int:
-    """Run every stage into ``out``; returns 0 when every stage ran (a bench that misses a target
+def report(out: str = "report", quick: bool = False, progress: bool = True, *, model: str) -> int:
+    """Run every stage into ``out``, the experiments on the robot ``model`` (a shipped robot's
+    name or a robot-file path); returns 0 when every stage ran (a bench that misses a target
     is "targets missed", not a failure), 1 otherwise."""
     final = os.path.abspath(out)
     say = (lambda m: None)
@@ -543,7 +547,7 @@ def report(out: str = "report", quick: bool = False, progress: bool = True) -> i
     with atomic_folder(final, "report folder", marker="report.json") as work:
         stages = [Stage("verify", lambda: _stage_verify(quick)), Stage("count", lambda: _stage_count(quick)),
                   Stage("bench", lambda: _stage_bench(quick, say=say)),
-                  Stage("experiments", lambda: _stage_experiments(work, quick))]
+                  Stage("experiments", lambda: _stage_experiments(work, quick, model))]
         for k, s in enumerate(stages):
             if progress:
                 _bar(k, len(stages), f"running {s.name}")

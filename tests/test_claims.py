@@ -237,6 +237,13 @@ def test_cost_claims_follow_the_counts():
     c = _by_key(thesis_claims(count=records(1), costs=COSTS))
     assert c["claim-cost-fk"].verdict == c["claim-cost-jacobian"].verdict == "not reproduced"
     assert "n = 3" in c["claim-cost-fk"].reason
+    m = [{"model": "baxter_right", "function": "fk", "mode": mode, "n": 7, "mul": mul, "add": 100, "trig": 14}
+         for mode, mul in (("specialised", 100), ("matrix", 200))]
+    # the arm is the one the experiments recorded (metrics.json model + arm), not a name in the code
+    exps = {"rac-screw/dq": {"model": "baxter", "arm": "right"}}
+    assert _by_key(thesis_claims(count=m, exps=exps, costs=COSTS))["claim-htm-fk"].verdict == "reproduced"
+    other = {"rac-screw/dq": {"model": "dual_panda", "arm": "right"}}
+    assert _by_key(thesis_claims(count=m, exps=other, costs=COSTS))["claim-htm-fk"].verdict == "not checked"
 
 
 def test_symbolic_costs_against_hand_counts():

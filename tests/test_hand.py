@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from screwdq.errors import InputError
-from screwdq.models import ar10
+from screwdq.models import ar10, load_robot
 from screwdq.models.ar10 import Hand, HandArm, hand_functions, load_params
-from screwdq.models.ar10.mjcf import CONNECTS, SLIDERS, ar10_mjcf, ar10_on_baxter_mjcf
+from screwdq.models.ar10.mjcf import CONNECTS, SLIDERS, hand_mjcf, hand_on_arm_mjcf
 from screwdq.symbolic import hand as sh
 from screwdq.symbolic._types import show
 from screwdq.verify import hand as vh
@@ -120,8 +120,8 @@ def test_thumb_axes_are_skew(hand):
 
 
 def test_mjcf_structure_and_determinism():
-    xml = ar10_mjcf()
-    assert xml == ar10_mjcf()
+    xml = hand_mjcf()
+    assert xml == hand_mjcf()
     m = mujoco.MjModel.from_xml_string(xml)
     assert m.neq == len(CONNECTS)
     assert all(m.eq_type[i] == mujoco.mjtEq.mjEQ_CONNECT for i in range(m.neq))
@@ -130,7 +130,7 @@ def test_mjcf_structure_and_determinism():
         act = m.actuator(name)
         assert m.jnt_type[act.trnid[0]] == mujoco.mjtJoint.mjJNT_SLIDE
         assert act.gainprm[0] > 0                      # position servo
-    mb = mujoco.MjModel.from_xml_string(ar10_on_baxter_mjcf())
+    mb = mujoco.MjModel.from_xml_string(hand_on_arm_mjcf(load_robot("baxter")))
     assert mb.nu == 14 + 4 and mb.neq == 5 and mb.nq == 14 + m.nq
 
 
@@ -216,3 +216,32 @@ def test_experiments_smoke(tmp_path):
     for d in ("f", "r"):
         assert json.load(open(tmp_path / d / "metrics.json"))
         assert any(p.suffix == ".png" for p in (tmp_path / d).iterdir())
+
+
+def _longer_finger(tmp_path):
+    """A user's hand file: the shipped one with a 10 mm longer proximal phalanx."""
+    text = open(ar10.PARAMS_FILE, encoding="utf-8").read()
+    assert "proximal_length: 45.0" in text
+    path = tmp_path / "long_finger.yaml"
+    path.write_text(text.replace("proximal_length: 45.0", "proximal_length: 55.0"))
+    return str(path)
+
+
+def test_hand_experiments_use_the_hand_file(tmp_path):
+    """--hand FILE: the experiments' hand is the file's (its generated C, built in memory, evaluates
+    that file's CasADi graph; the shipped hand's index tip is 10 mm nearer at home)."""
+    from screwdq.runtime import hand_experiments as hx
+
+    path = _longer_finger(tmp_path)
+    c, vm, shipped = hx.make_hand("c", path), hx.make_hand("casadi", path), hx.make_hand("c")
+    beta = np.array([0.3, 0.5])
+    assert np.allclose(c.index_fk(beta), vm.index_fk(beta), atol=1e-14)
+    tip = lambda h: np.array(h.index_fk([0.0, 0.0])).reshape(8)[4:8] * 2   # t = 2 d r* at r = 1
+    assert np.isclose(tip(c)[1] - tip(shipped)[1], 0.010, atol=1e-12)
+
+
+def test_verify_hand_file(tmp_path):
+    from screwdq.verify.run import run_verify
+
+    rep = run_verify([_longer_finger(tmp_path)], samples=20)
+    assert rep["passed"] and {c["model"] for c in rep["checks"]} == {"long_finger", "baxter_right+long_finger"}
