@@ -78,7 +78,7 @@ def full_data():
                                          "table_3_2": thumb(0.5)}
     rac = {"duration_s": 18.0, "position_m_rms": 1e-5, "orientation_rad_rms": 1e-5, "torque_ripple_rms": 1.0,
            "twist_angular_rms": 1e-3, "twist_linear_rms": 1e-3, "torque_rms": 10.0, "setpoint_twist_start": 0.0,
-           "setpoint_twist_end": 0.0, "setpoint_twist_peak": 0.1}
+           "setpoint_twist_end": 0.0, "setpoint_twist_peak": 0.1, "model": "baxter", "arm": "right"}
     exps["rac-screw/dq"] = rac
     exps["rac-screw/conventional"] = dict(rac, orientation_rad_rms=2e-5, torque_ripple_rms=2.0)
     exps["rac-screw/conventional-matched"] = dict(rac, orientation_rad_rms=1.02e-5)
@@ -101,7 +101,7 @@ def _claims(d):
 BASE = full_data()
 BASE_CLAIMS = _claims(BASE)
 #: Leaves left alone by the perturbation: the run's set-up, not its measurements.
-FIXED = {"duration_s", "rate_hz", "n", "samples", "tolerance", "target_rotation_offset_deg", "gains"}
+FIXED = {"duration_s", "rate_hz", "n", "samples", "tolerance", "target_rotation_offset_deg", "gains", "model", "arm"}
 
 
 def _perturb(d, rnd, p, shared=None):

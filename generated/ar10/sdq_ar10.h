@@ -3,7 +3,7 @@
  * (regenerate with `screwdq generate`).
  *
  * AR10 hand (index finger with the crossed four-bar, thumb with skew axes) and the hand on Baxter's right wrist;
- * dimensions from models/ar10/ar10.yaml (SHA-256 754912860c0b8d302f55f1f952ad817aaf58eef815b44cd85d475aaf0d2d2c33).
+ * dimensions from models/ar10/ar10.yaml (SHA-256 ac3c2dd3b8eb802447dd2956ccffb7b09c9d964e7b7badc7cfdb8c9ffa123718).
  *
  * Conventions: quaternion [w, x, y, z] (scalar first); dual quaternion
  * (DQ) 8-vector [primary(4); dual(4)], pose x = r + eps 1/2 t r (t in m); dual vector /
