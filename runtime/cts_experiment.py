@@ -369,9 +369,14 @@ def pose_errors(x_d, x_c) -> tuple[float, float]:
             float(np.linalg.norm(pin.log3(Md.rotation @ Mc.rotation.T))))
 
 
+_DUALS: dict = {}
+
+
 def cts_robot(model):
     """``(Robot, DualArmModel)`` of a shipped robot's name or a robot-file path with a ``dual:``
-    pair (a fresh dual-arm model: sticks are per-model state); InputError otherwise."""
+    pair; InputError otherwise.  The dual-arm model is one per robot file and process (its
+    CasADi functions take seconds to build) with its sticks reset to the robot file's: sticks
+    are per-model state."""
     robot = models.load_robot(model)
     if robot.spec.dual is None:
         raise InputError(f"{model}: the robot file has no 'dual:' pair (the CTS tasks need a reference "
@@ -379,7 +384,12 @@ def cts_robot(model):
     if not robot.has_scene:
         raise InputError(f"{model}: the arms do not all come from URDFs, so there is no MuJoCo scene")
     d = robot.dual
-    return robot, models.DualArmModel(d.ref, d.tool, d.sticks, name=d.name)
+    key = (robot.spec.path, d.name, d.ref.table.digest(), d.tool.table.digest())
+    if key not in _DUALS:
+        _DUALS[key] = models.DualArmModel(d.ref, d.tool, d.sticks, name=d.name)
+    dual = _DUALS[key]
+    dual.set_sticks(*d.sticks)
+    return robot, dual
 
 
 def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str | None = None,

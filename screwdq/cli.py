@@ -152,6 +152,33 @@ def _cmd_bench(args) -> int:
     return 0
 
 
+def _cmd_sweep(args) -> int:
+    from screwdq.runtime import sweep, sweep_spec
+    from screwdq.runtime.sweep_results import ResultStore
+    from screwdq.sweep_page import write_page
+
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers must be at least 1, got {args.workers}")
+    if args.scheduler and args.workers is not None:
+        raise InputError("--workers sizes the local cluster; a --scheduler cluster has its own workers")
+    if args.scheduler and not args.scheduler.startswith(("tcp://", "tls://", "ws://", "wss://", "inproc://")):
+        raise InputError(f"--scheduler must be an address such as tcp://host:8786, got {args.scheduler!r}")
+    spec = sweep_spec.load(args.spec)
+    out = args.out or os.path.join("out", "sweep-" + os.path.splitext(os.path.basename(args.spec))[0])
+    check_output(out, "output folder", True)
+    s = sweep.run_sweep(spec, out, scheduler=args.scheduler, workers=args.workers,
+                        say=lambda m: print(f"· {m}", file=sys.stderr))
+    page = write_page(out, spec, ResultStore(out).read())
+    st = ", ".join(f"{v} {k}" for k, v in s.statuses.items())
+    print(f"{spec.experiment}: {s.already + s.ran} of {s.total} points finished ({s.ran} now; {st}) "
+          f"in {s.wall_s:.1f} s → {page}")
+    if s.interrupted:
+        print(f"interrupted: rerun the same command to run the {s.total - s.already - s.ran} missing points",
+              file=sys.stderr)
+        return 130
+    return 0
+
+
 def _cmd_report(args) -> int:
     from screwdq.report import report
 
@@ -233,6 +260,17 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--quick", action="store_true", help="shortest durations, fewer samples")
     rp.set_defaults(func=_cmd_report)
 
+    sw = sub.add_parser("sweep", help="many closed-loop runs (C cycle on MuJoCo) over a grid or random samples "
+                        "of run options, on Dask (a local cluster by default)")
+    sw.add_argument("spec", metavar="SPEC.yaml", help="experiment, model, fixed options and grid: or random: axes "
+                    "(option names as in `screwdq run`, _ for -)")
+    sw.add_argument("--out", metavar="DIR", help="output folder: results/ (Parquet, one file per point), index.html "
+                    "(default out/sweep-SPEC); rerunning resumes")
+    sw.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler (tcp://host:8786) instead of "
+                    "a local cluster")
+    sw.add_argument("--workers", type=int, metavar="N", help="local cluster: N worker processes (default one per core)")
+    sw.set_defaults(func=_cmd_sweep)
+
     m = sub.add_parser("model", help="screw table (YAML) of a serial chain of a URDF; --erd lists "
                        "example-robot-data's URDFs")
     m.add_argument("--urdf", metavar="FILE", help="the URDF (erd:<path>: inside example-robot-data's robots/)")
@@ -249,7 +287,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 #: Output locations each command takes: (argument, is a folder).  Checked before any work.
 OUTPUTS = {"verify": [("json", False)], "generate": [("out", True)], "run": [("out", True)],
-           "bench": [("json", False)], "model": [("out", False)], "report": [("out", True)]}
+           "bench": [("json", False)], "model": [("out", False)], "report": [("out", True)],
+           "sweep": [("out", True)]}
 
 
 def check_output(path: str, what: str, folder: bool) -> None:

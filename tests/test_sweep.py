@@ -1,0 +1,193 @@
+"""`screwdq sweep`: a 2 × 2 grid on a LocalCluster (each row against the same point run alone
+as its `screwdq run` command line), resume after Ctrl-C (only the missing points run, the
+finished files untouched), a killed worker process (the sweep completes, nothing finished
+lost), failing points recorded with their errors, bad specs rejected before anything runs."""
+from __future__ import annotations
+
+import json
+import os
+import shlex
+import signal
+import subprocess
+import sys
+import time
+
+import pandas as pd
+import pytest
+import yaml
+
+from screwdq import cli
+from screwdq.runtime import sweep, sweep_spec
+from screwdq.runtime.sweep_results import ResultStore
+from screwdq.runtime.sweep_spec import Point
+
+# the fastest closed loop: dual_panda's CTS task, 0.2 s (+ 1 s settling) at 100 Hz
+SPEC = {"experiment": "cts-abs-translation", "model": "dual_panda", "controller": "dq", "duration": 0.2,
+        "grid": {"noise": [0.0, 0.002], "servo_lag": [1.0, 2.0]}, "metric": "abs_position_m_rms"}
+#: metrics compared with the single runs (the C loop is deterministic: same noise seed)
+KEYS = ("abs_position_m_rms", "abs_position_m_final", "rel_position_m_rms", "rel_orientation_rad_max",
+        "qp_fallbacks", "cycles")
+
+
+def write_spec(path, spec=SPEC):
+    path.write_text(yaml.safe_dump(spec))
+    return str(path)
+
+
+@pytest.fixture(scope="module")
+def client():
+    from distributed import Client, LocalCluster
+
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                           silence_logs=40)
+    c = Client(cluster)
+    yield c
+    c.close()
+    cluster.close()
+
+
+def test_grid_on_local_cluster_matches_single_runs(tmp_path, client, capsys):
+    spec = sweep_spec.load(write_spec(tmp_path / "grid.yaml"))
+    assert [p.params for p in spec.points] == [
+        {"controller": "dq", "duration": 0.2, "model": "dual_panda", "servo_lag": s, "noise": n}
+        for n in (0.0, 0.002) for s in (1.0, 2.0)]
+    out = str(tmp_path / "sweep")
+    s = sweep.run_sweep(spec, out, client=client, progress=False, say=lambda m: None)
+    assert (s.total, s.ran, s.statuses) == (4, 4, {"ok": 4, "diverged": 0, "failed": 0})
+    rows = pd.read_parquet(os.path.join(out, "results"))
+    assert sorted(rows["point_id"]) == sorted(p.id for p in spec.points)
+    assert len({r for r in rows["worker"]}) == 2          # both workers ran points
+    # a row is the run its command line gives alone (the CLI, in this process): the grid's corners
+    for _, r in rows[rows["point_id"].isin([spec.points[0].id, spec.points[-1].id])].iterrows():
+        argv = shlex.split(r["command"])[1:] + ["--out", str(tmp_path / r["point_id"])]
+        assert cli.main(argv) == 0
+        with open(tmp_path / r["point_id"] / "metrics.json") as fh:
+            m = json.load(fh)
+        assert m["encoder_noise_rad"] == r["noise"] and m["servo_lag_factor"] == r["servo_lag"]
+        for k in KEYS:
+            assert r[k] == pytest.approx(m[k], rel=1e-12, abs=1e-15), k
+    capsys.readouterr()
+    # the page: a heat map over the two axes, the distribution, the worst points' commands
+    from screwdq.sweep_page import write_page
+
+    page = open(write_page(out, spec, ResultStore(out).read()), encoding="utf-8").read()
+    assert "heatmap.png" in page and "distribution.png" in page
+    assert os.path.getsize(os.path.join(out, "heatmap.png")) > 0
+    worst = rows.sort_values("abs_position_m_rms").iloc[-1]
+    assert worst["command"].replace("'", "&#x27;") in page
+
+
+def test_failing_points_are_recorded(tmp_path, client):
+    # a run that raises inside the point (a robot file gone after the spec was checked) ...
+    gone = Point("x" * 16, {"controller": "dq", "duration": 0.2, "model": str(tmp_path / "gone.yaml")})
+    row = sweep.run_point("cts-abs-translation", gone)
+    assert row["status"] == "failed" and "gone.yaml" in row["error"]
+    # ... and a point whose task itself raises on the worker: recorded, the others still run
+    spec = sweep_spec.load(write_spec(tmp_path / "grid.yaml"))
+
+    def runner(experiment, point):
+        if point.params["noise"] > 0 and point.params["servo_lag"] == 2.0:
+            raise RuntimeError("the plant exploded")
+        return sweep.run_point(experiment, point)
+    out = str(tmp_path / "sweep")
+    s = sweep.run_sweep(spec, out, client=client, runner=runner, progress=False, say=lambda m: None)
+    assert s.statuses == {"ok": 3, "diverged": 0, "failed": 1}
+    rows = pd.read_parquet(os.path.join(out, "results"))
+    bad = rows[rows["status"] == "failed"]
+    assert len(rows) == 4 and len(bad) == 1
+    assert "the plant exploded" in bad.iloc[0]["error"]
+    assert (bad.iloc[0]["noise"], bad.iloc[0]["servo_lag"]) == (0.002, 2.0)
+    assert rows[rows["status"] == "ok"]["abs_position_m_rms"].notna().all()
+    # a rerun runs nothing: failed points are finished points
+    again = sweep.run_sweep(spec, out, client=client, runner=runner, progress=False, say=lambda m: None)
+    assert (again.already, again.ran) == (4, 0)
+
+
+def _files(folder):
+    return {f: (os.stat(os.path.join(folder, f)).st_ino, os.stat(os.path.join(folder, f)).st_mtime_ns)
+            for f in os.listdir(folder) if f.startswith("p-")}
+
+
+def test_resume_after_ctrl_c_runs_only_missing_points(tmp_path, client):
+    path = write_spec(tmp_path / "grid.yaml")
+    out = tmp_path / "sweep"
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    p = subprocess.Popen([sys.executable, "-m", "screwdq.cli", "sweep", path, "--out", str(out), "--workers", "1"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    res = out / "results"
+    deadline = time.time() + 240
+    while time.time() < deadline and p.poll() is None and not (res.is_dir() and _files(res)):
+        time.sleep(0.05)
+    assert p.poll() is None, p.communicate()
+    p.send_signal(signal.SIGINT)                    # Ctrl-C
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 130, err
+    before = _files(res)
+    assert 1 <= len(before) < 4, before
+    spec = sweep_spec.load(path)
+    s = sweep.run_sweep(spec, str(out), client=client, progress=False, say=lambda m: None)
+    assert (s.already, s.ran, s.statuses["ok"]) == (len(before), 4 - len(before), 4)
+    after = _files(res)
+    assert {k: after[k] for k in before} == before  # the finished files were not rewritten
+    assert sorted(pd.read_parquet(res)["point_id"]) == sorted(p.id for p in spec.points)
+
+
+def test_killed_worker_loses_no_finished_point(tmp_path):
+    from distributed import Client, LocalCluster
+
+    spec = sweep_spec.load(write_spec(tmp_path / "grid.yaml", {**SPEC, "grid": {
+        "noise": [0.0, 0.001, 0.002], "servo_lag": [1.0, 2.0]}}))
+    out = str(tmp_path / "sweep")
+    killed, first = [], {}
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                      silence_logs=50) as cluster, Client(cluster) as c:
+        def on_result(row, done):
+            if not killed:      # kill the worker that just finished a point (it is on its next one)
+                first.update(row)
+                pid = int(row["worker"].rsplit(":", 1)[1])
+                os.kill(pid, signal.SIGKILL)
+                killed.append(pid)
+        s = sweep.run_sweep(spec, out, client=c, progress=False, say=lambda m: None, on_result=on_result)
+    assert killed and s.statuses == {"ok": 6, "diverged": 0, "failed": 0}
+    rows = pd.read_parquet(os.path.join(out, "results"))
+    assert sorted(rows["point_id"]) == sorted(p.id for p in spec.points)
+    kept = rows[rows["point_id"] == first["point_id"]].iloc[0]
+    assert kept["worker"] == first["worker"] and kept["abs_position_m_rms"] == first["abs_position_m_rms"]
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"grid": {"nosie": [0, 0.001]}}, "grid.nosie: unknown axis for cts-abs-translation"),
+    ({"grid": {"noise": [0, 2.0]}}, "grid.noise[1]: --noise must be a standard deviation in [0, 1] rad"),
+    ({"grid": {"servo_lag": {"start": 3, "stop": 1, "num": 3}}}, "grid.servo_lag: start 3 is above stop 1"),
+    ({"grid": None, "samples": 5, "random": {"noise": [0.002, 0.0]}}, "random.noise: low 0.002 is above high 0"),
+    ({"grid": None, "samples": 0, "random": {"noise": [0, 0.1]}}, "samples: must be an integer"),
+    ({"controller": None, "grid": {"controller": ["dq", "pid"]}}, "grid.controller[1]: unknown controller 'pid'"),
+    ({"grid": {"mismatch": [True, False]}}, "grid.mismatch: unknown axis for cts-abs-translation"),
+    ({"duration": None}, "duration: cts-abs-translation needs a task duration"),
+    ({"duration": 0}, "duration: --duration must be in (0, 600] s"),
+    ({"experiment": "finger-ik", "model": None}, "experiment: finger-ik has no C loop"),
+    ({"experiment": "cts-nothing"}, "experiment: unknown experiment 'cts-nothing'"),
+    ({"model": "no_such_robot"}, "model: 'no_such_robot' is not a robot file"),
+    ({"random": {"noise": [0, 1e-3]}, "samples": 3}, "grid: give exactly one of grid: or random:"),
+    ({"heatmap": ["noise", "duration"]}, "heatmap: two of the varied axes"),
+    ({"gains": [1, 2]}, "gains: unknown key for cts-abs-translation"),
+    ({"grid": {"noise": [0, 0.001]}, "noise": 0.001}, "grid.noise: is also given a fixed value at the top"),
+])
+def test_bad_spec_rejected_before_any_run(tmp_path, capsys, change, message):
+    spec = {k: v for k, v in {**SPEC, **change}.items() if v is not None}
+    path = write_spec(tmp_path / "bad.yaml", spec)
+    out = tmp_path / "never"
+    assert cli.main(["sweep", path, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{path}: {message}" in err, err
+    assert not out.exists()
+
+
+def test_random_samples_are_reproducible_and_in_range(tmp_path):
+    spec = {**SPEC, "controller": None, "grid": None, "samples": 20, "seed": 3,
+            "random": {"noise": [0.0, 0.002], "servo_lag": [0.5, 3.0], "controller": ["dq", "conventional"]}}
+    a = sweep_spec.parse({k: v for k, v in spec.items() if v is not None}, "a.yaml")
+    b = sweep_spec.parse({k: v for k, v in spec.items() if v is not None}, "b.yaml")
+    assert [p.params for p in a.points] == [p.params for p in b.points] and len(a.points) == 20
+    assert all(0 <= p.params["noise"] <= 0.002 and 0.5 <= p.params["servo_lag"] <= 3 for p in a.points)
+    assert {p.params["controller"] for p in a.points} == {"dq", "conventional"}
