@@ -166,8 +166,12 @@ def _cmd_sweep(args) -> int:
     spec = sweep_spec.load(args.spec)
     out = args.out or os.path.join("out", "sweep-" + os.path.splitext(os.path.basename(args.spec))[0])
     check_output(out, "output folder", True)
-    s = sweep.run_sweep(spec, out, scheduler=args.scheduler, workers=args.workers,
-                        say=lambda m: print(f"· {m}", file=sys.stderr))
+    try:
+        s = sweep.run_sweep(spec, out, scheduler=args.scheduler, workers=args.workers,
+                            say=lambda m: print(f"· {m}", file=sys.stderr))
+    except KeyboardInterrupt:     # before any point was submitted (preparing, starting the cluster)
+        print("interrupted before any point ran", file=sys.stderr)
+        return 130
     page = write_page(out, spec, ResultStore(out).read())
     st = ", ".join(f"{v} {k}" for k, v in s.statuses.items())
     print(f"{spec.experiment}: {s.already + s.ran} of {s.total} points finished ({s.ran} now; {st}) "
@@ -182,7 +186,7 @@ def _cmd_sweep(args) -> int:
 def _cmd_report(args) -> int:
     from screwdq.report import report
 
-    return report(args.out, quick=args.quick)
+    return report(args.out, quick=args.quick, sweep=args.sweep)
 
 
 class _RunParser(argparse.ArgumentParser):
@@ -258,6 +262,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp = sub.add_parser("report", help="verify, count, bench and every experiment into one HTML page")
     rp.add_argument("--out", default="report", metavar="DIR", help="output folder (default ./report)")
     rp.add_argument("--quick", action="store_true", help="shortest durations, fewer samples")
+    rp.add_argument("--sweep", metavar="DIR", help="link the page of a `screwdq sweep --out DIR`")
     rp.set_defaults(func=_cmd_report)
 
     sw = sub.add_parser("sweep", help="many closed-loop runs (C cycle on MuJoCo) over a grid or random samples "

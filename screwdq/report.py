@@ -15,6 +15,7 @@ conventional runs side by side per task, and every plot.  Files are world-readab
 from __future__ import annotations
 
 import html
+import json
 import math
 import os
 import sys
@@ -25,6 +26,7 @@ from screwdq.atomic import atomic_folder, write_atomic
 from screwdq.claims import ERRATA, VERDICTS, thesis_claims  # noqa: F401  (ERRATA re-exported)
 from screwdq.codegen import count_records
 from screwdq.codegen.ops import format_counts
+from screwdq.errors import InputError
 from screwdq.runtime import experiments
 from screwdq.verify.bench import format_table, run_bench
 from screwdq.verify.run import DEFAULT_MODELS, run_verify, write_json_atomic
@@ -428,7 +430,21 @@ def _errata_table(errata) -> str:
     return "".join(h)
 
 
-def _html(stages, errata, out, claims=None) -> str:
+def _sweep_link(sweep: str, out: str) -> str:
+    """A paragraph linking a sweep's page (``screwdq sweep --out DIR``) from the report in ``out``."""
+    try:
+        with open(os.path.join(sweep, "sweep.json"), encoding="utf-8") as fh:
+            info = json.load(fh)
+    except (OSError, ValueError):
+        info = {}
+    st = info.get("statuses", {})
+    text = (f"{info.get('experiment', '?')}: {info.get('finished', '?')} of {info.get('points', '?')} points, "
+            + ", ".join(f"{v} {k}" for k, v in st.items())) if info else "no sweep.json"
+    href = os.path.relpath(os.path.join(os.path.abspath(sweep), "index.html"), os.path.abspath(out))
+    return f"<p>Sweep: <a href='{html.escape(href)}'>{html.escape(sweep)}</a> ({html.escape(text)}).</p>"
+
+
+def _html(stages, errata, out, claims=None, sweep=None) -> str:
     S = {s.name: s for s in stages}
     claims = claims or []
     h = ["<!DOCTYPE html><html><head><meta charset='utf-8'><title>screwdq report</title>",
@@ -442,6 +458,8 @@ def _html(stages, errata, out, claims=None) -> str:
         cls = "ok" if s.status == "ok" else "warn" if s.ok else "fail"
         h.append(f"<tr><td>{s.name}</td><td class='{cls}'>{html.escape(s.status)}</td><td>{s.seconds:.1f}</td></tr>")
     h.append("</table>")
+    if sweep:
+        h.append(_sweep_link(sweep, out))
     for s in stages:
         if not s.ok:
             h.append(f"<h3 class='fail'>{s.name} failed</h3><pre>{html.escape(s.error[-3000:])}</pre>")
@@ -520,9 +538,12 @@ def _readable(folder: str) -> None:
             os.chmod(os.path.join(dp, f), 0o644)
 
 
-def report(out: str = "report", quick: bool = False, progress: bool = True) -> int:
+def report(out: str = "report", quick: bool = False, progress: bool = True, sweep: str | None = None) -> int:
     """Run every stage into ``out``; returns 0 when every stage ran (a bench that misses a target
-    is "targets missed", not a failure), 1 otherwise."""
+    is "targets missed", not a failure), 1 otherwise.  ``sweep``: a ``screwdq sweep`` folder
+    the page links to."""
+    if sweep is not None and not os.path.isfile(os.path.join(sweep, "index.html")):
+        raise InputError(f"--sweep {sweep}: no sweep page there (index.html of `screwdq sweep --out DIR`)")
     final = os.path.abspath(out)
     say = (lambda m: None)
     # the page appears complete or not at all; an existing folder is replaced only if it is a report
@@ -556,7 +577,7 @@ def report(out: str = "report", quick: bool = False, progress: bool = True) -> i
                          S["experiments"].result if S["experiments"].ok else None)
         claims = thesis_claims(verify, S["count"].result if S["count"].ok else None,
                                S["experiments"].result if S["experiments"].ok else None)
-        write_atomic(os.path.join(work, "index.html"), _html(stages, errata, work, claims))
+        write_atomic(os.path.join(work, "index.html"), _html(stages, errata, work, claims, sweep))
         write_atomic(os.path.join(work, "report.md"), _markdown(stages, errata, claims))
         write_json_atomic(os.path.join(work, "report.json"),
                           {"stages": {s.name: {"ok": s.ok, "status": s.status, "seconds": s.seconds,

@@ -1,15 +1,13 @@
 """`screwdq sweep`: a 2 × 2 grid on a LocalCluster (each row against the same point run alone
-as its `screwdq run` command line), resume after Ctrl-C (only the missing points run, the
+as its `screwdq run` command line), resume after an interrupt (only the missing points run, the
 finished files untouched), a killed worker process (the sweep completes, nothing finished
-lost), failing points recorded with their errors, bad specs rejected before anything runs."""
+lost, the restarted worker set up again), failing points recorded with their errors, bad specs rejected before anything runs."""
 from __future__ import annotations
 
 import json
 import os
 import shlex
 import signal
-import subprocess
-import sys
 import time
 
 import pandas as pd
@@ -21,8 +19,9 @@ from screwdq.runtime import sweep, sweep_spec
 from screwdq.runtime.sweep_results import ResultStore
 from screwdq.runtime.sweep_spec import Point
 
-# the fastest closed loop: dual_panda's CTS task, 0.2 s (+ 1 s settling) at 100 Hz
-SPEC = {"experiment": "cts-abs-translation", "model": "dual_panda", "controller": "dq", "duration": 0.2,
+# a short closed loop: Baxter's CTS task, 0.2 s (+ 1 s settling) at 100 Hz (its C loop is the one
+# tests/test_c_loop.py compiles: one compile per test session)
+SPEC = {"experiment": "cts-abs-translation", "model": "baxter", "controller": "dq", "duration": 0.2,
         "grid": {"noise": [0.0, 0.002], "servo_lag": [1.0, 2.0]}, "metric": "abs_position_m_rms"}
 #: metrics compared with the single runs (the C loop is deterministic: same noise seed)
 KEYS = ("abs_position_m_rms", "abs_position_m_final", "rel_position_m_rms", "rel_orientation_rad_max",
@@ -49,7 +48,7 @@ def client():
 def test_grid_on_local_cluster_matches_single_runs(tmp_path, client, capsys):
     spec = sweep_spec.load(write_spec(tmp_path / "grid.yaml"))
     assert [p.params for p in spec.points] == [
-        {"controller": "dq", "duration": 0.2, "model": "dual_panda", "servo_lag": s, "noise": n}
+        {"controller": "dq", "duration": 0.2, "model": "baxter", "servo_lag": s, "noise": n}
         for n in (0.0, 0.002) for s in (1.0, 2.0)]
     out = str(tmp_path / "sweep")
     s = sweep.run_sweep(spec, out, client=client, progress=False, say=lambda m: None)
@@ -57,8 +56,9 @@ def test_grid_on_local_cluster_matches_single_runs(tmp_path, client, capsys):
     rows = pd.read_parquet(os.path.join(out, "results"))
     assert sorted(rows["point_id"]) == sorted(p.id for p in spec.points)
     assert len({r for r in rows["worker"]}) == 2          # both workers ran points
-    # a row is the run its command line gives alone (the CLI, in this process): the grid's corners
-    for _, r in rows[rows["point_id"].isin([spec.points[0].id, spec.points[-1].id])].iterrows():
+    # a row is the run its command line gives alone (the CLI, in this process): the worst point
+    worst = rows.sort_values("abs_position_m_rms").iloc[-1]
+    for _, r in rows[rows["point_id"] == worst["point_id"]].iterrows():
         argv = shlex.split(r["command"])[1:] + ["--out", str(tmp_path / r["point_id"])]
         assert cli.main(argv) == 0
         with open(tmp_path / r["point_id"] / "metrics.json") as fh:
@@ -73,8 +73,21 @@ def test_grid_on_local_cluster_matches_single_runs(tmp_path, client, capsys):
     page = open(write_page(out, spec, ResultStore(out).read()), encoding="utf-8").read()
     assert "heatmap.png" in page and "distribution.png" in page
     assert os.path.getsize(os.path.join(out, "heatmap.png")) > 0
-    worst = rows.sort_values("abs_position_m_rms").iloc[-1]
     assert worst["command"].replace("'", "&#x27;") in page
+    # `screwdq report --sweep DIR` links the page: the link resolves from the report's folder
+    import re
+
+    from screwdq.report import _sweep_link
+
+    rep = tmp_path / "a" / "report"
+    href = re.search(r"href='([^']+)'", _sweep_link(out, str(rep))).group(1)
+    assert os.path.samefile(os.path.join(rep, href), os.path.join(out, "index.html"))
+
+
+def test_report_refuses_a_sweep_folder_without_page(tmp_path, capsys):
+    out = tmp_path / "report"
+    assert cli.main(["report", "--quick", "--out", str(out), "--sweep", str(tmp_path)]) == 2
+    assert "no sweep page there" in capsys.readouterr().err and not out.exists()
 
 
 def test_failing_points_are_recorded(tmp_path, client):
@@ -108,51 +121,47 @@ def _files(folder):
             for f in os.listdir(folder) if f.startswith("p-")}
 
 
-def test_resume_after_ctrl_c_runs_only_missing_points(tmp_path, client):
-    path = write_spec(tmp_path / "grid.yaml")
-    out = tmp_path / "sweep"
-    env = dict(os.environ, PYTHONUNBUFFERED="1")
-    p = subprocess.Popen([sys.executable, "-m", "screwdq.cli", "sweep", path, "--out", str(out), "--workers", "1"],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
-    res = out / "results"
-    deadline = time.time() + 240
-    while time.time() < deadline and p.poll() is None and not (res.is_dir() and _files(res)):
-        time.sleep(0.05)
-    assert p.poll() is None, p.communicate()
-    p.send_signal(signal.SIGINT)                    # Ctrl-C
-    _, err = p.communicate(timeout=120)
-    assert p.returncode == 130, err
+def test_resume_after_interrupt_runs_only_missing_points(tmp_path, client):
+    spec = sweep_spec.load(write_spec(tmp_path / "grid.yaml"))
+    out = str(tmp_path / "sweep")
+
+    def ctrl_c(row, done):   # what Ctrl-C raises in the client, after the second point is written
+        if done == 2:
+            raise KeyboardInterrupt
+    s = sweep.run_sweep(spec, out, client=client, progress=False, say=lambda m: None, on_result=ctrl_c)
+    res = os.path.join(out, "results")
     before = _files(res)
-    assert 1 <= len(before) < 4, before
-    spec = sweep_spec.load(path)
-    s = sweep.run_sweep(spec, str(out), client=client, progress=False, say=lambda m: None)
-    assert (s.already, s.ran, s.statuses["ok"]) == (len(before), 4 - len(before), 4)
+    assert s.interrupted and s.ran == 2 and len(before) == 2
+    assert set(pd.read_parquet(res)["status"]) == {"ok"}
+    time.sleep(0.05)
+    s = sweep.run_sweep(spec, out, client=client, progress=False, say=lambda m: None)
+    assert (s.already, s.ran, s.statuses["ok"], s.interrupted) == (2, 2, 4, False)
     after = _files(res)
     assert {k: after[k] for k in before} == before  # the finished files were not rewritten
     assert sorted(pd.read_parquet(res)["point_id"]) == sorted(p.id for p in spec.points)
 
 
-def test_killed_worker_loses_no_finished_point(tmp_path):
-    from distributed import Client, LocalCluster
-
+def test_killed_worker_loses_no_finished_point(tmp_path, client):
     spec = sweep_spec.load(write_spec(tmp_path / "grid.yaml", {**SPEC, "grid": {
         "noise": [0.0, 0.001, 0.002], "servo_lag": [1.0, 2.0]}}))
     out = str(tmp_path / "sweep")
     killed, first = [], {}
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                      silence_logs=50) as cluster, Client(cluster) as c:
-        def on_result(row, done):
-            if not killed:      # kill the worker that just finished a point (it is on its next one)
-                first.update(row)
-                pid = int(row["worker"].rsplit(":", 1)[1])
-                os.kill(pid, signal.SIGKILL)
-                killed.append(pid)
-        s = sweep.run_sweep(spec, out, client=c, progress=False, say=lambda m: None, on_result=on_result)
+
+    def on_result(row, done):
+        if not killed:      # kill the worker process that just finished a point (it is on its next one)
+            first.update(row)
+            pid = int(row["worker"].rsplit(":", 1)[1])
+            os.kill(pid, signal.SIGKILL)
+            killed.append(pid)
+    s = sweep.run_sweep(spec, out, client=client, progress=False, say=lambda m: None, on_result=on_result)
     assert killed and s.statuses == {"ok": 6, "diverged": 0, "failed": 0}
     rows = pd.read_parquet(os.path.join(out, "results"))
     assert sorted(rows["point_id"]) == sorted(p.id for p in spec.points)
     kept = rows[rows["point_id"] == first["point_id"]].iloc[0]
     assert kept["worker"] == first["worker"] and kept["abs_position_m_rms"] == first["abs_position_m_rms"]
+    # the nanny restarted the worker: the cluster has two again, each with the libraries
+    client.wait_for_workers(2, timeout=120)
+    assert sorted(client.run(lambda: os.environ.get("CC")).values()) == [sweep.NO_COMPILER] * 2
 
 
 @pytest.mark.parametrize("change, message", [

@@ -419,7 +419,56 @@ def run_bench(quick: bool = False, say=print, generated: str | None = None, mode
     inner, repeats = (2000, 7) if quick else (20000, 21)
     res = measure(model, generated, inner, repeats, say)
     res["rows"] += python_rows(model, quick, res["rows"], say)   # the Python section (issue 17)
+    res["sweep"] = sweep_throughput(model, runs=4 if quick else 12, say=say)
     return res
+
+
+def sweep_throughput(model: str | None = None, runs: int = 12, workers: int = 2, duration: float = 2.0,
+                     say=print) -> dict:
+    """Closed-loop runs per second of ``screwdq sweep``'s engine: ``cts-abs-translation`` of
+    ``duration`` s (the C cycle on MuJoCo) on ``model``'s dual arm, ``runs`` points in this
+    one process one after the other, then ``workers × runs`` points on a ``LocalCluster`` of
+    ``workers`` processes (the whole sweep: submission, runs, results written as Parquet);
+    both after a warm-up run per process (compiling, first-run set-up).  ``efficiency`` =
+    cluster runs/s ÷ (``workers`` × one-process runs/s).  A failure is recorded, not raised."""
+    import time
+
+    from distributed import Client, LocalCluster
+
+    from screwdq.runtime import sweep
+    from screwdq.runtime.sweep_spec import parse
+
+    def spec(n, lo):
+        return parse({"experiment": "cts-abs-translation", "model": model or "baxter", "controller": "dq",
+                      "duration": duration, "grid": {"noise": {"start": lo, "stop": lo + 1e-4, "num": n}}},
+                     "bench")
+    out = {"name": f"sweep_cts_{duration:g}s", "model": model or "baxter", "workers": workers, "runs": runs,
+           "duration_s": duration}
+    try:
+        one = spec(runs + 1, 0.0)
+        say(f"sweep: {runs} closed-loop runs of {duration:g} s in one process")
+        sweep.run_point(one.experiment, one.points[0])          # warm-up
+        t0 = time.perf_counter()
+        rows = [sweep.run_point(one.experiment, p) for p in one.points[1:]]
+        out["one_process_runs_per_s"] = runs / (time.perf_counter() - t0)
+        bad = [r["error"] for r in rows if r["status"] != "ok"]
+        say(f"sweep: {workers * runs} runs on a LocalCluster of {workers} workers")
+        with tempfile.TemporaryDirectory(prefix="screwdq-bench-sweep-") as tmp, \
+                LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                             silence_logs=50) as cluster, Client(cluster) as client:
+            sweep.run_sweep(spec(workers, 1e-3), os.path.join(tmp, "warm"), client=client, progress=False,
+                            say=lambda m: None)
+            s = sweep.run_sweep(spec(workers * runs, 2e-3), os.path.join(tmp, "timed"), client=client,
+                                progress=False, say=lambda m: None)
+        bad += [f"{s.statuses.get('failed', 0)} cluster runs failed"] if s.statuses.get("ok") != workers * runs else []
+        out["cluster_runs_per_s"] = workers * runs / s.wall_s
+        out["cluster_runs_per_s_per_core"] = out["cluster_runs_per_s"] / workers
+        out["efficiency"] = out["cluster_runs_per_s"] / (workers * out["one_process_runs_per_s"])
+        if bad:
+            out["error"] = "; ".join(bad[:3])
+    except Exception as exc:      # noqa: BLE001 -- the bench's other rows stand
+        out["error"] = f"{type(exc).__name__}: {exc}"
+    return out
 
 
 #: Targets of the Python rows (issue 17), checked in :func:`python_rows`.
@@ -555,6 +604,15 @@ def format_table(res: dict) -> str:
             lines.append(f"{'  bound active':<14} {r['ours_active_ns']:9.1f} {'':17} {r['pinocchio_active_ns']:13.1f} "
                          f"{'':17} {r['ratio_active']:6.2f}  (OSQP on both sides, mean iterations "
                          f"{r['ours_active_iterations']:.1f} / {r['pinocchio_active_iterations']:.1f})")
+    sw = res.get("sweep")
+    if sw:
+        lines.append(f"sweep, closed-loop runs ({sw['model']}, cts-abs-translation {sw['duration_s']:g} s, C cycle on "
+                     f"MuJoCo, {sw['runs']} per process):")
+        lines.append(f"{sw['name']:<14} " + (
+            f"one process {sw['one_process_runs_per_s']:.2f} runs/s; LocalCluster of {sw['workers']} workers "
+            f"{sw['cluster_runs_per_s']:.2f} runs/s = {sw['cluster_runs_per_s_per_core']:.2f} runs/s per core; "
+            f"scaling efficiency {100 * sw['efficiency']:.0f} %" if "efficiency" in sw else "")
+            + (f"  ERROR {sw['error']}" if sw.get("error") else ""))
     lines.append(f"scalar multiply-add rate {res['flops_per_ns']:.2f} flop/ns; sin+cos {res['sincos_ns']:.1f} ns")
     if res.get("checks"):
         lines.append("agreement with Pinocchio (max abs diff): "
