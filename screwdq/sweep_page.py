@@ -33,12 +33,14 @@ def choose_metric(spec: SweepSpec, rows) -> tuple[str | None, str]:
     return pick, note
 
 
-def _levels(values):
-    """Sorted distinct values, or bin edges when a numeric axis has too many (random samples)."""
+def _levels(values, binned: bool):
+    """Sorted distinct values, or bin edges of a numeric axis (random samples, or a grid axis
+    with more than 12 values): about √N bins, at most :data:`BINS`."""
     u = sorted(set(values), key=lambda v: (str(type(v)), v))
-    if len(u) <= 12 or not all(isinstance(v, (int, float)) for v in u):
+    numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in u)
+    if not numeric or not (binned or len(u) > 12) or len(u) < 2:
         return u, None
-    return None, np.linspace(min(u), max(u), BINS + 1)
+    return None, np.linspace(min(u), max(u), max(2, min(BINS, int(np.sqrt(len(values))))) + 1)
 
 
 def _heatmap(rows, spec, metric, out) -> str | None:
@@ -63,13 +65,13 @@ def _heatmap(rows, spec, metric, out) -> str | None:
     xa, ya = axes
     labels, cells = [], []
     for a in (xa, ya):
-        lv, edges = _levels(rows[a].tolist())
+        lv, edges = _levels(rows[a].tolist(), spec.mode == "random")
         if edges is None:
-            labels.append([str(v) for v in lv])
+            labels.append([f"{v:.4g}" if isinstance(v, float) else str(v) for v in lv])
             cells.append(lambda v, lv=lv: lv.index(v))
         else:
             labels.append([f"{lo:.3g}–{hi:.3g}" for lo, hi in zip(edges[:-1], edges[1:])])
-            cells.append(lambda v, e=edges: min(int(np.searchsorted(e, v, side="right")) - 1, BINS - 1))
+            cells.append(lambda v, e=edges: min(int(np.searchsorted(e, v, side="right")) - 1, len(e) - 2))
     grid = [[[] for _ in labels[0]] for _ in labels[1]]
     bad = np.zeros((len(labels[1]), len(labels[0])), dtype=int)
     for _, r in rows.iterrows():
