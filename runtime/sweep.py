@@ -55,12 +55,17 @@ class SweepSummary:
     ran: int                 # finished in this invocation
     statuses: dict           # status -> count over every finished point of the spec
     interrupted: bool
-    wall_s: float
+    wall_s: float            # the whole call (preparing, cluster start, points, results)
+    points_s: float          # from the first submission to the last result written
 
 
 def _folder_files(folder: str) -> dict:
-    return {f: open(os.path.join(folder, f), "rb").read() for f in os.listdir(folder)
-            if not f.startswith(".") and os.path.isfile(os.path.join(folder, f))}
+    out = {}
+    for f in sorted(os.listdir(folder)):
+        if not f.startswith(".") and os.path.isfile(os.path.join(folder, f)):
+            with open(os.path.join(folder, f), "rb") as fh:
+                out[f] = fh.read()
+    return out
 
 
 def prepare(spec: SweepSpec, say=print) -> Shipment:
@@ -144,7 +149,7 @@ def pin_worker(index: int) -> int:
 
 def run_point(experiment: str, point) -> dict:
     """One point's row: run it (out=None: nothing written), never raise."""
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), _cpu()
     params = dict(point.params)
     status, error, metrics = "ok", None, {}
     try:
@@ -156,12 +161,18 @@ def run_point(experiment: str, point) -> dict:
             status, error = "diverged", "not finite: " + ", ".join(bad[:10])
     except Exception as exc:      # noqa: BLE001 -- a failed point is data, recorded with its error
         status, error = "failed", " ".join(f"{type(exc).__name__}: {exc}".split())[:2000]
-    return point_row(experiment, point, status, error, time.perf_counter() - t0, metrics)
+    return point_row(experiment, point, status, error, time.perf_counter() - t0, metrics, _cpu() - c0)
 
 
-def point_row(experiment, point, status, error, wall_s, metrics=None) -> dict:
+def _cpu() -> float:
+    """CPU seconds of this process and of its finished children (the C loop programs)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
+def point_row(experiment, point, status, error, wall_s, metrics=None, cpu_s=float("nan")) -> dict:
     row = {"point_id": point.id, "experiment": experiment, "status": status, "error": error,
-           "wall_s": float(wall_s), "worker": f"{socket.gethostname()}:{os.getpid()}",
+           "wall_s": float(wall_s), "cpu_s": float(cpu_s), "worker": f"{socket.gethostname()}:{os.getpid()}",
            "finished_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
            "command": run_command(experiment, point.params), **point.params}
     row.update({metric_column(k): v for k, v in (metrics or {}).items()})
@@ -230,7 +241,7 @@ def run_sweep(spec: SweepSpec, out: str, scheduler: str | None = None, workers: 
     ids = {p.id for p in spec.points}
     todo = [p for p in spec.points if p.id not in done]
     already = len(ids & done)
-    ran, interrupted = 0, False
+    ran, interrupted, points_s = 0, False, 0.0
     if todo:
         say(f"{len(todo)} of {len(spec.points)} points to run ({already} finished before)")
         ship = prepare(spec, say)
@@ -243,6 +254,7 @@ def run_sweep(spec: SweepSpec, out: str, scheduler: str | None = None, workers: 
         failed = 0
         try:
             client.register_plugin(Libraries(ship), name=Libraries.name)
+            t_submit = time.perf_counter()
             futures = [client.submit(runner, spec.experiment, p, key=f"sweep-point-{p.id}", pure=False)
                        for p in todo]
             by_key = {f.key: p for f, p in zip(futures, todo)}
@@ -257,6 +269,7 @@ def run_sweep(spec: SweepSpec, out: str, scheduler: str | None = None, workers: 
                 store.write(row)
                 fut.release()
                 ran += 1
+                points_s = time.perf_counter() - t_submit
                 failed += row["status"] != "ok"
                 bar.update(ran, failed)
                 if on_result is not None:
@@ -275,4 +288,4 @@ def run_sweep(spec: SweepSpec, out: str, scheduler: str | None = None, workers: 
     rows = store.read()
     rows = rows[rows["point_id"].isin(ids)] if len(rows) else rows
     statuses = {s: int((rows["status"] == s).sum()) for s in ("ok", "diverged", "failed")} if len(rows) else {}
-    return SweepSummary(len(spec.points), already, ran, statuses, interrupted, time.perf_counter() - t0)
+    return SweepSummary(len(spec.points), already, ran, statuses, interrupted, time.perf_counter() - t0, points_s)

@@ -8,7 +8,7 @@ others.  ``0-schema.parquet`` (no rows) holds the union of every file's columns 
 dataset reader takes its columns from the first file, and a failed point has no metrics.
 
 A row: ``point_id``, ``experiment``, ``status`` (``ok``, ``diverged``: a metric is not finite,
-``failed``: the run raised; ``error`` says why), ``wall_s``, ``worker``, ``finished_utc``,
+``failed``: the run raised; ``error`` says why), ``wall_s``, ``cpu_s`` (the worker's and its C loop's CPU time), ``worker``, ``finished_utc``,
 ``command`` (the point as one ``screwdq run``), the point's parameters and the run's metrics
 (numbers of metrics.json, nested keys joined by ``_``, as float64).
 """
@@ -27,7 +27,7 @@ SCHEMA_FILE = "0-schema.parquet"
 PREFIX = "p-"
 #: Columns every row has (before its parameters and metrics).
 BASE_COLUMNS = {"point_id": pa.string(), "experiment": pa.string(), "status": pa.string(),
-                "error": pa.string(), "wall_s": pa.float64(), "worker": pa.string(),
+                "error": pa.string(), "wall_s": pa.float64(), "cpu_s": pa.float64(), "worker": pa.string(),
                 "finished_utc": pa.string(), "command": pa.string()}
 PARAM_TYPES = {"controller": pa.string(), "model": pa.string(), "duration": pa.float64(),
                "servo_lag": pa.float64(), "noise": pa.float64(), "mismatch": pa.bool_()}

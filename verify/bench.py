@@ -429,13 +429,18 @@ def sweep_throughput(model: str | None = None, runs: int = 12, workers: int = 2,
     ``duration`` s (the C cycle on MuJoCo) on ``model``'s dual arm, ``runs`` points in this
     one process one after the other, then ``workers × runs`` points on a ``LocalCluster`` of
     ``workers`` processes (the whole sweep: submission, runs, results written as Parquet);
-    both after a warm-up run per process (compiling, first-run set-up).  ``efficiency`` =
-    cluster runs/s ÷ (``workers`` × one-process runs/s).  A failure is recorded, not raised."""
+    both after a warm-up run per process (compiling, first-run set-up).  Cluster runs/s count
+    from the first submission to the last result written (``cluster_sweep_runs_per_s``: the
+    whole call, with handing the libraries to the workers); ``efficiency`` = cluster runs/s ÷
+    (``workers`` × one-process runs/s); ``cpu_efficiency`` = CPU seconds per run in one
+    process ÷ on a worker (with its C loop), which a busy machine does not skew.  A failure
+    is recorded, not raised."""
     import time
 
     from distributed import Client, LocalCluster
 
     from screwdq.runtime import sweep
+    from screwdq.runtime.sweep_results import ResultStore
     from screwdq.runtime.sweep_spec import parse
 
     def spec(n, lo):
@@ -460,8 +465,17 @@ def sweep_throughput(model: str | None = None, runs: int = 12, workers: int = 2,
                             say=lambda m: None)
             s = sweep.run_sweep(spec(workers * runs, 2e-3), os.path.join(tmp, "timed"), client=client,
                                 progress=False, say=lambda m: None)
+            timed = ResultStore(os.path.join(tmp, "timed")).read()
+            out["cluster_wall_s_per_run"] = float(timed["wall_s"].mean())
+            out["cluster_cpu_s_per_run"] = float(timed["cpu_s"].mean())
         bad += [f"{s.statuses.get('failed', 0)} cluster runs failed"] if s.statuses.get("ok") != workers * runs else []
-        out["cluster_runs_per_s"] = workers * runs / s.wall_s
+        out["cluster_runs_per_s"] = workers * runs / s.points_s
+        out["cluster_sweep_runs_per_s"] = workers * runs / s.wall_s
+        out["one_process_wall_s_per_run"] = float(sum(r["wall_s"] for r in rows) / runs)
+        out["one_process_cpu_s_per_run"] = float(sum(r["cpu_s"] for r in rows) / runs)
+        # CPU seconds per run, one process over a worker: the cost of distributing, free of
+        # how much CPU the machine's other processes leave
+        out["cpu_efficiency"] = out["one_process_cpu_s_per_run"] / out["cluster_cpu_s_per_run"]
         out["cluster_runs_per_s_per_core"] = out["cluster_runs_per_s"] / workers
         out["efficiency"] = out["cluster_runs_per_s"] / (workers * out["one_process_runs_per_s"])
         if bad:
@@ -610,8 +624,11 @@ def format_table(res: dict) -> str:
                      f"MuJoCo, {sw['runs']} per process):")
         lines.append(f"{sw['name']:<14} " + (
             f"one process {sw['one_process_runs_per_s']:.2f} runs/s; LocalCluster of {sw['workers']} workers "
-            f"{sw['cluster_runs_per_s']:.2f} runs/s = {sw['cluster_runs_per_s_per_core']:.2f} runs/s per core; "
-            f"scaling efficiency {100 * sw['efficiency']:.0f} %" if "efficiency" in sw else "")
+            f"{sw['cluster_runs_per_s']:.2f} runs/s = {sw['cluster_runs_per_s_per_core']:.2f} runs/s per core "
+            f"(the whole call {sw['cluster_sweep_runs_per_s']:.2f} runs/s); scaling efficiency "
+            f"{100 * sw['efficiency']:.0f} % (CPU s per run {sw['one_process_cpu_s_per_run']:.3f} one process, "
+            f"{sw['cluster_cpu_s_per_run']:.3f} on a worker: {100 * sw['cpu_efficiency']:.0f} %)"
+            if "efficiency" in sw else "")
             + (f"  ERROR {sw['error']}" if sw.get("error") else ""))
     lines.append(f"scalar multiply-add rate {res['flops_per_ns']:.2f} flop/ns; sin+cos {res['sincos_ns']:.1f} ns")
     if res.get("checks"):
