@@ -1,4 +1,4 @@
-"""A sweep's specification (``screwdq sweep SPEC.yaml``): an experiment, fixed run options and
+"""A sweep's specification (``screwdq sweep SWEEP.yaml``): an experiment, fixed run options and
 axes, expanded into points -- each point one ``screwdq run EXPERIMENT --loop c`` with its options.
 
 The spec (YAML)::

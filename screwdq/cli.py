@@ -267,10 +267,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     sw = sub.add_parser("sweep", help="many closed-loop runs (C cycle on MuJoCo) over a grid or random samples "
                         "of run options, on Dask (a local cluster by default)")
-    sw.add_argument("spec", metavar="SPEC.yaml", help="experiment, model, fixed options and grid: or random: axes "
+    sw.add_argument("spec", metavar="SWEEP.yaml", help="experiment, model, fixed options and grid: or random: axes "
                     "(option names as in `screwdq run`, _ for -)")
     sw.add_argument("--out", metavar="DIR", help="output folder: results/ (Parquet, one file per point), index.html "
-                    "(default out/sweep-SPEC); rerunning resumes")
+                    "(default out/sweep-NAME for NAME.yaml); rerunning resumes")
     sw.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler (tcp://host:8786) instead of "
                     "a local cluster")
     sw.add_argument("--workers", type=int, metavar="N", help="local cluster: N worker processes (default one per core)")

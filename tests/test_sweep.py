@@ -21,14 +21,14 @@ from screwdq.runtime.sweep_spec import Point
 
 # a short closed loop: Baxter's CTS task, 0.2 s (+ 1 s settling) at 100 Hz (its C loop is the one
 # tests/test_c_loop.py compiles: one compile per test session)
-SPEC = {"experiment": "cts-abs-translation", "model": "baxter", "controller": "dq", "duration": 0.2,
+BASE = {"experiment": "cts-abs-translation", "model": "baxter", "controller": "dq", "duration": 0.2,
         "grid": {"noise": [0.0, 0.002], "servo_lag": [1.0, 2.0]}, "metric": "abs_position_m_rms"}
 #: metrics compared with the single runs (the C loop is deterministic: same noise seed)
 KEYS = ("abs_position_m_rms", "abs_position_m_final", "rel_position_m_rms", "rel_orientation_rad_max",
         "qp_fallbacks", "cycles")
 
 
-def write_spec(path, spec=SPEC):
+def write_spec(path, spec=BASE):
     path.write_text(yaml.safe_dump(spec))
     return str(path)
 
@@ -81,7 +81,7 @@ def test_grid_on_local_cluster_matches_single_runs(tmp_path, client, capsys):
 
     rep = tmp_path / "a" / "report"
     href = re.search(r"href='([^']+)'", _sweep_link(out, str(rep))).group(1)
-    assert os.path.samefile(os.path.join(rep, href), os.path.join(out, "index.html"))
+    assert os.path.samefile(os.path.normpath(os.path.join(rep, href)), os.path.join(out, "index.html"))
 
 
 def test_report_refuses_a_sweep_folder_without_page(tmp_path, capsys):
@@ -142,7 +142,7 @@ def test_resume_after_interrupt_runs_only_missing_points(tmp_path, client):
 
 
 def test_killed_worker_loses_no_finished_point(tmp_path, client):
-    spec = sweep_spec.load(write_spec(tmp_path / "grid.yaml", {**SPEC, "grid": {
+    spec = sweep_spec.load(write_spec(tmp_path / "grid.yaml", {**BASE, "grid": {
         "noise": [0.0, 0.001, 0.002], "servo_lag": [1.0, 2.0]}}))
     out = str(tmp_path / "sweep")
     killed, first = [], {}
@@ -183,7 +183,7 @@ def test_killed_worker_loses_no_finished_point(tmp_path, client):
     ({"grid": {"noise": [0, 0.001]}, "noise": 0.001}, "grid.noise: is also given a fixed value at the top"),
 ])
 def test_bad_spec_rejected_before_any_run(tmp_path, capsys, change, message):
-    spec = {k: v for k, v in {**SPEC, **change}.items() if v is not None}
+    spec = {k: v for k, v in {**BASE, **change}.items() if v is not None}
     path = write_spec(tmp_path / "bad.yaml", spec)
     out = tmp_path / "never"
     assert cli.main(["sweep", path, "--out", str(out)]) == 2
@@ -193,7 +193,7 @@ def test_bad_spec_rejected_before_any_run(tmp_path, capsys, change, message):
 
 
 def test_random_samples_are_reproducible_and_in_range(tmp_path):
-    spec = {**SPEC, "controller": None, "grid": None, "samples": 20, "seed": 3,
+    spec = {**BASE, "controller": None, "grid": None, "samples": 20, "seed": 3,
             "random": {"noise": [0.0, 0.002], "servo_lag": [0.5, 3.0], "controller": ["dq", "conventional"]}}
     a = sweep_spec.parse({k: v for k, v in spec.items() if v is not None}, "a.yaml")
     b = sweep_spec.parse({k: v for k, v in spec.items() if v is not None}, "b.yaml")
