@@ -44,8 +44,9 @@ MAX_POINTS = 100_000
 SPEC_KEYS = ("experiment", "grid", "random", "samples", "seed", "metric", "heatmap")
 NUMERIC = ("duration", "servo_lag", "noise")
 BOOLEAN = ("mismatch",)
-#: The page's metric when the spec names none (the first the experiment's runs report).
-DEFAULT_METRICS = ("abs_position_m_rms", "position_error_rms_m", "final_position_error_m")
+#: The page's metric when the spec names none: the first of these the runs report (CTS,
+#: rac-screw), else their first ``*_rms`` metric.
+DEFAULT_METRICS = ("abs_position_m_rms", "position_m_rms")
 
 
 @dataclass(frozen=True)

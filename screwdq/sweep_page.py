@@ -28,7 +28,8 @@ def choose_metric(spec: SweepSpec, rows) -> tuple[str | None, str]:
                and rows[c].dtype.kind == "f"]
     if spec.metric and metric_column(spec.metric) in rows.columns:
         return metric_column(spec.metric), ""
-    pick = next((m for m in DEFAULT_METRICS if m in rows.columns), numeric[0] if numeric else None)
+    rms = [c for c in numeric if c.endswith("_rms")]
+    pick = next((m for m in DEFAULT_METRICS if m in rows.columns), (rms or numeric or [None])[0])
     note = (f"metric {spec.metric!r} is not among the runs' metrics; showing {pick}" if spec.metric else "")
     return pick, note
 
