@@ -170,7 +170,8 @@ def write_page(out: str, spec: SweepSpec, rows, summary=None) -> str:
             v = r.get(metric) if metric is not None else None
             err = f"<span class='{cls}'>{html.escape(str(r['error']))}</span><br>" if r["status"] != "ok" else ""
             h.append(f"<tr><td class='{cls}'>{r['status']}</td>"
-                     + "".join(f"<td>{html.escape(str(r[a]))}</td>" for a in spec.axes)
+                     + "".join(f"<td>{html.escape(f'{r[a]:.4g}' if isinstance(r[a], float) else str(r[a]))}</td>"
+                               for a in spec.axes)
                      + f"<td>{'' if v is None or v != v else f'{v:.4g}'}</td><td>{r['wall_s']:.2f}</td>"
                      f"<td>{err}<code>{html.escape(r['command'])}</code></td></tr>")
     h.append("</table></body></html>")
