@@ -121,8 +121,13 @@ def _dual_library(d) -> Library:
     extra = {"model": d.name, "n": d.n, "joint_names": d.joint_names,
              "reference": d.ref.name, "tool": d.tool.name,
              "source_hash": d.ref.table.digest() + ":" + d.tool.table.digest()}
+    if d.n_shared:
+        extra["shared_joints"] = d.n_shared
+    q_note = "q = [q_ref; q_tool]" if not d.n_shared else (
+        f"q = [shared ({d.n_shared}: {', '.join(d.joint_names[:d.n_shared])}); reference's own; tool's own], "
+        f"{d.n} joints, each once")
     notes = (f"Dual arm {d.name}: reference {d.ref.name} ({d.n_ref} joints), tool {d.tool.name} "
-             f"({d.n_tool} joints); q = [q_ref; q_tool].\nCooperative task space of thesis "
+             f"({d.n_tool} joints); {q_note}.\nCooperative task space of thesis "
              "chapter 2 at the virtual-stick tips (sticks are inputs), and the whole CTS control "
              "steps (DQ and conventional).\nWhole control cycles with the redundancy QP (OSQP's "
              f"generated solver), and the chapter-5 planner cycles (virtual mechanisms, Algorithms "

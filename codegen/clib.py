@@ -489,7 +489,7 @@ def load_dual_library(dual: DualArmModel) -> CLibrary:
     The bytes ``screwdq generate`` writes for a dual arm of this name and these chains
     (for a built-in one those of ``generated/<name>/``); sticks are inputs, not part of it.
     """
-    key = (dual.ref.table.digest() + ":" + dual.tool.table.digest(), dual.name)
+    key = (dual.ref.table.digest() + ":" + dual.tool.table.digest(), dual.name, dual.n_shared)
     if key not in _LIBS:
         _LIBS[key] = CLibrary(build_library(Target(dual.name, lambda: dual_library(dual))))
     return _LIBS[key]
@@ -503,7 +503,7 @@ def c_chain(model: ChainModel) -> ChainModel:
 def c_dual(dual: DualArmModel) -> DualArmModel:
     """The same dual arm (and sticks) evaluated through its generated C: CTS functions and both chains."""
     return DualArmModel(c_chain(dual.ref), c_chain(dual.tool), dual.sticks, dual.name,
-                        evaluator=load_dual_library(dual))
+                        evaluator=load_dual_library(dual), n_shared=dual.n_shared)
 
 
 class CFunctions:

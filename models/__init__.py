@@ -168,7 +168,8 @@ def load_dual(name: str, sticks=None) -> DualArmModel:
     duals = _shipped_duals()
     if name in duals:
         d = load_robot(duals[name]).dual     # a fresh model: sticks are per-model state
-        return DualArmModel(d.ref, d.tool, d.sticks if sticks is None else sticks, name=d.name)
+        return DualArmModel(d.ref, d.tool, d.sticks if sticks is None else sticks, name=d.name,
+                            n_shared=d.n_shared)
     if name == "test_dual":
         return dual_arm("test_chain", "baxter_left", sticks, name=name)
     raise InputError(f"unknown dual-arm model {name!r} (built-in: {', '.join(list(duals) + ['test_dual'])})")

@@ -4,7 +4,9 @@
 chain (the left arm) with CasADi ``Function`` objects built from
 :func:`screwdq.symbolic.cts.dual_arm_cts`, the chains' constants folded in
 (specialised graphs, like :class:`~screwdq.models.chain_model.ChainModel`).
-Every function takes ``(q, stick_r, stick_t)``: ``q = [q_ref; q_tool]`` and the
+Every function takes ``(q, stick_r, stick_t)``: ``q = [q_ref; q_tool]`` (with joints
+shared by both arms' paths, a torso: ``[shared; reference's own; tool's own]``,
+:mod:`~screwdq.models.shared_joints`) and the
 two virtual sticks (UDQs from each EE to its stick tip, in the EE frame) are
 inputs, so the sticks may change every control cycle (chapter 5) without
 rebuilding anything.  The Python methods pass the model's current sticks
@@ -30,6 +32,7 @@ from screwdq.symbolic.dual_quaternion import IDENTITY
 
 from . import laws
 from .chain_model import ChainModel, check_rows, check_vector, graph_cost, stacked
+from .shared_joints import arm_indices, selection
 
 #: Outputs of :func:`screwdq.symbolic.cts.dual_arm_cts` made into Functions (generated in this order).
 OUTPUTS = cts.CTSTerms._fields
@@ -71,7 +74,7 @@ def _unit_dq(x, what: str) -> np.ndarray:
 class DualArmSymbols(NamedTuple):
     """The SX graph of a dual arm: inputs ``q``, ``stick_r``, ``stick_t`` and the CTS expressions."""
 
-    q: ca.SX                #: joint positions [q_ref; q_tool]
+    q: ca.SX                #: joint positions [q_ref; q_tool] (shared joints once, first)
     stick_r: ca.SX          #: reference virtual stick (UDQ, EE frame)
     stick_t: ca.SX          #: tool virtual stick (UDQ, EE frame)
     cts: cts.CTSTerms       #: every CTS output of :func:`~screwdq.symbolic.cts.dual_arm_cts`
@@ -87,7 +90,9 @@ class DualArmModel:
     ``absolute_jacobian(q, as_printed=False)`` (6, n), base-frame ``[ω; v_o]``, the
     exact derivative (E6) or (2.33) as printed; ``conventional_relative_jacobian``
     (2.35) and ``conventional_absolute_jacobian`` (2.34), base frame,
-    ``[ω; v_tip]``.  ``q = [q_ref; q_tool]``, ``n = n_ref + n_tool``.  Each of these
+    ``[ω; v_tip]``.  ``q = [q_ref; q_tool]``, ``n = n_ref + n_tool``; with ``n_shared`` = k
+    joints leading both paths, ``q = [shared; ref's own; tool's own]``, ``n = n_ref + n_tool − k``,
+    every Jacobian on that ``q̇`` (:meth:`_on_q`).  Each of these
     (and ``ee_poses``, ``tip_poses``) also takes a batch ``q`` of shape (N, n) and returns
     the results stacked, (N, 8) / (N, 6, n), evaluated in one call (the generated C loops
     over the batch; CasADi maps the Function), the sticks shared by every sample.
@@ -97,11 +102,17 @@ class DualArmModel:
     """
 
     def __init__(self, ref: ChainModel, tool: ChainModel, sticks=None, name: str | None = None,
-                 evaluator: Callable | None = None):
+                 evaluator: Callable | None = None, n_shared: int = 0):
         if evaluator is not None and not callable(evaluator):
             raise InputError(f"evaluator must be callable(function, *inputs), got {type(evaluator).__name__}")
+        k = int(n_shared)
+        if not 0 <= k <= min(ref.n, tool.n) or (k and ref.joint_names[:k] != tool.joint_names[:k]):
+            raise InputError(f"{name or ref.name + '+' + tool.name}: {n_shared} shared joints, but the arms' "
+                             f"paths start with {ref.joint_names[:k]} and {tool.joint_names[:k]}")
         self.ref = ref
         self.tool = tool
+        #: joints shared by both arms' paths (their first ``n_shared``), one entry of ``q`` each
+        self.n_shared = k
         self.name = name or f"{ref.name}+{tool.name}"
         self.evaluator = evaluator
         self._stick_r = IDENTITY.copy()
@@ -110,7 +121,8 @@ class DualArmModel:
             self.set_sticks(*_stick_pair(sticks))
 
     def __repr__(self) -> str:
-        return f"DualArmModel({self.name!r}, ref={self.ref.name!r}, tool={self.tool.name!r}, n={self.n})"
+        shared = f", shared={self.n_shared}" if self.n_shared else ""
+        return f"DualArmModel({self.name!r}, ref={self.ref.name!r}, tool={self.tool.name!r}, n={self.n}{shared})"
 
     # -- constant data --------------------------------------------------------
     @property
@@ -123,19 +135,55 @@ class DualArmModel:
 
     @property
     def n(self) -> int:
-        return self.ref.n + self.tool.n
+        return self.ref.n + self.tool.n - self.n_shared
 
     @property
     def joint_names(self) -> list[str]:
-        return list(self.ref.joint_names) + list(self.tool.joint_names)
+        """``[shared; reference arm's own; tool arm's own]``, each joint once."""
+        return list(self.ref.joint_names) + list(self.tool.joint_names)[self.n_shared:]
 
     @property
     def lower(self) -> np.ndarray:
-        return np.r_[self.ref.lower, self.tool.lower]
+        return np.r_[self.ref.lower, self.tool.lower[self.n_shared:]]
 
     @property
     def upper(self) -> np.ndarray:
-        return np.r_[self.ref.upper, self.tool.upper]
+        return np.r_[self.ref.upper, self.tool.upper[self.n_shared:]]
+
+    @property
+    def velocity_limits(self) -> np.ndarray:
+        """URDF velocity limits of the dual ``q`` (inf: none), shared joints once."""
+        return np.r_[self.ref.table.velocity_limits, self.tool.table.velocity_limits[self.n_shared:]]
+
+    @property
+    def arm_indices(self) -> tuple[list[int], list[int]]:
+        """Positions in ``q`` of the reference arm's and the tool arm's path joints."""
+        return arm_indices(self.ref.n, self.tool.n, self.n_shared)
+
+    def join(self, q_ref, q_tool) -> np.ndarray:
+        """The dual ``q`` of both arms' full-path joint vectors (shared joints from ``q_ref``;
+        InputError when ``q_tool`` disagrees on them by more than 1e-12)."""
+        q_r = check_vector(q_ref, self.n_ref, self.name, "q_ref")
+        q_t = check_vector(q_tool, self.n_tool, self.name, "q_tool")
+        k = self.n_shared
+        if k and np.max(np.abs(q_r[:k] - q_t[:k])) > 1e-12:
+            raise InputError(f"{self.name}: the arms disagree on the shared joints {self.joint_names[:k]}")
+        return np.r_[q_r, q_t[k:]]
+
+    def _arm_symbols(self, q):
+        """``(q_ref, q_tool)`` of the symbol ``q`` (the tool's path: the shared joints, then its own)."""
+        k = self.n_shared
+        return q[0:self.n_ref], (ca.vertcat(q[0:k], q[self.n_ref:]) if k else q[self.n_ref:])
+
+    def _on_q(self, terms):
+        """The CTS terms with every Jacobian on the dual ``q̇``: ``J M``, ``[q̇_ref; q̇_tool] = M q̇``
+        (:func:`~screwdq.models.shared_joints.selection`, chain rule; a shared joint's column is the
+        sum of its two arms' columns as each Jacobian's algebra weights them)."""
+        if not self.n_shared:
+            return terms
+        M = ca.DM(selection(self.n_ref, self.n_tool, self.n_shared))
+        jac = [k for k in terms._fields if "jacobian" in k]
+        return terms._replace(**{k: ca.mtimes(getattr(terms, k), M) for k in jac})
 
     # -- sticks ---------------------------------------------------------------
     @property
@@ -173,9 +221,10 @@ class DualArmModel:
         s_t = ca.SX.sym("stick_t", 8)
         # each arm's one kinematics pass as its specialised fk_jacobian builds it (URDF joint
         # frames or screws), shared by every CTS output
-        k_r = self.ref.specialised_kinematics(q[0:self.n_ref])
-        k_t = self.tool.specialised_kinematics(q[self.n_ref:])
-        out = cts.cts_terms(k_r, self.ref.table.types, k_t, self.tool.table.types, s_r, s_t)
+        q_r, q_t = self._arm_symbols(q)
+        k_r = self.ref.specialised_kinematics(q_r)
+        k_t = self.tool.specialised_kinematics(q_t)
+        out = self._on_q(cts.cts_terms(k_r, self.ref.table.types, k_t, self.tool.table.types, s_r, s_t))
         return DualArmSymbols(q, s_r, s_t, out)
 
     @cached_property
@@ -184,13 +233,14 @@ class DualArmModel:
         lines halved (free in the joint frames; the Jacobians then skip their halvings), and
         poses from the cheapest FK alone.  Each output keeps the cheapest (same values)."""
         s = self.symbols
-        q_r, q_t = s.q[0:self.n_ref], s.q[self.n_ref:]
+        q_r, q_t = self._arm_symbols(s.q)
         types_r, types_t = self.ref.table.types, self.tool.table.types
-        half = cts.cts_terms(self.ref.specialised_kinematics(q_r, scale=0.5), types_r,
-                             self.tool.specialised_kinematics(q_t, scale=0.5), types_t, s.stick_r, s.stick_t)
+        half = self._on_q(cts.cts_terms(self.ref.specialised_kinematics(q_r, scale=0.5), types_r,
+                                        self.tool.specialised_kinematics(q_t, scale=0.5), types_t,
+                                        s.stick_r, s.stick_t))
         k_r, k_t = (dict(c.specialised_kinematics(qq)) for c, qq in ((self.ref, q_r), (self.tool, q_t)))
         k_r["x"], k_t["x"] = self.ref.specialised_fk(q_r), self.tool.specialised_fk(q_t)
-        poses = cts.cts_terms(k_r, types_r, k_t, types_t, s.stick_r, s.stick_t)
+        poses = self._on_q(cts.cts_terms(k_r, types_r, k_t, types_t, s.stick_r, s.stick_t))
         return (s.cts, half, poses)
 
     @cached_property
@@ -247,7 +297,10 @@ class DualArmModel:
         Plain data (this layer does not import codegen): a dual-arm target is
         ``codegen.register_target(name, lambda: (model.codegen_entries(), extra, notes, None))``.
         """
-        ins = {"q": f"joint positions [q_ref ({self.n_ref}); q_tool ({self.n_tool})], rad or m",
+        q_doc = (f"joint positions [q_ref ({self.n_ref}); q_tool ({self.n_tool})], rad or m" if not self.n_shared
+                 else f"joint positions [shared ({self.n_shared}); reference arm's own ({self.n_ref - self.n_shared}); "
+                      f"tool arm's own ({self.n_tool - self.n_shared})], rad or m")
+        ins = {"q": q_doc,
                "stick_r": "reference virtual stick, UDQ EE -> tip in the EE frame (identity: none)",
                "stick_t": "tool virtual stick, UDQ EE -> tip in the EE frame (identity: none)"}
         entries = [(k, self.functions[k], _DOCS[k], {**ins, k: _DOCS[k]}) for k in OUTPUTS]
@@ -258,12 +311,20 @@ class DualArmModel:
     # -- numeric evaluation ----------------------------------------------------
     def check_q(self, q, what: str = "q") -> np.ndarray:
         """Return ``q`` as a float (n,) array; InputError for a wrong length or NaN/Inf."""
-        return check_vector(q, self.n, self.name, what, f" ({self.n_ref} reference + {self.n_tool} tool)")
+        return check_vector(q, self.n, self.name, what, self._q_detail)
+
+    @property
+    def _q_detail(self) -> str:
+        if not self.n_shared:
+            return f" ({self.n_ref} reference + {self.n_tool} tool)"
+        return (f" ({self.n_shared} shared + {self.n_ref - self.n_shared} reference + "
+                f"{self.n_tool - self.n_shared} tool)")
 
     def split(self, q) -> tuple[np.ndarray, np.ndarray]:
-        """``(q_ref, q_tool)`` of a joint vector, or of a batch (N, n) (columns split)."""
-        a = check_rows(q, self.n, self.name, "q", f" ({self.n_ref} reference + {self.n_tool} tool)")
-        return a[..., :self.n_ref], a[..., self.n_ref:]
+        """``(q_ref, q_tool)`` (each arm's full path) of a joint vector, or of a batch (N, n)."""
+        a = check_rows(q, self.n, self.name, "q", self._q_detail)
+        ir, it = self.arm_indices
+        return a[..., ir], a[..., it]
 
     def _eval(self, key, q, sticks):
         """One output: (8, 1) / (6, n) for one ``q`` (n,); for a batch (N, n): (N, 8, 1) / (N, 6, n),
@@ -276,7 +337,7 @@ class DualArmModel:
             out = fast(key)(q, s_r, s_t)
             if type(out) is tuple:
                 return out[0][:, None] if out[0].ndim == 1 else out[0]
-        a = check_rows(q, self.n, self.name, "q", f" ({self.n_ref} reference + {self.n_tool} tool)")
+        a = check_rows(q, self.n, self.name, "q", self._q_detail)
         if a.ndim == 2:
             out = stacked(self.functions[key], self.evaluator, key, a, s_r, s_t)[0]
             return out[..., None] if out.ndim == 2 else out

@@ -14,7 +14,8 @@ the reduced model of its URDF with every joint off the arm's chain locked at neu
 (grippers, head, torso, legs, the other arm), its root mounted at ``placement ∘
 (oMbase at neutral)⁻¹`` so that the base link sits at its placement in the world (the
 robot's common frame: z up, gravity −9.81 m/s² along −z).  Arms of one URDF with the
-same mount and disjoint chains share one tree (Baxter, PR2, TALOS); any other arm is a
+same mount and disjoint chains, or chains sharing only the dual pair's shared joints (a
+torso: one joint, one actuator), share one tree (Baxter, PR2, TALOS); any other arm is a
 copy of its URDF of its own (two Pandas).  :func:`scene_names` maps each arm to its
 MuJoCo joint and site names (the URDF's, prefixed ``<arm>_`` when arms would share
 them).  Position servos: Baxter's hand-tuned :data:`BAXTER_SERVO` for Baxter's URDF
@@ -271,16 +272,25 @@ def scene_names(robot) -> dict[str, SceneNames]:
     ('left_panda_joint1', 'left_panda_joint2')
     """
     plain = {a.name: (tuple(robot.table(a.name).joint_names), a.tip) for a in robot.spec.arms}
-    every = [n for joints, tip in plain.values() for n in (*joints, tip)]
+    shared = _shared_names(robot)
+    every = [n for joints, tip in plain.values() for n in (*joints, tip) if n not in shared] + sorted(shared)
     prefix = len(set(every)) != len(every)
     out = {arm: SceneNames(tuple(f"{arm}_{j}" if prefix else j for j in joints),
                            f"{arm}_{tip}" if prefix else tip)
            for arm, (joints, tip) in plain.items()}
-    every = [n for s in out.values() for n in (*s.joints, s.site)]
+    every = [n for s in out.values() for n in (*s.joints, s.site) if n not in shared] + sorted(shared)
     if len(set(every)) != len(every):
         dup = sorted({n for n in every if every.count(n) > 1})
         raise InputError(f"robot {robot.name}: MuJoCo names {', '.join(dup)} are not unique across the arms")
     return out
+
+
+def _shared_names(robot) -> set[str]:
+    """The dual pair's shared joints (one joint of one tree, :mod:`~screwdq.models.shared_joints`)."""
+    d = robot.spec.dual
+    if d is None or not robot.n_shared:
+        return set()
+    return set(robot.table(d.reference).joint_names[:robot.n_shared])
 
 
 def _robot_trees(robot) -> list[_Tree]:
@@ -293,6 +303,7 @@ def _robot_trees(robot) -> list[_Tree]:
     import pinocchio as pin
 
     names = scene_names(robot)
+    shared = _shared_names(robot)
     fulls: dict[str, object] = {}
     groups: list[dict] = []
     for a in robot.spec.arms:
@@ -304,7 +315,7 @@ def _robot_trees(robot) -> list[_Tree]:
         mount = placement_se3(a.placement) * data.oMf[frame_id(full, a.base, a.urdf)].inverse()
         joints = set(robot.table(a.name).joint_names)
         for g in groups:
-            if g["urdf"] == a.urdf and g["mount"].isApprox(mount, 1e-12) and not g["joints"] & joints:
+            if g["urdf"] == a.urdf and g["mount"].isApprox(mount, 1e-12) and g["joints"] & joints <= shared:
                 g["arms"].append(a)
                 g["joints"] |= joints
                 break

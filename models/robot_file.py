@@ -48,6 +48,7 @@ from .dual_arm import DualArmModel
 from .dynamics import has_inertias
 from .placement import make_placement, place_table
 from .screw_table import IDENTITY_PLACEMENT, ScrewTable
+from .shared_joints import shared_count
 from .urdf_import import example_robot_data_dir, table_from_urdf
 from .yaml_io import load_yaml
 
@@ -255,7 +256,18 @@ class Robot:
         if d is None:
             return None
         return DualArmModel(self.chains[d.reference], self.chains[d.tool],
-                            (_stick_dq(d.stick_reference), _stick_dq(d.stick_tool)), name=self.spec.dual_name)
+                            (_stick_dq(d.stick_reference), _stick_dq(d.stick_tool)), name=self.spec.dual_name,
+                            n_shared=self.n_shared)
+
+    @cached_property
+    def n_shared(self) -> int:
+        """Joints the dual pair's two paths share (one robot file at one placement), 0 without a pair."""
+        d = self.spec.dual
+        if d is None:
+            return 0
+        a, b = self.spec.arm(d.reference), self.spec.arm(d.tool)
+        return shared_count(self.table(a.name), self.table(b.name), a.urdf, b.urdf,
+                            f"robot file {self.spec.path}: dual", a.placement == b.placement, a.base, b.base)
 
     def has_inertias(self, arm: str) -> bool:
         """True when the arm's chain has link masses (dynamics and RAC laws can be generated)."""

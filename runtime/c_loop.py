@@ -95,7 +95,7 @@ def robot_library_files(robot, dual) -> dict[str, bytes]:
     evaluator compiles (``screwdq generate --model``'s bytes; Baxter's are generated/'s)."""
     from screwdq.codegen import build_library, robot_targets
 
-    key = (robot.spec.path, dual.name, dual.ref.table.digest(), dual.tool.table.digest())
+    key = (robot.spec.path, dual.name, dual.ref.table.digest(), dual.tool.table.digest(), dual.n_shared)
     if key not in _FILES:
         target = next((t for t in robot_targets(robot) if t.name == dual.name), None)
         _FILES[key] = build_library(target) if target is not None else dual_library_files(dual)
@@ -105,7 +105,7 @@ def robot_library_files(robot, dual) -> dict[str, bytes]:
 def dual_library_files_cached(dual) -> dict[str, bytes]:
     """The generated files of a dual arm's library (a registered target's, else generated in
     memory), cached per process."""
-    key = ("dual", dual.name, dual.ref.table.digest(), dual.tool.table.digest())
+    key = ("dual", dual.name, dual.ref.table.digest(), dual.tool.table.digest(), dual.n_shared)
     if key not in _FILES:
         _FILES[key] = target_files(dual.name) if dual.name in TARGETS else dual_library_files(dual)
     return _FILES[key]

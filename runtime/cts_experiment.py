@@ -171,25 +171,28 @@ def _arm_frame(ref, tool):
     return 0.5 * (p_r + p_t), np.cross(lat, up), lat, up
 
 
-def solve_ik(arm, x_d, seeds, margin: float = IK_MARGIN, iterations: int = 2000):
+def solve_ik(arm, x_d, seeds, margin: float = IK_MARGIN, iterations: int = 2000, fixed: int = 0):
     """Damped least squares on our FK and screw Jacobian, clipped to the joint limits with
     ``margin``, from each seed in turn.  Returns the first solution (screw error < 1e-12)
     that keeps every bounded joint ≥ 5 % of its range from its limits, else the converged
-    one with the widest margin, else None."""
+    one with the widest margin, else None.  ``fixed``: the first joints stay at the seeds'
+    values (a whole-body robot's shared joints, already set by the other arm)."""
     lo, hi = arm.lower + margin, arm.upper - margin
     bounded = np.isfinite(arm.lower) & np.isfinite(arm.upper)
+    bounded[:fixed] = False
     err = _screw_error_function()
     best, best_score = None, -np.inf
     for q in seeds:
-        q = np.asarray(q, dtype=float)
+        q = np.array(q, dtype=float)
         history = []
         for k in range(iterations):
             e = np.array(err(x_d, arm.fk(q))).reshape(6)
             history.append(float(np.linalg.norm(e)))
             if history[-1] < 1e-12 or (k >= 200 and history[-1] > 0.5 * history[-101]):
                 break                       # converged, or stalled (e.g. against a limit)
-            J = arm.jacobian(q)
-            q = np.clip(q + 0.5 * J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(6), e), lo, hi)
+            J = arm.jacobian(q)[:, fixed:]
+            q[fixed:] = np.clip(q[fixed:] + 0.5 * J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(6), e),
+                                lo[fixed:], hi[fixed:])
         if history[-1] >= 1e-12:
             continue
         room = np.minimum(q - arm.lower, arm.upper - q)[bounded] / (arm.upper - arm.lower)[bounded]
@@ -252,15 +255,36 @@ def start_configuration(dual) -> CTSStart:
     Baxter's start is the thesis set-up exactly (s = 1, first candidate, first seed).
     Cached per pair of chains (the search does not depend on the sticks).
     """
-    key = (dual.ref.table.digest(), dual.tool.table.digest())
+    key = (dual.ref.table.digest(), dual.tool.table.digest(), dual.n_shared)
     if key not in _STARTS:
         _STARTS[key] = _search_start(dual)
     st = _STARTS[key]
     return st._replace(q=st.q.copy(), sticks=st.sticks.copy())
 
 
+def _with_shared(seeds, q_r, k: int) -> list[np.ndarray]:
+    """The tool arm's seeds with its ``k`` shared joints at the reference arm's solution."""
+    out = [np.array(s, dtype=float) for s in seeds]
+    for s in out:
+        s[:k] = q_r[:k]
+    return out
+
+
+def _reachable(dual, k: int, end, sticks, q_r, q_t) -> bool:
+    """Both arms reach their EE targets of an end pose ``(R_r, p_r, R_t, p_t)``: the reference
+    arm from ``q_r``, the tool arm from ``q_t`` with the ``k`` shared joints where the reference
+    arm's solution puts them."""
+    Rr, pr, Rt, pt = end
+    sol_r = solve_ik(dual.ref, se3_to_dq(_ee_target(Rr, pr, sticks[0])), [q_r])
+    if sol_r is None:
+        return False
+    return solve_ik(dual.tool, se3_to_dq(_ee_target(Rt, pt, sticks[1])), _with_shared([q_t], sol_r, k),
+                    fixed=k) is not None
+
+
 def _search_start(dual) -> CTSStart:
     ref, tool = dual.ref.table, dual.tool.table
+    k = dual.n_shared
     c, fwd0, lat, up = _arm_frame(ref, tool)
     r_b, f_b, l_b, u_b = _chapter2_offsets()
     r = 0.5 * (reach(ref) + reach(tool))
@@ -280,17 +304,16 @@ def _search_start(dual) -> CTSStart:
                 p_r, p_t = M - 0.5 * gap * lat, M + 0.5 * gap * lat
                 rng = np.random.default_rng(tried)
                 q_r = solve_ik(dual.ref, _pose(R_r, p_r), _seeds(dual.ref, False, rng))
-                q_t = None if q_r is None else solve_ik(dual.tool, _pose(R_t, p_t), _seeds(dual.tool, True, rng))
+                q_t = None if q_r is None else solve_ik(dual.tool, _pose(R_t, p_t),
+                                                        _with_shared(_seeds(dual.tool, True, rng), q_r, k), fixed=k)
                 if q_t is not None:
-                    q = np.r_[q_r, q_t]
+                    q = dual.join(q_r, q_t)
                     sticks = np.stack(dual.sticks_to_frame(q, _pose(F, M)))
                     # the end poses of both tasks from this start: absolute frame raised by the
                     # translation; relative pose turned by the rotation about forward
                     ends = [(F, M + trans * up, F, M + trans * up),
                             (F @ _rot_x(-half), M, F @ _rot_x(half), M)]
-                    ok = all(solve_ik(dual.ref, se3_to_dq(_ee_target(Rr, pr, sticks[0])), [q_r]) is not None
-                             and solve_ik(dual.tool, se3_to_dq(_ee_target(Rt, pt, sticks[1])), [q_t]) is not None
-                             for Rr, pr, Rt, pt in ends)
+                    ok = all(_reachable(dual, k, (Rr, pr, Rt, pt), sticks, q_r, q_t) for Rr, pr, Rt, pt in ends)
                     if ok:
                         return CTSStart(q, sticks, M, F, s, r, gap, trans, tried)
                 tried += 1
@@ -357,7 +380,7 @@ def command_velocity_limits(dual, dt, lag: float = 1.0, tau=None) -> np.ndarray:
     servos' time constants (e.g. :meth:`~screwdq.runtime.sim.Scene.servo_time_constants`);
     default Baxter's table scaled by ``lag``.
     """
-    v = np.r_[dual.ref.table.velocity_limits, dual.tool.table.velocity_limits]
+    v = dual.velocity_limits
     tau = servo_time_constants(dual.joint_names, lag) if tau is None else np.asarray(tau, dtype=float)
     return v * np.maximum(1.0, tau / dt)
 
@@ -379,13 +402,13 @@ def cts_robot(model):
     if not robot.has_scene:
         raise InputError(f"{model}: the arms do not all come from URDFs, so there is no MuJoCo scene")
     d = robot.dual
-    return robot, models.DualArmModel(d.ref, d.tool, d.sticks, name=d.name)
+    return robot, models.DualArmModel(d.ref, d.tool, d.sticks, name=d.name, n_shared=d.n_shared)
 
 
 def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str | None = None,
         backend: str = "c", gains=None, plots: bool = True, servo_lag: float = 1.0,
         noise: float = 0.0, seed: int = 0, progress: bool = False, log: dict | None = None,
-        model: str = REFERENCE_ROBOT, servo=None, loop: str = "python") -> dict:
+        model: str = REFERENCE_ROBOT, servo=None, loop: str = "python", locked=()) -> dict:
     """Run one experiment; returns the metrics (and writes metrics.json + PNGs into ``out``).
 
     ``model``: a shipped robot's name or a robot-file path with a ``dual:`` pair (default
@@ -397,6 +420,9 @@ def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str
     (encoders); ``log``, if given, receives the per-cycle time series.  ``loop="c"`` runs the
     same experiment as a C program (:mod:`screwdq.runtime.c_loop`: the generated cycle with
     OSQP's generated solver on MuJoCo's C API) and adds its cycle times to the metrics.
+    ``locked``: joint names held at the start (rate bound 0 in the QP), e.g. a whole-body
+    robot's torso, to compare tracking with it locked and free; the metrics give every
+    joint's travel (``joint_travel``: max − min of q over the run).
     """
     if experiment not in EXPERIMENTS:
         raise InputError(f"unknown experiment {experiment!r} (known: {', '.join(EXPERIMENTS)})")
@@ -418,8 +444,11 @@ def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str
     arm_r, arm_t = robot.spec.dual.reference, robot.spec.dual.tool
     names = scene_names(robot)
     servo_kind = "given" if servo is not None else ("hand-tuned" if hand_tuned_servo(robot) else "derived")
-    xml = robot_mjcf(robot, "position", servo_lag, servo=servo, start={arm_r: q0[:nr], arm_t: q0[nr:]})
-    scene = Scene(xml, {"ref": list(names[arm_r].joints), "tool": list(names[arm_t].joints)}, rate=RATE)
+    k = dual.n_shared
+    # scene groups in the order of the dual q: "ref" = the reference path (shared joints
+    # first), "tool" = the tool arm's own joints (its shared ones are the reference's)
+    xml = robot_mjcf(robot, "position", servo_lag, servo=servo, start=dict(zip((arm_r, arm_t), dual.split(q0))))
+    scene = Scene(xml, {"ref": list(names[arm_r].joints), "tool": list(names[arm_t].joints)[k:]}, rate=RATE)
     rng = np.random.default_rng(seed)
     scene.set_state("ref", q0[:nr])
     scene.set_state("tool", q0[nr:])
@@ -428,8 +457,14 @@ def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str
     g = np.asarray(GAINS[controller] if gains is None else gains,
                    dtype=float)
     step = Evaluator(dual, controller, backend, robot)
-    solver = RedundancySolver(dual.n, dual.lower, dual.upper, command_velocity_limits(dual, dt, servo_lag, tau),
-                              dt, mu=0.01)
+    vmax = command_velocity_limits(dual, dt, servo_lag, tau)
+    unknown = sorted(set(locked) - set(dual.joint_names))
+    if unknown:
+        raise InputError(f"{dual.name}: cannot lock {', '.join(unknown)}: not joints of the dual arm "
+                         f"(joints: {', '.join(dual.joint_names)})")
+    held = np.isin(dual.joint_names, list(locked))
+    vmax[held] = 0.0                        # a locked joint: commanded rate bound 0, held at its start
+    solver = RedundancySolver(dual.n, dual.lower, dual.upper, vmax, dt, mu=0.01)
     x_abs0 = dual.absolute_pose(q0)
     x_rel0 = dual.relative_pose(q0)
     ident = np.r_[1.0, 0, 0, 0, 0, 0, 0, 0]
@@ -493,6 +528,9 @@ def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str
         from .c_loop import loop_metrics
 
         metrics.update(loop_metrics(c_run))
+    metrics["shared_joints"] = dual.joint_names[:k]
+    metrics["locked_joints"] = sorted(locked)
+    metrics["joint_travel"] = dict(zip(dual.joint_names, (np.max(L["q"], axis=0) - np.min(L["q"], axis=0)).tolist()))
     metrics.update({"servo_lag_factor": servo_lag, "encoder_noise_rad": noise,
                     "servo_time_constant_s": float(np.median(tau)),
                     "model": robot.name, "robot_file": robot.spec.path, "dual": dual.name,

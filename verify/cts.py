@@ -23,8 +23,10 @@ import numpy as np
 import pinocchio as pin
 from scipy.spatial.transform import Rotation
 
+from screwdq.errors import InputError
 from screwdq.models.dual_arm import DualArmModel
 from screwdq.models.se3 import dq_to_se3
+from screwdq.models.urdf_import import frame_id
 from screwdq.symbolic.cts import CTSTerms
 from screwdq.symbolic.dual_quaternion import IDENTITY, dq_mul
 
@@ -198,30 +200,81 @@ class _PinArm:
         return M, Jw
 
 
+class _PinWholeBody:
+    """Both tips of a dual arm with shared joints in Pinocchio's full model of its URDF: the
+    dual ``q`` set joint by joint by name (:attr:`DualArmModel.joint_names`), every other
+    joint at neutral; Jacobian columns picked by name, so a shared joint's column is
+    Pinocchio's, not ours."""
+
+    def __init__(self, model: DualArmModel):
+        self.r = PinocchioChain(model.ref.table)
+        self.tool_tip = frame_id(self.r.model, model.tool.table.tip, model.tool.table.source)
+        m = self.r.model
+        self.cols = []
+        for name in model.joint_names:
+            if not m.existJointName(name):
+                raise InputError(f"{model.name}: joint {name!r} not in {model.ref.table.source}")
+            jm = m.joints[m.getJointId(name)]
+            self.cols.append((jm.idx_q, jm.nq, jm.idx_v))
+
+    def evaluate(self, q):
+        r = self.r
+        m, d = r.model, r.data
+        qp = pin.neutral(m)
+        for v, (iq, nq, _) in zip(q, self.cols):
+            if nq == 2:
+                qp[iq], qp[iq + 1] = np.cos(v), np.sin(v)
+            else:
+                qp[iq] = v
+        pin.computeJointJacobians(m, d, qp)
+        pin.framesForwardKinematics(m, d, qp)
+        cols = [iv for (_, _, iv) in self.cols]
+        out = []
+        for tip in (r.tip, self.tool_tip):
+            J = r._act @ np.reshape(pin.getFrameJacobian(m, d, tip, pin.WORLD), (6, m.nv))[:, cols]
+            out += [r.bMo * d.oMf[tip], J]
+        return out
+
+
 def _swap(J):
     return np.vstack([J[3:], J[:3]])
 
 
-def _pin_reference(model: DualArmModel, Q, S_r, S_t):
-    """Per sample: tip SE3s and the Pinocchio-built CTS quantities (ours' conventions)."""
+def _pin_tips(model: DualArmModel):
+    """``q ↦ (M_r, J_r, M_t, J_t)``: tip SE3s and base-frame ``[v_o; ω]`` Jacobians 6×n on the
+    dual ``q`` (zero columns for the other arm's joints), from Pinocchio."""
+    if model.n_shared:
+        return _PinWholeBody(model).evaluate
     A, B = _PinArm(model.ref), _PinArm(model.tool)
+    nr, nt = model.n_ref, model.n_tool
+
+    def evaluate(q):
+        Mr, Jr = A.evaluate(q[:nr])
+        Mt, Jt = B.evaluate(q[nr:])
+        return Mr, np.hstack([Jr, np.zeros((6, nt))]), Mt, np.hstack([np.zeros((6, nr)), Jt])
+    return evaluate
+
+
+def _pin_reference(model: DualArmModel, Q, S_r, S_t):
+    """Per sample: tip SE3s and the Pinocchio-built CTS quantities (ours' conventions), the
+    Jacobians on the dual ``q`` (a shared joint moves both tips)."""
+    tips = _pin_tips(model)
     out = []
     for q, s_r, s_t in zip(Q, S_r, S_t):
-        Mr, Jr = A.evaluate(q[:model.n_ref])
-        Mt, Jt = B.evaluate(q[model.n_ref:])
+        Mr, Jr, Mt, Jt = tips(q)
         Mr = Mr * dq_to_se3(s_r)
         Mt = Mt * dq_to_se3(s_t)
         Jr, Jt = _swap(Jr), _swap(Jt)              # [ω; v_o]
         Mrel = Mr.inverse() * Mt
         act = Mr.inverse().toActionMatrix()        # acts on [v; ω]
-        J_rel = _swap(act @ _swap(np.hstack([-Jr, Jt])))
+        J_rel = _swap(act @ _swap(Jt - Jr))
         pr, pt = Mr.translation, Mt.translation
         # point velocities of the tips: v = v_o + ω × p  (LOCAL_WORLD_ALIGNED at the tip)
         Jc_r = np.vstack([Jr[:3], Jr[3:] + np.cross(Jr[:3].T, pr).T])
         Jc_t = np.vstack([Jt[:3], Jt[3:] + np.cross(Jt[:3].T, pt).T])
         p_abs = (pr + pt) / 2
-        w_abs = np.hstack([Jr[:3], Jt[:3]]) / 2
-        v_abs = np.hstack([Jc_r[3:], Jc_t[3:]]) / 2
+        w_abs = (Jr[:3] + Jt[:3]) / 2
+        v_abs = (Jc_r[3:] + Jc_t[3:]) / 2
         J_abs_as_printed = np.vstack([w_abs, v_abs - np.cross(w_abs.T, p_abs).T])   # (2.28–2.31)
         R_abs = Mr.rotation @ pin.exp3(0.5 * pin.log3(Mrel.rotation))
         M_screw = Mr * pin.exp6(0.5 * pin.log6(Mrel))
@@ -238,7 +291,7 @@ def dual_samples(model: DualArmModel, count: int, seed: int = 0):
     (tip up to 0.3 m away, random orientation)."""
     rng = np.random.default_rng(seed + 11)
     Q = np.hstack([sample_configurations(model.ref.table, count, seed),
-                   sample_configurations(model.tool.table, count, seed + 5)])
+                   sample_configurations(model.tool.table, count, seed + 5)[:, model.n_shared:]])
     S_r = _random_sticks(rng, count)
     S_t = _random_sticks(rng, count)
     kind = np.arange(count) % 4
@@ -298,6 +351,16 @@ def check_dual_arm(model: DualArmModel, samples: int = 1000, seed: int = 0):
     ok_pi = theta < math.pi - PI_MARGIN
     pins = _pin_reference(model, Q, S_r, S_t)
 
+    # --- the joint vector of one robot (one file, one mount): every joint once (a shared
+    # joint is one entry of q); two copies of a file (two Pandas) repeat names by design
+    names = list(model.joint_names)
+    dup = len(names) - len(set(names))
+    t_r, t_t = model.ref.table, model.tool.table
+    if model.n_shared or (t_r.source == t_t.source and t_r.placement == t_t.placement):
+        checks.append(Check("joint_names: each joint once", name,
+                            f"{model.n_shared} shared + {model.n_ref - model.n_shared} + "
+                            f"{model.n_tool - model.n_shared} joints of the arms' paths", len(names), float(dup),
+                            0.0, "duplicate names (a joint listed twice would be commanded twice)"))
     # --- poses vs Pinocchio
     R_rel, t_rel = _poses_Rt(ours.relative_pose)
     R_abs, t_abs = _poses_Rt(ours.absolute_pose)
@@ -325,9 +388,9 @@ def check_dual_arm(model: DualArmModel, samples: int = 1000, seed: int = 0):
     # --- Jacobians vs Pinocchio-built references
     e_jrel = max(_max(ours.relative_jacobian[k] - P["J_rel"]) for k, P in enumerate(pins))
     e_jabs = max(_max(ours.absolute_jacobian_as_printed[k] - P["J_abs_as_printed"]) for k, P in enumerate(pins))
-    e_crel = max(_max(ours.conventional_relative_jacobian[k] - np.hstack([-P["Jc_r"], P["Jc_t"]]))
+    e_crel = max(_max(ours.conventional_relative_jacobian[k] - (P["Jc_t"] - P["Jc_r"]))
                  for k, P in enumerate(pins))
-    e_cabs = max(_max(ours.conventional_absolute_jacobian[k] - np.hstack([P["Jc_r"], P["Jc_t"]]) / 2)
+    e_cabs = max(_max(ours.conventional_absolute_jacobian[k] - (P["Jc_r"] + P["Jc_t"]) / 2)
                  for k, P in enumerate(pins))
     checks += [
         Check("relative_jacobian (2.20) vs pinocchio + adjoint", name,
@@ -524,8 +587,7 @@ def check_dual_arm(model: DualArmModel, samples: int = 1000, seed: int = 0):
         e_rot = max(e_rot, _max(Rr @ Jr[:3] - Jc[:3]))
         # exact d/dt of ʳp_t is Rᵀ(Δv − ω_r × Δp); (2.35) rotated to the tip frame gives Rᵀ Δv
         dp = P["Mt"].translation - P["Mr"].translation
-        wr = np.hstack([-ours.conventional_relative_jacobian[k][:3, :model.n_ref],
-                        np.zeros((3, model.n_tool))])
+        wr = P["Jc_r"][:3]                         # the reference tip's angular velocity rows
         wtm = max(wtm, float(np.max(np.linalg.norm(np.cross(wr.T, dp), axis=1))))
         dist = max(dist, float(np.linalg.norm(dp)))
     checks.append(Check("E11 relative angular rows: base = R_r · reference frame", name,
