@@ -118,9 +118,10 @@ FORWARD_FACTORS = (1.0, 0.8, 0.6, 1.2, 0.4)
 HEIGHT_SHIFTS = (0.0, -0.1, 0.1)
 
 
-def reach(table) -> float:
-    """Length of an arm [m]: the joint origins from the first joint to the tip, summed (home)."""
-    pts = [np.asarray(j.point, float) for j in table.joints] + [np.asarray(table.home_position, float)]
+def reach(table, first: int = 0) -> float:
+    """Length of an arm [m]: the joint origins from joint ``first`` (a whole-body arm: its
+    first own joint, after the shared torso) to the tip, summed (home)."""
+    pts = [np.asarray(j.point, float) for j in table.joints[first:]] + [np.asarray(table.home_position, float)]
     return float(sum(np.linalg.norm(b - a) for a, b in zip(pts, pts[1:])))
 
 
@@ -158,9 +159,10 @@ def _chapter2_offsets() -> tuple[float, float, float, float]:
     return (0.5 * (reach(d.ref.table) + reach(d.tool.table)), float(off @ fwd), float(off @ lat), float(off @ up))
 
 
-def _arm_frame(ref, tool):
-    """Centre between the arms' first joints; forward, lateral (reference → tool), up axes."""
-    p_r, p_t = np.asarray(ref.joints[0].point, float), np.asarray(tool.joints[0].point, float)
+def _arm_frame(ref, tool, first: int = 0):
+    """Centre between the arms' first (own: after ``first`` shared) joints; forward, lateral
+    (reference → tool), up axes."""
+    p_r, p_t = np.asarray(ref.joints[first].point, float), np.asarray(tool.joints[first].point, float)
     up = np.array([0.0, 0.0, 1.0])
     lat = p_t - p_r
     lat = lat - (lat @ up) * up
@@ -212,13 +214,15 @@ def _screw_error_function():
     return ca.Function("screw_error", [a, b], [screw_error(a, b)])
 
 
-def _seeds(arm, mirror: bool, rng, count: int = 8) -> list[np.ndarray]:
+def _seeds(arm, mirror: bool, rng, count: int = 8, shared: int = 0) -> list[np.ndarray]:
+    """IK seeds: the chapter-2 posture (7 own joints after ``shared`` ones at 0), mid-range,
+    home, random."""
     lo = np.where(np.isfinite(arm.lower), arm.lower, -np.pi)
     hi = np.where(np.isfinite(arm.upper), arm.upper, np.pi)
     out = []
-    if arm.n == len(SEED_7):
-        s = np.array(SEED_7)
-        s[0] = -s[0] if mirror else s[0]
+    if arm.n - shared == len(SEED_7):
+        s = np.r_[np.zeros(shared), SEED_7]
+        s[shared] = -s[shared] if mirror else s[shared]
         out.append(s)
     out += [0.5 * (lo + hi), np.zeros(arm.n)]
     return out + [rng.uniform(lo, hi) for _ in range(count)]
@@ -271,11 +275,10 @@ def _with_shared(seeds, q_r, k: int) -> list[np.ndarray]:
 
 
 def _reachable(dual, k: int, end, sticks, q_r, q_t) -> bool:
-    """Both arms reach their EE targets of an end pose ``(R_r, p_r, R_t, p_t)``: the reference
-    arm from ``q_r``, the tool arm from ``q_t`` with the ``k`` shared joints where the reference
-    arm's solution puts them."""
+    """Both arms reach their EE targets of an end pose ``(R_r, p_r, R_t, p_t)`` from ``q_r``,
+    ``q_t`` with the ``k`` shared joints held where they are (a margin the torso only adds to)."""
     Rr, pr, Rt, pt = end
-    sol_r = solve_ik(dual.ref, se3_to_dq(_ee_target(Rr, pr, sticks[0])), [q_r])
+    sol_r = solve_ik(dual.ref, se3_to_dq(_ee_target(Rr, pr, sticks[0])), [q_r], fixed=k)
     if sol_r is None:
         return False
     return solve_ik(dual.tool, se3_to_dq(_ee_target(Rt, pt, sticks[1])), _with_shared([q_t], sol_r, k),
@@ -285,9 +288,12 @@ def _reachable(dual, k: int, end, sticks, q_r, q_t) -> bool:
 def _search_start(dual) -> CTSStart:
     ref, tool = dual.ref.table, dual.tool.table
     k = dual.n_shared
-    c, fwd0, lat, up = _arm_frame(ref, tool)
+    # shared joints (a torso) start at home, moved inside the limits' margin: the arms' own
+    # joints make the set-up, and the controller moves the torso as the task needs
+    q_sh = np.clip(np.zeros(k), dual.lower[:k] + IK_MARGIN, dual.upper[:k] - IK_MARGIN)
+    c, fwd0, lat, up = _arm_frame(ref, tool, k)
     r_b, f_b, l_b, u_b = _chapter2_offsets()
-    r = 0.5 * (reach(ref) + reach(tool))
+    r = 0.5 * (reach(ref, k) + reach(tool, k))
     s = r / r_b
     gap, trans = HAND_GAP * s, TRANSLATION * s
     a_r, a_t = approach_axis(ref), approach_axis(tool)
@@ -303,9 +309,10 @@ def _search_start(dual) -> CTSStart:
                 M = c + s * (ff * f_b * fwd + l_b * lat + u_b * up) + dh * r * up
                 p_r, p_t = M - 0.5 * gap * lat, M + 0.5 * gap * lat
                 rng = np.random.default_rng(tried)
-                q_r = solve_ik(dual.ref, _pose(R_r, p_r), _seeds(dual.ref, False, rng))
-                q_t = None if q_r is None else solve_ik(dual.tool, _pose(R_t, p_t),
-                                                        _with_shared(_seeds(dual.tool, True, rng), q_r, k), fixed=k)
+                q_r = solve_ik(dual.ref, _pose(R_r, p_r), _with_shared(_seeds(dual.ref, False, rng, shared=k), q_sh, k),
+                               fixed=k)
+                q_t = None if q_r is None else solve_ik(
+                    dual.tool, _pose(R_t, p_t), _with_shared(_seeds(dual.tool, True, rng, shared=k), q_r, k), fixed=k)
                 if q_t is not None:
                     q = dual.join(q_r, q_t)
                     sticks = np.stack(dual.sticks_to_frame(q, _pose(F, M)))
