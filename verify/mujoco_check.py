@@ -35,6 +35,10 @@ def check_mujoco_robot(robot, samples: int = 1000, seed: int = 0) -> list[Check]
     names = scene_names(robot)
     arms = [c_chain(robot.chains[a.name]) for a in robot.spec.arms]
     Qs = [sample_configurations(a.table, samples, seed + k) for k, a in enumerate(arms)]
+    if robot.n_shared:          # one scene joint per shared joint: the tool arm's are the reference's
+        order = [a.name for a in robot.spec.arms]
+        r, t = order.index(robot.spec.dual.reference), order.index(robot.spec.dual.tool)
+        Qs[t][:, :robot.n_shared] = Qs[r][:, :robot.n_shared]
     refs = [PinocchioChain(a.table) for a in arms]
     adr = [[mj.joint(n).qposadr[0] for n in names[a.name].joints] for a in robot.spec.arms]
     sites = [mj.site(names[a.name].site).id for a in robot.spec.arms]
