@@ -49,11 +49,12 @@ from .dynamics import has_inertias
 from .placement import make_placement, place_table
 from .screw_table import IDENTITY_PLACEMENT, ScrewTable
 from .shared_joints import shared_count
+from .mjcf_robot import table_from_mjcf
 from .urdf_import import example_robot_data_dir, table_from_urdf
 from .yaml_io import load_yaml
 
-_TOP_KEYS = {"name", "urdf", "arms", "dual"}
-_ARM_KEYS = {"name", "urdf", "base", "tip", "placement"}
+_TOP_KEYS = {"name", "urdf", "mjcf", "arms", "dual"}
+_ARM_KEYS = {"name", "urdf", "mjcf", "base", "tip", "placement"}
 _PLACEMENT_KEYS = {"position", "quaternion_wxyz"}
 _DUAL_KEYS = {"reference", "tool", "sticks"}
 _STICK_KEYS = {"reference", "tool"}
@@ -66,10 +67,16 @@ class ArmSpec:
     """One arm of a robot file: a serial chain ``base → tip`` of a URDF, placed in the common frame."""
 
     name: str
-    urdf: str
+    urdf: str                  #: the URDF ("" for an MJCF arm)
     base: str
     tip: str
     placement: tuple = IDENTITY_PLACEMENT
+    mjcf: str = ""             #: the MJCF (models/mjcf_robot.py) instead of a URDF
+
+    @property
+    def source(self) -> str:
+        """The robot model file the arm comes from (URDF or MJCF)."""
+        return self.mjcf or self.urdf
 
 
 @dataclass(frozen=True)
@@ -174,6 +181,9 @@ def robot_from_dict(data, path: str) -> RobotFile:
     name = _name(data["name"], f"{label}: name")
     folder = os.path.dirname(os.path.abspath(path))
     default_urdf = data.get("urdf")
+    default_mjcf = data.get("mjcf")
+    if default_urdf is not None and default_mjcf is not None:
+        raise InputError(f"{label}: both urdf and mjcf given (one robot model file per arm)")
     arms_in = data["arms"]
     if not isinstance(arms_in, list) or not arms_in:
         raise InputError(f"{label}: arms must be a non-empty list")
@@ -182,6 +192,16 @@ def robot_from_dict(data, path: str) -> RobotFile:
         where = f"{label}: arms[{k}]"
         _keys(a, _ARM_KEYS, where, ("name", "base", "tip"))
         aname = _name(a["name"], f"{where}.name")
+        if "urdf" in a and "mjcf" in a:
+            raise InputError(f"{where} ({aname}): both urdf and mjcf given (one robot model file per arm)")
+        mjcf = a.get("mjcf", None if "urdf" in a else default_mjcf)
+        if mjcf is not None:
+            if "placement" in a:
+                raise InputError(f"{where}.placement ({aname}): an mjcf arm has no placement (the common "
+                                 "frame is the MJCF's world)")
+            arms.append(ArmSpec(aname, "", _link(a["base"], f"{where}.base"), _link(a["tip"], f"{where}.tip"),
+                                mjcf=resolve_urdf(mjcf, folder, f"{where}.mjcf")))
+            continue
         urdf = a.get("urdf", default_urdf)
         if urdf is None:
             raise InputError(f"{where} ({aname}): no urdf (give one for the arm or at the top level)")
@@ -241,8 +261,12 @@ class Robot:
         cache = self.__dict__.setdefault("_tables", {})
         if arm not in cache:
             a = self.spec.arm(arm)
-            t = table_from_urdf(a.urdf, a.base, a.tip, name=self.spec.chain_name(arm))
-            cache[arm] = place_table(t, a.placement)
+            if a.mjcf:
+                cache[arm] = table_from_mjcf(a.mjcf, a.base, a.tip, self.spec.chain_name(arm),
+                                             f"robot file {self.spec.path}: arm {arm}")
+            else:
+                t = table_from_urdf(a.urdf, a.base, a.tip, name=self.spec.chain_name(arm))
+                cache[arm] = place_table(t, a.placement)
         return cache[arm]
 
     @cached_property
@@ -266,7 +290,7 @@ class Robot:
         if d is None:
             return 0
         a, b = self.spec.arm(d.reference), self.spec.arm(d.tool)
-        return shared_count(self.table(a.name), self.table(b.name), a.urdf, b.urdf,
+        return shared_count(self.table(a.name), self.table(b.name), a.source, b.source,
                             f"robot file {self.spec.path}: dual", a.placement == b.placement, a.base, b.base)
 
     def has_inertias(self, arm: str) -> bool:
@@ -277,6 +301,12 @@ class Robot:
     def has_scene(self) -> bool:
         """Every arm comes from a URDF, so the MuJoCo scene converter applies."""
         return all(a.urdf.lower().endswith(".urdf") for a in self.spec.arms)
+
+    @property
+    def mjcf(self) -> str | None:
+        """The MJCF every arm comes from (its scene is the file itself), else None."""
+        files = {a.mjcf for a in self.spec.arms}
+        return files.pop() if len(files) == 1 and "" not in files else None
 
     def model_names(self) -> list[str]:
         """Chain names, then the dual arm's (the libraries ``screwdq generate`` writes)."""

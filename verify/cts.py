@@ -17,6 +17,7 @@ frame and has no wrench-transformation term).
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -25,12 +26,14 @@ from scipy.spatial.transform import Rotation
 
 from screwdq.errors import InputError
 from screwdq.models.dual_arm import DualArmModel
+from screwdq.models.mjcf_robot import is_mjcf
 from screwdq.models.se3 import dq_to_se3
 from screwdq.models.urdf_import import frame_id
 from screwdq.symbolic.cts import CTSTerms
 from screwdq.symbolic.dual_quaternion import IDENTITY, dq_mul
 
 from .checks import Check, sample_configurations
+from .mjcf_check import mujoco_tips
 from .pinocchio_ref import PinocchioChain
 
 PIN_TOL = 1e-10
@@ -242,7 +245,10 @@ def _swap(J):
 
 def _pin_tips(model: DualArmModel):
     """``q ↦ (M_r, J_r, M_t, J_t)``: tip SE3s and base-frame ``[v_o; ω]`` Jacobians 6×n on the
-    dual ``q`` (zero columns for the other arm's joints), from Pinocchio."""
+    dual ``q`` (zero columns for the other arm's joints), from Pinocchio (from MuJoCo for an
+    MJCF robot)."""
+    if is_mjcf(model.ref.table) or is_mjcf(model.tool.table):
+        return mujoco_tips(model)               # MuJoCo itself is the reference of an MJCF robot
     if model.n_shared:
         return _PinWholeBody(model).evaluate
     A, B = _PinArm(model.ref), _PinArm(model.tool)
@@ -599,4 +605,8 @@ def check_dual_arm(model: DualArmModel, samples: int = 1000, seed: int = 0):
                      f"rotated to the base (error_twist_to_base) before it; even then it lacks the "
                      f"wrench-transformation term ω_r × (p_t − p_r): up to {wtm:.3g} m/s per rad/s "
                      f"at tip distances up to {dist:.2f} m (zero when the tips coincide)")})
+    if is_mjcf(model.ref.table):             # the reference above was MuJoCo's, not Pinocchio's
+        checks = [dataclasses.replace(c, name=c.name.replace("pinocchio", "MuJoCo"),
+                                      reference=c.reference.replace("pinocchio", "MuJoCo (mj_kinematics, mj_jac)"))
+                  for c in checks]
     return checks, findings

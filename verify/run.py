@@ -25,6 +25,7 @@ from .cts import check_dual_arm
 from .dynamics import check_dynamics
 from .hand import check_hand, e4_finding
 from .kinematics import check_against_pinocchio, check_finite_differences
+from .mjcf_check import check_mjcf_robot
 from .mujoco_check import check_mujoco_robot
 from .rac import check_rac
 from .thesis_tables import check_table_2_3, check_table_2_4, describes
@@ -110,6 +111,9 @@ def run_verify(model_names=DEFAULT_MODELS, samples: int = 1000, seed: int = 0, p
         checks += c
         findings += f
     for robot in p.robots:
+        if robot.mjcf:
+            say(f"{robot.name}: generated C vs MuJoCo's mj_kinematics and mj_jac ({samples} configurations)")
+            checks += check_mjcf_robot(robot, samples, seed)
         if robot.has_scene:
             say(f"{robot.name}: MuJoCo scene vs generated C and Pinocchio ({samples} configurations)")
             checks += check_mujoco_robot(robot, samples, seed)
