@@ -95,7 +95,8 @@ OPTION_RULES = {
     "noise": ("--noise", lambda v: math.isfinite(v) and 0 <= v <= 1, "a standard deviation in [0, 1] rad"),
 }
 OPTIONS = {"rac-screw": ("mismatch", "loop"), "finger-ik": (), "thumb-index": ("position_only",),
-           "cts-abs-translation": ("servo_lag", "noise", "loop"), "cts-rel-rotation": ("servo_lag", "noise", "loop")}
+           "cts-abs-translation": ("servo_lag", "noise", "loop", "locked"),
+           "cts-rel-rotation": ("servo_lag", "noise", "loop", "locked")}
 #: ``--loop``: the closed loop in Python (default) or as a C program (screwdq.runtime.c_loop)
 LOOPS = ("python", "c")
 OPTIONS.update({_name: ("servo_lag", "loop") for _name in PLANNER})
@@ -121,7 +122,7 @@ def check_options(name: str, options: dict) -> None:
     allowed = OPTIONS.get(name)
     restricted = {k for v in OPTIONS.values() for k in v}
     for key, value in options.items():
-        flag = OPTION_RULES.get(key, (f"--{key.replace('_', '-')}",))[0]
+        flag = OPTION_RULES.get(key, ("--lock" if key == "locked" else f"--{key.replace('_', '-')}",))[0]
         if allowed is not None and key in restricted and key not in allowed:
             raise InputError(f"{name} does not take {flag}")
         if key == "loop" and value not in LOOPS:

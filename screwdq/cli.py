@@ -108,6 +108,8 @@ def _cmd_run(args) -> int:
         options["mismatch"] = True
     if args.loop != "python":
         options["loop"] = args.loop
+    if args.lock:
+        options["locked"] = tuple(j for j in args.lock.split(",") if j)
     if args.model:
         options["model"] = args.model
     m = experiments.run(args.experiment, args.controller, args.duration, out, **options)
@@ -216,6 +218,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--position-only", action="store_true", help="thumb-index: the position-only relative task")
     r.add_argument("--mismatch", action="store_true",
                    help="rac-screw: plant masses/inertias ±10 %% and damping unknown to the controller")
+    r.add_argument("--lock", metavar="JOINT[,JOINT...]",
+                   help="cts-*: hold these joints of the dual arm at the start (e.g. a whole-body robot's "
+                        "torso), to compare with them free")
     r.add_argument("--loop", choices=("python", "c"), default="python",
                    help="cts-*, rac-screw, foam-*, rope-*: the closed loop in Python (default) or as a C program on MuJoCo's "
                         "C API (the generated cycle; CTS with OSQP's generated solver); adds cycle_ns to metrics.json")

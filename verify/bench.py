@@ -239,10 +239,12 @@ def plan(model: str | None = None, generated: str | None = None) -> BenchPlan:
         rows["cts_step"] = (dual.name, fn)
         arms.append(_bench_arm(robot, "tool", spec.dual.tool))
         n_tool = len(arms[1].joints)
-        if list(dual.manifest["joint_names"]) != list(arms[0].joints) + list(arms[1].joints):
+        k = int(dual.manifest.get("shared_joints", 0))      # the dual q has each shared joint once
+        if list(dual.manifest["joint_names"]) != list(arms[0].joints) + list(arms[1].joints)[k:] or \
+                list(arms[0].joints)[:k] != list(arms[1].joints)[:k]:
             raise RuntimeError(f"{dual.name}: manifest joints differ from the robot file's arms")
         defines += ["SDQ_HAVE_DUAL", f'SDQ_DUAL_HEADER="{dual.prefix}.h"', f"SDQ_DUAL_PREFIX={dual.prefix}_",
-                    f"N_TOOL={n_tool}", f"SDQ_CTS_STEP={fn}"]
+                    f"N_TOOL={n_tool}", f"SDQ_CTS_STEP={fn}"] + ([f"N_SHARED={k}"] if k else [])
         if all(dual.prefix + x in dual.files for x in CYCLE_FILES):
             cyc = "cts_cycle_" + fn[len("cts_step_"):]
             rows["cts_cycle"] = (dual.name, cyc)

@@ -5,6 +5,7 @@
 //   SDQ_HAVE_DYNAMICS, SDQ_HAVE_RAC                                  its rnea/mass_matrix, rac_dq_step
 //   SDQ_HAVE_DUAL, SDQ_DUAL_HEADER, SDQ_DUAL_PREFIX, N_TOOL,
 //   SDQ_CTS_STEP=<function>                                          the dual arm's CTS step
+//   N_SHARED (default 0)                                             joints both arms' paths start with
 //   SDQ_HAVE_CYCLE, SDQ_CYCLE_HEADER="sdq_<dual>_cycle.h",
 //   SDQ_CTS_CYCLE=<function>                                         its whole cycle (set-point + step + QP)
 // The arms themselves (URDF, base and tip links, joint names, base placement in the robot's
@@ -44,6 +45,9 @@
 #endif
 
 // Symbol names by token pasting: ARM_FN(fk) -> sdq_<lib>_fk, ARM_WORK(fk) -> sdq_<lib>_fk_work.
+#ifndef N_SHARED
+#define N_SHARED 0   // joints leading both arms' paths (a torso): one entry of the dual q each
+#endif
 #define SDQ_CAT(a, b) a##b
 #define SDQ_XCAT(a, b) SDQ_CAT(a, b)
 #define ARM_FN(fn) SDQ_XCAT(SDQ_ARM_PREFIX, fn)
@@ -405,7 +409,8 @@ int main(int argc, char** argv) {
 #ifdef SDQ_HAVE_DUAL
   // ---- whole CTS control step ----------------------------------------------------------
   {
-    const int NT = N_TOOL, NQ = NR + NT;
+    // q = [q_ref (NR, the first NS shared); the tool arm's own (NT - NS)]
+    const int NT = N_TOOL, NS = N_SHARED, NQ = NR + NT - NS;
     const Arm T = build_arm(find_arm(inputs, "tool"), NT);
     const pinocchio::Model& mt = T.model;
     const auto ft = T.tip;
@@ -414,7 +419,9 @@ int main(int argc, char** argv) {
     std::vector<double> xq(NQ);
     for (int k = 0; k < NQ; ++k) xq[k] = k < NR ? th[k] : -0.1 * (k - NR + 1);
     Eigen::VectorXd qpr = pinocchio::neutral(mr), qpt = pinocchio::neutral(mt);
-    to_pin(R, xq.data(), qpr); to_pin(T, xq.data() + NR, qpt);
+    std::vector<double> xt(NT);          // the tool arm's path: the shared joints, then its own
+    auto tool_q = [&]() { for (int k = 0; k < NT; ++k) xt[k] = k < NS ? xq[k] : xq[NR + k - NS]; return xt.data(); };
+    to_pin(R, xq.data(), qpr); to_pin(T, tool_q(), qpt);
     double stick_r[8] = {1, 0, 0, 0, 0, 0, 0, 0.075}, stick_t[8] = {1, 0, 0, 0, 0, 0, 0, 0.075};
     double xad[8] = {1, 0, 0, 0, 0, 0, 0, 0}, xrd[8] = {1, 0, 0, 0, 0, 0, 0, 0}, gains[4] = {250, 250, 250, 250};
     std::vector<double> Jt(12 * NQ);
@@ -433,6 +440,9 @@ int main(int argc, char** argv) {
     const pinocchio::SE3 Sr(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 0.15));
     const pinocchio::SE3 St = Sr;
     pinocchio::Data::Matrix6x Jpr = pinocchio::Data::Matrix6x::Zero(6, NR), Jl = pinocchio::Data::Matrix6x::Zero(6, NT);
+    // the tool arm's shared columns add to the reference arm's (the same joints), its own follow
+    const auto JlS = Jl.leftCols(NS);
+    const auto JlO = Jl.rightCols(NT - NS);
     Eigen::MatrixXd Jtask = Eigen::MatrixXd::Zero(12, NQ);
     Eigen::Matrix<double, 12, 1> xip;
     pinocchio::SE3 Mad;
@@ -445,7 +455,8 @@ int main(int argc, char** argv) {
       const pinocchio::SE3 Tr = dr.oMf[fr] * Sr, Tt = dt.oMf[ft] * St, Trel = Tr.actInv(Tt);
       const Eigen::Matrix<double, 6, 6> Ad = Tr.toActionMatrixInverse();
       Jtask.block(6, 0, 6, NR).noalias() = -Ad * Jpr;
-      Jtask.block(6, NR, 6, NT).noalias() = Ad * Jl;
+      Jtask.block(6, NR, 6, NT - NS).noalias() = Ad * JlO;
+      Jtask.block(6, 0, 6, NS).noalias() += Ad * JlS;
       const Eigen::Vector3d phi = pinocchio::log3(Trel.rotation());
       const Eigen::Matrix3d Rabs = Tr.rotation() * pinocchio::exp3(0.5 * phi);
       Eigen::Matrix3d Jl3, Je3;
@@ -454,7 +465,8 @@ int main(int argc, char** argv) {
       const Eigen::Matrix3d Mw = 0.5 * Rabs * Je3 * Jl3 * Tt.rotation().transpose();
       Jtask.block(0, 0, 3, NR) = Jpr.bottomRows<3>();
       Jtask.block(0, 0, 3, NR).noalias() -= Mw * Jpr.bottomRows<3>();
-      Jtask.block(0, NR, 3, NT).noalias() = Mw * Jl.bottomRows<3>();
+      Jtask.block(0, NR, 3, NT - NS).noalias() = Mw * JlO.bottomRows<3>();
+      Jtask.block(0, 0, 3, NS).noalias() += Mw * JlS.bottomRows<3>();
       double ew = 0;
       for (int cc = 0; cc < NQ; ++cc)
         for (int r = 0; r < 3; ++r) ew = std::max(ew, std::fabs(Jt[r + 12 * cc] - Jtask(r, cc)));
@@ -467,7 +479,7 @@ int main(int argc, char** argv) {
     auto syncd = [&](int i) {
       const int k = i % NQ; const double d = (i & 1) ? 1e-9 : -1e-9;
       xq[k] += d;
-      if (k < NR) qpr[R.iq[k]] += d; else qpt[T.iq[k - NR]] += d;
+      if (k < NR) { qpr[R.iq[k]] += d; if (k < NS) qpt[T.iq[k]] += d; } else qpt[T.iq[k - NR + NS]] += d;
     };
     Stats ours = time_it([&](int i) { syncd(i); DUAL_FN(SDQ_CTS_STEP)(c.arg.data(), c.res.data(), c.iw.data(), c.w.data(), 0); g_sink += Jt[12 * NQ - 1] + xi[0]; }, inner, repeats);
     const pinocchio::SE3 Mrd = pinocchio::SE3::Identity();
@@ -483,7 +495,8 @@ int main(int argc, char** argv) {
       const pinocchio::SE3 Trel = Tr.actInv(Tt);
       const Eigen::Matrix<double, 6, 6> Ad = Tr.toActionMatrixInverse();
       Jtask.block(6, 0, 6, NR).noalias() = -Ad * Jpr;
-      Jtask.block(6, NR, 6, NT).noalias() = Ad * Jl;
+      Jtask.block(6, NR, 6, NT - NS).noalias() = Ad * JlO;
+      Jtask.block(6, 0, 6, NS).noalias() += Ad * JlS;
       const Eigen::Vector3d pr = Tr.translation(), pt = Tt.translation(), pm = 0.5 * (pr + pt);
       const Eigen::Vector3d phi = pinocchio::log3(Trel.rotation());
       const Eigen::Matrix3d Rabs = Tr.rotation() * pinocchio::exp3(0.5 * phi);
@@ -494,11 +507,14 @@ int main(int argc, char** argv) {
       Mw.noalias() = 0.5 * Rabs * Je3 * Jl3 * Tt.rotation().transpose();
       Jtask.block(0, 0, 3, NR) = Jpr.bottomRows<3>();
       Jtask.block(0, 0, 3, NR).noalias() -= Mw * Jpr.bottomRows<3>();
-      Jtask.block(0, NR, 3, NT).noalias() = Mw * Jl.bottomRows<3>();
+      Jtask.block(0, NR, 3, NT - NS).noalias() = Mw * JlO.bottomRows<3>();
+      Jtask.block(0, 0, 3, NS).noalias() += Mw * JlS.bottomRows<3>();
       Jtask.block(3, 0, 3, NR) = 0.5 * Jpr.topRows<3>();
       Jtask.block(3, 0, 3, NR).noalias() -= 0.25 * Srt * Jpr.bottomRows<3>();
-      Jtask.block(3, NR, 3, NT) = 0.5 * Jl.topRows<3>();
-      Jtask.block(3, NR, 3, NT).noalias() += 0.25 * Srt * Jl.bottomRows<3>();
+      Jtask.block(3, NR, 3, NT - NS) = 0.5 * JlO.topRows<3>();
+      Jtask.block(3, 0, 3, NS).noalias() += 0.5 * JlS.topRows<3>();
+      Jtask.block(3, NR, 3, NT - NS).noalias() += 0.25 * Srt * JlO.bottomRows<3>();
+      Jtask.block(3, 0, 3, NS).noalias() += 0.25 * Srt * JlS.bottomRows<3>();
       const pinocchio::Motion ea = pinocchio::log6(Mad * Mabs.inverse());
       const pinocchio::Motion er = pinocchio::log6(Mrd * Trel.inverse());
       xip << 250 * ea.angular(), 250 * ea.linear(), 250 * er.angular(), 250 * er.linear();
@@ -524,7 +540,7 @@ int main(int argc, char** argv) {
       typedef SDQ_XCAT(SDQ_DUAL_PREFIX, qp_info) QPInfo;
       const double period = 0.01, mu = 0.01, t_f = 8.0, d_f = 0.2, gain = 250.0, vmax = 2.0;
       const int NP = NQ * (NQ + 1) / 2;
-      to_pin(R, xq.data(), qpr); to_pin(T, xq.data() + NR, qpt);   // realign after the timed perturbations
+      to_pin(R, xq.data(), qpr); to_pin(T, tool_q(), qpt);   // realign after the timed perturbations
       for (int k = 0; k < 8; ++k) { xad[k] = (k == 0); xrd[k] = (k == 0); }
       DUAL_FN(SDQ_CTS_STEP)(c.arg.data(), c.res.data(), c.iw.data(), c.w.data(), 0);   // xa, xr: the start poses
       std::unique_ptr<CycleConfig> cfg(new CycleConfig());
@@ -602,7 +618,8 @@ int main(int argc, char** argv) {
         const pinocchio::SE3 Trel = Tr.actInv(Tt);
         const Eigen::Matrix<double, 6, 6> Ad = Tr.toActionMatrixInverse();
         Jtask.block(6, 0, 6, NR).noalias() = -Ad * Jpr;
-        Jtask.block(6, NR, 6, NT).noalias() = Ad * Jl;
+        Jtask.block(6, NR, 6, NT - NS).noalias() = Ad * JlO;
+        Jtask.block(6, 0, 6, NS).noalias() += Ad * JlS;
         const Eigen::Vector3d pr = Tr.translation(), pt = Tt.translation(), pm = 0.5 * (pr + pt);
         const Eigen::Vector3d phi = pinocchio::log3(Trel.rotation());
         const Eigen::Matrix3d Rabs = Tr.rotation() * pinocchio::exp3(0.5 * phi);
@@ -613,11 +630,14 @@ int main(int argc, char** argv) {
         Mw.noalias() = 0.5 * Rabs * Je3 * Jl3 * Tt.rotation().transpose();
         Jtask.block(0, 0, 3, NR) = Jpr.bottomRows<3>();
         Jtask.block(0, 0, 3, NR).noalias() -= Mw * Jpr.bottomRows<3>();
-        Jtask.block(0, NR, 3, NT).noalias() = Mw * Jl.bottomRows<3>();
+        Jtask.block(0, NR, 3, NT - NS).noalias() = Mw * JlO.bottomRows<3>();
+        Jtask.block(0, 0, 3, NS).noalias() += Mw * JlS.bottomRows<3>();
         Jtask.block(3, 0, 3, NR) = 0.5 * Jpr.topRows<3>();
         Jtask.block(3, 0, 3, NR).noalias() -= 0.25 * Srt * Jpr.bottomRows<3>();
-        Jtask.block(3, NR, 3, NT) = 0.5 * Jl.topRows<3>();
-        Jtask.block(3, NR, 3, NT).noalias() += 0.25 * Srt * Jl.bottomRows<3>();
+        Jtask.block(3, NR, 3, NT - NS) = 0.5 * JlO.topRows<3>();
+        Jtask.block(3, 0, 3, NS).noalias() += 0.5 * JlS.topRows<3>();
+        Jtask.block(3, NR, 3, NT - NS).noalias() += 0.25 * Srt * JlO.bottomRows<3>();
+        Jtask.block(3, 0, 3, NS).noalias() += 0.25 * Srt * JlS.bottomRows<3>();
         const pinocchio::Motion ea = pinocchio::log6(setpoint(t) * Mabs.inverse());
         const pinocchio::Motion er = pinocchio::log6(Trel0 * Trel.inverse());
         xip << gain * ea.angular(), gain * ea.linear(), gain * er.angular(), gain * er.linear();
@@ -657,7 +677,7 @@ int main(int argc, char** argv) {
         check("cts_cycle_qp", err_qp);
         check("cts_cycle_decision", decide);
       }
-      to_pin(R, xq.data(), qpr); to_pin(T, xq.data() + NR, qpt);
+      to_pin(R, xq.data(), qpr); to_pin(T, tool_q(), qpt);
       Stats ours = time_it([&](int i) { syncd(i); DUAL_FN(SDQ_CTS_CYCLE)(cyc.get(), t_int, xq.data(), &out); g_sink += out.dq[0] + out.q_cmd[NQ - 1]; }, inner, repeats);
       Stats pin = time_it([&](int i) { syncd(i); g_sink += pin_cycle(t_int, pwork.get()) + qcmd[0] + qcmd[NQ - 1]; }, inner, repeats);
       row("cts_cycle", ours, pin);
