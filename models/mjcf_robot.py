@@ -152,6 +152,21 @@ def table_from_mjcf(path: str, base: str, tip: str, name: str | None = None, whe
     return place_table(table, se3_placement(oMb)) if base != WORLD else table
 
 
+def scene_xml(path: str) -> str:
+    """The MuJoCo scene of an MJCF robot: the file itself, as one text (``<include>`` inlined by
+    MuJoCo's own ``mj_saveLastXML`` of the compiled file, so it loads from a string)."""
+    import tempfile
+
+    import mujoco
+
+    m = load_mjcf(path)
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "scene.xml")
+        mujoco.mj_saveLastXML(out, m)
+        with open(out) as fh:
+            return fh.read()
+
+
 def is_mjcf(table) -> bool:
     """True for a table read from an MJCF (its source is a ``.xml`` file)."""
     return (table.source or "").lower().endswith(".xml")

@@ -50,6 +50,7 @@ from screwdq.codegen.clib import load_dual_library, load_target_library
 from screwdq.errors import InputError
 from screwdq.models import laws
 from screwdq.models.mjcf import baxter_servo, hand_tuned_servo, robot_mjcf, scene_names
+from screwdq.models.mjcf_robot import scene_xml as mjcf_scene_xml
 from screwdq.models.se3 import dq_to_se3, se3_to_dq
 from screwdq.symbolic.screw import screw_error
 from screwdq.symbolic.trajectory import setpoint_functions
@@ -378,6 +379,10 @@ def servo_time_constants(joint_names, lag: float = 1.0) -> np.ndarray:
     return np.array(out)
 
 
+#: Rate bound of a joint the model gives no velocity limit (an MJCF has none): rad/s, m/s.
+UNLIMITED_RATE = {"revolute": 2.0, "prismatic": 0.5}
+
+
 def command_velocity_limits(dual, dt, lag: float = 1.0, tau=None) -> np.ndarray:
     """Limits on the commanded rate ``q̇`` of ``q_cmd = q + Δt q̇`` (E12 mapping).
 
@@ -385,9 +390,13 @@ def command_velocity_limits(dual, dt, lag: float = 1.0, tau=None) -> np.ndarray:
     ``(Δt/τ) q̇``, so the URDF velocity limit ``v_max`` on the joint is
     ``v_max τ/Δt`` on the command (never less than ``v_max``).  ``tau``: the
     servos' time constants (e.g. :meth:`~screwdq.runtime.sim.Scene.servo_time_constants`);
-    default Baxter's table scaled by ``lag``.
+    default Baxter's table scaled by ``lag``.  A joint without a velocity limit gets
+    :data:`UNLIMITED_RATE` as ``v_max``.
     """
-    v = dual.velocity_limits
+    v = dual.velocity_limits.copy()
+    types = list(dual.ref.table.types) + list(dual.tool.table.types)[dual.n_shared:]
+    none = ~np.isfinite(v)           # no velocity limit in the model (an MJCF has none)
+    v[none] = [UNLIMITED_RATE["prismatic" if t == "prismatic" else "revolute"] for t, f in zip(types, none) if f]
     tau = servo_time_constants(dual.joint_names, lag) if tau is None else np.asarray(tau, dtype=float)
     return v * np.maximum(1.0, tau / dt)
 
@@ -406,7 +415,7 @@ def cts_robot(model):
     if robot.spec.dual is None:
         raise InputError(f"{model}: the robot file has no 'dual:' pair (the CTS tasks need a reference "
                          "and a tool arm)")
-    if not robot.has_scene:
+    if not robot.has_scene and not robot.mjcf:
         raise InputError(f"{model}: the arms do not all come from URDFs, so there is no MuJoCo scene")
     d = robot.dual
     return robot, models.DualArmModel(d.ref, d.tool, d.sticks, name=d.name, n_shared=d.n_shared)
@@ -449,13 +458,25 @@ def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str
     dual.set_sticks(s_r, s_t)
     nr = dual.n_ref
     arm_r, arm_t = robot.spec.dual.reference, robot.spec.dual.tool
-    names = scene_names(robot)
-    servo_kind = "given" if servo is not None else ("hand-tuned" if hand_tuned_servo(robot) else "derived")
+    if robot.mjcf:        # an MJCF robot's scene is its own file: its joints, its actuators
+        if servo is not None:
+            raise InputError(f"{model}: the servos of an MJCF robot are the file's actuators (no servo option)")
+        joints = {a: robot.table(a).joint_names for a in (arm_r, arm_t)}
+        servo_kind = "the MJCF's actuators"
+    else:
+        names = scene_names(robot)
+        joints = {a: list(names[a].joints) for a in (arm_r, arm_t)}
+        servo_kind = "given" if servo is not None else ("hand-tuned" if hand_tuned_servo(robot) else "derived")
     k = dual.n_shared
     # scene groups in the order of the dual q: "ref" = the reference path (shared joints
     # first), "tool" = the tool arm's own joints (its shared ones are the reference's)
-    xml = robot_mjcf(robot, "position", servo_lag, servo=servo, start=dict(zip((arm_r, arm_t), dual.split(q0))))
-    scene = Scene(xml, {"ref": list(names[arm_r].joints), "tool": list(names[arm_t].joints)[k:]}, rate=RATE)
+    if robot.mjcf:
+        if servo_lag != 1.0:
+            raise InputError(f"{model}: the servos of an MJCF robot are the file's actuators (no servo lag)")
+        xml = mjcf_scene_xml(robot.mjcf)
+    else:
+        xml = robot_mjcf(robot, "position", servo_lag, servo=servo, start=dict(zip((arm_r, arm_t), dual.split(q0))))
+    scene = Scene(xml, {"ref": list(joints[arm_r]), "tool": list(joints[arm_t])[k:]}, rate=RATE)
     rng = np.random.default_rng(seed)
     scene.set_state("ref", q0[:nr])
     scene.set_state("tool", q0[nr:])

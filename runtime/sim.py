@@ -49,6 +49,10 @@ class Scene:
                 qpos.append(self.model.jnt_qposadr[jid])
                 qvel.append(self.model.jnt_dofadr[jid])
                 aid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_ACTUATOR, j)
+                if aid < 0:       # an actuator of another name driving the joint (an MJCF's own)
+                    on = np.flatnonzero((self.model.actuator_trntype == mujoco.mjtTrn.mjTRN_JOINT)
+                                        & (self.model.actuator_trnid[:, 0] == jid))
+                    aid = int(on[0]) if on.size == 1 else -1
                 ctrl.append(aid)
             self.arms[name] = ArmIndex(np.array(qpos), np.array(qvel), np.array(ctrl))
 
