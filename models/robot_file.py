@@ -23,6 +23,11 @@ cooperative dual arm::
     #   dual: {reference: right, tool: left,
     #          sticks: {reference: {position: [0, 0, 0.1], quaternion_wxyz: [1, 0, 0, 0]}}}
 
+An arm may say ``mjcf: robot.xml`` instead of ``urdf:`` (top level or per arm; base a body
+or ``world``, tip a body or site; no placement: the common frame is the MJCF's world;
+:mod:`screwdq.models.mjcf_robot`).  Joints on both arms' paths of one file at one
+placement are shared, one entry of the dual ``q`` (:mod:`screwdq.models.shared_joints`).
+
 The common frame is the world of the robot's MuJoCo scene: z up, gravity −9.81 m/s²
 along −z.  ``placement`` (default identity) is the pose of the arm's base link in it.
 Arm ``a`` of robot ``r`` is the chain model ``r_a``; the dual arm is ``r_dual``.
