@@ -25,7 +25,8 @@ from .screw_table import ScrewTable, read_table
 from .urdf_import import table_from_urdf
 
 _DATA = os.path.join(os.path.dirname(__file__), "data")
-#: Robot files shipped with screwdq (``models/robots/<name>.yaml``): Baxter, PR2, TALOS, two Pandas.
+#: Robot files shipped with screwdq (``models/robots/<name>.yaml``): Baxter, PR2, TALOS, two Pandas;
+#: whole-body PR2 and TALOS (shared torso joints), the two Pandas as an MJCF.
 ROBOTS_DIR = os.path.join(os.path.dirname(__file__), "robots")
 #: Shipped robots whose libraries ``screwdq generate`` writes by default (committed in generated/).
 DEFAULT_ROBOTS = ("baxter",)

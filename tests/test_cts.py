@@ -430,8 +430,10 @@ def test_verify_runs_the_dual_checks():
     assert "baxter" in DEFAULT_MODELS        # the built-in robot file: its arms and its dual pair
     rep = run_verify(["baxter_dual"], samples=20)
     assert rep["passed"], [c for c in rep["checks"] if not c["passed"]]
-    assert all(c["samples"] >= 20 for c in rep["checks"])
+    sampled = [c for c in rep["checks"] if not c["name"].startswith("joint_names")]   # that one: the list
+    assert all(c["samples"] >= 20 for c in sampled)
     names = {c["name"] for c in rep["checks"]}
+    assert "joint_names: each joint once" in names
     assert "relative_jacobian vs finite differences" in names
     assert {f["erratum"] for f in rep["findings"]} >= {"E6", "E9", "E11"}
     table = next(f for f in rep["findings"] if f["erratum"] == "E6")["gap_table"]

@@ -116,6 +116,13 @@ def test_random_tree_shared_joints_against_pinocchio(tmp_path, k):
         def point(M, J):
             return np.vstack([J[3:], J[:3] + np.cross(J[3:].T, M.translation).T])
         assert np.abs(0.5 * (point(Mr, Jr) + point(Mt, Jt)) - d.conventional_absolute_jacobian(q)).max() < 1e-10
+        # the whole CTS steps stack the same Jacobians on the dual q
+        x_abs, x_rel = d.absolute_pose(q), d.relative_pose(q)
+        J_conv = d.control_step("conventional", q, x_abs, x_rel, [1, 1, 1, 1])[0]
+        assert np.abs(J_conv[:6] - 0.5 * (point(Mr, Jr) + point(Mt, Jt))).max() < 1e-10
+        assert np.abs(J_conv[6:] - (point(Mt, Jt) - point(Mr, Jr))).max() < 1e-10
+        J_dq = d.control_step("dq", q, x_abs, x_rel, [1, 1, 1, 1])[0]
+        assert np.abs(J_dq[6:] - np.vstack([J_rel[3:], J_rel[:3]])).max() < 1e-10
         rel = dq_to_se3(d.relative_pose(q))
         Mrel = Mr.inverse() * Mt
         assert np.abs(rel.homogeneous - Mrel.homogeneous).max() < 1e-10
@@ -174,3 +181,20 @@ def test_shared_joints_with_different_bases_is_an_error(tmp_path):
                                              {"name": "b", "base": "torso0_link", "tip": "b_tip_link"}])
     with pytest.raises(InputError, match="different bases"):
         models.load_robot(path).dual
+
+
+def test_generated_c_of_a_shared_joint_dual_against_pinocchio(tmp_path):
+    """The dual library's C (CTS functions and steps) on a tree with 2 shared joints."""
+    from screwdq.codegen.clib import c_dual
+
+    rng = np.random.default_rng(7)
+    text, names = tree_urdf(rng, 2)
+    d = c_dual(models.load_robot(write_robot(tmp_path, text)).dual)
+    assert d.n == 7 and d.n_shared == 2
+    for _ in range(5):
+        q = rng.uniform(-0.35, 0.35, d.n)
+        (Mr, Jr), (Mt, Jt) = pinocchio_tips(str(tmp_path / "tree.urdf"), names, q, ["a_tip_link", "b_tip_link"])
+        J_rel = Mr.inverse().toActionMatrix() @ (Jt - Jr)
+        assert np.abs(np.vstack([J_rel[3:], J_rel[:3]]) - d.relative_jacobian(q)).max() < 1e-10
+        J = d.control_step("dq", q, d.absolute_pose(q), d.relative_pose(q), [1, 1, 1, 1])[0]
+        assert np.abs(J[6:] - np.vstack([J_rel[3:], J_rel[:3]])).max() < 1e-10
