@@ -453,6 +453,11 @@ def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str
     if loop not in ("python", "c"):
         raise InputError(f"unknown loop {loop!r} (python or c)")
     robot, dual = cts_robot(model)
+    locked = (locked,) if isinstance(locked, str) else tuple(locked)
+    unknown = sorted(set(locked) - set(dual.joint_names))
+    if unknown:
+        raise InputError(f"{dual.name}: cannot lock {', '.join(unknown)}: not joints of the dual arm "
+                         f"(joints: {', '.join(dual.joint_names)})")
     start = start_configuration(dual)
     q0, (s_r, s_t) = start.q, start.sticks
     dual.set_sticks(s_r, s_t)
@@ -486,10 +491,6 @@ def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str
                    dtype=float)
     step = Evaluator(dual, controller, backend, robot)
     vmax = command_velocity_limits(dual, dt, servo_lag, tau)
-    unknown = sorted(set(locked) - set(dual.joint_names))
-    if unknown:
-        raise InputError(f"{dual.name}: cannot lock {', '.join(unknown)}: not joints of the dual arm "
-                         f"(joints: {', '.join(dual.joint_names)})")
     held = np.isin(dual.joint_names, list(locked))
     vmax[held] = 0.0                        # a locked joint: commanded rate bound 0, held at its start
     solver = RedundancySolver(dual.n, dual.lower, dual.upper, vmax, dt, mu=0.01)

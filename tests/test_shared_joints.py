@@ -198,3 +198,11 @@ def test_generated_c_of_a_shared_joint_dual_against_pinocchio(tmp_path):
         assert np.abs(np.vstack([J_rel[3:], J_rel[:3]]) - d.relative_jacobian(q)).max() < 1e-10
         J = d.control_step("dq", q, d.absolute_pose(q), d.relative_pose(q), [1, 1, 1, 1])[0]
         assert np.abs(J[6:] - np.vstack([J_rel[3:], J_rel[:3]])).max() < 1e-10
+
+
+def test_locking_an_unknown_joint_is_a_one_line_error():
+    from screwdq.runtime.cts_experiment import run
+
+    with pytest.raises(InputError) as exc:
+        run("cts-rel-rotation", "dq", 1.0, model="pr2_wb", locked=("torso_lift_joint", "no_such_joint"))
+    assert "\n" not in str(exc.value) and "no_such_joint" in str(exc.value)
