@@ -25,7 +25,8 @@ from .screw_table import ScrewTable, read_table
 from .urdf_import import table_from_urdf
 
 _DATA = os.path.join(os.path.dirname(__file__), "data")
-#: Robot files shipped with screwdq (``models/robots/<name>.yaml``): Baxter, PR2, TALOS, two Pandas.
+#: Robot files shipped with screwdq (``models/robots/<name>.yaml``): Baxter, PR2, TALOS, two Pandas;
+#: whole-body PR2 and TALOS (shared torso joints), the two Pandas as an MJCF.
 ROBOTS_DIR = os.path.join(os.path.dirname(__file__), "robots")
 #: Shipped robots whose libraries ``screwdq generate`` writes by default (committed in generated/).
 DEFAULT_ROBOTS = ("baxter",)
@@ -168,7 +169,8 @@ def load_dual(name: str, sticks=None) -> DualArmModel:
     duals = _shipped_duals()
     if name in duals:
         d = load_robot(duals[name]).dual     # a fresh model: sticks are per-model state
-        return DualArmModel(d.ref, d.tool, d.sticks if sticks is None else sticks, name=d.name)
+        return DualArmModel(d.ref, d.tool, d.sticks if sticks is None else sticks, name=d.name,
+                            n_shared=d.n_shared)
     if name == "test_dual":
         return dual_arm("test_chain", "baxter_left", sticks, name=name)
     raise InputError(f"unknown dual-arm model {name!r} (built-in: {', '.join(list(duals) + ['test_dual'])})")

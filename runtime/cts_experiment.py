@@ -51,6 +51,7 @@ from screwdq.models.robot_tasks import check_posture
 from screwdq.errors import InputError
 from screwdq.models import laws
 from screwdq.models.mjcf import robot_mjcf, robot_servo, scene_names
+from screwdq.models.mjcf_robot import scene_xml as mjcf_scene_xml
 from screwdq.models.se3 import dq_to_se3, se3_to_dq
 from screwdq.symbolic.screw import screw_error
 from screwdq.symbolic.trajectory import setpoint_functions
@@ -108,9 +109,10 @@ FORWARD_FACTORS = (1.0, 0.8, 0.6, 1.2, 0.4)
 HEIGHT_SHIFTS = (0.0, -0.1, 0.1)
 
 
-def reach(table) -> float:
-    """Length of an arm [m]: the joint origins from the first joint to the tip, summed (home)."""
-    pts = [np.asarray(j.point, float) for j in table.joints] + [np.asarray(table.home_position, float)]
+def reach(table, first: int = 0) -> float:
+    """Length of an arm [m]: the joint origins from joint ``first`` (a whole-body arm: its
+    first own joint, after the shared torso) to the tip, summed (home)."""
+    pts = [np.asarray(j.point, float) for j in table.joints[first:]] + [np.asarray(table.home_position, float)]
     return float(sum(np.linalg.norm(b - a) for a, b in zip(pts, pts[1:])))
 
 
@@ -139,14 +141,14 @@ def _frame(u1, u2, a, f) -> np.ndarray:
     return U @ A.T
 
 
-def _setup(robot, ref, tool) -> tuple[float, float, float, float, float, float]:
+def _setup(robot, ref, tool, k: int = 0) -> tuple[float, float, float, float, float, float]:
     """(reach, forward, lateral, up offsets of the mid-point from the centre between the arms,
     hand gap, translation) [m]: the robot file's ``tasks.cts`` where given, else the thesis
     set-up in units of reach (:data:`MIDPOINT_PER_REACH`, …)."""
     tasks = robot.spec.tasks if robot is not None else None
-    r = 0.5 * (reach(ref) + reach(tool))
+    r = 0.5 * (reach(ref, k) + reach(tool, k))
     if tasks is not None and tasks.cts_midpoint is not None:
-        c, fwd, lat, up = _arm_frame(ref, tool)
+        c, fwd, lat, up = _arm_frame(ref, tool, k)
         off = np.asarray(tasks.cts_midpoint, float) - c
         f, l, u = float(off @ fwd), float(off @ lat), float(off @ up)
     else:
@@ -157,9 +159,10 @@ def _setup(robot, ref, tool) -> tuple[float, float, float, float, float, float]:
     return r, f, l, u, gap, trans
 
 
-def _arm_frame(ref, tool):
-    """Centre between the arms' first joints; forward, lateral (reference → tool), up axes."""
-    p_r, p_t = np.asarray(ref.joints[0].point, float), np.asarray(tool.joints[0].point, float)
+def _arm_frame(ref, tool, first: int = 0):
+    """Centre between the arms' first (own: after ``first`` shared) joints; forward, lateral
+    (reference → tool), up axes."""
+    p_r, p_t = np.asarray(ref.joints[first].point, float), np.asarray(tool.joints[first].point, float)
     up = np.array([0.0, 0.0, 1.0])
     lat = p_t - p_r
     lat = lat - (lat @ up) * up
@@ -170,25 +173,28 @@ def _arm_frame(ref, tool):
     return 0.5 * (p_r + p_t), np.cross(lat, up), lat, up
 
 
-def solve_ik(arm, x_d, seeds, margin: float = IK_MARGIN, iterations: int = 2000):
+def solve_ik(arm, x_d, seeds, margin: float = IK_MARGIN, iterations: int = 2000, fixed: int = 0):
     """Damped least squares on our FK and screw Jacobian, clipped to the joint limits with
     ``margin``, from each seed in turn.  Returns the first solution (screw error < 1e-12)
     that keeps every bounded joint ≥ 5 % of its range from its limits, else the converged
-    one with the widest margin, else None."""
+    one with the widest margin, else None.  ``fixed``: the first joints stay at the seeds'
+    values (a whole-body robot's shared joints, already set by the other arm)."""
     lo, hi = arm.lower + margin, arm.upper - margin
     bounded = np.isfinite(arm.lower) & np.isfinite(arm.upper)
+    bounded[:fixed] = False
     err = _screw_error_function()
     best, best_score = None, -np.inf
     for q in seeds:
-        q = np.asarray(q, dtype=float)
+        q = np.array(q, dtype=float)
         history = []
         for k in range(iterations):
             e = np.array(err(x_d, arm.fk(q))).reshape(6)
             history.append(float(np.linalg.norm(e)))
             if history[-1] < 1e-12 or (k >= 200 and history[-1] > 0.5 * history[-101]):
                 break                       # converged, or stalled (e.g. against a limit)
-            J = arm.jacobian(q)
-            q = np.clip(q + 0.5 * J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(6), e), lo, hi)
+            J = arm.jacobian(q)[:, fixed:]
+            q[fixed:] = np.clip(q[fixed:] + 0.5 * J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(6), e),
+                                lo[fixed:], hi[fixed:])
         if history[-1] >= 1e-12:
             continue
         room = np.minimum(q - arm.lower, arm.upper - q)[bounded] / (arm.upper - arm.lower)[bounded]
@@ -210,7 +216,8 @@ def _screw_error_function():
 
 def arm_seeds(arm, posture, rng, count: int = 8) -> list[np.ndarray]:
     """IK seeds of an arm: its robot-file posture (``tasks.posture``, if any), the mid-range
-    posture, home, then ``count`` random configurations within the limits."""
+    posture, home, then ``count`` random configurations within the limits (a whole-body arm's
+    shared joints are then set by :func:`_with_shared`)."""
     lo = np.where(np.isfinite(arm.lower), arm.lower, -np.pi)
     hi = np.where(np.isfinite(arm.upper), arm.upper, np.pi)
     out = [] if posture is None else [np.array(posture, dtype=float)]
@@ -256,17 +263,41 @@ def start_configuration(dual, robot=None) -> CTSStart:
     Baxter's start is the thesis set-up exactly (first candidate, first seed).
     Cached per pair of chains and robot file (the search does not depend on the sticks).
     """
-    key = (dual.ref.table.digest(), dual.tool.table.digest(), None if robot is None else robot.spec)
+    key = (dual.ref.table.digest(), dual.tool.table.digest(), dual.n_shared,
+           None if robot is None else robot.spec)
     if key not in _STARTS:
         _STARTS[key] = _search_start(dual, robot)
     st = _STARTS[key]
     return st._replace(q=st.q.copy(), sticks=st.sticks.copy())
 
 
+def _with_shared(seeds, q_r, k: int) -> list[np.ndarray]:
+    """The tool arm's seeds with its ``k`` shared joints at the reference arm's solution."""
+    out = [np.array(s, dtype=float) for s in seeds]
+    for s in out:
+        s[:k] = q_r[:k]
+    return out
+
+
+def _reachable(dual, k: int, end, sticks, q_r, q_t) -> bool:
+    """Both arms reach their EE targets of an end pose ``(R_r, p_r, R_t, p_t)`` from ``q_r``,
+    ``q_t`` with the ``k`` shared joints held where they are (a margin the torso only adds to)."""
+    Rr, pr, Rt, pt = end
+    sol_r = solve_ik(dual.ref, se3_to_dq(_ee_target(Rr, pr, sticks[0])), [q_r], fixed=k)
+    if sol_r is None:
+        return False
+    return solve_ik(dual.tool, se3_to_dq(_ee_target(Rt, pt, sticks[1])), _with_shared([q_t], sol_r, k),
+                    fixed=k) is not None
+
+
 def _search_start(dual, robot) -> CTSStart:
     ref, tool = dual.ref.table, dual.tool.table
-    c, fwd0, lat, up = _arm_frame(ref, tool)
-    r, f_b, l_b, u_b, gap, trans = _setup(robot, ref, tool)
+    k = dual.n_shared
+    # shared joints (a torso) start at home, moved inside the limits' margin: the arms' own
+    # joints make the set-up, and the controller moves the torso as the task needs
+    q_sh = np.clip(np.zeros(k), dual.lower[:k] + IK_MARGIN, dual.upper[:k] - IK_MARGIN)
+    c, fwd0, lat, up = _arm_frame(ref, tool, k)
+    r, f_b, l_b, u_b, gap, trans = _setup(robot, ref, tool, k)
     s = 1.0
     seeds_r = posture(robot, robot.spec.dual.reference, dual.ref) if robot is not None else None
     seeds_t = posture(robot, robot.spec.dual.tool, dual.tool) if robot is not None else None
@@ -283,18 +314,18 @@ def _search_start(dual, robot) -> CTSStart:
                 M = c + s * (ff * f_b * fwd + l_b * lat + u_b * up) + dh * r * up
                 p_r, p_t = M - 0.5 * gap * lat, M + 0.5 * gap * lat
                 rng = np.random.default_rng(tried)
-                q_r = solve_ik(dual.ref, _pose(R_r, p_r), arm_seeds(dual.ref, seeds_r, rng))
-                q_t = None if q_r is None else solve_ik(dual.tool, _pose(R_t, p_t), arm_seeds(dual.tool, seeds_t, rng))
+                q_r = solve_ik(dual.ref, _pose(R_r, p_r), _with_shared(arm_seeds(dual.ref, seeds_r, rng), q_sh, k),
+                               fixed=k)
+                q_t = None if q_r is None else solve_ik(
+                    dual.tool, _pose(R_t, p_t), _with_shared(arm_seeds(dual.tool, seeds_t, rng), q_r, k), fixed=k)
                 if q_t is not None:
-                    q = np.r_[q_r, q_t]
+                    q = dual.join(q_r, q_t)
                     sticks = np.stack(dual.sticks_to_frame(q, _pose(F, M)))
                     # the end poses of both tasks from this start: absolute frame raised by the
                     # translation; relative pose turned by the rotation about forward
                     ends = [(F, M + trans * up, F, M + trans * up),
                             (F @ _rot_x(-half), M, F @ _rot_x(half), M)]
-                    ok = all(solve_ik(dual.ref, se3_to_dq(_ee_target(Rr, pr, sticks[0])), [q_r]) is not None
-                             and solve_ik(dual.tool, se3_to_dq(_ee_target(Rt, pt, sticks[1])), [q_t]) is not None
-                             for Rr, pr, Rt, pt in ends)
+                    ok = all(_reachable(dual, k, (Rr, pr, Rt, pt), sticks, q_r, q_t) for Rr, pr, Rt, pt in ends)
                     if ok:
                         return CTSStart(q, sticks, M, F, r / THESIS_REACH, r, gap, trans, tried)
                 tried += 1
@@ -342,6 +373,10 @@ class Evaluator:
         return np.array(self.sp(line, frame, x0, theta_f, d_f, t, t_f)[0]).reshape(8)
 
 
+#: Rate bound of a joint the model gives no velocity limit (an MJCF has none): rad/s, m/s.
+UNLIMITED_RATE = {"revolute": 2.0, "prismatic": 0.5}
+
+
 def command_velocity_limits(dual, dt, tau) -> np.ndarray:
     """Limits on the commanded rate ``q̇`` of ``q_cmd = q + Δt q̇`` (E12 mapping).
 
@@ -349,8 +384,12 @@ def command_velocity_limits(dual, dt, tau) -> np.ndarray:
     ``(Δt/τ) q̇``, so the URDF velocity limit ``v_max`` on the joint is
     ``v_max τ/Δt`` on the command (never less than ``v_max``).  ``tau``: the
     servos' time constants [s] (:meth:`~screwdq.runtime.sim.Scene.servo_time_constants`).
+    A joint without a velocity limit gets :data:`UNLIMITED_RATE` as ``v_max``.
     """
-    v = np.r_[dual.ref.table.velocity_limits, dual.tool.table.velocity_limits]
+    v = dual.velocity_limits.copy()
+    types = list(dual.ref.table.types) + list(dual.tool.table.types)[dual.n_shared:]
+    none = ~np.isfinite(v)           # no velocity limit in the model (an MJCF has none)
+    v[none] = [UNLIMITED_RATE["prismatic" if t == "prismatic" else "revolute"] for t, f in zip(types, none) if f]
     tau = np.asarray(tau, dtype=float)
     return v * np.maximum(1.0, tau / dt)
 
@@ -376,12 +415,12 @@ def cts_robot(model):
     if robot.spec.dual is None:
         raise InputError(f"{model}: the robot file has no 'dual:' pair (the CTS tasks need a reference "
                          "and a tool arm)")
-    if not robot.has_scene:
+    if not robot.has_scene and not robot.mjcf:
         raise InputError(f"{model}: the arms do not all come from URDFs, so there is no MuJoCo scene")
     d = robot.dual
-    key = (robot.spec.path, d.name, d.ref.table.digest(), d.tool.table.digest())
+    key = (robot.spec.path, d.name, d.ref.table.digest(), d.tool.table.digest(), d.n_shared)
     if key not in _DUALS:
-        _DUALS[key] = models.DualArmModel(d.ref, d.tool, d.sticks, name=d.name)
+        _DUALS[key] = models.DualArmModel(d.ref, d.tool, d.sticks, name=d.name, n_shared=d.n_shared)
     dual = _DUALS[key]
     dual.set_sticks(*d.sticks)
     return robot, dual
@@ -390,7 +429,7 @@ def cts_robot(model):
 def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str | None = None,
         backend: str = "c", gains=None, plots: bool = True, servo_lag: float = 1.0,
         noise: float = 0.0, seed: int = 0, progress: bool = False, log: dict | None = None,
-        model: str | None = None, servo=None, loop: str = "python") -> dict:
+        model: str | None = None, servo=None, loop: str = "python", locked=()) -> dict:
     """Run one experiment; returns the metrics (and writes metrics.json + PNGs into ``out``).
 
     ``model`` (required): a shipped robot's name or a robot-file path with a ``dual:`` pair;
@@ -402,6 +441,10 @@ def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str
     (encoders); ``log``, if given, receives the per-cycle time series.  ``loop="c"`` runs the
     same experiment as a C program (:mod:`screwdq.runtime.c_loop`: the generated cycle with
     OSQP's generated solver on MuJoCo's C API) and adds its cycle times to the metrics.
+    ``locked``: joint names held at the start (rate bound 0 in the QP), e.g. a whole-body
+    robot's torso, to compare tracking with it locked and free; the metrics give every
+    joint's travel (``joint_travel``: max − min of q over the run).  An MJCF robot's scene is
+    its own file (its joints, its actuators).
     """
     if experiment not in EXPERIMENTS:
         raise InputError(f"unknown experiment {experiment!r} (known: {', '.join(EXPERIMENTS)})")
@@ -416,15 +459,32 @@ def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str
     if loop not in ("python", "c"):
         raise InputError(f"unknown loop {loop!r} (python or c)")
     robot, dual = cts_robot(model)
+    locked = (locked,) if isinstance(locked, str) else tuple(locked)
+    unknown = sorted(set(locked) - set(dual.joint_names))
+    if unknown:
+        raise InputError(f"{dual.name}: cannot lock {', '.join(unknown)}: not joints of the dual arm "
+                         f"(joints: {', '.join(dual.joint_names)})")
     start = start_configuration(dual, robot)
     q0, (s_r, s_t) = start.q, start.sticks
     dual.set_sticks(s_r, s_t)
     nr = dual.n_ref
     arm_r, arm_t = robot.spec.dual.reference, robot.spec.dual.tool
-    names = scene_names(robot)
-    servo_kind = "given" if servo is not None else ("robot file" if robot_servo(robot) else "derived")
-    xml = robot_mjcf(robot, "position", servo_lag, servo=servo, start={arm_r: q0[:nr], arm_t: q0[nr:]})
-    scene = Scene(xml, {"ref": list(names[arm_r].joints), "tool": list(names[arm_t].joints)}, rate=RATE)
+    n_sh = dual.n_shared
+    if robot.mjcf:        # an MJCF robot's scene is its own file: its joints, its actuators
+        if servo is not None or servo_lag != 1.0:
+            raise InputError(f"{model}: the servos of an MJCF robot are the file's actuators "
+                             "(no servo or servo-lag option)")
+        joints = {a: robot.table(a).joint_names for a in (arm_r, arm_t)}
+        servo_kind = "the MJCF's actuators"
+        xml = mjcf_scene_xml(robot.mjcf)
+    else:
+        names = scene_names(robot)
+        joints = {a: list(names[a].joints) for a in (arm_r, arm_t)}
+        servo_kind = "given" if servo is not None else ("robot file" if robot_servo(robot) else "derived")
+        xml = robot_mjcf(robot, "position", servo_lag, servo=servo, start=dict(zip((arm_r, arm_t), dual.split(q0))))
+    # scene groups in the order of the dual q: "ref" = the reference path (shared joints
+    # first), "tool" = the tool arm's own joints (its shared ones are the reference's)
+    scene = Scene(xml, {"ref": list(joints[arm_r]), "tool": list(joints[arm_t])[n_sh:]}, rate=RATE)
     rng = np.random.default_rng(seed)
     scene.set_state("ref", q0[:nr])
     scene.set_state("tool", q0[nr:])
@@ -433,8 +493,9 @@ def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str
     g = np.asarray(GAINS[controller] if gains is None else gains,
                    dtype=float)
     step = Evaluator(dual, controller, backend, robot)
-    solver = RedundancySolver(dual.n, dual.lower, dual.upper, command_velocity_limits(dual, dt, tau),
-                              dt, mu=0.01)
+    vmax = command_velocity_limits(dual, dt, tau)
+    vmax[np.isin(dual.joint_names, list(locked))] = 0.0   # a locked joint: rate bound 0, held at its start
+    solver = RedundancySolver(dual.n, dual.lower, dual.upper, vmax, dt, mu=0.01)
     x_abs0 = dual.absolute_pose(q0)
     x_rel0 = dual.relative_pose(q0)
     ident = np.r_[1.0, 0, 0, 0, 0, 0, 0, 0]
@@ -498,6 +559,9 @@ def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str
         from .c_loop import loop_metrics
 
         metrics.update(loop_metrics(c_run))
+    metrics["shared_joints"] = dual.joint_names[:n_sh]
+    metrics["locked_joints"] = sorted(locked)
+    metrics["joint_travel"] = dict(zip(dual.joint_names, (np.max(L["q"], axis=0) - np.min(L["q"], axis=0)).tolist()))
     metrics.update({"servo_lag_factor": servo_lag, "encoder_noise_rad": noise,
                     "servo_time_constant_s": float(np.median(tau)),
                     "model": robot.name, "robot_file": robot.spec.path, "dual": dual.name,
