@@ -355,7 +355,7 @@ def run(name: str, out: str | None = None, duration: float = 8.0, backend: str =
     final_nodes = _object_nodes(scene, obj, node_ids, is_foam) if c_run is None else _nodes_from(
         obj, is_foam, C["flexvert_xpos"][-1], C["body_xpos"][-1], C["body_xmat_last"][-1])
     metrics = _metrics(name, L, duration, backend, g, fallbacks, active, n_cycles, planner, obj,
-                       final_nodes)
+                       final_nodes, setup.centre)
     if c_run is not None:
         metrics.update(vm_loop_metrics(c_run))
         metrics["control_step_note"] = ("C loop: control_step_us_median is the CTS step and the QP "
@@ -419,7 +419,7 @@ def _bend_angle(nodes) -> float:
 
 
 def _metrics(name, L, duration, backend, g, fallbacks, active, n_cycles, planner, obj, final_nodes,
-             ) -> dict:
+             centre) -> dict:
     moving = L["t"] <= duration + 1e-9
     res = {"experiment": name, "controller": "dq", "algorithm_1": "as printed (E5)" if planner.as_printed else
            "E5 corrected", "duration_s": duration, "rate_hz": RATE,
@@ -451,7 +451,7 @@ def _metrics(name, L, duration, backend, g, fallbacks, active, n_cycles, planner
                                 "source": "§5.3.2, Fig. 5.14 (Baxter, U shape)"})
     res["planned_end_to_end_m"] = float(np.linalg.norm(plan_end[-1] - plan_end[0]))
     res["absolute_frame_offset_from_centre_m"] = float(np.linalg.norm(
-        np.array(dq_translation(L["x_abs_d"][0])).ravel() - np.asarray(CENTRE)))
+        np.array(dq_translation(L["x_abs_d"][0])).ravel() - np.asarray(centre, dtype=float)))
     if name.startswith("foam"):
         res["planned_bend_deg"] = float(np.rad2deg(planner.q_total[0]))
         res["achieved_end_tangent_angle_deg"] = float(np.rad2deg(_bend_angle(final_nodes)))
