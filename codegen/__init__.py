@@ -19,7 +19,7 @@ from typing import Callable, NamedTuple
 import casadi as ca
 
 from screwdq import models
-from screwdq.atomic import atomic_folder, check_replaceable
+from screwdq.atomic import check_replaceable, write_folder_set
 from screwdq.errors import InputError
 from screwdq.models.ar10 import PARAMS_FILE, hand_functions
 from screwdq.models.control import function_meanings
@@ -33,7 +33,7 @@ from . import cycle
 from .chains import chain_entries, example_source, generic_chain_functions
 from .matrix_baseline import matrix_functions
 
-from .emit import Entry, c_identifier, library_files, stale_files, write_atomic
+from .emit import Entry, c_identifier, library_files, stale_files
 from .ops import KINDS, count_ops, thesis_fk, thesis_jacobian
 
 __all__ = ["Entry", "KINDS", "TARGETS", "Target", "count_ops", "count_records", "default_out",
@@ -208,14 +208,21 @@ def resolve_targets(name: str) -> list[Target]:
     robot = models.robot_path(name)
     if robot is not None:
         return robot_targets(models.load_robot(robot))
+    if name in models.model_names()["dual arms"]:      # a shipped robot's dual pair, test_dual
+        return [Target(name, lambda: _dual_library(models.load_dual(name)))]
     try:
         table = models.load_table(name)
     except InputError:
         if str(name).lower().endswith((".yaml", ".yml", ".urdf")) or os.path.exists(str(name)):
             raise
-        raise InputError(f"unknown code-generation target {name!r} (known: {', '.join(TARGETS)}; shipped "
-                         f"robots: {', '.join(models.robot_files())}; or a robot file / screw-table .yaml)") from None
+        raise models.unknown_model(name, hands=[t for t in TARGETS if t not in _library_names()]) from None
     return [chain_target(table.name, lambda: table)]
+
+
+def _library_names() -> set:
+    """Every chain and dual-arm name the loaders know (the rest of :data:`TARGETS` are hands)."""
+    names = models.model_names()
+    return set(names["chains"]) | set(names["dual arms"])
 
 
 def _resolve(name) -> Target:
@@ -258,25 +265,25 @@ def generate(names=None, out: str | None = None, check: bool = False, say=print)
         for target in targets:
             check_replaceable(os.path.join(out, c_identifier(target.name)), "generated folder",
                               marker="manifest.json")
-    for target in targets:
+    built = {}
+    for target in targets:   # every library in memory first: a bad one fails before anything is written
         files = build_library(target)
         folder = os.path.join(out, c_identifier(target.name))
-        if check:
-            bad = stale_files(folder, files)
-            if bad:
-                status = 1
-                say(f"{folder}: stale: {', '.join(bad)}")
-                for note in (casadi_version_note(folder), cycle.osqp_version_note(folder)):
-                    if note:
-                        say(f"{folder}: {note}")
-            else:
-                say(f"{folder}: up to date ({len(files)} files)")
+        if not check:
+            built[c_identifier(target.name)] = files
             continue
-        # complete-or-nothing: the library is built in a sibling .tmp- folder and renamed in
-        with atomic_folder(folder, "generated folder", marker="manifest.json") as tmp:
-            for fname, data in sorted(files.items()):
-                write_atomic(os.path.join(tmp, fname), data)
-        say(f"wrote {folder} ({len(files)} files)")
+        bad = stale_files(folder, files)
+        if bad:
+            status = 1
+            say(f"{folder}: stale: {', '.join(bad)}")
+            for note in (casadi_version_note(folder), cycle.osqp_version_note(folder)):
+                if note:
+                    say(f"{folder}: {note}")
+        else:
+            say(f"{folder}: up to date ({len(files)} files)")
+    if built:   # one set: every folder written under a temporary name, then all swapped in (locked)
+        for folder in write_folder_set(out, built, "generated folder", marker="manifest.json"):
+            say(f"wrote {folder} ({len(built[os.path.basename(folder)])} files)")
     return status
 
 

@@ -20,7 +20,8 @@ from screwdq.errors import InputError
 
 from .chain_model import ChainModel
 from .dual_arm import DualArmModel, dual_arm
-from .robot_file import Robot, RobotFile, is_robot_file, read_robot_file
+from .input_file import check_regular
+from .robot_file import Robot, RobotFile, is_robot_file, read_robot_file, resolve_urdf
 from .screw_table import ScrewTable, read_table
 from .urdf_import import table_from_urdf
 
@@ -106,6 +107,14 @@ def model_names() -> dict[str, list[str]]:
             "dual arms": list(_shipped_duals()) + ["test_dual"]}
 
 
+def unknown_model(name, hands=(), files: str = "a robot file or a screw-table .yaml") -> InputError:
+    """The one wording of an unknown ``--model`` for every command: every accepted name by kind
+    (:func:`model_names`, then ``hands``) and the kinds of file the command takes."""
+    kinds = {**model_names(), **({"hands": list(hands)} if hands else {})}
+    return InputError(f"unknown model {str(name)!r}; accepted: "
+                      + "; ".join(f"{k} {', '.join(v)}" for k, v in kinds.items()) + f"; or {files}")
+
+
 @lru_cache(maxsize=None)
 def builtin_table(name: str) -> ScrewTable:
     """Screw table of a built-in chain (a shipped robot's arm or ``test_chain``), derived from its URDF."""
@@ -122,7 +131,11 @@ def builtin_table(name: str) -> ScrewTable:
 def load_table(name_or_path: str, base: str | None = None, tip: str | None = None) -> ScrewTable:
     """Screw table from a built-in name, a ``.yaml``/``.yml`` table or a ``.urdf``."""
     name_or_path = str(name_or_path)
+    if name_or_path.startswith("erd:"):        # inside example-robot-data's robots/ folder
+        name_or_path = resolve_urdf(name_or_path, os.getcwd(), "model")
     low = name_or_path.lower()
+    if low.endswith((".urdf", ".yaml", ".yml")) and not os.path.lexists(name_or_path):
+        raise InputError(f"no such file: {name_or_path}")
     if low.endswith(".urdf"):
         if not base or not tip:
             raise InputError(f"loading {name_or_path} needs base and tip links (e.g. --base LINK --tip LINK)")
@@ -130,10 +143,12 @@ def load_table(name_or_path: str, base: str | None = None, tip: str | None = Non
     if low.endswith((".yaml", ".yml")):
         if base or tip:
             raise InputError("base/tip apply to URDF files, not to screw tables")
+        check_regular(name_or_path, "model file")
         if is_robot_file(name_or_path):
             spec = read_robot_file(name_or_path)
             raise InputError(f"{name_or_path} is a robot file with arms "
-                             f"{', '.join(a.name for a in spec.arms)}: load it with load_robot()")
+                             f"{', '.join(a.name for a in spec.arms)}: name one (load(path, arm=NAME), "
+                             "or the chain <robot>_<arm>), or use load_robot()")
         return read_table(name_or_path)
     if name_or_path in _chain_names():
         if base or tip:
@@ -146,8 +161,10 @@ def load_table(name_or_path: str, base: str | None = None, tip: str | None = Non
 
 
 def load(name_or_path, base: str | None = None, tip: str | None = None,
-         backend: str = "casadi") -> ChainModel:
-    """A :class:`ChainModel` from a built-in name, a screw-table YAML, or a URDF + base/tip.
+         backend: str = "casadi", arm: str | None = None) -> ChainModel:
+    """A :class:`ChainModel` from a built-in name, a screw-table YAML, a URDF + base/tip
+    (``erd:<path>`` = inside example-robot-data's robots/), or one ``arm`` of a robot file
+    (a path or a shipped robot's name; ``arm`` may be left out when the file has one arm).
 
     Evaluated by CasADi; the generated C (``backend="c"``) lives in a higher layer:
     ``screwdq.load(name, backend="c")``.
@@ -157,15 +174,33 @@ def load(name_or_path, base: str | None = None, tip: str | None = None,
                          'screwdq.load(name_or_path, base, tip, backend="c")')
     if backend != "casadi":
         raise InputError(f"unknown backend {backend!r} (expected 'casadi'; 'c' through screwdq.load)")
+    robot = robot_path(name_or_path) if arm is not None or not str(name_or_path).startswith("erd:") else None
+    if robot is not None:
+        if base or tip:
+            raise InputError(f"{name_or_path} is a robot file: its arms name their base and tip; pass arm=")
+        spec = load_robot(robot).spec
+        if arm is None and len(spec.arms) != 1:
+            raise InputError(f"{name_or_path} is a robot file with arms {', '.join(a.name for a in spec.arms)}: "
+                             "name one with arm=NAME (or load_dual for its dual pair)")
+        return ChainModel(load_robot(robot).table(spec.arm(arm or spec.arms[0].name).name))
+    if arm is not None:
+        raise InputError(f"arm= applies to robot files; {name_or_path!r} is not one")
     return ChainModel(load_table(name_or_path, base, tip))
 
 
 def load_dual(name: str, sticks=None) -> DualArmModel:
-    """A built-in :class:`DualArmModel`: ``<robot>_dual`` of a shipped robot file, or ``test_dual``.
+    """A :class:`DualArmModel`: ``<robot>_dual`` of a shipped robot file, ``test_dual``, or the
+    ``dual:`` pair of a robot file (its path, or a shipped robot's name).
 
     ``baxter_dual``: reference = right arm, tool = left arm, both from Baxter's base.
     """
     duals = _shipped_duals()
+    robot = robot_path(name) if name not in duals and name != "test_dual" else None
+    if robot is not None:                      # a robot file (or a shipped robot's name): its dual pair
+        r = load_robot(robot)
+        if r.dual is None:
+            raise InputError(f"{name} has no dual: section (arms {', '.join(a.name for a in r.spec.arms)})")
+        return DualArmModel(r.dual.ref, r.dual.tool, r.dual.sticks if sticks is None else sticks, name=r.dual.name)
     if name in duals:
         d = load_robot(duals[name]).dual     # a fresh model: sticks are per-model state
         return DualArmModel(d.ref, d.tool, d.sticks if sticks is None else sticks, name=d.name)

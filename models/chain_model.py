@@ -42,6 +42,25 @@ FUNCTIONS = {
 }
 
 
+def real_array(x, owner: str, what: str = "q") -> np.ndarray:
+    """``x`` as a float array; InputError for anything that is not real numbers — also complex
+    numbers, whose imaginary part numpy would drop with only a warning.
+
+    >>> real_array([1j], "arm")
+    Traceback (most recent call last):
+    ...
+    screwdq.errors.InputError: arm: q must be real numbers, got complex values
+    """
+    try:
+        complex_ = np.iscomplexobj(x)
+        a = None if complex_ else np.asarray(x, dtype=float)
+    except (TypeError, ValueError, OverflowError):
+        raise InputError(f"{owner}: {what} must be numbers") from None
+    if complex_:
+        raise InputError(f"{owner}: {what} must be real numbers, got complex values")
+    return a
+
+
 def check_vector(x, n: int, owner: str, what: str = "q", detail: str = "") -> np.ndarray:
     """``x`` as a float (n,) array, or a one-line InputError ``owner: what …`` (not numbers,
     a wrong length — ``detail`` says what the n entries are — or NaN/Inf).
@@ -53,10 +72,7 @@ def check_vector(x, n: int, owner: str, what: str = "q", detail: str = "") -> np
     ...
     screwdq.errors.InputError: arm: dq must have 3 entries (2 + 1), got shape (2,)
     """
-    try:
-        a = np.asarray(x, dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(f"{owner}: {what} must be numbers") from None
+    a = real_array(x, owner, what)
     if a.ndim != 1 or a.shape[0] != n:
         raise InputError(f"{owner}: {what} must have {n} entries{detail}, got shape {a.shape}")
     if not np.all(np.isfinite(a)):
@@ -76,10 +92,7 @@ def check_rows(x, n: int, owner: str, what: str = "q", detail: str = "", finite:
     ...
     screwdq.errors.InputError: arm: q must have 2 entries (or be an (N, 2) batch), got shape (1, 3)
     """
-    try:
-        a = np.asarray(x, dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(f"{owner}: {what} must be numbers") from None
+    a = real_array(x, owner, what)
     if a.ndim != 2:
         return check_vector(a, n, owner, what, detail)
     if a.shape[1] != n:

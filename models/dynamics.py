@@ -32,6 +32,8 @@ inertias — the reference formulation.
 """
 from __future__ import annotations
 
+import os
+
 from functools import cached_property
 
 import casadi as ca
@@ -85,11 +87,12 @@ def chain_dynamics(table) -> ChainDynamics:
 
 def has_inertias(table) -> bool:
     """True when the chain has link inertias (an ``inertias`` section, or a URDF with masses)."""
-    try:
-        dyn = chain_dynamics(table)
-    except InputError:
-        return False
-    return any(li.mass > 0 for li in dyn.inertias)
+    if table.extra.get("dynamics") is None:   # no section: the source URDF, if there is one
+        src = table.source or ""
+        if not (src.lower().endswith(".urdf") and os.path.exists(src)):
+            return False
+    # a bad mass or inertia is an error here, never a silent "no dynamics"
+    return any(li.mass > 0 for li in chain_dynamics(table).inertias)
 
 
 class DynamicsModel:

@@ -28,9 +28,10 @@ import pinocchio as pin
 
 from screwdq.errors import InputError
 
+from .physical import check_body, check_urdf_inertials, inertia_matrix
 from .screw_table import _number, check_keys
 from .screw_table import _vector as _finite  # one validator for every numeric field
-from .urdf_import import frame_id, load_pinocchio_model
+from .urdf_import import frame_id, load_pinocchio_model, urdf_root
 
 #: Keys of one entry of a screw table's ``inertias`` list.
 INERTIA_KEYS = ("mass", "com", "inertia")
@@ -93,6 +94,7 @@ def make_link_inertia(mass, com, inertia, what: str = "link") -> LinkInertia:
         raise InputError(f"{what} mass is negative ({m})")
     c = _finite(com, 3, f"{what} com")
     J = _finite(inertia, 6, f"{what} inertia")
+    check_body(m, inertia_matrix(*J), what)          # a body: PSD, triangle inequality
     return LinkInertia(m, tuple(c), tuple(J))
 
 
@@ -133,6 +135,9 @@ def dynamics_from_urdf(urdf_path: str, base: str, joint_names) -> ChainDynamics:
         if not model.existJointName(name):
             raise InputError(f"joint {name!r} not in {urdf_path}")
         jids.append(model.getJointId(name))
+    moved = {j for jid in jids for j in model.subtrees[jid]}   # every body the chain's joints move
+    check_urdf_inertials(urdf_path, [f.name for f in model.frames if str(f.type) == "BODY" and f.parentJoint in moved],
+                         urdf_root(urdf_path))
     links = []
     for k, jid in enumerate(jids):
         nxt = set(model.subtrees[jids[k + 1]]) if k + 1 < len(jids) else set()

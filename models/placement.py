@@ -57,7 +57,7 @@ def make_placement(position=(0.0, 0.0, 0.0), quaternion_wxyz=(1.0, 0.0, 0.0, 0.0
     try:
         t = np.asarray(position, dtype=float).reshape(-1)
         q = np.asarray(quaternion_wxyz, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):   # OverflowError: an int beyond any float
         raise InputError(f"{what}: position and quaternion_wxyz must be numbers") from None
     if t.shape != (3,) or q.shape != (4,):
         raise InputError(f"{what}: position needs 3 numbers and quaternion_wxyz 4, "

@@ -188,7 +188,10 @@ def _number(value, what, allow_inf: bool = False) -> float:
     """One real number, finite (or ±inf when ``allow_inf``), |x| ≤ :data:`MAX_MAGNITUDE`."""
     if not _is_number(value):
         raise InputError(f"{what} must be a number, got {_short(value)}")
-    v = float(value)
+    try:
+        v = float(value)
+    except OverflowError:   # an int beyond any float
+        raise InputError(f"{what} is an integer beyond any float ({len(str(abs(int(value))))} digits)") from None
     if math.isnan(v) or (math.isinf(v) and not allow_inf):
         raise InputError(f"{what} is {v} (NaN/Inf not allowed)")
     if math.isfinite(v) and abs(v) > MAX_MAGNITUDE:
@@ -209,7 +212,10 @@ def _vector(value, length, what) -> np.ndarray:
     for k, x in enumerate(items):
         if not _is_number(x):
             raise InputError(f"{what} entry {k} must be a number, got {_short(x)}")
-    v = np.array([float(x) for x in items])
+    try:
+        v = np.array([float(x) for x in items])
+    except OverflowError:   # an int beyond any float
+        raise InputError(f"{what} has an integer beyond any float") from None
     if not np.all(np.isfinite(v)):
         raise InputError(f"{what} contains NaN or Inf: {v.tolist()}")
     if np.max(np.abs(v)) > MAX_MAGNITUDE:

@@ -16,6 +16,7 @@ import numpy as np
 
 from screwdq.errors import InputError
 
+from .input_file import read_input
 from .screw_table import MAX_MAGNITUDE, MAX_NAME, ScrewTable, make_joint, make_table
 
 
@@ -43,15 +44,24 @@ def baxter_urdf() -> str:
     return path
 
 
-def _urdf_root(urdf_path: str):
+#: Largest URDF read (the largest of example-robot-data is ~0.2 MB).
+MAX_URDF_BYTES = 8 * 1024 * 1024
+#: Most links of a URDF: Pinocchio's parser takes time quadratic in the links (40 000 fixed
+#: links: ~40 s) …
+MAX_URDF_LINKS = 5000
+#: … and recurses per level (a chain of 5000 links crashes it).
+MAX_URDF_DEPTH = 1000
+
+
+def urdf_root(urdf_path: str):
+    """The ``<robot>`` element of a URDF: a regular file of at most :data:`MAX_URDF_BYTES`."""
     import xml.etree.ElementTree as ET
 
+    raw = read_input(urdf_path, "URDF", MAX_URDF_BYTES)
     try:
-        root = ET.parse(urdf_path).getroot()
+        root = ET.fromstring(raw)
     except ET.ParseError as exc:
         raise InputError(f"malformed URDF {urdf_path}: {exc}") from None
-    except OSError as exc:
-        raise InputError(f"cannot read URDF {urdf_path}: {exc.strerror or exc}") from None
     if root.tag != "robot":
         raise InputError(f"{urdf_path} is not a URDF (root element <{root.tag}>, expected <robot>)")
     return root
@@ -64,10 +74,12 @@ def check_urdf_tree(urdf_path: str) -> None:
     also a loop that is not connected to the root (Pinocchio would silently drop it
     and its links would later be "unknown").
     """
-    root = _urdf_root(urdf_path)
+    root = urdf_root(urdf_path)
     links = [l.get("name") for l in root.findall("link")]
     if not links:
         raise InputError(f"URDF {urdf_path} defines no links")
+    if len(links) > MAX_URDF_LINKS:
+        raise InputError(f"URDF {urdf_path} has {len(links)} links, more than {MAX_URDF_LINKS}; refused")
     known = set(links)
     parents: dict[str, str] = {}
     for j in root.findall("joint"):
@@ -90,11 +102,15 @@ def check_urdf_tree(urdf_path: str) -> None:
     children: dict[str, list[str]] = {}
     for c, p in parents.items():
         children.setdefault(p, []).append(c)
-    reached, todo = {roots[0]}, [roots[0]]
+    reached, todo = {roots[0]: 0}, [roots[0]]
     while todo:
-        for c in children.get(todo.pop(), []):
+        p = todo.pop()
+        for c in children.get(p, []):
             if c not in reached:
-                reached.add(c)
+                reached[c] = reached[p] + 1
+                if reached[c] > MAX_URDF_DEPTH:
+                    raise InputError(f"URDF {urdf_path}: link {c!r} is more than {MAX_URDF_DEPTH} joints "
+                                     f"below the root; refused")
                 todo.append(c)
     cut = [l for l in links if l not in reached]
     if cut:  # every link has one parent, so what the root does not reach hangs in a cycle
@@ -106,7 +122,7 @@ def check_urdf_tree(urdf_path: str) -> None:
 def mimic_joints(urdf_path: str) -> dict[str, str]:
     """``{joint: the joint it mimics}`` of every ``<mimic>`` joint of a URDF."""
     out = {}
-    for j in _urdf_root(urdf_path).findall("joint"):
+    for j in urdf_root(urdf_path).findall("joint"):
         m = j.find("mimic")
         if m is not None:
             out[j.get("name")] = m.get("joint")
@@ -146,9 +162,9 @@ def load_pinocchio_model(urdf_path: str):
     """Parse a URDF with Pinocchio; a one-line InputError for every failure."""
     import pinocchio as pin
 
-    if not os.path.isfile(urdf_path):
+    if not os.path.exists(urdf_path):
         raise InputError(f"URDF not found: {urdf_path}")
-    check_urdf_tree(urdf_path)
+    check_urdf_tree(urdf_path)          # also: a regular file, bounded size, links and depth
     try:
         model, _ = _parse_quietly(pin.buildModelFromUrdf, urdf_path)
         return model
@@ -250,5 +266,7 @@ def table_from_urdf(urdf_path: str, base: str, tip: str, name: str | None = None
 
 
 def list_urdfs() -> list[str]:
-    """Every URDF shipped by example-robot-data (for the 'any serial chain loads' checks)."""
-    return sorted(glob.glob(os.path.join(example_robot_data_dir(), "*", "urdf", "*.urdf")))
+    """Every URDF shipped by example-robot-data, under ``<robot>/urdf/`` or ``<robot>/robots/``
+    (Kinova, TIAGo, TALOS keep theirs in ``robots/``)."""
+    root = example_robot_data_dir()
+    return sorted({p for sub in ("urdf", "robots") for p in glob.glob(os.path.join(root, "*", sub, "*.urdf"))})

@@ -15,9 +15,13 @@ Every failure â€” unreadable file, not UTF-8, malformed YAML, a bound exceeded â
 """
 from __future__ import annotations
 
+import re
+
 import yaml
 
 from screwdq.errors import InputError
+
+from .input_file import read_input
 
 MAX_BYTES = 8 * 1024 * 1024
 """Largest file read (8 MiB; a 50-joint table with dynamics is ~10 kB)."""
@@ -28,7 +32,46 @@ MAX_NODES = 2_000_000
 MAX_DEPTH = 64
 """Deepest nesting of sequences/mappings."""
 
-_Loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+_FLOAT_FLOOR = 1.7976931348623157e308   # the largest float: an integer beyond it is no number we can use
+
+
+class _Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
+    """Safe loading, stricter than PyYAML's: a key given twice in one mapping is an error (PyYAML
+    keeps the last), an integer beyond any float is an error (``float()`` would overflow later),
+    and ``1.0e6``/``1e6`` (no exponent sign; YAML 1.2's floats) are numbers, not strings."""
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            seen = {}
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    if key in seen:
+                        raise yaml.constructor.ConstructorError(
+                            None, None, f"duplicate key {key!r} (first at line {seen[key] + 1})",
+                            key_node.start_mark)
+                    seen[key] = key_node.start_mark.line
+                except TypeError:   # an unhashable key: PyYAML's own error follows
+                    break
+        return super().construct_mapping(node, deep)
+
+    def construct_yaml_int(self, node):
+        value = super().construct_yaml_int(node)
+        if abs(value) > _FLOAT_FLOOR:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"integer of {len(str(abs(value)))} digits is beyond any float", node.start_mark)
+        return value
+
+
+_Loader.add_constructor("tag:yaml.org,2002:int", _Loader.construct_yaml_int)
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^(?:[-+]?[0-9][0-9_]*\.[0-9_]*(?:[eE][-+]?[0-9]+)?"
+               r"|[-+]?\.[0-9][0-9_]*(?:[eE][-+]?[0-9]+)?"
+               r"|[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+)$"),
+    list("-+0123456789."))
 
 
 def _prescan(text: str, label: str) -> int:
@@ -107,13 +150,7 @@ def load_yaml(path: str, what: str = "YAML file") -> object:
     An empty file gives ``None``.  Raises :class:`~screwdq.errors.InputError`.
     """
     label = f"{what} {path}"
-    try:
-        with open(path, "rb") as fh:
-            raw = fh.read(MAX_BYTES + 1)
-    except OSError as exc:
-        raise InputError(f"cannot read {label}: {exc.strerror or exc}") from None
-    if len(raw) > MAX_BYTES:
-        raise InputError(f"{label} is larger than {MAX_BYTES // (1024 * 1024)} MiB; refused")
+    raw = read_input(path, what, MAX_BYTES)   # a regular file of at most 8 MiB; never blocks
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError:

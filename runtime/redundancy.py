@@ -118,6 +118,8 @@ class RedundancySolver:
         else:
             self._solver.update(Px=Px, q=c, l=lo, u=hi)
         res = self._solver.solve(raise_error=False)
+        if res.info.status_val == osqp.SolverStatus.OSQP_SIGINT:
+            raise KeyboardInterrupt   # OSQP's solve catches Ctrl-C itself and returns: pass it on
         if res.info.status not in ("solved", "solved inaccurate") or res.x is None \
                 or not np.all(np.isfinite(res.x)):
             return Solution(np.clip(dls, lo, hi), True, f"OSQP status: {res.info.status}", 0, res.info.iter)

@@ -9,11 +9,16 @@ from screwdq.atomic import write_atomic
 from screwdq.errors import InputError
 
 
+#: Most configurations per check ``verify --samples`` takes (100 times the default; a
+#: million samples of every check would run for hours).
+MAX_SAMPLES = 100_000
+
+
 def _cmd_verify(args) -> int:
     from screwdq.verify.run import DEFAULT_MODELS, main
 
-    if args.samples < 1:
-        raise InputError(f"--samples must be at least 1, got {args.samples}")
+    if not 1 <= args.samples <= MAX_SAMPLES:
+        raise InputError(f"--samples must be between 1 and {MAX_SAMPLES}, got {args.samples}")
     if (args.base or args.tip) and not (args.model or "").lower().endswith(".urdf"):
         raise InputError("--base/--tip apply to a URDF given with --model FILE.urdf")
     if (args.model or "").lower().endswith(".urdf") and not (args.base and args.tip):
@@ -25,11 +30,11 @@ def _cmd_verify(args) -> int:
 
 def _urdf_links_hint(path: str) -> str:
     """`` (root link …; leaf links …)`` of a URDF file, read as plain XML; ``""`` if it cannot be read."""
-    import xml.etree.ElementTree as ET
+    from screwdq.models.urdf_import import urdf_root
 
     try:
-        root = ET.parse(path).getroot()
-    except (OSError, ET.ParseError):
+        root = urdf_root(path)
+    except InputError:
         return ""
     links = [e.get("name") for e in root.findall("link") if e.get("name")]
     parents = {j.find("parent").get("link") for j in root.findall("joint") if j.find("parent") is not None}
@@ -182,7 +187,8 @@ def build_parser() -> argparse.ArgumentParser:
                    "or ar10 (default: baxter, test_chain, test_dual, ar10)")
     v.add_argument("--base", metavar="LINK", help="base link, with --model FILE.urdf")
     v.add_argument("--tip", metavar="LINK", help="tip link, with --model FILE.urdf")
-    v.add_argument("--samples", type=int, default=1000, help="configurations per check (default 1000)")
+    v.add_argument("--samples", type=int, default=1000,
+                   help=f"configurations per check (default 1000, at most {MAX_SAMPLES})")
     v.add_argument("--json", metavar="FILE", help="write the machine-readable report here")
     v.set_defaults(func=_cmd_verify)
 
@@ -274,9 +280,27 @@ def check_output(path: str, what: str, folder: bool) -> None:
         raise InputError(f"{what} {path}: cannot create anything in {p} ({exc.strerror or exc})") from None
 
 
+def parse_args(argv=None) -> argparse.Namespace:
+    """The parsed command line; an unknown option is reported with the sub-command's usage."""
+    parser = build_parser()
+    args, extra = parser.parse_known_args(argv)
+    if extra:
+        sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+        sub.choices[args.command].error(f"unrecognized arguments: {' '.join(extra)}")
+    return args
+
+
+def check_values(args) -> None:
+    """InputError for an option given as an empty string (``--out ''`` would mean the default)."""
+    for key, value in vars(args).items():
+        if isinstance(value, str) and not value.strip() and key not in ("erd",):
+            raise InputError(f"--{key.replace('_', '-')} is empty")
+
+
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
     try:
+        args = parse_args(argv)
+        check_values(args)
         for name, folder in OUTPUTS.get(args.command, []):
             if getattr(args, name, None):
                 check_output(getattr(args, name), f"--{name}", folder)
@@ -286,6 +310,10 @@ def main(argv=None) -> int:
     except InputError as exc:
         print(f"screwdq: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        # Ctrl-C: every output is complete or absent (screwdq.atomic); one line, 128 + SIGINT
+        print("screwdq: interrupted", file=sys.stderr)
+        return 130
     except BrokenPipeError:
         # `screwdq count --json | head`: the reader left; stop quietly like any Unix filter
         # (128 + SIGPIPE), and point stdout at /dev/null so the exit-time flush is silent.

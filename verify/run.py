@@ -66,10 +66,8 @@ def plan(model_names, base: str | None = None, tip: str | None = None) -> Verify
             except InputError as exc:
                 if not str(exc).startswith("unknown model"):
                     raise
-                kinds = {**models.model_names(), "hands": list(HANDS)}
-                raise InputError(f"unknown model {name!r}; accepted: " + "; ".join(
-                    f"{k} {', '.join(v)}" for k, v in kinds.items()) + "; or a robot file, a screw-table "
-                    ".yaml, or a .urdf with --base/--tip") from None
+                raise models.unknown_model(name, HANDS, "a robot file, a screw-table .yaml, or a .urdf "
+                                                        "with --base/--tip") from None
     return p
 
 
