@@ -8,7 +8,8 @@ so in the source tree it would not see a single subpackage.  This script lays th
 package out as the wheel does (every package of ``[tool.setuptools] packages``,
 its ``.py`` files copied from its ``package-dir`` folder) in a temporary folder
 and runs ``lint-imports`` there, first on the search path.  Extra arguments go
-to ``lint-imports`` (e.g. ``--verbose``).  Exit status: that of ``lint-imports``.
+to ``lint-imports`` (e.g. ``--verbose``).  Exit status: that of ``lint-imports``; 2 with one
+line when ``lint-imports`` is not installed.
 """
 from __future__ import annotations
 
@@ -59,6 +60,11 @@ def package_tree(dest: str) -> list[str]:
 
 
 def main(argv: list[str]) -> int:
+    exe = shutil.which("lint-imports")
+    if exe is None:
+        print("lint-imports: not found on PATH (it comes with import-linter: pip install -e \".[dev]\")",
+              file=sys.stderr)
+        return 2
     with tempfile.TemporaryDirectory(prefix="screwdq-lint-imports-") as tree:
         try:
             n = len(package_tree(tree))
@@ -68,7 +74,6 @@ def main(argv: list[str]) -> int:
         print(f"lint-imports on {n} modules laid out as installed ({tree})", flush=True)
         env = dict(os.environ)
         env["PYTHONPATH"] = os.pathsep.join([tree] + [p for p in [env.get("PYTHONPATH")] if p])
-        exe = shutil.which("lint-imports") or "lint-imports"
         return subprocess.run([exe, "--config", PYPROJECT, "--no-cache", *argv], cwd=tree, env=env).returncode
 
 

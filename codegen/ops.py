@@ -94,12 +94,13 @@ def format_counts(records: list[dict]) -> str:
     if ns:
         lines.append(f"thesis scope (x0 = 1): FK and FK+J at or below Table 2.1 for every n: "
                      f"{'yes' if ok else 'NO'}")
-    lines += ["", f"{'model':<14} {'mode':<12} {'function':<32} {'n':>2} {'mul':>5} {'add':>5} "
+    own = [r for r in records if not r["model"].startswith("generic_n")]
+    # columns as wide as their longest entry: long model or function names keep the table aligned
+    mw, fw, ow = (max([w] + [len(str(r[k])) for r in own]) for k, w in (("model", 14), ("function", 32), ("mode", 12)))
+    lines += ["", f"{'model':<{mw}} {'mode':<{ow}} {'function':<{fw}} {'n':>2} {'mul':>5} {'add':>5} "
                   f"{'trig':>4} {'sqrt':>4} {'other':>5}"]
-    for r in records:
-        if r["model"].startswith("generic_n"):
-            continue
-        lines.append(f"{r['model']:<14} {r['mode']:<12} {r['function']:<32} {r['n']:>2} {r['mul']:>5} "
+    for r in own:
+        lines.append(f"{r['model']:<{mw}} {r['mode']:<{ow}} {r['function']:<{fw}} {r['n']:>2} {r['mul']:>5} "
                      f"{r['add']:>5} {r['trig']:>4} {r['sqrt']:>4} {r['other']:>5}")
     for r in records:
         if r["function"] == "fk_jacobian" and r["mode"] == "specialised" and not r["model"].startswith("generic_n"):

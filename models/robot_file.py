@@ -200,6 +200,10 @@ def robot_from_dict(data, path: str) -> RobotFile:
                 raise InputError(f"{label}: dual.{role} {d[role]!r} is not an arm (arms: {', '.join(names)})")
         if d["reference"] == d["tool"]:
             raise InputError(f"{label}: dual.reference and dual.tool are the same arm {d['reference']!r}")
+        ra, ta = (next(a for a in arms if a.name == d[r]) for r in ("reference", "tool"))
+        if (ra.urdf, ra.base, ra.tip, ra.placement) == (ta.urdf, ta.base, ta.tip, ta.placement):
+            raise InputError(f"{label}: dual arms {ra.name!r} and {ta.name!r} are the same chain (same URDF, "
+                             "base, tip and placement): a dual pair needs two arms")
         sticks = _keys(d.get("sticks") or {}, _STICK_KEYS, f"{label}: dual.sticks")
         dual = DualSpec(d["reference"], d["tool"],
                         _placement(sticks.get("reference"), f"{label}: dual.sticks.reference"),

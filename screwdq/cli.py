@@ -144,7 +144,7 @@ def _table_summary(m: dict) -> list[str]:
 
 
 def _cmd_bench(args) -> int:
-    from screwdq.verify.bench import format_table, run_bench
+    from screwdq.verify.bench import format_table, missed_targets, run_bench
     from screwdq.verify.run import write_json_atomic
 
     res = run_bench(quick=args.quick, say=lambda m: print(f"· {m}", file=sys.stderr), model=args.model)
@@ -154,6 +154,10 @@ def _cmd_bench(args) -> int:
                                       | {k: v for k, v in r.items()
                                          if k not in ("name", "ours_ns", "pinocchio_ns", "ratio")}
                                       for r in res["rows"]])
+    missed = missed_targets(res)
+    if args.check and missed:
+        print(f"bench targets missed: {', '.join(missed)}", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -230,6 +234,8 @@ def build_parser() -> argparse.ArgumentParser:
     b = sub.add_parser("bench", help="time the generated C against Pinocchio's C++ (one process, one run)")
     b.add_argument("--json", metavar="FILE", help="write records {name, ours_ns, pinocchio_ns, ratio}")
     b.add_argument("--quick", action="store_true", help="fewer repeats")
+    b.add_argument("--check", action="store_true",
+                   help="exit 1 when a row misses its target (without it the bench only reports)")
     b.add_argument("--model", help="a robot file or shipped robot: bench its first arm (and its dual arm) "
                    "against Pinocchio built from the same URDFs and placements (default baxter)")
     b.set_defaults(func=_cmd_bench)

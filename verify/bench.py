@@ -67,6 +67,21 @@ CYCLE_NOTE = ("whole CTS cycle on a cts-abs-translation-like task (0.2 m along z
               "the common case); *_active_ns: velocity bounds active, warm-started OSQP on both sides "
               "(mean ADMM iterations in *_active_iterations).")
 
+def best_of(rec: dict) -> dict:
+    """What a row's target is judged on: each side's best repeat (``ours_ns`` = ``ours_min_ns``,
+    ``ratio`` = ``pinocchio_min_ns / ours_min_ns``).  A loaded machine only adds time, and the
+    rows with a ratio target time the two sides in turns, repeat by repeat (``time_pair`` in the
+    harness; :func:`_interleaved` for the Python rows), so the best repeats of both sides are
+    taken under the same conditions; the medians stay in the table as measured."""
+    o, p = rec["ours_min_ns"], rec["pinocchio_min_ns"]
+    return {"ours_ns": o, "ratio": p / o}
+
+
+def missed_targets(res: dict) -> list[str]:
+    """Names of the rows whose target was missed (``screwdq bench --check`` exits 1 on any)."""
+    return [r["name"] for r in res["rows"] if "target_met" in r and not r["target_met"]]
+
+
 def check_tolerance(name: str) -> float:
     """Largest |ours − Pinocchio| allowed for a harness agreement check at the bench configuration:
     ``screwdq verify``'s tolerances (``DYN_TOL`` for RNEA and CRBA, ``PIN_TOL`` for poses and
@@ -382,8 +397,9 @@ def measure(model: str | None = None, generated: str | None = None, inner: int =
                 rec.update({"ops": c, "floor_ns": floor, "over_floor": o / floor})
             if name in TARGETS:
                 kind, val = TARGETS[name]
+                best = best_of(rec)
                 rec["target"] = f"{kind} {'>=' if kind == 'ratio' else '<'} {val:g}"
-                rec["target_met"] = bool(rec[kind] >= val if kind == "ratio" else rec[kind] < val)
+                rec["target_met"] = bool(best[kind] >= val if kind == "ratio" else best[kind] < val)
             rows.append(rec)
     for rec in rows:
         if rec["name"] == "cts_cycle" and "cts_cycle" in cycle:
@@ -394,7 +410,7 @@ def measure(model: str | None = None, generated: str | None = None, inner: int =
                         "ratio_active": pm / o, "ours_active_iterations": it_o, "pinocchio_active_iterations": it_p,
                         "t_interior_s": t_int, "t_active_s": t_act, "note": CYCLE_NOTE,
                         "target": f"ours_ns < {ns:g} and ratio >= {ratio:g}",
-                        "target_met": bool(rec["ours_ns"] < ns and rec["ratio"] >= ratio)})
+                        "target_met": bool(best_of(rec)["ours_ns"] < ns and best_of(rec)["ratio"] >= ratio)})
         if rec["name"] in matrix and p.matrix is not None:
             m, mmin, mmax = matrix[rec["name"]]
             rec.update({"matrix_ns": m, "matrix_min_ns": mmin, "matrix_max_ns": mmax,
@@ -519,6 +535,7 @@ def python_rows(model: str | None = None, quick: bool = False, c_rows=(), say=pr
     index = _timings(lambda: qs[next(it) & 63], calls, repeats)[0]   # the loop's own cost, taken off both
     ours, theirs, frame = [tuple(max(v - index, 1e-3) for v in t) for t in (ours, theirs, frame)]
     c_fk = next((r["ours_ns"] for r in c_rows if r["name"] == "fk"), None)
+    c_fk_best = next((r["ours_min_ns"] for r in c_rows if r["name"] == "fk"), None)
     rows.append({"name": "py_single_fk", "ours_ns": ours[0], "ours_min_ns": ours[1], "ours_max_ns": ours[2],
                  "pinocchio_ns": theirs[0], "pinocchio_min_ns": theirs[1], "pinocchio_max_ns": theirs[2],
                  "ratio": theirs[0] / ours[0], "pinocchio_frame_ns": frame[0], "library": arm.name,
@@ -526,10 +543,12 @@ def python_rows(model: str | None = None, quick: bool = False, c_rows=(), say=pr
                  "overhead_ns": ours[0] - c_fk if c_fk is not None else ours[0]})
     for r in rows:
         r["target"] = PY_TARGETS[r["name"]]
+        b = best_of(r)
         if r["name"] == "py_single_fk":
-            r["target_met"] = bool(r["ratio"] >= 0.5 and r["overhead_ns"] < 2000)
+            overhead = b["ours_ns"] - c_fk_best if c_fk_best is not None else b["ours_ns"]
+            r["target_met"] = bool(b["ratio"] >= 0.5 and overhead < 2000)
         else:
-            r["target_met"] = bool(r["ours_ns"] < 1e8 and r["ratio"] >= 4)
+            r["target_met"] = bool(b["ours_ns"] < 1e8 and b["ratio"] >= 4)
     return rows
 
 
@@ -539,22 +558,33 @@ def format_table(res: dict) -> str:
     if libs:
         lines.append(f"robot {res.get('robot', '?')}: " + ", ".join(
             f"{k} ({'generated/ copy' if v != 'in memory' else 'generated in memory'})" for k, v in libs.items()))
-    lines.append(f"{'row':<14} {'ours ns':>9} {'(min-max)':>17} {'pinocchio ns':>13} {'(min-max)':>17} "
-                 f"{'ratio':>6} {'floor ns':>9} {'x floor':>8} {'matrix ns':>10} {'mults ours/matrix':>17}  target")
+    head = ["row", "ours ns", "(min-max)", "pinocchio ns", "(min-max)", "ratio", "floor ns", "x floor",
+            "matrix ns", "mults ours/matrix", " target"]
+    table = []                           # (section line or None, cells)
     for r in res["rows"]:
-        if r.get("section") == "python" and not any(x.startswith("python, per call") for x in lines):
-            lines.append("python, per call (py_batch: the whole batch; ratio: Pinocchio's Python / ours):")
-        tgt = f"{r['target']}: {'met' if r['target_met'] else 'NOT met'}" if "target" in r else ""
-        floor = f"{r['floor_ns']:9.1f} {r['over_floor']:8.2f}" if "floor_ns" in r else f"{'':9} {'':8}"
-        mx = (f"{r['matrix_ns']:10.1f} {str(r['ops']['mul']) + '/' + str(r['matrix_ops']['mul']):>17}"
-              if "matrix_ns" in r and r.get("ops") and r.get("matrix_ops") else f"{'':10} {'':17}")
-        lines.append(f"{r['name']:<14} {r['ours_ns']:9.1f} {r['ours_min_ns']:8.1f}-{r['ours_max_ns']:<8.1f} "
-                     f"{r['pinocchio_ns']:13.1f} {r['pinocchio_min_ns']:8.1f}-{r['pinocchio_max_ns']:<8.1f} "
-                     f"{r['ratio']:6.2f} {floor} {mx}  {tgt}")
+        if r.get("section") == "python" and not any(x[0] for x in table):
+            table.append(("python, per call (py_batch: the whole batch; ratio: Pinocchio's Python / ours):", None))
+        tgt = f" {r['target']}: {'met' if r['target_met'] else 'NOT met'}" if "target" in r else ""
+        floor = [f"{r['floor_ns']:.1f}", f"{r['over_floor']:.2f}"] if "floor_ns" in r else ["", ""]
+        mx = ([f"{r['matrix_ns']:.1f}", f"{r['ops']['mul']}/{r['matrix_ops']['mul']}"]
+              if "matrix_ns" in r and r.get("ops") and r.get("matrix_ops") else ["", ""])
+        table.append((None, [r["name"], f"{r['ours_ns']:.1f}", f"{r['ours_min_ns']:.1f}-{r['ours_max_ns']:.1f}",
+                             f"{r['pinocchio_ns']:.1f}", f"{r['pinocchio_min_ns']:.1f}-{r['pinocchio_max_ns']:.1f}",
+                             f"{r['ratio']:.2f}", *floor, *mx, tgt]))
         if "ours_active_ns" in r:
-            lines.append(f"{'  bound active':<14} {r['ours_active_ns']:9.1f} {'':17} {r['pinocchio_active_ns']:13.1f} "
-                         f"{'':17} {r['ratio_active']:6.2f}  (OSQP on both sides, mean iterations "
-                         f"{r['ours_active_iterations']:.1f} / {r['pinocchio_active_iterations']:.1f})")
+            table.append((None, ["  bound active", f"{r['ours_active_ns']:.1f}", "", f"{r['pinocchio_active_ns']:.1f}",
+                                 "", f"{r['ratio_active']:.2f}", "", "", "", "",
+                                 f" (OSQP on both sides, mean iterations {r['ours_active_iterations']:.1f} / "
+                                 f"{r['pinocchio_active_iterations']:.1f})"]))
+    cells = [head] + [c for _, c in table if c is not None]
+    width = [max(len(c[k]) for c in cells) for k in range(len(head) - 1)]
+
+    def line(c):   # the name left-aligned, numbers right-aligned, the target text last
+        return " ".join([c[0].ljust(width[0])] + [v.rjust(w) for v, w in zip(c[1:-1], width[1:])]) + " " + c[-1]
+    lines.append(line(head))
+    lines += [text if c is None else line(c) for text, c in table]
+    lines.append("targets are judged on each side's best repeat (timed in turns); the columns are medians "
+                 "(min-max)")
     lines.append(f"scalar multiply-add rate {res['flops_per_ns']:.2f} flop/ns; sin+cos {res['sincos_ns']:.1f} ns")
     if res.get("checks"):
         lines.append("agreement with Pinocchio (max abs diff): "

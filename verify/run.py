@@ -128,10 +128,11 @@ def run_verify(model_names=DEFAULT_MODELS, samples: int = 1000, seed: int = 0, p
 def format_summary(report: dict) -> str:
     """A readable table: one line per check, then the errata findings."""
     w = max([46] + [len(c["name"]) for c in report["checks"]])
-    lines = [f"{'model':<13} {'check':<{w}} {'max error':>10} {'tol':>8}  result"]
+    mw = max([13] + [len(str(c["model"])) for c in report["checks"]])     # long model names keep the columns
+    lines = [f"{'model':<{mw}} {'check':<{w}} {'max error':>10} {'tol':>8}  result"]
     for c in report["checks"]:
         err = c["max_error"]
-        lines.append(f"{c['model']:<13} {c['name']:<{w}} {err:>10.2e} {c['tolerance']:>8.0e}  "
+        lines.append(f"{c['model']:<{mw}} {c['name']:<{w}} {err:>10.2e} {c['tolerance']:>8.0e}  "
                      f"{'pass' if c['passed'] else 'FAIL'}")
     for f in report["findings"]:
         where = f" ({f['model']})" if f.get("model") else ""

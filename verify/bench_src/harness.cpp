@@ -89,6 +89,28 @@ static Stats time_it(F&& f, int inner, int repeats) {
   return {t[t.size() / 2], t.front(), t.back()};
 }
 
+// Two timings taken in turns, repeat by repeat (ours, then Pinocchio's, then ours ...): a
+// load on the machine that comes and goes hits both sides alike; the targets are judged on
+// each side's best repeat (load only ever adds time).
+template <class F, class G>
+static void time_pair(F&& f, G&& g, int inner, int repeats, Stats& sf, Stats& sg) {
+  std::vector<double> a, b;
+  for (int i = 0; i < inner / 4 + 1; ++i) { f(i); g(i); }  // warm-up
+  for (int r = 0; r < repeats; ++r) {
+    auto t0 = std::chrono::steady_clock::now();
+    for (int i = 0; i < inner; ++i) f(i);
+    auto t1 = std::chrono::steady_clock::now();
+    for (int i = 0; i < inner; ++i) g(i);
+    auto t2 = std::chrono::steady_clock::now();
+    a.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count() / inner);
+    b.push_back(std::chrono::duration<double, std::nano>(t2 - t1).count() / inner);
+  }
+  std::sort(a.begin(), a.end());
+  std::sort(b.begin(), b.end());
+  sf = {a[a.size() / 2], a.front(), a.back()};
+  sg = {b[b.size() / 2], b.front(), b.back()};
+}
+
 static void row(const char* name, Stats ours, Stats pin) {
   std::printf("ROW %s %.3f %.3f %.3f %.3f %.3f %.3f\n", name, ours.median, ours.min, ours.max,
               pin.median, pin.min, pin.max);
@@ -355,11 +377,12 @@ int main(int argc, char** argv) {
   {
     Call c(ARM_WORK(fk_jacobian));
     c.arg[0] = qa.data(); c.res[0] = x.data(); c.res[1] = J.data();
-    Stats ours = time_it([&](int i) { sync(i); ARM_FN(fk_jacobian)(c.arg.data(), c.res.data(), c.iw.data(), c.w.data(), 0); g_sink += J[6 * NR - 1] + x[0]; }, inner, repeats);
-    Stats pin = time_it([&](int i) {
+    Stats ours, pin;
+    time_pair([&](int i) { sync(i); ARM_FN(fk_jacobian)(c.arg.data(), c.res.data(), c.iw.data(), c.w.data(), 0); g_sink += J[6 * NR - 1] + x[0]; },
+              [&](int i) {
       sync(i); pinocchio::computeJointJacobians(mr, dr, q); pinocchio::updateFramePlacement(mr, dr, fr);
       Jp.setZero(); pinocchio::getFrameJacobian(mr, dr, fr, pinocchio::WORLD, Jp); g_sink += Jp(5, NR - 1);
-    }, inner, repeats);
+    }, inner, repeats, ours, pin);
     row("fk_jacobian", ours, pin);
 #ifdef SDQ_HAVE_MATRIX
     std::vector<double> Rm(9), pm(3), Jm(6 * NR);
@@ -394,8 +417,9 @@ int main(int argc, char** argv) {
     c.arg[0] = qa.data(); c.arg[1] = dqa.data(); c.arg[2] = ta.data(); c.res[0] = tau.data();
     Call h(ARM_WORK(mass_matrix));
     h.arg[0] = qa.data(); h.res[0] = H.data();
-    Stats ours = time_it([&](int i) { sync(i); ARM_FN(rnea)(c.arg.data(), c.res.data(), c.iw.data(), c.w.data(), 0); g_sink += tau[0]; }, inner, repeats);
-    Stats pin = time_it([&](int i) { sync(i); pinocchio::rnea(mr, dr, q, v, a); g_sink += dr.tau[0]; }, inner, repeats);
+    Stats ours, pin;
+    time_pair([&](int i) { sync(i); ARM_FN(rnea)(c.arg.data(), c.res.data(), c.iw.data(), c.w.data(), 0); g_sink += tau[0]; },
+              [&](int i) { sync(i); pinocchio::rnea(mr, dr, q, v, a); g_sink += dr.tau[0]; }, inner, repeats, ours, pin);
     row("rnea", ours, pin);
     Stats ours_h = time_it([&](int i) { sync(i); ARM_FN(mass_matrix)(h.arg.data(), h.res.data(), h.iw.data(), h.w.data(), 0); g_sink += H[0]; }, inner, repeats);
     Stats pin_h = time_it([&](int i) { sync(i); pinocchio::crba(mr, dr, q); g_sink += dr.M(0, 0); }, inner, repeats);
@@ -658,8 +682,9 @@ int main(int argc, char** argv) {
         check("cts_cycle_decision", decide);
       }
       to_pin(R, xq.data(), qpr); to_pin(T, xq.data() + NR, qpt);
-      Stats ours = time_it([&](int i) { syncd(i); DUAL_FN(SDQ_CTS_CYCLE)(cyc.get(), t_int, xq.data(), &out); g_sink += out.dq[0] + out.q_cmd[NQ - 1]; }, inner, repeats);
-      Stats pin = time_it([&](int i) { syncd(i); g_sink += pin_cycle(t_int, pwork.get()) + qcmd[0] + qcmd[NQ - 1]; }, inner, repeats);
+      Stats ours, pin;
+      time_pair([&](int i) { syncd(i); DUAL_FN(SDQ_CTS_CYCLE)(cyc.get(), t_int, xq.data(), &out); g_sink += out.dq[0] + out.q_cmd[NQ - 1]; },
+                [&](int i) { syncd(i); g_sink += pin_cycle(t_int, pwork.get()) + qcmd[0] + qcmd[NQ - 1]; }, inner, repeats, ours, pin);
       row("cts_cycle", ours, pin);
       long it_ours = 0, it_pin = 0, n_ours = 0, n_pin = 0;
       Stats ours_a = time_it([&](int i) {
