@@ -8,6 +8,7 @@ import tempfile
 import numpy as np
 import pinocchio as pin
 import pytest
+from hypothesis import settings
 from hypothesis import strategies as st
 
 from screwdq.models.se3 import dq_to_se3, se3_to_dq  # noqa: F401  (re-exported)
@@ -19,6 +20,14 @@ def random_se3(rng: np.random.Generator, scale: float = 1.0) -> "pin.SE3":
     R = pin.Quaternion(q[0], q[1], q[2], q[3]).matrix()
     return pin.SE3(R, rng.normal(scale=scale, size=3))
 
+
+# Hypothesis: CI replays the same cases on every run (``derandomize``: examples drawn from a
+# seed fixed per test, no example database), so a red CI run is one anybody can reproduce; a
+# failure found anywhere is kept in its test as an explicit ``@example``.  Locally the default
+# profile keeps exploring new cases on every run (and remembers failures in .hypothesis/).
+settings.register_profile("ci", derandomize=True, database=None, print_blob=True)
+settings.register_profile("dev", print_blob=True)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE") or ("ci" if os.environ.get("CI") else "dev"))
 
 #: Environment variables pointed at this session's temporary folder (see pytest_configure).
 CACHE_VARIABLES = ("SCREWDQ_CACHE", "XDG_CACHE_HOME", "MPLCONFIGDIR")

@@ -224,7 +224,7 @@ def test_screw_table_source_is_relative_so_the_folder_can_move(tmp_path, capsys)
 
 
 # ---- property: corrupted robot files keep the promise (issue 16) --------------------------------
-from hypothesis import HealthCheck, event, given, settings  # noqa: E402
+from hypothesis import HealthCheck, event, example, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 from screwdq.models.urdf_import import table_from_urdf  # noqa: E402
@@ -280,8 +280,21 @@ def corrupted_robot(draw):
     return d, alias
 
 
+def _robot_with(path, value):
+    d = _good_robot()
+    node = d
+    for k in path[:-1]:
+        node = node[k]
+    node[path[-1]] = value
+    return d
+
+
 @settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(corrupted_robot())
+# found by this test (issue 24, 13a): the second arm's base is no link, after the first arm's
+# library was written -- --out was left behind
+@example((_robot_with(("arms", 1, "base"), "0"), False))
+@example((_robot_with(("arms", 1, "placement", "position"), [0.0, 10 ** 310, 0.0]), False))
 def test_property_corrupted_robot_files_keep_the_promise(tmp_path_factory, case):
     """exit 0 with placed arms that match Pinocchio, or exit 2 with one line and nothing written."""
     import contextlib
