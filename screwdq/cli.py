@@ -303,6 +303,17 @@ def check_values(args) -> None:
             raise InputError(f"--{key.replace('_', '-')} is empty")
 
 
+def _interrupted(exc: BaseException) -> bool:
+    """True when ``exc`` is, or was caused by, a KeyboardInterrupt."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
+
+
 def main(argv=None) -> int:
     try:
         args = parse_args(argv)
@@ -316,8 +327,11 @@ def main(argv=None) -> int:
     except InputError as exc:
         print(f"screwdq: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        # Ctrl-C: every output is complete or absent (screwdq.atomic); one line, 128 + SIGINT
+    except (KeyboardInterrupt, ImportError) as exc:
+        # Ctrl-C: every output is complete or absent (screwdq.atomic); one line, 128 + SIGINT.
+        # Ctrl-C while a C extension initialises arrives as "ImportError: initialization failed".
+        if not _interrupted(exc):
+            raise
         print("screwdq: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:

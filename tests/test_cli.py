@@ -92,3 +92,141 @@ def test_run_command(tmp_path):
                  ("run", "cts-rel-rotation", "--duration", "-2")):
         code, _, stderr = run(*args)
         assert code == 2 and "error" in stderr.strip().splitlines()[-1]
+
+
+# ---- issue 24: interrupts, empty and mistyped options, one wording, aligned tables ----------------
+import contextlib  # noqa: E402
+import io  # noqa: E402
+import signal  # noqa: E402
+import time  # noqa: E402
+
+import pytest  # noqa: E402
+
+
+def run_in_process(args):
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
+        try:
+            rc = main(args)
+        except SystemExit as exc:          # argparse's own errors
+            rc = exc.code
+    return rc, out.getvalue(), err.getvalue()
+
+
+@pytest.mark.parametrize("cmd", [
+    ["verify", "--model", "test_chain", "--samples", "100000", "--json", "{out}/v.json"],
+    ["run", "cts-abs-translation", "--duration", "8", "--out", "{out}/run"],
+])
+def test_ctrl_c_is_one_line_exit_130_and_nothing_written(tmp_path, cmd):
+    (tmp_path / "o").mkdir()
+    args = [a.format(out=tmp_path / "o") for a in cmd]
+    p = subprocess.Popen([sys.executable, "-m", "screwdq.cli", *args], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    time.sleep(6)                       # well inside the command's work (imports take ~2 s)
+    assert p.poll() is None, p.communicate()
+    t0 = time.monotonic()
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    print(f"stopped {time.monotonic() - t0:.2f} s after SIGINT")
+    assert p.returncode == 130, err[-3000:]
+    assert err.strip().splitlines() == ["screwdq: interrupted"], err
+    assert os.listdir(tmp_path / "o") == []              # no output, no .tmp- folder
+
+
+@pytest.mark.parametrize("args", [["generate", "--out", ""], ["run", "finger-ik", "--out", " "],
+                                  ["verify", "--json", ""], ["generate", "--model", ""], ["count", "--model", ""]])
+def test_an_empty_option_is_an_error(args, tmp_path, monkeypatch):
+    """``--out ''`` wrote into the source tree's generated/ (the default); ``--model ''`` meant all models."""
+    monkeypatch.chdir(tmp_path)
+    rc, _, err = run_in_process(args)
+    assert rc == 2 and err.strip().splitlines() == [f"screwdq: error: {args[-2]} is empty"], err
+    assert os.listdir(tmp_path) == []
+
+
+@pytest.mark.parametrize("n", ["0", "100001", "1000000000"])
+def test_samples_are_bounded(n):
+    rc, _, err = run_in_process(["verify", "--model", "test_chain", "--samples", n])
+    assert rc == 2 and "--samples must be between 1 and 100000" in err
+
+
+@pytest.mark.parametrize("args,sub", [(["verify", "--sampels", "3"], "verify"), (["count", "--jsn"], "count"),
+                                      (["generate", "--modle", "x"], "generate")])
+def test_a_mistyped_flag_prints_the_subcommands_usage(args, sub):
+    rc, _, err = run_in_process(args)
+    assert rc == 2
+    assert err.startswith(f"usage: screwdq {sub} ") and f"screwdq {sub}: error: unrecognized arguments" in err, err
+
+
+def test_count_generate_and_verify_word_an_unknown_model_alike():
+    msgs = [run_in_process([c, "--model", "no_such_robot"])[2].strip() for c in ("count", "generate", "verify")]
+    heads = [m.split("; or ")[0] for m in msgs]
+    assert all(m.startswith("screwdq: error: unknown model 'no_such_robot'; accepted: robots ") for m in msgs), msgs
+    assert heads[0] == heads[1] == heads[2], msgs
+    names = M.model_names()
+    for kind in ("robots", "chains", "dual arms"):
+        assert f"{kind} {', '.join(names[kind])};" in heads[0]
+
+
+def test_count_takes_every_dual_arm_verify_takes():
+    rc, out, err = run_in_process(["count", "--model", "test_dual"])
+    assert rc == 0, err
+    assert "test_dual" in out
+
+
+def test_a_missing_robot_file_is_not_called_a_screw_table(tmp_path):
+    for cmd in ("generate", "verify", "count"):
+        rc, _, err = run_in_process([cmd, "--model", str(tmp_path / "robot.yaml")])
+        assert rc == 2 and err.strip() == f"screwdq: error: no such file: {tmp_path / 'robot.yaml'}", err
+
+
+def test_count_table_keeps_its_columns_for_long_names():
+    from screwdq.codegen.ops import format_counts
+
+    recs = [{"model": m, "function": f, "mode": "specialised", "n": 7, "mul": 1, "add": 2, "trig": 3, "sqrt": 0,
+             "other": 1} for m, f in (("a_very_long_robot_name_right", "fk"), ("x", "fk"),
+                                      ("y", "cts_step_dq_as_printed_of_a_long_law_name"))]
+    lines = format_counts(recs).splitlines()
+    table = lines[lines.index(next(ln for ln in lines if ln.startswith("model"))):][:4]
+    assert len({len(ln) for ln in table}) == 1, table        # every row as wide as the header
+
+
+def test_bench_table_keeps_its_columns_for_long_names():
+    from screwdq.verify.bench import format_table
+
+    def row(name, o):
+        return {"name": name, "ours_ns": o, "ours_min_ns": o * 0.9, "ours_max_ns": o * 9, "pinocchio_ns": 3 * o,
+                "pinocchio_min_ns": 2 * o, "pinocchio_max_ns": 40 * o, "ratio": 3.0, "target": "ratio >= 2",
+                "target_met": True}
+    text = format_table({"rows": [row("fk", 100.0), row("py_batch_fk_jacobian_100k", 79351815.0)],
+                         "flops_per_ns": 9.0, "sincos_ns": 10.0})
+    lines = [ln for ln in text.splitlines() if ln.startswith(("row", "fk", "py_batch"))]
+    assert len({ln.index("ratio >= 2") for ln in lines[1:]}) == 1, lines
+    assert len({len(ln.split("ratio >= 2")[0]) for ln in lines[1:]}) == 1
+
+
+def test_bench_check_exits_1_on_a_missed_target_plain_bench_0(monkeypatch, tmp_path):
+    from screwdq.verify import bench
+
+    def fake(quick=False, say=print, generated=None, model=None):
+        rows = [{"name": "fk_jacobian", "ours_ns": 100.0, "ours_min_ns": 90.0, "ours_max_ns": 200.0,
+                 "pinocchio_ns": 200.0, "pinocchio_min_ns": 180.0, "pinocchio_max_ns": 300.0, "ratio": 2.0}]
+        for r in rows:
+            r["target"], r["target_met"] = "ratio >= 3", bench.best_of(r)["ratio"] >= 3
+        return {"rows": rows, "flops_per_ns": 9.0, "sincos_ns": 10.0}
+    monkeypatch.setattr(bench, "run_bench", fake)
+    assert run_in_process(["bench"])[0] == 0
+    rc, _, err = run_in_process(["bench", "--check"])
+    assert rc == 1 and "fk_jacobian" in err
+
+
+def test_best_of_takes_each_sides_best_repeat():
+    from screwdq.verify.bench import best_of
+    r = {"ours_ns": 150.0, "ours_min_ns": 100.0, "pinocchio_ns": 330.0, "pinocchio_min_ns": 310.0}
+    assert best_of(r) == {"ours_ns": 100.0, "ratio": 3.1}
+
+
+def test_lint_imports_script_without_lint_imports_is_one_line(tmp_path):
+    script = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), ".ci", "lint_imports.py")
+    p = subprocess.run([sys.executable, script], capture_output=True, text=True,
+                       env={**os.environ, "PATH": str(tmp_path)})
+    assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1 and "lint-imports" in p.stderr, p.stderr

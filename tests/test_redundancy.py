@@ -99,3 +99,44 @@ def test_bad_input():
         s.solve(np.eye(3), np.r_[np.nan, 0, 0], np.zeros(3))
     with pytest.raises(InputError, match="positive"):
         RedundancySolver(3, -np.ones(3), np.ones(3), np.ones(3), 0.0)
+
+
+def test_ctrl_c_during_an_osqp_solve_is_not_swallowed():
+    """OSQP's solve installs its own SIGINT handler and returns status "interrupted": the run went
+    on (issue 24 item 10).  Signals sent every 2 ms during forced OSQP solves: none may come back
+    as an interrupted solution; each one OSQP caught is a KeyboardInterrupt."""
+    import os
+    import signal
+    import threading
+    import time
+
+    from screwdq.runtime.redundancy import RedundancySolver
+
+    rng = np.random.default_rng(0)
+    n = 40
+    solver = RedundancySolver(n, -np.ones(n), np.ones(n), np.full(n, 0.5), 0.01, mu=1e-3, shortcut=False,
+                              max_iter=20000)
+    J, xi = rng.normal(size=(6, n)), rng.normal(size=6) * 100
+    python_saw = []
+    old = signal.signal(signal.SIGINT, lambda *_: python_saw.append(1))   # Python's own: count only
+    stop = threading.Event()
+
+    def pester():
+        while not stop.is_set():
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.002)
+    t = threading.Thread(target=pester)
+    t.start()
+    swallowed = raised = 0
+    try:
+        for k in range(200):
+            try:
+                swallowed += "interrupted" in solver.solve(J + 1e-3 * k, xi, np.zeros(n)).reason
+            except KeyboardInterrupt:
+                raised += 1
+    finally:
+        stop.set()
+        t.join()
+        signal.signal(signal.SIGINT, old)
+    assert swallowed == 0
+    assert raised + len(python_saw) > 0          # the signals did arrive
