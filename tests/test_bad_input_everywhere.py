@@ -263,7 +263,7 @@ def test_python_api_bad_input(case, api):
 
 def test_python_api_bad_files(bad):
     for name, words in (("binary.yaml", "UTF-8"), ("malformed.yaml", "malformed YAML"),
-                        ("folder.yaml", "cannot read"), ("zero_axis.yaml", "zero")):
+                        ("folder.yaml", "is a folder"), ("zero_axis.yaml", "zero")):
         with pytest.raises(InputError, match=words):
             models.load(str(bad / name))
     for name, words in (("broken.urdf", "malformed URDF"), ("binary.urdf", "malformed URDF"),
