@@ -230,3 +230,12 @@ def test_lint_imports_script_without_lint_imports_is_one_line(tmp_path):
     p = subprocess.run([sys.executable, script], capture_output=True, text=True,
                        env={**os.environ, "PATH": str(tmp_path)})
     assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1 and "lint-imports" in p.stderr, p.stderr
+
+
+@pytest.mark.parametrize("name,path", [("kinova", "kinova_description/robots/kinova.urdf"),
+                                       ("tiago", "tiago_description/robots/tiago.urdf"),
+                                       ("talos", "talos_data/robots/talos_reduced.urdf")])
+def test_model_erd_finds_urdfs_under_robots(name, path):
+    rc, out, err = run_in_process(["model", "--erd", name])
+    assert rc == 0, err
+    assert f"erd:{path}" in out

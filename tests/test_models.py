@@ -39,7 +39,8 @@ def _deepest_chain(path, avoid=()):
     return m.frames[1].name, tip.name
 
 
-URDFS = [p for p in list_urdfs() if os.path.basename(p) != "ur3.urdf"]  # ur3.urdf ships empty
+# ur3.urdf ships empty; iris_simple.urdf is one rigid body (a drone without rotor joints)
+URDFS = [p for p in list_urdfs() if os.path.basename(p) not in ("ur3.urdf", "iris_simple.urdf")]
 
 
 @pytest.mark.parametrize("path", URDFS, ids=[os.path.basename(p) for p in URDFS])
@@ -195,3 +196,21 @@ def test_limits_kept_from_urdf():
         assert j.lower == model.lowerPositionLimit[jm.idx_q]
         assert j.upper == model.upperPositionLimit[jm.idx_q]
         assert j.velocity == model.velocityLimit[jm.idx_v]
+
+
+def test_complex_q_is_refused_not_truncated():
+    """numpy would drop the imaginary part with only a ComplexWarning (issue 24 item 12)."""
+    m = M.load("test_chain")
+    d = M.load_dual("test_dual")
+    for call, n in ((m.fk, m.n), (m.jacobian, m.n), (d.relative_pose, d.n)):
+        for q in (np.full(n, 0.1 + 1e-3j), [0.1j] * n, np.zeros((3, n), dtype=complex)):
+            with pytest.raises(InputError, match="real numbers, got complex"):
+                call(q)
+
+
+def test_urdfs_under_robots_folders_are_listed():
+    """Kinova, TIAGo, TALOS keep their URDFs in <robot>/robots/ (issue 24 item 13)."""
+    rel = {os.path.relpath(p, os.path.dirname(os.path.dirname(os.path.dirname(p)))) for p in list_urdfs()}
+    for want in ("kinova_description/robots/kinova.urdf", "tiago_description/robots/tiago.urdf",
+                 "talos_data/robots/talos_reduced.urdf", "baxter_description/urdf/baxter.urdf"):
+        assert want in rel
