@@ -300,7 +300,7 @@ def check_values(args) -> None:
     """InputError for an option given as an empty string (``--out ''`` would mean the default)."""
     for key, value in vars(args).items():
         if isinstance(value, str) and not value.strip() and key not in ("erd",):
-            raise InputError(f"--{key.replace('_', '-')} is empty")
+            raise InputError(f"{key.upper() if key == 'experiment' else '--' + key.replace('_', '-')} is empty")
 
 
 def _interrupted(exc: BaseException) -> bool:
