@@ -13,6 +13,9 @@ import stat
 
 from screwdq.errors import InputError
 
+#: Largest URDF read (the largest of example-robot-data is ~0.2 MB).
+MAX_URDF_BYTES = 8 * 1024 * 1024
+
 
 def _kind(mode: int) -> str:
     if stat.S_ISDIR(mode):
