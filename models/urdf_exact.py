@@ -126,10 +126,13 @@ def read_tree(path: str) -> UrdfTree:
             continue
         what = f"link {lname!r} inertial"
         m = inert.find("mass")
-        mass = E.num(m.get("value", "0")) if m is not None else E.ZERO
         i = inert.find("inertia")
-        vals = {k: E.num(i.get(k, "0")) if i is not None else E.ZERO
-                for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+        try:
+            mass = E.num(m.get("value", "0")) if m is not None else E.ZERO
+            vals = {k: E.num(i.get(k, "0")) if i is not None else E.ZERO
+                    for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+        except (TypeError, ValueError) as exc:   # NaN, Inf, not a number: one line naming the link
+            raise InputError(f"URDF {path}: link {lname!r}: <inertial> needs finite numbers ({exc})") from None
         I = np.array([[vals["ixx"], vals["ixy"], vals["ixz"]],
                       [vals["ixy"], vals["iyy"], vals["iyz"]],
                       [vals["ixz"], vals["iyz"], vals["izz"]]], dtype=object)

@@ -89,11 +89,11 @@ def _robot(tmp_path, urdf: str) -> str:
 
 
 @pytest.mark.parametrize("link,mass,inertia,words", [
-    ("link1", "nan", None, "mass is nan"),
+    ("link1", "nan", None, "finite"),
     ("link2", "-1", None, "mass is negative"),
     ("link2", None, {"ixx": "0.04"}, "triangle"),
     ("link3", None, {"ixy": "0.5"}, "positive semi-definite"),
-    ("link1", "abc", None, "not a number"),
+    ("link1", "abc", None, "finite numbers"),
 ])
 def test_a_non_physical_urdf_link_is_one_line_naming_link_and_file(tmp_path, link, mass, inertia, words):
     urdf = _urdf_with(tmp_path, link, mass, inertia)
