@@ -28,10 +28,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from screwdq.codegen.clib import CFunctions, load_target_library  # noqa: E402
+import os  # noqa: E402
+
+from screwdq.codegen import TARGETS, library_files, target_files  # noqa: E402
+from screwdq.codegen.clib import CFunctions, CLibrary  # noqa: E402
 from screwdq.errors import InputError  # noqa: E402
-from screwdq.models.ar10 import Hand  # noqa: E402
-from screwdq.models.ar10.mjcf import SLIDERS, ar10_mjcf  # noqa: E402
+from screwdq.models.ar10 import PARAMS_FILE, Hand, load_params  # noqa: E402
+from screwdq.models.ar10.mjcf import SLIDERS, hand_mjcf  # noqa: E402
 from screwdq.symbolic import hand as sh  # noqa: E402
 from screwdq.symbolic.dual_quaternion import dq_mul, dq_translation  # noqa: E402
 from screwdq.symbolic.screw import screw_error  # noqa: E402
@@ -49,11 +52,30 @@ PINCH_INDEX = np.array([0.80, 1.00])            # a pinch-like configuration (re
 PINCH_THUMB = np.array([0.80, 1.05])
 
 
-def make_hand(backend: str = "c") -> Hand:
-    """The AR10 model whose functions run in the generated C (``"c"``) or the CasADi VM."""
-    hand = Hand()
+_HAND_LIBS: dict = {}
+
+
+def hand_library(hand_file: str | None = None) -> CLibrary:
+    """The generated C of a hand file's functions: the library named after the file
+    (``screwdq generate``'s, for the shipped hand file), else generated in memory."""
+    path = os.path.abspath(hand_file or PARAMS_FILE)
+    if path not in _HAND_LIBS:
+        name = os.path.splitext(os.path.basename(path))[0]
+        if os.path.exists(PARAMS_FILE) and os.path.samefile(path, PARAMS_FILE) and name in TARGETS:
+            files = target_files(name)
+        else:
+            hand = Hand(load_params(path))
+            files = library_files(name, [(k, f, f"hand function {k} ({path})") for k, f in sorted(hand.functions.items())])
+        _HAND_LIBS[path] = CLibrary(files)
+    return _HAND_LIBS[path]
+
+
+def make_hand(backend: str = "c", hand_file: str | None = None) -> Hand:
+    """The hand of a hand file (default the shipped AR10-like hand, ``models/ar10/ar10.yaml``)
+    whose functions run in the generated C (``"c"``) or the CasADi VM."""
+    hand = Hand(load_params(hand_file))
     if backend == "c":
-        hand.__dict__["functions"] = CFunctions(load_target_library("ar10"))
+        hand.__dict__["functions"] = CFunctions(hand_library(hand_file))
     elif backend != "casadi":
         raise InputError(f"unknown backend {backend!r} (c or casadi)")
     return hand
@@ -65,7 +87,7 @@ class HandSim:
     def __init__(self, hand: Hand | None = None, slider_speed: float | None = None):
         self.hand = hand or Hand()
         self.speed = SLIDER_SPEED if slider_speed is None else slider_speed
-        self.m = mujoco.MjModel.from_xml_string(ar10_mjcf(self.hand.params))
+        self.m = mujoco.MjModel.from_xml_string(hand_mjcf(self.hand.params))
         self.d = mujoco.MjData(self.m)
         self.adr = [self.m.joint(n).qposadr[0] for n in SLIDERS]
         self.act = [self.m.actuator(n).id for n in SLIDERS]
@@ -131,7 +153,7 @@ def _check_duration(duration) -> None:
 
 def finger_ik(out: str, gains=(0.1, 0.5, 1.0), rate: float = 2.0, duration: float = 20.0,
               command: str = "measured", max_step: float | None = None,
-              slider_speed: float | None = None, backend: str = "c") -> dict:
+              slider_speed: float | None = None, backend: str = "c", hand_file: str | None = None) -> dict:
     """Index fingertip IK to a reachable target (§3.3, Figs 3.2–3.3, Table 3.1).
 
     ``command``: ``"measured"`` (default, the thesis' scheme) — the measured
@@ -142,7 +164,7 @@ def finger_ik(out: str, gains=(0.1, 0.5, 1.0), rate: float = 2.0, duration: floa
     :data:`MAX_STEP` per joint and tick.
     """
     _check_duration(duration)
-    hand = make_hand(backend)
+    hand = make_hand(backend, hand_file)
     x_d = hand.index_fk(INDEX_TARGET)
     p_d = _translation(x_d)
     runs = {}
@@ -175,7 +197,7 @@ def finger_ik(out: str, gains=(0.1, 0.5, 1.0), rate: float = 2.0, duration: floa
                             "final_screw_error_norm": E[-1],
                             "t_below_1mm": next((tt for tt, pp in zip(T, P)
                                                  if np.linalg.norm(pp - p_d) < 1e-3), duration)}
-    fig, ax = plt.subplots(1, 2, figsize=(12, 4.4), layout="constrained")
+    fig, ax = plt.subplots(1, 2, figsize=(9, 4), layout="constrained")
     for lam, r in runs.items():
         ax[0].plot(r["tip"][:, 0] * 1e3, r["tip"][:, 1] * 1e3, ".-", label=f"λ = {lam}")
         ax[1].semilogy(r["t"], np.maximum(r["norm"], 1e-9), label=f"λ = {lam}")
@@ -197,10 +219,44 @@ def finger_ik(out: str, gains=(0.1, 0.5, 1.0), rate: float = 2.0, duration: floa
                                    "mujoco_site_error_mm": np.linalg.norm(r["site_error_mm"]),
                                    "time_to_1mm_s": r["t_below_1mm"],
                                    # control steps where the screw-error norm grows (> 0.1 % of its start): oscillation
-                                   "norm_rises": int(np.sum(np.diff(r["norm"]) > 1e-3 * r["norm"][0]))}
+                                   "norm_rises": int(np.sum(np.diff(r["norm"]) > 1e-3 * r["norm"][0])),
+                                   **convergence(r["t"], r["norm"])}
                              for lam, r in runs.items()}}
     write_metrics(out, metrics)
     return metrics
+
+
+def convergence(t, norm) -> dict:
+    """How far a run's screw-error norm has settled, and its exponential rate.
+
+    ``norm_change_last_fifth``: |norm(T) − norm(0.8 T)| / norm(0) (converged when small against
+    ``norm_final_over_start``, norm(T) / norm(0));
+    ``norm_min``: the smallest norm of the run; ``log_fit_rate_per_s`` and ``log_fit_r2``: a
+    least-squares line through log(norm) while the norm is above 1e-8 of its start (Fig. 3.3's
+    exponential convergence: r² near 1, rate > 0); ``settle_time_s``: first time below 1 %
+    (``settled`` False and the run's end when it never gets there).
+
+    >>> c = convergence(np.linspace(0, 10, 101), np.exp(-np.linspace(0, 10, 101)))
+    >>> round(c["log_fit_rate_per_s"], 6), round(c["log_fit_r2"], 6), c["norm_change_last_fifth"] < 1e-3
+    (1.0, 1.0, True)
+    """
+    t, e = np.asarray(t, float), np.asarray(norm, float)
+    e0 = max(float(e[0]), 1e-300)
+    k = int(round(0.8 * (len(e) - 1)))
+    below = np.flatnonzero(e <= 1e-8 * e0)
+    settled = bool(np.any(e <= 0.01 * e0))
+    out = {"norm_change_last_fifth": float(abs(e[-1] - e[k]) / e0), "norm_min": float(np.min(e)),
+           "norm_final_over_start": float(e[-1] / e0),
+           "settled": settled, "settle_time_s": float(t[np.argmax(e <= 0.01 * e0)] if settled else t[-1])}
+    n = int(below[0]) if below.size else len(e)      # fit until the norm first drops below 1e-8 of its start
+    if n >= 3:
+        y = np.log(np.maximum(e[:n], 1e-300))
+        A = np.column_stack([np.ones(n), t[:n]])
+        coef, *_ = np.linalg.lstsq(A, y, rcond=None)
+        ss = float(np.sum((y - y.mean()) ** 2))
+        out["log_fit_rate_per_s"] = float(-coef[1])
+        out["log_fit_r2"] = float(1 - np.sum((A @ coef - y) ** 2) / ss) if ss > 0 else 1.0
+    return out
 
 
 def _relative_target(hand: Hand, rot_offset_deg: float):
@@ -218,7 +274,7 @@ def _relative_target(hand: Hand, rot_offset_deg: float):
 def thumb_index(out: str, gains=(0.5, 0.6, 0.8), rates=(2.0, 10.0), duration: float = 20.0,
                 position_only: bool = False, rot_offset_deg: float = 0.0, command: str = "measured",
                 write: bool = True, max_step: float | None = MAX_STEP, slider_speed: float | None = None,
-                backend: str = "c") -> dict:
+                backend: str = "c", hand_file: str | None = None) -> dict:
     """Index–thumb relative pose IK (§3.3, Figs 3.4–3.6, Table 3.2), or its position-only task.
 
     ``rot_offset_deg`` ≠ 0 turns the (reachable) target by that angle about the
@@ -226,7 +282,7 @@ def thumb_index(out: str, gains=(0.5, 0.6, 0.8), rates=(2.0, 10.0), duration: fl
     whose residual the position-only task removes.  ``command``: see :func:`finger_ik`.
     """
     _check_duration(duration)
-    hand = make_hand(backend)
+    hand = make_hand(backend, hand_file)
     F = hand.functions
     x_rd = _relative_target(hand, rot_offset_deg)
     p_rd = _translation(x_rd)
@@ -266,7 +322,7 @@ def thumb_index(out: str, gains=(0.5, 0.6, 0.8), rates=(2.0, 10.0), duration: fl
                                  "final_rotation_error_deg": rot, "final_joints": qf,
                                  "joints_at_limit": int(np.sum((qf < sim.beta_lo + 1e-3)
                                                                | (qf > sim.beta_hi - 1e-3)))}
-    fig, ax = plt.subplots(1, 2, figsize=(12, 4.4), layout="constrained")   # no overlapping labels
+    fig, ax = plt.subplots(1, 2, figsize=(9, 4), layout="constrained")   # no overlapping labels
     for (rate, lam), r in runs.items():
         ls = "-" if rate == rates[0] else "--"
         ax[0].plot(r["p"][:, 0] * 1e3, r["p"][:, 1] * 1e3, ls, label=f"{rate:g} Hz, λ = {lam:g}")
@@ -293,7 +349,9 @@ def thumb_index(out: str, gains=(0.5, 0.6, 0.8), rates=(2.0, 10.0), duration: fl
                                                           "screw_error_norm": r["final_norm"],
                                                           "rotation_error_deg": r["final_rotation_error_deg"],
                                                           "final_joints_rad": r["final_joints"],
-                                                          "joints_at_limit": r["joints_at_limit"]}
+                                                          "joints_at_limit": r["joints_at_limit"],
+                                                          # position-only: the position error converges
+                                                          **convergence(r["t"], np.linalg.norm(r["p"] - p_rd, axis=1) if position_only else r["norm"])}
                                              for (rt, lam), r in runs.items() if rt == rate}
                              for rate in rates}}
     metrics["plot"] = f"{name}.png"

@@ -22,13 +22,17 @@ servos — exactly the chapter-2 loop (:mod:`screwdq.runtime.cts_experiment`).
   the middle third stays between the posts;
 * ``rope-s``: the same with +45° / −45° (posts on opposite sides).
 
-Geometry (a choice of this simulation, not the thesis'): the object's centre is
-:data:`CENTRE`, the VM joint axes are the base x axis (:data:`BEND_AXIS`,
-forward), so the objects bend in the vertical y–z plane and the rope posts are
-horizontal bars; with the hands' gripper x pointing down this keeps every joint
-≥ 0.5 rad inside its limits (bending about the vertical, as the thesis' posts
-suggest, runs Baxter's left wrist w1 into its limit on the S shape).  The foam
-carries gravity; the rope is gravity-compensated (planar task).
+Geometry (a choice of this simulation, not the thesis'; :func:`planner_setup`): the
+object's centre is the robot file's ``tasks.planner.centre`` (Baxter's: (0.65, 0, 0.40) m),
+else :data:`CENTRE_PER_REACH` in front of and above the centre between the arms' first
+joints; the VM joint axes are the robot's forward axis (lateral × up; Baxter's base x), so
+the objects bend in the vertical lateral–up plane and the rope posts are horizontal bars;
+each hand's approach axis points at the other hand and its next tip-frame axis (Baxter's
+gripper x) down.  On Baxter this keeps every joint ≥ 0.5 rad inside its limits (bending
+about the vertical, as the thesis' posts suggest, runs Baxter's left wrist w1 into its limit
+on the S shape).  Object lengths and the BOC offset scale with the mean arm reach over the
+thesis robot's (1 on Baxter).  The foam carries gravity; the rope is gravity-compensated
+(planar task).  Any robot file with a ``dual:`` pair runs them (``model=``).
 
 Outputs (``out``): ``metrics.json`` — CTS tracking errors at the stick tips
 (absolute: ``x_abs,d`` vs the tips' absolute pose; relative: identity vs the
@@ -40,17 +44,20 @@ start/middle/end with the object's nodes.
 from __future__ import annotations
 
 import time
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
 
-from screwdq import models
 from screwdq.errors import InputError
 from screwdq.models import objects
+from screwdq.models.mjcf import robot_mjcf, scene_names
 from screwdq.symbolic.dual_quaternion import dq_conj, dq_mul, dq_translation
 from screwdq.symbolic.quaternion import quat_to_rotation_matrix
 
-from .cts_experiment import (GAINS, RATE, Evaluator, _ik, _pose, command_velocity_limits, pose_errors)
+from .c_loop import robot_library_files
+from .cts_experiment import (GAINS, RATE, THESIS_REACH, Evaluator, _arm_frame, _frame, _pose, approach_axis,
+                             arm_seeds, command_velocity_limits, cts_robot, pose_errors, posture, reach, solve_ik)
 from .output import save_figure, write_metrics
 from .planner import VMPlanner, apply_anchors, plot_mechanism, polyline_distance
 from .progress import Progress
@@ -59,27 +66,99 @@ from .sim import Scene
 
 EXPERIMENTS = ("foam-bc", "foam-boc", "rope-u", "rope-s")
 SETTLE = 1.0                      # simulated time after the task [s]
-CENTRE = (0.65, 0.0, 0.40)        # object centre in the base frame [m]
-BEND_AXIS = (1.0, 0.0, 0.0)       # VM joint axes (base frame): bending in the vertical y-z plane
-FOAM_LENGTH = 0.40                # hand-site to hand-site [m]
+#: Object centre of a robot file without ``tasks.planner.centre``: (forward, up) offsets from
+#: the centre between the arms' first joints in units of the mean arm reach (Baxter's
+#: (0.65, 0, 0.40) m over its reach, 5 digits).
+CENTRE_PER_REACH = (0.46641, 0.21521)
+#: Further candidate centres when the first one's task is not reachable: forward offset ×
+#: factor, height + shift × reach.
+CENTRE_FORWARD_FACTORS = (1.0, 0.8, 1.2, 0.6)
+CENTRE_HEIGHT_SHIFTS = (0.0, -0.1, 0.1, -0.2)
+FOAM_LENGTH = 0.40                # hand-site to hand-site on the thesis robot [m] (× reach scale)
 ROPE_LENGTH = 0.60
 FOAM_BEND_DEG = 80.0
 ROPE_JOINT_DEG = 45.0
-BOC_OFFSET = 0.10                 # E14: absolute frame 10 cm off the centre, towards the left hand
-# gripper z axes at each other, gripper x down: the chapter-2 hand orientation rolled by 90° about
-# the gripper axis.  With the centre and bending plane above, this keeps every joint ≥ 0.5 rad from
-# its limits at the start and at the planned end of all four tasks (the chapter-2 orientation,
-# bending about the vertical, runs the left wrist w1 into its limit on the S shape).
-R_RIGHT = np.column_stack([[0, 0, -1], [-1, 0, 0], [0, 1, 0]])  # gripper z = +y_b, x = −z_b
-R_LEFT = np.column_stack([[0, 0, -1], [1, 0, 0], [0, -1, 0]])   # gripper z = −y_b, x = −z_b
+BOC_OFFSET = 0.10                 # E14: absolute frame 10 cm off the centre, towards the tool hand
 
 
-def initial_configuration(dual, length: float, centre=CENTRE):
-    """Joint vector with the hand sites ``length`` apart about ``centre``, facing each other."""
-    c = np.asarray(centre, float)
-    e = np.array([0, length / 2, 0])
-    q_r = _ik(dual.ref, _pose(R_RIGHT, c - e), np.array([0.3, -0.55, 0, 1.2, 0, 0.9, 0]))
-    q_t = _ik(dual.tool, _pose(R_LEFT, c + e), np.array([-0.3, -0.55, 0, 1.2, 0, 0.9, 0]))
+class PlannerSetup(NamedTuple):
+    """Where a robot's chapter-5 object is held (:func:`planner_setup`), common frame."""
+
+    centre: np.ndarray       # the object's centre [m]
+    lateral: np.ndarray      # unit axis from the reference arm to the tool arm (horizontal)
+    bend_axis: np.ndarray    # the VM joint axes: the robot's forward axis
+    R_ref: np.ndarray        # hand orientations: approach axis at the other hand, next axis down
+    R_tool: np.ndarray
+    scale: float             # mean arm reach over the thesis robot's: object lengths scale with it
+    seeds: tuple             # the robot file's postures of the two arms (or None)
+    candidate: int = 0       # which candidate centre (0: the robot file's or the first derived one)
+
+
+def planner_setup(robot, dual, candidate: int = 0) -> PlannerSetup | None:
+    """The chapter-5 set-up of a dual arm: the object's centre (the robot file's
+    ``tasks.planner.centre``, else :data:`CENTRE_PER_REACH` from the centre between the arms),
+    the hands facing each other across it along the lateral axis (each approach axis,
+    :func:`~screwdq.runtime.cts_experiment.approach_axis`, at the other hand, the next
+    tip-frame axis down), bending about the forward axis.  ``candidate`` > 0: the next derived
+    centres (:data:`CENTRE_FORWARD_FACTORS` × :data:`CENTRE_HEIGHT_SHIFTS`); None when there is
+    no such candidate (a robot file's centre is the only one)."""
+    ref, tool = dual.ref.table, dual.tool.table
+    c, fwd, lat, up = _arm_frame(ref, tool)
+    r = 0.5 * (reach(ref) + reach(tool))
+    tasks = robot.spec.tasks
+    if tasks is not None and tasks.planner_centre is not None:
+        if candidate:
+            return None
+        centre = np.asarray(tasks.planner_centre, float)
+    else:
+        grid = [(ff, dh) for ff in CENTRE_FORWARD_FACTORS for dh in CENTRE_HEIGHT_SHIFTS]
+        if candidate >= len(grid):
+            return None
+        ff, dh = grid[candidate]
+        centre = c + r * (ff * CENTRE_PER_REACH[0] * fwd + (CENTRE_PER_REACH[1] + dh) * up)
+    a_r, a_t = approach_axis(ref), approach_axis(tool)
+    f_r, f_t = (np.eye(3)[(int(np.argmax(np.abs(a))) + 1) % 3] for a in (a_r, a_t))
+    d = robot.spec.dual
+    return PlannerSetup(centre, lat, fwd, _frame(lat, -up, a_r, f_r), _frame(-lat, -up, a_t, f_t),
+                        r / THESIS_REACH, (posture(robot, d.reference, dual.ref), posture(robot, d.tool, dual.tool)),
+                        candidate)
+
+
+def placed_task(name: str, robot, dual, duration: float, as_printed: bool = False):
+    """``(setup, q0, planner, extra)``: the first candidate set-up (:func:`planner_setup`) whose
+    start is solvable and whose planned end-effector poses half-way and at the end are
+    reachable from it within the joint-limit margin
+    (:func:`~screwdq.runtime.cts_experiment.solve_ik`); InputError when none is."""
+    nr = dual.n_ref
+    k = 0
+    while (setup := planner_setup(robot, dual, k)) is not None:
+        k += 1
+        length = (FOAM_LENGTH if name.startswith("foam") else ROPE_LENGTH) * setup.scale
+        try:
+            q0 = initial_configuration(dual, length, setup)
+        except InputError:
+            continue
+        planner, extra = task(name, dual, q0, duration, setup, as_printed=as_printed)
+        ends = [planner.variant(as_printed=False).desired_ee(t) for t in (duration / 2, duration)]
+        if all(solve_ik(dual.ref, np.asarray(x_r).reshape(8), [q0[:nr]]) is not None
+               and solve_ik(dual.tool, np.asarray(x_t).reshape(8), [q0[nr:]]) is not None for x_r, x_t in ends):
+            return setup, q0, planner, extra
+    raise InputError(f"{dual.name}: no object centre tried lets the hands make {name} within the joint limits "
+                     "(set tasks.planner.centre in the robot file)")
+
+
+def initial_configuration(dual, length: float, setup: PlannerSetup):
+    """Joint vector with the hand sites ``length`` apart about the set-up's centre, facing each
+    other (:func:`~screwdq.runtime.cts_experiment.solve_ik`, the robot file's postures first)."""
+    c = np.asarray(setup.centre, float)
+    e = setup.lateral * (length / 2)
+    rng = np.random.default_rng(0)
+    q_r = solve_ik(dual.ref, _pose(setup.R_ref, c - e), arm_seeds(dual.ref, setup.seeds[0], rng))
+    q_t = None if q_r is None else solve_ik(dual.tool, _pose(setup.R_tool, c + e),
+                                            arm_seeds(dual.tool, setup.seeds[1], rng))
+    if q_t is None:
+        raise InputError(f"{dual.name}: the hands cannot hold a {length:.3g} m object about "
+                         f"{np.round(c, 3).tolist()} facing each other (set tasks.planner.centre in the robot file)")
     return np.r_[q_r, q_t]
 
 
@@ -89,16 +168,17 @@ def _rot(x):
     return np.array(quat_to_rotation_matrix(x[0:4])), np.array(dq_translation(x)).reshape(3)
 
 
-def task(name: str, dual, q0, duration: float, as_printed: bool = False) -> tuple[VMPlanner, dict]:
+def task(name: str, dual, q0, duration: float, setup: PlannerSetup,
+         as_printed: bool = False) -> tuple[VMPlanner, dict]:
     """The VM planner of an experiment, and the object-scene parameters."""
     x_r, x_t = dual.ee_poses(q0)
     R_r, p_r = _rot(x_r)
-    up_ref = R_r.T @ np.asarray(BEND_AXIS, float)            # the bending axis in the right-EE frame
-    c = np.asarray(CENTRE, float)
+    up_ref = R_r.T @ np.asarray(setup.bend_axis, float)     # the bending axis in the reference EE frame
+    c = np.asarray(setup.centre, float)
     if name.startswith("foam"):
-        off = BOC_OFFSET if name == "foam-boc" else 0.0
-        frac = 0.5 + off / FOAM_LENGTH
-        point = c + np.array([0, off, 0])
+        off = BOC_OFFSET * setup.scale if name == "foam-boc" else 0.0
+        frac = 0.5 + off / (FOAM_LENGTH * setup.scale)
+        point = c + setup.lateral * off
         # absolute frame (and VS tips) at the bending point, aligned with the base (z up, x forward)
         x_abs_ref = np.array(dual_conj_mul(x_r, _pose(np.eye(3), point))).reshape(8)
         pl = VMPlanner(x_r, x_t, [up_ref], ["revolute"], [np.deg2rad(FOAM_BEND_DEG)], duration,
@@ -118,7 +198,7 @@ def dual_conj_mul(a, b):
     return dq_mul(dq_conj(a), b)
 
 
-def _posts(planner: VMPlanner, rope_radius: float, post_radius: float, shift: float = 0.0) -> list:
+def _posts(planner: VMPlanner, rope_radius: float, post_radius: float, axis, shift: float = 0.0) -> list:
     """Post axes at the VM hinges, on the concave side of each bend (the side the rope turns to).
 
     ``shift`` [m] moves each post along the rope away from the centre (a hinge-distance
@@ -134,7 +214,7 @@ def _posts(planner: VMPlanner, rope_radius: float, post_radius: float, shift: fl
         end = M1[0] if i == 1 else M1[-1]
         start = M0[0] if i == 1 else M0[-1]
         side = end - start
-        for u in (M0[-1] - M0[0], np.asarray(BEND_AXIS, float)):   # off the rope line and the post axis
+        for u in (M0[-1] - M0[0], np.asarray(axis, float)):   # off the rope line and the post axis
             side -= (side @ u) / (u @ u) * u
         side /= np.linalg.norm(side)
         along = (M0[-1] - M0[0]) / np.linalg.norm(M0[-1] - M0[0]) * (-1 if i == 1 else 1)
@@ -145,7 +225,7 @@ def _posts(planner: VMPlanner, rope_radius: float, post_radius: float, shift: fl
 def run(name: str, out: str | None = None, duration: float = 8.0, backend: str = "c", gains=None,
         plots: bool = True, servo_lag: float = 1.0, progress: bool = False, foam_count=(9, 3, 3),
         rope_segments: int = 30, post_shift: float = 0.0, as_printed: bool = False,
-        log: dict | None = None, loop: str = "python") -> dict:
+        log: dict | None = None, loop: str = "python", model: str | None = None) -> dict:
     """Run one chapter-5 experiment (``foam-bc``, ``foam-boc``, ``rope-u``, ``rope-s``); returns the metrics.
 
     Writes ``out/metrics.json`` (every number finite) and PNG plots when ``out`` is given.
@@ -154,8 +234,9 @@ def run(name: str, out: str | None = None, duration: float = 8.0, backend: str =
     ``as_printed=True`` drives the robot with Algorithm 1 as printed (E5: the set-points
     jump to the end state at t = 0), to show what the erratum does.  ``loop="c"`` runs the
     closed loop as a C program (:func:`screwdq.runtime.c_loop.run_vm`: the generated planner
-    cycle ``sdq_baxter_dual_vm_cycle_<shape>_dq`` on MuJoCo's C API, the object's anchors set
-    as here) and adds its cycle times to the metrics.
+    cycle ``sdq_<robot>_dual_vm_cycle_<shape>_dq`` on MuJoCo's C API, the object's anchors set
+    as here) and adds its cycle times to the metrics.  ``model`` (required): a shipped robot's
+    name or a robot-file path with a ``dual:`` pair (:func:`planner_setup`).
     """
     if loop not in ("python", "c"):
         raise InputError(f"unknown loop {loop!r} (python or c)")
@@ -168,29 +249,33 @@ def run(name: str, out: str | None = None, duration: float = 8.0, backend: str =
     if not (np.isfinite(servo_lag) and servo_lag > 0):
         raise InputError(f"servo_lag must be a finite positive factor, got {servo_lag}")
     wall0 = time.perf_counter()
-    dual = models.load_dual("baxter_dual")
+    robot, dual = cts_robot(model)
     is_foam = name.startswith("foam")
-    length = FOAM_LENGTH if is_foam else ROPE_LENGTH
-    q0 = initial_configuration(dual, length)
-    planner, extra = task(name, dual, q0, duration, as_printed=as_printed)
+    setup, q0, planner, extra = placed_task(name, robot, dual, duration, as_printed)
+    nr = dual.n_ref
     x_r0, x_t0 = dual.ee_poses(q0)
     hands = (_rot(x_r0), _rot(x_t0))
+    arm_r, arm_t = robot.spec.dual.reference, robot.spec.dual.tool
+    names = scene_names(robot)
+    held = objects.HeldBy(robot_mjcf(robot, "position", servo_lag, start={arm_r: q0[:nr], arm_t: q0[nr:]}),
+                          (names[arm_r].site, names[arm_t].site))
     if is_foam:
-        obj = objects.foam_scene(hands[0], hands[1], count=foam_count, servo_lag=servo_lag)
+        obj = objects.foam_scene(held, hands[0], hands[1], count=foam_count)
     else:
         rr, pr = 0.006, 0.012
-        posts = _posts(planner, rr, pr, post_shift)
-        obj = objects.rope_scene(hands[0], hands[1], posts=posts, segments=rope_segments, radius=rr,
-                                 post_radius=pr, post_axis=BEND_AXIS, servo_lag=servo_lag)
-    scene = Scene(obj.xml, {"ref": dual.ref.joint_names, "tool": dual.tool.joint_names}, rate=RATE)
+        posts = _posts(planner, rr, pr, setup.bend_axis, post_shift)
+        obj = objects.rope_scene(held, hands[0], hands[1], posts=posts, segments=rope_segments, radius=rr,
+                                 post_radius=pr, post_axis=tuple(setup.bend_axis))
+    scene = Scene(obj.xml, {"ref": list(names[arm_r].joints), "tool": list(names[arm_t].joints)}, rate=RATE)
     apply_anchors(scene.model, obj.anchors)
-    scene.set_state("ref", q0[:7])
-    scene.set_state("tool", q0[7:])
+    scene.set_state("ref", q0[:nr])
+    scene.set_state("tool", q0[nr:])
     node_ids = [mujoco.mj_name2id(scene.model, mujoco.mjtObj.mjOBJ_BODY, b) for b in obj.node_bodies]
     dt = scene.dt
     g = np.asarray(GAINS["dq"] if gains is None else gains, dtype=float)
-    step = Evaluator(dual, "dq", backend)
-    solver = RedundancySolver(dual.n, dual.lower, dual.upper, command_velocity_limits(dual, dt, servo_lag),
+    step = Evaluator(dual, "dq", backend, robot)
+    tau = np.r_[scene.servo_time_constants("ref"), scene.servo_time_constants("tool")]
+    solver = RedundancySolver(dual.n, dual.lower, dual.upper, command_velocity_limits(dual, dt, tau),
                               dt, mu=0.01)
     n_cycles = int(round((duration + SETTLE) / dt))
     keys = ("t", "x_abs", "x_rel", "x_abs_d", "x_rel_d", "x_vm", "x_rel_ee", "q", "shape_mean", "shape_max",
@@ -202,10 +287,10 @@ def run(name: str, out: str | None = None, duration: float = 8.0, backend: str =
     iterations = []                 # OSQP iterations per commanded cycle (0: the damped solution)
     c_run = None
     if loop == "c":
-        from .c_loop import dual_library_files_cached, run_vm, vm_loop_metrics, vm_task
+        from .c_loop import run_vm, vm_loop_metrics, vm_task
 
         anchors = [(mujoco.mj_name2id(scene.model, mujoco.mjtObj.mjOBJ_EQUALITY, e), a) for e, a in obj.anchors]
-        c_run = run_vm(dual_library_files_cached(dual), obj.xml, scene, "dq", vm_task(planner), g, solver, q0,
+        c_run = run_vm(robot_library_files(robot, dual), obj.xml, scene, "dq", vm_task(planner), g, solver, q0,
                        n_cycles + 1, anchors, [] if is_foam else node_ids, log_flex=is_foam)
         C = c_run.series
         iterations = list(C["qp_iterations"][:-1])
@@ -241,8 +326,8 @@ def run(name: str, out: str | None = None, duration: float = 8.0, backend: str =
         fallbacks += sol.fallback
         active += sol.active > 0
         q_cmd = q + dt * sol.dq
-        scene.command("ref", q_cmd[:7])
-        scene.command("tool", q_cmd[7:])
+        scene.command("ref", q_cmd[:nr])
+        scene.command("tool", q_cmd[nr:])
         scene.step()
     if c_run is not None:   # the same series from the C loop's records
         for k in range(n_cycles + 1):
@@ -277,6 +362,15 @@ def run(name: str, out: str | None = None, duration: float = 8.0, backend: str =
                                         "(sdq_<dual>_vm_control_dq), planner_us_median the plan")
     metrics["wall_time_s"] = time.perf_counter() - wall0
     metrics["object"] = obj.info
+    metrics.update({"model": robot.name, "robot_file": robot.spec.path, "dual": dual.name, "arm": arm_r,
+                    "tool_arm": arm_t, "setup": {"centre_m": setup.centre.tolist(),
+                                                 "bend_axis": setup.bend_axis.tolist(),
+                                                 "reach_scale": setup.scale, "q0": q0.tolist(),
+                                                 "candidate": setup.candidate,
+                                                 "rule": "the robot file's tasks.planner.centre" if
+                                                 robot.spec.tasks is not None and
+                                                 robot.spec.tasks.planner_centre is not None else
+                                                 "centre derived from the arms' reach"}})
     if not is_foam:
         metrics["post_shift_m"] = float(post_shift)
     if log is not None:
@@ -289,15 +383,15 @@ def run(name: str, out: str | None = None, duration: float = 8.0, backend: str =
             snaps[duration] = snaps.get(duration, final_nodes)
             plot_mechanism(planner, out, "mechanism", f"{name}: planned VM (yellow start, blue middle, "
                            f"magenta end) and simulated object nodes", objects=snaps,
-                           plane=_view_plane(), markers=obj.info.get("posts"))
+                           plane=_view_plane(setup.bend_axis), markers=obj.info.get("posts"))
         metrics["wall_time_s"] = time.perf_counter() - wall0
         write_metrics(out, metrics)
     return metrics
 
 
-def _view_plane() -> tuple[int, int]:
-    """The two base axes spanning the bending plane (the ones not along :data:`BEND_AXIS`)."""
-    k = int(np.argmax(np.abs(BEND_AXIS)))
+def _view_plane(bend_axis) -> tuple[int, int]:
+    """The two base axes spanning the bending plane (the ones not along the bending axis)."""
+    k = int(np.argmax(np.abs(bend_axis)))
     return tuple(i for i in (1, 2, 0) if i != k)[:2]
 
 
@@ -342,6 +436,9 @@ def _metrics(name, L, duration, backend, g, fallbacks, active, n_cycles, planner
             res[f"{space}_{kind}_rms"] = float(np.sqrt(np.mean(v ** 2)))
             res[f"{space}_{kind}_max"] = float(np.max(v))
             res[f"{space}_{kind}_final"] = float(e[-1, j])
+            # stability: change of the error over the run's last tenth, relative to its peak (> 0: growing)
+            k = int(0.9 * len(e))
+            res[f"{space}_{kind}_tail_growth"] = float((e[-1, j] - e[k, j]) / max(float(np.max(e[:, j])), 1e-300))
     res["shape_error_mean_m_final"] = float(L["shape_mean"][-1])
     res["shape_error_max_m_final"] = float(L["shape_max"][-1])
     res["shape_error_mean_m_max_over_time"] = float(np.max(L["shape_mean"]))
@@ -352,13 +449,15 @@ def _metrics(name, L, duration, backend, g, fallbacks, active, n_cycles, planner
                                if name.startswith("foam") else
                                {"relative_position_error_m_u_shape": 0.025,
                                 "source": "§5.3.2, Fig. 5.14 (Baxter, U shape)"})
+    res["planned_end_to_end_m"] = float(np.linalg.norm(plan_end[-1] - plan_end[0]))
+    res["absolute_frame_offset_from_centre_m"] = float(np.linalg.norm(
+        np.array(dq_translation(L["x_abs_d"][0])).ravel() - np.asarray(CENTRE)))
     if name.startswith("foam"):
         res["planned_bend_deg"] = float(np.rad2deg(planner.q_total[0]))
         res["achieved_end_tangent_angle_deg"] = float(np.rad2deg(_bend_angle(final_nodes)))
     else:
         res["planned_joint_deg"] = np.rad2deg(planner.q_total).tolist()
         res["rope_end_to_end_m_final"] = float(np.linalg.norm(final_nodes[-1] - final_nodes[0]))
-        res["planned_end_to_end_m"] = float(np.linalg.norm(plan_end[-1] - plan_end[0]))
     # E5: the printed Algorithm 1 (lines 9, 10, 12 with totals) vs the corrected one, half-way
     a, b = planner.variant(as_printed=False)(duration / 2), planner.variant(as_printed=True)(duration / 2)
     p_err, o_err = pose_errors(a["x_vm"], b["x_vm"])
@@ -379,19 +478,21 @@ def _plots(L, out, name, duration):
     for space, title in (("abs", "absolute"), ("rel", "relative (VS tips)")):
         d_key, c_key = {"abs": ("x_abs_d", "x_abs"), "rel": ("x_rel_d", "x_rel"),
                         "vm": ("x_vm", "x_rel_ee")}[space]
-        fig, axes = plt.subplots(2, 4, figsize=(13, 5), sharex=True)
-        for i, ax in enumerate(axes.ravel()):
+        # 4 rows (w, x, y, z) × 2 columns (primary r, dual d): readable in half the report's width
+        fig, axes = plt.subplots(4, 2, figsize=(8, 8), sharex=True)
+        for i in range(8):
+            ax = axes[i % 4, i // 4]
             ax.plot(L["t"], L[d_key][:, i], "k--", lw=1, label="desired")
             ax.plot(L["t"], L[c_key][:, i], lw=1.2, label="achieved")
-            ax.set_title(labels[i], fontsize=9)
-        for k in range(4):
-            axes[1, k].set_xlabel("t [s]")
-        axes[0, 0].set_ylabel("primary part r [-]")
-        axes[1, 0].set_ylabel("dual part d = ½ t r [m]")
+            ax.set_ylabel(labels[i])
+        for k in range(2):
+            axes[3, k].set_xlabel("t [s]")
+        axes[0, 0].set_title("primary part r [-]", fontsize=10)
+        axes[0, 1].set_title("dual part d = ½ t r [m]", fontsize=10)
         axes[0, 0].legend(fontsize=8)
         fig.suptitle(f"{name}: {title} pose DQ components")
         save_figure(fig, out, f"{space}_dq_components")
-    fig, axes = plt.subplots(1, 3, figsize=(15, 3.6))
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.6))
     for space in ("abs", "rel", "vm"):
         e = L["errors"][space]
         axes[0].plot(L["t"], 1e3 * e[:, 0], label=space)

@@ -13,6 +13,9 @@ from screwdq.errors import InputError
 #: million samples of every check would run for hours).
 MAX_SAMPLES = 100_000
 
+#: The robot ``screwdq run`` and ``screwdq report`` use when ``--model`` is not given (the
+#: thesis' robot; a shipped robot file, models/robots/).
+DEFAULT_MODEL = "baxter"
 
 def _cmd_verify(args) -> int:
     from screwdq.verify.run import DEFAULT_MODELS, main
@@ -24,7 +27,10 @@ def _cmd_verify(args) -> int:
     if (args.model or "").lower().endswith(".urdf") and not (args.base and args.tip):
         raise InputError(f"{args.model} is a URDF: name its serial chain with --base LINK --tip LINK"
                          + _urdf_links_hint(args.model))
-    names = [args.model] if args.model else list(DEFAULT_MODELS)
+    if args.hand is not None and not os.path.isfile(args.hand):
+        raise InputError(f"--hand must be a hand file (YAML, like the shipped hand file), got {args.hand!r}")
+    names = [args.model] if args.model else ([] if args.hand else list(DEFAULT_MODELS))
+    names += [args.hand] if args.hand else []
     return main(names, args.samples, args.json, base=args.base, tip=args.tip)
 
 
@@ -113,8 +119,15 @@ def _cmd_run(args) -> int:
         options["mismatch"] = True
     if args.loop != "python":
         options["loop"] = args.loop
+    if args.arm is not None:
+        options["arm"] = args.arm
+    if args.hand is not None:
+        options["hand"] = args.hand
+    exp = experiments.get(args.experiment)
     if args.model:
         options["model"] = args.model
+    elif exp.robot:
+        options["model"] = DEFAULT_MODEL
     m = experiments.run(args.experiment, args.controller, args.duration, out, **options)
     print(f"{args.experiment} → {out}/metrics.json")
     for line in _table_summary(m):          # chapter 3: the tables of final errors
@@ -161,10 +174,41 @@ def _cmd_bench(args) -> int:
     return 0
 
 
+def _cmd_sweep(args) -> int:
+    from screwdq.runtime import sweep, sweep_spec
+    from screwdq.runtime.sweep_results import ResultStore
+    from screwdq.sweep_page import write_page
+
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers must be at least 1, got {args.workers}")
+    if args.scheduler and args.workers is not None:
+        raise InputError("--workers sizes the local cluster; a --scheduler cluster has its own workers")
+    if args.scheduler and not args.scheduler.startswith(("tcp://", "tls://", "ws://", "wss://", "inproc://")):
+        raise InputError(f"--scheduler must be an address such as tcp://host:8786, got {args.scheduler!r}")
+    spec = sweep_spec.load(args.spec)
+    out = args.out or os.path.join("out", "sweep-" + os.path.splitext(os.path.basename(args.spec))[0])
+    check_output(out, "output folder", True)
+    try:
+        s = sweep.run_sweep(spec, out, scheduler=args.scheduler, workers=args.workers,
+                            say=lambda m: print(f"· {m}", file=sys.stderr))
+    except KeyboardInterrupt:     # before any point was submitted (preparing, starting the cluster)
+        print("interrupted before any point ran", file=sys.stderr)
+        return 130
+    page = write_page(out, spec, ResultStore(out).read())
+    st = ", ".join(f"{v} {k}" for k, v in s.statuses.items())
+    print(f"{spec.experiment}: {s.already + s.ran} of {s.total} points finished ({s.ran} now; {st}) "
+          f"in {s.wall_s:.1f} s → {page}")
+    if s.interrupted:
+        print(f"interrupted: rerun the same command to run the {s.total - s.already - s.ran} missing points",
+              file=sys.stderr)
+        return 130
+    return 0
+
+
 def _cmd_report(args) -> int:
     from screwdq.report import report
 
-    return report(args.out, quick=args.quick)
+    return report(args.out, quick=args.quick, model=DEFAULT_MODEL, sweep=args.sweep)
 
 
 class _RunParser(argparse.ArgumentParser):
@@ -189,6 +233,8 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--model", help="a robot file (.yaml with arms:), a shipped robot (baxter, pr2, talos, "
                    "dual_panda), a built-in chain or dual arm, a screw-table .yaml, a .urdf with --base/--tip, "
                    "or ar10 (default: baxter, test_chain, test_dual, ar10)")
+    v.add_argument("--hand", metavar="FILE", help="the hand checks on this hand file (YAML like "
+                   "models/ar10/ar10.yaml; the shipped hand is part of the default models)")
     v.add_argument("--base", metavar="LINK", help="base link, with --model FILE.urdf")
     v.add_argument("--tip", metavar="LINK", help="tip link, with --model FILE.urdf")
     v.add_argument("--samples", type=int, default=1000,
@@ -218,7 +264,13 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("experiment", metavar="EXPERIMENT")
     r.add_argument("--controller", help="the experiment's controller: dq (exact Jacobians), dq_as_printed "
                    "(the thesis' printed (2.33)), conventional, … (default: the experiment's first)")
-    r.add_argument("--model", help="cts-*: a dual-arm robot file or shipped robot (default baxter)")
+    r.add_argument("--model", help="the robot: a shipped robot (baxter, pr2, talos, dual_panda) or a robot file "
+                   f"(.yaml with arms:); cts-*, foam-*, rope-* need a dual: pair, rac-screw inertias "
+                   f"(default {DEFAULT_MODEL})")
+    r.add_argument("--arm", metavar="NAME", help="rac-screw: the arm under control (default the robot file's "
+                   "dual reference arm, else its first)")
+    r.add_argument("--hand", metavar="FILE", help="finger-ik, thumb-index: the hand file (default the shipped "
+                   "AR10-like hand, models/ar10/ar10.yaml)")
     r.add_argument("--duration", type=float, metavar="S", help="task duration in seconds, at most 600")
     r.add_argument("--out", metavar="DIR", help="output folder (default out/EXPERIMENT-CONTROLLER)")
     r.add_argument("--servo-lag", type=float, metavar="X", help="scale the simulated servo lag, in (0, 100] (CTS and planner runs)")
@@ -243,7 +295,19 @@ def build_parser() -> argparse.ArgumentParser:
     rp = sub.add_parser("report", help="verify, count, bench and every experiment into one HTML page")
     rp.add_argument("--out", default="report", metavar="DIR", help="output folder (default ./report)")
     rp.add_argument("--quick", action="store_true", help="shortest durations, fewer samples")
+    rp.add_argument("--sweep", metavar="DIR", help="link the page of a `screwdq sweep --out DIR`")
     rp.set_defaults(func=_cmd_report)
+
+    sw = sub.add_parser("sweep", help="many closed-loop runs (C cycle on MuJoCo) over a grid or random samples "
+                        "of run options, on Dask (a local cluster by default)")
+    sw.add_argument("spec", metavar="SWEEP.yaml", help="experiment, model, fixed options and grid: or random: axes "
+                    "(option names as in `screwdq run`, _ for -)")
+    sw.add_argument("--out", metavar="DIR", help="output folder: results/ (Parquet, one file per point), index.html "
+                    "(default out/sweep-NAME for NAME.yaml); rerunning resumes")
+    sw.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler (tcp://host:8786) instead of "
+                    "a local cluster")
+    sw.add_argument("--workers", type=int, metavar="N", help="local cluster: N worker processes (default one per core)")
+    sw.set_defaults(func=_cmd_sweep)
 
     m = sub.add_parser("model", help="screw table (YAML) of a serial chain of a URDF; --erd lists "
                        "example-robot-data's URDFs")
@@ -261,7 +325,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 #: Output locations each command takes: (argument, is a folder).  Checked before any work.
 OUTPUTS = {"verify": [("json", False)], "generate": [("out", True)], "run": [("out", True)],
-           "bench": [("json", False)], "model": [("out", False)], "report": [("out", True)]}
+           "bench": [("json", False)], "model": [("out", False)], "report": [("out", True)],
+           "sweep": [("out", True)]}
 
 
 def check_output(path: str, what: str, folder: bool) -> None:

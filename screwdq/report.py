@@ -15,6 +15,7 @@ conventional runs side by side per task, and every plot.  Files are world-readab
 from __future__ import annotations
 
 import html
+import json
 import math
 import os
 import sys
@@ -22,9 +23,12 @@ import time
 import traceback
 
 from screwdq.atomic import atomic_folder, write_atomic
-from screwdq.claims import ERRATA, VERDICTS, thesis_claims  # noqa: F401  (ERRATA re-exported)
+from screwdq.claims import (CTS_TASKS, ERRATA, ERRATA_KIND, VERDICTS, _cts_runs, errata,  # noqa: F401
+                            matched_cts_gains, matched_rac_gains, recorded_chain, thesis_claims)
 from screwdq.codegen import count_records
 from screwdq.codegen.ops import format_counts
+from screwdq.models import laws
+from screwdq.errors import InputError
 from screwdq.runtime import experiments
 from screwdq.verify.bench import format_table, run_bench
 from screwdq.verify.run import DEFAULT_MODELS, run_verify, write_json_atomic
@@ -62,88 +66,48 @@ def _stage_bench(quick, say=lambda m: None):
     return run_bench(quick=quick, say=say)
 
 
-def _stage_experiments(out, quick):
+def _stage_experiments(out, quick, model):
+    """Every experiment; ``quick`` runs the chapter-2 tasks at 1.5 s only.  The hand (20 s), RAC
+    (18 s) and chapter-5 (8 s) runs keep the thesis' durations in both modes (seconds each), so
+    their verdicts do not depend on ``--quick``.  Beside the thesis' gains, the conventional laws
+    also run at the DQ laws' linearised gains (:func:`screwdq.claims.matched_cts_gains`,
+    :func:`~screwdq.claims.matched_rac_gains`): the method comparison."""
     res = {}
     durations = (1.5,) if quick else (8.0, 4.5, 1.5)
+    cts_matched = matched_cts_gains(laws.get("cts", "dq").gains)
     for name in ("cts-abs-translation", "cts-rel-rotation"):
-        for c in ("dq", "conventional"):
+        for c, gains in (("dq", None), ("conventional", None), ("conventional-matched", cts_matched)):
             for T in durations:
                 key = f"{name}/{c}/{T:g}s"
-                res[key] = experiments.run(name, c, T, os.path.join(out, "experiments", name, c, f"{T:g}s"),
-                                           progress=False)
-    hand_T = 5.0 if quick else 20.0
+                res[key] = experiments.run(name, "conventional" if c.startswith("conv") else c, T,
+                                           os.path.join(out, "experiments", name, c, f"{T:g}s"), progress=False,
+                                           **({"gains": gains} if gains else {}), model=model)
+    hand_T = 20.0
     res["finger-ik"] = experiments.run("finger-ik", None, hand_T, os.path.join(out, "experiments", "finger-ik"))
     res["thumb-index"] = experiments.run("thumb-index", None, hand_T,
                                          os.path.join(out, "experiments", "thumb-index"))
     res["thumb-index/position-only"] = experiments.run(
         "thumb-index", None, hand_T, os.path.join(out, "experiments", "thumb-index-position-only"),
         position_only=True)
+    rac_matched = matched_rac_gains(laws.get("rac", "dq").gains)
     for name in sorted(experiments.EXPERIMENTS):
         if name.startswith(("cts-", "finger-", "thumb-")):
             continue
         exp = experiments.get(name)
         for c in exp.controllers:
-            T = None if exp.default_duration is None else (min(exp.default_duration, 6.0) if quick
-                                                            else exp.default_duration)
-            res[f"{name}/{c}"] = experiments.run(name, c, T, os.path.join(out, "experiments", name, c))
+            kw = {"model": model} if exp.robot else {}
+            res[f"{name}/{c}"] = experiments.run(name, c, exp.default_duration, os.path.join(out, "experiments", name, c),
+                                                 **kw)
+        if name == "rac-screw":
+            res[f"{name}/conventional-matched"] = experiments.run(
+                name, "conventional", exp.default_duration,
+                os.path.join(out, "experiments", name, "conventional-matched"), gains=rac_matched, **kw)
     return res
 
 
 def _errata(verify, count, exps) -> dict:
-    """Each erratum: status and evidence, from the stages' results where they measure it."""
-    out = {k: {"status": "not checked", "evidence": ""} for k in ERRATA}
-    if verify:
-        for f in verify.get("findings", []):
-            e = f.get("erratum")
-            if e in out and out[e]["status"] in ("not checked",):
-                out[e] = {"status": f["status"], "evidence": f["evidence"]}
-    th = 1e-8
-    s, n = math.cos(th / 2), math.sin(th / 2)
-    rel_acos = abs(2 * math.acos(s) - th) / th
-    rel_atan = abs(2 * math.atan2(n, s) - th) / th
-    out["E7"] = {"status": "confirmed",
-                 "evidence": f"at θ = 1e-8, 2 arccos(cos θ/2) has relative error {rel_acos:.2g}, "
-                             f"2 atan2(sin, cos) {rel_atan:.2g}; screw parameters and ln use atan2 and "
-                             "guarded branches (finite at θ = 0, 1e-12, π in the generated C: tests)"}
-    out["E2"] = {"status": "confirmed",
-                 "evidence": "ln x = ½ θ̂ ŝ (exp(ln x) = x); the laws use 2 ln x_e = θ l + ε(θ m + d l), "
-                             "checked against Pinocchio log6 (tests/test_algebra.py)"}
-    out["E10"] = {"status": "confirmed",
-                  "evidence": "(2.14) orders [v; ω]; every twist here is [ω; v] (README conventions)"}
-    if count:
-        r = next((c for c in count if c["model"] == "baxter_right" and c["function"] == "fk"
-                  and c["mode"] == "specialised"), None)
-        if r:
-            out["E13"] = {"status": "confirmed",
-                          "evidence": f"the generated FK of the 7-joint arm has {r['trig']} trig operations "
-                                      f"(sin and cos of each half angle: 2n), not 2"}
-    out["E12"] = {"status": "confirmed",
-                  "evidence": "e_{k+1} = (1 − λΔt) e_k diverges for λΔt = 2.5 (λ = 250, Δt = 0.01); the CTS "
-                              "runs send q + Δt q̇ to position servos with lag τ = kv/kp ≈ 0.05 s, "
-                              "effective gain λΔt/τ ≈ 50 /s (runtime/cts_experiment.py)"}
-    if verify:
-        e3 = [f for f in verify.get("findings", []) if f.get("erratum") == "E3"]
-        if e3:
-            out["E3"] = {"status": e3[0]["status"], "evidence": e3[0]["evidence"]}
-    if exps:
-        e5 = {k: m for k, m in exps.items() if isinstance(m, dict)
-              and "e5_half_way_vm_position_difference_m" in m}
-        if e5:
-            parts = [f"{k.split('/')[0]}: {1e2 * m['e5_half_way_vm_position_difference_m']:.1f} cm, "
-                     f"{m['e5_half_way_vm_rotation_difference_rad']:.3f} rad" for k, m in e5.items()]
-            out["E5"] = {"status": "confirmed",
-                         "evidence": "printed lines 9, 10, 12 (total displacement) put the mechanism at its "
-                                     "end state from t = 0; half-way difference to the corrected plan: "
-                                     + "; ".join(parts)}
-        bc = next((m for k, m in exps.items() if k.startswith("foam-bc") and isinstance(m, dict)), None)
-        boc = next((m for k, m in exps.items() if k.startswith("foam-boc") and isinstance(m, dict)), None)
-        if bc and boc:
-            out["E14"] = {"status": "confirmed (text vs Fig. 5.6)",
-                          "evidence": "both runs reproduced: absolute frame at the foam centre (BC) and 10 cm "
-                                      f"off (BOC); max relative position error BC "
-                                      f"{1e3 * bc.get('rel_position_m_max', float('nan')):.1f} mm, BOC "
-                                      f"{1e3 * boc.get('rel_position_m_max', float('nan')):.1f} mm"}
-    return out
+    """Each erratum's status, evidence and check (:func:`screwdq.claims.errata`)."""
+    return errata(verify, count, exps)
 
 
 def _fmt(v):
@@ -238,16 +202,15 @@ def _bench_chart(bench: dict, folder: str) -> str:
         if log:
             ax.set_yscale("log")
         ax.set_title(title, fontsize=10)
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=8)
         ax.grid(axis="y", alpha=0.3)
     fig.suptitle(f"screwdq bench ({bench.get('robot', 'baxter')}): median of the repeats")
-    fig.tight_layout()
     save_figure(fig, folder, "bench")
     return "bench.png"
 
 
 # -- operation counts ----------------------------------------------------------------------------
-def _count_chart(records: list, folder: str) -> str:
+def _count_chart(records: list, folder: str, chain: str | None = None) -> str:
     """Multiplications vs n: ours (generic chains, the thesis' scope and with the home pose) beside
     Table 2.1's DQwScrew and HTMwDH formulas, FK and Jacobian; the specialised Baxter arm at n = 7."""
     import matplotlib
@@ -273,19 +236,18 @@ def _count_chart(records: list, folder: str) -> str:
         ax.plot(ns, [htm(n) for n in ns], ":", color="gray", label="Table 2.1 HTMwDH")
         ax.plot(ns, ours(fn, "generic_home_identity"), "o-", label="ours, generic (thesis scope, x0 = 1)")
         ax.plot(ns, ours(fn, "generic"), "s-", ms=4, label="ours, generic with home pose")
-        spec = [r for r in records if r["model"] == "baxter_right" and r["function"] == fn]
+        spec = [r for r in records if r["model"] == chain and r["function"] == fn]
         for mode, marker, dx in (("specialised", "*", -0.15), ("matrix", "P", 0.15)):
             r = next((x for x in spec if x["mode"] == mode), None)
             if r:
                 ax.plot([r["n"] + dx], [r["mul"]], marker, ms=11,
-                        label=f"Baxter arm (n = {r['n']}), {'ours specialised' if mode == 'specialised' else 'matrix baseline'}")
+                        label=f"{chain} (n = {r['n']}), {'ours specialised' if mode == 'specialised' else 'matrix baseline'}")
         ax.set_xlabel("joints n")
         ax.set_ylabel("multiplications")
         ax.set_title(title)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=8)
     fig.suptitle("operation counts (CasADi SX, CSE on) vs the thesis' Table 2.1")
-    fig.tight_layout()
     save_figure(fig, folder, "op_counts")
     return "op_counts.png"
 
@@ -298,7 +260,27 @@ CSS = ("body{font-family:sans-serif;margin:1.5em;max-width:1500px}table{border-c
        ".summary{display:flex;gap:1.5em;align-items:flex-start;flex-wrap:wrap}.summary>div{flex:1 1 420px}"
        "#claims{flex:3 1 760px}img{max-width:100%;border:1px solid #ddd}figure{margin:4px}"
        ".pair{display:grid;grid-template-columns:1fr 1fr;gap:8px}.pair h4{margin:.2em 0}pre{font-size:12px}"
-       "details{margin:.5em 0}")
+       "details{margin:.5em 0}details.sec>summary h3{display:inline}details.sec>summary{cursor:pointer}"
+       "figcaption{font-size:11px;color:#555}")
+
+
+#: The page's script: counts the images that loaded (the title), opens the folded sections a
+#: link or the address points into, and records for the browser test the page height with every
+#: section folded and the smallest scale any image is shown at with every section open.
+SCRIPT = ("<script>function openTo(h){var e=h&&document.getElementById(decodeURIComponent(h.slice(1)));"
+          "while(e){if(e.tagName==='DETAILS')e.open=true;e=e.parentElement;}}"
+          "window.addEventListener('hashchange',function(){openTo(location.hash);});"
+          "document.addEventListener('click',function(ev){var a=ev.target.closest&&ev.target.closest('a[href^=\"#\"]');"
+          "if(a)openTo(a.getAttribute('href'));});"
+          "window.addEventListener('load',function(){var im=document.images,ok=0,i;"
+          "for(i=0;i<im.length;i++){if(im[i].complete&&im[i].naturalWidth>0)ok++;}"
+          "var b=document.body,d=document.querySelectorAll('details'),was=[];"
+          "b.setAttribute('data-height',document.documentElement.scrollHeight);"
+          "for(i=0;i<d.length;i++){was.push(d[i].open);d[i].open=true;}var s=1e9;"
+          "for(i=0;i<im.length;i++){if(im[i].naturalWidth>0)s=Math.min(s,im[i].getBoundingClientRect().width/im[i].naturalWidth);}"
+          "b.setAttribute('data-min-image-scale',s.toFixed(3));b.setAttribute('data-open-height',"
+          "document.documentElement.scrollHeight);for(i=0;i<d.length;i++){d[i].open=was[i];}"
+          "openTo(location.hash);document.title='screwdq report: images '+ok+'/'+im.length;});</script>")
 
 
 def _img(src, caption=None):
@@ -341,52 +323,85 @@ CTS_KEYS = [f"{s}_{k}_{a}" for s in ("abs", "rel") for k in ("position_m", "orie
             for a in ("rms", "max", "oscillation")]
 
 
+def _open(anchor, title) -> str:
+    """A folded section whose heading carries the anchor (the page's script opens it when a link
+    points there)."""
+    return f"<details class='sec'><summary><h3 id='{html.escape(anchor)}'>{html.escape(title)}</h3></summary>"
+
+
 def _experiments_html(exps: dict, imgs: list, shown: set) -> list:
     h = []
-    from screwdq.claims import CTS_TASKS, _cts_runs
-
     for task, what in CTS_TASKS.items():
         runs = _cts_runs(exps, task)
-        h.append(f"<h3 id='ev-{task}'>Chapter 2, {html.escape(task)}: {html.escape(what)} — DQ | conventional</h3>")
+        matched = _cts_runs(exps, task, "conventional-matched")
+        h.append(_open(f"ev-{task}", f"Chapter 2, {task}: {what} — DQ | conventional"))
         if not runs:
             h.append("<p>No runs of both controllers.</p>")
+        if matched:
+            h.append("<p>Conventional at Table 2.5's gains (the thesis' gain comparison) and at the DQ law's gains "
+                     f"{html.escape(str(next(iter(matched.values()))['conventional'].get('gains')))} (the method "
+                     "comparison: same linearised stiffness per task direction).</p>")
         for T, r in runs.items():
-            h.append(f"<h4>{T:g} s</h4>" + _metric_rows({"DQ": r["dq"], "conventional": r["conventional"]}, CTS_KEYS))
-            h.append(_pair("DQ", _under(imgs, f"experiments/{task}/dq/{T:g}s/"), "conventional",
+            cols = {"DQ": r["dq"], "conventional (Table 2.5)": r["conventional"]}
+            if T in matched:
+                cols["conventional (matched gains)"] = matched[T]["conventional"]
+            h.append(f"<h4>{T:g} s</h4>" + _metric_rows(cols, CTS_KEYS))
+            h.append(_pair("DQ", _under(imgs, f"experiments/{task}/dq/{T:g}s/"), "conventional (Table 2.5)",
                            _under(imgs, f"experiments/{task}/conventional/{T:g}s/"), shown))
-    h.append("<h3 id='ev-finger-ik'>Chapter 3: finger-ik (Table 3.1)</h3>")
+            mi = _under(imgs, f"experiments/{task}/conventional-matched/{T:g}s/")
+            if mi:
+                h.append("<details><summary>conventional at matched gains: plots</summary>"
+                         + _pair("DQ", _under(imgs, f"experiments/{task}/dq/{T:g}s/"), "conventional (matched gains)",
+                                 mi, shown) + "</details>")
+        h.append("</details>")
+    h.append(_open("ev-finger-ik", "Chapter 3: finger-ik (Table 3.1)"))
     fi = exps.get("finger-ik")
     if isinstance(fi, dict):
         h.append(_metric_rows({f"λ {k}": v for k, v in fi.get("table_3_1", {}).items()},
-                              ["x_error_mm", "y_error_mm", "screw_error_norm", "time_to_1mm_s", "norm_rises"]))
-    h += [_img(p) for p in _under(imgs, "experiments/finger-ik/")]
+                              ["x_error_mm", "y_error_mm", "screw_error_norm", "time_to_1mm_s", "norm_rises",
+                               "norm_change_last_fifth", "settle_time_s", "log_fit_rate_per_s", "log_fit_r2"]))
+    h.append("<div class='pair'>" + "".join(_img(p) for p in _under(imgs, "experiments/finger-ik/")) + "</div>")
     shown.update(_under(imgs, "experiments/finger-ik/"))
-    h.append("<h3 id='ev-thumb-index'>Chapter 3: thumb-index (Table 3.2) | position-only</h3>")
+    h.append("</details>")
+    h.append(_open("ev-thumb-index", "Chapter 3: thumb-index (Table 3.2) | position-only"))
     for key in ("thumb-index", "thumb-index/position-only"):
         m = exps.get(key)
         if isinstance(m, dict):
             for rate, t in m.get("table_3_2", {}).items():
                 h.append(f"<p>{html.escape(key)}, {html.escape(rate)}</p>" + _metric_rows(
                     {f"λ {k}": v for k, v in t.items()}, ["x_error_mm", "y_error_mm", "z_error_mm",
-                                                          "rotation_error_deg", "screw_error_norm"]))
+                                                          "rotation_error_deg", "screw_error_norm",
+                                                          "norm_min", "norm_change_last_fifth", "settle_time_s"]))
     h.append(_pair("6-D relative pose", _under(imgs, "experiments/thumb-index/"), "position-only",
                    _under(imgs, "experiments/thumb-index-position-only/"), shown))
-    h.append("<h3 id='ev-rac'>Chapter 4: rac-screw — DQ | conventional</h3>")
-    rac = {c: exps.get(f"rac-screw/{c}") for c in ("dq", "conventional")}
-    if all(isinstance(v, dict) for v in rac.values()):
-        h.append(_metric_rows(rac, ["position_m_rms", "position_m_max", "orientation_rad_rms", "orientation_rad_max",
-                                    "twist_angular_rms", "twist_linear_rms", "torque_rate_rms", "torque_rms"]))
-    h.append(_pair("DQ", _under(imgs, "experiments/rac-screw/dq/"), "conventional",
+    h.append("</details>")
+    h.append(_open("ev-rac", "Chapter 4: rac-screw — DQ | conventional"))
+    rac = {c: exps.get(f"rac-screw/{c}") for c in ("dq", "conventional", "conventional-matched")}
+    rac = {("conventional (matched gains)" if c == "conventional-matched" else
+            "conventional (Table 4.1)" if c == "conventional" else "DQ"): v for c, v in rac.items() if isinstance(v, dict)}
+    if len(rac) >= 2:
+        h.append(_metric_rows(rac, ["gains", "duration_s", "position_m_rms", "position_m_max", "orientation_rad_rms",
+                                    "orientation_rad_max", "twist_angular_rms", "twist_linear_rms", "torque_rate_rms",
+                                    "torque_ripple_rms", "torque_rms", "setpoint_twist_start", "setpoint_twist_end"]))
+    h.append(_pair("DQ", _under(imgs, "experiments/rac-screw/dq/"), "conventional (Table 4.1)",
                    _under(imgs, "experiments/rac-screw/conventional/"), shown))
+    mi = _under(imgs, "experiments/rac-screw/conventional-matched/")
+    if mi:
+        h.append("<details><summary>conventional at matched gains: plots</summary>" + _pair(
+            "DQ", _under(imgs, "experiments/rac-screw/dq/"), "conventional (matched gains)", mi, shown) + "</details>")
+    h.append("</details>")
     keys = ["abs_position_m_max", "abs_orientation_rad_max", "rel_position_m_max", "rel_orientation_rad_max",
-            "shape_error_max_m_final", "planned_bend_deg", "achieved_end_tangent_angle_deg"]
+            "abs_position_m_max_early", "abs_position_m_max_late", "rel_position_m_max_early",
+            "rel_position_m_max_late", "shape_error_mean_m_final", "shape_error_max_m_final", "planned_end_to_end_m",
+            "absolute_frame_offset_from_centre_m", "planned_bend_deg", "achieved_end_tangent_angle_deg"]
     for anchor, a, b, title in (("ev-foam", "foam-bc", "foam-boc", "Chapter 5: foam, bend at the centre | off centre"),
                                 ("ev-rope", "rope-u", "rope-s", "Chapter 5: rope, U | S shape")):
-        h.append(f"<h3 id='{anchor}'>{html.escape(title)}</h3>")
+        h.append(_open(anchor, title))
         runs = {k: exps.get(f"{k}/dq") for k in (a, b) if isinstance(exps.get(f"{k}/dq"), dict)}
         if runs:
             h.append(_metric_rows(runs, keys))
         h.append(_pair(a, _under(imgs, f"experiments/{a}/"), b, _under(imgs, f"experiments/{b}/"), shown))
+        h.append("</details>")
     return h
 
 
@@ -412,18 +427,38 @@ def _claims_table(claims) -> str:
 
 
 def _errata_table(errata) -> str:
-    h = ["<div id='errata'><h2>Errata of the thesis</h2><table id='errata-table'><tr><th></th><th>erratum</th>"
-         "<th>status</th></tr>"]
-    for k, text in ERRATA.items():
-        st = errata[k]["status"]
-        cls = "ok" if st.startswith("confirmed") else "fail" if st == "refuted" else "v-not-checked"
-        h.append(f"<tr><td><a href='#erratum-{k}'>{k}</a></td><td>{html.escape(text)}</td>"
-                 f"<td class='{cls}'>{html.escape(st)}</td></tr>")
-    h.append("</table><p>Stated in full in <code>docs/errata.md</code> of the repository; evidence below.</p></div>")
+    h = ["<div id='errata'><h2>Errata of the thesis</h2>"]
+    for kind, title in (("error", "Thesis errors"), ("note", "Conventions and modelling notes")):
+        h.append(f"<h3>{title}</h3><table id='errata-table-{kind}' class='errata-table'><tr><th></th>"
+                 "<th>erratum</th><th>status</th></tr>")
+        for k, text in ERRATA.items():
+            if ERRATA_KIND[k] != kind:
+                continue
+            st = errata[k]["status"]
+            cls = "ok" if st == "confirmed" else "fail" if st == "refuted" else "v-not-checked"
+            h.append(f"<tr><td><a href='#erratum-{k}'>{k}</a></td><td>{html.escape(text)}</td>"
+                     f"<td class='{cls}' title='{html.escape(errata[k].get('check', ''))}'>{html.escape(st)}</td></tr>")
+        h.append("</table>")
+    h.append("<p>Stated in full, with the thesis lines, in <code>docs/errata.md</code> of the repository; each "
+             "status is the measured condition named beside it in the evidence table below.</p></div>")
     return "".join(h)
 
 
-def _html(stages, errata, out, claims=None) -> str:
+def _sweep_link(sweep: str, out: str) -> str:
+    """A paragraph linking a sweep's page (``screwdq sweep --out DIR``) from the report in ``out``."""
+    try:
+        with open(os.path.join(sweep, "sweep.json"), encoding="utf-8") as fh:
+            info = json.load(fh)
+    except (OSError, ValueError):
+        info = {}
+    st = info.get("statuses", {})
+    text = (f"{info.get('experiment', '?')}: {info.get('finished', '?')} of {info.get('points', '?')} points, "
+            + ", ".join(f"{v} {k}" for k, v in st.items())) if info else "no sweep.json"
+    href = os.path.relpath(os.path.join(os.path.abspath(sweep), "index.html"), os.path.abspath(out))
+    return f"<p>Sweep: <a href='{html.escape(href)}'>{html.escape(sweep)}</a> ({html.escape(text)}).</p>"
+
+
+def _html(stages, errata, out, claims=None, sweep=None) -> str:
     S = {s.name: s for s in stages}
     claims = claims or []
     h = ["<!DOCTYPE html><html><head><meta charset='utf-8'><title>screwdq report</title>",
@@ -437,6 +472,8 @@ def _html(stages, errata, out, claims=None) -> str:
         cls = "ok" if s.status == "ok" else "warn" if s.ok else "fail"
         h.append(f"<tr><td>{s.name}</td><td class='{cls}'>{html.escape(s.status)}</td><td>{s.seconds:.1f}</td></tr>")
     h.append("</table>")
+    if sweep:
+        h.append(_sweep_link(sweep, out))
     for s in stages:
         if not s.ok:
             h.append(f"<h3 class='fail'>{s.name} failed</h3><pre>{html.escape(s.error[-3000:])}</pre>")
@@ -455,7 +492,8 @@ def _html(stages, errata, out, claims=None) -> str:
     if S["count"].ok:
         h.append("<h2 id='ev-cost'>Operation counts vs Table 2.1</h2>")
         try:
-            h.append(_img(_count_chart(S["count"].result, out), "multiplications vs joints: ours vs Table 2.1"))
+            h.append(_img(_count_chart(S["count"].result, out, recorded_chain(S["experiments"].result)),
+                          "multiplications vs joints: ours vs Table 2.1"))
         except Exception as exc:
             h.append(f"<p class='fail'>count chart failed: {html.escape(str(exc))}</p>")
         h.append("<details><summary>full operation-count table</summary><pre>"
@@ -463,7 +501,7 @@ def _html(stages, errata, out, claims=None) -> str:
     if S["verify"].ok or S["verify"].result:
         v = S["verify"].result
         h.append(f"<h2 id='ev-verify'>Verification</h2><p>{sum(c['passed'] for c in v['checks'])} of "
-                 f"{len(v['checks'])} checks passed ({v['samples']} samples per check).</p><details open>"
+                 f"{len(v['checks'])} checks passed ({v['samples']} samples per check).</p><details>"
                  "<summary>checks</summary><table><tr><th>model</th><th>check</th><th>reference</th>"
                  "<th>max error</th><th>tolerance</th><th>result</th></tr>")
         for c in v["checks"]:
@@ -472,13 +510,15 @@ def _html(stages, errata, out, claims=None) -> str:
                      f"</td><td>{c['max_error']:.2e}</td><td>{c['tolerance']:.0e}</td>"
                      f"<td class='{cls}'>{'pass' if c['passed'] else 'FAIL'}</td></tr>")
         h.append("</table></details>")
-    h.append("<h2 id='ev-errata'>Errata: evidence</h2><table><tr><th></th><th>erratum</th><th>status</th>"
-             "<th>evidence</th></tr>")
+    h.append("<h2 id='ev-errata'>Errata: evidence</h2><details><summary>the measured condition and evidence of "
+             "each erratum</summary><table><tr><th></th><th>kind</th><th>erratum</th>"
+             "<th>status</th><th>check</th><th>evidence</th></tr>")
     for k, text in ERRATA.items():
         e = errata[k]
-        h.append(f"<tr id='erratum-{k}'><td>{k}</td><td>{html.escape(text)}</td><td>{html.escape(e['status'])}</td>"
-                 f"<td>{html.escape(e['evidence'])}</td></tr>")
-    h.append("</table>")
+        h.append(f"<tr id='erratum-{k}'><td>{k}</td><td>{'thesis error' if ERRATA_KIND[k] == 'error' else 'note'}"
+                 f"</td><td>{html.escape(text)}</td><td>{html.escape(e['status'])}</td>"
+                 f"<td>{html.escape(e.get('check', ''))}</td><td>{html.escape(e['evidence'])}</td></tr>")
+    h.append("</table></details>")
     imgs = _images(os.path.join(out, "experiments"), out)
     shown: set = set()
     if S["experiments"].ok:
@@ -486,10 +526,9 @@ def _html(stages, errata, out, claims=None) -> str:
         h += _experiments_html(S["experiments"].result, imgs, shown)
     rest = [p for p in imgs if p not in shown]
     if rest:
-        h.append("<h2>Other plots</h2>" + "".join(_img(p) for p in rest))
-    h.append("<script>window.addEventListener('load',function(){var im=document.images,ok=0;"
-             "for(var i=0;i<im.length;i++){if(im[i].complete&&im[i].naturalWidth>0)ok++;}"
-             "document.title='screwdq report: images '+ok+'/'+im.length;});</script></body></html>")
+        h.append("<h2>Other plots</h2><details><summary>" + f"{len(rest)} plots</summary><div class='pair'>"
+                 + "".join(_img(p) for p in rest) + "</div></details>")
+    h.append(SCRIPT + "</body></html>")
     return "\n".join(h)
 
 
@@ -498,8 +537,9 @@ def _markdown(stages, errata, claims=()) -> str:
     md = ["# screwdq report", "", "## Thesis claims", "", "| where | claim | thesis | ours | verdict | reason |",
           "|---|---|---|---|---|---|"]
     md += [f"| {c.chapter} | {c.claim} | {c.thesis} | {c.ours} | **{c.verdict}** | {c.reason} |" for c in claims]
-    md += ["", "## Errata", "", "| | erratum | status | evidence |", "|---|---|---|---|"]
-    md += [f"| {k} | {ERRATA[k]} | {errata[k]['status']} | {errata[k]['evidence']} |" for k in ERRATA]
+    md += ["", "## Errata", "", "| | kind | erratum | status | check | evidence |", "|---|---|---|---|---|---|"]
+    md += [f"| {k} | {ERRATA_KIND[k]} | {ERRATA[k]} | {errata[k]['status']} | {errata[k].get('check', '')} | "
+           f"{errata[k]['evidence']} |" for k in ERRATA]
     md += ["", "## Stages", "", "| stage | result | seconds |", "|---|---|---|"]
     md += [f"| {s.name} | {s.status} | {s.seconds:.1f} |" for s in stages]
     if S["bench"].ok:
@@ -515,16 +555,21 @@ def _readable(folder: str) -> None:
             os.chmod(os.path.join(dp, f), 0o644)
 
 
-def report(out: str = "report", quick: bool = False, progress: bool = True) -> int:
-    """Run every stage into ``out``; returns 0 when every stage ran (a bench that misses a target
-    is "targets missed", not a failure), 1 otherwise."""
+def report(out: str = "report", quick: bool = False, progress: bool = True, *, model: str,
+           sweep: str | None = None) -> int:
+    """Run every stage into ``out``, the experiments on the robot ``model`` (a shipped robot's
+    name or a robot-file path); returns 0 when every stage ran (a bench that misses a target
+    is "targets missed", not a failure), 1 otherwise.  ``sweep``: a ``screwdq sweep`` folder
+    the page links to."""
+    if sweep is not None and not os.path.isfile(os.path.join(sweep, "index.html")):
+        raise InputError(f"--sweep {sweep}: no sweep page there (index.html of `screwdq sweep --out DIR`)")
     final = os.path.abspath(out)
     say = (lambda m: None)
     # the page appears complete or not at all; an existing folder is replaced only if it is a report
     with atomic_folder(final, "report folder", marker="report.json") as work:
         stages = [Stage("verify", lambda: _stage_verify(quick)), Stage("count", lambda: _stage_count(quick)),
                   Stage("bench", lambda: _stage_bench(quick, say=say)),
-                  Stage("experiments", lambda: _stage_experiments(work, quick))]
+                  Stage("experiments", lambda: _stage_experiments(work, quick, model))]
         for k, s in enumerate(stages):
             if progress:
                 _bar(k, len(stages), f"running {s.name}")
@@ -551,7 +596,7 @@ def report(out: str = "report", quick: bool = False, progress: bool = True) -> i
                          S["experiments"].result if S["experiments"].ok else None)
         claims = thesis_claims(verify, S["count"].result if S["count"].ok else None,
                                S["experiments"].result if S["experiments"].ok else None)
-        write_atomic(os.path.join(work, "index.html"), _html(stages, errata, work, claims))
+        write_atomic(os.path.join(work, "index.html"), _html(stages, errata, work, claims, sweep))
         write_atomic(os.path.join(work, "report.md"), _markdown(stages, errata, claims))
         write_json_atomic(os.path.join(work, "report.json"),
                           {"stages": {s.name: {"ok": s.ok, "status": s.status, "seconds": s.seconds,

@@ -12,8 +12,7 @@ import pytest
 
 from screwdq import models
 from screwdq.errors import InputError
-from screwdq.models.mjcf import (BAXTER_SERVO, SERVO_TIME_CONSTANT, derived_servo_gains, robot_mjcf,
-                                 scene_names)
+from screwdq.models.mjcf import SERVO_TIME_CONSTANT, derived_servo_gains, robot_mjcf, scene_names
 from screwdq.models.robot_file import Robot
 from screwdq.models.se3 import dq_to_se3, se3_to_dq
 from screwdq.verify.mujoco_check import TOL, check_mujoco_robot
@@ -58,6 +57,12 @@ def test_scene_names_prefix_only_when_needed():
         ("right_s0", "right_s1", "right_e0", "right_e1", "right_w0", "right_w1", "right_w2"), "right_hand_link")
     panda = scene_names(models.load_robot("dual_panda"))
     assert panda["left"].site == "left_panda_hand_tcp" and panda["right"].joints[0] == "right_panda_joint1"
+
+
+#: Baxter's hand-tuned position servos before they moved into models/robots/baxter.yaml
+#: (kp [N m/rad], kv [N m s/rad] per joint group).
+BAXTER_SERVO = {"s0": (800, 40), "s1": (1200, 60), "e0": (600, 30), "e1": (600, 30),
+                "w0": (200, 8), "w1": (200, 8), "w2": (100, 4)}
 
 
 def test_baxter_scene_is_the_hand_tuned_one():
@@ -117,8 +122,10 @@ def test_baxter_start_is_the_thesis_setup():
     """The generic start on Baxter: hands at (0.75, ∓0.15, 0.25), gripper z axes facing (Pinocchio FK)."""
     from screwdq.runtime.cts_experiment import start_configuration
 
-    dual = models.load_dual("baxter_dual")
-    st = start_configuration(dual)
+    from screwdq.runtime.cts_experiment import cts_robot
+
+    robot, dual = cts_robot("baxter")
+    st = start_configuration(dual, robot)
     assert st.scale == pytest.approx(1.0, abs=1e-12) and st.candidate == 0
     assert np.allclose(st.midpoint, [0.75, 0.0, 0.25], atol=1e-12)
     for chain, q, y in ((dual.ref, st.q[:7], -0.15), (dual.tool, st.q[7:], 0.15)):
@@ -139,8 +146,8 @@ def test_cts_model_errors_are_one_line(tmp_path):
         experiments.run("cts-abs-translation", "dq", 1.0, None, model=str(single), progress=False)
     with pytest.raises(InputError, match="not a robot file"):
         experiments.run("cts-rel-rotation", "dq", 1.0, None, model="nobody", progress=False)
-    with pytest.raises(InputError, match="runs on baxter only"):
-        experiments.run("rac-screw", "dq", 1.0, None, model="pr2", progress=False)
+    with pytest.raises(InputError, match="takes no --model"):
+        experiments.run("finger-ik", "dq", 1.0, None, model="pr2", progress=False)
 
 
 def test_cts_on_dual_panda_end_to_end(tmp_path):
