@@ -219,14 +219,21 @@ def resolve_targets(name: str) -> list[Target]:
     robot = models.robot_path(name)
     if robot is not None:
         return robot_targets(models.load_robot(robot))
+    if name in models.model_names()["dual arms"]:      # a shipped robot's dual pair, test_dual
+        return [Target(name, lambda: _dual_library(models.load_dual(name)))]
     try:
         table = models.load_table(name)
     except InputError:
         if str(name).lower().endswith((".yaml", ".yml", ".urdf")) or os.path.exists(str(name)):
             raise
-        raise InputError(f"unknown code-generation target {name!r} (known: {', '.join(TARGETS)}; shipped "
-                         f"robots: {', '.join(models.robot_files())}; or a robot file / screw-table .yaml)") from None
+        raise models.unknown_model(name, hands=[t for t in TARGETS if t not in _library_names()]) from None
     return [chain_target(table.name, lambda: table)]
+
+
+def _library_names() -> set:
+    """Every chain and dual-arm name the loaders know (the rest of :data:`TARGETS` are hands)."""
+    names = models.model_names()
+    return set(names["chains"]) | set(names["dual arms"])
 
 
 def _resolve(name) -> Target:

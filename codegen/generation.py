@@ -8,11 +8,11 @@ from __future__ import annotations
 
 import os
 
-from screwdq.atomic import atomic_folder, check_replaceable
+from screwdq.atomic import check_replaceable, write_folder_set
 
 from . import TARGETS, build_library, generation_folder, resolve_targets
 from . import numeric_check, versions
-from .emit import c_identifier, stale_files, write_atomic
+from .emit import c_identifier, stale_files
 
 
 def generate(names=None, out: str | None = None, check: bool = False, say=print) -> int:
@@ -29,10 +29,13 @@ def generate(names=None, out: str | None = None, check: bool = False, say=print)
         for target in targets:
             check_replaceable(os.path.join(out, c_identifier(target.name)), "generated folder",
                               marker="manifest.json")
-    for target in targets:
+    built = {}
+    for target in targets:   # every library in memory first: a bad one fails before anything is written
         files = build_library(target)
         folder = os.path.join(out, c_identifier(target.name))
-        if check:
+        if not check:
+            built[c_identifier(target.name)] = files
+        else:
             bad = stale_files(folder, files)
             other = versions.differences(folder) if bad else []
             if bad and other:
@@ -52,10 +55,7 @@ def generate(names=None, out: str | None = None, check: bool = False, say=print)
                 say(f"{folder}: stale: {', '.join(bad)}")
             else:
                 say(f"{folder}: up to date ({len(files)} files)")
-            continue
-        # complete-or-nothing: the library is built in a sibling .tmp- folder and renamed in
-        with atomic_folder(folder, "generated folder", marker="manifest.json") as tmp:
-            for fname, data in sorted(files.items()):
-                write_atomic(os.path.join(tmp, fname), data)
-        say(f"wrote {folder} ({len(files)} files)")
+    if built:   # one set: every folder written under a temporary name, then all swapped in (locked)
+        for folder in write_folder_set(out, built, "generated folder", marker="manifest.json"):
+            say(f"wrote {folder} ({len(built[os.path.basename(folder)])} files)")
     return status

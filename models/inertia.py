@@ -28,10 +28,11 @@ import numpy as np
 from screwdq.errors import InputError
 from screwdq.symbolic import exact as E
 
+from .physical import check_body, check_urdf_inertials, inertia_matrix
 from .screw_table import _number, check_keys
 from .screw_table import _vector as _finite  # one validator for every numeric field
 from .urdf_exact import lumped_inertias, read_tree
-from .urdf_import import frame_id, load_pinocchio_model
+from .urdf_import import frame_id, load_pinocchio_model, urdf_root
 
 #: Keys of one entry of a screw table's ``inertias`` list.
 INERTIA_KEYS = ("mass", "com", "inertia")
@@ -119,6 +120,7 @@ def make_link_inertia(mass, com, inertia, what: str = "link") -> LinkInertia:
         raise InputError(f"{what} mass is negative ({m})")
     c = _finite(com, 3, f"{what} com")
     J = _finite(inertia, 6, f"{what} inertia")
+    check_body(m, inertia_matrix(*J), what)          # a body: PSD, triangle inequality
     xx, yy, zz, xy, xz, yz = E.arr(J.tolist())
     return exact_link(E.num(m), E.arr(c.tolist()),
                       np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]], dtype=object))
@@ -160,6 +162,9 @@ def dynamics_from_urdf(urdf_path: str, base: str, joint_names) -> ChainDynamics:
     for name in joint_names:
         if not model.existJointName(name):
             raise InputError(f"joint {name!r} not in {urdf_path}")
+    moved = {j for n in joint_names for j in model.subtrees[model.getJointId(n)]}   # bodies the joints move
+    check_urdf_inertials(urdf_path, [f.name for f in model.frames if str(f.type) == "BODY" and f.parentJoint in moved],
+                         urdf_root(urdf_path))
     links = [exact_link(m, c, J) for m, c, J in lumped_inertias(urdf_path, base, list(joint_names))]
     # gravity in the base link's frame at q = 0: the base's rotation in the URDF root frame
     Rb = _base_rotation(urdf_path, base)

@@ -19,6 +19,8 @@ import numpy as np
 from screwdq.errors import InputError
 from screwdq.symbolic import exact as E
 
+from .input_file import MAX_URDF_BYTES, read_input
+
 #: Joint types that move (one degree of freedom).
 MOVING = ("revolute", "continuous", "prismatic")
 
@@ -94,7 +96,7 @@ def read_tree(path: str) -> UrdfTree:
     if key in _CACHE:
         return _CACHE[key]
     try:
-        root = ET.parse(path).getroot()
+        root = ET.fromstring(read_input(path, "URDF", MAX_URDF_BYTES))   # regular file, bounded
     except (ET.ParseError, OSError) as exc:
         raise InputError(f"cannot read URDF {path}: {exc}") from None
     joints, parent_joint, inertials = {}, {}, {}
@@ -124,10 +126,13 @@ def read_tree(path: str) -> UrdfTree:
             continue
         what = f"link {lname!r} inertial"
         m = inert.find("mass")
-        mass = E.num(m.get("value", "0")) if m is not None else E.ZERO
         i = inert.find("inertia")
-        vals = {k: E.num(i.get(k, "0")) if i is not None else E.ZERO
-                for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+        try:
+            mass = E.num(m.get("value", "0")) if m is not None else E.ZERO
+            vals = {k: E.num(i.get(k, "0")) if i is not None else E.ZERO
+                    for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+        except (TypeError, ValueError) as exc:   # NaN, Inf, not a number: one line naming the link
+            raise InputError(f"URDF {path}: link {lname!r}: <inertial> needs finite numbers ({exc})") from None
         I = np.array([[vals["ixx"], vals["ixy"], vals["ixz"]],
                       [vals["ixy"], vals["iyy"], vals["iyz"]],
                       [vals["ixz"], vals["iyz"], vals["izz"]]], dtype=object)
