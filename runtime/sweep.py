@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 from distributed.diagnostics.plugin import WorkerPlugin
 
 from screwdq.codegen import clib
+from screwdq.models import DEFAULT_ROBOTS
 
 from . import c_loop, experiments
 from .cts_experiment import EXPERIMENTS as CTS_EXPERIMENTS, cts_robot
@@ -77,7 +78,7 @@ def prepare(spec: SweepSpec, say=print) -> Shipment:
     ship = Shipment()
     for model in spec.models():
         if spec.experiment in CTS_EXPERIMENTS:
-            robot, dual = cts_robot(model or "baxter")
+            robot, dual = cts_robot(model or DEFAULT_ROBOTS[0])
             say(f"generating and compiling {dual.name} (once)")
             files = c_loop.robot_library_files(robot, dual)
             exe, _ = c_loop.build_program(files)
@@ -110,7 +111,7 @@ def install(ship: Shipment) -> None:
             os.chmod(tmp, 0o755)
             os.replace(tmp, os.path.join(folder, name))   # the program/library last: its presence means done
     for model, files in ship.files.items():
-        robot, dual = cts_robot(model or "baxter")
+        robot, dual = cts_robot(model or DEFAULT_ROBOTS[0])
         # the keys of c_loop.robot_library_files and clib.load_dual_library: the runs then
         # neither generate nor compile (the same bytes those would produce)
         c_loop._FILES[(robot.spec.path, dual.name, dual.ref.table.digest(), dual.tool.table.digest())] = files

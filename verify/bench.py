@@ -462,10 +462,10 @@ def sweep_throughput(model: str | None = None, runs: int = 12, workers: int = 2,
     from screwdq.runtime.sweep_spec import parse
 
     def spec(n, lo):
-        return parse({"experiment": "cts-abs-translation", "model": model or "baxter", "controller": "dq",
+        return parse({"experiment": "cts-abs-translation", "model": model or models.DEFAULT_ROBOTS[0], "controller": "dq",
                       "duration": duration, "grid": {"noise": {"start": lo, "stop": lo + 1e-4, "num": n}}},
                      "bench")
-    out = {"name": f"sweep_cts_{duration:g}s", "model": model or "baxter", "workers": workers, "runs": runs,
+    out = {"name": f"sweep_cts_{duration:g}s", "model": model or models.DEFAULT_ROBOTS[0], "workers": workers, "runs": runs,
            "duration_s": duration}
     try:
         one = spec(runs + 1, 0.0)
