@@ -35,6 +35,8 @@ from screwdq._version import __version__
 from screwdq.errors import InputError
 from screwdq.symbolic.domain import TOL as DOMAIN_TOL   # the cycles check the set-points' input domain
 
+from .layout import ABI, layout_checks, struct_layouts
+
 TEMPLATES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "templates")
 
 #: OSQP settings of the redundancy QP (the same as :class:`screwdq.runtime.redundancy.RedundancySolver`'s).
@@ -50,6 +52,16 @@ OSQP_LP64_TYPES = {
     "qdldl_solver": (224, 8), "OSQPScaling": (48, 8), "OSQPWorkspace": (272, 8), "OSQPSolver": (32, 8),
     "OSQPInt": (4, 4), "OSQPFloat": (8, 8), "QDLDL_int": (4, 4), "QDLDL_bool": (4, 4), "QDLDL_float": (8, 8),
 }
+
+#: Tolerances of the redundancy QP, shared by the generated C (``<DUAL>_QP_<NAME>``) and the
+#: Python solver (:class:`screwdq.runtime.redundancy.RedundancySolver`).
+QP_TOLERANCES = {
+    "FEASIBILITY_TOL": 1e-12,    # the limits are infeasible where lo > hi + this
+    "INTERIOR_MARGIN": 1e-9,     # the damped solution is the minimiser when inside the bounds by more
+    "ACTIVE_TOL": 1e-9,          # a bound counts as active within this
+}
+#: Most task rows of one QP solve (bounds every size computed from m).
+QP_MAX_ROWS = 65536
 
 _WS = "sdqws_"       # prefix OSQP's generator gives the workspace globals (stripped again)
 
@@ -196,6 +208,7 @@ def _workspace(text: str, prefix: str):
                       else mm.group(0), expr)
 
     members, consts, init, layout = [], [], [], []
+    linked = [(typ, name, length, [ref(b) for b in body]) for typ, name, length, body in decls]
     for typ, name, length, body in decls:
         if typ not in OSQP_LP64_TYPES:
             raise RuntimeError(f"OSQP's workspace uses type {typ}, unknown to screwdq (OSQP {osqp_version()})")
@@ -214,18 +227,133 @@ def _workspace(text: str, prefix: str):
             layout.append((typ, 1))
             items = ref("\n".join(b for b in body)).replace("\n", "\n      ")
             init.append(f"  {{\n    {typ} t = {{\n      {items}\n    }};\n    w->o_{name} = t;\n  }}")
-    return "\n".join(members), "\n".join(consts) + "\n", "\n".join(init), layout
+    return "\n".join(members), "\n".join(consts) + "\n", "\n".join(init), layout, linked
+
+
+_PP = re.compile(r"^\s*#\s*(ifdef|ifndef|if|elif|else|endif)\b(.*)$")
+
+
+def _pp_true(kind: str, arg: str, defines: dict) -> bool:
+    """One preprocessor condition of OSQP's struct definitions, on ``defines`` (unknown: 0)."""
+    arg = arg.strip()
+    if kind == "ifdef":
+        return arg in defines
+    if kind == "ifndef":
+        return arg not in defines
+    expr = re.sub(r"defined\s*\(?\s*(\w+)\s*\)?", lambda m: "1" if m.group(1) in defines else "0", arg)
+    expr = re.sub(r"[A-Za-z_]\w*", lambda m: str(defines.get(m.group(0)) or 0), expr)
+    expr = expr.replace("&&", " and ").replace("||", " or ")
+    expr = re.sub(r"!(?!=)", " not ", expr)
+    if not re.fullmatch(r"[\d\s()<>=!andort]*", expr):
+        raise RuntimeError(f"OSQP's headers: cannot evaluate #{kind} {arg}")
+    return bool(eval(expr, {"__builtins__": {}}))   # noqa: S307 -- digits and operators only
+
+
+def _struct_fields(text: str, typ: str, defines: dict) -> list[str]:
+    """Member names, in order, of the OSQP type ``typ`` as the amalgamation defines it (its
+    ``#if`` blocks evaluated on OSQP's configuration ``defines``)."""
+    s = _without_comments(text)
+    m = re.search(rf"typedef\s+struct\s+(\w+)\s+{typ}\s*;", s)
+    if m:
+        start = re.search(rf"\bstruct\s+{m.group(1)}\s*\{{", s)
+        if not start:
+            raise RuntimeError(f"OSQP's headers: no definition of struct {m.group(1)}")
+        i = start.end()
+        depth, j = 1, i
+        while depth:
+            depth += {"{": 1, "}": -1}.get(s[j], 0)
+            j += 1
+        body = s[i:j - 1]
+    else:
+        end = re.search(rf"\}}\s*{typ}\s*;", s)
+        if not end:
+            raise RuntimeError(f"OSQP's headers: no definition of {typ}")
+        depth, j = 1, end.start() - 1
+        while depth:
+            depth += {"}": 1, "{": -1}.get(s[j], 0)
+            j -= 1
+        body = s[j + 2:end.start()]
+    kept, stack = [], []
+    for line in body.splitlines():
+        pm = _PP.match(line)
+        if not pm:
+            if all(stack):
+                kept.append(line)
+            continue
+        kind, arg = pm.groups()
+        if kind in ("ifdef", "ifndef", "if"):
+            stack.append(_pp_true(kind, arg, defines))
+        elif kind == "elif":
+            stack[-1] = (not stack[-1]) and _pp_true("if", arg, defines)
+        elif kind == "else":
+            stack[-1] = not stack[-1]
+        else:
+            stack.pop()
+    names = []
+    for decl in " ".join(kept).split(";"):
+        decl = decl.strip()
+        if not decl:
+            continue
+        fp = re.search(r"\(\s*\*\s*(\w+)\s*\)\s*\(", decl)
+        nm = fp.group(1) if fp else re.search(r"(\w+)\s*(?:\[[^\]]*\])?\s*$", decl).group(1)
+        names.append(nm)
+    return names
+
+
+def _relink(decls, amal: str, defines: dict, prefix: str) -> str:
+    """The statements that move every pointer member of OSQP's workspace structs that points
+    into the block (each initialised to one of its arrays; OSQP swaps some of them while it
+    iterates) to the same offset in the block where it now is (``<PREFIX>_QP_MOVE(w->o_X.f)``):
+    run before every OSQP call, so a block that was copied (memcpy, struct assignment, a
+    growing array) works on its own state where it now is."""
+    out = []
+    for typ, name, length, body in decls:
+        if length or not any("w->o_" in b for b in body):
+            continue
+        fields = _struct_fields(amal, typ, defines)
+        items = [b.rstrip(",").strip() for b in body if b.rstrip(",").strip()]
+        if len(items) > len(fields):
+            raise RuntimeError(f"OSQP's initialiser of {typ} has {len(items)} items, the type {len(fields)} members")
+        out += [f"  {prefix}_QP_MOVE(w->o_{name}.{f});" for f, v in zip(fields, items) if "w->o_" in v]
+    return "\n".join(out)
 
 
 def _lp64_size(layout) -> int:
     """sizeof a struct of ``(type, count)`` members on LP64 (natural alignment)."""
     off, align = 0, 1
     for typ, count in layout:
-        size, a = OSQP_LP64_TYPES[typ] if typ in OSQP_LP64_TYPES else {"double": (8, 8), "int": (4, 4),
-                                                                        "ptr": (8, 8)}[typ]
+        size, a = OSQP_LP64_TYPES[typ] if typ in OSQP_LP64_TYPES else {"double": (8, 8), "int": (4, 4)}[typ]
         off = (off + a - 1) // a * a + size * count
         align = max(align, a)
     return (off + align - 1) // align * align
+
+
+_MARK = "/* @@layout checks@@ */"
+
+#: the status codes of the QP and cycle functions (a C enum ``<PREFIX>_<NAME>``), value: meaning
+STATUS_CODES = (
+    ("OK", "done (a flagged fallback included)"),
+    ("BAD_INPUT", "NULL, NaN/Inf or out-of-range input, or a block not initialised"),
+    ("NOT_FINITE", "a step, set-point or the damped solution is not finite: hold"),
+    ("NOT_SOLVED", "qp_osqp: OSQP did not solve"),
+    ("LIMITS_INFEASIBLE", "no command satisfies the joint limits (q outside its range): hold"),
+)
+
+
+def status_enum(prefix: str) -> str:
+    """The C enum of :data:`STATUS_CODES` for a library prefix."""
+    pu = prefix.upper()
+    rows = [f"  {pu}_{k} = {i}{',' if i + 1 < len(STATUS_CODES) else ''}   /* {doc} */"
+            for i, (k, doc) in enumerate(STATUS_CODES)]
+    return "typedef enum {\n" + "\n".join(rows) + f"\n}} {prefix}_status;"
+
+
+def layout_manifest(prefix: str, members, sizes) -> dict:
+    """The manifest keys of a library's cycle structs: ``layout``, ``sizeof``, the ABI they hold
+    for, and the names of the status codes."""
+    return {"layout": [m.record() for m in members], "sizeof": dict(sizes), "layout_abi": ABI,
+            "cycle_status": {str(i): f"{prefix.upper()}_{k}" for i, (k, _) in enumerate(STATUS_CODES)},
+            "qp_tolerances": dict(QP_TOLERANCES)}
 
 
 def _settings_doc(settings) -> str:
@@ -239,6 +367,9 @@ class QPFiles(NamedTuple):
     work_bytes: int      #: sizeof the caller's work block on LP64
     osqp_bytes: int      #: of which OSQP's workspace
     settings: tuple      #: ``(name, value)`` of the OSQP settings
+    layout: list         #: :class:`~screwdq.codegen.layout.Member` of the header's structs
+    sizeof: dict         #: ``{struct: bytes}``
+    aligns: dict         #: ``{struct: alignment}``
 
 
 def qp_files(prefix: str, lib: str, n: int) -> QPFiles:
@@ -251,15 +382,21 @@ def qp_files(prefix: str, lib: str, n: int) -> QPFiles:
         raise RuntimeError(f"OSQP {osqp_version()}'s code generator wrote no {ws_name}")
     amal = _amalgamation(gen)
     renames = _external_names(amal)
-    members, consts, init, layout = _workspace(gen[ws_name], prefix)
+    members, consts, init, layout, linked = _workspace(gen[ws_name], prefix)
+    defines = dict(re.findall(r"^#define (\w+)[ \t]*(\S*)", gen["osqp_configure.h"], flags=re.M))
+    relink = _relink(linked, amal, {k: (int(v) if v.isdigit() else 1) for k, v in defines.items()}, prefix.upper())
     nnz = n * (n + 1) // 2
     osqp_bytes = _lp64_size(layout)
-    work_bytes = _lp64_size(layout + [("OSQPFloat", nnz + 5 * n + n * n + n), ("int", 1)])
+    work_bytes = _lp64_size(layout + [("OSQPFloat", nnz + 7 * n + n * n + n), ("OSQPFloat", 1), ("int", 1)])
     pu = prefix.upper()
     common = dict(P=prefix, PU=pu, LIB=lib, N=n, NNZ=nnz, VERSION=__version__, OSQP_VERSION=osqp_version())
     header = _template("qp.h.in").substitute(
         common, GUARD=f"{pu}_QP_H", SETTINGS=_settings_doc(settings), WORK_BYTES=work_bytes,
-        WORK_DOUBLES=(work_bytes + 7) // 8, OSQP_BYTES=osqp_bytes, MAX_ITER=dict(settings)["max_iter"])
+        WORK_DOUBLES=(work_bytes + 7) // 8, OSQP_BYTES=osqp_bytes, MAX_ITER=dict(settings)["max_iter"],
+        MAX_ROWS=QP_MAX_ROWS, LAYOUT_CHECKS=_MARK, STATUS_ENUM=status_enum(prefix),
+        **{k: repr(v) for k, v in QP_TOLERANCES.items()})
+    lay, sizes, aligns = struct_layouts(header)
+    header = header.replace(_MARK, layout_checks(lay, sizes, f"{prefix}_qp_layout"))
     ignored = ("unused-parameter", "unused-function", "unused-variable", "unused-but-set-variable",
                "empty-body", "parentheses", "sign-compare", "missing-field-initializers")
     pre = [f"/* {prefix}_qp.c -- the redundancy QP of {lib}; documentation: {prefix}_qp.h.",
@@ -269,7 +406,8 @@ def qp_files(prefix: str, lib: str, n: int) -> QPFiles:
            " * struct, then the solve.  OSQP (https://osqp.org): Apache License 2.0, (c) the OSQP",
            " * developers. */",
            f'#include "{prefix}_qp.h"',
-           "#include <limits.h>", "#include <math.h>", "#include <stddef.h>", "#include <stdlib.h>",
+           "#include <limits.h>", "#include <math.h>", "#include <stddef.h>", "#include <stdint.h>",
+           "#include <stdlib.h>",
            "#include <string.h>", "",
            "/* every OSQP symbol with external linkage gets this library's prefix */"]
     pre += [f"#define {name} {prefix}_osqp_{name}" for name in renames]
@@ -277,8 +415,10 @@ def qp_files(prefix: str, lib: str, n: int) -> QPFiles:
     pre += [f'#pragma GCC diagnostic ignored "-W{w}"' for w in ignored]
     pre += ["#endif", ""]
     body = "\n".join(pre) + "\n" + amal + "\n#if defined(__GNUC__)\n#pragma GCC diagnostic pop\n#endif\n"
-    body += _template("qp.c.in").substitute(common, WS_MEMBERS=members, WS_CONST=consts, WS_INIT=init)
-    return QPFiles({f"{prefix}_qp.h": header, f"{prefix}_qp.c": body}, work_bytes, osqp_bytes, settings)
+    body += _template("qp.c.in").substitute(common, WS_MEMBERS=members, WS_CONST=consts, WS_INIT=init,
+                                                  WS_RELINK=relink)
+    return QPFiles({f"{prefix}_qp.h": header, f"{prefix}_qp.c": body}, work_bytes, osqp_bytes, settings, lay,
+                   sizes, aligns)
 
 
 # -- the chapter-5 planner (Algorithm 1) -------------------------------------------------
@@ -397,39 +537,43 @@ def cycle_files(prefix: str, lib: str, entries, n: int) -> dict[str, str]:
     sz = {k: max(1, max(getattr(f, f"sz_{k}")() for f in fns.values())) for k in ("w", "iw", "arg", "res")}
     checks = "\n".join(f"typedef char {prefix}_cycle_fits_{k}_{kind}[({prefix}_{k}_SZ_{kind.upper()} <= "
                        f"{sz[kind]}) ? 1 : -1];" for k in used for kind in ("w", "iw", "arg", "res"))
-    # LP64 layout of the data block (config, QP block, arrays, work)
-    config = [("double", 8 + 8 + ng + 3 * n + 3 + 12 + 16 + 16 + 2 + 2 + 2 + 16), ("int", 3)]
-    data_layout = config + [("double", (qp.work_bytes + 7) // 8), ("double", 12 * n + 12 + 32 + 12 + 1 + sz["w"]),
-                            ("ptr", sz["arg"] + sz["res"]), ("int", sz["iw"])]
-    data_bytes = _lp64_size(data_layout)
     pu = prefix.upper()
     common = dict(P=prefix, PU=pu, LIB=lib, N=n, NG=ng, VERSION=__version__, TOL=repr(DOMAIN_TOL))
     decls = "".join(_template("cycle_law.h.in").substitute(common, LAW=law, DOC=doc.replace("*/", "* /"))
                     for law, doc in laws)
     defs = "".join(_template("cycle_law.c.in").substitute(common, LAW=law) for law, _ in laws)
-    vm_decls = vm_defs = ""
+    vm_defs = ""
+
+    def render(sizes):
+        vm_decls = ""
+        if vms:
+            per = "".join(_template("vm_law.h.in").substitute(common, LAW=law) for law, _ in laws) + "".join(
+                _template("vm_shape.h.in").substitute(common, S=shape, NV=len(shape), TYPES="-".join(vm_types(shape)))
+                + "".join(_template("vm_cycle_shape_law.h.in").substitute(common, S=shape, LAW=law) for law, _ in laws)
+                for shape in vms)
+            vm_decls = _template("vm_cycle.h.in").substitute(common, VM_MAX=VM_MAX, SHAPES=", ".join(vms),
+                                                             VM_BYTES=sizes.get(f"{prefix}_vm_data", 0),
+                                                             SHAPE_DECLS=per)
+        return _template("cycle.h.in").substitute(
+            common, GUARD=f"{pu}_CYCLE_H", LAWS=", ".join(law for law, _ in laws),
+            DATA_BYTES=sizes.get(f"{prefix}_cts_data", 0), QP_BYTES=qp.sizeof[f"{prefix}_qp_work"],
+            SZ_W=sz["w"], SZ_IW=sz["iw"], SZ_ARG=sz["arg"], SZ_RES=sz["res"], LAW_DECLS=decls, VM_DECLS=vm_decls,
+            LAYOUT_CHECKS=_MARK)
+
+    known = {k: (qp.sizeof[k], qp.aligns[k]) for k in qp.sizeof}
+    members, sizes, _ = struct_layouts(render({}), known)
+    header = render(sizes).replace(_MARK, layout_checks(members, sizes, f"{prefix}_layout"))
     if vms:
-        vm_bytes = _lp64_size([("double", 6 * VM_MAX + 2 * VM_MAX + 3 * 8 + 6 + 3)] + config + data_layout
-                              + [("double", 5 * 8 + 1)])
-        per = "".join(_template("vm_law.h.in").substitute(common, LAW=law) for law, _ in laws) + "".join(
-            _template("vm_shape.h.in").substitute(common, S=shape, NV=len(shape), TYPES="-".join(vm_types(shape)))
-            + "".join(_template("vm_cycle_shape_law.h.in").substitute(common, S=shape, LAW=law) for law, _ in laws)
-            for shape in vms)
-        vm_decls = _template("vm_cycle.h.in").substitute(common, VM_MAX=VM_MAX, SHAPES=", ".join(vms),
-                                                         VM_BYTES=vm_bytes, SHAPE_DECLS=per)
         vm_defs = _template("vm_cycle.c.in").substitute(common, VM_MAX=VM_MAX) + "".join(
             _template("vm_law.c.in").substitute(common, LAW=law) for law, _ in laws) + "".join(
             _template("vm_shape.c.in").substitute(common, S=shape, NV=len(shape))
             + "".join(_template("vm_cycle_shape_law.c.in").substitute(common, S=shape, LAW=law) for law, _ in laws)
             for shape in vms)
-    header = _template("cycle.h.in").substitute(
-        common, GUARD=f"{pu}_CYCLE_H", LAWS=", ".join(law for law, _ in laws), DATA_BYTES=data_bytes,
-        QP_BYTES=(qp.work_bytes + 7) // 8 * 8, SZ_W=sz["w"], SZ_IW=sz["iw"], SZ_ARG=sz["arg"], SZ_RES=sz["res"],
-        LAW_DECLS=decls, VM_DECLS=vm_decls)
     source = _template("cycle.c.in").substitute(common, SIZE_CHECKS=checks, LAW_DEFS=defs, VM_DEFS=vm_defs)
     files = dict(qp.files)
     files[f"{prefix}_cycle.h"] = header
     files[f"{prefix}_cycle.c"] = source
+    files["manifest.json"] = layout_manifest(prefix, list(qp.layout) + members, {**qp.sizeof, **sizes})
     return files
 
 
@@ -464,21 +608,26 @@ def rac_cycle_files(prefix: str, lib: str, entries, n: int) -> dict[str, str]:
         except Exception:          # a law registered elsewhere: its count only
             return f"{gains[law]} values"
 
-    out_doubles = 2 * n + 18 + 20
-    layout = [("double", ng + n + 6 + 8 + 8 + 3), ("int", 1), ("double", out_doubles + 1 + sz["w"]),
-              ("ptr", sz["arg"] + sz["res"]), ("int", sz["iw"])]
     pu = prefix.upper()
     common = dict(P=prefix, PU=pu, LIB=lib, N=n, NG=ng, VERSION=__version__, TOL=repr(DOMAIN_TOL))
     decls = "".join(_template("rac_law.h.in").substitute(common, LAW=law, GAINS=gain_names(law),
                                                          DOC=doc.replace("*/", "* /"))
                     for law, doc in rac)
     defs = "".join(_template("rac_law.c.in").substitute(common, LAW=law) for law, _ in rac)
-    header = _template("rac_cycle.h.in").substitute(
-        common, GUARD=f"{pu}_CYCLE_H", LAWS=", ".join(law for law, _ in rac), DATA_BYTES=_lp64_size(layout),
-        SZ_W=sz["w"], SZ_IW=sz["iw"], SZ_ARG=sz["arg"], SZ_RES=sz["res"], LAW_DECLS=decls,
-        GAIN_DOC="; ".join(f"{law}: {gain_names(law)}" for law, _ in rac))
+
+    def render(sizes):
+        return _template("rac_cycle.h.in").substitute(
+            common, GUARD=f"{pu}_CYCLE_H", LAWS=", ".join(law for law, _ in rac),
+            DATA_BYTES=sizes.get(f"{prefix}_rac_data", 0), SZ_W=sz["w"], SZ_IW=sz["iw"], SZ_ARG=sz["arg"],
+            SZ_RES=sz["res"], LAW_DECLS=decls, GAIN_DOC="; ".join(f"{law}: {gain_names(law)}" for law, _ in rac),
+            LAYOUT_CHECKS=_MARK, STATUS_ENUM=status_enum(prefix))
+
+    members, sizes, _ = struct_layouts(render({}))
+    header = render(sizes).replace(_MARK, layout_checks(members, sizes, f"{prefix}_layout"))
     source = _template("rac_cycle.c.in").substitute(common, SIZE_CHECKS=checks, LAW_DEFS=defs)
-    return {f"{prefix}_cycle.h": header, f"{prefix}_cycle.c": source}
+    return {f"{prefix}_cycle.h": header, f"{prefix}_cycle.c": source,
+            "manifest.json": layout_manifest(prefix, members, sizes)}
+
 
 
 def osqp_version_note(folder: str) -> str:

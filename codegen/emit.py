@@ -414,6 +414,7 @@ def library_files(lib: str, entries, title: str = "", notes: str = "", manifest_
                      e.extra, tuple(e.checks)) for e in entries]
     title = title or f"generated kinematics of {lib}"
     more = dict(sources(prefix, entries)) if sources is not None else {}
+    more_manifest = more.pop("manifest.json", None) or {}    # manifest keys the sources describe
     more_c = tuple(sorted(k for k in more if k.endswith(".c")))
     more_h = tuple(sorted(k for k in more if k.endswith(".h")))
     files = {
@@ -441,6 +442,7 @@ def library_files(lib: str, entries, title: str = "", notes: str = "", manifest_
                 "conventions": CONVENTIONS.replace("\n", " "), "files": sorted(files) + ["manifest.json"],
                 "functions": records}
     manifest.update(manifest_extra or {})
+    manifest.update(more_manifest)
     files["manifest.json"] = json.dumps(manifest, indent=1, sort_keys=True) + "\n"
     return {k: v.encode("utf-8") for k, v in files.items()}
 

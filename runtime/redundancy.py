@@ -8,9 +8,10 @@ Each control cycle solves
 
 warm-started from the previous cycle.  With no limit active the minimiser is the
 damped pseudo-inverse solution ``q̇ = (JᵀJ + (μ² + w) I)⁻¹ (Jᵀ ξ + w q̇_null)``
-(for w = 0: ``Jᵀ (J Jᵀ + μ² I)⁻¹ ξ``), which is also the fallback when the
-limits are infeasible (q already outside them) or OSQP fails; the fallback is
-flagged in the result.
+(for w = 0: ``Jᵀ (J Jᵀ + μ² I)⁻¹ ξ``), which is also the fallback when OSQP
+fails; the fallback is flagged in the result.  When the limits are infeasible (q
+already outside them) no command satisfies them: the flagged fallback is q̇ = 0
+(hold), as the generated C returns with its status 3.
 
 Shortcut: the problem is convex, so when the damped solution lies strictly inside
 the bounds (by more than 1e-9 on every joint) it *is* the QP's minimiser, exactly,
@@ -30,11 +31,11 @@ import numpy as np
 import osqp
 import scipy.sparse as sp
 
+from screwdq.codegen.cycle import QP_TOLERANCES
 from screwdq.errors import InputError
 
-
 #: how far inside every bound the damped solution must lie for the shortcut (the same in C)
-INTERIOR_MARGIN = 1e-9
+INTERIOR_MARGIN = QP_TOLERANCES["INTERIOR_MARGIN"]
 
 
 @dataclass
@@ -101,9 +102,9 @@ class RedundancySolver:
         dq_null = np.zeros(self.n) if dq_null is None else np.asarray(dq_null, dtype=float)
         dls = damped_least_squares(J, xi, self.mu, self.w, dq_null)
         lo, hi = self.bounds(q)
-        if np.any(lo > hi + 1e-12):
+        if np.any(lo > hi + QP_TOLERANCES["FEASIBILITY_TOL"]):
             i = int(np.argmax(lo - hi))
-            return Solution(dls, True, f"infeasible limits at joint {i} (q outside its range)", 0, 0)
+            return Solution(np.zeros(self.n), True, f"infeasible limits at joint {i} (q outside its range)", 0, 0)
         if self.shortcut and np.all((dls > lo + INTERIOR_MARGIN) & (dls < hi - INTERIOR_MARGIN)):
             # strictly feasible unconstrained minimiser of a convex QP = the QP's minimiser;
             # OSQP is not touched, so its warm start stays that of its last solve
@@ -122,5 +123,6 @@ class RedundancySolver:
                 or not np.all(np.isfinite(res.x)):
             return Solution(np.clip(dls, lo, hi), True, f"OSQP status: {res.info.status}", 0, res.info.iter)
         x = np.clip(res.x, lo, hi)
-        active = int(np.sum((x <= lo + 1e-9) | (x >= hi - 1e-9)))
+        tol = QP_TOLERANCES["ACTIVE_TOL"]
+        active = int(np.sum((x <= lo + tol) | (x >= hi - tol)))
         return Solution(x, False, "", active, res.info.iter)

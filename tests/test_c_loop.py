@@ -126,7 +126,7 @@ def test_generated_qp_matches_python_osqp(qp):
         for ps, cs in ((py, c), (py_osqp, c_osqp)):
             ref = ps.solve(J, xi, qk)
             st, dq, info = cs.solve(J, xi, qk)
-            assert st == 0
+            assert st == (4 if ref.fallback and "infeasible" in ref.reason else 0)   # 4: infeasible, a hold
             # same ADMM path on round-off-different data (numpy's BLAS forms J'J, the C its loops):
             # agreement far inside OSQP's own tolerance (eps 1e-10 relative to |P dq|, |c| ~ 10-100)
             assert np.max(np.abs(dq - ref.dq)) <= 1e-8 * max(1.0, np.max(np.abs(ref.dq))), k

@@ -431,6 +431,13 @@ def qp_plan(h, R: Ref, rng, scale: int) -> Plan:
 
     def solve_check(solver, c, J, xi, q, allow2=False, null=None, path=None):
         def check(r):
+            lo, hi = bounds(c, q)
+            if np.any(lo > hi + 1e-12):              # infeasible limits: status 4, a flagged hold
+                if r.status != 4:
+                    return [f"infeasible limits: status {r.status}"]
+                return (finite_outputs(r) + info_consistent(r, c, q)
+                        + ([] if np.all(r.out["dq"] == 0.0) and r.out["fallback"] == 1 else ["not a flagged hold"])
+                        + cmp_solution(r, py_solve(solver, J, xi, q, null), path))
             if r.status == 2 and allow2:
                 return finite_outputs(r) + info_consistent(r, c, q) + ([] if r.out["fallback"] else ["2 unflagged"])
             if r.status != 0:
@@ -466,7 +473,10 @@ def qp_plan(h, R: Ref, rng, scale: int) -> Plan:
              ("q 1e6 outside", dict(q=np.full(N, 1e6))), ("q -1e300", dict(q=np.full(N, -1e300))),
              ("q 1e3", dict(q=np.full(N, 1e3))), ("dt tiny", dict(dt=5e-324)), ("dt huge", dict(dt=1e300)),
              ("mu 0", dict(mu=0.0)), ("mu tiny", dict(mu=1e-300)), ("mu 1e150", dict(mu=1e150)),
-             ("vmax 0", dict(vmax=np.zeros(N))), ("vmax < 0", dict(vmax=-np.ones(N))),
+             ("vmax 0", dict(vmax=np.zeros(N))), ("no bounds", dict(lower=np.full(N, -np.inf), upper=np.full(N, np.inf))),
+             ("no limits at all", dict(lower=np.full(N, -np.inf), upper=np.full(N, np.inf), vmax=np.full(N, np.inf))),
+             ("continuous joints", dict(lower=np.r_[d.lower[:7], np.full(7, -np.inf)],
+                                        upper=np.r_[d.upper[:7], np.full(7, np.inf)], q=q_lim)),
              ("vmax huge", dict(vmax=np.full(N, 1e308))), ("lower > upper", dict(lower=d.upper, upper=d.lower)),
              ("xi 0", dict(xi=np.zeros(12))), ("J 0", dict(J=np.zeros((12, N)))),
              ("J tiny", dict(J=J * 1e-200)), ("xi huge", dict(xi=xi * 1e200)),
@@ -511,13 +521,21 @@ def qp_plan(h, R: Ref, rng, scale: int) -> Plan:
         for name in args:
             vals = {k: np.array(v, float) for k, v in args.items()}
             vals[name].flat[rng.integers(vals[name].size)] = bad
-            P.add("nonfinite", solve_cmd(slot, 0, 12, vals["J"], vals["xi"], vals["q"], c, vals["null"], w=0.2,
-                                         lower=vals["lower"], upper=vals["upper"], vmax=vals["vmax"]),
+            cmd = solve_cmd(slot, 0, 12, vals["J"], vals["xi"], vals["q"], c, vals["null"], w=0.2,
+                            lower=vals["lower"], upper=vals["upper"], vmax=vals["vmax"])
+            if name in ("lower", "upper", "vmax") and bad == bad and not (name == "vmax" and bad < 0):
+                # an infinite limit is "no bound" (+inf lower / -inf upper: infeasible, status 4)
+                cb = c._replace(lower=vals["lower"], upper=vals["upper"], vmax=vals["vmax"], w=0.2)
+                P.add("nonfinite", cmd, solve_check(solver_for(cb), cb, vals["J"], vals["xi"], vals["q"],
+                                                    null=vals["null"]))
+                continue
+            P.add("nonfinite", cmd,
                   lambda r: ([] if r.status == 1 else [f"status {r.status}"]) + untouched(r, ["dq", *INFO]))
         for sc in ("dt", "mu", "w"):
             P.add("nonfinite", solve_cmd(slot, 0, 12, J, xi, q_in, c, np.zeros(N), **{sc: bad}),
                   lambda r: ([] if r.status == 1 else [f"status {r.status}"]) + untouched(r, ["dq", *INFO]))
-    for name, kw in (("m 0", dict(m=0)), ("dt 0", dict(dt=0.0)), ("dt < 0", dict(dt=-0.01)), ("mu < 0", dict(mu=-1.0)),
+    for name, kw in (("m 0", dict(m=0)), ("vmax < 0", dict(vmax=-np.ones(N))),
+                     ("vmax one < 0", dict(vmax=np.r_[np.ones(N - 1), -1e-3])), ("dt 0", dict(dt=0.0)), ("dt < 0", dict(dt=-0.01)), ("mu < 0", dict(mu=-1.0)),
                      ("w < 0", dict(w=-1.0)), ("options 2", dict(options=2)), ("options -1", dict(options=-1))):
         m = kw.pop("m", 12)
         P.add("domain", solve_cmd(slot, 0, m, J[:m], xi[:m], q_in, c, np.zeros(N), **kw),
@@ -640,6 +658,12 @@ def cts_plan(h, R: Ref, rng, scale: int) -> Plan:
         def check(r):
             task = R.cts_task(c, law, t, q)
             tfin = all(np.all(np.isfinite(v)) for v in task.values())
+            lo, hi = bounds(c, q)
+            if tfin and np.any(lo > hi + 1e-12):     # infeasible limits: status 4, a hold, out->qp flagged
+                if r.status != 4:
+                    return [f"infeasible limits: status {r.status}"]
+                return hold_ok(r, q, rest_untouched=False) + info_consistent(r, c, q, qp_answer=False) + (
+                    [] if r.out["reason"] == 1 and r.out["fallback"] == 1 else ["infeasible limits not flagged"])
             if r.status == 1:
                 return ["status 1 on finite input"]
             if r.status == 2:
@@ -715,38 +739,77 @@ def cts_plan(h, R: Ref, rng, scale: int) -> Plan:
         "mu 0": dict(mu=0.0), "mu 1e150": dict(mu=1e150), "mu 1e200": dict(mu=1e200), "w huge": dict(w=1e300),
         "theta huge": dict(theta_f=np.full(2, 1e300), d_f=np.array([1e300, -1e300])),
         "force OSQP": dict(qp_options=1), "held spaces, zero lines": dict(moving=(0, 0), line=np.zeros((2, 6)))}
+    # configurations the init refuses (data->error names the field): every cycle on the block is 1, a hold
+    refused = {"gains 0": "gains", "zero sticks": "stick_r", "zero held poses": "hold", "lower > upper": "upper",
+               "vmax < 0": "vmax"}
     for name, kw in edge_cfgs.items():
         c = base._replace(**kw)
         for li, law in enumerate(lay.laws):
             s = fresh()
-            init(s, c, "edge")
+            if name in refused:
+                P.add("edge", Command("cts_init", (s,), 0, [1] + c.values()),
+                      lambda r, f=refused[name]: [] if (r.status, r.out["error"]) == (1, f) else
+                      [f"init {r.status} naming {r.out['error']!r}, expected 1 naming {f!r}"])
+            else:
+                init(s, c, "edge")
             solver, state = solver_for(c), {"ok": True}
             pairs = [(t, q0) for t in times] + [(times[li + 1], q) for q in qs[1:]] if name == "as is" else \
                 [(times[(li + j) % len(times)], qs[(li + 2 * j) % len(qs)]) for j in range(3)]
             for t, q in pairs:
-                P.add("edge", Command("cts_cycle", (li, s), 0, [t, q]), cycle_check(solver, c, law, t, q, state))
-            P.add("edge", Command("cts_task", (li, s), 0, list(pairs[-1])), task_check(c, law, *pairs[-1]))
+                P.add("edge", Command("cts_cycle", (li, s), 0, [t, q]),
+                      (lambda r, q=q: ([] if r.status == 1 else [f"status {r.status} after a refused init"])
+                       + hold_ok(r, q)) if name in refused else cycle_check(solver, c, law, t, q, state))
+            P.add("edge", Command("cts_task", (li, s), 0, list(pairs[-1])),
+                  (lambda r: [] if r.status == 1 else [f"status {r.status}"]) if name in refused
+                  else task_check(c, law, *pairs[-1]))
     # -- configuration: non-finite entries, bad numbers, the set-points' domain, NULL
     c, q0 = cts_config(R, rng, moving=(1, 1))
     s = fresh()
     vals = c.values()
     sizes = [np.size(v) for v in vals]
+    names = CTSConfig._fields
     for bad in BAD:
         for fi, v in enumerate(vals[:-2]):             # every float field (moving, qp_options: ints)
             vv = list(vals)
             arr = np.array(v, float).reshape(-1)
-            arr[rng.integers(sizes[fi])] = bad
+            k = rng.integers(sizes[fi])
+            arr[k] = bad
             vv[fi] = arr
+            # an infinite joint limit is "no bound" (lower -inf, upper and vmax +inf): accepted
+            ok = (names[fi], bad) in (("lower", -np.inf), ("upper", np.inf), ("vmax", np.inf))
             P.add("nonfinite", Command("cts_init", (s,), 0, [1] + vv),
-                  lambda r: [] if r.status == 1 else [f"status {r.status}"])
+                  lambda r, ok=ok, f=names[fi]: ([] if r.status == 0 and r.out["error"] == "-" else
+                                                 [f"status {r.status} ({r.out['error']})"]) if ok else
+                  [] if r.status == 1 and r.out["error"] == f else [f"status {r.status} naming {r.out['error']!r}"])
     bad_cfgs = [dict(dt=0.0), dict(dt=-1.0), dict(mu=-1e-3), dict(w=-1.0), dict(moving=(2, 0)), dict(moving=(0, -1)),
                 dict(qp_options=2), dict(line=np.array([np.zeros(6), c.line[1]])),
                 dict(line=np.array([c.line[0], [0, 0, 2, 0, 0, 0]])), dict(line=np.array([c.line[0], [0, 0, 1, 0, 0, 1]])),
                 dict(frame=np.array([c.frame[0], np.zeros(8)])), dict(x0=np.array([2 * c.x0[0], c.x0[1]])),
                 dict(x0=np.array([c.x0[0], np.r_[1.0, 0, 0, 0, 1, 0, 0, 0]]))]
-    for kw in bad_cfgs:
+    one_over = c.lower.copy()
+    one_over[5] = c.upper[5] + 1e-6
+    bad_cfgs += [dict(gains=np.r_[c.gains[:3], -1.0]), dict(gains=np.r_[0.0, c.gains[1:]]),
+                 dict(lower=one_over), dict(lower=np.full(N, np.inf)), dict(upper=np.full(N, -np.inf)),
+                 dict(vmax=np.r_[c.vmax[:13], -1e-9]), dict(stick_r=np.zeros(8)), dict(stick_t=2 * c.stick_t),
+                 dict(stick_r=np.r_[c.stick_r[:4], c.stick_r[4:] + 0.3 * c.stick_r[:4]]),
+                 dict(moving=(0, 1), hold=np.array([np.zeros(8), c.hold[1]])),
+                 dict(moving=(1, 0), hold=np.array([c.hold[0], 1.01 * c.hold[1]]))]
+    field = ["dt", "dt", "mu", "w", "moving", "moving", "qp_options", "line", "line", "line", "frame", "x0", "x0",
+             "gains", "gains", "upper", "lower", "upper", "vmax", "stick_r", "stick_t", "stick_r", "hold", "hold"]
+    for kw, f in zip(bad_cfgs, field, strict=True):
         P.add("domain", Command("cts_init", (s,), 0, [1] + c._replace(**kw).values()),
-              lambda r: [] if r.status == 1 else [f"status {r.status}"])
+              lambda r, f=f: [] if r.status == 1 and r.out["error"] == f else
+              [f"status {r.status} naming {r.out['error']!r}, expected {f!r}"])
+    # continuous joints: limits of +-inf are no bound; the cycle runs and agrees with the Python solver
+    cc = c._replace(lower=np.r_[c.lower[:7], np.full(7, -np.inf)], upper=np.r_[c.upper[:7], np.full(7, np.inf)])
+    for li, law in enumerate(lay.laws):
+        s2 = fresh()
+        init(s2, cc, "edge")
+        solver, state = solver_for(cc), {"ok": True}
+        for t, q in zip((0.1, 0.5, 0.9), q_walk(R, rng, q0, 3)):
+            q = q.copy()
+            q[10] += 40.0                  # far outside the URDF's range: no bound on a continuous joint
+            P.add("edge", Command("cts_cycle", (li, s2), 0, [t, q]), cycle_check(solver, cc, law, t, q, state))
     for bit in (0, 1):
         P.add("null", Command("cts_init", (s,), 1 << bit, [1] + c.values()),
               lambda r: [] if r.status == 1 else [f"status {r.status}"])

@@ -86,7 +86,7 @@ def test_infeasible_falls_back_flagged():
     J = np.eye(n)
     r = s.solve(J, np.ones(n), np.array([2.0, 0, 0]))   # joint 0 already past its upper limit
     assert r.fallback and "infeasible" in r.reason
-    assert np.allclose(r.dq, damped_least_squares(J, np.ones(n), s.mu))
+    assert np.array_equal(r.dq, np.zeros(n))             # no command satisfies the limits: hold
     r = s.solve(J, np.ones(n), np.zeros(n))              # and recovers
     assert not r.fallback
 

@@ -198,6 +198,8 @@ def reply_fields(lay: Layout, name: str, ints: tuple) -> list[tuple[str, int, bo
         return [("dq", n, False)] + info
     if name == "dls":
         return [("dq", n, False)]
+    if name == "qp_rows":
+        return [("dls_status", 1, True), ("dq", n, False)]
     if name == "cts_task":
         return [("J", 12 * n, False), ("xi", 12, False), ("x_abs", 8, False), ("x_rel", 8, False),
                 ("x_abs_d", 8, False), ("x_rel_d", 8, False)]
@@ -211,7 +213,9 @@ def reply_fields(lay: Layout, name: str, ints: tuple) -> list[tuple[str, int, bo
         na = lay.arms[int(name.rsplit("_", 1)[1])][1]
         return [("tau", na, False), ("ddq", na, False), ("a_cmd", 6, False), ("e", 6, False), ("w_e", 6, False),
                 ("x_d", 8, False), ("xi_d", 6, False), ("xid_d", 6, False)]
-    return []          # the inits: the status only
+    if name in ("cts_init", "vm_init") or name.startswith("rac_init_"):
+        return [("error", 1, "str"), ("error_index", 1, True)]   # the field the init named, its element
+    return []
 
 
 def _parse(lay: Layout, cmd: Command, line: str) -> Reply:
@@ -222,7 +226,7 @@ def _parse(lay: Layout, cmd: Command, line: str) -> Reply:
         vals = tok[k:k + size]
         if len(vals) != size:
             raise RuntimeError(f"harness reply to {cmd.name} too short: {line[:200]!r}")
-        out[key] = int(vals[0]) if is_int else np.array([float.fromhex(v) for v in vals])
+        out[key] = vals[0] if is_int == "str" else int(vals[0]) if is_int else np.array([float.fromhex(v) for v in vals])
         k += size
     if k != len(tok):
         raise RuntimeError(f"harness reply to {cmd.name} has {len(tok) - k} extra numbers")
@@ -276,6 +280,15 @@ static double* filled(int n, double x) {
   if (!p) { perror("malloc"); exit(3); }
   for (i = 0; i < n; ++i) p[i] = x;
   return p;
+}
+
+/* the field an init named in data->error (its first word; "-" for none) and data->error_index */
+static void p_err(const char* e, int index) {
+  int k = 0;
+  printf(" ");
+  if (!e || !*e) printf("-");
+  while (e && e[k] && e[k] != ' ') putchar(e[k++]);
+  printf(" %d", index);
 }
 
 static void pv(const double* v, int n) {
@@ -379,6 +392,8 @@ static int rac_init_${I}(int k, int mask, int scrub) {
   rdinto(c->gains, ${ANG}); rdinto(c->q_rest, ${AN}); rdinto(c->line, 6); rdinto(c->frame, 8); rdinto(c->x0, 8);
   c->theta_f = rd(); c->d_f = rd(); c->t_f = rd(); c->linear = rdi();
   st = ${A}_rac_init(ARG(0, d), ARG(1, c));
+  printf("%d", st);
+  p_err(ARG(0, d) ? d->error : NULL, ARG(0, d) ? d->error_index : -2);
   free(c);
   return st;
 }
@@ -402,12 +417,58 @@ static void rac_cycle_${I}(int law, int k, int mask) {
 """
 
 _MAIN = r"""
+/* the slot table and block size of a kind: 0 QP work, 1 CTS data, 2 VM data, 3 + i arm i's RAC data */
+static void** slots_of(int kind, size_t* size);
+
 int main(void) {
   char name[64];
   int k;
   while (scanf("%63s", name) == 1) {
     int mask, st;
-    if (strcmp(name, "qp_work_bytes") == 0) {
+    if (strcmp(name, "move") == 0 || strcmp(name, "zero") == 0) {
+      /* move KIND A B KEEP: a new heap block B holds a byte copy of block A (memcpy); KEEP 0 frees A.
+       * zero KIND A: block A all zero bytes (never initialised) */
+      int kind = rdi(), a = rdi(), b = name[0] == 'm' ? rdi() : 0, keep = name[0] == 'm' ? rdi() : 0;
+      size_t size = 0;
+      void** table = slots_of(kind, &size);
+      mask = rdi();
+      (void)mask;
+      if (!table || a < 0 || a >= SLOTS || b < 0 || b >= SLOTS || (name[0] == 'm' && (a == b || !table[a]))) exit(3);
+      if (name[0] == 'z') {
+        memset(block(table, a, size, 0), 0, size);
+      } else {
+        free(table[b]);
+        table[b] = malloc(size);
+        if (!table[b]) { perror("malloc"); exit(3); }
+        memcpy(table[b], table[a], size);
+        if (!keep) {
+          free(table[a]);
+          table[a] = NULL;
+        }
+      }
+      printf("0");
+    } else if (strcmp(name, "qp_rows") == 0) {
+      /* qp_rows M: qp_solve and dls with m = M on buffers of 12 rows (M beyond the documented
+       * bound must be refused before any size is computed from it) */
+      int m, st2;
+      double *J, *xi, *q, *lo, *hi, *vmax, *dq, *work;
+      ${P}_qp_info info;
+      ${P}_qp_work* wk;
+      {
+        double v = rd();
+        if (!(v >= 0.0 && v <= 2147483647.0)) exit(3);
+        m = (int)v;
+      }
+      mask = rdi();
+      (void)mask;
+      wk = (${P}_qp_work*)block(qp_slots, 0, sizeof(${P}_qp_work), 0);
+      J = filled(12 * N, 0.5); xi = filled(12, 1.0); q = filled(N, 0.0); lo = filled(N, -1.0); hi = filled(N, 1.0);
+      vmax = filled(N, 1.0); dq = filled(N, SENT); work = filled(N * N + N, 0.0);
+      st = ${P}_qp_solve(wk, m, J, xi, q, lo, hi, vmax, 0.01, 0.01, 0.0, NULL, 0, dq, &info);
+      st2 = ${P}_dls(m, J, xi, 0.01, 0.0, NULL, work, dq);
+      printf("%d %d", st, st2); pv(dq, N);
+      free(J); free(xi); free(q); free(lo); free(hi); free(vmax); free(dq); free(work);
+    } else if (strcmp(name, "qp_work_bytes") == 0) {
       mask = rdi();
       printf("0 %d %d", (int)${P}_qp_work_bytes(), (int)sizeof(${P}_qp_work));
     } else if (strcmp(name, "qp_init") == 0) {
@@ -464,6 +525,7 @@ int main(void) {
       rd_cts_config(c);
       st = ${P}_cts_init(ARG(0, d), ARG(1, c));
       printf("%d", st);
+      p_err(ARG(0, d) ? d->error : NULL, ARG(0, d) ? d->error_index : -2);
       free(c);
     } else if (strcmp(name, "cts_task") == 0) {
       int law;
@@ -505,6 +567,14 @@ ${VM_MAIN}${ARM_MAIN}    } else {
 ${ARM_FREE}  }
   return 0;
 }
+
+static void** slots_of(int kind, size_t* size) {
+  switch (kind) {
+    case 0: *size = sizeof(${P}_qp_work); return qp_slots;
+    case 1: *size = sizeof(${P}_cts_data); return cts_slots;
+${VM_SLOT}${ARM_SLOTS}    default: return NULL;
+  }
+}
 """
 
 _VM_MAIN = r"""    } else if (strcmp(name, "vm_init") == 0) {
@@ -520,6 +590,7 @@ _VM_MAIN = r"""    } else if (strcmp(name, "vm_init") == 0) {
       rd_cts_config(&c->control);
       st = ${P}_vm_init(ARG(0, d), ARG(1, c));
       printf("%d", st);
+      p_err(ARG(0, d) ? d->error : NULL, ARG(0, d) ? d->error_index : -2);
       free(c);
     } else if (strcmp(name, "vm_plan") == 0) {
       int shape;
@@ -575,13 +646,17 @@ def harness_source(lay: Layout) -> str:
         arm_main += (f'    }} else if (strcmp(name, "rac_init_{i}") == 0) {{\n'
                      "      int scrub;\n"
                      "      k = rdi(); mask = rdi(); scrub = rdi();\n"
-                     f'      printf("%d", rac_init_{i}(k, mask, scrub));\n'
+                     f'      rac_init_{i}(k, mask, scrub);\n'
                      f'    }} else if (strcmp(name, "rac_cycle_{i}") == 0) {{\n'
                      "      int law = rdi();\n"
                      "      k = rdi(); mask = rdi();\n"
                      f"      rac_cycle_{i}(law, k, mask);\n")
         arm_free += f"    free(rac_slots_{i}[k]);\n"
-    text += Template(_MAIN).substitute(common, VM_MAIN=vm_main, ARM_MAIN=arm_main, ARM_FREE=arm_free)
+    vm_slot = f"    case 2: *size = sizeof({P}_vm_data); return vm_slots;\n" if lay.shapes else ""
+    arm_slots = "".join(f"    case {3 + i}: *size = sizeof({A}_rac_data); return rac_slots_{i};\n"
+                        for i, (A, *_rest) in enumerate(lay.arms))
+    text += Template(_MAIN).substitute(common, VM_MAIN=vm_main, ARM_MAIN=arm_main, ARM_FREE=arm_free,
+                                       VM_SLOT=vm_slot, ARM_SLOTS=arm_slots)
     return text
 
 
@@ -605,6 +680,10 @@ def command_function(lay: Layout, cmd: Command) -> str:
     P, nm, i = lay.dual, cmd.name, cmd.ints
     if nm in ("qp_init", "qp_work_bytes", "qp_solve", "qp_osqp", "dls", "cts_init", "cts_resolve", "vm_init"):
         return f"{P}_{nm}"
+    if nm in ("move", "zero"):
+        return f"(harness {nm})"
+    if nm == "qp_rows":
+        return f"{P}_qp_solve"
     if nm in ("cts_task", "cts_cycle", "vm_control"):
         return f"{P}_{nm}_{lay.laws[i[0]]}"
     if nm == "vm_plan":
