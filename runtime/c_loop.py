@@ -23,7 +23,7 @@ from typing import NamedTuple
 import numpy as np
 
 from screwdq._version import __version__
-from screwdq.codegen import TARGETS, target_files
+from screwdq.codegen import TARGETS, layout, target_files
 from screwdq.codegen.clib import cache_root, compiler
 from screwdq.codegen.cycle import dual_library_files
 from screwdq.codegen.emit import CFLAGS
@@ -111,8 +111,37 @@ def dual_library_files_cached(dual) -> dict[str, bytes]:
     return _FILES[key]
 
 
-def _width(n: int) -> int:
-    return 42 + 3 * n
+STRUCT_IO = os.path.join(os.path.dirname(os.path.abspath(__file__)), "templates", "struct_io.c.in")
+
+
+def _struct_io(manifest: dict, tables) -> str:
+    """The loop programs' struct reader / writer with the tables of ``tables`` (``(struct, name)``),
+    all from the manifest's layout."""
+    import string
+
+    with open(STRUCT_IO, encoding="utf-8") as fh:
+        return string.Template(fh.read()).substitute(
+            TABLES="\n".join(layout.reader_table(manifest, s, name) for s, name in tables))
+
+
+def _out_keys(manifest: dict, struct: str) -> list[tuple[str, int]]:
+    """``(series key, count)`` of the numbers of ``struct`` in a log record (``qp.iterations`` →
+    ``qp_iterations``; OSQP's status is ``qp_status``)."""
+    return [({"qp_osqp_status": "qp_status"}.get(p.replace(".", "_"), p.replace(".", "_")), c)
+            for p, _, c, _ in layout.flat_fields(manifest, struct)]
+
+
+def _width(manifest: dict) -> int:
+    """Doubles per record of the CTS loop's log: t, q, the cts_out numbers, two times, allocations."""
+    return 1 + int(manifest["n"]) + sum(c for _, c in _out_keys(manifest, f"{manifest['prefix']}_cts_out")) + 3
+
+
+def _config_values(manifest: dict, struct: str, config, extra=None) -> list:
+    """The numbers of a config NamedTuple (fields named as the struct's members) in the order the
+    manifest's layout gives (``extra``: values of members the tuple has not, by path)."""
+    vals = {k: v for k, v in config._asdict().items()}
+    vals.update(extra or {})
+    return layout.values_in_order(manifest, struct, vals)
 
 
 def build_program(files: dict[str, bytes]) -> tuple[str, dict]:
@@ -130,10 +159,15 @@ def build_program(files: dict[str, bytes]) -> tuple[str, dict]:
     with open(TEMPLATE, encoding="utf-8") as fh:
         import string
 
+        keys = _out_keys(manifest, f"{prefix}_cts_out")
+        at = {k: sum(c for _, c in keys[:i]) for i, (k, _) in enumerate(keys)}
         main = string.Template(fh.read()).substitute(
             P=prefix, PU=prefix.upper(), LIB=manifest["library"], N=n, NG=gains, VERSION=__version__, MAGIC=MAGIC,
-            WIDTH=_width(n), TASKS=", ".join(f"{prefix}_cts_task_{k}" for k in laws),
-            CYCLES=", ".join(f"{prefix}_cts_cycle_{k}" for k in laws))
+            WIDTH=_width(manifest), TASKS=", ".join(f"{prefix}_cts_task_{k}" for k in laws),
+            CYCLES=", ".join(f"{prefix}_cts_cycle_{k}" for k in laws),
+            STRUCT_IO=_struct_io(manifest, [(f"{prefix}_cts_config", "cts_config_fields"),
+                                            (f"{prefix}_cts_out", "cts_out_fields")]),
+            OUT_NUMBERS=sum(c for _, c in keys), OUT_DQ=at["dq"], OUT_ITERATIONS=at["qp_iterations"])
     sources = {k: v for k, v in files.items() if k.endswith((".c", ".h"))}
     return _compile(prefix, sources, sorted(k for k in sources if k.endswith(".c")), main), manifest
 
@@ -179,7 +213,8 @@ def _compile(tag: str, sources: dict[str, bytes], c_files: list[str], main: str)
 
 
 def _run(exe: str, xml: str, values, n_cycles: int, width: int):
-    """Run a loop program; returns ``(head, records, replay timings)``."""
+    """Run a loop program; returns ``(head, records, replay timings)``.  A configuration the
+    cycle's init refuses (exit 5: the field it names) is an :class:`InputError`."""
     with tempfile.TemporaryDirectory(prefix="sdq-loop-") as tmp:
         paths = [os.path.join(tmp, k) for k in ("scene.xml", "config.txt", "log.bin")]
         with open(paths[0], "w", encoding="utf-8") as fh:
@@ -187,6 +222,9 @@ def _run(exe: str, xml: str, values, n_cycles: int, width: int):
         with open(paths[1], "w", encoding="utf-8") as fh:
             fh.write(_config_text(values))
         p = subprocess.run([exe, *paths], capture_output=True, text=True)
+        if p.returncode == 5:
+            raise InputError(p.stderr.strip().splitlines()[-1] if p.stderr.strip() else "the cycle rejected the "
+                             "configuration")
         if p.returncode != 0:
             raise RuntimeError(f"the C loop failed (exit {p.returncode}): {p.stderr.strip()[-2000:]}")
         raw = np.fromfile(paths[2], dtype=np.float64)
@@ -244,28 +282,27 @@ def run_cts(files: dict[str, bytes], xml: str, scene, law: str, config: CycleCon
         raise InputError("the C loop needs an actuator on every arm joint")
     c = config
     values = [MAGIC, laws.index(law), n_cycles, scene.substeps, _pin_cpu() if pin else -1, len(arms[0].qpos),
-              replays, qadr, vadr, act, q0, c.stick_r, c.stick_t, c.gains, c.lower, c.upper, c.vmax, c.dt, c.mu,
-              c.w, 1 if c.force_osqp else 0]
-    for s in range(2):
-        values += [c.moving[s], c.line[s], c.frame[s], c.x0[s], c.theta_f[s], c.d_f[s], c.t_f[s], c.hold[s]]
+              replays, qadr, vadr, act, q0]
+    values += _config_values(manifest, f"{manifest['prefix']}_cts_config", c,
+                             {"qp_options": 1 if c.force_osqp else 0})
     if noise is not None:
         noise = np.asarray(noise, dtype=float).reshape(n_cycles, n)
         values += [1, noise]
     else:
         values += [0]
-    width = _width(n)
+    width = _width(manifest)
     head, rec, rest = _run(exe, xml, values, n_cycles, width)
     reps = rest.reshape(2, int(head[3]), n_cycles)
     rep, rep_fast = reps[0].ravel(), reps[1].ravel()
-    o = 1 + 3 * n
-    L = {"t": rec[:, 0], "q": rec[:, 1:1 + n], "dq": rec[:, 1 + n:1 + 2 * n], "q_cmd": rec[:, 1 + 2 * n:o],
-         "x_abs": rec[:, o:o + 8], "x_rel": rec[:, o + 8:o + 16], "x_abs_d": rec[:, o + 16:o + 24],
-         "x_rel_d": rec[:, o + 24:o + 32], "qp_fallback": rec[:, o + 32].astype(int),
-         "qp_reason": rec[:, o + 33].astype(int), "qp_joint": rec[:, o + 34].astype(int),
-         "qp_status": rec[:, o + 35].astype(int), "qp_iterations": rec[:, o + 36].astype(int),
-         "qp_active": rec[:, o + 37].astype(int), "step_us": rec[:, o + 38] / 1e3, "qp_us": rec[:, o + 39] / 1e3,
-         "allocations": rec[:, o + 40].astype(int)}
-    L["cycle_ns"] = rec[:, o + 38] + rec[:, o + 39]
+    L = {"t": rec[:, 0], "q": rec[:, 1:1 + n]}
+    o = 1 + n
+    ints = {p.replace(".", "_") for p, t, _, _ in layout.flat_fields(manifest, f"{manifest['prefix']}_cts_out")
+            if t != "double"} | {"qp_status"}
+    for key, cnt in _out_keys(manifest, f"{manifest['prefix']}_cts_out"):
+        L[key] = rec[:, o].astype(int) if key in ints else rec[:, o:o + cnt]
+        o += cnt
+    L["step_us"], L["qp_us"], L["allocations"] = rec[:, o] / 1e3, rec[:, o + 1] / 1e3, rec[:, o + 2].astype(int)
+    L["cycle_ns"] = rec[:, o] + rec[:, o + 1]
     replay = rep if len(rep) else L["cycle_ns"]
     fast = rep_fast if len(rep_fast) else L["cycle_ns"]
     return LoopResult(L, _stats(L["cycle_ns"]), _stats(replay), int(head[6]), int(head[5]), int(head[7]),
