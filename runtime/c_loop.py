@@ -381,7 +381,8 @@ def build_rac_program(files: dict[str, bytes], other: dict[str, bytes]) -> tuple
         main = string.Template(fh.read()).substitute(
             P=prefix, PO=po, LIB=man["library"], OTHER=man_o["library"], N=n, NO=int(man_o["n"]),
             NG=max(f["inputs"][5]["shape"][0] for f in steps), VERSION=__version__, MAGIC=MAGIC,
-            WIDTH=_rac_width(n), CYCLES=", ".join(f"{prefix}_rac_cycle_{k}" for k in laws))
+            WIDTH=_rac_width(n), CYCLES=", ".join(f"{prefix}_rac_cycle_{k}" for k in laws),
+            STRUCT_IO=_struct_io(man, [(f"{prefix}_rac_config", "rac_config_fields")]))
     sources = {k: v for k, v in files.items() if k.endswith((".c", ".h"))}
     sources.update({k: v for k, v in other.items() if k.endswith((".c", ".h"))})
     return _compile(prefix, sources, [f"{prefix}.c", f"{prefix}_cycle.c", f"{po}.c"], main), man
@@ -403,8 +404,9 @@ def run_rac(files, other, xml: str, scene, law: str, gains, q_rest, line, frame,
     g = np.zeros(ng)
     g[:len(gains)] = gains
     values = [MAGIC, laws.index(law), n_cycles, scene.substeps, _pin_cpu() if pin else -1, replays,
-              a.qpos, a.qvel, a.ctrl, o.qpos, o.qvel, o.ctrl, q0, q_hold, kp, kd,
-              g, q_rest, line, frame, x0, theta_f, d_f, t_f, 0]
+              a.qpos, a.qvel, a.ctrl, o.qpos, o.qvel, o.ctrl, q0, q_hold, kp, kd]
+    values += layout.values_in_order(man, f"{man['prefix']}_rac_config", dict(
+        gains=g, q_rest=q_rest, line=line, frame=frame, x0=x0, theta_f=theta_f, d_f=d_f, t_f=t_f, linear=0))
     width = _rac_width(n)
     head, rec, rest = _run(exe, xml, values, n_cycles, width)
     rep = rest.reshape(int(head[3]), n_cycles).ravel()
@@ -499,7 +501,8 @@ def build_vm_program(files: dict[str, bytes]) -> tuple[str, dict, list, list]:
         main = string.Template(fh.read()).substitute(
             P=prefix, PU=prefix.upper(), LIB=manifest["library"], N=n, NG=gains, VERSION=__version__, MAGIC=MAGIC,
             WIDTH=_vm_width(n), PLANS=", ".join(f"{prefix}_vm_plan_{k}" for k in shapes),
-            CONTROLS=", ".join(f"{prefix}_vm_control_{k}" for k in laws))
+            CONTROLS=", ".join(f"{prefix}_vm_control_{k}" for k in laws),
+            STRUCT_IO=_struct_io(manifest, [(f"{prefix}_vm_config", "vm_config_fields")]))
     if max(len(k) for k in shapes) > VM_MAX:
         raise InputError(f"{manifest['library']}: a VM shape longer than {VM_MAX} joints")
     sources = {k: v for k, v in files.items() if k.endswith((".c", ".h"))}
@@ -538,11 +541,21 @@ def run_vm(files, xml: str, scene, law: str, task: VMTask, gains, solver, q0, n_
     screws = np.zeros((6, VM_MAX))
     screws[:, :nv] = task.screws
     values = [MAGIC, shapes.index(task.shape), laws.index(law), n_rows, scene.substeps, _pin_cpu() if pin else -1,
-              len(arms[0].qpos), replays, qadr, vadr, act, q0, screws.reshape(-1, order="F"),
-              pad(task.q_total, VM_MAX), pad(task.abs_weights, VM_MAX), task.x_vm_init, task.x_abs_ref_init,
-              task.x_abs_init, task.abs_line, task.theta, task.d, task.duration, gains, solver.lower,
-              solver.upper, solver.velocity, solver.dt, solver.mu, solver.w,
-              0 if getattr(solver, "shortcut", True) else 1, len(anchors)]
+              len(arms[0].qpos), replays, qadr, vadr, act, q0]
+    ident = np.r_[1.0, 0, 0, 0, 0, 0, 0, 0]
+    values += layout.values_in_order(manifest, f"{manifest['prefix']}_vm_config", {
+        "screws": screws.reshape(-1, order="F"), "q_total": pad(task.q_total, VM_MAX),
+        "abs_weights": pad(task.abs_weights, VM_MAX), "x_vm_init": task.x_vm_init,
+        "x_abs_ref_init": task.x_abs_ref_init, "x_abs_init": task.x_abs_init, "abs_line": task.abs_line,
+        "theta_total": task.theta, "d_total": task.d, "duration": task.duration,
+        # the CTS part: gains, limits, period, damping, options (sticks, set-points: every cycle sets them)
+        "control.gains": gains, "control.lower": solver.lower, "control.upper": solver.upper,
+        "control.vmax": solver.velocity, "control.dt": solver.dt, "control.mu": solver.mu, "control.w": solver.w,
+        "control.qp_options": 0 if getattr(solver, "shortcut", True) else 1, "control.stick_r": ident,
+        "control.stick_t": ident, "control.line": np.zeros((2, 6)), "control.frame": [ident, ident],
+        "control.x0": [ident, ident], "control.theta_f": np.zeros(2), "control.d_f": np.zeros(2),
+        "control.t_f": np.ones(2), "control.hold": [ident, ident], "control.moving": [0, 0]})
+    values += [len(anchors)]
     for e, a in anchors:
         values += [int(e), np.asarray(a, float).reshape(3)]
     values += [len(bodies), [int(b) for b in bodies] if len(bodies) else [], 1 if log_flex else 0]

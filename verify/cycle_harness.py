@@ -35,6 +35,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from screwdq.codegen.layout import READER_STRUCT, flat_fields, reader_table
+
 #: what the harness writes into an output before the call (doubles / ints)
 SENTINEL = 12345.678
 ISENTINEL = -77
@@ -333,18 +335,19 @@ static void p_cts_out(const ${P}_cts_out* o) {
   p_info(&o->qp);
 }
 
+/* the configuration structs, read number by number in the order of the manifest's layout */
+${READER_STRUCT}
+static void rd_struct(void* p, const struct sdq_field* t, int n) {
+  int f, k;
+  for (f = 0; f < n; ++f)
+    for (k = 0; k < t[f].count; ++k) {
+      if (t[f].is_int) ((int*)(void*)((char*)p + t[f].offset))[k] = rdi();
+      else ((double*)(void*)((char*)p + t[f].offset))[k] = rd();
+    }
+}
+${TABLES}
 static void rd_cts_config(${P}_cts_config* c) {
-  int s;
-  rdinto(c->stick_r, 8); rdinto(c->stick_t, 8); rdinto(c->gains, ${NG});
-  rdinto(c->lower, N); rdinto(c->upper, N); rdinto(c->vmax, N);
-  c->dt = rd(); c->mu = rd(); c->w = rd();
-  for (s = 0; s < 2; ++s) rdinto(c->line[s], 6);
-  for (s = 0; s < 2; ++s) rdinto(c->frame[s], 8);
-  for (s = 0; s < 2; ++s) rdinto(c->x0[s], 8);
-  rdinto(c->theta_f, 2); rdinto(c->d_f, 2); rdinto(c->t_f, 2);
-  for (s = 0; s < 2; ++s) rdinto(c->hold[s], 8);
-  c->moving[0] = rdi(); c->moving[1] = rdi();
-  c->qp_options = rdi();
+  rd_struct(c, cts_config_fields, CTS_CONFIG_FIELDS_N);
 }
 
 typedef int (*cts_task_fn)(${P}_cts_data*, double, const double*);
@@ -389,8 +392,7 @@ static int rac_init_${I}(int k, int mask, int scrub) {
   ${A}_rac_data* d = (${A}_rac_data*)block(rac_slots_${I}, k, sizeof(${A}_rac_data), scrub);
   int st;
   if (!c) { perror("malloc"); exit(3); }
-  rdinto(c->gains, ${ANG}); rdinto(c->q_rest, ${AN}); rdinto(c->line, 6); rdinto(c->frame, 8); rdinto(c->x0, 8);
-  c->theta_f = rd(); c->d_f = rd(); c->t_f = rd(); c->linear = rdi();
+  rd_struct(c, rac_config_fields_${I}, RAC_CONFIG_FIELDS_${I}_N);
   st = ${A}_rac_init(ARG(0, d), ARG(1, c));
   printf("%d", st);
   p_err(ARG(0, d) ? d->error : NULL, ARG(0, d) ? d->error_index : -2);
@@ -584,10 +586,7 @@ _VM_MAIN = r"""    } else if (strcmp(name, "vm_init") == 0) {
       k = rdi(); mask = rdi(); scrub = rdi();
       d = (${P}_vm_data*)block(vm_slots, k, sizeof(${P}_vm_data), scrub);
       if (!c) { perror("malloc"); exit(3); }
-      rdinto(c->screws, 6 * ${PU}_VM_MAX); rdinto(c->q_total, ${PU}_VM_MAX); rdinto(c->abs_weights, ${PU}_VM_MAX);
-      rdinto(c->x_vm_init, 8); rdinto(c->x_abs_ref_init, 8); rdinto(c->x_abs_init, 8); rdinto(c->abs_line, 6);
-      c->theta_total = rd(); c->d_total = rd(); c->duration = rd();
-      rd_cts_config(&c->control);
+      rd_struct(c, vm_config_fields, VM_CONFIG_FIELDS_N);
       st = ${P}_vm_init(ARG(0, d), ARG(1, c));
       printf("%d", st);
       p_err(ARG(0, d) ? d->error : NULL, ARG(0, d) ? d->error_index : -2);
@@ -620,15 +619,22 @@ _VM_MAIN = r"""    } else if (strcmp(name, "vm_init") == 0) {
 """
 
 
-def harness_source(lay: Layout) -> str:
-    """C source of the driver for the libraries of ``lay``."""
+def harness_source(lay: Layout, manifests=None) -> str:
+    """C source of the driver for the libraries of ``lay``; ``manifests``: the dual library's and
+    the arms' manifests (the configuration readers' tables come from their layout)."""
     from string import Template
 
     P, PU = lay.dual, lay.dual.upper()
     common = dict(P=P, PU=PU, N=lay.n, NG=lay.ng, SENT=repr(SENTINEL), ISENT=ISENTINEL)
     includes = [f'#include "{P}_cycle.h"'] + [f'#include "{a[0]}_cycle.h"' for a in lay.arms]
+    dman, amans = manifests
+    tables = reader_table(dman, f"{P}_cts_config", "cts_config_fields")
+    if lay.shapes:
+        tables += reader_table(dman, f"{P}_vm_config", "vm_config_fields")
+    for i, (A, *_rest) in enumerate(lay.arms):
+        tables += reader_table(amans[i], f"{A}_rac_config", f"rac_config_fields_{i}")
     text = Template(_HEAD).substitute(
-        common, INCLUDES="\n".join(includes),
+        common, INCLUDES="\n".join(includes), READER_STRUCT=READER_STRUCT, TABLES=tables,
         CTS_TASKS=", ".join(f"{P}_cts_task_{law}" for law in lay.laws),
         CTS_CYCLES=", ".join(f"{P}_cts_cycle_{law}" for law in lay.laws))
     vm_main = ""
@@ -728,8 +734,18 @@ class CycleHarness:
                     elif fname.endswith(("_qp.h", "_cycle.h")):
                         with open(os.path.join(gen, folder, fname), encoding="utf-8") as fh:
                             self.headers[fname] = fh.read()
+        # the Python records are the structs' members in the layout's order (or the readers disagree)
+        P = self.layout.dual
+        for rec, man, struct in [(CTSConfig, dman, f"{P}_cts_config")] + (
+                [(VMConfig, dman, f"{P}_vm_config")] if self.layout.shapes else []) + [
+                (RACConfig, m, f"{m['prefix']}_rac_config") for m in amans]:
+            paths = [p for p, *_ in flat_fields(man, struct)]
+            want = list(rec._fields) if rec is not VMConfig else list(rec._fields[:-1]) + [
+                f"control.{k}" for k in CTSConfig._fields]
+            if paths != want:
+                raise RuntimeError(f"{struct}: the manifest's members {paths} are not {rec.__name__}'s {want}")
         with open(os.path.join(build_dir, "cycle_harness.c"), "w", encoding="utf-8") as fh:
-            fh.write(harness_source(self.layout))
+            fh.write(harness_source(self.layout, (dman, amans)))
         flags = list(CFLAGS) + (list(SAN_FLAGS) if sanitize else [])
         objs = []
         procs = []
