@@ -348,6 +348,13 @@ def status_enum(prefix: str) -> str:
     return "typedef enum {\n" + "\n".join(rows) + f"\n}} {prefix}_status;"
 
 
+def kind_enum(prefix: str, kind: str, names, doc: str) -> str:
+    """``typedef enum { <PREFIX>_<KIND>_<NAME> = i, ... } <prefix>_<kind>;`` (names upper-cased)."""
+    pu = prefix.upper()
+    rows = ",\n".join(f"  {pu}_{kind.upper()}_{k.upper()} = {i}" for i, k in enumerate(names))
+    return f"/* {doc} */\ntypedef enum {{\n{rows}\n}} {prefix}_{kind};\n#define {pu}_{kind.upper()}_COUNT {len(names)}\n"
+
+
 def layout_manifest(prefix: str, members, sizes) -> dict:
     """The manifest keys of a library's cycle structs: ``layout``, ``sizeof``, the ABI they hold
     for, and the names of the status codes."""
@@ -560,6 +567,19 @@ def cycle_files(prefix: str, lib: str, entries, n: int) -> dict[str, str]:
             SZ_W=sz["w"], SZ_IW=sz["iw"], SZ_ARG=sz["arg"], SZ_RES=sz["res"], LAW_DECLS=decls, VM_DECLS=vm_decls,
             LAYOUT_CHECKS=_MARK)
 
+    common["LAW_ENUM"] = kind_enum(prefix, "cts_law", [law for law, _ in laws],
+                                   f"controller laws (config.law; {prefix}_cts_cycle dispatches on it)")
+    common["NLAWS"] = len(laws)
+    common["LAW_CASES_TASK"] = "\n".join(f"    case {i}: return {prefix}_cts_task_{law}(data, t, q);"
+                                          for i, (law, _) in enumerate(laws))
+    common["LAW_CASES_CYCLE"] = "\n".join(f"    case {i}: return {prefix}_cts_cycle_{law}(data, t, q, out);"
+                                           for i, (law, _) in enumerate(laws))
+    common["VM_CONTROL_CASES"] = "\n".join(f"    case {i}: return {prefix}_vm_control_{law}(data, t, q, out);"
+                                            for i, (law, _) in enumerate(laws))
+    common["SHAPE_ENUM"] = kind_enum(prefix, "vm_shape", vms, f"VM shapes (config.shape; {prefix}_vm_plan and "
+                                     f"{prefix}_vm_cycle dispatch on it)") if vms else ""
+    common["NSHAPES"] = len(vms)
+    common["SHAPE_CASES"] = "\n".join(f"    case {i}: return {prefix}_vm_plan_{k}(data, t);" for i, k in enumerate(vms))
     known = {k: (qp.sizeof[k], qp.aligns[k]) for k in qp.sizeof}
     members, sizes, _ = struct_layouts(render({}), known)
     header = render(sizes).replace(_MARK, layout_checks(members, sizes, f"{prefix}_layout"))
@@ -573,7 +593,9 @@ def cycle_files(prefix: str, lib: str, entries, n: int) -> dict[str, str]:
     files = dict(qp.files)
     files[f"{prefix}_cycle.h"] = header
     files[f"{prefix}_cycle.c"] = source
-    files["manifest.json"] = layout_manifest(prefix, list(qp.layout) + members, {**qp.sizeof, **sizes})
+    files["manifest.json"] = layout_manifest(prefix, list(qp.layout) + members, {**qp.sizeof, **sizes}) | {
+        "cycle_enums": {f"{prefix}_cts_law": [f"{pu}_CTS_LAW_{law.upper()}" for law, _ in laws],
+                        f"{prefix}_vm_shape": [f"{pu}_VM_SHAPE_{k.upper()}" for k in vms]}}
     return files
 
 
@@ -615,6 +637,12 @@ def rac_cycle_files(prefix: str, lib: str, entries, n: int) -> dict[str, str]:
                     for law, doc in rac)
     defs = "".join(_template("rac_law.c.in").substitute(common, LAW=law) for law, _ in rac)
 
+    common["LAW_ENUM"] = kind_enum(prefix, "rac_law", [law for law, _ in rac],
+                                   f"laws (config.law; {prefix}_rac_cycle dispatches on it)")
+    common["NLAWS"] = len(rac)
+    common["LAW_CASES"] = "\n".join(f"    case {i}: return {prefix}_rac_cycle_{law}(data, t, q, dq, out);"
+                                     for i, (law, _) in enumerate(rac))
+
     def render(sizes):
         return _template("rac_cycle.h.in").substitute(
             common, GUARD=f"{pu}_CYCLE_H", LAWS=", ".join(law for law, _ in rac),
@@ -626,7 +654,8 @@ def rac_cycle_files(prefix: str, lib: str, entries, n: int) -> dict[str, str]:
     header = render(sizes).replace(_MARK, layout_checks(members, sizes, f"{prefix}_layout"))
     source = _template("rac_cycle.c.in").substitute(common, SIZE_CHECKS=checks, LAW_DEFS=defs)
     return {f"{prefix}_cycle.h": header, f"{prefix}_cycle.c": source,
-            "manifest.json": layout_manifest(prefix, members, sizes)}
+            "manifest.json": layout_manifest(prefix, members, sizes) | {
+                "cycle_enums": {f"{prefix}_rac_law": [f"{pu}_RAC_LAW_{law.upper()}" for law, _ in rac]}}}
 
 
 

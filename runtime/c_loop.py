@@ -284,7 +284,7 @@ def run_cts(files: dict[str, bytes], xml: str, scene, law: str, config: CycleCon
     values = [MAGIC, laws.index(law), n_cycles, scene.substeps, _pin_cpu() if pin else -1, len(arms[0].qpos),
               replays, qadr, vadr, act, q0]
     values += _config_values(manifest, f"{manifest['prefix']}_cts_config", c,
-                             {"qp_options": 1 if c.force_osqp else 0})
+                             {"qp_options": 1 if c.force_osqp else 0, "law": laws.index(law)})
     if noise is not None:
         noise = np.asarray(noise, dtype=float).reshape(n_cycles, n)
         values += [1, noise]
@@ -406,7 +406,8 @@ def run_rac(files, other, xml: str, scene, law: str, gains, q_rest, line, frame,
     values = [MAGIC, laws.index(law), n_cycles, scene.substeps, _pin_cpu() if pin else -1, replays,
               a.qpos, a.qvel, a.ctrl, o.qpos, o.qvel, o.ctrl, q0, q_hold, kp, kd]
     values += layout.values_in_order(man, f"{man['prefix']}_rac_config", dict(
-        gains=g, q_rest=q_rest, line=line, frame=frame, x0=x0, theta_f=theta_f, d_f=d_f, t_f=t_f, linear=0))
+        gains=g, q_rest=q_rest, line=line, frame=frame, x0=x0, theta_f=theta_f, d_f=d_f, t_f=t_f, linear=0,
+        law=laws.index(law)))
     width = _rac_width(n)
     head, rec, rest = _run(exe, xml, values, n_cycles, width)
     rep = rest.reshape(int(head[3]), n_cycles).ravel()
@@ -554,7 +555,8 @@ def run_vm(files, xml: str, scene, law: str, task: VMTask, gains, solver, q0, n_
         "control.qp_options": 0 if getattr(solver, "shortcut", True) else 1, "control.stick_r": ident,
         "control.stick_t": ident, "control.line": np.zeros((2, 6)), "control.frame": [ident, ident],
         "control.x0": [ident, ident], "control.theta_f": np.zeros(2), "control.d_f": np.zeros(2),
-        "control.t_f": np.ones(2), "control.hold": [ident, ident], "control.moving": [0, 0]})
+        "control.t_f": np.ones(2), "control.hold": [ident, ident], "control.moving": [0, 0],
+        "control.law": laws.index(law), "shape": shapes.index(task.shape)})
     values += [len(anchors)]
     for e, a in anchors:
         values += [int(e), np.asarray(a, float).reshape(3)]

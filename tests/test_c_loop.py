@@ -307,6 +307,38 @@ def test_c_loop_reproduces_python_loop(experiment, controller, force_osqp, mixed
     assert mc["replay_mismatches"] == 0
 
 
+def test_refused_configuration_is_one_line_naming_the_field(monkeypatch):
+    """A configuration the C cycle's init refuses reaches the caller as an InputError naming the
+    field and the joint (before: a RuntimeError traceback, "the cycle rejected the configuration")."""
+    from screwdq.errors import InputError
+    from screwdq.runtime import c_loop
+    from screwdq.runtime import cts_experiment as ce
+
+    real = c_loop.run_cts
+
+    def bad_vmax(files, xml, scene, law, config, *a, **kw):
+        v = np.array(config.vmax, float)
+        v[9] = -1.0
+        return real(files, xml, scene, law, config._replace(vmax=v), *a, **kw)
+
+    monkeypatch.setattr(c_loop, "run_cts", bad_vmax)
+    with pytest.raises(InputError, match=r"vmax .* at 9$"):
+        ce.run("cts-rel-rotation", "dq", 0.05, plots=False, loop="c")
+
+
+@pytest.mark.slow
+def test_c_loop_runs_continuous_joints_as_the_python_loop():
+    """PR2's forearm and wrist rolls are continuous (limits +-inf): the C loop takes them as no bound
+    and follows the Python loop (before: the cycle refused the configuration, a traceback)."""
+    from screwdq.runtime import cts_experiment as ce
+
+    Lp, Lc = {}, {}
+    ce.run("cts-rel-rotation", "dq", 0.2, plots=False, log=Lp, model="pr2")
+    mc = ce.run("cts-rel-rotation", "dq", 0.2, plots=False, log=Lc, model="pr2", loop="c")
+    assert mc["loop"] == "c" and Lp["q_cmd"].shape == Lc["q_cmd"].shape
+    assert np.max(np.abs(Lp["q_cmd"] - Lc["q_cmd"])) < 1e-9
+
+
 def test_cycle_does_not_allocate():
     """Heap allocations inside the timed cycles: zero; the counter itself sees a malloc/free."""
     from screwdq.runtime import cts_experiment as ce

@@ -221,3 +221,62 @@ def test_layout_checks_reject_a_wrong_offset(tmp_path):
         p = subprocess.run(["gcc", "-std=c99", "-pedantic", "-Wall", "-Werror", "x.c", "-o", "x"], cwd=tmp_path,
                            capture_output=True, text=True)
         assert (p.returncode == 0) == ok, p.stderr
+
+
+# -- issue 21 part 3: law and shape are fields of the configuration, one entry point per kind -------
+def test_generic_entry_points_run_the_configured_law_and_shape(harness, task):
+    """<dual>_cts_cycle / _vm_cycle / <arm>_rac_cycle dispatch on config.law (and .shape): each answers
+    byte for byte as the per-law function on an identical block; an unknown law or shape is refused."""
+    c, q0, _ = task
+    lay = harness.layout
+    cmds, pairs = [], []
+    for li in range(len(lay.laws)):
+        cl = c._replace(law=li)
+        cmds += [Command("cts_init", (1,), 0, [1] + cl.values()), Command("cts_init", (2,), 0, [1] + cl.values())]
+        for t in (0.1, 0.4, 0.9):
+            pairs.append((len(cmds), len(cmds) + 1))
+            cmds += [Command("cts_cycle", (-1, 1), 0, [t, q0]), Command("cts_cycle", (li, 2), 0, [t, q0])]
+    line = np.r_[0, 0, 1.0, 0, 0, 0]
+    screws = np.zeros((6, 3))
+    screws[:, :3] = line[:, None]
+    for si in range(len(lay.shapes)):
+        li = si % len(lay.laws)
+        v = VMConfig(screws, np.r_[0.5, 0.2, 0.1], np.r_[0.5, 0, 0], I8, I8, c.x0[0], line, 0.3, 0.02, 2.0,
+                     c._replace(law=li), si)
+        cmds += [Command("vm_init", (1,), 0, [1] + v.values()), Command("vm_init", (2,), 0, [1] + v.values())]
+        for t in (0.2, 1.0):
+            pairs.append((len(cmds), len(cmds) + 1))
+            cmds += [Command("vm_cycle", (-1, -1, 1), 0, [t, q0]), Command("vm_cycle", (si, li, 2), 0, [t, q0])]
+    bad = [Command("cts_init", (3,), 0, [1] + c._replace(law=len(lay.laws)).values()),
+           Command("cts_init", (3,), 0, [1] + c._replace(law=-1).values()),
+           Command("vm_init", (3,), 0, [1] + VMConfig(screws, np.zeros(3), np.zeros(3), I8, I8, c.x0[0], line, 0.0,
+                                                      0.0, 1.0, c, len(lay.shapes)).values())]
+    rep, _ = harness.run(cmds + bad)
+    assert all(r.status == 0 for r, cmd in zip(rep, cmds) if cmd.name.endswith("init"))
+    for a, b in pairs:
+        assert rep[a].status in (0, 4) and _same(rep[a], rep[b]), cmds[a]
+    assert [(r.status, r.out["error"]) for r in rep[len(cmds):]] == [(1, "law"), (1, "law"), (1, "shape")]
+
+
+def test_generic_rac_cycle_runs_the_configured_law(harness):
+    arm = models.load("baxter_right")
+    G = target_functions("baxter_right")
+    ngmax = harness.layout.arms[0][2]
+    q0 = 0.3 * arm.upper
+    x0 = np.asarray(G["fk"](q0)).reshape(-1)
+    cmds, pairs = [], []
+    for li, (law, _) in enumerate(harness.layout.arms[0][3]):
+        g = np.zeros(ngmax)
+        lg = np.asarray(laws.get("rac", law).gains, float)
+        g[:len(lg)] = lg
+        c = RACConfig(g, 0.5 * q0, np.r_[0, 0, 1.0, 0, 0, 0], x0, x0, 0.5, 0.0, 1.0, 0, li)
+        cmds += [Command("rac_init_0", (1,), 0, [1] + c.values()), Command("rac_init_0", (2,), 0, [1] + c.values())]
+        for t in (0.1, 0.6):
+            pairs.append((len(cmds), len(cmds) + 1))
+            cmds += [Command("rac_cycle_0", (-1, 1), 0, [t, q0, np.full(7, 0.1)]),
+                     Command("rac_cycle_0", (li, 2), 0, [t, q0, np.full(7, 0.1)])]
+    cmds.append(Command("rac_init_0", (3,), 0, [1] + c._replace(law=7).values()))
+    rep, _ = harness.run(cmds)
+    for a, b in pairs:
+        assert rep[a].status == 0 and _same(rep[a], rep[b])
+    assert (rep[-1].status, rep[-1].out["error"]) == (1, "law")

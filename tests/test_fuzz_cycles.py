@@ -769,7 +769,7 @@ def cts_plan(h, R: Ref, rng, scale: int) -> Plan:
     sizes = [np.size(v) for v in vals]
     names = CTSConfig._fields
     for bad in BAD:
-        for fi, v in enumerate(vals[:-2]):             # every float field (moving, qp_options: ints)
+        for fi, v in enumerate(vals[:-3]):             # every float field (moving, qp_options, law: ints)
             vv = list(vals)
             arr = np.array(v, float).reshape(-1)
             k = rng.integers(sizes[fi])
@@ -1167,7 +1167,7 @@ def rac_plan(h, R: Ref, rng, scale: int) -> Plan:
     slot = slot % 7 + 1
     vals = c.values()
     for bad in BAD:
-        for fi in range(len(vals) - 1):
+        for fi in range(len(vals) - 2):                # every float field (linear, law: ints)
             vv = list(vals)
             arr = np.array(vv[fi], float).reshape(-1)
             arr[rng.integers(arr.size)] = bad

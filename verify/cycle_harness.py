@@ -101,11 +101,12 @@ class CTSConfig(NamedTuple):
     hold: np.ndarray          # 2 x 8
     moving: tuple             # 2 ints
     qp_options: int = 0
+    law: int = 0              # the law's index (the generic cts_cycle / cts_task run it)
 
     def values(self) -> list:
         return [self.stick_r, self.stick_t, self.gains, self.lower, self.upper, self.vmax, self.dt, self.mu,
                 self.w, self.line, self.frame, self.x0, self.theta_f, self.d_f, self.t_f, self.hold,
-                list(self.moving), self.qp_options]
+                list(self.moving), self.qp_options, self.law]
 
 
 class VMConfig(NamedTuple):
@@ -122,11 +123,12 @@ class VMConfig(NamedTuple):
     d_total: float
     duration: float
     control: CTSConfig
+    shape: int = 0            # the shape's index (the generic vm_plan / vm_cycle run it)
 
     def values(self) -> list:
         return [np.asarray(self.screws, float).reshape(-1, order="F"), self.q_total, self.abs_weights,
                 self.x_vm_init, self.x_abs_ref_init, self.x_abs_init, self.abs_line, self.theta_total,
-                self.d_total, self.duration] + self.control.values()
+                self.d_total, self.duration] + self.control.values() + [self.shape]
 
 
 class RACConfig(NamedTuple):
@@ -141,10 +143,11 @@ class RACConfig(NamedTuple):
     d_f: float
     t_f: float
     linear: int = 0
+    law: int = 0              # the law's index (the generic rac_cycle runs it)
 
     def values(self) -> list:
         return [self.gains, self.q_rest, self.line, self.frame, self.x0, self.theta_f, self.d_f, self.t_f,
-                self.linear]
+                self.linear, self.law]
 
 
 class Command(NamedTuple):
@@ -406,11 +409,12 @@ static void rac_cycle_${I}(int law, int k, int mask) {
   double t = rd(), *q = rdv(${AN}), *dq = rdv(${AN});
   int i, st;
   if (!o) { perror("malloc"); exit(3); }
-  if (law < 0 || law >= (int)(sizeof rac_cycles_${I} / sizeof rac_cycles_${I}[0])) exit(3);
+  if (law < -1 || law >= (int)(sizeof rac_cycles_${I} / sizeof rac_cycles_${I}[0])) exit(3);
   for (i = 0; i < ${AN}; ++i) o->tau[i] = o->ddq[i] = SENT;
   for (i = 0; i < 6; ++i) o->a_cmd[i] = o->e[i] = o->w_e[i] = o->xi_d[i] = o->xid_d[i] = SENT;
   for (i = 0; i < 8; ++i) o->x_d[i] = SENT;
-  st = rac_cycles_${I}[law](ARG(0, d), t, ARG(1, q), ARG(2, dq), ARG(3, o));
+  st = law < 0 ? ${A}_rac_cycle(ARG(0, d), t, ARG(1, q), ARG(2, dq), ARG(3, o))
+       : rac_cycles_${I}[law](ARG(0, d), t, ARG(1, q), ARG(2, dq), ARG(3, o));
   printf("%d", st);
   pv(o->tau, ${AN}); pv(o->ddq, ${AN}); pv(o->a_cmd, 6); pv(o->e, 6); pv(o->w_e, 6); pv(o->x_d, 8);
   pv(o->xi_d, 6); pv(o->xid_d, 6);
@@ -536,8 +540,8 @@ int main(void) {
       law = rdi(); k = rdi(); mask = rdi();
       d = (${P}_cts_data*)block(cts_slots, k, sizeof(${P}_cts_data), 0);
       t = rd(); q = rdv(N);
-      if (law < 0 || law >= NLAWS) exit(3);
-      st = cts_tasks[law](ARG(0, d), t, ARG(1, q));
+      if (law < -1 || law >= NLAWS) exit(3);
+      st = law < 0 ? ${P}_cts_task(ARG(0, d), t, ARG(1, q)) : cts_tasks[law](ARG(0, d), t, ARG(1, q));
       printf("%d", st);
       pv(d->J, 12 * N); pv(d->xi, 12); pv(d->x_abs, 8); pv(d->x_rel, 8); pv(d->x_abs_d, 8); pv(d->x_rel_d, 8);
       free(q);
@@ -552,9 +556,10 @@ int main(void) {
       if (cyc) t = rd();
       q = rdv(N);
       if (!o) { perror("malloc"); exit(3); }
-      if (law < 0 || law >= NLAWS) exit(3);
+      if (law < -1 || law >= NLAWS) exit(3);
       sent_cts_out(o);
-      st = cyc ? cts_cycles[law](ARG(0, d), t, ARG(1, q), ARG(2, o)) : ${P}_cts_resolve(ARG(0, d), ARG(1, q), ARG(2, o));
+      st = !cyc ? ${P}_cts_resolve(ARG(0, d), ARG(1, q), ARG(2, o))
+           : law < 0 ? ${P}_cts_cycle(ARG(0, d), t, ARG(1, q), ARG(2, o)) : cts_cycles[law](ARG(0, d), t, ARG(1, q), ARG(2, o));
       printf("%d", st); p_cts_out(o);
       free(q); free(o);
 ${VM_MAIN}${ARM_MAIN}    } else {
@@ -598,11 +603,11 @@ _VM_MAIN = r"""    } else if (strcmp(name, "vm_init") == 0) {
       shape = rdi(); k = rdi(); mask = rdi();
       d = (${P}_vm_data*)block(vm_slots, k, sizeof(${P}_vm_data), 0);
       t = rd();
-      if (shape < 0 || shape >= NSHAPES) exit(3);
-      st = vm_plans[shape](ARG(0, d), t);
+      if (shape < -1 || shape >= NSHAPES) exit(3);
+      st = shape < 0 ? ${P}_vm_plan(ARG(0, d), t) : vm_plans[shape](ARG(0, d), t);
       printf("%d", st); p_plan(d);
     } else if (strcmp(name, "vm_control") == 0 || strcmp(name, "vm_cycle") == 0) {
-      int shape = 0, law, cyc = name[3] == 'c' && name[4] == 'y';
+      int shape = 0, law, generic, cyc = name[3] == 'c' && name[4] == 'y';
       double t, *q;
       ${P}_vm_data* d;
       ${P}_vm_out* o = (${P}_vm_out*)malloc(sizeof *o);
@@ -611,9 +616,13 @@ _VM_MAIN = r"""    } else if (strcmp(name, "vm_init") == 0) {
       d = (${P}_vm_data*)block(vm_slots, k, sizeof(${P}_vm_data), 0);
       t = rd(); q = rdv(N);
       if (!o) { perror("malloc"); exit(3); }
-      if (law < 0 || law >= NLAWS || shape < 0 || shape >= NSHAPES) exit(3);
+      generic = cyc ? shape < 0 : law < 0;   /* the generic entry points: the configured shape and law */
+      if (!generic && (law < 0 || law >= NLAWS || shape < 0 || shape >= NSHAPES)) exit(3);
       sent_vm_out(o);
-      st = cyc ? vm_cycles[shape][law](ARG(0, d), t, ARG(1, q), ARG(2, o)) : vm_controls[law](ARG(0, d), t, ARG(1, q), ARG(2, o));
+      if (generic)
+        st = cyc ? ${P}_vm_cycle(ARG(0, d), t, ARG(1, q), ARG(2, o)) : ${P}_vm_control(ARG(0, d), t, ARG(1, q), ARG(2, o));
+      else
+        st = cyc ? vm_cycles[shape][law](ARG(0, d), t, ARG(1, q), ARG(2, o)) : vm_controls[law](ARG(0, d), t, ARG(1, q), ARG(2, o));
       printf("%d", st); p_vm_out(o);
       free(q); free(o);
 """
@@ -672,6 +681,10 @@ def called_functions(lay: Layout) -> set[str]:
     out = {f"{P}_qp_init", f"{P}_qp_work_bytes", f"{P}_qp_solve", f"{P}_qp_osqp", f"{P}_dls", f"{P}_cts_init",
            f"{P}_cts_resolve"}
     out |= {f"{P}_cts_task_{law}" for law in lay.laws} | {f"{P}_cts_cycle_{law}" for law in lay.laws}
+    out |= {f"{P}_cts_task", f"{P}_cts_cycle"}
+    if lay.shapes:
+        out |= {f"{P}_vm_plan", f"{P}_vm_control", f"{P}_vm_cycle"}
+    out |= {f"{A}_rac_cycle" for A, *_ in lay.arms}
     if lay.shapes:
         out |= {f"{P}_vm_init"} | {f"{P}_vm_control_{law}" for law in lay.laws}
         out |= {f"{P}_vm_plan_{s}" for s in lay.shapes}
@@ -690,6 +703,10 @@ def command_function(lay: Layout, cmd: Command) -> str:
         return f"(harness {nm})"
     if nm == "qp_rows":
         return f"{P}_qp_solve"
+    if nm in ("cts_task", "cts_cycle", "vm_control", "vm_plan") and i[0] < 0:
+        return f"{P}_{nm}"                      # the generic entry point (the configured law / shape)
+    if nm == "vm_cycle" and i[1] < 0:
+        return f"{P}_vm_cycle"
     if nm in ("cts_task", "cts_cycle", "vm_control"):
         return f"{P}_{nm}_{lay.laws[i[0]]}"
     if nm == "vm_plan":
@@ -699,7 +716,7 @@ def command_function(lay: Layout, cmd: Command) -> str:
     arm = lay.arms[int(nm.rsplit("_", 1)[1])]
     if nm.startswith("rac_init"):
         return f"{arm[0]}_rac_init"
-    return f"{arm[0]}_rac_cycle_{arm[3][i[0]][0]}"
+    return f"{arm[0]}_rac_cycle" if i[0] < 0 else f"{arm[0]}_rac_cycle_{arm[3][i[0]][0]}"
 
 
 class CycleHarness:
@@ -740,8 +757,8 @@ class CycleHarness:
                 [(VMConfig, dman, f"{P}_vm_config")] if self.layout.shapes else []) + [
                 (RACConfig, m, f"{m['prefix']}_rac_config") for m in amans]:
             paths = [p for p, *_ in flat_fields(man, struct)]
-            want = list(rec._fields) if rec is not VMConfig else list(rec._fields[:-1]) + [
-                f"control.{k}" for k in CTSConfig._fields]
+            want = [f for k in rec._fields for f in ([f"control.{c}" for c in CTSConfig._fields]
+                                                      if k == "control" else [k])]
             if paths != want:
                 raise RuntimeError(f"{struct}: the manifest's members {paths} are not {rec.__name__}'s {want}")
         with open(os.path.join(build_dir, "cycle_harness.c"), "w", encoding="utf-8") as fh:
