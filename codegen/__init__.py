@@ -129,7 +129,7 @@ def _dual_library(d) -> Library:
              f"1-4): sdq_{c_identifier(d.name)}_cycle.h.")
     extra.update(cycle.cycle_manifest(d.n))
     return Library(d.codegen_entries() + _setpoint_entries() + cycle.planner_entries(), extra, notes, None,
-                   lambda prefix, entries: cycle.cycle_files(prefix, d.name, entries, d.n))
+                   lambda prefix, entries: cycle.cycle_files(prefix, d.name, entries, d.n, cycle.cycle_model(d)))
 
 
 def _hand_library(name: str) -> Library:

@@ -511,7 +511,41 @@ def cts_laws(entries) -> list[tuple[str, str]]:
     return [(e.name[len("cts_step_"):], e.doc) for e in entries if e.name.startswith("cts_step_")]
 
 
-def cycle_files(prefix: str, lib: str, entries, n: int) -> dict[str, str]:
+class CycleModel(NamedTuple):
+    """What the cycle header states about the robot: joint names and limits (±inf: no bound)."""
+
+    joint_names: tuple
+    lower: tuple
+    upper: tuple
+    vmax: tuple
+
+
+def cycle_model(dual) -> CycleModel:
+    """The :class:`CycleModel` of a :class:`~screwdq.models.DualArmModel`."""
+    v = list(dual.ref.table.velocity_limits) + list(dual.tool.table.velocity_limits)
+    return CycleModel(tuple(dual.joint_names), tuple(float(x) for x in dual.lower),
+                      tuple(float(x) for x in dual.upper), tuple(float(x) for x in v))
+
+
+def _c_number(x: float) -> str:
+    return "HUGE_VAL" if x == float("inf") else "(-HUGE_VAL)" if x == float("-inf") else repr(float(x))
+
+
+def _model_macros(pu: str, model: CycleModel | None, n: int) -> str:
+    if model is None:
+        return ""
+    if not (len(model.joint_names) == len(model.lower) == len(model.upper) == len(model.vmax) == n):
+        raise InputError(f"{pu}: the model's joint tables do not have {n} entries")
+    names = ", ".join('"' + str(k).replace("\\", "\\\\").replace('"', '\\"') + '"' for k in model.joint_names)
+    return (f"/* The model's joints (q order) and limits: lower/upper [rad or m] (+-HUGE_VAL: no bound, a\n"
+            f" * continuous joint), vmax [rad/s or m/s] -- initialisers of arrays of {n}. */\n"
+            f"#define {pu}_JOINT_NAMES {{{names}}}\n"
+            f"#define {pu}_LOWER {{{', '.join(_c_number(x) for x in model.lower)}}}\n"
+            f"#define {pu}_UPPER {{{', '.join(_c_number(x) for x in model.upper)}}}\n"
+            f"#define {pu}_VMAX {{{', '.join(_c_number(x) for x in model.vmax)}}}\n")
+
+
+def cycle_files(prefix: str, lib: str, entries, n: int, model: CycleModel | None = None) -> dict[str, str]:
     """``<prefix>_cycle.h`` / ``.c`` and the QP files, for a dual-arm library's entries.
 
     ``entries``: the library's :class:`~screwdq.codegen.emit.Entry` objects as
@@ -567,6 +601,21 @@ def cycle_files(prefix: str, lib: str, entries, n: int) -> dict[str, str]:
             SZ_W=sz["w"], SZ_IW=sz["iw"], SZ_ARG=sz["arg"], SZ_RES=sz["res"], LAW_DECLS=decls, VM_DECLS=vm_decls,
             LAYOUT_CHECKS=_MARK)
 
+    from screwdq.models import laws as law_registry
+
+    try:
+        default_gains = [float(g) for g in law_registry.get("cts", laws[0][0]).gains]
+    except Exception:          # a law registered elsewhere: unit gains
+        default_gains = [1.0] * ng
+    if len(default_gains) != ng:
+        default_gains = (default_gains + [1.0] * ng)[:ng]
+    common["MODEL_MACROS"] = _model_macros(pu, model, n)
+    common["DEFAULT_LIMITS"] = (f"  static const double lower[{n}] = {pu}_LOWER, upper[{n}] = {pu}_UPPER, "
+                                f"vmax[{n}] = {pu}_VMAX;" if model else
+                                f"  double lower[{n}], upper[{n}], vmax[{n}];\n"
+                                f"  for (i = 0; i < {n}; ++i) {{ lower[i] = -HUGE_VAL; upper[i] = HUGE_VAL; vmax[i] = HUGE_VAL; }}")
+    common["DEFAULT_GAINS"] = ", ".join(repr(g) for g in default_gains)
+    common["DEFAULT_LAW"] = laws[0][0]
     common["LAW_ENUM"] = kind_enum(prefix, "cts_law", [law for law, _ in laws],
                                    f"controller laws (config.law; {prefix}_cts_cycle dispatches on it)")
     common["NLAWS"] = len(laws)

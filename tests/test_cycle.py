@@ -280,3 +280,28 @@ def test_generic_rac_cycle_runs_the_configured_law(harness):
     for a, b in pairs:
         assert rep[a].status == 0 and _same(rep[a], rep[b])
     assert (rep[-1].status, rep[-1].out["error"]) == (1, "law")
+
+
+# -- issue 24 item 7 (the cycle part): the header states the model, and a default hold task -----------
+def test_config_default_is_a_valid_hold_task_of_the_model(harness, task):
+    """<dual>_cts_config_default(q): the model's limits (from the URDFs, read by models/), both spaces
+    holding the poses at q (a cycle there commands dq ~ 0 and agrees with the CasADi poses), accepted
+    by cts_init; NULL or a non-finite q refused."""
+    _, q0, d = task
+    F = target_functions("baxter_dual")
+    q_nan = q0.copy()
+    q_nan[4] = np.nan
+    rep, _ = harness.run([Command("cts_default", (1,), 0, [q0]), Command("cts_cycle", (-1, 1), 0, [0.0, q0]),
+                          Command("cts_cycle", (-1, 1), 0, [0.5, q0]), Command("cts_default", (2,), 0, [q_nan]),
+                          Command("cts_default", (2,), 1, [q0])])
+    r, c1, c2 = rep[:3]
+    assert (r.status, r.out["init_status"]) == (0, 0)
+    np.testing.assert_array_equal(r.out["lower"], d.lower)
+    np.testing.assert_array_equal(r.out["upper"], d.upper)
+    np.testing.assert_array_equal(r.out["vmax"], np.r_[d.ref.table.velocity_limits, d.tool.table.velocity_limits])
+    s0 = np.r_[1.0, 0, 0, 0, 0, 0, 0, 0]
+    np.testing.assert_allclose(r.out["x_abs"], np.asarray(F["absolute_pose"](q0, s0, s0)).reshape(-1), atol=1e-14)
+    np.testing.assert_allclose(r.out["x_rel"], np.asarray(F["relative_pose"](q0, s0, s0)).reshape(-1), atol=1e-14)
+    for c in (c1, c2):
+        assert c.status == 0 and np.max(np.abs(c.out["dq"])) < 1e-9
+    assert [x.status for x in rep[3:]] == [1, 1]

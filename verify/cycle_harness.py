@@ -203,6 +203,9 @@ def reply_fields(lay: Layout, name: str, ints: tuple) -> list[tuple[str, int, bo
         return [("dq", n, False)] + info
     if name == "dls":
         return [("dq", n, False)]
+    if name == "cts_default":
+        return [("init_status", 1, True), ("lower", n, False), ("upper", n, False), ("vmax", n, False),
+                ("x_abs", 8, False), ("x_rel", 8, False)]
     if name == "qp_rows":
         return [("dls_status", 1, True), ("dq", n, False)]
     if name == "cts_task":
@@ -474,6 +477,20 @@ int main(void) {
       st2 = ${P}_dls(m, J, xi, 0.01, 0.0, NULL, work, dq);
       printf("%d %d", st, st2); pv(dq, N);
       free(J); free(xi); free(q); free(lo); free(hi); free(vmax); free(dq); free(work);
+    } else if (strcmp(name, "cts_default") == 0) {
+      /* cts_default K Q: <P>_cts_config_default at q, then <P>_cts_init into slot K */
+      ${P}_cts_config* c = (${P}_cts_config*)malloc(sizeof *c);
+      double* q;
+      int st2;
+      k = rdi(); mask = rdi();
+      q = rdv(N);
+      if (!c) { perror("malloc"); exit(3); }
+      memset(c, 0xFF, sizeof *c);
+      st = ${P}_cts_config_default(ARG(0, c), ARG(1, q));
+      st2 = ${P}_cts_init((${P}_cts_data*)block(cts_slots, k, sizeof(${P}_cts_data), 0), c);
+      printf("%d %d", st, st2);
+      pv(c->lower, N); pv(c->upper, N); pv(c->vmax, N); pv(c->hold[0], 8); pv(c->hold[1], 8);
+      free(c); free(q);
     } else if (strcmp(name, "qp_work_bytes") == 0) {
       mask = rdi();
       printf("0 %d %d", (int)${P}_qp_work_bytes(), (int)sizeof(${P}_qp_work));
@@ -681,7 +698,7 @@ def called_functions(lay: Layout) -> set[str]:
     out = {f"{P}_qp_init", f"{P}_qp_work_bytes", f"{P}_qp_solve", f"{P}_qp_osqp", f"{P}_dls", f"{P}_cts_init",
            f"{P}_cts_resolve"}
     out |= {f"{P}_cts_task_{law}" for law in lay.laws} | {f"{P}_cts_cycle_{law}" for law in lay.laws}
-    out |= {f"{P}_cts_task", f"{P}_cts_cycle"}
+    out |= {f"{P}_cts_task", f"{P}_cts_cycle", f"{P}_cts_config_default"}
     if lay.shapes:
         out |= {f"{P}_vm_plan", f"{P}_vm_control", f"{P}_vm_cycle"}
     out |= {f"{A}_rac_cycle" for A, *_ in lay.arms}
@@ -699,6 +716,8 @@ def command_function(lay: Layout, cmd: Command) -> str:
     P, nm, i = lay.dual, cmd.name, cmd.ints
     if nm in ("qp_init", "qp_work_bytes", "qp_solve", "qp_osqp", "dls", "cts_init", "cts_resolve", "vm_init"):
         return f"{P}_{nm}"
+    if nm == "cts_default":
+        return f"{P}_cts_config_default"
     if nm in ("move", "zero"):
         return f"(harness {nm})"
     if nm == "qp_rows":
