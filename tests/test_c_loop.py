@@ -43,8 +43,15 @@ def qp(tmp_path_factory):
     return q, lib
 
 
-class Info(ctypes.Structure):
-    _fields_ = [(k, ctypes.c_int) for k in ("fallback", "reason", "joint", "osqp_status", "iterations", "active")]
+def _info_struct():
+    """The ctypes binding of sdq_tq_qp_info, from the layout the generator records (not by hand)."""
+    from screwdq.codegen.layout import ctypes_structs
+
+    q = cycle.qp_files("sdq_tq", "tq", N)
+    return ctypes_structs({"layout": [m.record() for m in q.layout], "sizeof": q.sizeof})["sdq_tq_qp_info"]
+
+
+Info = _info_struct()
 
 
 class CSolver:
