@@ -43,8 +43,15 @@ def qp(tmp_path_factory):
     return q, lib
 
 
-class Info(ctypes.Structure):
-    _fields_ = [(k, ctypes.c_int) for k in ("fallback", "reason", "joint", "osqp_status", "iterations", "active")]
+def _info_struct():
+    """The ctypes binding of sdq_tq_qp_info, from the layout the generator records (not by hand)."""
+    from screwdq.codegen.layout import ctypes_structs
+
+    q = cycle.qp_files("sdq_tq", "tq", N)
+    return ctypes_structs({"layout": [m.record() for m in q.layout], "sizeof": q.sizeof})["sdq_tq_qp_info"]
+
+
+Info = _info_struct()
 
 
 class CSolver:
@@ -126,7 +133,7 @@ def test_generated_qp_matches_python_osqp(qp):
         for ps, cs in ((py, c), (py_osqp, c_osqp)):
             ref = ps.solve(J, xi, qk)
             st, dq, info = cs.solve(J, xi, qk)
-            assert st == 0
+            assert st == (4 if ref.fallback and "infeasible" in ref.reason else 0)   # 4: infeasible, a hold
             # same ADMM path on round-off-different data (numpy's BLAS forms J'J, the C its loops):
             # agreement far inside OSQP's own tolerance (eps 1e-10 relative to |P dq|, |c| ~ 10-100)
             assert np.max(np.abs(dq - ref.dq)) <= 1e-8 * max(1.0, np.max(np.abs(ref.dq))), k
@@ -305,6 +312,40 @@ def test_c_loop_reproduces_python_loop(experiment, controller, force_osqp, mixed
     assert 0 < mc["cycle_ns"]["p50"] <= mc["cycle_ns"]["p99"] <= mc["cycle_ns"]["max"]
     # the cycle function replayed from a fresh data block gives the same commands and iterations
     assert mc["replay_mismatches"] == 0
+
+
+def test_refused_configuration_is_one_line_naming_the_field(monkeypatch):
+    """A configuration the C cycle's init refuses reaches the caller as an InputError naming the
+    field and the joint (before: a RuntimeError traceback, "the cycle rejected the configuration")."""
+    from screwdq.errors import InputError
+    from screwdq.runtime import c_loop
+    from screwdq.runtime import cts_experiment as ce
+
+    real = c_loop.run_cts
+
+    def bad_vmax(files, xml, scene, law, config, *a, **kw):
+        v = np.array(config.vmax, float)
+        v[9] = -1.0
+        return real(files, xml, scene, law, config._replace(vmax=v), *a, **kw)
+
+    monkeypatch.setattr(c_loop, "run_cts", bad_vmax)
+    with pytest.raises(InputError, match=r"vmax .* at 9$"):
+        ce.run("cts-rel-rotation", "dq", 0.05, plots=False, loop="c")
+
+
+@pytest.mark.slow
+def test_c_loop_runs_continuous_joints_as_the_python_loop():
+    """PR2's forearm and wrist rolls are continuous (limits +-inf): the C loop takes them as no bound
+    and follows the Python loop (before: the cycle refused the configuration, a traceback)."""
+    from screwdq.runtime import cts_experiment as ce
+
+    Lp, Lc = {}, {}
+    ce.run("cts-rel-rotation", "dq", 0.2, plots=False, log=Lp, model="pr2")
+    mc = ce.run("cts-rel-rotation", "dq", 0.2, plots=False, log=Lc, model="pr2", loop="c")
+    assert mc["loop"] == "c" and Lp["q_cmd"].shape == Lc["q_cmd"].shape
+    # OSQP runs in this task: the two solvers' ADMM paths may part by round-off in J'J (numpy's BLAS
+    # vs the C's loops), then both are OSQP answers at eps 1e-10 (measured: 3.7e-8 over 120 cycles)
+    assert np.max(np.abs(Lp["q_cmd"] - Lc["q_cmd"])) < 1e-6
 
 
 def test_cycle_does_not_allocate():

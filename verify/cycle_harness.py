@@ -35,6 +35,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from screwdq.codegen.layout import READER_STRUCT, flat_fields, reader_table
+
 #: what the harness writes into an output before the call (doubles / ints)
 SENTINEL = 12345.678
 ISENTINEL = -77
@@ -99,11 +101,12 @@ class CTSConfig(NamedTuple):
     hold: np.ndarray          # 2 x 8
     moving: tuple             # 2 ints
     qp_options: int = 0
+    law: int = 0              # the law's index (the generic cts_cycle / cts_task run it)
 
     def values(self) -> list:
         return [self.stick_r, self.stick_t, self.gains, self.lower, self.upper, self.vmax, self.dt, self.mu,
                 self.w, self.line, self.frame, self.x0, self.theta_f, self.d_f, self.t_f, self.hold,
-                list(self.moving), self.qp_options]
+                list(self.moving), self.qp_options, self.law]
 
 
 class VMConfig(NamedTuple):
@@ -120,11 +123,12 @@ class VMConfig(NamedTuple):
     d_total: float
     duration: float
     control: CTSConfig
+    shape: int = 0            # the shape's index (the generic vm_plan / vm_cycle run it)
 
     def values(self) -> list:
         return [np.asarray(self.screws, float).reshape(-1, order="F"), self.q_total, self.abs_weights,
                 self.x_vm_init, self.x_abs_ref_init, self.x_abs_init, self.abs_line, self.theta_total,
-                self.d_total, self.duration] + self.control.values()
+                self.d_total, self.duration] + self.control.values() + [self.shape]
 
 
 class RACConfig(NamedTuple):
@@ -139,10 +143,11 @@ class RACConfig(NamedTuple):
     d_f: float
     t_f: float
     linear: int = 0
+    law: int = 0              # the law's index (the generic rac_cycle runs it)
 
     def values(self) -> list:
         return [self.gains, self.q_rest, self.line, self.frame, self.x0, self.theta_f, self.d_f, self.t_f,
-                self.linear]
+                self.linear, self.law]
 
 
 class Command(NamedTuple):
@@ -198,6 +203,11 @@ def reply_fields(lay: Layout, name: str, ints: tuple) -> list[tuple[str, int, bo
         return [("dq", n, False)] + info
     if name == "dls":
         return [("dq", n, False)]
+    if name == "cts_default":
+        return [("init_status", 1, True), ("lower", n, False), ("upper", n, False), ("vmax", n, False),
+                ("x_abs", 8, False), ("x_rel", 8, False)]
+    if name == "qp_rows":
+        return [("dls_status", 1, True), ("dq", n, False)]
     if name == "cts_task":
         return [("J", 12 * n, False), ("xi", 12, False), ("x_abs", 8, False), ("x_rel", 8, False),
                 ("x_abs_d", 8, False), ("x_rel_d", 8, False)]
@@ -211,7 +221,9 @@ def reply_fields(lay: Layout, name: str, ints: tuple) -> list[tuple[str, int, bo
         na = lay.arms[int(name.rsplit("_", 1)[1])][1]
         return [("tau", na, False), ("ddq", na, False), ("a_cmd", 6, False), ("e", 6, False), ("w_e", 6, False),
                 ("x_d", 8, False), ("xi_d", 6, False), ("xid_d", 6, False)]
-    return []          # the inits: the status only
+    if name in ("cts_init", "vm_init") or name.startswith("rac_init_"):
+        return [("error", 1, "str"), ("error_index", 1, True)]   # the field the init named, its element
+    return []
 
 
 def _parse(lay: Layout, cmd: Command, line: str) -> Reply:
@@ -222,7 +234,7 @@ def _parse(lay: Layout, cmd: Command, line: str) -> Reply:
         vals = tok[k:k + size]
         if len(vals) != size:
             raise RuntimeError(f"harness reply to {cmd.name} too short: {line[:200]!r}")
-        out[key] = int(vals[0]) if is_int else np.array([float.fromhex(v) for v in vals])
+        out[key] = vals[0] if is_int == "str" else int(vals[0]) if is_int else np.array([float.fromhex(v) for v in vals])
         k += size
     if k != len(tok):
         raise RuntimeError(f"harness reply to {cmd.name} has {len(tok) - k} extra numbers")
@@ -278,6 +290,15 @@ static double* filled(int n, double x) {
   return p;
 }
 
+/* the field an init named in data->error (its first word; "-" for none) and data->error_index */
+static void p_err(const char* e, int index) {
+  int k = 0;
+  printf(" ");
+  if (!e || !*e) printf("-");
+  while (e && e[k] && e[k] != ' ') putchar(e[k++]);
+  printf(" %d", index);
+}
+
 static void pv(const double* v, int n) {
   int i;
   for (i = 0; i < n; ++i) printf(" %a", v[i]);
@@ -320,18 +341,19 @@ static void p_cts_out(const ${P}_cts_out* o) {
   p_info(&o->qp);
 }
 
+/* the configuration structs, read number by number in the order of the manifest's layout */
+${READER_STRUCT}
+static void rd_struct(void* p, const struct sdq_field* t, int n) {
+  int f, k;
+  for (f = 0; f < n; ++f)
+    for (k = 0; k < t[f].count; ++k) {
+      if (t[f].is_int) ((int*)(void*)((char*)p + t[f].offset))[k] = rdi();
+      else ((double*)(void*)((char*)p + t[f].offset))[k] = rd();
+    }
+}
+${TABLES}
 static void rd_cts_config(${P}_cts_config* c) {
-  int s;
-  rdinto(c->stick_r, 8); rdinto(c->stick_t, 8); rdinto(c->gains, ${NG});
-  rdinto(c->lower, N); rdinto(c->upper, N); rdinto(c->vmax, N);
-  c->dt = rd(); c->mu = rd(); c->w = rd();
-  for (s = 0; s < 2; ++s) rdinto(c->line[s], 6);
-  for (s = 0; s < 2; ++s) rdinto(c->frame[s], 8);
-  for (s = 0; s < 2; ++s) rdinto(c->x0[s], 8);
-  rdinto(c->theta_f, 2); rdinto(c->d_f, 2); rdinto(c->t_f, 2);
-  for (s = 0; s < 2; ++s) rdinto(c->hold[s], 8);
-  c->moving[0] = rdi(); c->moving[1] = rdi();
-  c->qp_options = rdi();
+  rd_struct(c, cts_config_fields, CTS_CONFIG_FIELDS_N);
 }
 
 typedef int (*cts_task_fn)(${P}_cts_data*, double, const double*);
@@ -376,9 +398,10 @@ static int rac_init_${I}(int k, int mask, int scrub) {
   ${A}_rac_data* d = (${A}_rac_data*)block(rac_slots_${I}, k, sizeof(${A}_rac_data), scrub);
   int st;
   if (!c) { perror("malloc"); exit(3); }
-  rdinto(c->gains, ${ANG}); rdinto(c->q_rest, ${AN}); rdinto(c->line, 6); rdinto(c->frame, 8); rdinto(c->x0, 8);
-  c->theta_f = rd(); c->d_f = rd(); c->t_f = rd(); c->linear = rdi();
+  rd_struct(c, rac_config_fields_${I}, RAC_CONFIG_FIELDS_${I}_N);
   st = ${A}_rac_init(ARG(0, d), ARG(1, c));
+  printf("%d", st);
+  p_err(ARG(0, d) ? d->error : NULL, ARG(0, d) ? d->error_index : -2);
   free(c);
   return st;
 }
@@ -389,11 +412,12 @@ static void rac_cycle_${I}(int law, int k, int mask) {
   double t = rd(), *q = rdv(${AN}), *dq = rdv(${AN});
   int i, st;
   if (!o) { perror("malloc"); exit(3); }
-  if (law < 0 || law >= (int)(sizeof rac_cycles_${I} / sizeof rac_cycles_${I}[0])) exit(3);
+  if (law < -1 || law >= (int)(sizeof rac_cycles_${I} / sizeof rac_cycles_${I}[0])) exit(3);
   for (i = 0; i < ${AN}; ++i) o->tau[i] = o->ddq[i] = SENT;
   for (i = 0; i < 6; ++i) o->a_cmd[i] = o->e[i] = o->w_e[i] = o->xi_d[i] = o->xid_d[i] = SENT;
   for (i = 0; i < 8; ++i) o->x_d[i] = SENT;
-  st = rac_cycles_${I}[law](ARG(0, d), t, ARG(1, q), ARG(2, dq), ARG(3, o));
+  st = law < 0 ? ${A}_rac_cycle(ARG(0, d), t, ARG(1, q), ARG(2, dq), ARG(3, o))
+       : rac_cycles_${I}[law](ARG(0, d), t, ARG(1, q), ARG(2, dq), ARG(3, o));
   printf("%d", st);
   pv(o->tau, ${AN}); pv(o->ddq, ${AN}); pv(o->a_cmd, 6); pv(o->e, 6); pv(o->w_e, 6); pv(o->x_d, 8);
   pv(o->xi_d, 6); pv(o->xid_d, 6);
@@ -402,12 +426,72 @@ static void rac_cycle_${I}(int law, int k, int mask) {
 """
 
 _MAIN = r"""
+/* the slot table and block size of a kind: 0 QP work, 1 CTS data, 2 VM data, 3 + i arm i's RAC data */
+static void** slots_of(int kind, size_t* size);
+
 int main(void) {
   char name[64];
   int k;
   while (scanf("%63s", name) == 1) {
     int mask, st;
-    if (strcmp(name, "qp_work_bytes") == 0) {
+    if (strcmp(name, "move") == 0 || strcmp(name, "zero") == 0) {
+      /* move KIND A B KEEP: a new heap block B holds a byte copy of block A (memcpy); KEEP 0 frees A.
+       * zero KIND A: block A all zero bytes (never initialised) */
+      int kind = rdi(), a = rdi(), b = name[0] == 'm' ? rdi() : 0, keep = name[0] == 'm' ? rdi() : 0;
+      size_t size = 0;
+      void** table = slots_of(kind, &size);
+      mask = rdi();
+      (void)mask;
+      if (!table || a < 0 || a >= SLOTS || b < 0 || b >= SLOTS || (name[0] == 'm' && (a == b || !table[a]))) exit(3);
+      if (name[0] == 'z') {
+        memset(block(table, a, size, 0), 0, size);
+      } else {
+        free(table[b]);
+        table[b] = malloc(size);
+        if (!table[b]) { perror("malloc"); exit(3); }
+        memcpy(table[b], table[a], size);
+        if (!keep) {
+          free(table[a]);
+          table[a] = NULL;
+        }
+      }
+      printf("0");
+    } else if (strcmp(name, "qp_rows") == 0) {
+      /* qp_rows M: qp_solve and dls with m = M on buffers of 12 rows (M beyond the documented
+       * bound must be refused before any size is computed from it) */
+      int m, st2;
+      double *J, *xi, *q, *lo, *hi, *vmax, *dq, *work;
+      ${P}_qp_info info;
+      ${P}_qp_work* wk;
+      {
+        double v = rd();
+        if (!(v >= 0.0 && v <= 2147483647.0)) exit(3);
+        m = (int)v;
+      }
+      mask = rdi();
+      (void)mask;
+      wk = (${P}_qp_work*)block(qp_slots, 0, sizeof(${P}_qp_work), 0);
+      J = filled(12 * N, 0.5); xi = filled(12, 1.0); q = filled(N, 0.0); lo = filled(N, -1.0); hi = filled(N, 1.0);
+      vmax = filled(N, 1.0); dq = filled(N, SENT); work = filled(N * N + N, 0.0);
+      st = ${P}_qp_solve(wk, m, J, xi, q, lo, hi, vmax, 0.01, 0.01, 0.0, NULL, 0, dq, &info);
+      st2 = ${P}_dls(m, J, xi, 0.01, 0.0, NULL, work, dq);
+      printf("%d %d", st, st2); pv(dq, N);
+      free(J); free(xi); free(q); free(lo); free(hi); free(vmax); free(dq); free(work);
+    } else if (strcmp(name, "cts_default") == 0) {
+      /* cts_default K Q: <P>_cts_config_default at q, then <P>_cts_init into slot K */
+      ${P}_cts_config* c = (${P}_cts_config*)malloc(sizeof *c);
+      double* q;
+      int st2;
+      k = rdi(); mask = rdi();
+      q = rdv(N);
+      if (!c) { perror("malloc"); exit(3); }
+      memset(c, 0xFF, sizeof *c);
+      st = ${P}_cts_config_default(ARG(0, c), ARG(1, q));
+      st2 = ${P}_cts_init((${P}_cts_data*)block(cts_slots, k, sizeof(${P}_cts_data), 0), c);
+      printf("%d %d", st, st2);
+      pv(c->lower, N); pv(c->upper, N); pv(c->vmax, N); pv(c->hold[0], 8); pv(c->hold[1], 8);
+      free(c); free(q);
+    } else if (strcmp(name, "qp_work_bytes") == 0) {
       mask = rdi();
       printf("0 %d %d", (int)${P}_qp_work_bytes(), (int)sizeof(${P}_qp_work));
     } else if (strcmp(name, "qp_init") == 0) {
@@ -464,6 +548,7 @@ int main(void) {
       rd_cts_config(c);
       st = ${P}_cts_init(ARG(0, d), ARG(1, c));
       printf("%d", st);
+      p_err(ARG(0, d) ? d->error : NULL, ARG(0, d) ? d->error_index : -2);
       free(c);
     } else if (strcmp(name, "cts_task") == 0) {
       int law;
@@ -472,8 +557,8 @@ int main(void) {
       law = rdi(); k = rdi(); mask = rdi();
       d = (${P}_cts_data*)block(cts_slots, k, sizeof(${P}_cts_data), 0);
       t = rd(); q = rdv(N);
-      if (law < 0 || law >= NLAWS) exit(3);
-      st = cts_tasks[law](ARG(0, d), t, ARG(1, q));
+      if (law < -1 || law >= NLAWS) exit(3);
+      st = law < 0 ? ${P}_cts_task(ARG(0, d), t, ARG(1, q)) : cts_tasks[law](ARG(0, d), t, ARG(1, q));
       printf("%d", st);
       pv(d->J, 12 * N); pv(d->xi, 12); pv(d->x_abs, 8); pv(d->x_rel, 8); pv(d->x_abs_d, 8); pv(d->x_rel_d, 8);
       free(q);
@@ -488,9 +573,10 @@ int main(void) {
       if (cyc) t = rd();
       q = rdv(N);
       if (!o) { perror("malloc"); exit(3); }
-      if (law < 0 || law >= NLAWS) exit(3);
+      if (law < -1 || law >= NLAWS) exit(3);
       sent_cts_out(o);
-      st = cyc ? cts_cycles[law](ARG(0, d), t, ARG(1, q), ARG(2, o)) : ${P}_cts_resolve(ARG(0, d), ARG(1, q), ARG(2, o));
+      st = !cyc ? ${P}_cts_resolve(ARG(0, d), ARG(1, q), ARG(2, o))
+           : law < 0 ? ${P}_cts_cycle(ARG(0, d), t, ARG(1, q), ARG(2, o)) : cts_cycles[law](ARG(0, d), t, ARG(1, q), ARG(2, o));
       printf("%d", st); p_cts_out(o);
       free(q); free(o);
 ${VM_MAIN}${ARM_MAIN}    } else {
@@ -505,6 +591,14 @@ ${VM_MAIN}${ARM_MAIN}    } else {
 ${ARM_FREE}  }
   return 0;
 }
+
+static void** slots_of(int kind, size_t* size) {
+  switch (kind) {
+    case 0: *size = sizeof(${P}_qp_work); return qp_slots;
+    case 1: *size = sizeof(${P}_cts_data); return cts_slots;
+${VM_SLOT}${ARM_SLOTS}    default: return NULL;
+  }
+}
 """
 
 _VM_MAIN = r"""    } else if (strcmp(name, "vm_init") == 0) {
@@ -514,12 +608,10 @@ _VM_MAIN = r"""    } else if (strcmp(name, "vm_init") == 0) {
       k = rdi(); mask = rdi(); scrub = rdi();
       d = (${P}_vm_data*)block(vm_slots, k, sizeof(${P}_vm_data), scrub);
       if (!c) { perror("malloc"); exit(3); }
-      rdinto(c->screws, 6 * ${PU}_VM_MAX); rdinto(c->q_total, ${PU}_VM_MAX); rdinto(c->abs_weights, ${PU}_VM_MAX);
-      rdinto(c->x_vm_init, 8); rdinto(c->x_abs_ref_init, 8); rdinto(c->x_abs_init, 8); rdinto(c->abs_line, 6);
-      c->theta_total = rd(); c->d_total = rd(); c->duration = rd();
-      rd_cts_config(&c->control);
+      rd_struct(c, vm_config_fields, VM_CONFIG_FIELDS_N);
       st = ${P}_vm_init(ARG(0, d), ARG(1, c));
       printf("%d", st);
+      p_err(ARG(0, d) ? d->error : NULL, ARG(0, d) ? d->error_index : -2);
       free(c);
     } else if (strcmp(name, "vm_plan") == 0) {
       int shape;
@@ -528,11 +620,11 @@ _VM_MAIN = r"""    } else if (strcmp(name, "vm_init") == 0) {
       shape = rdi(); k = rdi(); mask = rdi();
       d = (${P}_vm_data*)block(vm_slots, k, sizeof(${P}_vm_data), 0);
       t = rd();
-      if (shape < 0 || shape >= NSHAPES) exit(3);
-      st = vm_plans[shape](ARG(0, d), t);
+      if (shape < -1 || shape >= NSHAPES) exit(3);
+      st = shape < 0 ? ${P}_vm_plan(ARG(0, d), t) : vm_plans[shape](ARG(0, d), t);
       printf("%d", st); p_plan(d);
     } else if (strcmp(name, "vm_control") == 0 || strcmp(name, "vm_cycle") == 0) {
-      int shape = 0, law, cyc = name[3] == 'c' && name[4] == 'y';
+      int shape = 0, law, generic, cyc = name[3] == 'c' && name[4] == 'y';
       double t, *q;
       ${P}_vm_data* d;
       ${P}_vm_out* o = (${P}_vm_out*)malloc(sizeof *o);
@@ -541,23 +633,34 @@ _VM_MAIN = r"""    } else if (strcmp(name, "vm_init") == 0) {
       d = (${P}_vm_data*)block(vm_slots, k, sizeof(${P}_vm_data), 0);
       t = rd(); q = rdv(N);
       if (!o) { perror("malloc"); exit(3); }
-      if (law < 0 || law >= NLAWS || shape < 0 || shape >= NSHAPES) exit(3);
+      generic = cyc ? shape < 0 : law < 0;   /* the generic entry points: the configured shape and law */
+      if (!generic && (law < 0 || law >= NLAWS || shape < 0 || shape >= NSHAPES)) exit(3);
       sent_vm_out(o);
-      st = cyc ? vm_cycles[shape][law](ARG(0, d), t, ARG(1, q), ARG(2, o)) : vm_controls[law](ARG(0, d), t, ARG(1, q), ARG(2, o));
+      if (generic)
+        st = cyc ? ${P}_vm_cycle(ARG(0, d), t, ARG(1, q), ARG(2, o)) : ${P}_vm_control(ARG(0, d), t, ARG(1, q), ARG(2, o));
+      else
+        st = cyc ? vm_cycles[shape][law](ARG(0, d), t, ARG(1, q), ARG(2, o)) : vm_controls[law](ARG(0, d), t, ARG(1, q), ARG(2, o));
       printf("%d", st); p_vm_out(o);
       free(q); free(o);
 """
 
 
-def harness_source(lay: Layout) -> str:
-    """C source of the driver for the libraries of ``lay``."""
+def harness_source(lay: Layout, manifests=None) -> str:
+    """C source of the driver for the libraries of ``lay``; ``manifests``: the dual library's and
+    the arms' manifests (the configuration readers' tables come from their layout)."""
     from string import Template
 
     P, PU = lay.dual, lay.dual.upper()
     common = dict(P=P, PU=PU, N=lay.n, NG=lay.ng, SENT=repr(SENTINEL), ISENT=ISENTINEL)
     includes = [f'#include "{P}_cycle.h"'] + [f'#include "{a[0]}_cycle.h"' for a in lay.arms]
+    dman, amans = manifests
+    tables = reader_table(dman, f"{P}_cts_config", "cts_config_fields")
+    if lay.shapes:
+        tables += reader_table(dman, f"{P}_vm_config", "vm_config_fields")
+    for i, (A, *_rest) in enumerate(lay.arms):
+        tables += reader_table(amans[i], f"{A}_rac_config", f"rac_config_fields_{i}")
     text = Template(_HEAD).substitute(
-        common, INCLUDES="\n".join(includes),
+        common, INCLUDES="\n".join(includes), READER_STRUCT=READER_STRUCT, TABLES=tables,
         CTS_TASKS=", ".join(f"{P}_cts_task_{law}" for law in lay.laws),
         CTS_CYCLES=", ".join(f"{P}_cts_cycle_{law}" for law in lay.laws))
     vm_main = ""
@@ -575,13 +678,17 @@ def harness_source(lay: Layout) -> str:
         arm_main += (f'    }} else if (strcmp(name, "rac_init_{i}") == 0) {{\n'
                      "      int scrub;\n"
                      "      k = rdi(); mask = rdi(); scrub = rdi();\n"
-                     f'      printf("%d", rac_init_{i}(k, mask, scrub));\n'
+                     f'      rac_init_{i}(k, mask, scrub);\n'
                      f'    }} else if (strcmp(name, "rac_cycle_{i}") == 0) {{\n'
                      "      int law = rdi();\n"
                      "      k = rdi(); mask = rdi();\n"
                      f"      rac_cycle_{i}(law, k, mask);\n")
         arm_free += f"    free(rac_slots_{i}[k]);\n"
-    text += Template(_MAIN).substitute(common, VM_MAIN=vm_main, ARM_MAIN=arm_main, ARM_FREE=arm_free)
+    vm_slot = f"    case 2: *size = sizeof({P}_vm_data); return vm_slots;\n" if lay.shapes else ""
+    arm_slots = "".join(f"    case {3 + i}: *size = sizeof({A}_rac_data); return rac_slots_{i};\n"
+                        for i, (A, *_rest) in enumerate(lay.arms))
+    text += Template(_MAIN).substitute(common, VM_MAIN=vm_main, ARM_MAIN=arm_main, ARM_FREE=arm_free,
+                                       VM_SLOT=vm_slot, ARM_SLOTS=arm_slots)
     return text
 
 
@@ -591,6 +698,10 @@ def called_functions(lay: Layout) -> set[str]:
     out = {f"{P}_qp_init", f"{P}_qp_work_bytes", f"{P}_qp_solve", f"{P}_qp_osqp", f"{P}_dls", f"{P}_cts_init",
            f"{P}_cts_resolve"}
     out |= {f"{P}_cts_task_{law}" for law in lay.laws} | {f"{P}_cts_cycle_{law}" for law in lay.laws}
+    out |= {f"{P}_cts_task", f"{P}_cts_cycle", f"{P}_cts_config_default"}
+    if lay.shapes:
+        out |= {f"{P}_vm_plan", f"{P}_vm_control", f"{P}_vm_cycle"}
+    out |= {f"{A}_rac_cycle" for A, *_ in lay.arms}
     if lay.shapes:
         out |= {f"{P}_vm_init"} | {f"{P}_vm_control_{law}" for law in lay.laws}
         out |= {f"{P}_vm_plan_{s}" for s in lay.shapes}
@@ -605,6 +716,16 @@ def command_function(lay: Layout, cmd: Command) -> str:
     P, nm, i = lay.dual, cmd.name, cmd.ints
     if nm in ("qp_init", "qp_work_bytes", "qp_solve", "qp_osqp", "dls", "cts_init", "cts_resolve", "vm_init"):
         return f"{P}_{nm}"
+    if nm == "cts_default":
+        return f"{P}_cts_config_default"
+    if nm in ("move", "zero"):
+        return f"(harness {nm})"
+    if nm == "qp_rows":
+        return f"{P}_qp_solve"
+    if nm in ("cts_task", "cts_cycle", "vm_control", "vm_plan") and i[0] < 0:
+        return f"{P}_{nm}"                      # the generic entry point (the configured law / shape)
+    if nm == "vm_cycle" and i[1] < 0:
+        return f"{P}_vm_cycle"
     if nm in ("cts_task", "cts_cycle", "vm_control"):
         return f"{P}_{nm}_{lay.laws[i[0]]}"
     if nm == "vm_plan":
@@ -614,7 +735,7 @@ def command_function(lay: Layout, cmd: Command) -> str:
     arm = lay.arms[int(nm.rsplit("_", 1)[1])]
     if nm.startswith("rac_init"):
         return f"{arm[0]}_rac_init"
-    return f"{arm[0]}_rac_cycle_{arm[3][i[0]][0]}"
+    return f"{arm[0]}_rac_cycle" if i[0] < 0 else f"{arm[0]}_rac_cycle_{arm[3][i[0]][0]}"
 
 
 class CycleHarness:
@@ -649,8 +770,18 @@ class CycleHarness:
                     elif fname.endswith(("_qp.h", "_cycle.h")):
                         with open(os.path.join(gen, folder, fname), encoding="utf-8") as fh:
                             self.headers[fname] = fh.read()
+        # the Python records are the structs' members in the layout's order (or the readers disagree)
+        P = self.layout.dual
+        for rec, man, struct in [(CTSConfig, dman, f"{P}_cts_config")] + (
+                [(VMConfig, dman, f"{P}_vm_config")] if self.layout.shapes else []) + [
+                (RACConfig, m, f"{m['prefix']}_rac_config") for m in amans]:
+            paths = [p for p, *_ in flat_fields(man, struct)]
+            want = [f for k in rec._fields for f in ([f"control.{c}" for c in CTSConfig._fields]
+                                                      if k == "control" else [k])]
+            if paths != want:
+                raise RuntimeError(f"{struct}: the manifest's members {paths} are not {rec.__name__}'s {want}")
         with open(os.path.join(build_dir, "cycle_harness.c"), "w", encoding="utf-8") as fh:
-            fh.write(harness_source(self.layout))
+            fh.write(harness_source(self.layout, (dman, amans)))
         flags = list(CFLAGS) + (list(SAN_FLAGS) if sanitize else [])
         objs = []
         procs = []
