@@ -79,7 +79,7 @@ def allowed_axes(name: str) -> tuple[str, ...]:
     loop is always the C one)."""
     exp = experiments.get(name)
     opts = [o for o in experiments.OPTIONS.get(name, ()) if o != "loop"]
-    return ("controller", "duration") + (("model",) if exp.any_model else ()) + tuple(opts)
+    return ("controller", "duration") + (("model",) if exp.robot else ()) + tuple(opts)
 
 
 def point_id(experiment: str, params: dict) -> str:
@@ -90,12 +90,17 @@ def point_id(experiment: str, params: dict) -> str:
 def run_command(experiment: str, params: dict) -> str:
     """The single ``screwdq run`` command line of a point."""
     parts = ["screwdq", "run", experiment, "--loop", "c"]
-    for key in ("controller", "model", "duration", "servo_lag", "noise"):
+    for key in ("controller", "model", "arm", "hand", "duration", "servo_lag", "noise"):
         if params.get(key) is not None:
             v = params[key]
             parts += [f"--{key.replace('_', '-')}", repr(v) if isinstance(v, float) else str(v)]
+    if params.get("locked"):
+        v = params["locked"]
+        parts += ["--lock", ",".join(v) if isinstance(v, (list, tuple)) else str(v)]
     if params.get("mismatch"):
         parts.append("--mismatch")
+    if params.get("position_only"):
+        parts.append("--position-only")
     return " ".join(shlex.quote(p) for p in parts)
 
 

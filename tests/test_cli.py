@@ -129,7 +129,8 @@ def test_ctrl_c_is_one_line_exit_130_and_nothing_written(tmp_path, cmd):
     _, err = p.communicate(timeout=60)
     print(f"stopped {time.monotonic() - t0:.2f} s after SIGINT")
     assert p.returncode == 130, err[-3000:]
-    assert err.strip().splitlines() == ["screwdq: interrupted"], err
+    lines = err.strip().splitlines()            # progress lines ("· …") may come before it
+    assert lines[-1] == "screwdq: interrupted" and all(ln.startswith("·") for ln in lines[:-1]), err
     assert os.listdir(tmp_path / "o") == []              # no output, no .tmp- folder
 
 

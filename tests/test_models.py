@@ -39,8 +39,10 @@ def _deepest_chain(path, avoid=()):
     return m.frames[1].name, tip.name
 
 
-# ur3.urdf ships empty; iris_simple.urdf is one rigid body (a drone without rotor joints)
-URDFS = [p for p in list_urdfs() if os.path.basename(p) not in ("ur3.urdf", "iris_simple.urdf")]
+# ur3.urdf ships empty; iris_simple.urdf and quadrotor_base.urdf are rigid bodies (drones
+# without rotor joints)
+URDFS = [p for p in list_urdfs()
+         if os.path.basename(p) not in ("ur3.urdf", "iris_simple.urdf", "quadrotor_base.urdf")]
 
 
 @pytest.mark.parametrize("path", URDFS, ids=[os.path.basename(p) for p in URDFS])

@@ -165,7 +165,7 @@ def test_yaml_bombs_are_bounded_before_expansion(tmp_path, capsys, kind):
 
 def test_yaml_uses_the_c_loader_and_each_table_is_parsed_once(tmp_path, monkeypatch):
     if getattr(yaml, "CSafeLoader", None) is not None:
-        assert yaml_io._Loader is yaml.CSafeLoader
+        assert issubclass(yaml_io._Loader, yaml.CSafeLoader)
     # a 2 MB table (long comment lines) parses in well under the ~22 s of the pure-Python loader
     big = _write(tmp_path / "big.yaml", yaml.safe_dump(GOOD, sort_keys=False)
                  + "".join(f"# {'x' * 100} {i}\n" for i in range(20000)))
@@ -463,22 +463,22 @@ def test_generate_kill_leaves_the_old_library(tmp_path, capsys, monkeypatch):
     d = json.loads(json.dumps(GOOD))
     d["joints"][0]["point"] = [0.2, 0.0, 0.2]            # a different model, same name
     _write(tmp_path / "t.yaml", d)
-    import screwdq.codegen as cg
+    import screwdq.atomic as at
 
     n = {"files": 0}
-    real = cg.write_atomic
+    real = at._write_tree
 
-    def dying(path, data):
+    def dying(path, files):
         n["files"] += 1
-        if n["files"] == 3:
+        if n["files"] == 1:
             raise RuntimeError("killed")
-        real(path, data)
-    monkeypatch.setattr(cg, "write_atomic", dying)
+        real(path, files)
+    monkeypatch.setattr(at, "_write_tree", dying)
     with pytest.raises(RuntimeError):
         main(["generate", "--model", table, "--out", str(out)])
     assert {p.name: p.read_bytes() for p in folder.iterdir()} == old      # old header + old manifest
     assert sorted(os.listdir(out)) == ["two"]                             # no .tmp- left behind
-    monkeypatch.setattr(cg, "write_atomic", real)
+    monkeypatch.setattr(at, "_write_tree", real)
     assert main(["generate", "--model", table, "--out", str(out)]) == 0
     new = {p.name: p.read_bytes() for p in folder.iterdir()}
     assert new.keys() == old.keys() and new != old
@@ -582,24 +582,32 @@ def test_broken_pipe_in_process(monkeypatch, tmp_path):
 
 # == 12. the versions that shape generated/ are pinned ==========================================
 def test_versions_that_shape_the_generated_bytes_are_pinned(tmp_path, capsys):
+    """pyproject declares ranges; constraints.txt pins the exact generator set generated/ was
+    made with, which is what is installed here and what the manifests record; a manifest made
+    with another CasADi is named in one line by `generate --check`."""
     from importlib.metadata import version
 
+    with open(os.path.join(ROOT, "constraints.txt"), encoding="utf-8") as fh:
+        pins = dict(ln.split("==") for ln in fh.read().split() if "==" in ln and not ln.startswith("#"))
+    man = json.load(open(os.path.join(ROOT, "generated", "baxter_right", "manifest.json")))
+    for name in ("casadi", "pin", "example-robot-data", "mpmath", "osqp"):
+        assert pins[name] == version(name) == man["generator_versions"][name], name
     with open(os.path.join(ROOT, "pyproject.toml"), "rb") as fh:
         deps = tomllib.load(fh)["project"]["dependencies"]
-    pins = {d.split("==")[0]: d.split("==")[1] for d in deps if "==" in d}
-    assert pins["casadi"] == ca.__version__ == version("casadi")
-    assert pins["pin"] == version("pin") and pins["example-robot-data"] == version("example-robot-data")
-    man = json.load(open(os.path.join(ROOT, "generated", "baxter_right", "manifest.json")))
-    assert man["casadi_version"] == ca.__version__
+    assert not [d for d in deps if "==" in d]                # ranges a user's project can live with
     out = tmp_path / "gen"
     table = _write(tmp_path / "t.yaml", GOOD)
     assert main(["generate", "--model", table, "--out", str(out)]) == 0
     mp = out / "two" / "manifest.json"
-    mp.write_text(mp.read_text().replace(f'"casadi_version": "{ca.__version__}"', '"casadi_version": "3.6.0"'))
+    m = json.loads(mp.read_text())
+    m["generator_versions"]["casadi"] = "3.6.0"
+    mp.write_text(json.dumps(m, indent=1, sort_keys=True) + "\n")
+    src = out / "two" / "sdq_two.c"
+    src.write_text(src.read_text() + "\n/* edited */\n")
     capsys.readouterr()
-    assert main(["generate", "--model", table, "--out", str(out), "--check"]) == 1
+    assert main(["generate", "--model", table, "--out", str(out), "--check"]) == 0
     text = capsys.readouterr().out
-    assert "generated with CasADi 3.6.0" in text and f"installed CasADi is {ca.__version__}" in text
+    assert "casadi 3.6.0 (installed " in text and "same functions" in text
 
 
 # == 13. property: corrupted tables → exit 0 and a correct model, or exit 2, one line, nothing ==

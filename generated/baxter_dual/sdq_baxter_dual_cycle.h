@@ -19,23 +19,30 @@
  *
  * out->dq is the joint-velocity command, out->q_cmd = q + dt dq the position command
  * of the thesis' integrator; out->qp holds the diagnostics (active bounds, OSQP
- * iterations and status, fallback flag and reason).  Returns 0 (out->qp.fallback
- * tells whether the QP or the damped pseudo-inverse gave dq), 1 if a pointer is NULL or
- * t or q holds NaN/Inf, 2 if the control step or a set-point is not finite, or if the
- * QP's damped system is singular or overflows where its fallback was needed
- * (sdq_baxter_dual_qp_solve's status 2) or q + dt dq overflows (out->qp and the poses are written
- * then).  On 1 and 2, dq = 0 and q_cmd = q (hold; 0 where q is not finite); on 1 and on
- * a failed step or set-point the QP state and the rest of out are unchanged.  Every
- * output is finite.
+ * iterations and status, fallback flag and reason).  Returns a sdq_baxter_dual_status (sdq_baxter_dual_qp.h):
+ * 0 SDQ_BAXTER_DUAL_OK (out->qp.fallback tells whether the QP or the damped pseudo-inverse gave dq),
+ * 1 SDQ_BAXTER_DUAL_BAD_INPUT if a pointer is NULL, the data block was not initialised by
+ * sdq_baxter_dual_cts_init (or its init failed), or t or q holds NaN/Inf, 2 SDQ_BAXTER_DUAL_NOT_FINITE if the
+ * control step or a set-point is not finite, or if the QP's damped system is singular or
+ * overflows where its fallback was needed (sdq_baxter_dual_qp_solve's status 2) or q + dt dq
+ * overflows, 4 SDQ_BAXTER_DUAL_LIMITS_INFEASIBLE if no command satisfies the joint limits (q outside
+ * its range; out->qp.joint names the joint).  On 2 and 4 out->qp and the poses are
+ * written.  On every status but 0, dq = 0 and q_cmd = q (hold; 0 where q is not finite);
+ * on 1 and on a failed step or set-point the QP state and the rest of out are unchanged.
+ * Every output is finite.
  *
  * Memory: the caller owns everything -- one sdq_baxter_dual_cts_data per controller instance
- * (sizeof = 19744 bytes on LP64, the worst case: the QP work block is
- * 15496 bytes of it), filled once by sdq_baxter_dual_cts_init.  No heap allocation, no
+ * (sizeof = 19992 bytes on LP64, the worst case: the QP work block is
+ * 15728 bytes of it), filled once by sdq_baxter_dual_cts_init.  No heap allocation, no
  * writable global state.  The CasADi functions are called with the work arrays
- * inside the data block.
+ * inside the data block.  The block holds no pointer into itself between calls: an
+ * initialised block may be copied (memcpy, struct assignment) or moved, and the copy
+ * runs on its own state.
  */
 #ifndef SDQ_BAXTER_DUAL_CYCLE_H
 #define SDQ_BAXTER_DUAL_CYCLE_H
+
+#include <math.h>   /* HUGE_VAL in the limits below */
 
 #include "sdq_baxter_dual.h"
 #include "sdq_baxter_dual_qp.h"
@@ -47,7 +54,23 @@ extern "C" {
 #define SDQ_BAXTER_DUAL_CTS_N 14
 #define SDQ_BAXTER_DUAL_CTS_ROWS 12
 #define SDQ_BAXTER_DUAL_CTS_GAINS 4
-#define SDQ_BAXTER_DUAL_CTS_DATA_BYTES 19744
+#define SDQ_BAXTER_DUAL_CTS_DATA_BYTES 19992
+#define SDQ_BAXTER_DUAL_CYCLE_READY 0x53445131u   /* data->ready after a successful init */
+
+/* The model's joints (q order) and limits: lower/upper [rad or m] (+-HUGE_VAL: no bound, a
+ * continuous joint), vmax [rad/s or m/s] -- initialisers of arrays of 14. */
+#define SDQ_BAXTER_DUAL_JOINT_NAMES {"right_s0", "right_s1", "right_e0", "right_e1", "right_w0", "right_w1", "right_w2", "left_s0", "left_s1", "left_e0", "left_e1", "left_w0", "left_w1", "left_w2"}
+#define SDQ_BAXTER_DUAL_LOWER {-1.70167993878, -2.147, -3.05417993878, -0.05, -3.059, -1.57079632679, -3.059, -1.70167993878, -2.147, -3.05417993878, -0.05, -3.059, -1.57079632679, -3.059}
+#define SDQ_BAXTER_DUAL_UPPER {1.70167993878, 1.047, 3.05417993878, 2.618, 3.059, 2.094, 3.059, 1.70167993878, 1.047, 3.05417993878, 2.618, 3.059, 2.094, 3.059}
+#define SDQ_BAXTER_DUAL_VMAX {1.5, 1.5, 1.5, 1.5, 4.0, 4.0, 4.0, 1.5, 1.5, 1.5, 1.5, 4.0, 4.0, 4.0}
+
+/* controller laws (config.law; sdq_baxter_dual_cts_cycle dispatches on it) */
+typedef enum {
+  SDQ_BAXTER_DUAL_CTS_LAW_DQ = 0,
+  SDQ_BAXTER_DUAL_CTS_LAW_DQ_AS_PRINTED = 1,
+  SDQ_BAXTER_DUAL_CTS_LAW_CONVENTIONAL = 2
+} sdq_baxter_dual_cts_law;
+#define SDQ_BAXTER_DUAL_CTS_LAW_COUNT 3
 
 /* The task of one cycle, set once.  Space s = 0 absolute (base frame), 1 relative
  * (reference-tip frame): moving[s] = 1 follows the linear screw profile (2.38)
@@ -73,6 +96,7 @@ typedef struct {
   int moving[2];
   int qp_options;             /* sdq_baxter_dual_qp_solve options: 0 (OSQP only when a bound is active),
                                  or SDQ_BAXTER_DUAL_QP_FORCE_OSQP (every cycle) */
+  int law;                    /* sdq_baxter_dual_cts_law: the controller sdq_baxter_dual_cts_cycle / _task run */
 } sdq_baxter_dual_cts_config;
 
 typedef struct {
@@ -101,17 +125,35 @@ typedef struct {
   const double* arg[10];
   double* res[5];
   int iw[1];
+  const char* error;          /* the init's verdict: "" or the failing field and why */
+  int error_index;            /* its element (joint, space), or -1 */
+  unsigned int ready;         /* SDQ_BAXTER_DUAL_CYCLE_READY once initialised */
 } sdq_baxter_dual_cts_data;
 
 /* Check and copy the configuration, reset the QP (cold start).  Returns 0, or 1 for a
- * NULL pointer or a bad configuration (NaN/Inf, dt <= 0, mu or w < 0, moving not 0/1,
- * unknown qp_options, or a moving space outside sdq_baxter_dual_setpoint_linear's input domain: line[s]
- * not a unit Pluecker line, frame[s] or x0[s] not a unit DQ, tolerance 1e-06). */
+ * NULL pointer or a bad configuration: then data->error names the field and why, and
+ * data->error_index its element (and the block is not ready: every cycle returns 1).
+ * Checked: sticks finite unit DQs; gains positive and finite; lower <= upper, no NaN, lower
+ * may be -inf and upper +inf (no bound: a continuous joint); vmax >= 0 or +inf; dt > 0,
+ * mu, w >= 0, finite; moving 0/1; known qp_options and law; a moving space inside
+ * sdq_baxter_dual_setpoint_linear's input domain (line[s] a unit Pluecker line, frame[s], x0[s] unit
+ * DQs), a holding one's hold[s] a unit DQ (tolerance 1e-06). */
 int sdq_baxter_dual_cts_init(sdq_baxter_dual_cts_data* data, const sdq_baxter_dual_cts_config* config);
+
+/* A valid hold task for joint positions q: the first law (dq) with its default gains,
+ * identity sticks, the model's joint limits and rates (SDQ_BAXTER_DUAL_LOWER, _UPPER, _VMAX), dt = 0.01 s,
+ * mu = 0.01, w = 0, OSQP only when a bound is active, both spaces holding the poses at q (the
+ * absolute and relative pose of the end effectors).  Change what the task needs, then
+ * sdq_baxter_dual_cts_init.  Returns 0, or 1 for NULL or a non-finite q (config untouched). */
+int sdq_baxter_dual_cts_config_default(sdq_baxter_dual_cts_config* config, const double q[14]);
 
 /* The QP half of a cycle (after a sdq_baxter_dual_cts_task_LAW that returned 0): returns as the cycle
  * (1 for a NULL pointer or NaN/Inf in q, or in the data's J, xi when no task succeeded). */
 int sdq_baxter_dual_cts_resolve(sdq_baxter_dual_cts_data* data, const double q[14], sdq_baxter_dual_cts_out* out);
+
+/* The cycle of the configured law (config.law): sdq_baxter_dual_cts_task_LAW / sdq_baxter_dual_cts_cycle_LAW below. */
+int sdq_baxter_dual_cts_task(sdq_baxter_dual_cts_data* data, double t, const double q[14]);
+int sdq_baxter_dual_cts_cycle(sdq_baxter_dual_cts_data* data, double t, const double q[14], sdq_baxter_dual_cts_out* out);
 
 /* controller dq: whole DQ CTS control step: exact absolute Jacobian (E6), (2.20), screw law (A.73) */
 int sdq_baxter_dual_cts_task_dq(sdq_baxter_dual_cts_data* data, double t, const double q[14]);
@@ -137,13 +179,23 @@ int sdq_baxter_dual_cts_cycle_conventional(sdq_baxter_dual_cts_data* data, doubl
  *     these sticks, the planned absolute pose and the identity relative pose of the stick tips
  *     (section 5.2), and the redundancy QP (sdq_baxter_dual_cts_resolve) -> out->cts.dq, out->cts.q_cmd.
  *
- * Returns as the CTS cycle (0; 1 a NULL pointer, NaN/Inf t or q, a screw that is not a unit
- * line; 2 a plan, step or set-point not finite or no damped solution: dq = 0, q_cmd = q, and
+ * Returns as the CTS cycle (0; 1 a NULL pointer, a block not initialised by sdq_baxter_dual_vm_init, NaN/Inf
+ * t or q, a screw that is not a unit line; 4 infeasible joint limits (hold); 2 a plan, step or set-point not finite or no damped solution: dq = 0, q_cmd = q, and
  * out's sticks, x_vm and x_abs_ref are the last good plan's).  Memory: the caller owns
- * everything -- one sdq_baxter_dual_vm_data per task (sizeof = 21592 bytes on LP64, the worst case),
+ * everything -- one sdq_baxter_dual_vm_data per task (sizeof = 21864 bytes on LP64, the worst case),
  * filled once by sdq_baxter_dual_vm_init; no heap, no writable global state. */
 #define SDQ_BAXTER_DUAL_VM_MAX 3
-#define SDQ_BAXTER_DUAL_VM_DATA_BYTES 21592
+#define SDQ_BAXTER_DUAL_VM_DATA_BYTES 21864
+
+/* VM shapes (config.shape; sdq_baxter_dual_vm_plan and sdq_baxter_dual_vm_cycle dispatch on it) */
+typedef enum {
+  SDQ_BAXTER_DUAL_VM_SHAPE_R = 0,
+  SDQ_BAXTER_DUAL_VM_SHAPE_RR = 1,
+  SDQ_BAXTER_DUAL_VM_SHAPE_P = 2,
+  SDQ_BAXTER_DUAL_VM_SHAPE_RP = 3,
+  SDQ_BAXTER_DUAL_VM_SHAPE_PPR = 4
+} sdq_baxter_dual_vm_shape;
+#define SDQ_BAXTER_DUAL_VM_SHAPE_COUNT 5
 
 /* The task, set once (the numbers of planner_initial and the mechanism). */
 typedef struct {
@@ -160,7 +212,9 @@ typedef struct {
   double d_total;               /* its total translation [m] */
   double duration;              /* totalTime [s], > 0 */
   sdq_baxter_dual_cts_config control;      /* gains, limits, dt, mu, w, qp_options of the CTS cycle; its sticks,
-                                  set-point and hold fields are ignored (every cycle sets them) */
+                                  set-point and hold fields are ignored (every cycle sets them);
+                                  control.law: the controller of sdq_baxter_dual_vm_control / _cycle */
+  int shape;                    /* sdq_baxter_dual_vm_shape: the planner of sdq_baxter_dual_vm_plan / _cycle */
 } sdq_baxter_dual_vm_config;
 
 typedef struct {
@@ -180,13 +234,24 @@ typedef struct {
   double stick_t[8];
   double x_vm[8];
   double x_abs_ref[8];
+  const char* error;            /* the init's verdict: "" or the failing field (of config or
+                                   config.control) and why */
+  int error_index;              /* its element, or -1 */
+  unsigned int ready;           /* SDQ_BAXTER_DUAL_CYCLE_READY once initialised */
 } sdq_baxter_dual_vm_data;
 
 /* Check and copy the task, reset the QP (cold start).  Returns 0, or 1 for a NULL pointer or a
  * bad task (NaN/Inf, duration <= 0, x_vm_init, x_abs_ref_init or x_abs_init not a unit DQ,
  * abs_line not a unit Pluecker line (the planners' input domain, tolerance 1e-06), a bad
- * control configuration as sdq_baxter_dual_cts_init). */
+ * control configuration as sdq_baxter_dual_cts_init): data->error names the field, and the block is not
+ * ready (every plan and cycle returns 1). */
 int sdq_baxter_dual_vm_init(sdq_baxter_dual_vm_data* data, const sdq_baxter_dual_vm_config* config);
+
+/* The configured shape and law (config.shape, config.control.law): sdq_baxter_dual_vm_plan_S,
+ * sdq_baxter_dual_vm_control_LAW, sdq_baxter_dual_vm_cycle_S_LAW below. */
+int sdq_baxter_dual_vm_plan(sdq_baxter_dual_vm_data* data, double t);
+int sdq_baxter_dual_vm_control(sdq_baxter_dual_vm_data* data, double t, const double q[14], sdq_baxter_dual_vm_out* out);
+int sdq_baxter_dual_vm_cycle(sdq_baxter_dual_vm_data* data, double t, const double q[14], sdq_baxter_dual_vm_out* out);
 /* controller dq: the CTS part of a VM cycle on the last plan (sticks, desired absolute pose;
  * relative pose of the tips: identity), then the QP. */
 int sdq_baxter_dual_vm_control_dq(sdq_baxter_dual_vm_data* data, double t, const double q[14], sdq_baxter_dual_vm_out* out);
@@ -232,6 +297,89 @@ int sdq_baxter_dual_vm_cycle_ppr_dq(sdq_baxter_dual_vm_data* data, double t, con
 int sdq_baxter_dual_vm_cycle_ppr_dq_as_printed(sdq_baxter_dual_vm_data* data, double t, const double q[14], sdq_baxter_dual_vm_out* out);
 int sdq_baxter_dual_vm_cycle_ppr_conventional(sdq_baxter_dual_vm_data* data, double t, const double q[14], sdq_baxter_dual_vm_out* out);
 
+
+/* The layout recorded in manifest.json (keys layout, sizeof): the build fails where the
+ * compiler lays these structs out otherwise. */
+#if defined(__LP64__) || defined(_LP64) || defined(_WIN64)
+typedef char sdq_baxter_dual_layout_sizeof_sdq_baxter_dual_cts_config[(sizeof(sdq_baxter_dual_cts_config) == 1064) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_sizeof_sdq_baxter_dual_cts_out[(sizeof(sdq_baxter_dual_cts_out) == 504) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_sizeof_sdq_baxter_dual_cts_data[(sizeof(sdq_baxter_dual_cts_data) == 19992) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_sizeof_sdq_baxter_dual_vm_config[(sizeof(sdq_baxter_dual_vm_config) == 1528) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_sizeof_sdq_baxter_dual_vm_out[(sizeof(sdq_baxter_dual_vm_out) == 760) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_sizeof_sdq_baxter_dual_vm_data[(sizeof(sdq_baxter_dual_vm_data) == 21864) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_config_stick_r[(offsetof(sdq_baxter_dual_cts_config, stick_r) == 0) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_config_stick_t[(offsetof(sdq_baxter_dual_cts_config, stick_t) == 64) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_config_gains[(offsetof(sdq_baxter_dual_cts_config, gains) == 128) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_config_lower[(offsetof(sdq_baxter_dual_cts_config, lower) == 160) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_config_upper[(offsetof(sdq_baxter_dual_cts_config, upper) == 272) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_config_vmax[(offsetof(sdq_baxter_dual_cts_config, vmax) == 384) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_config_dt[(offsetof(sdq_baxter_dual_cts_config, dt) == 496) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_config_mu[(offsetof(sdq_baxter_dual_cts_config, mu) == 504) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_config_w[(offsetof(sdq_baxter_dual_cts_config, w) == 512) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_config_line[(offsetof(sdq_baxter_dual_cts_config, line) == 520) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_config_frame[(offsetof(sdq_baxter_dual_cts_config, frame) == 616) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_config_x0[(offsetof(sdq_baxter_dual_cts_config, x0) == 744) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_config_theta_f[(offsetof(sdq_baxter_dual_cts_config, theta_f) == 872) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_config_d_f[(offsetof(sdq_baxter_dual_cts_config, d_f) == 888) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_config_t_f[(offsetof(sdq_baxter_dual_cts_config, t_f) == 904) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_config_hold[(offsetof(sdq_baxter_dual_cts_config, hold) == 920) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_config_moving[(offsetof(sdq_baxter_dual_cts_config, moving) == 1048) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_config_qp_options[(offsetof(sdq_baxter_dual_cts_config, qp_options) == 1056) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_config_law[(offsetof(sdq_baxter_dual_cts_config, law) == 1060) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_out_dq[(offsetof(sdq_baxter_dual_cts_out, dq) == 0) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_out_q_cmd[(offsetof(sdq_baxter_dual_cts_out, q_cmd) == 112) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_out_x_abs[(offsetof(sdq_baxter_dual_cts_out, x_abs) == 224) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_out_x_rel[(offsetof(sdq_baxter_dual_cts_out, x_rel) == 288) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_out_x_abs_d[(offsetof(sdq_baxter_dual_cts_out, x_abs_d) == 352) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_out_x_rel_d[(offsetof(sdq_baxter_dual_cts_out, x_rel_d) == 416) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_out_qp[(offsetof(sdq_baxter_dual_cts_out, qp) == 480) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_data_config[(offsetof(sdq_baxter_dual_cts_data, config) == 0) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_data_qp[(offsetof(sdq_baxter_dual_cts_data, qp) == 1064) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_data_J[(offsetof(sdq_baxter_dual_cts_data, J) == 16792) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_data_xi[(offsetof(sdq_baxter_dual_cts_data, xi) == 18136) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_data_x_abs[(offsetof(sdq_baxter_dual_cts_data, x_abs) == 18232) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_data_x_rel[(offsetof(sdq_baxter_dual_cts_data, x_rel) == 18296) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_data_x_abs_d[(offsetof(sdq_baxter_dual_cts_data, x_abs_d) == 18360) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_data_x_rel_d[(offsetof(sdq_baxter_dual_cts_data, x_rel_d) == 18424) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_data_sp_twist[(offsetof(sdq_baxter_dual_cts_data, sp_twist) == 18488) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_data_sp_twist_rate[(offsetof(sdq_baxter_dual_cts_data, sp_twist_rate) == 18536) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_data_t_in[(offsetof(sdq_baxter_dual_cts_data, t_in) == 18584) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_data_w[(offsetof(sdq_baxter_dual_cts_data, w) == 18592) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_data_arg[(offsetof(sdq_baxter_dual_cts_data, arg) == 19848) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_data_res[(offsetof(sdq_baxter_dual_cts_data, res) == 19928) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_data_iw[(offsetof(sdq_baxter_dual_cts_data, iw) == 19968) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_data_error[(offsetof(sdq_baxter_dual_cts_data, error) == 19976) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_data_error_index[(offsetof(sdq_baxter_dual_cts_data, error_index) == 19984) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_cts_data_ready[(offsetof(sdq_baxter_dual_cts_data, ready) == 19988) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_vm_config_screws[(offsetof(sdq_baxter_dual_vm_config, screws) == 0) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_vm_config_q_total[(offsetof(sdq_baxter_dual_vm_config, q_total) == 144) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_vm_config_abs_weights[(offsetof(sdq_baxter_dual_vm_config, abs_weights) == 168) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_vm_config_x_vm_init[(offsetof(sdq_baxter_dual_vm_config, x_vm_init) == 192) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_vm_config_x_abs_ref_init[(offsetof(sdq_baxter_dual_vm_config, x_abs_ref_init) == 256) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_vm_config_x_abs_init[(offsetof(sdq_baxter_dual_vm_config, x_abs_init) == 320) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_vm_config_abs_line[(offsetof(sdq_baxter_dual_vm_config, abs_line) == 384) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_vm_config_theta_total[(offsetof(sdq_baxter_dual_vm_config, theta_total) == 432) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_vm_config_d_total[(offsetof(sdq_baxter_dual_vm_config, d_total) == 440) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_vm_config_duration[(offsetof(sdq_baxter_dual_vm_config, duration) == 448) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_vm_config_control[(offsetof(sdq_baxter_dual_vm_config, control) == 456) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_vm_config_shape[(offsetof(sdq_baxter_dual_vm_config, shape) == 1520) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_vm_out_cts[(offsetof(sdq_baxter_dual_vm_out, cts) == 0) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_vm_out_stick_r[(offsetof(sdq_baxter_dual_vm_out, stick_r) == 504) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_vm_out_stick_t[(offsetof(sdq_baxter_dual_vm_out, stick_t) == 568) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_vm_out_x_vm[(offsetof(sdq_baxter_dual_vm_out, x_vm) == 632) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_vm_out_x_abs_ref[(offsetof(sdq_baxter_dual_vm_out, x_abs_ref) == 696) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_vm_data_config[(offsetof(sdq_baxter_dual_vm_data, config) == 0) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_vm_data_cts[(offsetof(sdq_baxter_dual_vm_data, cts) == 1528) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_vm_data_fraction[(offsetof(sdq_baxter_dual_vm_data, fraction) == 21520) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_vm_data_x_abs_d[(offsetof(sdq_baxter_dual_vm_data, x_abs_d) == 21528) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_vm_data_stick_r[(offsetof(sdq_baxter_dual_vm_data, stick_r) == 21592) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_vm_data_stick_t[(offsetof(sdq_baxter_dual_vm_data, stick_t) == 21656) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_vm_data_x_vm[(offsetof(sdq_baxter_dual_vm_data, x_vm) == 21720) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_vm_data_x_abs_ref[(offsetof(sdq_baxter_dual_vm_data, x_abs_ref) == 21784) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_vm_data_error[(offsetof(sdq_baxter_dual_vm_data, error) == 21848) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_vm_data_error_index[(offsetof(sdq_baxter_dual_vm_data, error_index) == 21856) ? 1 : -1];
+typedef char sdq_baxter_dual_layout_at_sdq_baxter_dual_vm_data_ready[(offsetof(sdq_baxter_dual_vm_data, ready) == 21860) ? 1 : -1];
+#endif
 
 #ifdef __cplusplus
 } /* extern "C" */

@@ -8,6 +8,7 @@
 #include <limits.h>
 #include <math.h>
 #include <stddef.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -11282,8 +11283,11 @@ struct sdq_baxter_dual_qp_ws {
   OSQPFloat c[14];
   OSQPFloat lo[14];
   OSQPFloat hi[14];
+  OSQPFloat olo[14];
+  OSQPFloat ohi[14];
   OSQPFloat dls[14];
   OSQPFloat chol[14 * 14 + 14];
+  uintptr_t base;           /* the block's address when its pointers were last set */
   int first;
 };
 
@@ -13117,6 +13121,7 @@ int sdq_baxter_dual_qp_init(sdq_baxter_dual_qp_work* work) {
     w->o_solver = t;
   }
   for (i = 0; i < 14; ++i) w->A_x[i] = 1.0;
+  w->base = (uintptr_t)(void*)w;
   w->first = 1;
   return 0;
 }
@@ -13124,9 +13129,135 @@ int sdq_baxter_dual_qp_init(sdq_baxter_dual_qp_work* work) {
 #pragma GCC diagnostic pop
 #endif
 
-static int sdq_baxter_dual_qp_finite(const double* v, int n) {
-  int i;
+/* OSQP's workspace points into itself (its structs hold the addresses of its arrays, and OSQP
+ * swaps some of them between iterations).  Before each OSQP call every such pointer is moved to
+ * the same offset in the block where it now is -- so a block copied with memcpy or struct
+ * assignment (or moved by a growing array) after init runs on its own state, not the
+ * original's.  Returns 0, or 1 if a pointer lies outside the block (a corrupted block). */
+#define SDQ_BAXTER_DUAL_QP_MOVE(p) do { \
+    uintptr_t off_ = (uintptr_t)(const void*)(p) - old; \
+    if (off_ >= sizeof *w) return 1; \
+    (p) = (void*)((char*)w + off_); \
+  } while (0)
+
+static int sdq_baxter_dual_qp_relink(struct sdq_baxter_dual_qp_ws* w) {
+  const uintptr_t old = w->base;
+  if (old == (uintptr_t)(void*)w) return 0;
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_sol.x);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_sol.y);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_sol.prim_inf_cert);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_sol.dual_inf_cert);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_data_P_csc.p);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_data_P_csc.i);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_data_P_csc.x);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_data_P.csc);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_data_A_csc.p);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_data_A_csc.i);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_data_A_csc.x);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_data_A.csc);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_data_q.values);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_data_l.values);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_data_u.values);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_data.P);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_data.A);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_data.q);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_data.l);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_data.u);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_linsys_L.p);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_linsys_L.i);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_linsys_L.x);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_linsys_KKT.p);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_linsys_KKT.i);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_linsys_KKT.x);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_linsys.L);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_linsys.Dinv);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_linsys.P);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_linsys.bp);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_linsys.sol);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_linsys.rho_inv_vec);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_linsys.KKT);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_linsys.PtoKKT);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_linsys.AtoKKT);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_linsys.rhotoKKT);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_linsys.D);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_linsys.etree);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_linsys.Lnz);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_linsys.iwork);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_linsys.bwork);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_linsys.fwork);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work_rho_vec.values);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work_rho_inv_vec.values);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work_constr_type.values);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work_x.values);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work_y.values);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work_z.values);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work_xz_tilde.values);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work_xtilde_view.values);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work_ztilde_view.values);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work_x_prev.values);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work_z_prev.values);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work_Ax.values);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work_Px.values);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work_Aty.values);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work_delta_y.values);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work_Atdelta_y.values);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work_delta_x.values);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work_Pdelta_x.values);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work_Adelta_x.values);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work_D_temp.values);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work_D_temp_A.values);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work_E_temp.values);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_scaling_D.values);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_scaling_E.values);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_scaling_Dinv.values);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_scaling_Einv.values);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_scaling.D);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_scaling.E);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_scaling.Dinv);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_scaling.Einv);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work.data);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work.linsys_solver);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work.rho_vec);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work.rho_inv_vec);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work.constr_type);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work.x);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work.y);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work.z);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work.xz_tilde);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work.xtilde_view);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work.ztilde_view);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work.x_prev);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work.z_prev);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work.Ax);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work.Px);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work.Aty);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work.delta_y);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work.Atdelta_y);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work.delta_x);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work.Pdelta_x);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work.Adelta_x);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work.D_temp);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work.D_temp_A);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work.E_temp);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_work.scaling);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_solver.settings);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_solver.solution);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_solver.info);
+  SDQ_BAXTER_DUAL_QP_MOVE(w->o_solver.work);
+  w->base = (uintptr_t)(void*)w;
+  return 0;
+}
+
+static int sdq_baxter_dual_qp_finite(const double* v, size_t n) {
+  size_t i;
   for (i = 0; i < n; ++i) if (!isfinite(v[i])) return 0;
+  return 1;
+}
+
+/* no NaN (infinite entries allowed: a joint limit of +-inf is "no bound") */
+static int sdq_baxter_dual_qp_nonan(const double* v, size_t n) {
+  size_t i;
+  for (i = 0; i < n; ++i) if (v[i] != v[i]) return 0;
   return 1;
 }
 
@@ -13243,9 +13374,11 @@ static int sdq_baxter_dual_dls_solve(int m, const double* J, const double* xi, d
 
 int sdq_baxter_dual_dls(int m, const double* J, const double* xi, double mu, double w,
              const double* dq_null, double* work, double dq[14]) {
-  if (!J || !xi || !work || !dq || m < 1 || !isfinite(mu) || !isfinite(w) || mu < 0.0 || w < 0.0)
+  if (!J || !xi || !work || !dq || m < 1 || m > SDQ_BAXTER_DUAL_QP_MAX_ROWS || !isfinite(mu) || !isfinite(w) || mu < 0.0
+      || w < 0.0)
     return 1;
-  if (!sdq_baxter_dual_qp_finite(J, m * 14) || !sdq_baxter_dual_qp_finite(xi, m) || (dq_null && !sdq_baxter_dual_qp_finite(dq_null, 14)))
+  if (!sdq_baxter_dual_qp_finite(J, (size_t)m * 14) || !sdq_baxter_dual_qp_finite(xi, (size_t)m)
+      || (dq_null && !sdq_baxter_dual_qp_finite(dq_null, 14)))
     return 1;
   return sdq_baxter_dual_dls_solve(m, J, xi, mu, w, dq_null, work, dq);
 }
@@ -13259,7 +13392,15 @@ static int sdq_baxter_dual_qp_run(struct sdq_baxter_dual_qp_ws* ws, const double
                        const double* hi, double* dq, sdq_baxter_dual_qp_info* info) {
   OSQPSolver* solver = &ws->o_solver;
   int i, e;
-  e = (int)osqp_update_data_vec(solver, c, lo, hi);
+  if (sdq_baxter_dual_qp_relink(ws)) {
+    info->osqp_status = -1;
+    return SDQ_BAXTER_DUAL_QP_UPDATE_REJECTED;
+  }
+  for (i = 0; i < 14; ++i) {                /* OSQP's infinity: its bounds are finite numbers */
+    ws->olo[i] = fmax(lo[i], -OSQP_INFTY);
+    ws->ohi[i] = fmin(hi[i], OSQP_INFTY);
+  }
+  e = (int)osqp_update_data_vec(solver, c, ws->olo, ws->ohi);
   if (e == 0)
     e = (int)osqp_update_data_mat(solver, P_x, OSQP_NULL, 105,
                                   ws->first ? ws->A_x : OSQP_NULL, OSQP_NULL, ws->first ? 14 : 0);
@@ -13277,7 +13418,7 @@ static int sdq_baxter_dual_qp_run(struct sdq_baxter_dual_qp_ws* ws, const double
   info->active = 0;
   for (i = 0; i < 14; ++i) {
     dq[i] = fmin(fmax(solver->solution->x[i], lo[i]), hi[i]);
-    if (dq[i] <= lo[i] + 1e-9 || dq[i] >= hi[i] - 1e-9) info->active++;
+    if (dq[i] <= lo[i] + SDQ_BAXTER_DUAL_QP_ACTIVE_TOL || dq[i] >= hi[i] - SDQ_BAXTER_DUAL_QP_ACTIVE_TOL) info->active++;
   }
   return SDQ_BAXTER_DUAL_QP_OK;
 }
@@ -13290,11 +13431,13 @@ int sdq_baxter_dual_qp_solve(sdq_baxter_dual_qp_work* work, int m, const double*
   struct sdq_baxter_dual_qp_ws* ws;
   double worst = 0.0;
   int i, j, e, status, bad = -1;
-  if (!work || !J || !xi || !q || !lower || !upper || !vmax || !dq || !info || m < 1) return 1;
+  if (!work || !J || !xi || !q || !lower || !upper || !vmax || !dq || !info) return 1;
+  if (m < 1 || m > SDQ_BAXTER_DUAL_QP_MAX_ROWS) return 1;
   if (!(dt > 0.0) || !isfinite(dt) || !isfinite(mu) || !isfinite(w) || mu < 0.0 || w < 0.0) return 1;
-  if (!sdq_baxter_dual_qp_finite(J, m * n) || !sdq_baxter_dual_qp_finite(xi, m) || !sdq_baxter_dual_qp_finite(q, n)) return 1;
-  if (!sdq_baxter_dual_qp_finite(lower, n) || !sdq_baxter_dual_qp_finite(upper, n) || !sdq_baxter_dual_qp_finite(vmax, n)) return 1;
-  if (dq_null && !sdq_baxter_dual_qp_finite(dq_null, n)) return 1;
+  if (!sdq_baxter_dual_qp_finite(J, (size_t)m * 14) || !sdq_baxter_dual_qp_finite(xi, (size_t)m) || !sdq_baxter_dual_qp_finite(q, 14)) return 1;
+  if (!sdq_baxter_dual_qp_nonan(lower, 14) || !sdq_baxter_dual_qp_nonan(upper, 14) || !sdq_baxter_dual_qp_nonan(vmax, 14)) return 1;
+  for (i = 0; i < n; ++i) if (!(vmax[i] >= 0.0)) return 1;
+  if (dq_null && !sdq_baxter_dual_qp_finite(dq_null, 14)) return 1;
   if (options & ~SDQ_BAXTER_DUAL_QP_FORCE_OSQP) return 1;
   ws = (struct sdq_baxter_dual_qp_ws*)(void*)work;
   info->fallback = 0;
@@ -13308,23 +13451,24 @@ int sdq_baxter_dual_qp_solve(sdq_baxter_dual_qp_work* work, int m, const double*
   for (i = 0; i < n; ++i) {
     ws->lo[i] = fmax((lower[i] - q[i]) / dt, -vmax[i]);
     ws->hi[i] = fmin((upper[i] - q[i]) / dt, vmax[i]);
-    if (ws->lo[i] > ws->hi[i] + 1e-12 && (bad < 0 || ws->lo[i] - ws->hi[i] > worst)) {
+    if (ws->lo[i] > ws->hi[i] + SDQ_BAXTER_DUAL_QP_FEASIBILITY_TOL && (bad < 0 || ws->lo[i] - ws->hi[i] > worst)) {
       bad = i;
       worst = ws->lo[i] - ws->hi[i];
     }
   }
-  if (bad >= 0) {
-    for (i = 0; i < n; ++i) dq[i] = ws->dls[i];
+  if (bad >= 0) {                   /* no command satisfies the limits: hold (dq = 0) */
+    for (i = 0; i < n; ++i) dq[i] = 0.0;
     info->fallback = 1;
     info->reason = SDQ_BAXTER_DUAL_QP_INFEASIBLE_LIMITS;
     info->joint = bad;
-    return status;
+    return SDQ_BAXTER_DUAL_LIMITS_INFEASIBLE;
   }
   /* the shortcut: strictly inside the bounds, the damped solution is the minimiser of the
    * convex QP; OSQP's state (its warm start) is not touched */
   if (!(options & SDQ_BAXTER_DUAL_QP_FORCE_OSQP) && status == 0) {
     for (i = 0; i < n; ++i)
-      if (!(ws->dls[i] > ws->lo[i] + 1e-9 && ws->dls[i] < ws->hi[i] - 1e-9)) break;
+      if (!(ws->dls[i] > ws->lo[i] + SDQ_BAXTER_DUAL_QP_INTERIOR_MARGIN && ws->dls[i] < ws->hi[i] - SDQ_BAXTER_DUAL_QP_INTERIOR_MARGIN))
+        break;
     if (i == n) {
       for (i = 0; i < n; ++i) dq[i] = ws->dls[i];
       info->reason = SDQ_BAXTER_DUAL_QP_INTERIOR;
@@ -13365,5 +13509,5 @@ int sdq_baxter_dual_qp_osqp(sdq_baxter_dual_qp_work* work, const double P_x[105]
   info->active = 0;
   e = sdq_baxter_dual_qp_run((struct sdq_baxter_dual_qp_ws*)(void*)work, P_x, c, lo, hi, dq, info);
   info->reason = e;
-  return e == SDQ_BAXTER_DUAL_QP_OK ? 0 : 3;
+  return e == SDQ_BAXTER_DUAL_QP_OK ? SDQ_BAXTER_DUAL_OK : SDQ_BAXTER_DUAL_NOT_SOLVED;
 }

@@ -16,10 +16,13 @@
  * when it lies strictly inside the bounds it is returned as the exact minimiser without
  * running OSQP (reason SDQ_BAXTER_DUAL_QP_INTERIOR; OSQP would only approximate it to eps), unless
  * the option SDQ_BAXTER_DUAL_QP_FORCE_OSQP is given (OSQP's warm start is then the last solve's).
- * It is also the fallback, flagged in the info record, when the limits are infeasible
- * (q outside its range: the unclipped damped solution is returned) or OSQP does not
- * reach "solved" / "solved inaccurate" (the damped solution clipped to the bounds).
- * The solution is clipped to [lo, hi]; a bound is counted active within 1e-9.
+ * It is also the fallback, flagged in the info record, when OSQP does not reach
+ * "solved" / "solved inaccurate" (the damped solution clipped to the bounds).  When the
+ * limits are infeasible (lo > hi + SDQ_BAXTER_DUAL_QP_FEASIBILITY_TOL at a joint: q outside its
+ * range, or lower > upper) no command satisfies them: status SDQ_BAXTER_DUAL_LIMITS_INFEASIBLE (4),
+ * dq = 0 (hold).
+ * A limit of -inf / +inf (lower, upper; vmax = +inf) is "no bound" (continuous joints).
+ * The solution is clipped to [lo, hi]; a bound is counted active within SDQ_BAXTER_DUAL_QP_ACTIVE_TOL.
  *
  * OSQP settings (fixed when this file was generated):
  *   eps_abs = 1e-10
@@ -41,7 +44,7 @@
  *   check_dualgap = 1
  *
  * Memory: the caller owns everything.  sdq_baxter_dual_qp_work is an opaque block of
- * 15496 bytes (the solver's workspace, 12408 bytes of it OSQP's, as
+ * 15728 bytes (the solver's workspace, 12408 bytes of it OSQP's, as
  * laid out on LP64, an upper bound for ILP32 and LLP64 too; sdq_baxter_dual_qp_work_bytes()
  * gives the size the compiled code really uses, and the build fails if the block were
  * too small).  No heap allocation, no writable global state: one work block per
@@ -61,24 +64,40 @@ extern "C" {
 
 #define SDQ_BAXTER_DUAL_QP_N 14
 #define SDQ_BAXTER_DUAL_QP_NNZ_P 105
-#define SDQ_BAXTER_DUAL_QP_WORK_BYTES 15496
+#define SDQ_BAXTER_DUAL_QP_WORK_BYTES 15728
 #define SDQ_BAXTER_DUAL_QP_MAX_ITER 4000
+#define SDQ_BAXTER_DUAL_QP_MAX_ROWS 65536        /* most task rows m of one solve */
+
+/* Tolerances (the same numbers as the Python solver's, screwdq.codegen.cycle.QP_TOLERANCES). */
+#define SDQ_BAXTER_DUAL_QP_FEASIBILITY_TOL 1e-12   /* limits infeasible when lo > hi + this */
+#define SDQ_BAXTER_DUAL_QP_INTERIOR_MARGIN 1e-09   /* shortcut: damped solution inside by more */
+#define SDQ_BAXTER_DUAL_QP_ACTIVE_TOL 1e-09             /* a bound counts as active within this */
+
+/* Status codes of the QP and cycle functions of this library (they return int). */
+typedef enum {
+  SDQ_BAXTER_DUAL_OK = 0,   /* done (a flagged fallback included) */
+  SDQ_BAXTER_DUAL_BAD_INPUT = 1,   /* NULL, NaN/Inf or out-of-range input, or a block not initialised */
+  SDQ_BAXTER_DUAL_NOT_FINITE = 2,   /* a step, set-point or the damped solution is not finite: hold */
+  SDQ_BAXTER_DUAL_NOT_SOLVED = 3,   /* qp_osqp: OSQP did not solve */
+  SDQ_BAXTER_DUAL_LIMITS_INFEASIBLE = 4   /* no command satisfies the joint limits (q outside its range): hold */
+} sdq_baxter_dual_status;
 
 /* Opaque solver state (double-aligned); initialise with sdq_baxter_dual_qp_init. */
 typedef struct {
-  double opaque[1937];
+  double opaque[1966];
 } sdq_baxter_dual_qp_work;
 
 /* Fallback reasons (info.reason). */
 #define SDQ_BAXTER_DUAL_QP_OK 0                 /* the QP solution */
-#define SDQ_BAXTER_DUAL_QP_INFEASIBLE_LIMITS 1  /* lo > hi + 1e-12 at info.joint (q outside its range) */
+#define SDQ_BAXTER_DUAL_QP_INFEASIBLE_LIMITS 1  /* lo > hi + FEASIBILITY_TOL at info.joint (q outside its range,
+                                         or lower > upper): status 4, dq = 0 */
 #define SDQ_BAXTER_DUAL_QP_NOT_SOLVED 2         /* OSQP status info.osqp_status is not solved / solved inaccurate */
 #define SDQ_BAXTER_DUAL_QP_UPDATE_REJECTED 3    /* OSQP refused the new data (info.osqp_status: its error code) */
 #define SDQ_BAXTER_DUAL_QP_NONFINITE 4          /* OSQP returned a non-finite solution, or P or c overflowed
                                          (|J|, |xi| or mu beyond the double range: OSQP not run,
                                          its warm start left as it was) */
 #define SDQ_BAXTER_DUAL_QP_INTERIOR 5           /* not a fallback: the damped solution was strictly inside
-                                         the bounds (by more than 1e-9), so it is the QP's minimiser
+                                         the bounds (by more than INTERIOR_MARGIN), so it is the QP's minimiser
                                          (exactly: the problem is convex) and OSQP was not run
                                          (iterations 0, its warm start left as it was) */
 
@@ -102,15 +121,17 @@ int sdq_baxter_dual_qp_init(sdq_baxter_dual_qp_work* work);
 /* sizeof the solver state the compiled code uses (<= SDQ_BAXTER_DUAL_QP_WORK_BYTES). */
 size_t sdq_baxter_dual_qp_work_bytes(void);
 
-/* One solve.  J: m-by-14 column-major (m >= 1); xi: m; q, lower, upper,
- * vmax: 14; dt > 0; mu, w >= 0; dq_null: 14 or NULL (zero); options: 0 or
- * SDQ_BAXTER_DUAL_QP_FORCE_OSQP.  Writes dq (14) and info.
- * Returns 0 (QP solution or flagged fallback), 1 for bad arguments (NULL, NaN/Inf, sizes,
- * dt <= 0, negative mu or w, unknown options; outputs untouched), 2 if the damped system is
+/* One solve.  J: m-by-14 column-major (1 <= m <= SDQ_BAXTER_DUAL_QP_MAX_ROWS); xi: m; q, lower, upper,
+ * vmax: 14 (lower, upper may be -inf / +inf, vmax >= 0 or +inf); dt > 0; mu, w >= 0;
+ * dq_null: 14 or NULL (zero); options: 0 or SDQ_BAXTER_DUAL_QP_FORCE_OSQP.  Writes dq (14) and info.
+ * Returns 0 (QP solution or flagged fallback), 1 for bad arguments (NULL, NaN, Inf in J, xi,
+ * q, dq_null, m out of range, vmax < 0, dt <= 0, negative mu or w, unknown options; outputs
+ * untouched), 4 if the limits are infeasible (info.reason SDQ_BAXTER_DUAL_QP_INFEASIBLE_LIMITS, info.joint
+ * the worst joint; dq = 0), 2 if the damped system is
  * singular or its solution overflows (mu = w = 0 and J rank-deficient, or |J' xi|, mu^2
  * beyond the double range) and OSQP did not solve the QP instead: dq is the flagged
- * fallback with the damped solution taken as 0 (0 clipped to the bounds; 0 when the limits
- * are infeasible).  Every output is finite. */
+ * fallback with the damped solution taken as 0 (0 clipped to the bounds).  Every output is
+ * finite. */
 int sdq_baxter_dual_qp_solve(sdq_baxter_dual_qp_work* work, int m, const double* J, const double* xi,
                   const double q[14], const double lower[14], const double upper[14],
                   const double vmax[14], double dt, double mu, double w,
@@ -129,10 +150,24 @@ int sdq_baxter_dual_qp_osqp(sdq_baxter_dual_qp_work* work, const double P_x[105]
 
 /* The damped pseudo-inverse alone, by Cholesky: dq = (J'J + (mu^2 + w) I)^-1 (J' xi +
  * w dq_null).  work: 14*14 + 14 doubles (caller-owned).  Returns 0, 1 for bad
- * arguments (NULL, NaN/Inf, m < 1, negative mu or w; dq untouched), 2 if the matrix is not
+ * arguments (NULL, NaN/Inf, m < 1 or m > SDQ_BAXTER_DUAL_QP_MAX_ROWS, negative mu or w; dq untouched), 2 if the matrix is not
  * positive definite or the solution overflows (dq set to 0). */
 int sdq_baxter_dual_dls(int m, const double* J, const double* xi, double mu, double w,
              const double* dq_null, double* work, double dq[14]);
+
+/* The layout recorded in manifest.json (keys layout, sizeof): the build fails where the
+ * compiler lays these structs out otherwise. */
+#if defined(__LP64__) || defined(_LP64) || defined(_WIN64)
+typedef char sdq_baxter_dual_qp_layout_sizeof_sdq_baxter_dual_qp_work[(sizeof(sdq_baxter_dual_qp_work) == 15728) ? 1 : -1];
+typedef char sdq_baxter_dual_qp_layout_sizeof_sdq_baxter_dual_qp_info[(sizeof(sdq_baxter_dual_qp_info) == 24) ? 1 : -1];
+typedef char sdq_baxter_dual_qp_layout_at_sdq_baxter_dual_qp_work_opaque[(offsetof(sdq_baxter_dual_qp_work, opaque) == 0) ? 1 : -1];
+typedef char sdq_baxter_dual_qp_layout_at_sdq_baxter_dual_qp_info_fallback[(offsetof(sdq_baxter_dual_qp_info, fallback) == 0) ? 1 : -1];
+typedef char sdq_baxter_dual_qp_layout_at_sdq_baxter_dual_qp_info_reason[(offsetof(sdq_baxter_dual_qp_info, reason) == 4) ? 1 : -1];
+typedef char sdq_baxter_dual_qp_layout_at_sdq_baxter_dual_qp_info_joint[(offsetof(sdq_baxter_dual_qp_info, joint) == 8) ? 1 : -1];
+typedef char sdq_baxter_dual_qp_layout_at_sdq_baxter_dual_qp_info_osqp_status[(offsetof(sdq_baxter_dual_qp_info, osqp_status) == 12) ? 1 : -1];
+typedef char sdq_baxter_dual_qp_layout_at_sdq_baxter_dual_qp_info_iterations[(offsetof(sdq_baxter_dual_qp_info, iterations) == 16) ? 1 : -1];
+typedef char sdq_baxter_dual_qp_layout_at_sdq_baxter_dual_qp_info_active[(offsetof(sdq_baxter_dual_qp_info, active) == 20) ? 1 : -1];
+#endif
 
 #ifdef __cplusplus
 } /* extern "C" */

@@ -38,15 +38,32 @@ static int sdq_baxter_right_cycle_unit_pair(const double* a, const double* b, in
   return fabs(aa - 1.0) <= tol && ab * ab <= tol * tol * (bb > 1.0 ? bb : 1.0);
 }
 
+#define SDQ_BAXTER_RIGHT_CYCLE_BAD(d, name, index) do { (d)->error = (name); (d)->error_index = (index); return 1; } while (0)
+
 int sdq_baxter_right_rac_init(sdq_baxter_right_rac_data* data, const sdq_baxter_right_rac_config* c) {
-  if (!data || !c) return 1;
-  if (!sdq_baxter_right_cycle_finite(c->gains, 7) || !sdq_baxter_right_cycle_finite(c->q_rest, 7) || !sdq_baxter_right_cycle_finite(c->line, 6)
-      || !sdq_baxter_right_cycle_finite(c->frame, 8) || !sdq_baxter_right_cycle_finite(c->x0, 8) || !isfinite(c->theta_f)
-      || !isfinite(c->d_f) || !isfinite(c->t_f) || (c->linear != 0 && c->linear != 1)) return 1;
-  /* the set-points' input domain */
-  if (!sdq_baxter_right_cycle_unit_pair(c->line, c->line + 3, 3, 1e-06) || !sdq_baxter_right_cycle_unit_pair(c->frame, c->frame + 4, 4, 1e-06)
-      || !sdq_baxter_right_cycle_unit_pair(c->x0, c->x0 + 4, 4, 1e-06)) return 1;
+  int i;
+  if (!data) return 1;
+  data->ready = 0;
+  data->error = "";
+  data->error_index = -1;
+  if (!c) SDQ_BAXTER_RIGHT_CYCLE_BAD(data, "config (NULL)", -1);
+  for (i = 0; i < 7; ++i)
+    if (!(c->gains[i] >= 0.0) || !isfinite(c->gains[i])) SDQ_BAXTER_RIGHT_CYCLE_BAD(data, "gains (negative or not finite)", i);
+  for (i = 0; i < 7; ++i)
+    if (!isfinite(c->q_rest[i])) SDQ_BAXTER_RIGHT_CYCLE_BAD(data, "q_rest (not finite)", i);
+  if (!sdq_baxter_right_cycle_finite(c->line, 6) || !sdq_baxter_right_cycle_unit_pair(c->line, c->line + 3, 3, 1e-06))
+    SDQ_BAXTER_RIGHT_CYCLE_BAD(data, "line (not a finite unit Pluecker line)", -1);
+  if (!sdq_baxter_right_cycle_finite(c->frame, 8) || !sdq_baxter_right_cycle_unit_pair(c->frame, c->frame + 4, 4, 1e-06))
+    SDQ_BAXTER_RIGHT_CYCLE_BAD(data, "frame (not a finite unit dual quaternion)", -1);
+  if (!sdq_baxter_right_cycle_finite(c->x0, 8) || !sdq_baxter_right_cycle_unit_pair(c->x0, c->x0 + 4, 4, 1e-06))
+    SDQ_BAXTER_RIGHT_CYCLE_BAD(data, "x0 (not a finite unit dual quaternion)", -1);
+  if (!isfinite(c->theta_f)) SDQ_BAXTER_RIGHT_CYCLE_BAD(data, "theta_f (not finite)", -1);
+  if (!isfinite(c->d_f)) SDQ_BAXTER_RIGHT_CYCLE_BAD(data, "d_f (not finite)", -1);
+  if (!isfinite(c->t_f)) SDQ_BAXTER_RIGHT_CYCLE_BAD(data, "t_f (not finite)", -1);
+  if (c->linear != 0 && c->linear != 1) SDQ_BAXTER_RIGHT_CYCLE_BAD(data, "linear (not 0 or 1)", -1);
+  if (c->law < 0 || c->law >= 2) SDQ_BAXTER_RIGHT_CYCLE_BAD(data, "law (unknown)", -1);
   memmove(&data->config, c, sizeof *c);
+  data->ready = SDQ_BAXTER_RIGHT_CYCLE_READY;
   return 0;
 }
 
@@ -74,7 +91,7 @@ int sdq_baxter_right_rac_cycle_dq(sdq_baxter_right_rac_data* d, double t, const 
                           sdq_baxter_right_rac_out* out) {
   sdq_baxter_right_rac_out* tmp;
   int s;
-  if (!d || !q || !dq || !out || !isfinite(t) || !sdq_baxter_right_cycle_finite(q, 7) || !sdq_baxter_right_cycle_finite(dq, 7))
+  if (!d || !q || !dq || !out || d->ready != SDQ_BAXTER_RIGHT_CYCLE_READY || !isfinite(t) || !sdq_baxter_right_cycle_finite(q, 7) || !sdq_baxter_right_cycle_finite(dq, 7))
     return 1;
   tmp = &d->tmp;
   s = sdq_baxter_right_rac_setpoint(d, t, tmp);
@@ -103,7 +120,7 @@ int sdq_baxter_right_rac_cycle_conventional(sdq_baxter_right_rac_data* d, double
                           sdq_baxter_right_rac_out* out) {
   sdq_baxter_right_rac_out* tmp;
   int s;
-  if (!d || !q || !dq || !out || !isfinite(t) || !sdq_baxter_right_cycle_finite(q, 7) || !sdq_baxter_right_cycle_finite(dq, 7))
+  if (!d || !q || !dq || !out || d->ready != SDQ_BAXTER_RIGHT_CYCLE_READY || !isfinite(t) || !sdq_baxter_right_cycle_finite(q, 7) || !sdq_baxter_right_cycle_finite(dq, 7))
     return 1;
   tmp = &d->tmp;
   s = sdq_baxter_right_rac_setpoint(d, t, tmp);
@@ -127,3 +144,12 @@ int sdq_baxter_right_rac_cycle_conventional(sdq_baxter_right_rac_data* d, double
   return 0;
 }
 
+/* ---- the configured law ---- */
+int sdq_baxter_right_rac_cycle(sdq_baxter_right_rac_data* data, double t, const double q[7], const double dq[7], sdq_baxter_right_rac_out* out) {
+  if (!data || data->ready != SDQ_BAXTER_RIGHT_CYCLE_READY) return 1;
+  switch (data->config.law) {
+    case 0: return sdq_baxter_right_rac_cycle_dq(data, t, q, dq, out);
+    case 1: return sdq_baxter_right_rac_cycle_conventional(data, t, q, dq, out);
+    default: return 1;
+  }
+}

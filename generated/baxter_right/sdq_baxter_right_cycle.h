@@ -10,15 +10,18 @@
  *       null-space posture term (4.6) and the torques (4.7): tau, ddq, a_cmd, e, w_e.
  *
  * The step already resolves redundancy (damped, mu in the gains); no joint limits.
- * Returns 0, 1 if a pointer is NULL or t, q or dq holds NaN/Inf, 2 if the set-point or
- * the step is not finite; on 1 and 2 out is left untouched.
+ * Returns 0, 1 if a pointer is NULL, the data block was not initialised by sdq_baxter_right_rac_init (or
+ * its init failed), or t, q or dq holds NaN/Inf, 2 if the set-point or the step is not finite;
+ * on 1 and 2 out is left untouched.
  *
  * Memory: the caller owns everything -- one sdq_baxter_right_rac_data per controller instance
- * (sizeof = 2936 bytes on LP64), filled once by sdq_baxter_right_rac_init.  No heap
+ * (sizeof = 2952 bytes on LP64), filled once by sdq_baxter_right_rac_init.  No heap
  * allocation, no writable global state.
  */
 #ifndef SDQ_BAXTER_RIGHT_CYCLE_H
 #define SDQ_BAXTER_RIGHT_CYCLE_H
+
+#include <stddef.h>
 
 #include "sdq_baxter_right.h"
 
@@ -26,9 +29,26 @@
 extern "C" {
 #endif
 
+/* Status codes of the cycle functions (they return int). */
+typedef enum {
+  SDQ_BAXTER_RIGHT_OK = 0,   /* done (a flagged fallback included) */
+  SDQ_BAXTER_RIGHT_BAD_INPUT = 1,   /* NULL, NaN/Inf or out-of-range input, or a block not initialised */
+  SDQ_BAXTER_RIGHT_NOT_FINITE = 2,   /* a step, set-point or the damped solution is not finite: hold */
+  SDQ_BAXTER_RIGHT_NOT_SOLVED = 3,   /* qp_osqp: OSQP did not solve */
+  SDQ_BAXTER_RIGHT_LIMITS_INFEASIBLE = 4   /* no command satisfies the joint limits (q outside its range): hold */
+} sdq_baxter_right_status;
+
 #define SDQ_BAXTER_RIGHT_RAC_N 7
 #define SDQ_BAXTER_RIGHT_RAC_MAX_GAINS 7
-#define SDQ_BAXTER_RIGHT_RAC_DATA_BYTES 2936
+#define SDQ_BAXTER_RIGHT_RAC_DATA_BYTES 2952
+#define SDQ_BAXTER_RIGHT_CYCLE_READY 0x53445131u   /* data->ready after a successful init */
+
+/* laws (config.law; sdq_baxter_right_rac_cycle dispatches on it) */
+typedef enum {
+  SDQ_BAXTER_RIGHT_RAC_LAW_DQ = 0,
+  SDQ_BAXTER_RIGHT_RAC_LAW_CONVENTIONAL = 1
+} sdq_baxter_right_rac_law;
+#define SDQ_BAXTER_RIGHT_RAC_LAW_COUNT 2
 
 typedef struct {
   double gains[7];          /* the law's gains in its order (each law below); extra entries unused */
@@ -40,6 +60,7 @@ typedef struct {
   double d_f;
   double t_f;
   int linear;                /* 0: cubic profile (4.42-4.43), 1: linear (2.38) */
+  int law;                   /* sdq_baxter_right_rac_law: the law sdq_baxter_right_rac_cycle runs */
 } sdq_baxter_right_rac_config;
 
 typedef struct {
@@ -61,12 +82,20 @@ typedef struct {
   const double* arg[7];
   double* res[5];
   int iw[1];
+  const char* error;         /* the init's verdict: "" or the failing field and why */
+  int error_index;           /* its element, or -1 */
+  unsigned int ready;        /* SDQ_BAXTER_RIGHT_CYCLE_READY once initialised */
 } sdq_baxter_right_rac_data;
 
-/* Check and copy the configuration.  Returns 0, or 1 for NULL or NaN/Inf, linear not 0/1, or a
- * set-point outside the input domain of sdq_baxter_right_setpoint_cubic / _linear (line not a unit Pluecker
- * line, frame or x0 not a unit DQ, tolerance 1e-06). */
+/* Check and copy the configuration.  Returns 0, or 1 for NULL or NaN/Inf, a negative gain (mu
+ * included), linear not 0/1, or a set-point outside the input domain of sdq_baxter_right_setpoint_cubic /
+ * _linear (line not a unit Pluecker line, frame or x0 not a unit DQ, tolerance 1e-06): then
+ * data->error names the field and why, data->error_index its element, and the block is not
+ * ready (every cycle returns 1). */
 int sdq_baxter_right_rac_init(sdq_baxter_right_rac_data* data, const sdq_baxter_right_rac_config* config);
+
+/* The cycle of the configured law (config.law): sdq_baxter_right_rac_cycle_LAW below. */
+int sdq_baxter_right_rac_cycle(sdq_baxter_right_rac_data* data, double t, const double q[7], const double dq[7], sdq_baxter_right_rac_out* out);
 
 /* law dq (gains lambda_p, lambda_v, mu, k_p, k_d): rac dq step: dynamics / resolved-acceleration control of baxter_right (thesis chapter 4; models/control.py) */
 int sdq_baxter_right_rac_cycle_dq(sdq_baxter_right_rac_data* data, double t, const double q[7], const double dq[7],
@@ -76,6 +105,42 @@ int sdq_baxter_right_rac_cycle_dq(sdq_baxter_right_rac_data* data, double t, con
 int sdq_baxter_right_rac_cycle_conventional(sdq_baxter_right_rac_data* data, double t, const double q[7], const double dq[7],
                           sdq_baxter_right_rac_out* out);
 
+
+/* The layout recorded in manifest.json (keys layout, sizeof): the build fails where the
+ * compiler lays these structs out otherwise. */
+#if defined(__LP64__) || defined(_LP64) || defined(_WIN64)
+typedef char sdq_baxter_right_layout_sizeof_sdq_baxter_right_rac_config[(sizeof(sdq_baxter_right_rac_config) == 320) ? 1 : -1];
+typedef char sdq_baxter_right_layout_sizeof_sdq_baxter_right_rac_out[(sizeof(sdq_baxter_right_rac_out) == 416) ? 1 : -1];
+typedef char sdq_baxter_right_layout_sizeof_sdq_baxter_right_rac_data[(sizeof(sdq_baxter_right_rac_data) == 2952) ? 1 : -1];
+typedef char sdq_baxter_right_layout_at_sdq_baxter_right_rac_config_gains[(offsetof(sdq_baxter_right_rac_config, gains) == 0) ? 1 : -1];
+typedef char sdq_baxter_right_layout_at_sdq_baxter_right_rac_config_q_rest[(offsetof(sdq_baxter_right_rac_config, q_rest) == 56) ? 1 : -1];
+typedef char sdq_baxter_right_layout_at_sdq_baxter_right_rac_config_line[(offsetof(sdq_baxter_right_rac_config, line) == 112) ? 1 : -1];
+typedef char sdq_baxter_right_layout_at_sdq_baxter_right_rac_config_frame[(offsetof(sdq_baxter_right_rac_config, frame) == 160) ? 1 : -1];
+typedef char sdq_baxter_right_layout_at_sdq_baxter_right_rac_config_x0[(offsetof(sdq_baxter_right_rac_config, x0) == 224) ? 1 : -1];
+typedef char sdq_baxter_right_layout_at_sdq_baxter_right_rac_config_theta_f[(offsetof(sdq_baxter_right_rac_config, theta_f) == 288) ? 1 : -1];
+typedef char sdq_baxter_right_layout_at_sdq_baxter_right_rac_config_d_f[(offsetof(sdq_baxter_right_rac_config, d_f) == 296) ? 1 : -1];
+typedef char sdq_baxter_right_layout_at_sdq_baxter_right_rac_config_t_f[(offsetof(sdq_baxter_right_rac_config, t_f) == 304) ? 1 : -1];
+typedef char sdq_baxter_right_layout_at_sdq_baxter_right_rac_config_linear[(offsetof(sdq_baxter_right_rac_config, linear) == 312) ? 1 : -1];
+typedef char sdq_baxter_right_layout_at_sdq_baxter_right_rac_config_law[(offsetof(sdq_baxter_right_rac_config, law) == 316) ? 1 : -1];
+typedef char sdq_baxter_right_layout_at_sdq_baxter_right_rac_out_tau[(offsetof(sdq_baxter_right_rac_out, tau) == 0) ? 1 : -1];
+typedef char sdq_baxter_right_layout_at_sdq_baxter_right_rac_out_ddq[(offsetof(sdq_baxter_right_rac_out, ddq) == 56) ? 1 : -1];
+typedef char sdq_baxter_right_layout_at_sdq_baxter_right_rac_out_a_cmd[(offsetof(sdq_baxter_right_rac_out, a_cmd) == 112) ? 1 : -1];
+typedef char sdq_baxter_right_layout_at_sdq_baxter_right_rac_out_e[(offsetof(sdq_baxter_right_rac_out, e) == 160) ? 1 : -1];
+typedef char sdq_baxter_right_layout_at_sdq_baxter_right_rac_out_w_e[(offsetof(sdq_baxter_right_rac_out, w_e) == 208) ? 1 : -1];
+typedef char sdq_baxter_right_layout_at_sdq_baxter_right_rac_out_x_d[(offsetof(sdq_baxter_right_rac_out, x_d) == 256) ? 1 : -1];
+typedef char sdq_baxter_right_layout_at_sdq_baxter_right_rac_out_xi_d[(offsetof(sdq_baxter_right_rac_out, xi_d) == 320) ? 1 : -1];
+typedef char sdq_baxter_right_layout_at_sdq_baxter_right_rac_out_xid_d[(offsetof(sdq_baxter_right_rac_out, xid_d) == 368) ? 1 : -1];
+typedef char sdq_baxter_right_layout_at_sdq_baxter_right_rac_data_config[(offsetof(sdq_baxter_right_rac_data, config) == 0) ? 1 : -1];
+typedef char sdq_baxter_right_layout_at_sdq_baxter_right_rac_data_tmp[(offsetof(sdq_baxter_right_rac_data, tmp) == 320) ? 1 : -1];
+typedef char sdq_baxter_right_layout_at_sdq_baxter_right_rac_data_t_in[(offsetof(sdq_baxter_right_rac_data, t_in) == 736) ? 1 : -1];
+typedef char sdq_baxter_right_layout_at_sdq_baxter_right_rac_data_w[(offsetof(sdq_baxter_right_rac_data, w) == 744) ? 1 : -1];
+typedef char sdq_baxter_right_layout_at_sdq_baxter_right_rac_data_arg[(offsetof(sdq_baxter_right_rac_data, arg) == 2832) ? 1 : -1];
+typedef char sdq_baxter_right_layout_at_sdq_baxter_right_rac_data_res[(offsetof(sdq_baxter_right_rac_data, res) == 2888) ? 1 : -1];
+typedef char sdq_baxter_right_layout_at_sdq_baxter_right_rac_data_iw[(offsetof(sdq_baxter_right_rac_data, iw) == 2928) ? 1 : -1];
+typedef char sdq_baxter_right_layout_at_sdq_baxter_right_rac_data_error[(offsetof(sdq_baxter_right_rac_data, error) == 2936) ? 1 : -1];
+typedef char sdq_baxter_right_layout_at_sdq_baxter_right_rac_data_error_index[(offsetof(sdq_baxter_right_rac_data, error_index) == 2944) ? 1 : -1];
+typedef char sdq_baxter_right_layout_at_sdq_baxter_right_rac_data_ready[(offsetof(sdq_baxter_right_rac_data, ready) == 2948) ? 1 : -1];
+#endif
 
 #ifdef __cplusplus
 } /* extern "C" */
