@@ -429,7 +429,8 @@ def cts_robot(model):
 def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str | None = None,
         backend: str = "c", gains=None, plots: bool = True, servo_lag: float = 1.0,
         noise: float = 0.0, seed: int = 0, progress: bool = False, log: dict | None = None,
-        model: str | None = None, servo=None, loop: str = "python", locked=()) -> dict:
+        model: str | None = None, servo=None, loop: str = "python", locked=(),
+        start_perturbation: float = 0.0) -> dict:
     """Run one experiment; returns the metrics (and writes metrics.json + PNGs into ``out``).
 
     ``model`` (required): a shipped robot's name or a robot-file path with a ``dual:`` pair;
@@ -444,7 +445,10 @@ def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str
     ``locked``: joint names held at the start (rate bound 0 in the QP), e.g. a whole-body
     robot's torso, to compare tracking with it locked and free; the metrics give every
     joint's travel (``joint_travel``: max − min of q over the run).  An MJCF robot's scene is
-    its own file (its joints, its actuators).
+    its own file (its joints, its actuators).  ``start_perturbation`` [rad]: every joint of
+    the start posture moved by :func:`perturb_start` (uniform in ±that, drawn from ``seed``,
+    clipped inside the joint limits); the tasks start from the perturbed posture.  ``seed``
+    also seeds the encoder noise.
     """
     if experiment not in EXPERIMENTS:
         raise InputError(f"unknown experiment {experiment!r} (known: {', '.join(EXPERIMENTS)})")
@@ -458,6 +462,13 @@ def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str
         raise InputError(f"servo_lag must be a finite positive factor, got {servo_lag}")
     if loop not in ("python", "c"):
         raise InputError(f"unknown loop {loop!r} (python or c)")
+    if not (np.isfinite(start_perturbation) and start_perturbation >= 0):
+        raise InputError(f"start_perturbation must be a finite non-negative angle, got {start_perturbation}")
+    if gains is not None:
+        n_g = len(laws.get("cts", controller).gains)
+        gains = np.asarray(gains, dtype=float).ravel()
+        if gains.shape != (n_g,) or not np.all(np.isfinite(gains)):
+            raise InputError(f"gains: {controller} takes {n_g} finite gains, got {gains.tolist()}")
     robot, dual = cts_robot(model)
     locked = (locked,) if isinstance(locked, str) else tuple(locked)
     unknown = sorted(set(locked) - set(dual.joint_names))
@@ -465,7 +476,8 @@ def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str
         raise InputError(f"{dual.name}: cannot lock {', '.join(unknown)}: not joints of the dual arm "
                          f"(joints: {', '.join(dual.joint_names)})")
     start = start_configuration(dual, robot)
-    q0, (s_r, s_t) = start.q, start.sticks
+    q_nominal, (s_r, s_t) = start.q, start.sticks
+    q0 = perturb_start(q_nominal, dual.lower, dual.upper, start_perturbation, seed)
     dual.set_sticks(s_r, s_t)
     nr = dual.n_ref
     arm_r, arm_t = robot.spec.dual.reference, robot.spec.dual.tool
@@ -577,12 +589,33 @@ def run(experiment: str, controller: str = "dq", duration: float = 8.0, out: str
                               "reach_scale": start.scale, "reach_m": start.reach,
                               "midpoint_m": start.midpoint.tolist(), "hand_gap_m": start.hand_gap,
                               "translation_m": start.translation, "rotation_deg": ROTATION_DEG,
-                              "midpoint_candidate": start.candidate, "q0": q0.tolist()}})
+                              "midpoint_candidate": start.candidate, "q0": q0.tolist(),
+                              "q0_nominal": q_nominal.tolist()},
+                    "start_perturbation_rad": float(start_perturbation), "seed": int(seed),
+                    "start_perturbation_applied_rad": (q0 - q_nominal).tolist()})
     if out:
         write_metrics(out, metrics)
         if plots:
             _plots(L, out, experiment, controller, duration)
     return metrics
+
+
+#: How far inside its limits a perturbed start keeps each joint (rad).
+PERTURBATION_LIMIT_MARGIN = 1e-3
+
+
+def perturb_start(q, lower, upper, size: float, seed: int = 0) -> np.ndarray:
+    """``q`` with every joint moved by a uniform draw in ``[-size, size]`` (rad) from the
+    seeded stream ``numpy.random.default_rng([seed, 1])`` (the encoder noise uses
+    ``default_rng(seed)``), clipped to ``PERTURBATION_LIMIT_MARGIN`` inside the joint
+    limits.  ``size == 0``: ``q`` unchanged."""
+    q = np.asarray(q, dtype=float)
+    if size == 0:
+        return q.copy()
+    d = np.random.default_rng([int(seed), 1]).uniform(-size, size, q.shape)
+    lo = np.asarray(lower, dtype=float) + PERTURBATION_LIMIT_MARGIN
+    hi = np.asarray(upper, dtype=float) - PERTURBATION_LIMIT_MARGIN
+    return np.clip(q + d, np.minimum(lo, q), np.maximum(hi, q))
 
 
 def oscillation_index(v, rel: float = 0.2) -> float:

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 from screwdq.errors import InputError
+from screwdq.models import laws
 
 from .cts_experiment import CONTROLLERS as CTS_CONTROLLERS, run as cts_run, run_durations
 from .hand_experiments import finger_ik, thumb_index
@@ -49,7 +50,7 @@ def _thumb_index(controller, duration, out, position_only=False, hand=None, **_)
 def _rac(controller, duration, out, mismatch=False, progress=True, loop="python", model=None, arm=None,
          gains=None, **_):
     return rac_run(controller, duration, out=out, mismatch=mismatch, progress=progress, loop=loop,
-                   model=model, arm=arm, gains=gains)
+                   model=model, arm=arm, gains=None if gains is None else list(gains))
 
 
 EXPERIMENTS: dict[str, Experiment] = {
@@ -90,18 +91,66 @@ def get(name: str) -> Experiment:
 #: time, but 600 s of a 1 kHz scene is already minutes of computing.
 MAX_DURATION = 600.0
 
+#: Largest ``--start-perturbation`` (rad per joint) and ``--payload`` (kg) accepted.
+MAX_PERTURBATION = 1.0
+MAX_PAYLOAD = 20.0
 #: Options of ``screwdq run`` (name → (flag, check, requirement)); an experiment takes
 #: the ones :data:`OPTIONS` lists for it (experiments registered later: any).
 OPTION_RULES = {
     "servo_lag": ("--servo-lag", lambda v: math.isfinite(v) and 0 < v <= 100, "a factor in (0, 100]"),
     "noise": ("--noise", lambda v: math.isfinite(v) and 0 <= v <= 1, "a standard deviation in [0, 1] rad"),
+    "start_perturbation": ("--start-perturbation", lambda v: math.isfinite(v) and 0 <= v <= MAX_PERTURBATION,
+                           f"a per-joint bound in [0, {MAX_PERTURBATION:g}] rad"),
+    "seed": ("--seed", lambda v: math.isfinite(v) and v == int(v) and 0 <= v < 2 ** 32, "an integer in [0, 2^32)"),
+    "payload": ("--payload", lambda v: math.isfinite(v) and 0 < v <= MAX_PAYLOAD,
+                f"the object's total mass in (0, {MAX_PAYLOAD:g}] kg"),
 }
-OPTIONS = {"rac-screw": ("mismatch", "loop", "arm"), "finger-ik": ("hand",), "thumb-index": ("position_only", "hand"),
-           "cts-abs-translation": ("servo_lag", "noise", "loop", "locked"),
-           "cts-rel-rotation": ("servo_lag", "noise", "loop", "locked")}
+OPTIONS = {"rac-screw": ("mismatch", "loop", "arm", "gains"), "finger-ik": ("hand",),
+           "thumb-index": ("position_only", "hand"),
+           "cts-abs-translation": ("servo_lag", "noise", "loop", "locked", "gains", "start_perturbation", "seed"),
+           "cts-rel-rotation": ("servo_lag", "noise", "loop", "locked", "gains", "start_perturbation", "seed")}
 #: ``--loop``: the closed loop in Python (default) or as a C program (screwdq.runtime.c_loop)
 LOOPS = ("python", "c")
-OPTIONS.update({_name: ("servo_lag", "loop") for _name in PLANNER})
+OPTIONS.update({_name: ("servo_lag", "loop", "payload") for _name in PLANNER})
+#: The control-law family of an experiment's ``--gains`` (the law's gain vector: its
+#: NamedTuple's fields in order, every entry finite; :data:`NON_NEGATIVE_GAINS` may be 0,
+#: the others must be positive).
+GAIN_FAMILY = {"rac-screw": "rac", "cts-abs-translation": "cts", "cts-rel-rotation": "cts"}
+NON_NEGATIVE_GAINS = ("mu", "k_p", "k_d")   # damping and null-space posture gains: 0 switches them off
+
+
+def parse_gains(text: str) -> tuple[float, ...]:
+    """``--gains G1,G2,...``: the numbers of a comma-separated list (InputError naming --gains)."""
+    try:
+        vals = tuple(float(t) for t in str(text).split(","))
+    except ValueError:
+        raise InputError(f"--gains must be comma-separated numbers, got {text!r}") from None
+    return vals
+
+
+def check_gains(name: str, controller: str, gains) -> tuple[float, ...]:
+    """The gain vector of ``controller`` of experiment ``name``: the law's count of finite
+    numbers, positive (:data:`NON_NEGATIVE_GAINS`: non-negative).  One-line InputErrors."""
+    family = GAIN_FAMILY.get(name)
+    if family is None:
+        raise InputError(f"{name} does not take --gains")
+    law = laws.get(family, controller)
+    if isinstance(gains, str):
+        gains = parse_gains(gains)
+    try:
+        vals = tuple(float(v) for v in gains)
+    except (TypeError, ValueError):
+        raise InputError(f"--gains must be a list of numbers, got {gains!r}") from None
+    names = law.gain_names
+    if len(vals) != len(names):
+        raise InputError(f"--gains: {name} {controller} takes {len(names)} gains ({', '.join(names)}), "
+                         f"got {len(vals)}")
+    for n, v in zip(names, vals):
+        low_ok = v >= 0 if n in NON_NEGATIVE_GAINS else v > 0
+        if not (math.isfinite(v) and low_ok):
+            raise InputError(f"--gains: {n} must be {'non-negative' if n in NON_NEGATIVE_GAINS else 'positive'} "
+                             f"and finite, got {v:g}")
+    return vals
 
 
 def check_duration(duration) -> float:
@@ -129,11 +178,15 @@ def check_options(name: str, options: dict) -> None:
             raise InputError(f"{name} does not take {flag}")
         if key == "hand" and not (isinstance(value, str) and os.path.isfile(value)):
             raise InputError(f"--hand must be a hand file (YAML, like the shipped hand file), got {value!r}")
+        if key == "gains":
+            continue                   # its count depends on the controller: check_gains
         if key == "loop" and value not in LOOPS:
             raise InputError(f"--loop must be one of {', '.join(LOOPS)}, got {value!r}")
         if key in OPTION_RULES:
             _, ok, req = OPTION_RULES[key]
             try:
+                if isinstance(value, bool):
+                    raise TypeError
                 v = float(value)
             except (TypeError, ValueError):
                 raise InputError(f"{flag} must be a number, got {value!r}") from None
@@ -166,6 +219,10 @@ def run(name: str, controller: str | None, duration: float | None, out: str | No
         raise InputError(f"{name}: unknown controller {controller!r} (expected one of {', '.join(exp.controllers)})")
     duration = exp.default_duration if duration is None else check_duration(duration)
     check_options(name, options)
+    if options.get("gains") is not None:
+        options["gains"] = check_gains(name, controller, options["gains"])
+    if options.get("seed") is not None:
+        options["seed"] = int(options["seed"])
     check_model(exp, options)
     with output_folder(out) as tmp:
         return exp.run(controller, duration, tmp, **options)

@@ -222,10 +222,15 @@ def _posts(planner: VMPlanner, rope_radius: float, post_radius: float, axis, shi
     return posts
 
 
+#: The object's mass when ``payload`` is not given (kg): the foam's and the rope's defaults.
+DEFAULT_PAYLOAD = 0.05
+
+
 def run(name: str, out: str | None = None, duration: float = 8.0, backend: str = "c", gains=None,
         plots: bool = True, servo_lag: float = 1.0, progress: bool = False, foam_count=(9, 3, 3),
         rope_segments: int = 30, post_shift: float = 0.0, as_printed: bool = False,
-        log: dict | None = None, loop: str = "python", model: str | None = None) -> dict:
+        log: dict | None = None, loop: str = "python", model: str | None = None,
+        payload: float | None = None) -> dict:
     """Run one chapter-5 experiment (``foam-bc``, ``foam-boc``, ``rope-u``, ``rope-s``); returns the metrics.
 
     Writes ``out/metrics.json`` (every number finite) and PNG plots when ``out`` is given.
@@ -236,7 +241,9 @@ def run(name: str, out: str | None = None, duration: float = 8.0, backend: str =
     closed loop as a C program (:func:`screwdq.runtime.c_loop.run_vm`: the generated planner
     cycle ``sdq_<robot>_dual_vm_cycle_<shape>_dq`` on MuJoCo's C API, the object's anchors set
     as here) and adds its cycle times to the metrics.  ``model`` (required): a shipped robot's
-    name or a robot-file path with a ``dual:`` pair (:func:`planner_setup`).
+    name or a robot-file path with a ``dual:`` pair (:func:`planner_setup`).  ``payload`` [kg]:
+    the object's total mass (the foam's flexcomp mass, the rope's segments' masses summed;
+    default :data:`DEFAULT_PAYLOAD`), in the metrics as ``payload_kg``.
     """
     if loop not in ("python", "c"):
         raise InputError(f"unknown loop {loop!r} (python or c)")
@@ -248,6 +255,9 @@ def run(name: str, out: str | None = None, duration: float = 8.0, backend: str =
         raise InputError(f"duration must be a positive number of seconds, got {duration}")
     if not (np.isfinite(servo_lag) and servo_lag > 0):
         raise InputError(f"servo_lag must be a finite positive factor, got {servo_lag}")
+    payload = DEFAULT_PAYLOAD if payload is None else float(payload)
+    if not (np.isfinite(payload) and payload > 0):
+        raise InputError(f"payload must be a finite positive mass in kg, got {payload}")
     wall0 = time.perf_counter()
     robot, dual = cts_robot(model)
     is_foam = name.startswith("foam")
@@ -260,12 +270,12 @@ def run(name: str, out: str | None = None, duration: float = 8.0, backend: str =
     held = objects.HeldBy(robot_mjcf(robot, "position", servo_lag, start={arm_r: q0[:nr], arm_t: q0[nr:]}),
                           (names[arm_r].site, names[arm_t].site))
     if is_foam:
-        obj = objects.foam_scene(held, hands[0], hands[1], count=foam_count)
+        obj = objects.foam_scene(held, hands[0], hands[1], count=foam_count, mass=payload)
     else:
         rr, pr = 0.006, 0.012
         posts = _posts(planner, rr, pr, setup.bend_axis, post_shift)
         obj = objects.rope_scene(held, hands[0], hands[1], posts=posts, segments=rope_segments, radius=rr,
-                                 post_radius=pr, post_axis=tuple(setup.bend_axis))
+                                 post_radius=pr, post_axis=tuple(setup.bend_axis), mass=payload)
     scene = Scene(obj.xml, {"ref": list(names[arm_r].joints), "tool": list(names[arm_t].joints)}, rate=RATE)
     apply_anchors(scene.model, obj.anchors)
     scene.set_state("ref", q0[:nr])
@@ -362,6 +372,7 @@ def run(name: str, out: str | None = None, duration: float = 8.0, backend: str =
                                         "(sdq_<dual>_vm_control_dq), planner_us_median the plan")
     metrics["wall_time_s"] = time.perf_counter() - wall0
     metrics["object"] = obj.info
+    metrics["payload_kg"] = payload
     metrics.update({"model": robot.name, "robot_file": robot.spec.path, "dual": dual.name, "arm": arm_r,
                     "tool_arm": arm_t, "setup": {"centre_m": setup.centre.tolist(),
                                                  "bend_axis": setup.bend_axis.tolist(),

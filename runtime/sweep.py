@@ -34,7 +34,7 @@ from screwdq.models import DEFAULT_ROBOTS
 from . import c_loop, experiments
 from .cts_experiment import EXPERIMENTS as CTS_EXPERIMENTS, cts_robot
 from .sweep_results import ResultStore, flatten_metrics, metric_column, non_finite
-from .sweep_spec import SweepSpec, run_command
+from .sweep_spec import SweepSpec, row_params, run_command
 
 #: What the workers' ``CC`` is set to: any compile on a worker fails with this name in its error.
 NO_COMPILER = "screwdq-sweep-workers-compile-nothing"
@@ -175,7 +175,7 @@ def point_row(experiment, point, status, error, wall_s, metrics=None, cpu_s=floa
     row = {"point_id": point.id, "experiment": experiment, "status": status, "error": error,
            "wall_s": float(wall_s), "cpu_s": float(cpu_s), "worker": f"{socket.gethostname()}:{os.getpid()}",
            "finished_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-           "command": run_command(experiment, point.params), **point.params}
+           "command": run_command(experiment, point.params), **row_params(point.params)}
     row.update({metric_column(k): v for k, v in (metrics or {}).items()})
     return row
 

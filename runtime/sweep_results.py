@@ -30,7 +30,9 @@ BASE_COLUMNS = {"point_id": pa.string(), "experiment": pa.string(), "status": pa
                 "error": pa.string(), "wall_s": pa.float64(), "cpu_s": pa.float64(), "worker": pa.string(),
                 "finished_utc": pa.string(), "command": pa.string()}
 PARAM_TYPES = {"controller": pa.string(), "model": pa.string(), "duration": pa.float64(),
-               "servo_lag": pa.float64(), "noise": pa.float64(), "mismatch": pa.bool_()}
+               "servo_lag": pa.float64(), "noise": pa.float64(), "mismatch": pa.bool_(),
+               "gains": pa.string(), "start_perturbation": pa.float64(), "seed": pa.int64(),
+               "payload": pa.float64()}
 STATUSES = ("ok", "diverged", "failed")
 
 

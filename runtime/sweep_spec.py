@@ -42,7 +42,11 @@ from . import experiments
 MAX_POINTS = 100_000
 #: Keys of a spec besides fixed values of its axes.
 SPEC_KEYS = ("experiment", "grid", "random", "samples", "seed", "metric", "heatmap")
-NUMERIC = ("duration", "servo_lag", "noise")
+NUMERIC = ("duration", "servo_lag", "noise", "start_perturbation", "payload")
+#: Integer axes: a grid list or range of integers; random: [low, high] drawn as an integer.
+INTEGER = ("seed",)
+#: Vector axes: each value a list of numbers (``gains``: the controller's gain vector).
+VECTOR = ("gains",)
 BOOLEAN = ("mismatch",)
 #: The page's metric when the spec names none: the first of these the runs report (CTS,
 #: rac-screw), else their first ``*_rms`` metric.
@@ -90,10 +94,13 @@ def point_id(experiment: str, params: dict) -> str:
 def run_command(experiment: str, params: dict) -> str:
     """The single ``screwdq run`` command line of a point."""
     parts = ["screwdq", "run", experiment, "--loop", "c"]
-    for key in ("controller", "model", "arm", "hand", "duration", "servo_lag", "noise"):
+    for key in ("controller", "model", "arm", "hand", "duration", "servo_lag", "noise", "start_perturbation",
+                "seed", "payload"):
         if params.get(key) is not None:
             v = params[key]
             parts += [f"--{key.replace('_', '-')}", repr(v) if isinstance(v, float) else str(v)]
+    if params.get("gains") is not None:
+        parts += ["--gains", ",".join(repr(float(g)) for g in params["gains"])]
     if params.get("locked"):
         v = params["locked"]
         parts += ["--lock", ",".join(v) if isinstance(v, (list, tuple)) else str(v)]
@@ -102,6 +109,12 @@ def run_command(experiment: str, params: dict) -> str:
     if params.get("position_only"):
         parts.append("--position-only")
     return " ".join(shlex.quote(p) for p in parts)
+
+
+def row_params(params: dict) -> dict:
+    """A point's parameters as results-table cells: a gain vector as its ``--gains`` text."""
+    return {k: (",".join(repr(float(g)) for g in v) if k in VECTOR and v is not None else v)
+            for k, v in params.items()}
 
 
 class _Where:
@@ -129,6 +142,22 @@ def _value(where: _Where, exp, axis: str, v, key: str):
             raise where.error(key, f"{v}: the robot file has no 'dual:' pair with a MuJoCo scene")
         # a robot-file path is passed on absolute (workers may run in another folder)
         return v if v in models.robot_files() else os.path.abspath(v)
+    if axis in VECTOR:
+        if not isinstance(v, list) or not v or any(isinstance(g, bool) or not isinstance(g, (int, float))
+                                                  for g in v):
+            raise where.error(key, f"{axis} is a list of numbers (a gain vector), got {v!r}")
+        v = [float(g) for g in v]
+        if not all(math.isfinite(g) for g in v):
+            raise where.error(key, f"{axis} must be finite, got {v!r}")
+        return v
+    if axis in INTEGER:
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise where.error(key, f"{axis} must be an integer, got {v!r}")
+        try:
+            experiments.check_options(exp.name, {axis: v})
+        except InputError as exc:
+            raise where.error(key, str(exc)) from None
+        return int(v)
     if axis in BOOLEAN:
         if not isinstance(v, bool):
             raise where.error(key, f"{axis} is true or false, got {v!r}")
@@ -147,8 +176,16 @@ def _value(where: _Where, exp, axis: str, v, key: str):
 
 def _grid_values(where, exp, axis, spec_v, key):
     if isinstance(spec_v, dict):
+        if axis in INTEGER and set(spec_v) == {"start", "stop"}:
+            a, b = (_value(where, exp, axis, spec_v[k], f"{key}.{k}") for k in ("start", "stop"))
+            if a > b:
+                raise where.error(key, f"start {a} is above stop {b}")
+            if b - a + 1 > MAX_POINTS:
+                raise where.error(key, f"{b - a + 1} values, more than {MAX_POINTS}")
+            return list(range(a, b + 1))
         if axis not in NUMERIC or set(spec_v) != {"start", "stop", "num"}:
-            raise where.error(key, "a range is {start: A, stop: B, num: N} of a numeric axis")
+            raise where.error(key, "a range is {start: A, stop: B, num: N} of a numeric axis "
+                                   "({start: A, stop: B} of an integer one: every integer, both included)")
         num = spec_v["num"]
         if isinstance(num, bool) or not isinstance(num, int) or num < 1:
             raise where.error(f"{key}.num", f"must be a positive integer, got {num!r}")
@@ -159,7 +196,7 @@ def _grid_values(where, exp, axis, spec_v, key):
     if not isinstance(spec_v, list) or not spec_v:
         raise where.error(key, f"a grid axis is a non-empty list or a range, got {spec_v!r}")
     vals = [_value(where, exp, axis, v, f"{key}[{i}]") for i, v in enumerate(spec_v)]
-    if len(set(vals)) != len(vals):
+    if len({json.dumps(v) for v in vals}) != len(vals):
         raise where.error(key, "repeats a value")
     return vals
 
@@ -168,6 +205,22 @@ def _random_axis(where, exp, axis, spec_v, key):
     """``(low, high)`` of a numeric axis, else the list of choices."""
     if not isinstance(spec_v, list) or not spec_v:
         raise where.error(key, f"a random axis is [low, high] (numeric) or a list of choices, got {spec_v!r}")
+    if axis in VECTOR:      # per-entry ranges: [[low, high], [low, high], ...]
+        if not all(isinstance(r, list) and len(r) == 2 for r in spec_v):
+            raise where.error(key, f"a random {axis} axis is a [low, high] range per entry, got {spec_v!r}")
+        lo = _value(where, exp, axis, [r[0] for r in spec_v], f"{key}[*][0]")
+        hi = _value(where, exp, axis, [r[1] for r in spec_v], f"{key}[*][1]")
+        for i, (a, b) in enumerate(zip(lo, hi)):
+            if a > b:
+                raise where.error(f"{key}[{i}]", f"low {a:g} is above high {b:g}")
+        return ("vector", lo, hi)
+    if axis in INTEGER:
+        if len(spec_v) != 2:
+            raise where.error(key, f"an integer random axis is [low, high], got {len(spec_v)} values")
+        lo, hi = (_value(where, exp, axis, v, f"{key}[{i}]") for i, v in enumerate(spec_v))
+        if lo > hi:
+            raise where.error(key, f"low {lo} is above high {hi}")
+        return ("integer", lo, hi)
     if axis in NUMERIC:
         if len(spec_v) != 2:
             raise where.error(key, f"a numeric random axis is [low, high], got {len(spec_v)} values")
@@ -176,6 +229,27 @@ def _random_axis(where, exp, axis, spec_v, key):
             raise where.error(key, f"low {lo:g} is above high {hi:g}")
         return (lo, hi)
     return [_value(where, exp, axis, v, f"{key}[{i}]") for i, v in enumerate(spec_v)]
+
+
+def _draw(rng, r):
+    """One random value of an axis: ``(low, high)`` uniform; ``("integer", lo, hi)`` an integer
+    in [lo, hi]; ``("vector", lows, highs)`` each entry uniform; a list: one of its entries."""
+    if isinstance(r, list):
+        return r[int(rng.integers(len(r)))]
+    if r[0] == "integer":
+        return int(rng.integers(r[1], r[2] + 1))
+    if r[0] == "vector":
+        return [float(rng.uniform(a, b)) for a, b in zip(r[1], r[2])]
+    return float(rng.uniform(*r))
+
+
+def _check_point(where, name: str, params: dict) -> None:
+    """What depends on more than one axis: a gain vector's count and signs per controller."""
+    if params.get("gains") is not None:
+        try:
+            experiments.check_gains(name, params["controller"], params["gains"])
+        except InputError as exc:
+            raise where.error("gains", str(exc)) from None
 
 
 def parse(data, path: str = "<spec>") -> SweepSpec:
@@ -199,7 +273,10 @@ def parse(data, path: str = "<spec>") -> SweepSpec:
     for key in data:
         if key not in SPEC_KEYS and key not in axes:
             raise where.error(str(key), f"unknown key for {name} (axes: {known}; and {', '.join(SPEC_KEYS)})")
-    fixed = {k: _value(where, exp, k, data[k], k) for k in axes if k in data and data[k] is not None}
+    # a top-level seed: is the random sampling's seed; the run option --seed is an axis
+    # (fixed: a one-value grid axis, seed: [N])
+    fixed = {k: _value(where, exp, k, data[k], k) for k in axes
+             if k in data and data[k] is not None and k not in SPEC_KEYS}
     grid, rnd = data.get("grid"), data.get("random")
     if (grid is None) == (rnd is None):
         raise where.error("grid", "give exactly one of grid: or random: (with samples:)")
@@ -232,7 +309,7 @@ def parse(data, path: str = "<spec>") -> SweepSpec:
         for _ in range(n):
             c = {}
             for a, r in ranges.items():   # axes in the spec's order: the draws are reproducible
-                c[a] = float(rng.uniform(*r)) if isinstance(r, tuple) else r[int(rng.integers(len(r)))]
+                c[a] = _draw(rng, r)
             combos.append(c)
     if exp.default_duration is None and "duration" not in fixed and "duration" not in table:
         raise where.error("duration", f"{name} needs a task duration (a number of seconds, or an axis)")
@@ -240,6 +317,7 @@ def parse(data, path: str = "<spec>") -> SweepSpec:
     for c in combos:
         params = {"controller": exp.controllers[0], **fixed, **c}
         params = {k: params[k] for k in axes if k in params}
+        _check_point(where, name, params)
         pid = point_id(name, params)
         if pid not in seen:       # random draws of choices only may repeat a point
             seen.add(pid)

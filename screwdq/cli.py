@@ -113,6 +113,14 @@ def _cmd_run(args) -> int:
         options["servo_lag"] = args.servo_lag
     if args.noise is not None:
         options["noise"] = args.noise
+    if args.gains is not None:
+        options["gains"] = experiments.parse_gains(args.gains)
+    if args.start_perturbation is not None:
+        options["start_perturbation"] = args.start_perturbation
+    if args.seed is not None:
+        options["seed"] = args.seed
+    if args.payload is not None:
+        options["payload"] = args.payload
     if args.position_only:
         options["position_only"] = True
     if args.mismatch:
@@ -277,6 +285,14 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", metavar="DIR", help="output folder (default out/EXPERIMENT-CONTROLLER)")
     r.add_argument("--servo-lag", type=float, metavar="X", help="scale the simulated servo lag, in (0, 100] (CTS and planner runs)")
     r.add_argument("--noise", type=float, metavar="RAD", help="encoder noise std on the joint readings, in [0, 1] rad (CTS runs)")
+    r.add_argument("--gains", metavar="G1,G2,...", help="the controller's gain vector, comma-separated (CTS: "
+                   "λ_abs_o, λ_abs_p, λ_rel_o, λ_rel_p; rac-screw: the law's gains ending with μ, k_p, k_d)")
+    r.add_argument("--start-perturbation", type=float, metavar="RAD", help="CTS runs: move every joint of the "
+                   "start posture by a uniform draw in ±RAD (seeded by --seed, clipped inside the limits), at most 1")
+    r.add_argument("--seed", type=int, metavar="N", help="CTS runs: seed of the start perturbation and the "
+                   "encoder noise (default 0)")
+    r.add_argument("--payload", type=float, metavar="KG", help="planner runs (foam-*, rope-*): the object's total "
+                   "mass in kg (default 0.05), at most 20")
     r.add_argument("--position-only", action="store_true", help="thumb-index: the position-only relative task")
     r.add_argument("--mismatch", action="store_true",
                    help="rac-screw: plant masses/inertias ±10 %% and damping unknown to the controller")

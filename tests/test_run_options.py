@@ -1,0 +1,184 @@
+"""`screwdq run`'s sweepable options (runtime/experiments.py and the runners): ``--gains``,
+``--start-perturbation`` with ``--seed``, ``--payload``.  Bad values are one-line errors; a
+perturbed start is where MuJoCo starts the run (its first joint reading), inside the requested
+bound of the unperturbed start and reproducible from its seed; the gains reach both loops (the
+C loop's trajectory equals the Python loop's with them, and a five times lower CTS gain lags
+the ramp by several times more, as a first-order loop does); a payload is the object's mass as
+MuJoCo's compiled model reports it."""
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from screwdq.cli import main
+from screwdq.errors import InputError
+from screwdq.models import objects
+from screwdq.runtime import cts_experiment as ce, experiments, planner_experiments as pe, sweep, sweep_spec
+from screwdq.runtime.sweep_results import ResultStore
+
+ROBOT = "baxter"              # the robot whose C loop tests/test_c_loop.py compiles
+T = 0.3
+
+
+@pytest.mark.parametrize("argv,words", [
+    (["cts-abs-translation", "--gains", "1,2,3"], "takes 4 gains"),
+    (["cts-abs-translation", "--gains", "1,2,x,4"], "--gains must be comma-separated numbers"),
+    (["cts-abs-translation", "--gains", "1,2,3,-4"], "lambda_rel_p must be positive"),
+    (["cts-abs-translation", "--gains", "1,2,nan,4"], "lambda_rel_o must be positive and finite"),
+    (["cts-rel-rotation", "--controller", "conventional", "--gains", "1,2,3,0"], "must be positive"),
+    (["rac-screw", "--gains", "190,6,0.001,10,5,1,1"], "rac-screw dq takes 5 gains"),
+    (["rac-screw", "--controller", "conventional", "--gains", "190,6,0.001,10,5"], "takes 7 gains"),
+    (["rac-screw", "--gains", "190,6,-0.001,10,5"], "mu must be non-negative"),
+    (["foam-bc", "--gains", "1,2,3,4"], "does not take --gains"),
+    (["cts-abs-translation", "--start-perturbation", "-0.1"], "--start-perturbation must be"),
+    (["cts-abs-translation", "--start-perturbation", "1.5"], "--start-perturbation must be"),
+    (["cts-abs-translation", "--start-perturbation", "inf"], "--start-perturbation must be"),
+    (["rac-screw", "--start-perturbation", "0.1"], "does not take --start-perturbation"),
+    (["cts-abs-translation", "--seed", "-1"], "--seed must be"),
+    (["rope-u", "--payload", "0"], "--payload must be"),
+    (["foam-bc", "--payload", "-1"], "--payload must be"),
+    (["foam-bc", "--payload", "1e3"], "--payload must be"),
+    (["cts-abs-translation", "--payload", "0.1"], "does not take --payload"),
+])
+def test_bad_option_values_are_one_line_exit_2(argv, words, tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["run", *argv, "--model", ROBOT, "--duration", "0.1", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and words in err[0], err
+    assert not out.exists()
+
+
+def _q0_nominal():
+    robot, dual = ce.cts_robot(ROBOT)
+    return ce.start_configuration(dual, robot).q, dual
+
+
+def test_perturbed_start_is_within_its_bound_reproducible_and_where_mujoco_starts():
+    q_nom, dual = _q0_nominal()          # the unperturbed set-up, computed without the option
+    size, logs, runs = 0.05, {}, {}
+    for key, loop, seed in (("a", "python", 3), ("b", "c", 3), ("other", "python", 4)):
+        logs[key] = {}
+        runs[key] = ce.run("cts-abs-translation", "dq", T, plots=False, loop=loop, model=ROBOT, log=logs[key],
+                           start_perturbation=size, seed=seed)
+    q0 = np.array(runs["a"]["setup"]["q0"])
+    d = q0 - q_nom
+    assert np.max(np.abs(d)) <= size + 1e-12 and np.max(np.abs(d)) > size / 2
+    assert np.all(q0 > dual.lower) and np.all(q0 < dual.upper)
+    # the documented stream: uniform in ±size from default_rng([seed, 1]) (no joint clipped here)
+    np.testing.assert_allclose(d, np.random.default_rng([3, 1]).uniform(-size, size, d.shape), atol=1e-15)
+    np.testing.assert_array_equal(runs["b"]["setup"]["q0"], q0)          # same seed, the C loop
+    assert np.max(np.abs(np.array(runs["other"]["setup"]["q0"]) - q0)) > size / 10
+    assert runs["a"]["start_perturbation_rad"] == size and runs["a"]["seed"] == 3
+    for key in ("a", "b"):                 # MuJoCo's first joint reading is the perturbed start
+        np.testing.assert_allclose(logs[key]["q"][0], q0, atol=1e-9)
+    m0 = ce.run("cts-abs-translation", "dq", T, plots=False, model=ROBOT, seed=3)
+    np.testing.assert_array_equal(m0["setup"]["q0"], q_nom)              # size 0: the set-up itself
+
+
+def test_perturb_start_clips_inside_the_limits():
+    q = np.array([0.0, 0.99, -0.99])
+    out = ce.perturb_start(q, [-1, -1, -1], [1, 1, 1], 0.5, seed=0)
+    assert np.all(out <= 1 - ce.PERTURBATION_LIMIT_MARGIN + 1e-15)
+    assert np.all(out >= -1 + ce.PERTURBATION_LIMIT_MARGIN - 1e-15)
+
+
+def test_cts_gains_reach_both_loops():
+    g = (500.0, 500.0, 500.0, 500.0)
+    Lp, Lc = {}, {}
+    mp = experiments.run("cts-abs-translation", "dq", T, None, model=ROBOT, progress=False, gains=g)
+    ce.run("cts-abs-translation", "dq", T, plots=False, model=ROBOT, log=Lp, gains=g)
+    mc = ce.run("cts-abs-translation", "dq", T, plots=False, model=ROBOT, log=Lc, loop="c", gains=g)
+    assert mp["gains"] == mc["gains"] == list(g)
+    assert np.max(np.abs(Lp["q_cmd"] - Lc["q_cmd"])) < 1e-9
+    for k in ("abs_position_m_rms", "rel_position_m_rms", "abs_orientation_rad_max", "qp_fallbacks"):
+        assert mc[k] == pytest.approx(mp[k], rel=1e-6, abs=1e-12), k
+    # a first-order loop on a ramp lags it by about v/λ: five times lower gains, several times the error
+    low = experiments.run("cts-abs-translation", "dq", T, None, model=ROBOT, progress=False, loop="c",
+                          gains=(50.0,) * 4)
+    default = experiments.run("cts-abs-translation", "dq", T, None, model=ROBOT, progress=False, loop="c")
+    assert default["gains"] == [250.0] * 4
+    assert low["abs_position_m_rms"] > 2 * default["abs_position_m_rms"] > 2 * mc["abs_position_m_rms"]
+
+
+def test_rac_gains_reach_both_loops():
+    from screwdq.runtime import rac_experiment as rx
+
+    g = [95.0, 4.0, 0.001, 10.0, 5.0]           # half Table 4.1's λ_p
+    Lp, Lc, L0 = {}, {}, {}
+    mp = rx.run("dq", T, plots=False, log=Lp, model=ROBOT, gains=g)
+    mc = rx.run("dq", T, plots=False, log=Lc, loop="c", model=ROBOT, gains=g)
+    rx.run("dq", T, plots=False, log=L0, loop="c", model=ROBOT)
+    assert mp["gains"] == mc["gains"] == g
+    assert np.max(np.abs(Lp["tau"] - Lc["tau"])) < 1e-9
+    assert np.max(np.abs(L0["tau"] - Lc["tau"])) > 1e-3       # the default gains give other torques
+
+
+def _object_xml(name, payload, monkeypatch):
+    """The MJCF of the object scene ``pe.run`` builds for ``payload`` (the run stopped there)."""
+    seen = {}
+
+    class Built(Exception):
+        pass
+
+    for fn in ("foam_scene", "rope_scene"):
+        real = getattr(objects, fn)
+
+        def capture(*a, _real=real, **k):
+            seen["obj"] = _real(*a, **k)
+            raise Built
+        monkeypatch.setattr(pe.objects, fn, capture)
+    with pytest.raises(Built):
+        pe.run(name, duration=0.1, plots=False, model=ROBOT, payload=payload)
+    monkeypatch.undo()
+    return seen["obj"].xml
+
+
+@pytest.mark.parametrize("name", ["foam-bc", "rope-u"])
+def test_payload_is_the_objects_mass_in_mujoco(name, monkeypatch):
+    masses = {p: float(np.sum(mujoco.MjModel.from_xml_string(_object_xml(name, p, monkeypatch)).body_mass))
+              for p in (None, 0.05, 0.8)}
+    assert masses[None] == pytest.approx(masses[0.05], abs=1e-12)       # the default is 0.05 kg
+    # the robot's bodies are the same in both scenes: the difference is the object's
+    assert masses[0.8] - masses[0.05] == pytest.approx(0.75, rel=1e-9)
+
+
+def test_payload_recorded_in_a_run():
+    m = experiments.run("foam-bc", None, 0.1, None, model=ROBOT, progress=False, loop="c", payload=0.3)
+    assert m["payload_kg"] == 0.3 and m["object"]["mass_kg"] == 0.3
+
+
+def test_sweep_spec_with_a_gains_axis():
+    base = {"experiment": "cts-abs-translation", "model": ROBOT, "duration": T}
+    spec = sweep_spec.parse({**base, "grid": {"gains": [[250, 250, 250, 250], [500, 400, 300, 200]],
+                                              "seed": {"start": 1, "stop": 2}, "start_perturbation": [0, 0.05]}})
+    assert len(spec.points) == 8 and spec.axes == ("gains", "seed", "start_perturbation")
+    assert spec.points[-1].params == {"controller": "dq", "duration": T, "model": ROBOT,
+                                      "gains": [500.0, 400.0, 300.0, 200.0], "start_perturbation": 0.05, "seed": 2}
+    cmd = sweep_spec.run_command(spec.experiment, spec.points[-1].params).split()
+    assert cmd[cmd.index("--gains") + 1] == "500.0,400.0,300.0,200.0" and cmd[cmd.index("--seed") + 1] == "2"
+    assert cmd[cmd.index("--start-perturbation") + 1] == "0.05"
+    rnd = sweep_spec.parse({**base, "samples": 20, "seed": 5,
+                            "random": {"gains": [[100, 200], [100, 200], [300, 400], [300, 400]], "seed": [0, 3]}})
+    g = np.array([p.params["gains"] for p in rnd.points])
+    assert g.shape == (20, 4) and np.all(g[:, :2] >= 100) and np.all(g[:, :2] <= 200) and np.all(g[:, 2:] >= 300)
+    assert {p.params["seed"] for p in rnd.points} <= {0, 1, 2, 3}
+    again = sweep_spec.parse({**base, "samples": 20, "seed": 5,
+                              "random": {"gains": [[100, 200], [100, 200], [300, 400], [300, 400]], "seed": [0, 3]}})
+    assert [p.id for p in again.points] == [p.id for p in rnd.points]
+    pay = sweep_spec.parse({"experiment": "rope-s", "model": ROBOT, "grid": {"payload": [0.05, 0.5]}})
+    assert [p.params["payload"] for p in pay.points] == [0.05, 0.5]
+    for grid, words in (({"gains": [[1, 2, 3]]}, "takes 4 gains"), ({"gains": [[1, 2, 3, -1]]}, "positive"),
+                        ({"gains": [1, 2, 3, 4]}, "a list of numbers"), ({"payload": [1]}, "unknown axis"),
+                        ({"seed": [0.5]}, "an integer")):
+        with pytest.raises(InputError, match=words):
+            sweep_spec.parse({**base, "grid": grid})
+
+
+def test_a_gains_point_row_is_stored_and_read_back(tmp_path):
+    spec = sweep_spec.parse({"experiment": "cts-abs-translation", "model": ROBOT, "duration": T,
+                             "grid": {"gains": [[500, 400, 300, 200]], "seed": [7]}})
+    row = sweep.point_row(spec.experiment, spec.points[0], "ok", None, 0.1, {"abs_position_m_rms": 0.01})
+    ResultStore(str(tmp_path)).write(row)
+    back = ResultStore(str(tmp_path)).read().iloc[0]
+    assert [float(v) for v in back["gains"].split(",")] == [500, 400, 300, 200] and back["seed"] == 7
