@@ -16,8 +16,11 @@ The spec (YAML)::
 
 An axis is any option ``screwdq run`` takes for that experiment (``controller``, ``duration``,
 ``model`` where it takes any robot file, and its options: ``servo_lag``, ``noise``,
-``mismatch``); under ``random:`` a numeric axis is a ``[low, high]`` range drawn uniformly,
-the others a list drawn from.  Every value is checked with ``screwdq run``'s own rules before
+``mismatch``, ``gains``, ``start_perturbation``, ``seed``, ``payload``); under ``random:`` a
+numeric axis is a ``[low, high]`` range drawn uniformly (``seed``: an integer in it), ``gains``
+a ``[low, high]`` range per entry, the others a list drawn from.  On a grid a ``gains`` value
+is a gain vector (a list of numbers), checked against each point's controller.  The top-level
+``seed:`` is the random sampling's; the runs' ``--seed`` is only ever an axis.  Every value is checked with ``screwdq run``'s own rules before
 anything runs (:class:`~screwdq.errors.InputError`, one line naming the file and key).
 """
 from __future__ import annotations

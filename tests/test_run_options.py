@@ -182,3 +182,21 @@ def test_a_gains_point_row_is_stored_and_read_back(tmp_path):
     ResultStore(str(tmp_path)).write(row)
     back = ResultStore(str(tmp_path)).read().iloc[0]
     assert [float(v) for v in back["gains"].split(",")] == [500, 400, 300, 200] and back["seed"] == 7
+
+
+def test_a_points_command_line_reproduces_it(tmp_path):
+    """A point with the new axes, run as the sweep runs it, and its `screwdq run` line run alone."""
+    import json
+    import shlex
+
+    spec = sweep_spec.parse({"experiment": "cts-abs-translation", "model": ROBOT, "duration": T,
+                             "grid": {"gains": [[400, 300, 200, 100]], "start_perturbation": [0.03],
+                                      "seed": [11], "noise": [0.001]}})
+    row = sweep.run_point(spec.experiment, spec.points[0])
+    assert row["status"] == "ok", row["error"]
+    out = tmp_path / "alone"
+    assert main(shlex.split(row["command"])[1:] + ["--out", str(out)]) == 0
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["gains"] == [400, 300, 200, 100] and m["seed"] == 11 and m["start_perturbation_rad"] == 0.03
+    for k in ("abs_position_m_rms", "rel_orientation_rad_max", "qp_fallbacks"):
+        assert row[k] == m[k], k

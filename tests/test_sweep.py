@@ -179,7 +179,10 @@ def test_killed_worker_loses_no_finished_point(tmp_path, client):
     ({"model": "no_such_robot"}, "model: 'no_such_robot' is not a robot file"),
     ({"random": {"noise": [0, 1e-3]}, "samples": 3}, "grid: give exactly one of grid: or random:"),
     ({"heatmap": ["noise", "duration"]}, "heatmap: two of the varied axes"),
-    ({"gains": [1, 2]}, "gains: unknown key for cts-abs-translation"),
+    ({"payload": 0.1}, "payload: unknown key for cts-abs-translation"),
+    ({"gains": [1, 2]}, "gains: --gains: cts-abs-translation dq takes 4 gains"),
+    ({"grid": {"gains": [[1, 2, 3, 4], [1, 2, 3, 0]]}}, "gains: --gains: lambda_rel_p must be positive"),
+    ({"grid": {"seed": [1, 1]}}, "grid.seed: repeats a value"),
     ({"grid": {"noise": [0, 0.001]}, "noise": 0.001}, "grid.noise: is also given a fixed value at the top"),
 ])
 def test_bad_spec_rejected_before_any_run(tmp_path, capsys, change, message):
