@@ -48,9 +48,10 @@ def _thumb_index(controller, duration, out, position_only=False, hand=None, **_)
 
 
 def _rac(controller, duration, out, mismatch=False, progress=True, loop="python", model=None, arm=None,
-         gains=None, **_):
+         gains=None, start_perturbation=0.0, seed=0, **_):
     return rac_run(controller, duration, out=out, mismatch=mismatch, progress=progress, loop=loop,
-                   model=model, arm=arm, gains=None if gains is None else list(gains))
+                   model=model, arm=arm, gains=None if gains is None else list(gains),
+                   start_perturbation=start_perturbation, seed=seed)
 
 
 EXPERIMENTS: dict[str, Experiment] = {
@@ -105,7 +106,7 @@ OPTION_RULES = {
     "payload": ("--payload", lambda v: math.isfinite(v) and 0 < v <= MAX_PAYLOAD,
                 f"the object's total mass in (0, {MAX_PAYLOAD:g}] kg"),
 }
-OPTIONS = {"rac-screw": ("mismatch", "loop", "arm", "gains"), "finger-ik": ("hand",),
+OPTIONS = {"rac-screw": ("mismatch", "loop", "arm", "gains", "start_perturbation", "seed"), "finger-ik": ("hand",),
            "thumb-index": ("position_only", "hand"),
            "cts-abs-translation": ("servo_lag", "noise", "loop", "locked", "gains", "start_perturbation", "seed"),
            "cts-rel-rotation": ("servo_lag", "noise", "loop", "locked", "gains", "start_perturbation", "seed")}

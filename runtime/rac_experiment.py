@@ -41,7 +41,8 @@ from screwdq.models.mjcf import robot_mjcf, scene_names
 from screwdq.models.se3 import dq_to_se3
 from screwdq.symbolic.dual_quaternion import IDENTITY
 
-from .cts_experiment import _arm_frame, _frame, _pose, approach_axis, arm_seeds, pose_errors, posture, reach, solve_ik
+from .cts_experiment import (_arm_frame, _frame, _pose, approach_axis, arm_seeds, perturb_start, pose_errors, posture,
+                             reach, solve_ik)
 from .output import save_figure, write_metrics
 from .progress import Progress
 from .sim import Scene
@@ -220,7 +221,8 @@ def hold_posture(robot, arm: str, chain) -> np.ndarray:
 
 def run(controller: str = "dq", duration: float = DURATION, out: str | None = None, mismatch: bool = False,
         seed: int = 0, progress: bool = False, plots: bool = True, loop: str = "python",
-        log: dict | None = None, model: str | None = None, arm: str | None = None, gains=None) -> dict:
+        log: dict | None = None, model: str | None = None, arm: str | None = None, gains=None,
+        start_perturbation: float = 0.0) -> dict:
     """One run; returns metrics (and writes metrics.json + PNGs into ``out``).
 
     ``model`` (required): a shipped robot's name or a robot-file path; ``arm``: the arm under
@@ -228,7 +230,11 @@ def run(controller: str = "dq", duration: float = DURATION, out: str | None = No
     program (:func:`screwdq.runtime.c_loop.run_rac`: the generated ``rac_cycle`` on MuJoCo's
     C API; one held arm with inertias), with its cycle times in the metrics; ``log``, if
     given, receives the per-cycle series; ``gains``: the law's gain vector (default Table
-    4.1's, μ, k_p, k_d ours), e.g. the matched gains of the method comparison."""
+    4.1's, μ, k_p, k_d ours), e.g. the matched gains of the method comparison.
+    ``start_perturbation`` [rad]: the arm starts (at rest) at the task's start posture moved by
+    :func:`~screwdq.runtime.cts_experiment.perturb_start` (uniform in ±that per joint, drawn
+    from ``seed``, inside the limits); the set-point and the null-space posture stay the
+    task's.  ``seed`` also draws the mismatched plant."""
     if controller not in CONTROLLERS:
         raise InputError(f"unknown controller {controller!r} (expected one of {', '.join(CONTROLLERS)})")
     if not (np.isfinite(duration) and duration > 0):
@@ -244,6 +250,9 @@ def run(controller: str = "dq", duration: float = DURATION, out: str | None = No
     task = rac_task(robot, arm_name, arm)
     lib = _library(robot, arm_name)
     q0, x0, line, centre = task.q0, task.x0, task.line, task.centre
+    if not (np.isfinite(start_perturbation) and start_perturbation >= 0):
+        raise InputError(f"start_perturbation must be a finite non-negative angle, got {start_perturbation}")
+    q_start = perturb_start(q0, arm.lower, arm.upper, start_perturbation, seed)
     xml = perturbed_mjcf(robot, seed) if mismatch else robot_mjcf(robot, "motor")
     names = scene_names(robot)
     keys_held = ["other"] + [f"other_{k}" for k in range(1, len(held))]
@@ -251,7 +260,7 @@ def run(controller: str = "dq", duration: float = DURATION, out: str | None = No
                         **{k: list(names[h].joints) for k, h in zip(keys_held, held)}}, rate=RATE)
     holds = [(k, hold_posture(robot, h, robot.chains[h]), _library(robot, h) if robot.has_inertias(h) else None)
              for k, h in zip(keys_held, held)]
-    scene.set_state("arm", q0)
+    scene.set_state("arm", q_start)
     for k, qh, _ in holds:
         scene.set_state(k, qh)
     gains = np.asarray(laws.get("rac", controller).gains if gains is None else gains, dtype=float)  # Table 4.1
@@ -267,7 +276,7 @@ def run(controller: str = "dq", duration: float = DURATION, out: str | None = No
         from .c_loop import run_rac
 
         c_run = run_rac(arm_library_files(robot, arm_name), arm_library_files(robot, held[0]), xml, scene, controller,
-                        gains, q0, line, frame, x0, ANGLE, 0.0, duration, q0, holds[0][1], HOLD_KP, HOLD_KD, n)
+                        gains, q0, line, frame, x0, ANGLE, 0.0, duration, q_start, holds[0][1], HOLD_KP, HOLD_KD, n)
         L = {k: list(c_run.series[k]) for k in keys}
         sat = int(np.sum(np.any(np.abs(c_run.series["tau"]) > lim, axis=1)))
     bar = Progress(n, f"rac-screw {robot.name} {arm_name} {controller}{' mismatch' if mismatch else ''}",
@@ -305,7 +314,9 @@ def run(controller: str = "dq", duration: float = DURATION, out: str | None = No
         metrics.update(rac_loop_metrics(c_run))
     metrics.update({"model": robot.name, "robot_file": robot.spec.path, "arm": arm_name,
                     "task": {"rule": task.rule, "start_m": task.start.tolist(), "radius_m": task.radius,
-                             "candidate": task.candidate, "q0": q0.tolist()},
+                             "candidate": task.candidate, "q0": q0.tolist(), "q_start": q_start.tolist()},
+                    "start_perturbation_rad": float(start_perturbation), "seed": int(seed),
+                    "start_perturbation_applied_rad": (q_start - q0).tolist(),
                     "line_point_m": centre, "line_direction": [0.0, 0.0, 1.0], "angle_rad": ANGLE,
                     "gains": gains.tolist(), "plant": "mismatched (masses/inertias ±10 %, +1 N m s/rad damping)"
                     if mismatch else "exact"})

@@ -287,10 +287,10 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--noise", type=float, metavar="RAD", help="encoder noise std on the joint readings, in [0, 1] rad (CTS runs)")
     r.add_argument("--gains", metavar="G1,G2,...", help="the controller's gain vector, comma-separated (CTS: "
                    "λ_abs_o, λ_abs_p, λ_rel_o, λ_rel_p; rac-screw: the law's gains ending with μ, k_p, k_d)")
-    r.add_argument("--start-perturbation", type=float, metavar="RAD", help="CTS runs: move every joint of the "
+    r.add_argument("--start-perturbation", type=float, metavar="RAD", help="CTS runs, rac-screw: move every joint of the "
                    "start posture by a uniform draw in ±RAD (seeded by --seed, clipped inside the limits), at most 1")
-    r.add_argument("--seed", type=int, metavar="N", help="CTS runs: seed of the start perturbation and the "
-                   "encoder noise (default 0)")
+    r.add_argument("--seed", type=int, metavar="N", help="CTS runs, rac-screw: seed of the start perturbation "
+                   "and of the run's noise or mismatched plant (default 0)")
     r.add_argument("--payload", type=float, metavar="KG", help="planner runs (foam-*, rope-*): the object's total "
                    "mass in kg (default 0.05), at most 20")
     r.add_argument("--position-only", action="store_true", help="thumb-index: the position-only relative task")

@@ -34,7 +34,9 @@ T = 0.3
     (["cts-abs-translation", "--start-perturbation", "-0.1"], "--start-perturbation must be"),
     (["cts-abs-translation", "--start-perturbation", "1.5"], "--start-perturbation must be"),
     (["cts-abs-translation", "--start-perturbation", "inf"], "--start-perturbation must be"),
-    (["rac-screw", "--start-perturbation", "0.1"], "does not take --start-perturbation"),
+    (["rac-screw", "--start-perturbation", "2"], "--start-perturbation must be"),
+    (["foam-bc", "--start-perturbation", "0.1"], "does not take --start-perturbation"),
+    (["rope-s", "--seed", "1"], "does not take --seed"),
     (["cts-abs-translation", "--seed", "-1"], "--seed must be"),
     (["rope-u", "--payload", "0"], "--payload must be"),
     (["foam-bc", "--payload", "-1"], "--payload must be"),
@@ -112,6 +114,25 @@ def test_rac_gains_reach_both_loops():
     assert mp["gains"] == mc["gains"] == g
     assert np.max(np.abs(Lp["tau"] - Lc["tau"])) < 1e-9
     assert np.max(np.abs(L0["tau"] - Lc["tau"])) > 1e-3       # the default gains give other torques
+
+
+def test_rac_perturbed_start_both_loops():
+    from screwdq.runtime import rac_experiment as rx
+
+    size, Lp, Lc = 0.05, {}, {}
+    mp = rx.run("dq", T, plots=False, log=Lp, model=ROBOT, start_perturbation=size, seed=2)
+    mc = rx.run("dq", T, plots=False, log=Lc, loop="c", model=ROBOT, start_perturbation=size, seed=2)
+    m0 = rx.run("dq", T, plots=False, model=ROBOT)
+    q_nom, q_start = np.array(m0["task"]["q0"]), np.array(mp["task"]["q_start"])
+    assert mp["task"]["q0"] == m0["task"]["q0"] == m0["task"]["q_start"]      # the set-up is unchanged
+    d = q_start - q_nom
+    np.testing.assert_allclose(d, np.random.default_rng([2, 1]).uniform(-size, size, d.shape), atol=1e-15)
+    assert mc["task"]["q_start"] == mp["task"]["q_start"]
+    assert np.max(np.abs(Lp["tau"] - Lc["tau"])) < 1e-9
+    robot, arm = rx.rac_robot(ROBOT, None)
+    x_start = rx._library(robot, arm).call("fk", q_start)[0].reshape(8)
+    for L in (Lp, Lc):               # the first reading: MuJoCo started the arm at q_start
+        np.testing.assert_allclose(L["x"][0], x_start, atol=1e-9)
 
 
 def _object_xml(name, payload, monkeypatch):
