@@ -32,7 +32,7 @@ from . import cycle
 from .chains import chain_entries, example_source, generic_chain_functions
 from .matrix_baseline import matrix_functions
 
-from .emit import Entry, c_identifier, library_files
+from .emit import Entry, JointConstants, c_identifier, library_files
 from .ops import KINDS, count_ops, thesis_fk, thesis_jacobian
 
 __all__ = ["Entry", "KINDS", "TARGETS", "Target", "count_ops", "count_records", "default_out",
@@ -48,6 +48,7 @@ class Library(NamedTuple):
     notes: str
     example_c: str | None = None
     sources: Callable | None = None   #: ``sources(prefix, entries)`` → more C files (emit.library_files)
+    joints: JointConstants | None = None   #: the joint names and limits the header states
 
 
 @dataclass
@@ -103,6 +104,7 @@ def _chain_library(name: str, m, inertias: bool) -> Library:
              f"in the {m.specialised_frame()} frame, constants within {SNAP_TOL:g} of 0 or +-1 rounded.\n"
              "FN_generic take the screws S and home pose x0 at run time.")
     entries = list(chain_entries(m))
+    joints = JointConstants.of(m.joint_names, t.lower, t.upper, t.velocity_limits)
     if inertias:
         entries += [Entry(k, f, f"{k.replace('_', ' ')}: dynamics / resolved-acceleration control of {name} "
                                 "(thesis chapter 4; models/control.py)", function_meanings(k), mode="specialised",
@@ -111,8 +113,8 @@ def _chain_library(name: str, m, inertias: bool) -> Library:
         entries += _setpoint_entries(m.n)
         return Library(entries, extra, notes + f"\nWhole resolved-acceleration cycles: {prefix}_cycle.h.",
                        example_source(prefix, m),
-                       lambda p, es: cycle.rac_cycle_files(p, name, es, m.n))
-    return Library(entries, extra, notes, example_source(prefix, m))
+                       lambda p, es: cycle.rac_cycle_files(p, name, es, m.n), joints)
+    return Library(entries, extra, notes, example_source(prefix, m), None, joints)
 
 
 def _dual_library(d) -> Library:
@@ -132,8 +134,9 @@ def _dual_library(d) -> Library:
              f"generated solver), and the chapter-5 planner cycles (virtual mechanisms, Algorithms "
              f"1-4): sdq_{c_identifier(d.name)}_cycle.h.")
     extra.update(cycle.cycle_manifest(d.n))
+    joints = cycle.cycle_model(d)
     return Library(d.codegen_entries() + _setpoint_entries() + cycle.planner_entries(), extra, notes, None,
-                   lambda prefix, entries: cycle.cycle_files(prefix, d.name, entries, d.n, cycle.cycle_model(d)))
+                   lambda prefix, entries: cycle.cycle_files(prefix, d.name, entries, d.n, joints), joints)
 
 
 #: The shipped hand's library: named after its hand file (models/ar10/ar10.yaml).
@@ -253,7 +256,7 @@ def build_library(target: Target) -> dict[str, bytes]:
     for factory in _EXTRA.get(target.name, []):
         entries += list(factory())
     return library_files(target.name, entries, notes=lib.notes, manifest_extra=lib.manifest_extra,
-                         example=lib.example_c, sources=lib.sources)
+                         example=lib.example_c, sources=lib.sources, joints=lib.joints)
 
 
 def target_files(name) -> dict[str, bytes]:

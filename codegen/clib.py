@@ -75,7 +75,7 @@ def build_shared(files: dict[str, bytes], prefix: str, cflags: str = CFLAGS) -> 
     # the library, and the shim of batch loops and CasADi entry points when given (shim_source)
     sources = [f"{prefix}.c"] + ([f"{prefix}_shim.c"] if f"{prefix}_shim.c" in files else [])
     try:
-        for name in sources + [f"{prefix}.h"]:
+        for name in sources + [f"{prefix}.h", f"{prefix}_casadi.h"]:
             with open(os.path.join(work, name), "wb") as fh:
                 fh.write(files[name])
         out = os.path.join(work, f"lib{prefix}.so")
@@ -84,7 +84,7 @@ def build_shared(files: dict[str, bytes], prefix: str, cflags: str = CFLAGS) -> 
         if p.returncode != 0:
             raise RuntimeError(f"compiling {prefix}.c failed:\n{p.stderr[-4000:]}")
         os.replace(out, so)
-        for name in sources + [f"{prefix}.h"]:
+        for name in sources + [f"{prefix}.h", f"{prefix}_casadi.h"]:
             os.replace(os.path.join(work, name), os.path.join(folder, name))
     finally:
         shutil.rmtree(work, ignore_errors=True)
@@ -112,7 +112,7 @@ def shim_source(manifest: dict) -> str:
     """
     p = manifest["prefix"]
     L = [f"/* {p}_shim.c -- batch loops and CasADi-integer entry points over {p}.c (screwdq) */",
-         f'#include "{p}.h"', "", "typedef long long sdq_cint;  /* CasADi's casadi_int */", ""]
+         f'#include "{p}_casadi.h"', "", "typedef long long sdq_cint;  /* CasADi's casadi_int */", ""]
     for rec in manifest["functions"]:
         fn, ins, outs = f"{p}_{rec['function']}", rec["inputs"], rec["outputs"]
         size = {id(a): a["shape"][0] * a["shape"][1] for a in ins + outs}

@@ -35,6 +35,7 @@ from screwdq._version import __version__
 from screwdq.errors import InputError
 from screwdq.symbolic.domain import TOL as DOMAIN_TOL   # the cycles check the set-points' input domain
 
+from .emit import STATUS_CODES, JointConstants, status_enum
 from .layout import ABI, layout_checks, struct_layouts
 
 TEMPLATES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "templates")
@@ -330,24 +331,6 @@ def _lp64_size(layout) -> int:
 
 _MARK = "/* @@layout checks@@ */"
 
-#: the status codes of the QP and cycle functions (a C enum ``<PREFIX>_<NAME>``), value: meaning
-STATUS_CODES = (
-    ("OK", "done (a flagged fallback included)"),
-    ("BAD_INPUT", "NULL, NaN/Inf or out-of-range input, or a block not initialised"),
-    ("NOT_FINITE", "a step, set-point or the damped solution is not finite: hold"),
-    ("NOT_SOLVED", "qp_osqp: OSQP did not solve"),
-    ("LIMITS_INFEASIBLE", "no command satisfies the joint limits (q outside its range): hold"),
-)
-
-
-def status_enum(prefix: str) -> str:
-    """The C enum of :data:`STATUS_CODES` for a library prefix."""
-    pu = prefix.upper()
-    rows = [f"  {pu}_{k} = {i}{',' if i + 1 < len(STATUS_CODES) else ''}   /* {doc} */"
-            for i, (k, doc) in enumerate(STATUS_CODES)]
-    return "typedef enum {\n" + "\n".join(rows) + f"\n}} {prefix}_status;"
-
-
 def kind_enum(prefix: str, kind: str, names, doc: str) -> str:
     """``typedef enum { <PREFIX>_<KIND>_<NAME> = i, ... } <prefix>_<kind>;`` (names upper-cased)."""
     pu = prefix.upper()
@@ -511,47 +494,22 @@ def cts_laws(entries) -> list[tuple[str, str]]:
     return [(e.name[len("cts_step_"):], e.doc) for e in entries if e.name.startswith("cts_step_")]
 
 
-class CycleModel(NamedTuple):
-    """What the cycle header states about the robot: joint names and limits (±inf: no bound)."""
-
-    joint_names: tuple
-    lower: tuple
-    upper: tuple
-    vmax: tuple
+def cycle_model(dual):
+    """The joint names and limits of a :class:`~screwdq.models.DualArmModel` (a
+    :class:`~screwdq.codegen.emit.JointConstants`; ±inf: no bound), stated by the library
+    header ``<prefix>.h`` that the cycle header includes."""
+    return JointConstants.of(dual.joint_names, dual.lower, dual.upper, dual.velocity_limits)
 
 
-def cycle_model(dual) -> CycleModel:
-    """The :class:`CycleModel` of a :class:`~screwdq.models.DualArmModel`."""
-    v = list(dual.ref.table.velocity_limits) + list(dual.tool.table.velocity_limits)
-    return CycleModel(tuple(dual.joint_names), tuple(float(x) for x in dual.lower),
-                      tuple(float(x) for x in dual.upper), tuple(float(x) for x in v))
-
-
-def _c_number(x: float) -> str:
-    return "HUGE_VAL" if x == float("inf") else "(-HUGE_VAL)" if x == float("-inf") else repr(float(x))
-
-
-def _model_macros(pu: str, model: CycleModel | None, n: int) -> str:
-    if model is None:
-        return ""
-    if not (len(model.joint_names) == len(model.lower) == len(model.upper) == len(model.vmax) == n):
-        raise InputError(f"{pu}: the model's joint tables do not have {n} entries")
-    names = ", ".join('"' + str(k).replace("\\", "\\\\").replace('"', '\\"') + '"' for k in model.joint_names)
-    return (f"/* The model's joints (q order) and limits: lower/upper [rad or m] (+-HUGE_VAL: no bound, a\n"
-            f" * continuous joint), vmax [rad/s or m/s] -- initialisers of arrays of {n}. */\n"
-            f"#define {pu}_JOINT_NAMES {{{names}}}\n"
-            f"#define {pu}_LOWER {{{', '.join(_c_number(x) for x in model.lower)}}}\n"
-            f"#define {pu}_UPPER {{{', '.join(_c_number(x) for x in model.upper)}}}\n"
-            f"#define {pu}_VMAX {{{', '.join(_c_number(x) for x in model.vmax)}}}\n")
-
-
-def cycle_files(prefix: str, lib: str, entries, n: int, model: CycleModel | None = None) -> dict[str, str]:
+def cycle_files(prefix: str, lib: str, entries, n: int, model: JointConstants | None = None) -> dict[str, str]:
     """``<prefix>_cycle.h`` / ``.c`` and the QP files, for a dual-arm library's entries.
 
     ``entries``: the library's :class:`~screwdq.codegen.emit.Entry` objects as
     :func:`~screwdq.codegen.emit.library_files` hands them over (Functions named after
     their C symbols), with ``setpoint_linear`` and at least one ``cts_step_<law>``;
-    ``n``: the joint count.
+    ``n``: the joint count; ``model``: the joint limits the library header ``<prefix>.h``
+    states (its ``<PREFIX>_LOWER``, ``_UPPER``, ``_VMAX`` fill ``<prefix>_cts_config_default``;
+    without it the default has no limits).
     """
     laws = cts_laws(entries)
     vms = vm_shapes(entries)
@@ -609,7 +567,10 @@ def cycle_files(prefix: str, lib: str, entries, n: int, model: CycleModel | None
         default_gains = [1.0] * ng
     if len(default_gains) != ng:
         default_gains = (default_gains + [1.0] * ng)[:ng]
-    common["MODEL_MACROS"] = _model_macros(pu, model, n)
+    if model is not None and len(model.names) != n:
+        raise InputError(f"{lib}: the model's joint tables do not have {n} entries")
+    common["MODEL_MACROS"] = (f"/* The joint names and limits (N, JOINT_NAMES, LOWER, UPPER, VMAX): {prefix}.h. */\n"
+                              if model is not None else "")
     common["DEFAULT_LIMITS"] = (f"  static const double lower[{n}] = {pu}_LOWER, upper[{n}] = {pu}_UPPER, "
                                 f"vmax[{n}] = {pu}_VMAX;" if model else
                                 f"  double lower[{n}], upper[{n}], vmax[{n}];\n"
@@ -737,4 +698,4 @@ def dual_library_files(dual) -> dict[str, bytes]:
 
     lib = _dual_library(dual)
     return library_files(dual.name, lib.entries, notes=lib.notes, manifest_extra=lib.manifest_extra,
-                         sources=lib.sources)
+                         sources=lib.sources, joints=lib.joints)

@@ -16,9 +16,11 @@ paths, no random state), so two generations give identical bytes.
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import casadi as ca
 
@@ -31,6 +33,111 @@ from .ops import count_ops
 #: C status codes returned by the ``*_eval`` wrappers.
 STATUS = {0: "ok", 1: "bad input: NaN/Inf, or outside the function's input domain (input_checks)",
           2: "non-finite output"}
+
+#: Every status code of a library (a C enum ``<prefix>_status``, constants ``<PREFIX>_<NAME>``):
+#: the ``*_eval`` wrappers return the first :data:`EVAL_CODES`, the cycle functions any.
+STATUS_CODES = (
+    ("OK", "done (a flagged fallback included)"),
+    ("BAD_INPUT", "NULL, NaN/Inf or out-of-range input, or a block not initialised"),
+    ("NOT_FINITE", "a step, set-point or the damped solution is not finite: hold"),
+    ("NOT_SOLVED", "qp_osqp: OSQP did not solve"),
+    ("LIMITS_INFEASIBLE", "no command satisfies the joint limits (q outside its range): hold"),
+)
+EVAL_CODES = 3
+_EVAL_DOCS = ("success", "an input holds NaN/Inf or is outside the function's input domain (outputs untouched)",
+              "an output is not finite")
+
+
+def status_enum(prefix: str, count: int = len(STATUS_CODES), docs=None) -> str:
+    """The C enum ``<prefix>_status`` of the first ``count`` :data:`STATUS_CODES`, under the
+    guard ``<PREFIX>_STATUS_ENUM`` (the library header and the QP/cycle headers define the
+    same enum; the first one included wins)."""
+    pu = prefix.upper()
+    docs = docs or [d for _, d in STATUS_CODES]
+    rows = [f"  {pu}_{k} = {i}{',' if i + 1 < count else ''}   /* {docs[i]} */"
+            for i, (k, _) in enumerate(STATUS_CODES[:count])]
+    return (f"#ifndef {pu}_STATUS_ENUM\n#define {pu}_STATUS_ENUM\ntypedef enum {{\n" + "\n".join(rows)
+            + f"\n}} {prefix}_status;\n#endif")
+
+
+class JointConstants(NamedTuple):
+    """What a library header states about its model's joints: names in ``q`` order and the
+    limits from the model (position lower/upper in rad or m, velocity in rad/s or m/s; ±inf:
+    no bound)."""
+
+    names: tuple
+    lower: tuple
+    upper: tuple
+    vmax: tuple
+
+    @classmethod
+    def of(cls, names, lower, upper, vmax) -> "JointConstants":
+        c = cls(tuple(str(k) for k in names), tuple(float(x) for x in lower), tuple(float(x) for x in upper),
+                tuple(float(x) for x in vmax))
+        if not (len(c.names) == len(c.lower) == len(c.upper) == len(c.vmax)):
+            raise InputError(f"joint tables of different lengths: {len(c.names)} names, {len(c.lower)} lower, "
+                             f"{len(c.upper)} upper, {len(c.vmax)} velocity limits")
+        for key in ("lower", "upper", "vmax"):
+            for i, x in enumerate(getattr(c, key)):
+                if math.isnan(x):
+                    raise InputError(f"joint {c.names[i]}: {key} limit is NaN")
+        return c
+
+    def manifest(self) -> dict:
+        """``{"lower", "upper", "velocity"}`` lists, ``None`` for no bound (JSON has no inf)."""
+        def num(v):
+            return float(v) if math.isfinite(v) else None
+        return {"lower": [num(x) for x in self.lower], "upper": [num(x) for x in self.upper],
+                "velocity": [num(x) for x in self.vmax]}
+
+
+def c_double(x: float) -> str:
+    """A C99 double literal equal to ``x`` (shortest round-trip repr; ``HUGE_VAL`` for inf).
+
+    >>> [c_double(v) for v in (1.70167993878, -0.05, float("inf"), -float("inf"), 1e-300)]
+    ['1.70167993878', '-0.05', 'HUGE_VAL', '(-HUGE_VAL)', '1e-300']
+    """
+    x = float(x)
+    if math.isnan(x):
+        raise InputError("a C constant is NaN")
+    return "HUGE_VAL" if x == math.inf else "(-HUGE_VAL)" if x == -math.inf else repr(x)
+
+
+def c_string(text: str) -> str:
+    r"""A C99 string literal of ``text``'s UTF-8 bytes: printable ASCII as is (backslash, ``"``
+    and ``?`` escaped: no trigraphs), every other byte a three-digit octal escape.
+
+    >>> print(c_string('a"b??=é'))
+    "a\"b\?\?=\303\251"
+    """
+    out = []
+    for b in str(text).encode("utf-8", "replace"):
+        ch = chr(b)
+        if ch in '\\"?':
+            out.append("\\" + ch)
+        elif 0x20 <= b < 0x7f:
+            out.append(ch)
+        else:
+            out.append(f"\\{b:03o}")
+    return '"' + "".join(out) + '"'
+
+
+def joint_macros(prefix: str, joints: JointConstants) -> list[str]:
+    """``<PREFIX>_N``, ``_JOINT_NAMES``, ``_LOWER``, ``_UPPER``, ``_VMAX``: the joint count and
+    brace initialisers of arrays of N (``static const double lo[N] = <PREFIX>_LOWER;``)."""
+    pu = prefix.upper()
+    n = len(joints.names)
+    return [f"/* The model's joints, in q order, and their limits from the model: lower/upper [rad or m]",
+            " * (-HUGE_VAL / HUGE_VAL: no bound, a continuous joint), VMAX [rad/s or m/s] (HUGE_VAL: none).",
+            f" * Brace initialisers of arrays of {pu}_N, e.g.",
+            f" *   static const char* const names[{pu}_N] = {pu}_JOINT_NAMES;",
+            f" *   static const double lower[{pu}_N] = {pu}_LOWER; */",
+            f"#define {pu}_N {n}",
+            f"#define {pu}_JOINT_NAMES {{{', '.join(c_string(k) for k in joints.names)}}}",
+            f"#define {pu}_LOWER {{{', '.join(c_double(x) for x in joints.lower)}}}",
+            f"#define {pu}_UPPER {{{', '.join(c_double(x) for x in joints.upper)}}}",
+            f"#define {pu}_VMAX {{{', '.join(c_double(x) for x in joints.vmax)}}}"]
+
 
 CONVENTIONS = (
     "Conventions: quaternion [w, x, y, z] (scalar first); dual quaternion\n"
@@ -184,8 +291,13 @@ def _eval_params(ins: list[dict], outs: list[dict]) -> list[str]:
            [f"double {a['name']}_out[{a['shape'][0] * a['shape'][1]}]" for a in outs]
 
 
-def header_source(lib: str, prefix: str, entries: list[Entry], title: str, notes: str) -> str:
+def header_source(lib: str, prefix: str, entries: list[Entry], title: str, notes: str,
+                  joints: JointConstants | None = None, status_count: int = EVAL_CODES) -> str:
+    """``<prefix>.h``, the header an embedder reads: the documented ``FN_eval`` functions, the
+    model's joint count, names and limits (``joints``), and the status enum (its first
+    ``status_count`` codes).  CasADi's calling convention: :func:`casadi_header_source`."""
     guard = f"{prefix.upper()}_H"
+    pu = prefix.upper()
     title, notes = c_comment(title), c_comment(notes)
     L = [f"/* {prefix}.h -- {title}",
          f" * Generated by screwdq {__version__} with CasADi {ca.__version__}; do not edit",
@@ -198,28 +310,35 @@ def header_source(lib: str, prefix: str, entries: list[Entry], title: str, notes
     for ln in CONVENTIONS.splitlines():
         L.append(" * " + ln)
     L += [" *",
-          " * Two call styles per function FN:",
-          f" *  - {prefix}_FN_eval(inputs..., outputs...): plain arrays; returns 0 on success,",
+          f" * Per function FN (below): {prefix}_FN_eval(inputs..., outputs...), plain arrays;",
+          f" *    returns a {prefix}_status: 0 ({pu}_OK) on success,",
           " *    1 if an input holds NaN/Inf or is outside the function's input domain (listed",
           " *    below per function; outputs untouched), 2 if an output is not finite.",
-          f" *  - {prefix}_FN(arg, res, iw, w, mem): CasADi calling convention; arg/res are arrays",
-          f" *    of {prefix}_FN_SZ_ARG / _SZ_RES pointers, iw/w caller-owned work arrays of",
-          " *    _SZ_IW ints / _SZ_W doubles (may be NULL when 0); returns 0.",
+          f" *    ({pu}_BAD_INPUT, {pu}_NOT_FINITE).",
           " * No heap allocation, no writable global state: every function is reentrant.",
+          f" * CasADi's calling convention of the same functions (FN(arg, res, iw, w, mem), work",
+          f" * sizes, sparsity queries): {prefix}_casadi.h.",
           " */",
           f"#ifndef {guard}",
           f"#define {guard}",
-          "",
-          "#ifdef __cplusplus",
+          ""]
+    if joints is not None:
+        L += ["#include <math.h>   /* HUGE_VAL in the limits below */", ""]
+    L += ["#ifdef __cplusplus",
           'extern "C" {',
           "#endif",
           ""]
+    if joints is not None:
+        L += joint_macros(prefix, joints) + [""]
+    docs = list(_EVAL_DOCS) + [d for _, d in STATUS_CODES[EVAL_CODES:]]
+    L += [f"/* Status codes (the functions return int){'' if status_count <= EVAL_CODES else '; the FN_eval functions return only 0-2, the cycle functions any'}. */",
+          status_enum(prefix, status_count, docs), ""]
     for e in entries:
         f = e.function
         sym = f"{prefix}_{e.name}"
         ins, outs = _args(f, e.meaning, False), _args(f, e.meaning, True)
         c = count_ops(f)
-        L.append(f"/* {sym}: {c_comment(e.doc)}")
+        L.append(f"/* {sym}_eval: {c_comment(e.doc)}")
         L.append(f" *   operations: {c['mul']} mul, {c['add']} add, {c['trig']} trig, "
                  f"{c['sqrt']} sqrt, {c['other']} other")
         for chk in e.checks:
@@ -229,8 +348,44 @@ def header_source(lib: str, prefix: str, entries: list[Entry], title: str, notes
                 L.append(f" *   {kind} {a['name']} [{_shape_text(a['shape'])}]:")
                 L += _wrap(c_comment(a["meaning"] or "-"), " *       ")
         L.append(" */")
-        params = _eval_params(ins, outs)
-        L.append(f"int {sym}_eval({', '.join(params)});")
+        L.append(f"int {sym}_eval({', '.join(_eval_params(ins, outs))});")
+        L.append("")
+    L += ["#ifdef __cplusplus",
+          '} /* extern "C" */',
+          "#endif",
+          "",
+          f"#endif /* {guard} */",
+          ""]
+    return "\n".join(L)
+
+
+def casadi_header_source(prefix: str, entries: list[Entry]) -> str:
+    """``<prefix>_casadi.h``: CasADi's calling convention of every function (``FN(arg, res, iw,
+    w, mem)``, ``FN_work``, ``_sparsity_in`` ...) and the ``FN_SZ_*`` work-size macros;
+    includes ``<prefix>.h``."""
+    guard = f"{prefix.upper()}_CASADI_H"
+    L = [f"/* {prefix}_casadi.h -- CasADi's calling convention of the functions of {prefix}.h",
+         f" * Generated by screwdq {__version__} with CasADi {ca.__version__}; do not edit.",
+         " *",
+         f" * {prefix}_FN(arg, res, iw, w, mem): arg/res are arrays of {prefix}_FN_SZ_ARG / _SZ_RES",
+         " * pointers (inputs and outputs in the order of FN_eval), iw/w caller-owned work arrays of",
+         " * _SZ_IW ints / _SZ_W doubles (may be NULL when 0); returns 0.  No input check: the",
+         f" * checked entry points are the FN_eval functions of {prefix}.h.  The queries (_work,",
+         " * _n_in, _name_in, _sparsity_in, _checkout, ...) are CasADi's, for tools that call",
+         " * generated CasADi code; mem is unused (no memory objects).",
+         " */",
+         f"#ifndef {guard}",
+         f"#define {guard}",
+         "",
+         f'#include "{prefix}.h"',
+         "",
+         "#ifdef __cplusplus",
+         'extern "C" {',
+         "#endif",
+         ""]
+    for e in entries:
+        f = e.function
+        sym = f"{prefix}_{e.name}"
         L.append(f"int {sym}(const double** arg, double** res, int* iw, double* w, int mem);")
         L.append(f"int {sym}_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);")
         L.append(f"int {sym}_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);")
@@ -326,7 +481,8 @@ def c_source(prefix: str, entries: list[Entry], title: str) -> str:
             f" * Generated by screwdq {__version__}; the arithmetic below is CasADi's code\n"
             " * generator output (C99, no CasADi runtime needed).  Documentation: "
             f"{prefix}.h. */\n"
-            f'#include "{prefix}.h"\n')
+            f'#include "{prefix}.h"\n'
+            f'#include "{prefix}_casadi.h"\n')
     return head + body + wrapper_source(prefix, entries)
 
 
@@ -334,7 +490,9 @@ def c_source(prefix: str, entries: list[Entry], title: str) -> str:
 CFLAGS = "-std=c99 -Wall -Wextra -Werror -pedantic -O2"
 
 
-def cmake_source(prefix: str, example: bool, sources: tuple = ()) -> str:
+def cmake_source(prefix: str, example: bool, sources: tuple = (), headers: tuple = ()) -> str:
+    """CMakeLists.txt: the library (``sources`` beside ``<prefix>.c``), the example, and an
+    install rule for the library and every header (``headers``)."""
     L = ["cmake_minimum_required(VERSION 3.10)",
          f"project({prefix} C)",
          "set(CMAKE_C_STANDARD 99)",
@@ -349,6 +507,8 @@ def cmake_source(prefix: str, example: bool, sources: tuple = ()) -> str:
     if example:
         L += [f"add_executable({prefix}_example example.c)",
               f"target_link_libraries({prefix}_example PRIVATE {prefix})"]
+    L += [f"install(TARGETS {prefix} ARCHIVE DESTINATION lib LIBRARY DESTINATION lib)",
+          f"install(FILES {' '.join(headers)} DESTINATION include)"]
     return "\n".join(L) + "\n"
 
 
@@ -361,11 +521,11 @@ def make_source(prefix: str, example: bool, sources: tuple = (), headers: tuple 
          "",
          f"all: {tgt}",
          "",
-         f"{prefix}.o: {prefix}.c {prefix}.h",
+         f"{prefix}.o: {prefix}.c {prefix}.h {prefix}_casadi.h",
          f"\t$(CC) $(CFLAGS) -c {prefix}.c -o {prefix}.o",
          ""]
     for c in sources:
-        L += [f"{c[:-2]}.o: {c} {' '.join([f'{prefix}.h', *headers])}",
+        L += [f"{c[:-2]}.o: {c} {' '.join([f'{prefix}.h', f'{prefix}_casadi.h', *headers])}",
               f"\t$(CC) $(CFLAGS) -c {c} -o {c[:-2]}.o",
               ""]
     L += [f"lib{prefix}.a: {' '.join(objs)}",
@@ -385,7 +545,8 @@ def make_source(prefix: str, example: bool, sources: tuple = (), headers: tuple 
 
 # -- files and manifest ----------------------------------------------------------------
 def library_files(lib: str, entries, title: str = "", notes: str = "", manifest_extra=None,
-                  example: str | None = None, sources=None) -> dict[str, bytes]:
+                  example: str | None = None, sources=None,
+                  joints: JointConstants | None = None) -> dict[str, bytes]:
     """All files of one generated library, ``{filename: bytes}`` (nothing written).
 
     ``lib`` names the library (a model); the prefix of every C symbol is
@@ -393,7 +554,10 @@ def library_files(lib: str, entries, title: str = "", notes: str = "", manifest_
     tuples, any SX Function with dense arguments.  ``example``: C source of
     ``example.c`` (optional).  ``sources``: optional ``sources(prefix, entries) →
     {filename: text}``, more C files and headers of the library (compiled into it by the
-    CMake and Make files; e.g. :func:`screwdq.codegen.cycle.cycle_files`).
+    CMake and Make files; e.g. :func:`screwdq.codegen.cycle.cycle_files`).  ``joints``: the
+    model's joint names and limits (:class:`JointConstants`), stated in ``<prefix>.h`` as
+    ``<PREFIX>_N``, ``_JOINT_NAMES``, ``_LOWER``, ``_UPPER``, ``_VMAX`` and in the manifest
+    as ``joint_limits``.
     """
     entries = [Entry.of(e) for e in entries]
     names = [e.name for e in entries]
@@ -418,10 +582,18 @@ def library_files(lib: str, entries, title: str = "", notes: str = "", manifest_
     more_manifest = more.pop("manifest.json", None) or {}    # manifest keys the sources describe
     more_c = tuple(sorted(k for k in more if k.endswith(".c")))
     more_h = tuple(sorted(k for k in more if k.endswith(".h")))
+    # the cycle functions of the sources return every status code, the FN_eval ones the first three
+    n_status = len(more_manifest.get("cycle_status") or ()) or EVAL_CODES
+    if n_status > len(STATUS_CODES):
+        raise InputError(f"{lib}: the sources declare {n_status} status codes, {len(STATUS_CODES)} are known")
+    if joints is not None:
+        joints = JointConstants.of(*joints)
     files = {
-        f"{prefix}.h": header_source(lib, prefix, entries, title, notes),
+        f"{prefix}.h": header_source(lib, prefix, entries, title, notes, joints, n_status),
+        f"{prefix}_casadi.h": casadi_header_source(prefix, entries),
         f"{prefix}.c": c_source(prefix, entries, title),
-        "CMakeLists.txt": cmake_source(prefix, example is not None, more_c),
+        "CMakeLists.txt": cmake_source(prefix, example is not None, more_c,
+                                       (f"{prefix}.h", f"{prefix}_casadi.h") + more_h),
         "Makefile": make_source(prefix, example is not None, more_c, more_h),
         **more,
     }
@@ -443,6 +615,8 @@ def library_files(lib: str, entries, title: str = "", notes: str = "", manifest_
                 "status_codes": {str(k): v for k, v in STATUS.items()},
                 "conventions": CONVENTIONS.replace("\n", " "), "files": sorted(files) + ["manifest.json"],
                 "functions": records}
+    if joints is not None:
+        manifest["joint_limits"] = joints.manifest()
     manifest.update(manifest_extra or {})
     manifest.update(more_manifest)
     files["manifest.json"] = json.dumps(manifest, indent=1, sort_keys=True) + "\n"

@@ -226,7 +226,7 @@ C_TEST = r"""
 #include <math.h>
 #include <stdio.h>
 #include "sdq_baxter_right.h"
-#include "sdq_baxter_left.h"
+#include "sdq_baxter_left_casadi.h"
 #include "sdq_test_chain.h"
 
 static void show(const char* tag, const double* v, int n) {

@@ -234,9 +234,9 @@ def test_model_names_are_sanitised_or_refused(tmp_path, capsys, name, ok):
     assert rc == 0, capsys.readouterr().err
     (folder,) = list(out.iterdir())                    # one folder, inside --out (no ../)
     assert folder.parent == out and folder.name.isidentifier() and "__" not in folder.name
-    h = next(p for p in folder.iterdir() if p.suffix == ".h")
+    prefix = json.loads((folder / "manifest.json").read_text())["prefix"]
     subprocess.run(["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-fsyntax-only",
-                    str(folder / (h.stem + ".c")), str(folder / "example.c")], cwd=folder, check=True)
+                    str(folder / (prefix + ".c")), str(folder / "example.c")], cwd=folder, check=True)
     assert set(os.listdir(tmp_path)) == {"t.yaml", "gen"}
 
 

@@ -40,7 +40,7 @@ def harness_dir(tmp_path_factory):
     libs, sources = [], []
     for name in codegen.TARGETS:
         man, inputs, files = harness_inputs(name)
-        for fname in (f"{man['prefix']}.c", f"{man['prefix']}.h"):
+        for fname in (f"{man['prefix']}.c", f"{man['prefix']}.h", f"{man['prefix']}_casadi.h"):
             (d / fname).write_bytes(files[fname])
         sources.append(f"{man['prefix']}.c")
         libs.append((man, inputs))

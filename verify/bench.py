@@ -141,7 +141,7 @@ def _matrix_library(name: str, table) -> BenchLibrary:
                                   manifest_extra={"model": lib, "n": table.n})
     man = json.loads(files["manifest.json"])
     prefix = man["prefix"]
-    return BenchLibrary(lib, prefix, {k: files[k] for k in (f"{prefix}.c", f"{prefix}.h", "manifest.json")},
+    return BenchLibrary(lib, prefix, {k: files[k] for k in (f"{prefix}.c", f"{prefix}.h", f"{prefix}_casadi.h", "manifest.json")},
                         "in memory", man)
 
 
@@ -156,7 +156,7 @@ def _library(target, generated: str, extra=()) -> BenchLibrary:
     files = codegen.build_library(target)
     man = json.loads(files["manifest.json"])
     prefix = man["prefix"]
-    wanted = {k: files[k] for k in (f"{prefix}.c", f"{prefix}.h", "manifest.json")}
+    wanted = {k: files[k] for k in (f"{prefix}.c", f"{prefix}.h", f"{prefix}_casadi.h", "manifest.json")}
     wanted.update({prefix + x: files[prefix + x] for x in extra if prefix + x in files})
     folder = os.path.join(generated, c_identifier(target.name))
     origin = folder if os.path.isdir(folder) and not stale_files(folder, wanted) else "in memory"
@@ -241,7 +241,7 @@ def plan(model: str | None = None, generated: str | None = None) -> BenchPlan:
     arms = [_bench_arm(robot, "ref", ref)]
     if list(arms[0].joints) != list(arm.manifest["joint_names"]):
         raise RuntimeError(f"{arm.name}: manifest joints differ from the robot file's chain")
-    defines = [f'SDQ_ARM_HEADER="{arm.prefix}.h"', f"SDQ_ARM_PREFIX={arm.prefix}_", f"N_REF={n_ref}"]
+    defines = [f'SDQ_ARM_HEADER="{arm.prefix}_casadi.h"', f"SDQ_ARM_PREFIX={arm.prefix}_", f"N_REF={n_ref}"]
     defines += ["SDQ_HAVE_DYNAMICS"] if "rnea" in rows else []
     defines += ["SDQ_HAVE_RAC"] if "rac_step" in rows else []
     dual = None
@@ -258,7 +258,7 @@ def plan(model: str | None = None, generated: str | None = None) -> BenchPlan:
         if list(dual.manifest["joint_names"]) != list(arms[0].joints) + list(arms[1].joints)[k:] or \
                 list(arms[0].joints)[:k] != list(arms[1].joints)[:k]:
             raise RuntimeError(f"{dual.name}: manifest joints differ from the robot file's arms")
-        defines += ["SDQ_HAVE_DUAL", f'SDQ_DUAL_HEADER="{dual.prefix}.h"', f"SDQ_DUAL_PREFIX={dual.prefix}_",
+        defines += ["SDQ_HAVE_DUAL", f'SDQ_DUAL_HEADER="{dual.prefix}_casadi.h"', f"SDQ_DUAL_PREFIX={dual.prefix}_",
                     f"N_TOOL={n_tool}", f"SDQ_CTS_STEP={fn}"] + ([f"N_SHARED={k}"] if k else [])
         if all(dual.prefix + x in dual.files for x in CYCLE_FILES):
             cyc = "cts_cycle_" + fn[len("cts_step_"):]
@@ -268,7 +268,7 @@ def plan(model: str | None = None, generated: str | None = None) -> BenchPlan:
     table = robot.table(ref)
     if table.source.lower().endswith(".urdf"):
         matrix = _matrix_library(arm.name, table)
-        defines += ["SDQ_HAVE_MATRIX", f'SDQ_MATRIX_HEADER="{matrix.prefix}.h"', f"SDQ_MATRIX_PREFIX={matrix.prefix}_"]
+        defines += ["SDQ_HAVE_MATRIX", f'SDQ_MATRIX_HEADER="{matrix.prefix}_casadi.h"', f"SDQ_MATRIX_PREFIX={matrix.prefix}_"]
     return BenchPlan(spec.name, arm, dual, tuple(arms), rows, tuple(defines), matrix)
 
 

@@ -1,7 +1,7 @@
 // screwdq bench harness: generated C vs Pinocchio C++, one process, one run.
 // Built by `screwdq bench` (verify/bench.py) for one robot.  The libraries are selected with
 // compile definitions:
-//   SDQ_ARM_HEADER="sdq_<lib>.h", SDQ_ARM_PREFIX=sdq_<lib>_, N_REF   the reference arm's library
+//   SDQ_ARM_HEADER="sdq_<lib>_casadi.h", SDQ_ARM_PREFIX=sdq_<lib>_, N_REF   the reference arm's library
 //   SDQ_HAVE_DYNAMICS, SDQ_HAVE_RAC                                  its rnea/mass_matrix, rac_dq_step
 //   SDQ_HAVE_DUAL, SDQ_DUAL_HEADER, SDQ_DUAL_PREFIX, N_TOOL,
 //   SDQ_CTS_STEP=<function>                                          the dual arm's CTS step
