@@ -43,10 +43,14 @@ def readable(fig) -> None:
     legends at least 8 pt."""
     from matplotlib.ticker import AutoLocator, MaxNLocator, ScalarFormatter
 
-    try:
-        fig.set_layout_engine("constrained")
-    except RuntimeError:       # a layout engine that cannot be swapped (e.g. colorbars)
-        pass
+    # a figure with a colorbar keeps its layout: swapping the engine under a colorbar is refused
+    # (RuntimeError) by older matplotlib and breaks the save (ZeroDivisionError) in 3.11
+    colorbar = any(getattr(ax, "_colorbar", None) is not None for ax in fig.axes)
+    if fig.get_layout_engine() is None and not colorbar:
+        try:
+            fig.set_layout_engine("constrained")
+        except RuntimeError:       # a layout engine that cannot be swapped
+            pass
     width = fig.get_figwidth()
     for ax in fig.axes:
         for axis in (ax.xaxis, ax.yaxis):

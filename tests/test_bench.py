@@ -29,6 +29,7 @@ def _timings_ok(r):
         and math.isclose(r["ratio"], r["pinocchio_ns"] / r["ours_ns"])
 
 
+@pytest.mark.slow   # a second Pinocchio C++ build (~2 min); the default run's bench is the report's (Baxter)
 def test_bench_quick_dual_panda(tmp_path):
     """Two placed Pandas: every row, each from the right library; exit 0 means the checks agreed."""
     out = tmp_path / "bench.json"

@@ -330,7 +330,7 @@ def test_refused_configuration_is_one_line_naming_the_field(monkeypatch):
 
     monkeypatch.setattr(c_loop, "run_cts", bad_vmax)
     with pytest.raises(InputError, match=r"vmax .* at 9$"):
-        ce.run("cts-rel-rotation", "dq", 0.05, plots=False, loop="c")
+        ce.run("cts-rel-rotation", "dq", 0.05, plots=False, loop="c", model="baxter")
 
 
 @pytest.mark.slow

@@ -115,13 +115,16 @@ def run_in_process(args):
 
 @pytest.mark.parametrize("cmd", [
     ["verify", "--model", "test_chain", "--samples", "100000", "--json", "{out}/v.json"],
-    ["run", "cts-abs-translation", "--duration", "8", "--out", "{out}/run"],
+    ["run", "cts-abs-translation", "--duration", "300", "--out", "{out}/run"],
 ])
 def test_ctrl_c_is_one_line_exit_130_and_nothing_written(tmp_path, cmd):
     (tmp_path / "o").mkdir()
     args = [a.format(out=tmp_path / "o") for a in cmd]
+    # SIGINT's default disposition in the child, whatever the test runner inherited (a shell's
+    # background job starts with SIGINT ignored, and Python then installs no handler)
     p = subprocess.Popen([sys.executable, "-m", "screwdq.cli", *args], stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True)
+                         stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     time.sleep(6)                       # well inside the command's work (imports take ~2 s)
     assert p.poll() is None, p.communicate()
     t0 = time.monotonic()

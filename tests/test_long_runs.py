@@ -166,8 +166,8 @@ def test_osqp_fallback_on_infeasible_limits_long_loop(kind):
         if sol.fallback:
             flagged += 1
             assert sol.reason
-            if "infeasible" in sol.reason:
-                assert np.allclose(sol.dq, damped_least_squares(J, xi, s.mu), atol=1e-12)
+            if "infeasible" in sol.reason:               # no command meets the limits: hold
+                assert np.all(sol.dq == 0.0)
         elif kind == "outside":
             blo, bhi = s.bounds(q)
             assert np.all(sol.dq >= blo - 1e-9) and np.all(sol.dq <= bhi + 1e-9)

@@ -4,7 +4,7 @@ CFLAGS ?= -std=c99 -Wall -Wextra -Werror -pedantic -O2
 
 all: libsdq_ar10.a
 
-sdq_ar10.o: sdq_ar10.c sdq_ar10.h
+sdq_ar10.o: sdq_ar10.c sdq_ar10.h sdq_ar10_casadi.h
 	$(CC) $(CFLAGS) -c sdq_ar10.c -o sdq_ar10.o
 
 libsdq_ar10.a: sdq_ar10.o

@@ -14,14 +14,14 @@
  * Matrices are stored column-major (as CasADi emits them): entry (i, j) of an
  * r-by-c matrix M is M[i + r*j]; a 6-by-n Jacobian is n consecutive 6-vectors.
  *
- * Two call styles per function FN:
- *  - sdq_ar10_FN_eval(inputs..., outputs...): plain arrays; returns 0 on success,
+ * Per function FN (below): sdq_ar10_FN_eval(inputs..., outputs...), plain arrays;
+ *    returns a sdq_ar10_status: 0 (SDQ_AR10_OK) on success,
  *    1 if an input holds NaN/Inf or is outside the function's input domain (listed
  *    below per function; outputs untouched), 2 if an output is not finite.
- *  - sdq_ar10_FN(arg, res, iw, w, mem): CasADi calling convention; arg/res are arrays
- *    of sdq_ar10_FN_SZ_ARG / _SZ_RES pointers, iw/w caller-owned work arrays of
- *    _SZ_IW ints / _SZ_W doubles (may be NULL when 0); returns 0.
+ *    (SDQ_AR10_BAD_INPUT, SDQ_AR10_NOT_FINITE).
  * No heap allocation, no writable global state: every function is reentrant.
+ * CasADi's calling convention of the same functions (FN(arg, res, iw, w, mem), work
+ * sizes, sparsity queries): sdq_ar10_casadi.h.
  */
 #ifndef SDQ_AR10_H
 #define SDQ_AR10_H
@@ -30,7 +30,17 @@
 extern "C" {
 #endif
 
-/* sdq_ar10_hand_coupled_angles: AR10 hand: hand coupled angles (thesis chapter 3, models/ar10/ar10.yaml)
+/* Status codes (the functions return int). */
+#ifndef SDQ_AR10_STATUS_ENUM
+#define SDQ_AR10_STATUS_ENUM
+typedef enum {
+  SDQ_AR10_OK = 0,   /* success */
+  SDQ_AR10_BAD_INPUT = 1,   /* an input holds NaN/Inf or is outside the function's input domain (outputs untouched) */
+  SDQ_AR10_NOT_FINITE = 2   /* an output is not finite */
+} sdq_ar10_status;
+#endif
+
+/* sdq_ar10_hand_coupled_angles_eval: AR10 hand: hand coupled angles (thesis chapter 3, models/ar10/ar10.yaml)
  *   operations: 10 mul, 10 add, 16 trig, 1 sqrt, 0 other
  *   in  beta_i [2]:
  *       -
@@ -38,26 +48,8 @@ extern "C" {
  *       -
  */
 int sdq_ar10_hand_coupled_angles_eval(const double beta_i[2], double beta_out[3]);
-int sdq_ar10_hand_coupled_angles(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_ar10_hand_coupled_angles_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_coupled_angles_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_coupled_angles_n_in(void);
-int sdq_ar10_hand_coupled_angles_n_out(void);
-const char* sdq_ar10_hand_coupled_angles_name_in(int i);
-const char* sdq_ar10_hand_coupled_angles_name_out(int i);
-const int* sdq_ar10_hand_coupled_angles_sparsity_in(int i);
-const int* sdq_ar10_hand_coupled_angles_sparsity_out(int i);
-double sdq_ar10_hand_coupled_angles_default_in(int i);
-int sdq_ar10_hand_coupled_angles_checkout(void);
-void sdq_ar10_hand_coupled_angles_release(int mem);
-void sdq_ar10_hand_coupled_angles_incref(void);
-void sdq_ar10_hand_coupled_angles_decref(void);
-#define sdq_ar10_hand_coupled_angles_SZ_ARG 1
-#define sdq_ar10_hand_coupled_angles_SZ_RES 1
-#define sdq_ar10_hand_coupled_angles_SZ_IW 0
-#define sdq_ar10_hand_coupled_angles_SZ_W 9
 
-/* sdq_ar10_hand_coupling: AR10 hand: hand coupling (thesis chapter 3, models/ar10/ar10.yaml)
+/* sdq_ar10_hand_coupling_eval: AR10 hand: hand coupling (thesis chapter 3, models/ar10/ar10.yaml)
  *   operations: 10 mul, 8 add, 13 trig, 1 sqrt, 0 other
  *   in  phi [1]:
  *       -
@@ -65,26 +57,8 @@ void sdq_ar10_hand_coupled_angles_decref(void);
  *       -
  */
 int sdq_ar10_hand_coupling_eval(const double phi[1], double theta3_out[1]);
-int sdq_ar10_hand_coupling(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_ar10_hand_coupling_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_coupling_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_coupling_n_in(void);
-int sdq_ar10_hand_coupling_n_out(void);
-const char* sdq_ar10_hand_coupling_name_in(int i);
-const char* sdq_ar10_hand_coupling_name_out(int i);
-const int* sdq_ar10_hand_coupling_sparsity_in(int i);
-const int* sdq_ar10_hand_coupling_sparsity_out(int i);
-double sdq_ar10_hand_coupling_default_in(int i);
-int sdq_ar10_hand_coupling_checkout(void);
-void sdq_ar10_hand_coupling_release(int mem);
-void sdq_ar10_hand_coupling_incref(void);
-void sdq_ar10_hand_coupling_decref(void);
-#define sdq_ar10_hand_coupling_SZ_ARG 1
-#define sdq_ar10_hand_coupling_SZ_RES 1
-#define sdq_ar10_hand_coupling_SZ_IW 0
-#define sdq_ar10_hand_coupling_SZ_W 9
 
-/* sdq_ar10_hand_coupling_ratio: AR10 hand: hand coupling ratio (thesis chapter 3, models/ar10/ar10.yaml)
+/* sdq_ar10_hand_coupling_ratio_eval: AR10 hand: hand coupling ratio (thesis chapter 3, models/ar10/ar10.yaml)
  *   operations: 13 mul, 13 add, 15 trig, 1 sqrt, 0 other
  *   in  beta_i [2]:
  *       -
@@ -92,26 +66,8 @@ void sdq_ar10_hand_coupling_decref(void);
  *       -
  */
 int sdq_ar10_hand_coupling_ratio_eval(const double beta_i[2], double f_out[1]);
-int sdq_ar10_hand_coupling_ratio(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_ar10_hand_coupling_ratio_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_coupling_ratio_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_coupling_ratio_n_in(void);
-int sdq_ar10_hand_coupling_ratio_n_out(void);
-const char* sdq_ar10_hand_coupling_ratio_name_in(int i);
-const char* sdq_ar10_hand_coupling_ratio_name_out(int i);
-const int* sdq_ar10_hand_coupling_ratio_sparsity_in(int i);
-const int* sdq_ar10_hand_coupling_ratio_sparsity_out(int i);
-double sdq_ar10_hand_coupling_ratio_default_in(int i);
-int sdq_ar10_hand_coupling_ratio_checkout(void);
-void sdq_ar10_hand_coupling_ratio_release(int mem);
-void sdq_ar10_hand_coupling_ratio_incref(void);
-void sdq_ar10_hand_coupling_ratio_decref(void);
-#define sdq_ar10_hand_coupling_ratio_SZ_ARG 1
-#define sdq_ar10_hand_coupling_ratio_SZ_RES 1
-#define sdq_ar10_hand_coupling_ratio_SZ_IW 0
-#define sdq_ar10_hand_coupling_ratio_SZ_W 10
 
-/* sdq_ar10_hand_index_fk: AR10 hand: hand index fk (thesis chapter 3, models/ar10/ar10.yaml)
+/* sdq_ar10_hand_index_fk_eval: AR10 hand: hand index fk (thesis chapter 3, models/ar10/ar10.yaml)
  *   operations: 33 mul, 20 add, 22 trig, 1 sqrt, 0 other
  *   in  beta_i [2]:
  *       -
@@ -119,26 +75,8 @@ void sdq_ar10_hand_coupling_ratio_decref(void);
  *       -
  */
 int sdq_ar10_hand_index_fk_eval(const double beta_i[2], double x_out[8]);
-int sdq_ar10_hand_index_fk(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_ar10_hand_index_fk_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_index_fk_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_index_fk_n_in(void);
-int sdq_ar10_hand_index_fk_n_out(void);
-const char* sdq_ar10_hand_index_fk_name_in(int i);
-const char* sdq_ar10_hand_index_fk_name_out(int i);
-const int* sdq_ar10_hand_index_fk_sparsity_in(int i);
-const int* sdq_ar10_hand_index_fk_sparsity_out(int i);
-double sdq_ar10_hand_index_fk_default_in(int i);
-int sdq_ar10_hand_index_fk_checkout(void);
-void sdq_ar10_hand_index_fk_release(int mem);
-void sdq_ar10_hand_index_fk_incref(void);
-void sdq_ar10_hand_index_fk_decref(void);
-#define sdq_ar10_hand_index_fk_SZ_ARG 1
-#define sdq_ar10_hand_index_fk_SZ_RES 1
-#define sdq_ar10_hand_index_fk_SZ_IW 0
-#define sdq_ar10_hand_index_fk_SZ_W 15
 
-/* sdq_ar10_hand_index_fk_sliders: AR10 hand: hand index fk sliders (thesis chapter 3, models/ar10/ar10.yaml)
+/* sdq_ar10_hand_index_fk_sliders_eval: AR10 hand: hand index fk sliders (thesis chapter 3, models/ar10/ar10.yaml)
  *   operations: 37 mul, 24 add, 24 trig, 1 sqrt, 0 other
  *   in  s_i [2]:
  *       -
@@ -146,26 +84,8 @@ void sdq_ar10_hand_index_fk_decref(void);
  *       -
  */
 int sdq_ar10_hand_index_fk_sliders_eval(const double s_i[2], double x_out[8]);
-int sdq_ar10_hand_index_fk_sliders(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_ar10_hand_index_fk_sliders_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_index_fk_sliders_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_index_fk_sliders_n_in(void);
-int sdq_ar10_hand_index_fk_sliders_n_out(void);
-const char* sdq_ar10_hand_index_fk_sliders_name_in(int i);
-const char* sdq_ar10_hand_index_fk_sliders_name_out(int i);
-const int* sdq_ar10_hand_index_fk_sliders_sparsity_in(int i);
-const int* sdq_ar10_hand_index_fk_sliders_sparsity_out(int i);
-double sdq_ar10_hand_index_fk_sliders_default_in(int i);
-int sdq_ar10_hand_index_fk_sliders_checkout(void);
-void sdq_ar10_hand_index_fk_sliders_release(int mem);
-void sdq_ar10_hand_index_fk_sliders_incref(void);
-void sdq_ar10_hand_index_fk_sliders_decref(void);
-#define sdq_ar10_hand_index_fk_sliders_SZ_ARG 1
-#define sdq_ar10_hand_index_fk_sliders_SZ_RES 1
-#define sdq_ar10_hand_index_fk_sliders_SZ_IW 0
-#define sdq_ar10_hand_index_fk_sliders_SZ_W 15
 
-/* sdq_ar10_hand_index_jacobian: AR10 hand: hand index jacobian (thesis chapter 3, models/ar10/ar10.yaml)
+/* sdq_ar10_hand_index_jacobian_eval: AR10 hand: hand index jacobian (thesis chapter 3, models/ar10/ar10.yaml)
  *   operations: 39 mul, 24 add, 19 trig, 1 sqrt, 0 other
  *   in  beta_i [2]:
  *       -
@@ -173,26 +93,8 @@ void sdq_ar10_hand_index_fk_sliders_decref(void);
  *       -
  */
 int sdq_ar10_hand_index_jacobian_eval(const double beta_i[2], double J_out[12]);
-int sdq_ar10_hand_index_jacobian(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_ar10_hand_index_jacobian_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_index_jacobian_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_index_jacobian_n_in(void);
-int sdq_ar10_hand_index_jacobian_n_out(void);
-const char* sdq_ar10_hand_index_jacobian_name_in(int i);
-const char* sdq_ar10_hand_index_jacobian_name_out(int i);
-const int* sdq_ar10_hand_index_jacobian_sparsity_in(int i);
-const int* sdq_ar10_hand_index_jacobian_sparsity_out(int i);
-double sdq_ar10_hand_index_jacobian_default_in(int i);
-int sdq_ar10_hand_index_jacobian_checkout(void);
-void sdq_ar10_hand_index_jacobian_release(int mem);
-void sdq_ar10_hand_index_jacobian_incref(void);
-void sdq_ar10_hand_index_jacobian_decref(void);
-#define sdq_ar10_hand_index_jacobian_SZ_ARG 1
-#define sdq_ar10_hand_index_jacobian_SZ_RES 1
-#define sdq_ar10_hand_index_jacobian_SZ_IW 0
-#define sdq_ar10_hand_index_jacobian_SZ_W 15
 
-/* sdq_ar10_hand_index_jacobian_sliders: AR10 hand: hand index jacobian sliders (thesis chapter 3, models/ar10/ar10.yaml)
+/* sdq_ar10_hand_index_jacobian_sliders_eval: AR10 hand: hand index jacobian sliders (thesis chapter 3, models/ar10/ar10.yaml)
  *   operations: 50 mul, 28 add, 23 trig, 1 sqrt, 0 other
  *   in  s_i [2]:
  *       -
@@ -200,26 +102,8 @@ void sdq_ar10_hand_index_jacobian_decref(void);
  *       -
  */
 int sdq_ar10_hand_index_jacobian_sliders_eval(const double s_i[2], double J_out[12]);
-int sdq_ar10_hand_index_jacobian_sliders(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_ar10_hand_index_jacobian_sliders_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_index_jacobian_sliders_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_index_jacobian_sliders_n_in(void);
-int sdq_ar10_hand_index_jacobian_sliders_n_out(void);
-const char* sdq_ar10_hand_index_jacobian_sliders_name_in(int i);
-const char* sdq_ar10_hand_index_jacobian_sliders_name_out(int i);
-const int* sdq_ar10_hand_index_jacobian_sliders_sparsity_in(int i);
-const int* sdq_ar10_hand_index_jacobian_sliders_sparsity_out(int i);
-double sdq_ar10_hand_index_jacobian_sliders_default_in(int i);
-int sdq_ar10_hand_index_jacobian_sliders_checkout(void);
-void sdq_ar10_hand_index_jacobian_sliders_release(int mem);
-void sdq_ar10_hand_index_jacobian_sliders_incref(void);
-void sdq_ar10_hand_index_jacobian_sliders_decref(void);
-#define sdq_ar10_hand_index_jacobian_sliders_SZ_ARG 1
-#define sdq_ar10_hand_index_jacobian_sliders_SZ_RES 1
-#define sdq_ar10_hand_index_jacobian_sliders_SZ_IW 0
-#define sdq_ar10_hand_index_jacobian_sliders_SZ_W 16
 
-/* sdq_ar10_hand_index_joints_to_sliders: AR10 hand: hand index joints to sliders (thesis chapter 3, models/ar10/ar10.yaml)
+/* sdq_ar10_hand_index_joints_to_sliders_eval: AR10 hand: hand index joints to sliders (thesis chapter 3, models/ar10/ar10.yaml)
  *   operations: 2 mul, 4 add, 2 trig, 2 sqrt, 0 other
  *   in  beta_i [2]:
  *       -
@@ -227,26 +111,8 @@ void sdq_ar10_hand_index_jacobian_sliders_decref(void);
  *       -
  */
 int sdq_ar10_hand_index_joints_to_sliders_eval(const double beta_i[2], double s_i_out[2]);
-int sdq_ar10_hand_index_joints_to_sliders(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_ar10_hand_index_joints_to_sliders_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_index_joints_to_sliders_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_index_joints_to_sliders_n_in(void);
-int sdq_ar10_hand_index_joints_to_sliders_n_out(void);
-const char* sdq_ar10_hand_index_joints_to_sliders_name_in(int i);
-const char* sdq_ar10_hand_index_joints_to_sliders_name_out(int i);
-const int* sdq_ar10_hand_index_joints_to_sliders_sparsity_in(int i);
-const int* sdq_ar10_hand_index_joints_to_sliders_sparsity_out(int i);
-double sdq_ar10_hand_index_joints_to_sliders_default_in(int i);
-int sdq_ar10_hand_index_joints_to_sliders_checkout(void);
-void sdq_ar10_hand_index_joints_to_sliders_release(int mem);
-void sdq_ar10_hand_index_joints_to_sliders_incref(void);
-void sdq_ar10_hand_index_joints_to_sliders_decref(void);
-#define sdq_ar10_hand_index_joints_to_sliders_SZ_ARG 1
-#define sdq_ar10_hand_index_joints_to_sliders_SZ_RES 1
-#define sdq_ar10_hand_index_joints_to_sliders_SZ_IW 0
-#define sdq_ar10_hand_index_joints_to_sliders_SZ_W 4
 
-/* sdq_ar10_hand_index_sliders_to_joints: AR10 hand: hand index sliders to joints (thesis chapter 3, models/ar10/ar10.yaml)
+/* sdq_ar10_hand_index_sliders_to_joints_eval: AR10 hand: hand index sliders to joints (thesis chapter 3, models/ar10/ar10.yaml)
  *   operations: 4 mul, 4 add, 2 trig, 0 sqrt, 0 other
  *   in  s_i [2]:
  *       -
@@ -254,26 +120,8 @@ void sdq_ar10_hand_index_joints_to_sliders_decref(void);
  *       -
  */
 int sdq_ar10_hand_index_sliders_to_joints_eval(const double s_i[2], double beta_i_out[2]);
-int sdq_ar10_hand_index_sliders_to_joints(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_ar10_hand_index_sliders_to_joints_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_index_sliders_to_joints_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_index_sliders_to_joints_n_in(void);
-int sdq_ar10_hand_index_sliders_to_joints_n_out(void);
-const char* sdq_ar10_hand_index_sliders_to_joints_name_in(int i);
-const char* sdq_ar10_hand_index_sliders_to_joints_name_out(int i);
-const int* sdq_ar10_hand_index_sliders_to_joints_sparsity_in(int i);
-const int* sdq_ar10_hand_index_sliders_to_joints_sparsity_out(int i);
-double sdq_ar10_hand_index_sliders_to_joints_default_in(int i);
-int sdq_ar10_hand_index_sliders_to_joints_checkout(void);
-void sdq_ar10_hand_index_sliders_to_joints_release(int mem);
-void sdq_ar10_hand_index_sliders_to_joints_incref(void);
-void sdq_ar10_hand_index_sliders_to_joints_decref(void);
-#define sdq_ar10_hand_index_sliders_to_joints_SZ_ARG 1
-#define sdq_ar10_hand_index_sliders_to_joints_SZ_RES 1
-#define sdq_ar10_hand_index_sliders_to_joints_SZ_IW 0
-#define sdq_ar10_hand_index_sliders_to_joints_SZ_W 2
 
-/* sdq_ar10_hand_relative_jacobian: AR10 hand: hand relative jacobian (thesis chapter 3, models/ar10/ar10.yaml)
+/* sdq_ar10_hand_relative_jacobian_eval: AR10 hand: hand relative jacobian (thesis chapter 3, models/ar10/ar10.yaml)
  *   operations: 140 mul, 92 add, 26 trig, 1 sqrt, 0 other
  *   in  beta_i [2]:
  *       -
@@ -283,26 +131,8 @@ void sdq_ar10_hand_index_sliders_to_joints_decref(void);
  *       -
  */
 int sdq_ar10_hand_relative_jacobian_eval(const double beta_i[2], const double beta_t[2], double J_rel_out[24]);
-int sdq_ar10_hand_relative_jacobian(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_ar10_hand_relative_jacobian_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_relative_jacobian_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_relative_jacobian_n_in(void);
-int sdq_ar10_hand_relative_jacobian_n_out(void);
-const char* sdq_ar10_hand_relative_jacobian_name_in(int i);
-const char* sdq_ar10_hand_relative_jacobian_name_out(int i);
-const int* sdq_ar10_hand_relative_jacobian_sparsity_in(int i);
-const int* sdq_ar10_hand_relative_jacobian_sparsity_out(int i);
-double sdq_ar10_hand_relative_jacobian_default_in(int i);
-int sdq_ar10_hand_relative_jacobian_checkout(void);
-void sdq_ar10_hand_relative_jacobian_release(int mem);
-void sdq_ar10_hand_relative_jacobian_incref(void);
-void sdq_ar10_hand_relative_jacobian_decref(void);
-#define sdq_ar10_hand_relative_jacobian_SZ_ARG 2
-#define sdq_ar10_hand_relative_jacobian_SZ_RES 1
-#define sdq_ar10_hand_relative_jacobian_SZ_IW 0
-#define sdq_ar10_hand_relative_jacobian_SZ_W 28
 
-/* sdq_ar10_hand_relative_pose: AR10 hand: hand relative pose (thesis chapter 3, models/ar10/ar10.yaml)
+/* sdq_ar10_hand_relative_pose_eval: AR10 hand: hand relative pose (thesis chapter 3, models/ar10/ar10.yaml)
  *   operations: 151 mul, 101 add, 26 trig, 1 sqrt, 0 other
  *   in  beta_i [2]:
  *       -
@@ -312,26 +142,8 @@ void sdq_ar10_hand_relative_jacobian_decref(void);
  *       -
  */
 int sdq_ar10_hand_relative_pose_eval(const double beta_i[2], const double beta_t[2], double x_rel_out[8]);
-int sdq_ar10_hand_relative_pose(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_ar10_hand_relative_pose_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_relative_pose_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_relative_pose_n_in(void);
-int sdq_ar10_hand_relative_pose_n_out(void);
-const char* sdq_ar10_hand_relative_pose_name_in(int i);
-const char* sdq_ar10_hand_relative_pose_name_out(int i);
-const int* sdq_ar10_hand_relative_pose_sparsity_in(int i);
-const int* sdq_ar10_hand_relative_pose_sparsity_out(int i);
-double sdq_ar10_hand_relative_pose_default_in(int i);
-int sdq_ar10_hand_relative_pose_checkout(void);
-void sdq_ar10_hand_relative_pose_release(int mem);
-void sdq_ar10_hand_relative_pose_incref(void);
-void sdq_ar10_hand_relative_pose_decref(void);
-#define sdq_ar10_hand_relative_pose_SZ_ARG 2
-#define sdq_ar10_hand_relative_pose_SZ_RES 1
-#define sdq_ar10_hand_relative_pose_SZ_IW 0
-#define sdq_ar10_hand_relative_pose_SZ_W 45
 
-/* sdq_ar10_hand_relative_position: AR10 hand: hand relative position (thesis chapter 3, models/ar10/ar10.yaml)
+/* sdq_ar10_hand_relative_position_eval: AR10 hand: hand relative position (thesis chapter 3, models/ar10/ar10.yaml)
  *   operations: 166 mul, 110 add, 26 trig, 1 sqrt, 0 other
  *   in  beta_i [2]:
  *       -
@@ -341,26 +153,8 @@ void sdq_ar10_hand_relative_pose_decref(void);
  *       -
  */
 int sdq_ar10_hand_relative_position_eval(const double beta_i[2], const double beta_t[2], double p_rel_out[3]);
-int sdq_ar10_hand_relative_position(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_ar10_hand_relative_position_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_relative_position_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_relative_position_n_in(void);
-int sdq_ar10_hand_relative_position_n_out(void);
-const char* sdq_ar10_hand_relative_position_name_in(int i);
-const char* sdq_ar10_hand_relative_position_name_out(int i);
-const int* sdq_ar10_hand_relative_position_sparsity_in(int i);
-const int* sdq_ar10_hand_relative_position_sparsity_out(int i);
-double sdq_ar10_hand_relative_position_default_in(int i);
-int sdq_ar10_hand_relative_position_checkout(void);
-void sdq_ar10_hand_relative_position_release(int mem);
-void sdq_ar10_hand_relative_position_incref(void);
-void sdq_ar10_hand_relative_position_decref(void);
-#define sdq_ar10_hand_relative_position_SZ_ARG 2
-#define sdq_ar10_hand_relative_position_SZ_RES 1
-#define sdq_ar10_hand_relative_position_SZ_IW 0
-#define sdq_ar10_hand_relative_position_SZ_W 43
 
-/* sdq_ar10_hand_relative_position_jacobian: AR10 hand: hand relative position jacobian (thesis chapter 3, models/ar10/ar10.yaml)
+/* sdq_ar10_hand_relative_position_jacobian_eval: AR10 hand: hand relative position jacobian (thesis chapter 3, models/ar10/ar10.yaml)
  *   operations: 283 mul, 195 add, 28 trig, 1 sqrt, 0 other
  *   in  beta_i [2]:
  *       -
@@ -370,26 +164,8 @@ void sdq_ar10_hand_relative_position_decref(void);
  *       -
  */
 int sdq_ar10_hand_relative_position_jacobian_eval(const double beta_i[2], const double beta_t[2], double J_pos_out[12]);
-int sdq_ar10_hand_relative_position_jacobian(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_ar10_hand_relative_position_jacobian_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_relative_position_jacobian_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_relative_position_jacobian_n_in(void);
-int sdq_ar10_hand_relative_position_jacobian_n_out(void);
-const char* sdq_ar10_hand_relative_position_jacobian_name_in(int i);
-const char* sdq_ar10_hand_relative_position_jacobian_name_out(int i);
-const int* sdq_ar10_hand_relative_position_jacobian_sparsity_in(int i);
-const int* sdq_ar10_hand_relative_position_jacobian_sparsity_out(int i);
-double sdq_ar10_hand_relative_position_jacobian_default_in(int i);
-int sdq_ar10_hand_relative_position_jacobian_checkout(void);
-void sdq_ar10_hand_relative_position_jacobian_release(int mem);
-void sdq_ar10_hand_relative_position_jacobian_incref(void);
-void sdq_ar10_hand_relative_position_jacobian_decref(void);
-#define sdq_ar10_hand_relative_position_jacobian_SZ_ARG 2
-#define sdq_ar10_hand_relative_position_jacobian_SZ_RES 1
-#define sdq_ar10_hand_relative_position_jacobian_SZ_IW 0
-#define sdq_ar10_hand_relative_position_jacobian_SZ_W 60
 
-/* sdq_ar10_hand_thumb_fk: AR10 hand: hand thumb fk (thesis chapter 3, models/ar10/ar10.yaml)
+/* sdq_ar10_hand_thumb_fk_eval: AR10 hand: hand thumb fk (thesis chapter 3, models/ar10/ar10.yaml)
  *   operations: 94 mul, 65 add, 4 trig, 0 sqrt, 0 other
  *   in  beta_t [2]:
  *       -
@@ -397,26 +173,8 @@ void sdq_ar10_hand_relative_position_jacobian_decref(void);
  *       -
  */
 int sdq_ar10_hand_thumb_fk_eval(const double beta_t[2], double x_out[8]);
-int sdq_ar10_hand_thumb_fk(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_ar10_hand_thumb_fk_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_thumb_fk_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_thumb_fk_n_in(void);
-int sdq_ar10_hand_thumb_fk_n_out(void);
-const char* sdq_ar10_hand_thumb_fk_name_in(int i);
-const char* sdq_ar10_hand_thumb_fk_name_out(int i);
-const int* sdq_ar10_hand_thumb_fk_sparsity_in(int i);
-const int* sdq_ar10_hand_thumb_fk_sparsity_out(int i);
-double sdq_ar10_hand_thumb_fk_default_in(int i);
-int sdq_ar10_hand_thumb_fk_checkout(void);
-void sdq_ar10_hand_thumb_fk_release(int mem);
-void sdq_ar10_hand_thumb_fk_incref(void);
-void sdq_ar10_hand_thumb_fk_decref(void);
-#define sdq_ar10_hand_thumb_fk_SZ_ARG 1
-#define sdq_ar10_hand_thumb_fk_SZ_RES 1
-#define sdq_ar10_hand_thumb_fk_SZ_IW 0
-#define sdq_ar10_hand_thumb_fk_SZ_W 32
 
-/* sdq_ar10_hand_thumb_fk_sliders: AR10 hand: hand thumb fk sliders (thesis chapter 3, models/ar10/ar10.yaml)
+/* sdq_ar10_hand_thumb_fk_sliders_eval: AR10 hand: hand thumb fk sliders (thesis chapter 3, models/ar10/ar10.yaml)
  *   operations: 98 mul, 69 add, 6 trig, 0 sqrt, 0 other
  *   in  s_t [2]:
  *       -
@@ -424,26 +182,8 @@ void sdq_ar10_hand_thumb_fk_decref(void);
  *       -
  */
 int sdq_ar10_hand_thumb_fk_sliders_eval(const double s_t[2], double x_out[8]);
-int sdq_ar10_hand_thumb_fk_sliders(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_ar10_hand_thumb_fk_sliders_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_thumb_fk_sliders_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_thumb_fk_sliders_n_in(void);
-int sdq_ar10_hand_thumb_fk_sliders_n_out(void);
-const char* sdq_ar10_hand_thumb_fk_sliders_name_in(int i);
-const char* sdq_ar10_hand_thumb_fk_sliders_name_out(int i);
-const int* sdq_ar10_hand_thumb_fk_sliders_sparsity_in(int i);
-const int* sdq_ar10_hand_thumb_fk_sliders_sparsity_out(int i);
-double sdq_ar10_hand_thumb_fk_sliders_default_in(int i);
-int sdq_ar10_hand_thumb_fk_sliders_checkout(void);
-void sdq_ar10_hand_thumb_fk_sliders_release(int mem);
-void sdq_ar10_hand_thumb_fk_sliders_incref(void);
-void sdq_ar10_hand_thumb_fk_sliders_decref(void);
-#define sdq_ar10_hand_thumb_fk_sliders_SZ_ARG 1
-#define sdq_ar10_hand_thumb_fk_sliders_SZ_RES 1
-#define sdq_ar10_hand_thumb_fk_sliders_SZ_IW 0
-#define sdq_ar10_hand_thumb_fk_sliders_SZ_W 32
 
-/* sdq_ar10_hand_thumb_jacobian: AR10 hand: hand thumb jacobian (thesis chapter 3, models/ar10/ar10.yaml)
+/* sdq_ar10_hand_thumb_jacobian_eval: AR10 hand: hand thumb jacobian (thesis chapter 3, models/ar10/ar10.yaml)
  *   operations: 45 mul, 30 add, 2 trig, 0 sqrt, 0 other
  *   in  beta_t [2]:
  *       -
@@ -451,26 +191,8 @@ void sdq_ar10_hand_thumb_fk_sliders_decref(void);
  *       -
  */
 int sdq_ar10_hand_thumb_jacobian_eval(const double beta_t[2], double J_out[12]);
-int sdq_ar10_hand_thumb_jacobian(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_ar10_hand_thumb_jacobian_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_thumb_jacobian_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_thumb_jacobian_n_in(void);
-int sdq_ar10_hand_thumb_jacobian_n_out(void);
-const char* sdq_ar10_hand_thumb_jacobian_name_in(int i);
-const char* sdq_ar10_hand_thumb_jacobian_name_out(int i);
-const int* sdq_ar10_hand_thumb_jacobian_sparsity_in(int i);
-const int* sdq_ar10_hand_thumb_jacobian_sparsity_out(int i);
-double sdq_ar10_hand_thumb_jacobian_default_in(int i);
-int sdq_ar10_hand_thumb_jacobian_checkout(void);
-void sdq_ar10_hand_thumb_jacobian_release(int mem);
-void sdq_ar10_hand_thumb_jacobian_incref(void);
-void sdq_ar10_hand_thumb_jacobian_decref(void);
-#define sdq_ar10_hand_thumb_jacobian_SZ_ARG 1
-#define sdq_ar10_hand_thumb_jacobian_SZ_RES 1
-#define sdq_ar10_hand_thumb_jacobian_SZ_IW 0
-#define sdq_ar10_hand_thumb_jacobian_SZ_W 22
 
-/* sdq_ar10_hand_thumb_jacobian_sliders: AR10 hand: hand thumb jacobian sliders (thesis chapter 3, models/ar10/ar10.yaml)
+/* sdq_ar10_hand_thumb_jacobian_sliders_eval: AR10 hand: hand thumb jacobian sliders (thesis chapter 3, models/ar10/ar10.yaml)
  *   operations: 65 mul, 33 add, 6 trig, 0 sqrt, 0 other
  *   in  s_t [2]:
  *       -
@@ -478,26 +200,8 @@ void sdq_ar10_hand_thumb_jacobian_decref(void);
  *       -
  */
 int sdq_ar10_hand_thumb_jacobian_sliders_eval(const double s_t[2], double J_out[12]);
-int sdq_ar10_hand_thumb_jacobian_sliders(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_ar10_hand_thumb_jacobian_sliders_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_thumb_jacobian_sliders_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_thumb_jacobian_sliders_n_in(void);
-int sdq_ar10_hand_thumb_jacobian_sliders_n_out(void);
-const char* sdq_ar10_hand_thumb_jacobian_sliders_name_in(int i);
-const char* sdq_ar10_hand_thumb_jacobian_sliders_name_out(int i);
-const int* sdq_ar10_hand_thumb_jacobian_sliders_sparsity_in(int i);
-const int* sdq_ar10_hand_thumb_jacobian_sliders_sparsity_out(int i);
-double sdq_ar10_hand_thumb_jacobian_sliders_default_in(int i);
-int sdq_ar10_hand_thumb_jacobian_sliders_checkout(void);
-void sdq_ar10_hand_thumb_jacobian_sliders_release(int mem);
-void sdq_ar10_hand_thumb_jacobian_sliders_incref(void);
-void sdq_ar10_hand_thumb_jacobian_sliders_decref(void);
-#define sdq_ar10_hand_thumb_jacobian_sliders_SZ_ARG 1
-#define sdq_ar10_hand_thumb_jacobian_sliders_SZ_RES 1
-#define sdq_ar10_hand_thumb_jacobian_sliders_SZ_IW 0
-#define sdq_ar10_hand_thumb_jacobian_sliders_SZ_W 23
 
-/* sdq_ar10_hand_thumb_joints_to_sliders: AR10 hand: hand thumb joints to sliders (thesis chapter 3, models/ar10/ar10.yaml)
+/* sdq_ar10_hand_thumb_joints_to_sliders_eval: AR10 hand: hand thumb joints to sliders (thesis chapter 3, models/ar10/ar10.yaml)
  *   operations: 2 mul, 4 add, 2 trig, 2 sqrt, 0 other
  *   in  beta_t [2]:
  *       -
@@ -505,26 +209,8 @@ void sdq_ar10_hand_thumb_jacobian_sliders_decref(void);
  *       -
  */
 int sdq_ar10_hand_thumb_joints_to_sliders_eval(const double beta_t[2], double s_t_out[2]);
-int sdq_ar10_hand_thumb_joints_to_sliders(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_ar10_hand_thumb_joints_to_sliders_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_thumb_joints_to_sliders_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_thumb_joints_to_sliders_n_in(void);
-int sdq_ar10_hand_thumb_joints_to_sliders_n_out(void);
-const char* sdq_ar10_hand_thumb_joints_to_sliders_name_in(int i);
-const char* sdq_ar10_hand_thumb_joints_to_sliders_name_out(int i);
-const int* sdq_ar10_hand_thumb_joints_to_sliders_sparsity_in(int i);
-const int* sdq_ar10_hand_thumb_joints_to_sliders_sparsity_out(int i);
-double sdq_ar10_hand_thumb_joints_to_sliders_default_in(int i);
-int sdq_ar10_hand_thumb_joints_to_sliders_checkout(void);
-void sdq_ar10_hand_thumb_joints_to_sliders_release(int mem);
-void sdq_ar10_hand_thumb_joints_to_sliders_incref(void);
-void sdq_ar10_hand_thumb_joints_to_sliders_decref(void);
-#define sdq_ar10_hand_thumb_joints_to_sliders_SZ_ARG 1
-#define sdq_ar10_hand_thumb_joints_to_sliders_SZ_RES 1
-#define sdq_ar10_hand_thumb_joints_to_sliders_SZ_IW 0
-#define sdq_ar10_hand_thumb_joints_to_sliders_SZ_W 4
 
-/* sdq_ar10_hand_thumb_sliders_to_joints: AR10 hand: hand thumb sliders to joints (thesis chapter 3, models/ar10/ar10.yaml)
+/* sdq_ar10_hand_thumb_sliders_to_joints_eval: AR10 hand: hand thumb sliders to joints (thesis chapter 3, models/ar10/ar10.yaml)
  *   operations: 4 mul, 4 add, 2 trig, 0 sqrt, 0 other
  *   in  s_t [2]:
  *       -
@@ -532,26 +218,8 @@ void sdq_ar10_hand_thumb_joints_to_sliders_decref(void);
  *       -
  */
 int sdq_ar10_hand_thumb_sliders_to_joints_eval(const double s_t[2], double beta_t_out[2]);
-int sdq_ar10_hand_thumb_sliders_to_joints(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_ar10_hand_thumb_sliders_to_joints_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_thumb_sliders_to_joints_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_thumb_sliders_to_joints_n_in(void);
-int sdq_ar10_hand_thumb_sliders_to_joints_n_out(void);
-const char* sdq_ar10_hand_thumb_sliders_to_joints_name_in(int i);
-const char* sdq_ar10_hand_thumb_sliders_to_joints_name_out(int i);
-const int* sdq_ar10_hand_thumb_sliders_to_joints_sparsity_in(int i);
-const int* sdq_ar10_hand_thumb_sliders_to_joints_sparsity_out(int i);
-double sdq_ar10_hand_thumb_sliders_to_joints_default_in(int i);
-int sdq_ar10_hand_thumb_sliders_to_joints_checkout(void);
-void sdq_ar10_hand_thumb_sliders_to_joints_release(int mem);
-void sdq_ar10_hand_thumb_sliders_to_joints_incref(void);
-void sdq_ar10_hand_thumb_sliders_to_joints_decref(void);
-#define sdq_ar10_hand_thumb_sliders_to_joints_SZ_ARG 1
-#define sdq_ar10_hand_thumb_sliders_to_joints_SZ_RES 1
-#define sdq_ar10_hand_thumb_sliders_to_joints_SZ_IW 0
-#define sdq_ar10_hand_thumb_sliders_to_joints_SZ_W 2
 
-/* sdq_ar10_hand_arm_J_abs: AR10 hand: hand arm J abs (thesis chapter 3, models/ar10/ar10.yaml)
+/* sdq_ar10_hand_arm_J_abs_eval: AR10 hand: hand arm J abs (thesis chapter 3, models/ar10/ar10.yaml)
  *   operations: 780 mul, 515 add, 45 trig, 3 sqrt, 24 other
  *   in  q [11]:
  *       -
@@ -559,26 +227,8 @@ void sdq_ar10_hand_thumb_sliders_to_joints_decref(void);
  *       -
  */
 int sdq_ar10_hand_arm_J_abs_eval(const double q[11], double J_abs_out[66]);
-int sdq_ar10_hand_arm_J_abs(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_ar10_hand_arm_J_abs_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_arm_J_abs_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_arm_J_abs_n_in(void);
-int sdq_ar10_hand_arm_J_abs_n_out(void);
-const char* sdq_ar10_hand_arm_J_abs_name_in(int i);
-const char* sdq_ar10_hand_arm_J_abs_name_out(int i);
-const int* sdq_ar10_hand_arm_J_abs_sparsity_in(int i);
-const int* sdq_ar10_hand_arm_J_abs_sparsity_out(int i);
-double sdq_ar10_hand_arm_J_abs_default_in(int i);
-int sdq_ar10_hand_arm_J_abs_checkout(void);
-void sdq_ar10_hand_arm_J_abs_release(int mem);
-void sdq_ar10_hand_arm_J_abs_incref(void);
-void sdq_ar10_hand_arm_J_abs_decref(void);
-#define sdq_ar10_hand_arm_J_abs_SZ_ARG 1
-#define sdq_ar10_hand_arm_J_abs_SZ_RES 1
-#define sdq_ar10_hand_arm_J_abs_SZ_IW 0
-#define sdq_ar10_hand_arm_J_abs_SZ_W 100
 
-/* sdq_ar10_hand_arm_J_abs_as_printed: AR10 hand: hand arm J abs as printed (thesis chapter 3, models/ar10/ar10.yaml)
+/* sdq_ar10_hand_arm_J_abs_as_printed_eval: AR10 hand: hand arm J abs as printed (thesis chapter 3, models/ar10/ar10.yaml)
  *   operations: 728 mul, 454 add, 42 trig, 1 sqrt, 0 other
  *   in  q [11]:
  *       -
@@ -586,26 +236,8 @@ void sdq_ar10_hand_arm_J_abs_decref(void);
  *       -
  */
 int sdq_ar10_hand_arm_J_abs_as_printed_eval(const double q[11], double J_abs_as_printed_out[66]);
-int sdq_ar10_hand_arm_J_abs_as_printed(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_ar10_hand_arm_J_abs_as_printed_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_arm_J_abs_as_printed_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_arm_J_abs_as_printed_n_in(void);
-int sdq_ar10_hand_arm_J_abs_as_printed_n_out(void);
-const char* sdq_ar10_hand_arm_J_abs_as_printed_name_in(int i);
-const char* sdq_ar10_hand_arm_J_abs_as_printed_name_out(int i);
-const int* sdq_ar10_hand_arm_J_abs_as_printed_sparsity_in(int i);
-const int* sdq_ar10_hand_arm_J_abs_as_printed_sparsity_out(int i);
-double sdq_ar10_hand_arm_J_abs_as_printed_default_in(int i);
-int sdq_ar10_hand_arm_J_abs_as_printed_checkout(void);
-void sdq_ar10_hand_arm_J_abs_as_printed_release(int mem);
-void sdq_ar10_hand_arm_J_abs_as_printed_incref(void);
-void sdq_ar10_hand_arm_J_abs_as_printed_decref(void);
-#define sdq_ar10_hand_arm_J_abs_as_printed_SZ_ARG 1
-#define sdq_ar10_hand_arm_J_abs_as_printed_SZ_RES 1
-#define sdq_ar10_hand_arm_J_abs_as_printed_SZ_IW 0
-#define sdq_ar10_hand_arm_J_abs_as_printed_SZ_W 120
 
-/* sdq_ar10_hand_arm_J_abs_fingers_as_printed: AR10 hand: hand arm J abs fingers as printed (thesis chapter 3, models/ar10/ar10.yaml)
+/* sdq_ar10_hand_arm_J_abs_fingers_as_printed_eval: AR10 hand: hand arm J abs fingers as printed (thesis chapter 3, models/ar10/ar10.yaml)
  *   operations: 647 mul, 415 add, 42 trig, 1 sqrt, 0 other
  *   in  q [11]:
  *       -
@@ -613,26 +245,8 @@ void sdq_ar10_hand_arm_J_abs_as_printed_decref(void);
  *       -
  */
 int sdq_ar10_hand_arm_J_abs_fingers_as_printed_eval(const double q[11], double J_abs_fingers_as_printed_out[66]);
-int sdq_ar10_hand_arm_J_abs_fingers_as_printed(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_ar10_hand_arm_J_abs_fingers_as_printed_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_arm_J_abs_fingers_as_printed_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_arm_J_abs_fingers_as_printed_n_in(void);
-int sdq_ar10_hand_arm_J_abs_fingers_as_printed_n_out(void);
-const char* sdq_ar10_hand_arm_J_abs_fingers_as_printed_name_in(int i);
-const char* sdq_ar10_hand_arm_J_abs_fingers_as_printed_name_out(int i);
-const int* sdq_ar10_hand_arm_J_abs_fingers_as_printed_sparsity_in(int i);
-const int* sdq_ar10_hand_arm_J_abs_fingers_as_printed_sparsity_out(int i);
-double sdq_ar10_hand_arm_J_abs_fingers_as_printed_default_in(int i);
-int sdq_ar10_hand_arm_J_abs_fingers_as_printed_checkout(void);
-void sdq_ar10_hand_arm_J_abs_fingers_as_printed_release(int mem);
-void sdq_ar10_hand_arm_J_abs_fingers_as_printed_incref(void);
-void sdq_ar10_hand_arm_J_abs_fingers_as_printed_decref(void);
-#define sdq_ar10_hand_arm_J_abs_fingers_as_printed_SZ_ARG 1
-#define sdq_ar10_hand_arm_J_abs_fingers_as_printed_SZ_RES 1
-#define sdq_ar10_hand_arm_J_abs_fingers_as_printed_SZ_IW 0
-#define sdq_ar10_hand_arm_J_abs_fingers_as_printed_SZ_W 76
 
-/* sdq_ar10_hand_arm_x_abs: AR10 hand: hand arm x abs (thesis chapter 3, models/ar10/ar10.yaml)
+/* sdq_ar10_hand_arm_x_abs_eval: AR10 hand: hand arm x abs (thesis chapter 3, models/ar10/ar10.yaml)
  *   operations: 481 mul, 311 add, 43 trig, 3 sqrt, 23 other
  *   in  q [11]:
  *       -
@@ -640,26 +254,8 @@ void sdq_ar10_hand_arm_J_abs_fingers_as_printed_decref(void);
  *       -
  */
 int sdq_ar10_hand_arm_x_abs_eval(const double q[11], double x_abs_out[8]);
-int sdq_ar10_hand_arm_x_abs(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_ar10_hand_arm_x_abs_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_arm_x_abs_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_arm_x_abs_n_in(void);
-int sdq_ar10_hand_arm_x_abs_n_out(void);
-const char* sdq_ar10_hand_arm_x_abs_name_in(int i);
-const char* sdq_ar10_hand_arm_x_abs_name_out(int i);
-const int* sdq_ar10_hand_arm_x_abs_sparsity_in(int i);
-const int* sdq_ar10_hand_arm_x_abs_sparsity_out(int i);
-double sdq_ar10_hand_arm_x_abs_default_in(int i);
-int sdq_ar10_hand_arm_x_abs_checkout(void);
-void sdq_ar10_hand_arm_x_abs_release(int mem);
-void sdq_ar10_hand_arm_x_abs_incref(void);
-void sdq_ar10_hand_arm_x_abs_decref(void);
-#define sdq_ar10_hand_arm_x_abs_SZ_ARG 1
-#define sdq_ar10_hand_arm_x_abs_SZ_RES 1
-#define sdq_ar10_hand_arm_x_abs_SZ_IW 0
-#define sdq_ar10_hand_arm_x_abs_SZ_W 78
 
-/* sdq_ar10_hand_arm_x_index: AR10 hand: hand arm x index (thesis chapter 3, models/ar10/ar10.yaml)
+/* sdq_ar10_hand_arm_x_index_eval: AR10 hand: hand arm x index (thesis chapter 3, models/ar10/ar10.yaml)
  *   operations: 224 mul, 128 add, 36 trig, 1 sqrt, 0 other
  *   in  q [11]:
  *       -
@@ -667,26 +263,8 @@ void sdq_ar10_hand_arm_x_abs_decref(void);
  *       -
  */
 int sdq_ar10_hand_arm_x_index_eval(const double q[11], double x_index_out[8]);
-int sdq_ar10_hand_arm_x_index(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_ar10_hand_arm_x_index_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_arm_x_index_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_arm_x_index_n_in(void);
-int sdq_ar10_hand_arm_x_index_n_out(void);
-const char* sdq_ar10_hand_arm_x_index_name_in(int i);
-const char* sdq_ar10_hand_arm_x_index_name_out(int i);
-const int* sdq_ar10_hand_arm_x_index_sparsity_in(int i);
-const int* sdq_ar10_hand_arm_x_index_sparsity_out(int i);
-double sdq_ar10_hand_arm_x_index_default_in(int i);
-int sdq_ar10_hand_arm_x_index_checkout(void);
-void sdq_ar10_hand_arm_x_index_release(int mem);
-void sdq_ar10_hand_arm_x_index_incref(void);
-void sdq_ar10_hand_arm_x_index_decref(void);
-#define sdq_ar10_hand_arm_x_index_SZ_ARG 1
-#define sdq_ar10_hand_arm_x_index_SZ_RES 1
-#define sdq_ar10_hand_arm_x_index_SZ_IW 0
-#define sdq_ar10_hand_arm_x_index_SZ_W 44
 
-/* sdq_ar10_hand_arm_x_thumb: AR10 hand: hand arm x thumb (thesis chapter 3, models/ar10/ar10.yaml)
+/* sdq_ar10_hand_arm_x_thumb_eval: AR10 hand: hand arm x thumb (thesis chapter 3, models/ar10/ar10.yaml)
  *   operations: 309 mul, 196 add, 18 trig, 0 sqrt, 0 other
  *   in  q [11]:
  *       -
@@ -694,28 +272,6 @@ void sdq_ar10_hand_arm_x_index_decref(void);
  *       -
  */
 int sdq_ar10_hand_arm_x_thumb_eval(const double q[11], double x_thumb_out[8]);
-int sdq_ar10_hand_arm_x_thumb(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_ar10_hand_arm_x_thumb_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_arm_x_thumb_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_ar10_hand_arm_x_thumb_n_in(void);
-int sdq_ar10_hand_arm_x_thumb_n_out(void);
-const char* sdq_ar10_hand_arm_x_thumb_name_in(int i);
-const char* sdq_ar10_hand_arm_x_thumb_name_out(int i);
-const int* sdq_ar10_hand_arm_x_thumb_sparsity_in(int i);
-const int* sdq_ar10_hand_arm_x_thumb_sparsity_out(int i);
-double sdq_ar10_hand_arm_x_thumb_default_in(int i);
-int sdq_ar10_hand_arm_x_thumb_checkout(void);
-void sdq_ar10_hand_arm_x_thumb_release(int mem);
-void sdq_ar10_hand_arm_x_thumb_incref(void);
-void sdq_ar10_hand_arm_x_thumb_decref(void);
-#define sdq_ar10_hand_arm_x_thumb_SZ_ARG 1
-#define sdq_ar10_hand_arm_x_thumb_SZ_RES 1
-#define sdq_ar10_hand_arm_x_thumb_SZ_IW 0
-#define sdq_ar10_hand_arm_x_thumb_SZ_W 58
-
-void sdq_ar10_casadi_version(int* major, int* minor, int* patch);
-int sdq_ar10_casadi_int_size(void);
-int sdq_ar10_casadi_real_size(void);
 
 #ifdef __cplusplus
 } /* extern "C" */

@@ -15,23 +15,48 @@
  * Matrices are stored column-major (as CasADi emits them): entry (i, j) of an
  * r-by-c matrix M is M[i + r*j]; a 6-by-n Jacobian is n consecutive 6-vectors.
  *
- * Two call styles per function FN:
- *  - sdq_baxter_dual_FN_eval(inputs..., outputs...): plain arrays; returns 0 on success,
+ * Per function FN (below): sdq_baxter_dual_FN_eval(inputs..., outputs...), plain arrays;
+ *    returns a sdq_baxter_dual_status: 0 (SDQ_BAXTER_DUAL_OK) on success,
  *    1 if an input holds NaN/Inf or is outside the function's input domain (listed
  *    below per function; outputs untouched), 2 if an output is not finite.
- *  - sdq_baxter_dual_FN(arg, res, iw, w, mem): CasADi calling convention; arg/res are arrays
- *    of sdq_baxter_dual_FN_SZ_ARG / _SZ_RES pointers, iw/w caller-owned work arrays of
- *    _SZ_IW ints / _SZ_W doubles (may be NULL when 0); returns 0.
+ *    (SDQ_BAXTER_DUAL_BAD_INPUT, SDQ_BAXTER_DUAL_NOT_FINITE).
  * No heap allocation, no writable global state: every function is reentrant.
+ * CasADi's calling convention of the same functions (FN(arg, res, iw, w, mem), work
+ * sizes, sparsity queries): sdq_baxter_dual_casadi.h.
  */
 #ifndef SDQ_BAXTER_DUAL_H
 #define SDQ_BAXTER_DUAL_H
+
+#include <math.h>   /* HUGE_VAL in the limits below */
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-/* sdq_baxter_dual_x_r: reference stick-tip pose x_r s_r, UDQ in the base frame (A.51, sec. 2.1)
+/* The model's joints, in q order, and their limits from the model: lower/upper [rad or m]
+ * (-HUGE_VAL / HUGE_VAL: no bound, a continuous joint), VMAX [rad/s or m/s] (HUGE_VAL: none).
+ * Brace initialisers of arrays of SDQ_BAXTER_DUAL_N, e.g.
+ *   static const char* const names[SDQ_BAXTER_DUAL_N] = SDQ_BAXTER_DUAL_JOINT_NAMES;
+ *   static const double lower[SDQ_BAXTER_DUAL_N] = SDQ_BAXTER_DUAL_LOWER; */
+#define SDQ_BAXTER_DUAL_N 14
+#define SDQ_BAXTER_DUAL_JOINT_NAMES {"right_s0", "right_s1", "right_e0", "right_e1", "right_w0", "right_w1", "right_w2", "left_s0", "left_s1", "left_e0", "left_e1", "left_w0", "left_w1", "left_w2"}
+#define SDQ_BAXTER_DUAL_LOWER {-1.70167993878, -2.147, -3.05417993878, -0.05, -3.059, -1.57079632679, -3.059, -1.70167993878, -2.147, -3.05417993878, -0.05, -3.059, -1.57079632679, -3.059}
+#define SDQ_BAXTER_DUAL_UPPER {1.70167993878, 1.047, 3.05417993878, 2.618, 3.059, 2.094, 3.059, 1.70167993878, 1.047, 3.05417993878, 2.618, 3.059, 2.094, 3.059}
+#define SDQ_BAXTER_DUAL_VMAX {1.5, 1.5, 1.5, 1.5, 4.0, 4.0, 4.0, 1.5, 1.5, 1.5, 1.5, 4.0, 4.0, 4.0}
+
+/* Status codes (the functions return int); the FN_eval functions return only 0-2, the cycle functions any. */
+#ifndef SDQ_BAXTER_DUAL_STATUS_ENUM
+#define SDQ_BAXTER_DUAL_STATUS_ENUM
+typedef enum {
+  SDQ_BAXTER_DUAL_OK = 0,   /* success */
+  SDQ_BAXTER_DUAL_BAD_INPUT = 1,   /* an input holds NaN/Inf or is outside the function's input domain (outputs untouched) */
+  SDQ_BAXTER_DUAL_NOT_FINITE = 2,   /* an output is not finite */
+  SDQ_BAXTER_DUAL_NOT_SOLVED = 3,   /* qp_osqp: OSQP did not solve */
+  SDQ_BAXTER_DUAL_LIMITS_INFEASIBLE = 4   /* no command satisfies the joint limits (q outside its range): hold */
+} sdq_baxter_dual_status;
+#endif
+
+/* sdq_baxter_dual_x_r_eval: reference stick-tip pose x_r s_r, UDQ in the base frame (A.51, sec. 2.1)
  *   operations: 177 mul, 120 add, 14 trig, 0 sqrt, 0 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
@@ -43,26 +68,8 @@ extern "C" {
  *       reference stick-tip pose x_r s_r, UDQ in the base frame (A.51, sec. 2.1)
  */
 int sdq_baxter_dual_x_r_eval(const double q[14], const double stick_r[8], const double stick_t[8], double x_r_out[8]);
-int sdq_baxter_dual_x_r(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_baxter_dual_x_r_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_x_r_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_x_r_n_in(void);
-int sdq_baxter_dual_x_r_n_out(void);
-const char* sdq_baxter_dual_x_r_name_in(int i);
-const char* sdq_baxter_dual_x_r_name_out(int i);
-const int* sdq_baxter_dual_x_r_sparsity_in(int i);
-const int* sdq_baxter_dual_x_r_sparsity_out(int i);
-double sdq_baxter_dual_x_r_default_in(int i);
-int sdq_baxter_dual_x_r_checkout(void);
-void sdq_baxter_dual_x_r_release(int mem);
-void sdq_baxter_dual_x_r_incref(void);
-void sdq_baxter_dual_x_r_decref(void);
-#define sdq_baxter_dual_x_r_SZ_ARG 3
-#define sdq_baxter_dual_x_r_SZ_RES 1
-#define sdq_baxter_dual_x_r_SZ_IW 0
-#define sdq_baxter_dual_x_r_SZ_W 56
 
-/* sdq_baxter_dual_x_t: tool stick-tip pose x_t s_t, UDQ in the base frame (A.51, sec. 2.1)
+/* sdq_baxter_dual_x_t_eval: tool stick-tip pose x_t s_t, UDQ in the base frame (A.51, sec. 2.1)
  *   operations: 177 mul, 120 add, 14 trig, 0 sqrt, 0 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
@@ -74,26 +81,8 @@ void sdq_baxter_dual_x_r_decref(void);
  *       tool stick-tip pose x_t s_t, UDQ in the base frame (A.51, sec. 2.1)
  */
 int sdq_baxter_dual_x_t_eval(const double q[14], const double stick_r[8], const double stick_t[8], double x_t_out[8]);
-int sdq_baxter_dual_x_t(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_baxter_dual_x_t_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_x_t_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_x_t_n_in(void);
-int sdq_baxter_dual_x_t_n_out(void);
-const char* sdq_baxter_dual_x_t_name_in(int i);
-const char* sdq_baxter_dual_x_t_name_out(int i);
-const int* sdq_baxter_dual_x_t_sparsity_in(int i);
-const int* sdq_baxter_dual_x_t_sparsity_out(int i);
-double sdq_baxter_dual_x_t_default_in(int i);
-int sdq_baxter_dual_x_t_checkout(void);
-void sdq_baxter_dual_x_t_release(int mem);
-void sdq_baxter_dual_x_t_incref(void);
-void sdq_baxter_dual_x_t_decref(void);
-#define sdq_baxter_dual_x_t_SZ_ARG 3
-#define sdq_baxter_dual_x_t_SZ_RES 1
-#define sdq_baxter_dual_x_t_SZ_IW 0
-#define sdq_baxter_dual_x_t_SZ_W 56
 
-/* sdq_baxter_dual_relative_pose: relative pose x_r* x_t of the tips, UDQ in the reference-tip frame (2.17)
+/* sdq_baxter_dual_relative_pose_eval: relative pose x_r* x_t of the tips, UDQ in the reference-tip frame (2.17)
  *   operations: 402 mul, 280 add, 28 trig, 0 sqrt, 0 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
@@ -105,26 +94,8 @@ void sdq_baxter_dual_x_t_decref(void);
  *       relative pose x_r* x_t of the tips, UDQ in the reference-tip frame (2.17)
  */
 int sdq_baxter_dual_relative_pose_eval(const double q[14], const double stick_r[8], const double stick_t[8], double relative_pose_out[8]);
-int sdq_baxter_dual_relative_pose(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_baxter_dual_relative_pose_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_relative_pose_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_relative_pose_n_in(void);
-int sdq_baxter_dual_relative_pose_n_out(void);
-const char* sdq_baxter_dual_relative_pose_name_in(int i);
-const char* sdq_baxter_dual_relative_pose_name_out(int i);
-const int* sdq_baxter_dual_relative_pose_sparsity_in(int i);
-const int* sdq_baxter_dual_relative_pose_sparsity_out(int i);
-double sdq_baxter_dual_relative_pose_default_in(int i);
-int sdq_baxter_dual_relative_pose_checkout(void);
-void sdq_baxter_dual_relative_pose_release(int mem);
-void sdq_baxter_dual_relative_pose_incref(void);
-void sdq_baxter_dual_relative_pose_decref(void);
-#define sdq_baxter_dual_relative_pose_SZ_ARG 3
-#define sdq_baxter_dual_relative_pose_SZ_RES 1
-#define sdq_baxter_dual_relative_pose_SZ_IW 0
-#define sdq_baxter_dual_relative_pose_SZ_W 106
 
-/* sdq_baxter_dual_absolute_pose: absolute pose, thesis convention: tip mid-point, q_r q_rel^(1/2) (2.23-2.27)
+/* sdq_baxter_dual_absolute_pose_eval: absolute pose, thesis convention: tip mid-point, q_r q_rel^(1/2) (2.23-2.27)
  *   operations: 469 mul, 319 add, 31 trig, 2 sqrt, 23 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
@@ -136,26 +107,8 @@ void sdq_baxter_dual_relative_pose_decref(void);
  *       absolute pose, thesis convention: tip mid-point, q_r q_rel^(1/2) (2.23-2.27)
  */
 int sdq_baxter_dual_absolute_pose_eval(const double q[14], const double stick_r[8], const double stick_t[8], double absolute_pose_out[8]);
-int sdq_baxter_dual_absolute_pose(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_baxter_dual_absolute_pose_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_absolute_pose_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_absolute_pose_n_in(void);
-int sdq_baxter_dual_absolute_pose_n_out(void);
-const char* sdq_baxter_dual_absolute_pose_name_in(int i);
-const char* sdq_baxter_dual_absolute_pose_name_out(int i);
-const int* sdq_baxter_dual_absolute_pose_sparsity_in(int i);
-const int* sdq_baxter_dual_absolute_pose_sparsity_out(int i);
-double sdq_baxter_dual_absolute_pose_default_in(int i);
-int sdq_baxter_dual_absolute_pose_checkout(void);
-void sdq_baxter_dual_absolute_pose_release(int mem);
-void sdq_baxter_dual_absolute_pose_incref(void);
-void sdq_baxter_dual_absolute_pose_decref(void);
-#define sdq_baxter_dual_absolute_pose_SZ_ARG 3
-#define sdq_baxter_dual_absolute_pose_SZ_RES 1
-#define sdq_baxter_dual_absolute_pose_SZ_IW 0
-#define sdq_baxter_dual_absolute_pose_SZ_W 111
 
-/* sdq_baxter_dual_absolute_pose_screw: absolute pose, screw mid-point x_r (x_r* x_t)^(1/2), screw logarithm (E9)
+/* sdq_baxter_dual_absolute_pose_screw_eval: absolute pose, screw mid-point x_r (x_r* x_t)^(1/2), screw logarithm (E9)
  *   operations: 546 mul, 369 add, 31 trig, 2 sqrt, 31 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
@@ -167,26 +120,8 @@ void sdq_baxter_dual_absolute_pose_decref(void);
  *       absolute pose, screw mid-point x_r (x_r* x_t)^(1/2), screw logarithm (E9)
  */
 int sdq_baxter_dual_absolute_pose_screw_eval(const double q[14], const double stick_r[8], const double stick_t[8], double absolute_pose_screw_out[8]);
-int sdq_baxter_dual_absolute_pose_screw(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_baxter_dual_absolute_pose_screw_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_absolute_pose_screw_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_absolute_pose_screw_n_in(void);
-int sdq_baxter_dual_absolute_pose_screw_n_out(void);
-const char* sdq_baxter_dual_absolute_pose_screw_name_in(int i);
-const char* sdq_baxter_dual_absolute_pose_screw_name_out(int i);
-const int* sdq_baxter_dual_absolute_pose_screw_sparsity_in(int i);
-const int* sdq_baxter_dual_absolute_pose_screw_sparsity_out(int i);
-double sdq_baxter_dual_absolute_pose_screw_default_in(int i);
-int sdq_baxter_dual_absolute_pose_screw_checkout(void);
-void sdq_baxter_dual_absolute_pose_screw_release(int mem);
-void sdq_baxter_dual_absolute_pose_screw_incref(void);
-void sdq_baxter_dual_absolute_pose_screw_decref(void);
-#define sdq_baxter_dual_absolute_pose_screw_SZ_ARG 3
-#define sdq_baxter_dual_absolute_pose_screw_SZ_RES 1
-#define sdq_baxter_dual_absolute_pose_screw_SZ_IW 0
-#define sdq_baxter_dual_absolute_pose_screw_SZ_W 132
 
-/* sdq_baxter_dual_relative_jacobian: relative Jacobian 6xn, twist [w; v_o] in the reference-tip frame (2.19-2.20)
+/* sdq_baxter_dual_relative_jacobian_eval: relative Jacobian 6xn, twist [w; v_o] in the reference-tip frame (2.19-2.20)
  *   operations: 684 mul, 487 add, 26 trig, 0 sqrt, 0 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
@@ -198,26 +133,8 @@ void sdq_baxter_dual_absolute_pose_screw_decref(void);
  *       relative Jacobian 6xn, twist [w; v_o] in the reference-tip frame (2.19-2.20)
  */
 int sdq_baxter_dual_relative_jacobian_eval(const double q[14], const double stick_r[8], const double stick_t[8], double relative_jacobian_out[84]);
-int sdq_baxter_dual_relative_jacobian(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_baxter_dual_relative_jacobian_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_relative_jacobian_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_relative_jacobian_n_in(void);
-int sdq_baxter_dual_relative_jacobian_n_out(void);
-const char* sdq_baxter_dual_relative_jacobian_name_in(int i);
-const char* sdq_baxter_dual_relative_jacobian_name_out(int i);
-const int* sdq_baxter_dual_relative_jacobian_sparsity_in(int i);
-const int* sdq_baxter_dual_relative_jacobian_sparsity_out(int i);
-double sdq_baxter_dual_relative_jacobian_default_in(int i);
-int sdq_baxter_dual_relative_jacobian_checkout(void);
-void sdq_baxter_dual_relative_jacobian_release(int mem);
-void sdq_baxter_dual_relative_jacobian_incref(void);
-void sdq_baxter_dual_relative_jacobian_decref(void);
-#define sdq_baxter_dual_relative_jacobian_SZ_ARG 3
-#define sdq_baxter_dual_relative_jacobian_SZ_RES 1
-#define sdq_baxter_dual_relative_jacobian_SZ_IW 0
-#define sdq_baxter_dual_relative_jacobian_SZ_W 94
 
-/* sdq_baxter_dual_absolute_jacobian: exact absolute Jacobian 6xn, derivative of (2.23-2.27), base frame (E6)
+/* sdq_baxter_dual_absolute_jacobian_eval: exact absolute Jacobian 6xn, derivative of (2.23-2.27), base frame (E6)
  *   operations: 776 mul, 538 add, 31 trig, 2 sqrt, 24 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
@@ -229,26 +146,8 @@ void sdq_baxter_dual_relative_jacobian_decref(void);
  *       exact absolute Jacobian 6xn, derivative of (2.23-2.27), base frame (E6)
  */
 int sdq_baxter_dual_absolute_jacobian_eval(const double q[14], const double stick_r[8], const double stick_t[8], double absolute_jacobian_out[84]);
-int sdq_baxter_dual_absolute_jacobian(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_baxter_dual_absolute_jacobian_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_absolute_jacobian_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_absolute_jacobian_n_in(void);
-int sdq_baxter_dual_absolute_jacobian_n_out(void);
-const char* sdq_baxter_dual_absolute_jacobian_name_in(int i);
-const char* sdq_baxter_dual_absolute_jacobian_name_out(int i);
-const int* sdq_baxter_dual_absolute_jacobian_sparsity_in(int i);
-const int* sdq_baxter_dual_absolute_jacobian_sparsity_out(int i);
-double sdq_baxter_dual_absolute_jacobian_default_in(int i);
-int sdq_baxter_dual_absolute_jacobian_checkout(void);
-void sdq_baxter_dual_absolute_jacobian_release(int mem);
-void sdq_baxter_dual_absolute_jacobian_incref(void);
-void sdq_baxter_dual_absolute_jacobian_decref(void);
-#define sdq_baxter_dual_absolute_jacobian_SZ_ARG 3
-#define sdq_baxter_dual_absolute_jacobian_SZ_RES 1
-#define sdq_baxter_dual_absolute_jacobian_SZ_IW 0
-#define sdq_baxter_dual_absolute_jacobian_SZ_W 122
 
-/* sdq_baxter_dual_absolute_jacobian_as_printed: absolute Jacobian 6xn as printed (mean angular velocity), base frame (2.33)
+/* sdq_baxter_dual_absolute_jacobian_as_printed_eval: absolute Jacobian 6xn as printed (mean angular velocity), base frame (2.33)
  *   operations: 575 mul, 374 add, 28 trig, 0 sqrt, 0 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
@@ -260,26 +159,8 @@ void sdq_baxter_dual_absolute_jacobian_decref(void);
  *       absolute Jacobian 6xn as printed (mean angular velocity), base frame (2.33)
  */
 int sdq_baxter_dual_absolute_jacobian_as_printed_eval(const double q[14], const double stick_r[8], const double stick_t[8], double absolute_jacobian_as_printed_out[84]);
-int sdq_baxter_dual_absolute_jacobian_as_printed(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_baxter_dual_absolute_jacobian_as_printed_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_absolute_jacobian_as_printed_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_absolute_jacobian_as_printed_n_in(void);
-int sdq_baxter_dual_absolute_jacobian_as_printed_n_out(void);
-const char* sdq_baxter_dual_absolute_jacobian_as_printed_name_in(int i);
-const char* sdq_baxter_dual_absolute_jacobian_as_printed_name_out(int i);
-const int* sdq_baxter_dual_absolute_jacobian_as_printed_sparsity_in(int i);
-const int* sdq_baxter_dual_absolute_jacobian_as_printed_sparsity_out(int i);
-double sdq_baxter_dual_absolute_jacobian_as_printed_default_in(int i);
-int sdq_baxter_dual_absolute_jacobian_as_printed_checkout(void);
-void sdq_baxter_dual_absolute_jacobian_as_printed_release(int mem);
-void sdq_baxter_dual_absolute_jacobian_as_printed_incref(void);
-void sdq_baxter_dual_absolute_jacobian_as_printed_decref(void);
-#define sdq_baxter_dual_absolute_jacobian_as_printed_SZ_ARG 3
-#define sdq_baxter_dual_absolute_jacobian_as_printed_SZ_RES 1
-#define sdq_baxter_dual_absolute_jacobian_as_printed_SZ_IW 0
-#define sdq_baxter_dual_absolute_jacobian_as_printed_SZ_W 115
 
-/* sdq_baxter_dual_conventional_relative_jacobian: conventional relative Jacobian 6xn [-J_r J_t], [w; v_tip], base (2.35)
+/* sdq_baxter_dual_conventional_relative_jacobian_eval: conventional relative Jacobian 6xn [-J_r J_t], [w; v_tip], base (2.35)
  *   operations: 568 mul, 395 add, 28 trig, 0 sqrt, 0 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
@@ -291,26 +172,8 @@ void sdq_baxter_dual_absolute_jacobian_as_printed_decref(void);
  *       conventional relative Jacobian 6xn [-J_r J_t], [w; v_tip], base (2.35)
  */
 int sdq_baxter_dual_conventional_relative_jacobian_eval(const double q[14], const double stick_r[8], const double stick_t[8], double conventional_relative_jacobian_out[84]);
-int sdq_baxter_dual_conventional_relative_jacobian(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_baxter_dual_conventional_relative_jacobian_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_conventional_relative_jacobian_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_conventional_relative_jacobian_n_in(void);
-int sdq_baxter_dual_conventional_relative_jacobian_n_out(void);
-const char* sdq_baxter_dual_conventional_relative_jacobian_name_in(int i);
-const char* sdq_baxter_dual_conventional_relative_jacobian_name_out(int i);
-const int* sdq_baxter_dual_conventional_relative_jacobian_sparsity_in(int i);
-const int* sdq_baxter_dual_conventional_relative_jacobian_sparsity_out(int i);
-double sdq_baxter_dual_conventional_relative_jacobian_default_in(int i);
-int sdq_baxter_dual_conventional_relative_jacobian_checkout(void);
-void sdq_baxter_dual_conventional_relative_jacobian_release(int mem);
-void sdq_baxter_dual_conventional_relative_jacobian_incref(void);
-void sdq_baxter_dual_conventional_relative_jacobian_decref(void);
-#define sdq_baxter_dual_conventional_relative_jacobian_SZ_ARG 3
-#define sdq_baxter_dual_conventional_relative_jacobian_SZ_RES 1
-#define sdq_baxter_dual_conventional_relative_jacobian_SZ_IW 0
-#define sdq_baxter_dual_conventional_relative_jacobian_SZ_W 80
 
-/* sdq_baxter_dual_conventional_absolute_jacobian: conventional absolute Jacobian 6xn 1/2 [J_r J_t], [w; v_tip], base (2.34)
+/* sdq_baxter_dual_conventional_absolute_jacobian_eval: conventional absolute Jacobian 6xn 1/2 [J_r J_t], [w; v_tip], base (2.34)
  *   operations: 638 mul, 364 add, 28 trig, 0 sqrt, 0 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
@@ -322,26 +185,8 @@ void sdq_baxter_dual_conventional_relative_jacobian_decref(void);
  *       conventional absolute Jacobian 6xn 1/2 [J_r J_t], [w; v_tip], base (2.34)
  */
 int sdq_baxter_dual_conventional_absolute_jacobian_eval(const double q[14], const double stick_r[8], const double stick_t[8], double conventional_absolute_jacobian_out[84]);
-int sdq_baxter_dual_conventional_absolute_jacobian(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_baxter_dual_conventional_absolute_jacobian_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_conventional_absolute_jacobian_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_conventional_absolute_jacobian_n_in(void);
-int sdq_baxter_dual_conventional_absolute_jacobian_n_out(void);
-const char* sdq_baxter_dual_conventional_absolute_jacobian_name_in(int i);
-const char* sdq_baxter_dual_conventional_absolute_jacobian_name_out(int i);
-const int* sdq_baxter_dual_conventional_absolute_jacobian_sparsity_in(int i);
-const int* sdq_baxter_dual_conventional_absolute_jacobian_sparsity_out(int i);
-double sdq_baxter_dual_conventional_absolute_jacobian_default_in(int i);
-int sdq_baxter_dual_conventional_absolute_jacobian_checkout(void);
-void sdq_baxter_dual_conventional_absolute_jacobian_release(int mem);
-void sdq_baxter_dual_conventional_absolute_jacobian_incref(void);
-void sdq_baxter_dual_conventional_absolute_jacobian_decref(void);
-#define sdq_baxter_dual_conventional_absolute_jacobian_SZ_ARG 3
-#define sdq_baxter_dual_conventional_absolute_jacobian_SZ_RES 1
-#define sdq_baxter_dual_conventional_absolute_jacobian_SZ_IW 0
-#define sdq_baxter_dual_conventional_absolute_jacobian_SZ_W 81
 
-/* sdq_baxter_dual_cts_step_dq: whole DQ CTS control step: exact absolute Jacobian (E6), (2.20), screw law (A.73)
+/* sdq_baxter_dual_cts_step_dq_eval: whole DQ CTS control step: exact absolute Jacobian (E6), (2.20), screw law (A.73)
  *   operations: 1377 mul, 1062 add, 33 trig, 4 sqrt, 94 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
@@ -365,26 +210,8 @@ void sdq_baxter_dual_conventional_absolute_jacobian_decref(void);
  *       current relative pose (2.17)
  */
 int sdq_baxter_dual_cts_step_dq_eval(const double q[14], const double stick_r[8], const double stick_t[8], const double x_abs_d[8], const double x_rel_d[8], const double gains[4], double J_out[168], double xi_out[12], double x_abs_out[8], double x_rel_out[8]);
-int sdq_baxter_dual_cts_step_dq(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_baxter_dual_cts_step_dq_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_cts_step_dq_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_cts_step_dq_n_in(void);
-int sdq_baxter_dual_cts_step_dq_n_out(void);
-const char* sdq_baxter_dual_cts_step_dq_name_in(int i);
-const char* sdq_baxter_dual_cts_step_dq_name_out(int i);
-const int* sdq_baxter_dual_cts_step_dq_sparsity_in(int i);
-const int* sdq_baxter_dual_cts_step_dq_sparsity_out(int i);
-double sdq_baxter_dual_cts_step_dq_default_in(int i);
-int sdq_baxter_dual_cts_step_dq_checkout(void);
-void sdq_baxter_dual_cts_step_dq_release(int mem);
-void sdq_baxter_dual_cts_step_dq_incref(void);
-void sdq_baxter_dual_cts_step_dq_decref(void);
-#define sdq_baxter_dual_cts_step_dq_SZ_ARG 6
-#define sdq_baxter_dual_cts_step_dq_SZ_RES 4
-#define sdq_baxter_dual_cts_step_dq_SZ_IW 0
-#define sdq_baxter_dual_cts_step_dq_SZ_W 157
 
-/* sdq_baxter_dual_cts_step_dq_as_printed: whole DQ CTS control step as printed: (2.33), (2.20), screw law (A.73)
+/* sdq_baxter_dual_cts_step_dq_as_printed_eval: whole DQ CTS control step as printed: (2.33), (2.20), screw law (A.73)
  *   operations: 1239 mul, 937 add, 33 trig, 4 sqrt, 93 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
@@ -408,26 +235,8 @@ void sdq_baxter_dual_cts_step_dq_decref(void);
  *       current relative pose (2.17)
  */
 int sdq_baxter_dual_cts_step_dq_as_printed_eval(const double q[14], const double stick_r[8], const double stick_t[8], const double x_abs_d[8], const double x_rel_d[8], const double gains[4], double J_out[168], double xi_out[12], double x_abs_out[8], double x_rel_out[8]);
-int sdq_baxter_dual_cts_step_dq_as_printed(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_baxter_dual_cts_step_dq_as_printed_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_cts_step_dq_as_printed_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_cts_step_dq_as_printed_n_in(void);
-int sdq_baxter_dual_cts_step_dq_as_printed_n_out(void);
-const char* sdq_baxter_dual_cts_step_dq_as_printed_name_in(int i);
-const char* sdq_baxter_dual_cts_step_dq_as_printed_name_out(int i);
-const int* sdq_baxter_dual_cts_step_dq_as_printed_sparsity_in(int i);
-const int* sdq_baxter_dual_cts_step_dq_as_printed_sparsity_out(int i);
-double sdq_baxter_dual_cts_step_dq_as_printed_default_in(int i);
-int sdq_baxter_dual_cts_step_dq_as_printed_checkout(void);
-void sdq_baxter_dual_cts_step_dq_as_printed_release(int mem);
-void sdq_baxter_dual_cts_step_dq_as_printed_incref(void);
-void sdq_baxter_dual_cts_step_dq_as_printed_decref(void);
-#define sdq_baxter_dual_cts_step_dq_as_printed_SZ_ARG 6
-#define sdq_baxter_dual_cts_step_dq_as_printed_SZ_RES 4
-#define sdq_baxter_dual_cts_step_dq_as_printed_SZ_IW 0
-#define sdq_baxter_dual_cts_step_dq_as_printed_SZ_W 136
 
-/* sdq_baxter_dual_cts_step_conventional: conventional CTS step: (2.34), (2.35), law (2.36), E11 frame change
+/* sdq_baxter_dual_cts_step_conventional_eval: conventional CTS step: (2.34), (2.35), law (2.36), E11 frame change
  *   operations: 925 mul, 618 add, 33 trig, 4 sqrt, 65 other
  *   in  q [14]:
  *       joint positions [q_ref (7); q_tool (7)], rad or m
@@ -451,26 +260,8 @@ void sdq_baxter_dual_cts_step_dq_as_printed_decref(void);
  *       current relative pose (2.17)
  */
 int sdq_baxter_dual_cts_step_conventional_eval(const double q[14], const double stick_r[8], const double stick_t[8], const double x_abs_d[8], const double x_rel_d[8], const double gains[4], double J_out[168], double xi_out[12], double x_abs_out[8], double x_rel_out[8]);
-int sdq_baxter_dual_cts_step_conventional(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_baxter_dual_cts_step_conventional_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_cts_step_conventional_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_cts_step_conventional_n_in(void);
-int sdq_baxter_dual_cts_step_conventional_n_out(void);
-const char* sdq_baxter_dual_cts_step_conventional_name_in(int i);
-const char* sdq_baxter_dual_cts_step_conventional_name_out(int i);
-const int* sdq_baxter_dual_cts_step_conventional_sparsity_in(int i);
-const int* sdq_baxter_dual_cts_step_conventional_sparsity_out(int i);
-double sdq_baxter_dual_cts_step_conventional_default_in(int i);
-int sdq_baxter_dual_cts_step_conventional_checkout(void);
-void sdq_baxter_dual_cts_step_conventional_release(int mem);
-void sdq_baxter_dual_cts_step_conventional_incref(void);
-void sdq_baxter_dual_cts_step_conventional_decref(void);
-#define sdq_baxter_dual_cts_step_conventional_SZ_ARG 6
-#define sdq_baxter_dual_cts_step_conventional_SZ_RES 4
-#define sdq_baxter_dual_cts_step_conventional_SZ_IW 0
-#define sdq_baxter_dual_cts_step_conventional_SZ_W 84
 
-/* sdq_baxter_dual_setpoint_linear: screw-task set-point, linear (2.38) profile: pose, twist, twist rate
+/* sdq_baxter_dual_setpoint_linear_eval: screw-task set-point, linear (2.38) profile: pose, twist, twist rate
  *   operations: 126 mul, 87 add, 2 trig, 0 sqrt, 16 other
  *   input domain (else status 1): line must be a unit Pluecker line [l; m]: |l|^2 within 1e-06
  *   of 1 and |l.m| <= 1e-06 max(1, |m|) (A.17)
@@ -500,26 +291,8 @@ void sdq_baxter_dual_cts_step_conventional_decref(void);
  *       desired twist derivative (fixed axis)
  */
 int sdq_baxter_dual_setpoint_linear_eval(const double line[6], const double frame[8], const double x0[8], const double theta_f[1], const double d_f[1], const double t[1], const double t_f[1], double x_d_out[8], double twist_d_out[6], double twist_rate_d_out[6]);
-int sdq_baxter_dual_setpoint_linear(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_baxter_dual_setpoint_linear_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_setpoint_linear_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_setpoint_linear_n_in(void);
-int sdq_baxter_dual_setpoint_linear_n_out(void);
-const char* sdq_baxter_dual_setpoint_linear_name_in(int i);
-const char* sdq_baxter_dual_setpoint_linear_name_out(int i);
-const int* sdq_baxter_dual_setpoint_linear_sparsity_in(int i);
-const int* sdq_baxter_dual_setpoint_linear_sparsity_out(int i);
-double sdq_baxter_dual_setpoint_linear_default_in(int i);
-int sdq_baxter_dual_setpoint_linear_checkout(void);
-void sdq_baxter_dual_setpoint_linear_release(int mem);
-void sdq_baxter_dual_setpoint_linear_incref(void);
-void sdq_baxter_dual_setpoint_linear_decref(void);
-#define sdq_baxter_dual_setpoint_linear_SZ_ARG 7
-#define sdq_baxter_dual_setpoint_linear_SZ_RES 3
-#define sdq_baxter_dual_setpoint_linear_SZ_IW 0
-#define sdq_baxter_dual_setpoint_linear_SZ_W 50
 
-/* sdq_baxter_dual_setpoint_cubic: screw-task set-point, cubic (4.42-4.43) profile: pose, twist, twist rate
+/* sdq_baxter_dual_setpoint_cubic_eval: screw-task set-point, cubic (4.42-4.43) profile: pose, twist, twist rate
  *   operations: 156 mul, 96 add, 2 trig, 0 sqrt, 28 other
  *   input domain (else status 1): line must be a unit Pluecker line [l; m]: |l|^2 within 1e-06
  *   of 1 and |l.m| <= 1e-06 max(1, |m|) (A.17)
@@ -549,26 +322,8 @@ void sdq_baxter_dual_setpoint_linear_decref(void);
  *       desired twist derivative (fixed axis)
  */
 int sdq_baxter_dual_setpoint_cubic_eval(const double line[6], const double frame[8], const double x0[8], const double theta_f[1], const double d_f[1], const double t[1], const double t_f[1], double x_d_out[8], double twist_d_out[6], double twist_rate_d_out[6]);
-int sdq_baxter_dual_setpoint_cubic(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_baxter_dual_setpoint_cubic_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_setpoint_cubic_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_setpoint_cubic_n_in(void);
-int sdq_baxter_dual_setpoint_cubic_n_out(void);
-const char* sdq_baxter_dual_setpoint_cubic_name_in(int i);
-const char* sdq_baxter_dual_setpoint_cubic_name_out(int i);
-const int* sdq_baxter_dual_setpoint_cubic_sparsity_in(int i);
-const int* sdq_baxter_dual_setpoint_cubic_sparsity_out(int i);
-double sdq_baxter_dual_setpoint_cubic_default_in(int i);
-int sdq_baxter_dual_setpoint_cubic_checkout(void);
-void sdq_baxter_dual_setpoint_cubic_release(int mem);
-void sdq_baxter_dual_setpoint_cubic_incref(void);
-void sdq_baxter_dual_setpoint_cubic_decref(void);
-#define sdq_baxter_dual_setpoint_cubic_SZ_ARG 7
-#define sdq_baxter_dual_setpoint_cubic_SZ_RES 3
-#define sdq_baxter_dual_setpoint_cubic_SZ_IW 0
-#define sdq_baxter_dual_setpoint_cubic_SZ_W 53
 
-/* sdq_baxter_dual_vm_planner_r: chapter-5 planner, Algorithm 1 lines 7-13 (E5 corrected) with Algorithms 3-4, for a VM of joints revolute: set-point and virtual sticks of one cycle
+/* sdq_baxter_dual_vm_planner_r_eval: chapter-5 planner, Algorithm 1 lines 7-13 (E5 corrected) with Algorithms 3-4, for a VM of joints revolute: set-point and virtual sticks of one cycle
  *   operations: 215 mul, 155 add, 6 trig, 0 sqrt, 2 other
  *   input domain (else status 1): screws must be a unit Pluecker line [l; m]: |l|^2 within 1e-06
  *   of 1 and |l.m| <= 1e-06 max(1, |m|) (A.17)
@@ -613,26 +368,8 @@ void sdq_baxter_dual_setpoint_cubic_decref(void);
  *       absolute frame rx_abs^now (line 10)
  */
 int sdq_baxter_dual_vm_planner_r_eval(const double screws[6], const double q_total[1], const double abs_weights[1], const double x_vm_init[8], const double x_abs_ref_init[8], const double x_abs_init[8], const double abs_line[6], const double theta_total[1], const double d_total[1], const double fraction[1], double x_abs_d_out[8], double stick_r_out[8], double stick_t_out[8], double x_vm_out[8], double x_abs_ref_out[8]);
-int sdq_baxter_dual_vm_planner_r(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_baxter_dual_vm_planner_r_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_vm_planner_r_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_vm_planner_r_n_in(void);
-int sdq_baxter_dual_vm_planner_r_n_out(void);
-const char* sdq_baxter_dual_vm_planner_r_name_in(int i);
-const char* sdq_baxter_dual_vm_planner_r_name_out(int i);
-const int* sdq_baxter_dual_vm_planner_r_sparsity_in(int i);
-const int* sdq_baxter_dual_vm_planner_r_sparsity_out(int i);
-double sdq_baxter_dual_vm_planner_r_default_in(int i);
-int sdq_baxter_dual_vm_planner_r_checkout(void);
-void sdq_baxter_dual_vm_planner_r_release(int mem);
-void sdq_baxter_dual_vm_planner_r_incref(void);
-void sdq_baxter_dual_vm_planner_r_decref(void);
-#define sdq_baxter_dual_vm_planner_r_SZ_ARG 10
-#define sdq_baxter_dual_vm_planner_r_SZ_RES 5
-#define sdq_baxter_dual_vm_planner_r_SZ_IW 0
-#define sdq_baxter_dual_vm_planner_r_SZ_W 35
 
-/* sdq_baxter_dual_vm_planner_rr: chapter-5 planner, Algorithm 1 lines 7-13 (E5 corrected) with Algorithms 3-4, for a VM of joints revolute-revolute: set-point and virtual sticks of one cycle
+/* sdq_baxter_dual_vm_planner_rr_eval: chapter-5 planner, Algorithm 1 lines 7-13 (E5 corrected) with Algorithms 3-4, for a VM of joints revolute-revolute: set-point and virtual sticks of one cycle
  *   operations: 319 mul, 227 add, 10 trig, 0 sqrt, 2 other
  *   input domain (else status 1): screws must be a unit Pluecker line [l; m]: |l|^2 within 1e-06
  *   of 1 and |l.m| <= 1e-06 max(1, |m|) (A.17)
@@ -679,26 +416,8 @@ void sdq_baxter_dual_vm_planner_r_decref(void);
  *       absolute frame rx_abs^now (line 10)
  */
 int sdq_baxter_dual_vm_planner_rr_eval(const double screws[12], const double q_total[2], const double abs_weights[2], const double x_vm_init[8], const double x_abs_ref_init[8], const double x_abs_init[8], const double abs_line[6], const double theta_total[1], const double d_total[1], const double fraction[1], double x_abs_d_out[8], double stick_r_out[8], double stick_t_out[8], double x_vm_out[8], double x_abs_ref_out[8]);
-int sdq_baxter_dual_vm_planner_rr(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_baxter_dual_vm_planner_rr_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_vm_planner_rr_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_vm_planner_rr_n_in(void);
-int sdq_baxter_dual_vm_planner_rr_n_out(void);
-const char* sdq_baxter_dual_vm_planner_rr_name_in(int i);
-const char* sdq_baxter_dual_vm_planner_rr_name_out(int i);
-const int* sdq_baxter_dual_vm_planner_rr_sparsity_in(int i);
-const int* sdq_baxter_dual_vm_planner_rr_sparsity_out(int i);
-double sdq_baxter_dual_vm_planner_rr_default_in(int i);
-int sdq_baxter_dual_vm_planner_rr_checkout(void);
-void sdq_baxter_dual_vm_planner_rr_release(int mem);
-void sdq_baxter_dual_vm_planner_rr_incref(void);
-void sdq_baxter_dual_vm_planner_rr_decref(void);
-#define sdq_baxter_dual_vm_planner_rr_SZ_ARG 10
-#define sdq_baxter_dual_vm_planner_rr_SZ_RES 5
-#define sdq_baxter_dual_vm_planner_rr_SZ_IW 0
-#define sdq_baxter_dual_vm_planner_rr_SZ_W 52
 
-/* sdq_baxter_dual_vm_planner_p: chapter-5 planner, Algorithm 1 lines 7-13 (E5 corrected) with Algorithms 3-4, for a VM of joints prismatic: set-point and virtual sticks of one cycle
+/* sdq_baxter_dual_vm_planner_p_eval: chapter-5 planner, Algorithm 1 lines 7-13 (E5 corrected) with Algorithms 3-4, for a VM of joints prismatic: set-point and virtual sticks of one cycle
  *   operations: 145 mul, 107 add, 2 trig, 0 sqrt, 2 other
  *   input domain (else status 1): screws must be a unit Pluecker line [l; m]: |l|^2 within 1e-06
  *   of 1 and |l.m| <= 1e-06 max(1, |m|) (A.17)
@@ -743,26 +462,8 @@ void sdq_baxter_dual_vm_planner_rr_decref(void);
  *       absolute frame rx_abs^now (line 10)
  */
 int sdq_baxter_dual_vm_planner_p_eval(const double screws[6], const double q_total[1], const double abs_weights[1], const double x_vm_init[8], const double x_abs_ref_init[8], const double x_abs_init[8], const double abs_line[6], const double theta_total[1], const double d_total[1], const double fraction[1], double x_abs_d_out[8], double stick_r_out[8], double stick_t_out[8], double x_vm_out[8], double x_abs_ref_out[8]);
-int sdq_baxter_dual_vm_planner_p(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_baxter_dual_vm_planner_p_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_vm_planner_p_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_vm_planner_p_n_in(void);
-int sdq_baxter_dual_vm_planner_p_n_out(void);
-const char* sdq_baxter_dual_vm_planner_p_name_in(int i);
-const char* sdq_baxter_dual_vm_planner_p_name_out(int i);
-const int* sdq_baxter_dual_vm_planner_p_sparsity_in(int i);
-const int* sdq_baxter_dual_vm_planner_p_sparsity_out(int i);
-double sdq_baxter_dual_vm_planner_p_default_in(int i);
-int sdq_baxter_dual_vm_planner_p_checkout(void);
-void sdq_baxter_dual_vm_planner_p_release(int mem);
-void sdq_baxter_dual_vm_planner_p_incref(void);
-void sdq_baxter_dual_vm_planner_p_decref(void);
-#define sdq_baxter_dual_vm_planner_p_SZ_ARG 10
-#define sdq_baxter_dual_vm_planner_p_SZ_RES 5
-#define sdq_baxter_dual_vm_planner_p_SZ_IW 0
-#define sdq_baxter_dual_vm_planner_p_SZ_W 24
 
-/* sdq_baxter_dual_vm_planner_rp: chapter-5 planner, Algorithm 1 lines 7-13 (E5 corrected) with Algorithms 3-4, for a VM of joints revolute-prismatic: set-point and virtual sticks of one cycle
+/* sdq_baxter_dual_vm_planner_rp_eval: chapter-5 planner, Algorithm 1 lines 7-13 (E5 corrected) with Algorithms 3-4, for a VM of joints revolute-prismatic: set-point and virtual sticks of one cycle
  *   operations: 257 mul, 185 add, 6 trig, 0 sqrt, 2 other
  *   input domain (else status 1): screws must be a unit Pluecker line [l; m]: |l|^2 within 1e-06
  *   of 1 and |l.m| <= 1e-06 max(1, |m|) (A.17)
@@ -809,26 +510,8 @@ void sdq_baxter_dual_vm_planner_p_decref(void);
  *       absolute frame rx_abs^now (line 10)
  */
 int sdq_baxter_dual_vm_planner_rp_eval(const double screws[12], const double q_total[2], const double abs_weights[2], const double x_vm_init[8], const double x_abs_ref_init[8], const double x_abs_init[8], const double abs_line[6], const double theta_total[1], const double d_total[1], const double fraction[1], double x_abs_d_out[8], double stick_r_out[8], double stick_t_out[8], double x_vm_out[8], double x_abs_ref_out[8]);
-int sdq_baxter_dual_vm_planner_rp(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_baxter_dual_vm_planner_rp_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_vm_planner_rp_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_vm_planner_rp_n_in(void);
-int sdq_baxter_dual_vm_planner_rp_n_out(void);
-const char* sdq_baxter_dual_vm_planner_rp_name_in(int i);
-const char* sdq_baxter_dual_vm_planner_rp_name_out(int i);
-const int* sdq_baxter_dual_vm_planner_rp_sparsity_in(int i);
-const int* sdq_baxter_dual_vm_planner_rp_sparsity_out(int i);
-double sdq_baxter_dual_vm_planner_rp_default_in(int i);
-int sdq_baxter_dual_vm_planner_rp_checkout(void);
-void sdq_baxter_dual_vm_planner_rp_release(int mem);
-void sdq_baxter_dual_vm_planner_rp_incref(void);
-void sdq_baxter_dual_vm_planner_rp_decref(void);
-#define sdq_baxter_dual_vm_planner_rp_SZ_ARG 10
-#define sdq_baxter_dual_vm_planner_rp_SZ_RES 5
-#define sdq_baxter_dual_vm_planner_rp_SZ_IW 0
-#define sdq_baxter_dual_vm_planner_rp_SZ_W 39
 
-/* sdq_baxter_dual_vm_planner_ppr: chapter-5 planner, Algorithm 1 lines 7-13 (E5 corrected) with Algorithms 3-4, for a VM of joints prismatic-prismatic-revolute: set-point and virtual sticks of one cycle
+/* sdq_baxter_dual_vm_planner_ppr_eval: chapter-5 planner, Algorithm 1 lines 7-13 (E5 corrected) with Algorithms 3-4, for a VM of joints prismatic-prismatic-revolute: set-point and virtual sticks of one cycle
  *   operations: 267 mul, 191 add, 6 trig, 0 sqrt, 2 other
  *   input domain (else status 1): screws must be a unit Pluecker line [l; m]: |l|^2 within 1e-06
  *   of 1 and |l.m| <= 1e-06 max(1, |m|) (A.17)
@@ -877,28 +560,6 @@ void sdq_baxter_dual_vm_planner_rp_decref(void);
  *       absolute frame rx_abs^now (line 10)
  */
 int sdq_baxter_dual_vm_planner_ppr_eval(const double screws[18], const double q_total[3], const double abs_weights[3], const double x_vm_init[8], const double x_abs_ref_init[8], const double x_abs_init[8], const double abs_line[6], const double theta_total[1], const double d_total[1], const double fraction[1], double x_abs_d_out[8], double stick_r_out[8], double stick_t_out[8], double x_vm_out[8], double x_abs_ref_out[8]);
-int sdq_baxter_dual_vm_planner_ppr(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_baxter_dual_vm_planner_ppr_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_vm_planner_ppr_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_baxter_dual_vm_planner_ppr_n_in(void);
-int sdq_baxter_dual_vm_planner_ppr_n_out(void);
-const char* sdq_baxter_dual_vm_planner_ppr_name_in(int i);
-const char* sdq_baxter_dual_vm_planner_ppr_name_out(int i);
-const int* sdq_baxter_dual_vm_planner_ppr_sparsity_in(int i);
-const int* sdq_baxter_dual_vm_planner_ppr_sparsity_out(int i);
-double sdq_baxter_dual_vm_planner_ppr_default_in(int i);
-int sdq_baxter_dual_vm_planner_ppr_checkout(void);
-void sdq_baxter_dual_vm_planner_ppr_release(int mem);
-void sdq_baxter_dual_vm_planner_ppr_incref(void);
-void sdq_baxter_dual_vm_planner_ppr_decref(void);
-#define sdq_baxter_dual_vm_planner_ppr_SZ_ARG 10
-#define sdq_baxter_dual_vm_planner_ppr_SZ_RES 5
-#define sdq_baxter_dual_vm_planner_ppr_SZ_IW 0
-#define sdq_baxter_dual_vm_planner_ppr_SZ_W 44
-
-void sdq_baxter_dual_casadi_version(int* major, int* minor, int* patch);
-int sdq_baxter_dual_casadi_int_size(void);
-int sdq_baxter_dual_casadi_real_size(void);
 
 #ifdef __cplusplus
 } /* extern "C" */

@@ -57,12 +57,7 @@ extern "C" {
 #define SDQ_BAXTER_DUAL_CTS_DATA_BYTES 19992
 #define SDQ_BAXTER_DUAL_CYCLE_READY 0x53445131u   /* data->ready after a successful init */
 
-/* The model's joints (q order) and limits: lower/upper [rad or m] (+-HUGE_VAL: no bound, a
- * continuous joint), vmax [rad/s or m/s] -- initialisers of arrays of 14. */
-#define SDQ_BAXTER_DUAL_JOINT_NAMES {"right_s0", "right_s1", "right_e0", "right_e1", "right_w0", "right_w1", "right_w2", "left_s0", "left_s1", "left_e0", "left_e1", "left_w0", "left_w1", "left_w2"}
-#define SDQ_BAXTER_DUAL_LOWER {-1.70167993878, -2.147, -3.05417993878, -0.05, -3.059, -1.57079632679, -3.059, -1.70167993878, -2.147, -3.05417993878, -0.05, -3.059, -1.57079632679, -3.059}
-#define SDQ_BAXTER_DUAL_UPPER {1.70167993878, 1.047, 3.05417993878, 2.618, 3.059, 2.094, 3.059, 1.70167993878, 1.047, 3.05417993878, 2.618, 3.059, 2.094, 3.059}
-#define SDQ_BAXTER_DUAL_VMAX {1.5, 1.5, 1.5, 1.5, 4.0, 4.0, 4.0, 1.5, 1.5, 1.5, 1.5, 4.0, 4.0, 4.0}
+/* The joint names and limits (N, JOINT_NAMES, LOWER, UPPER, VMAX): sdq_baxter_dual.h. */
 
 /* controller laws (config.law; sdq_baxter_dual_cts_cycle dispatches on it) */
 typedef enum {

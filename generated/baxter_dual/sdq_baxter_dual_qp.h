@@ -74,6 +74,8 @@ extern "C" {
 #define SDQ_BAXTER_DUAL_QP_ACTIVE_TOL 1e-09             /* a bound counts as active within this */
 
 /* Status codes of the QP and cycle functions of this library (they return int). */
+#ifndef SDQ_BAXTER_DUAL_STATUS_ENUM
+#define SDQ_BAXTER_DUAL_STATUS_ENUM
 typedef enum {
   SDQ_BAXTER_DUAL_OK = 0,   /* done (a flagged fallback included) */
   SDQ_BAXTER_DUAL_BAD_INPUT = 1,   /* NULL, NaN/Inf or out-of-range input, or a block not initialised */
@@ -81,6 +83,7 @@ typedef enum {
   SDQ_BAXTER_DUAL_NOT_SOLVED = 3,   /* qp_osqp: OSQP did not solve */
   SDQ_BAXTER_DUAL_LIMITS_INFEASIBLE = 4   /* no command satisfies the joint limits (q outside its range): hold */
 } sdq_baxter_dual_status;
+#endif
 
 /* Opaque solver state (double-aligned); initialise with sdq_baxter_dual_qp_init. */
 typedef struct {

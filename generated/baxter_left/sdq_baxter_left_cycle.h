@@ -30,6 +30,8 @@ extern "C" {
 #endif
 
 /* Status codes of the cycle functions (they return int). */
+#ifndef SDQ_BAXTER_LEFT_STATUS_ENUM
+#define SDQ_BAXTER_LEFT_STATUS_ENUM
 typedef enum {
   SDQ_BAXTER_LEFT_OK = 0,   /* done (a flagged fallback included) */
   SDQ_BAXTER_LEFT_BAD_INPUT = 1,   /* NULL, NaN/Inf or out-of-range input, or a block not initialised */
@@ -37,6 +39,7 @@ typedef enum {
   SDQ_BAXTER_LEFT_NOT_SOLVED = 3,   /* qp_osqp: OSQP did not solve */
   SDQ_BAXTER_LEFT_LIMITS_INFEASIBLE = 4   /* no command satisfies the joint limits (q outside its range): hold */
 } sdq_baxter_left_status;
+#endif
 
 #define SDQ_BAXTER_LEFT_RAC_N 7
 #define SDQ_BAXTER_LEFT_RAC_MAX_GAINS 7

@@ -4,10 +4,10 @@ CFLAGS ?= -std=c99 -Wall -Wextra -Werror -pedantic -O2
 
 all: libsdq_baxter_right.a sdq_baxter_right_example
 
-sdq_baxter_right.o: sdq_baxter_right.c sdq_baxter_right.h
+sdq_baxter_right.o: sdq_baxter_right.c sdq_baxter_right.h sdq_baxter_right_casadi.h
 	$(CC) $(CFLAGS) -c sdq_baxter_right.c -o sdq_baxter_right.o
 
-sdq_baxter_right_cycle.o: sdq_baxter_right_cycle.c sdq_baxter_right.h sdq_baxter_right_cycle.h
+sdq_baxter_right_cycle.o: sdq_baxter_right_cycle.c sdq_baxter_right.h sdq_baxter_right_casadi.h sdq_baxter_right_cycle.h
 	$(CC) $(CFLAGS) -c sdq_baxter_right_cycle.c -o sdq_baxter_right_cycle.o
 
 libsdq_baxter_right.a: sdq_baxter_right.o sdq_baxter_right_cycle.o

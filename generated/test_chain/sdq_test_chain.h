@@ -21,23 +21,48 @@
  * Matrices are stored column-major (as CasADi emits them): entry (i, j) of an
  * r-by-c matrix M is M[i + r*j]; a 6-by-n Jacobian is n consecutive 6-vectors.
  *
- * Two call styles per function FN:
- *  - sdq_test_chain_FN_eval(inputs..., outputs...): plain arrays; returns 0 on success,
+ * Per function FN (below): sdq_test_chain_FN_eval(inputs..., outputs...), plain arrays;
+ *    returns a sdq_test_chain_status: 0 (SDQ_TEST_CHAIN_OK) on success,
  *    1 if an input holds NaN/Inf or is outside the function's input domain (listed
  *    below per function; outputs untouched), 2 if an output is not finite.
- *  - sdq_test_chain_FN(arg, res, iw, w, mem): CasADi calling convention; arg/res are arrays
- *    of sdq_test_chain_FN_SZ_ARG / _SZ_RES pointers, iw/w caller-owned work arrays of
- *    _SZ_IW ints / _SZ_W doubles (may be NULL when 0); returns 0.
+ *    (SDQ_TEST_CHAIN_BAD_INPUT, SDQ_TEST_CHAIN_NOT_FINITE).
  * No heap allocation, no writable global state: every function is reentrant.
+ * CasADi's calling convention of the same functions (FN(arg, res, iw, w, mem), work
+ * sizes, sparsity queries): sdq_test_chain_casadi.h.
  */
 #ifndef SDQ_TEST_CHAIN_H
 #define SDQ_TEST_CHAIN_H
+
+#include <math.h>   /* HUGE_VAL in the limits below */
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-/* sdq_test_chain_fk: end-effector pose (A.51); test_chain constants folded
+/* The model's joints, in q order, and their limits from the model: lower/upper [rad or m]
+ * (-HUGE_VAL / HUGE_VAL: no bound, a continuous joint), VMAX [rad/s or m/s] (HUGE_VAL: none).
+ * Brace initialisers of arrays of SDQ_TEST_CHAIN_N, e.g.
+ *   static const char* const names[SDQ_TEST_CHAIN_N] = SDQ_TEST_CHAIN_JOINT_NAMES;
+ *   static const double lower[SDQ_TEST_CHAIN_N] = SDQ_TEST_CHAIN_LOWER; */
+#define SDQ_TEST_CHAIN_N 4
+#define SDQ_TEST_CHAIN_JOINT_NAMES {"j1", "j2", "j3", "j4"}
+#define SDQ_TEST_CHAIN_LOWER {-2.5, -0.1, (-HUGE_VAL), -1.5}
+#define SDQ_TEST_CHAIN_UPPER {2.5, 0.3, HUGE_VAL, 1.5}
+#define SDQ_TEST_CHAIN_VMAX {2.0, 0.5, 3.0, 2.0}
+
+/* Status codes (the functions return int); the FN_eval functions return only 0-2, the cycle functions any. */
+#ifndef SDQ_TEST_CHAIN_STATUS_ENUM
+#define SDQ_TEST_CHAIN_STATUS_ENUM
+typedef enum {
+  SDQ_TEST_CHAIN_OK = 0,   /* success */
+  SDQ_TEST_CHAIN_BAD_INPUT = 1,   /* an input holds NaN/Inf or is outside the function's input domain (outputs untouched) */
+  SDQ_TEST_CHAIN_NOT_FINITE = 2,   /* an output is not finite */
+  SDQ_TEST_CHAIN_NOT_SOLVED = 3,   /* qp_osqp: OSQP did not solve */
+  SDQ_TEST_CHAIN_LIMITS_INFEASIBLE = 4   /* no command satisfies the joint limits (q outside its range): hold */
+} sdq_test_chain_status;
+#endif
+
+/* sdq_test_chain_fk_eval: end-effector pose (A.51); test_chain constants folded
  *   operations: 144 mul, 98 add, 6 trig, 0 sqrt, 0 other
  *   in  q [4]:
  *       joint positions, 4 entries in model joint order, rad (revolute) or m (prismatic), measured
@@ -46,26 +71,8 @@ extern "C" {
  *       end-effector pose in the base frame, DQ [r (quaternion w,x,y,z); d = 1/2 t r (t in m)]
  */
 int sdq_test_chain_fk_eval(const double q[4], double x_out[8]);
-int sdq_test_chain_fk(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_test_chain_fk_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_fk_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_fk_n_in(void);
-int sdq_test_chain_fk_n_out(void);
-const char* sdq_test_chain_fk_name_in(int i);
-const char* sdq_test_chain_fk_name_out(int i);
-const int* sdq_test_chain_fk_sparsity_in(int i);
-const int* sdq_test_chain_fk_sparsity_out(int i);
-double sdq_test_chain_fk_default_in(int i);
-int sdq_test_chain_fk_checkout(void);
-void sdq_test_chain_fk_release(int mem);
-void sdq_test_chain_fk_incref(void);
-void sdq_test_chain_fk_decref(void);
-#define sdq_test_chain_fk_SZ_ARG 1
-#define sdq_test_chain_fk_SZ_RES 1
-#define sdq_test_chain_fk_SZ_IW 0
-#define sdq_test_chain_fk_SZ_W 44
 
-/* sdq_test_chain_jacobian: screw Jacobian (A.55-A.57), spatial twist [omega; v_o] in the base frame; test_chain constants folded
+/* sdq_test_chain_jacobian_eval: screw Jacobian (A.55-A.57), spatial twist [omega; v_o] in the base frame; test_chain constants folded
  *   operations: 65 mul, 42 add, 4 trig, 0 sqrt, 0 other
  *   in  q [4]:
  *       joint positions, 4 entries in model joint order, rad (revolute) or m (prismatic), measured
@@ -76,26 +83,8 @@ void sdq_test_chain_fk_decref(void);
  *       column: current joint screw [l_i; m_i]; prismatic: [0; l_i])
  */
 int sdq_test_chain_jacobian_eval(const double q[4], double J_out[24]);
-int sdq_test_chain_jacobian(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_test_chain_jacobian_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_jacobian_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_jacobian_n_in(void);
-int sdq_test_chain_jacobian_n_out(void);
-const char* sdq_test_chain_jacobian_name_in(int i);
-const char* sdq_test_chain_jacobian_name_out(int i);
-const int* sdq_test_chain_jacobian_sparsity_in(int i);
-const int* sdq_test_chain_jacobian_sparsity_out(int i);
-double sdq_test_chain_jacobian_default_in(int i);
-int sdq_test_chain_jacobian_checkout(void);
-void sdq_test_chain_jacobian_release(int mem);
-void sdq_test_chain_jacobian_incref(void);
-void sdq_test_chain_jacobian_decref(void);
-#define sdq_test_chain_jacobian_SZ_ARG 1
-#define sdq_test_chain_jacobian_SZ_RES 1
-#define sdq_test_chain_jacobian_SZ_IW 0
-#define sdq_test_chain_jacobian_SZ_W 21
 
-/* sdq_test_chain_conventional_jacobian: conventional Jacobian (A.67-A.68), twist [omega; v_ee] in the base frame; test_chain constants folded
+/* sdq_test_chain_conventional_jacobian_eval: conventional Jacobian (A.67-A.68), twist [omega; v_ee] in the base frame; test_chain constants folded
  *   operations: 99 mul, 70 add, 6 trig, 0 sqrt, 0 other
  *   in  q [4]:
  *       joint positions, 4 entries in model joint order, rad (revolute) or m (prismatic), measured
@@ -106,26 +95,8 @@ void sdq_test_chain_jacobian_decref(void);
  *       LOCAL_WORLD_ALIGNED)
  */
 int sdq_test_chain_conventional_jacobian_eval(const double q[4], double J_out[24]);
-int sdq_test_chain_conventional_jacobian(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_test_chain_conventional_jacobian_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_conventional_jacobian_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_conventional_jacobian_n_in(void);
-int sdq_test_chain_conventional_jacobian_n_out(void);
-const char* sdq_test_chain_conventional_jacobian_name_in(int i);
-const char* sdq_test_chain_conventional_jacobian_name_out(int i);
-const int* sdq_test_chain_conventional_jacobian_sparsity_in(int i);
-const int* sdq_test_chain_conventional_jacobian_sparsity_out(int i);
-double sdq_test_chain_conventional_jacobian_default_in(int i);
-int sdq_test_chain_conventional_jacobian_checkout(void);
-void sdq_test_chain_conventional_jacobian_release(int mem);
-void sdq_test_chain_conventional_jacobian_incref(void);
-void sdq_test_chain_conventional_jacobian_decref(void);
-#define sdq_test_chain_conventional_jacobian_SZ_ARG 1
-#define sdq_test_chain_conventional_jacobian_SZ_RES 1
-#define sdq_test_chain_conventional_jacobian_SZ_IW 0
-#define sdq_test_chain_conventional_jacobian_SZ_W 39
 
-/* sdq_test_chain_jacobian_dot: time derivative of the screw Jacobian (4.41); test_chain constants folded
+/* sdq_test_chain_jacobian_dot_eval: time derivative of the screw Jacobian (4.41); test_chain constants folded
  *   operations: 104 mul, 65 add, 4 trig, 0 sqrt, 0 other
  *   in  q [4]:
  *       joint positions, 4 entries in model joint order, rad (revolute) or m (prismatic), measured
@@ -137,26 +108,8 @@ void sdq_test_chain_conventional_jacobian_decref(void);
  *       linear (m/s^2)]
  */
 int sdq_test_chain_jacobian_dot_eval(const double q[4], const double dq[4], double Jdot_out[24]);
-int sdq_test_chain_jacobian_dot(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_test_chain_jacobian_dot_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_jacobian_dot_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_jacobian_dot_n_in(void);
-int sdq_test_chain_jacobian_dot_n_out(void);
-const char* sdq_test_chain_jacobian_dot_name_in(int i);
-const char* sdq_test_chain_jacobian_dot_name_out(int i);
-const int* sdq_test_chain_jacobian_dot_sparsity_in(int i);
-const int* sdq_test_chain_jacobian_dot_sparsity_out(int i);
-double sdq_test_chain_jacobian_dot_default_in(int i);
-int sdq_test_chain_jacobian_dot_checkout(void);
-void sdq_test_chain_jacobian_dot_release(int mem);
-void sdq_test_chain_jacobian_dot_incref(void);
-void sdq_test_chain_jacobian_dot_decref(void);
-#define sdq_test_chain_jacobian_dot_SZ_ARG 2
-#define sdq_test_chain_jacobian_dot_SZ_RES 1
-#define sdq_test_chain_jacobian_dot_SZ_IW 0
-#define sdq_test_chain_jacobian_dot_SZ_W 33
 
-/* sdq_test_chain_fk_jacobian: end-effector pose and screw Jacobian together (shared subexpressions); test_chain constants folded
+/* sdq_test_chain_fk_jacobian_eval: end-effector pose and screw Jacobian together (shared subexpressions); test_chain constants folded
  *   operations: 184 mul, 122 add, 6 trig, 0 sqrt, 0 other
  *   in  q [4]:
  *       joint positions, 4 entries in model joint order, rad (revolute) or m (prismatic), measured
@@ -169,26 +122,8 @@ void sdq_test_chain_jacobian_dot_decref(void);
  *       column: current joint screw [l_i; m_i]; prismatic: [0; l_i])
  */
 int sdq_test_chain_fk_jacobian_eval(const double q[4], double x_out[8], double J_out[24]);
-int sdq_test_chain_fk_jacobian(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_test_chain_fk_jacobian_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_fk_jacobian_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_fk_jacobian_n_in(void);
-int sdq_test_chain_fk_jacobian_n_out(void);
-const char* sdq_test_chain_fk_jacobian_name_in(int i);
-const char* sdq_test_chain_fk_jacobian_name_out(int i);
-const int* sdq_test_chain_fk_jacobian_sparsity_in(int i);
-const int* sdq_test_chain_fk_jacobian_sparsity_out(int i);
-double sdq_test_chain_fk_jacobian_default_in(int i);
-int sdq_test_chain_fk_jacobian_checkout(void);
-void sdq_test_chain_fk_jacobian_release(int mem);
-void sdq_test_chain_fk_jacobian_incref(void);
-void sdq_test_chain_fk_jacobian_decref(void);
-#define sdq_test_chain_fk_jacobian_SZ_ARG 1
-#define sdq_test_chain_fk_jacobian_SZ_RES 2
-#define sdq_test_chain_fk_jacobian_SZ_IW 0
-#define sdq_test_chain_fk_jacobian_SZ_W 39
 
-/* sdq_test_chain_fk_generic: end-effector pose (A.51); screws and home pose are run-time inputs
+/* sdq_test_chain_fk_generic_eval: end-effector pose (A.51); screws and home pose are run-time inputs
  *   operations: 173 mul, 123 add, 6 trig, 0 sqrt, 0 other
  *   in  q [4]:
  *       joint positions, 4 entries in model joint order, rad (revolute) or m (prismatic), measured
@@ -202,26 +137,8 @@ void sdq_test_chain_fk_jacobian_decref(void);
  *       end-effector pose in the base frame, DQ [r (quaternion w,x,y,z); d = 1/2 t r (t in m)]
  */
 int sdq_test_chain_fk_generic_eval(const double q[4], const double S[24], const double x0[8], double x_out[8]);
-int sdq_test_chain_fk_generic(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_test_chain_fk_generic_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_fk_generic_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_fk_generic_n_in(void);
-int sdq_test_chain_fk_generic_n_out(void);
-const char* sdq_test_chain_fk_generic_name_in(int i);
-const char* sdq_test_chain_fk_generic_name_out(int i);
-const int* sdq_test_chain_fk_generic_sparsity_in(int i);
-const int* sdq_test_chain_fk_generic_sparsity_out(int i);
-double sdq_test_chain_fk_generic_default_in(int i);
-int sdq_test_chain_fk_generic_checkout(void);
-void sdq_test_chain_fk_generic_release(int mem);
-void sdq_test_chain_fk_generic_incref(void);
-void sdq_test_chain_fk_generic_decref(void);
-#define sdq_test_chain_fk_generic_SZ_ARG 3
-#define sdq_test_chain_fk_generic_SZ_RES 1
-#define sdq_test_chain_fk_generic_SZ_IW 0
-#define sdq_test_chain_fk_generic_SZ_W 48
 
-/* sdq_test_chain_jacobian_generic: screw Jacobian (A.55-A.57), spatial twist [omega; v_o] in the base frame; screws and home pose are run-time inputs
+/* sdq_test_chain_jacobian_generic_eval: screw Jacobian (A.55-A.57), spatial twist [omega; v_o] in the base frame; screws and home pose are run-time inputs
  *   operations: 158 mul, 108 add, 4 trig, 0 sqrt, 0 other
  *   in  q [4]:
  *       joint positions, 4 entries in model joint order, rad (revolute) or m (prismatic), measured
@@ -237,26 +154,8 @@ void sdq_test_chain_fk_generic_decref(void);
  *       column: current joint screw [l_i; m_i]; prismatic: [0; l_i])
  */
 int sdq_test_chain_jacobian_generic_eval(const double q[4], const double S[24], const double x0[8], double J_out[24]);
-int sdq_test_chain_jacobian_generic(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_test_chain_jacobian_generic_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_jacobian_generic_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_jacobian_generic_n_in(void);
-int sdq_test_chain_jacobian_generic_n_out(void);
-const char* sdq_test_chain_jacobian_generic_name_in(int i);
-const char* sdq_test_chain_jacobian_generic_name_out(int i);
-const int* sdq_test_chain_jacobian_generic_sparsity_in(int i);
-const int* sdq_test_chain_jacobian_generic_sparsity_out(int i);
-double sdq_test_chain_jacobian_generic_default_in(int i);
-int sdq_test_chain_jacobian_generic_checkout(void);
-void sdq_test_chain_jacobian_generic_release(int mem);
-void sdq_test_chain_jacobian_generic_incref(void);
-void sdq_test_chain_jacobian_generic_decref(void);
-#define sdq_test_chain_jacobian_generic_SZ_ARG 3
-#define sdq_test_chain_jacobian_generic_SZ_RES 1
-#define sdq_test_chain_jacobian_generic_SZ_IW 0
-#define sdq_test_chain_jacobian_generic_SZ_W 40
 
-/* sdq_test_chain_conventional_jacobian_generic: conventional Jacobian (A.67-A.68), twist [omega; v_ee] in the base frame; screws and home pose are run-time inputs
+/* sdq_test_chain_conventional_jacobian_generic_eval: conventional Jacobian (A.67-A.68), twist [omega; v_ee] in the base frame; screws and home pose are run-time inputs
  *   operations: 299 mul, 210 add, 6 trig, 0 sqrt, 0 other
  *   in  q [4]:
  *       joint positions, 4 entries in model joint order, rad (revolute) or m (prismatic), measured
@@ -272,26 +171,8 @@ void sdq_test_chain_jacobian_generic_decref(void);
  *       LOCAL_WORLD_ALIGNED)
  */
 int sdq_test_chain_conventional_jacobian_generic_eval(const double q[4], const double S[24], const double x0[8], double J_out[24]);
-int sdq_test_chain_conventional_jacobian_generic(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_test_chain_conventional_jacobian_generic_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_conventional_jacobian_generic_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_conventional_jacobian_generic_n_in(void);
-int sdq_test_chain_conventional_jacobian_generic_n_out(void);
-const char* sdq_test_chain_conventional_jacobian_generic_name_in(int i);
-const char* sdq_test_chain_conventional_jacobian_generic_name_out(int i);
-const int* sdq_test_chain_conventional_jacobian_generic_sparsity_in(int i);
-const int* sdq_test_chain_conventional_jacobian_generic_sparsity_out(int i);
-double sdq_test_chain_conventional_jacobian_generic_default_in(int i);
-int sdq_test_chain_conventional_jacobian_generic_checkout(void);
-void sdq_test_chain_conventional_jacobian_generic_release(int mem);
-void sdq_test_chain_conventional_jacobian_generic_incref(void);
-void sdq_test_chain_conventional_jacobian_generic_decref(void);
-#define sdq_test_chain_conventional_jacobian_generic_SZ_ARG 3
-#define sdq_test_chain_conventional_jacobian_generic_SZ_RES 1
-#define sdq_test_chain_conventional_jacobian_generic_SZ_IW 0
-#define sdq_test_chain_conventional_jacobian_generic_SZ_W 83
 
-/* sdq_test_chain_jacobian_dot_generic: time derivative of the screw Jacobian (4.41); screws and home pose are run-time inputs
+/* sdq_test_chain_jacobian_dot_generic_eval: time derivative of the screw Jacobian (4.41); screws and home pose are run-time inputs
  *   operations: 215 mul, 144 add, 4 trig, 0 sqrt, 0 other
  *   in  q [4]:
  *       joint positions, 4 entries in model joint order, rad (revolute) or m (prismatic), measured
@@ -308,26 +189,8 @@ void sdq_test_chain_conventional_jacobian_generic_decref(void);
  *       linear (m/s^2)]
  */
 int sdq_test_chain_jacobian_dot_generic_eval(const double q[4], const double dq[4], const double S[24], const double x0[8], double Jdot_out[24]);
-int sdq_test_chain_jacobian_dot_generic(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_test_chain_jacobian_dot_generic_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_jacobian_dot_generic_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_jacobian_dot_generic_n_in(void);
-int sdq_test_chain_jacobian_dot_generic_n_out(void);
-const char* sdq_test_chain_jacobian_dot_generic_name_in(int i);
-const char* sdq_test_chain_jacobian_dot_generic_name_out(int i);
-const int* sdq_test_chain_jacobian_dot_generic_sparsity_in(int i);
-const int* sdq_test_chain_jacobian_dot_generic_sparsity_out(int i);
-double sdq_test_chain_jacobian_dot_generic_default_in(int i);
-int sdq_test_chain_jacobian_dot_generic_checkout(void);
-void sdq_test_chain_jacobian_dot_generic_release(int mem);
-void sdq_test_chain_jacobian_dot_generic_incref(void);
-void sdq_test_chain_jacobian_dot_generic_decref(void);
-#define sdq_test_chain_jacobian_dot_generic_SZ_ARG 4
-#define sdq_test_chain_jacobian_dot_generic_SZ_RES 1
-#define sdq_test_chain_jacobian_dot_generic_SZ_IW 0
-#define sdq_test_chain_jacobian_dot_generic_SZ_W 52
 
-/* sdq_test_chain_fk_jacobian_generic: end-effector pose and screw Jacobian together (shared subexpressions); screws and home pose are run-time inputs
+/* sdq_test_chain_fk_jacobian_generic_eval: end-effector pose and screw Jacobian together (shared subexpressions); screws and home pose are run-time inputs
  *   operations: 266 mul, 183 add, 6 trig, 0 sqrt, 0 other
  *   in  q [4]:
  *       joint positions, 4 entries in model joint order, rad (revolute) or m (prismatic), measured
@@ -345,26 +208,8 @@ void sdq_test_chain_jacobian_dot_generic_decref(void);
  *       column: current joint screw [l_i; m_i]; prismatic: [0; l_i])
  */
 int sdq_test_chain_fk_jacobian_generic_eval(const double q[4], const double S[24], const double x0[8], double x_out[8], double J_out[24]);
-int sdq_test_chain_fk_jacobian_generic(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_test_chain_fk_jacobian_generic_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_fk_jacobian_generic_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_fk_jacobian_generic_n_in(void);
-int sdq_test_chain_fk_jacobian_generic_n_out(void);
-const char* sdq_test_chain_fk_jacobian_generic_name_in(int i);
-const char* sdq_test_chain_fk_jacobian_generic_name_out(int i);
-const int* sdq_test_chain_fk_jacobian_generic_sparsity_in(int i);
-const int* sdq_test_chain_fk_jacobian_generic_sparsity_out(int i);
-double sdq_test_chain_fk_jacobian_generic_default_in(int i);
-int sdq_test_chain_fk_jacobian_generic_checkout(void);
-void sdq_test_chain_fk_jacobian_generic_release(int mem);
-void sdq_test_chain_fk_jacobian_generic_incref(void);
-void sdq_test_chain_fk_jacobian_generic_decref(void);
-#define sdq_test_chain_fk_jacobian_generic_SZ_ARG 3
-#define sdq_test_chain_fk_jacobian_generic_SZ_RES 2
-#define sdq_test_chain_fk_jacobian_generic_SZ_IW 0
-#define sdq_test_chain_fk_jacobian_generic_SZ_W 80
 
-/* sdq_test_chain_rnea: rnea: dynamics / resolved-acceleration control of test_chain (thesis chapter 4; models/control.py)
+/* sdq_test_chain_rnea_eval: rnea: dynamics / resolved-acceleration control of test_chain (thesis chapter 4; models/control.py)
  *   operations: 302 mul, 237 add, 6 trig, 0 sqrt, 0 other
  *   in  q [4]:
  *       joint positions (rad or m), model joint order, from the home configuration
@@ -376,26 +221,8 @@ void sdq_test_chain_fk_jacobian_generic_decref(void);
  *       joint torques/forces (N m or N), tau = H ddq + C dq + G (4.7)
  */
 int sdq_test_chain_rnea_eval(const double q[4], const double dq[4], const double ddq[4], double tau_out[4]);
-int sdq_test_chain_rnea(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_test_chain_rnea_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_rnea_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_rnea_n_in(void);
-int sdq_test_chain_rnea_n_out(void);
-const char* sdq_test_chain_rnea_name_in(int i);
-const char* sdq_test_chain_rnea_name_out(int i);
-const int* sdq_test_chain_rnea_sparsity_in(int i);
-const int* sdq_test_chain_rnea_sparsity_out(int i);
-double sdq_test_chain_rnea_default_in(int i);
-int sdq_test_chain_rnea_checkout(void);
-void sdq_test_chain_rnea_release(int mem);
-void sdq_test_chain_rnea_incref(void);
-void sdq_test_chain_rnea_decref(void);
-#define sdq_test_chain_rnea_SZ_ARG 3
-#define sdq_test_chain_rnea_SZ_RES 1
-#define sdq_test_chain_rnea_SZ_IW 0
-#define sdq_test_chain_rnea_SZ_W 98
 
-/* sdq_test_chain_mass_matrix: mass matrix: dynamics / resolved-acceleration control of test_chain (thesis chapter 4; models/control.py)
+/* sdq_test_chain_mass_matrix_eval: mass matrix: dynamics / resolved-acceleration control of test_chain (thesis chapter 4; models/control.py)
  *   operations: 188 mul, 171 add, 4 trig, 0 sqrt, 0 other
  *   in  q [4]:
  *       joint positions (rad or m), model joint order, from the home configuration
@@ -403,26 +230,8 @@ void sdq_test_chain_rnea_decref(void);
  *       joint-space inertia matrix n x n (kg m^2), column-major
  */
 int sdq_test_chain_mass_matrix_eval(const double q[4], double H_out[16]);
-int sdq_test_chain_mass_matrix(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_test_chain_mass_matrix_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_mass_matrix_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_mass_matrix_n_in(void);
-int sdq_test_chain_mass_matrix_n_out(void);
-const char* sdq_test_chain_mass_matrix_name_in(int i);
-const char* sdq_test_chain_mass_matrix_name_out(int i);
-const int* sdq_test_chain_mass_matrix_sparsity_in(int i);
-const int* sdq_test_chain_mass_matrix_sparsity_out(int i);
-double sdq_test_chain_mass_matrix_default_in(int i);
-int sdq_test_chain_mass_matrix_checkout(void);
-void sdq_test_chain_mass_matrix_release(int mem);
-void sdq_test_chain_mass_matrix_incref(void);
-void sdq_test_chain_mass_matrix_decref(void);
-#define sdq_test_chain_mass_matrix_SZ_ARG 1
-#define sdq_test_chain_mass_matrix_SZ_RES 1
-#define sdq_test_chain_mass_matrix_SZ_IW 0
-#define sdq_test_chain_mass_matrix_SZ_W 62
 
-/* sdq_test_chain_bias: bias: dynamics / resolved-acceleration control of test_chain (thesis chapter 4; models/control.py)
+/* sdq_test_chain_bias_eval: bias: dynamics / resolved-acceleration control of test_chain (thesis chapter 4; models/control.py)
  *   operations: 264 mul, 201 add, 6 trig, 0 sqrt, 0 other
  *   in  q [4]:
  *       joint positions (rad or m), model joint order, from the home configuration
@@ -432,26 +241,8 @@ void sdq_test_chain_mass_matrix_decref(void);
  *       bias C dq + G (N m)
  */
 int sdq_test_chain_bias_eval(const double q[4], const double dq[4], double h_out[4]);
-int sdq_test_chain_bias(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_test_chain_bias_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_bias_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_bias_n_in(void);
-int sdq_test_chain_bias_n_out(void);
-const char* sdq_test_chain_bias_name_in(int i);
-const char* sdq_test_chain_bias_name_out(int i);
-const int* sdq_test_chain_bias_sparsity_in(int i);
-const int* sdq_test_chain_bias_sparsity_out(int i);
-double sdq_test_chain_bias_default_in(int i);
-int sdq_test_chain_bias_checkout(void);
-void sdq_test_chain_bias_release(int mem);
-void sdq_test_chain_bias_incref(void);
-void sdq_test_chain_bias_decref(void);
-#define sdq_test_chain_bias_SZ_ARG 2
-#define sdq_test_chain_bias_SZ_RES 1
-#define sdq_test_chain_bias_SZ_IW 0
-#define sdq_test_chain_bias_SZ_W 83
 
-/* sdq_test_chain_gravity: gravity: dynamics / resolved-acceleration control of test_chain (thesis chapter 4; models/control.py)
+/* sdq_test_chain_gravity_eval: gravity: dynamics / resolved-acceleration control of test_chain (thesis chapter 4; models/control.py)
  *   operations: 98 mul, 66 add, 6 trig, 0 sqrt, 0 other
  *   in  q [4]:
  *       joint positions (rad or m), model joint order, from the home configuration
@@ -459,26 +250,8 @@ void sdq_test_chain_bias_decref(void);
  *       gravity torques (N m)
  */
 int sdq_test_chain_gravity_eval(const double q[4], double G_out[4]);
-int sdq_test_chain_gravity(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_test_chain_gravity_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_gravity_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_gravity_n_in(void);
-int sdq_test_chain_gravity_n_out(void);
-const char* sdq_test_chain_gravity_name_in(int i);
-const char* sdq_test_chain_gravity_name_out(int i);
-const int* sdq_test_chain_gravity_sparsity_in(int i);
-const int* sdq_test_chain_gravity_sparsity_out(int i);
-double sdq_test_chain_gravity_default_in(int i);
-int sdq_test_chain_gravity_checkout(void);
-void sdq_test_chain_gravity_release(int mem);
-void sdq_test_chain_gravity_incref(void);
-void sdq_test_chain_gravity_decref(void);
-#define sdq_test_chain_gravity_SZ_ARG 1
-#define sdq_test_chain_gravity_SZ_RES 1
-#define sdq_test_chain_gravity_SZ_IW 0
-#define sdq_test_chain_gravity_SZ_W 41
 
-/* sdq_test_chain_rac_dq_acceleration: rac dq acceleration: dynamics / resolved-acceleration control of test_chain (thesis chapter 4; models/control.py)
+/* sdq_test_chain_rac_dq_acceleration_eval: rac dq acceleration: dynamics / resolved-acceleration control of test_chain (thesis chapter 4; models/control.py)
  *   operations: 198 mul, 179 add, 1 trig, 1 sqrt, 35 other
  *   input domain (else status 1): x_d[0:4] must be non-zero: |v| >= 1e-06 over the entries
  *   checked
@@ -500,26 +273,8 @@ void sdq_test_chain_gravity_decref(void);
  *       commanded acceleration: DQ spatial [dw; dv_o] (4.39); conventional classical [alpha; a_ee]
  */
 int sdq_test_chain_rac_dq_acceleration_eval(const double x_d[8], const double xi_d[6], const double xid_d[6], const double x_c[8], const double xi_c[6], const double lam[2], double a_cmd_out[6]);
-int sdq_test_chain_rac_dq_acceleration(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_test_chain_rac_dq_acceleration_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_rac_dq_acceleration_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_rac_dq_acceleration_n_in(void);
-int sdq_test_chain_rac_dq_acceleration_n_out(void);
-const char* sdq_test_chain_rac_dq_acceleration_name_in(int i);
-const char* sdq_test_chain_rac_dq_acceleration_name_out(int i);
-const int* sdq_test_chain_rac_dq_acceleration_sparsity_in(int i);
-const int* sdq_test_chain_rac_dq_acceleration_sparsity_out(int i);
-double sdq_test_chain_rac_dq_acceleration_default_in(int i);
-int sdq_test_chain_rac_dq_acceleration_checkout(void);
-void sdq_test_chain_rac_dq_acceleration_release(int mem);
-void sdq_test_chain_rac_dq_acceleration_incref(void);
-void sdq_test_chain_rac_dq_acceleration_decref(void);
-#define sdq_test_chain_rac_dq_acceleration_SZ_ARG 6
-#define sdq_test_chain_rac_dq_acceleration_SZ_RES 1
-#define sdq_test_chain_rac_dq_acceleration_SZ_IW 0
-#define sdq_test_chain_rac_dq_acceleration_SZ_W 58
 
-/* sdq_test_chain_rac_conventional_acceleration: rac conventional acceleration: dynamics / resolved-acceleration control of test_chain (thesis chapter 4; models/control.py)
+/* sdq_test_chain_rac_conventional_acceleration_eval: rac conventional acceleration: dynamics / resolved-acceleration control of test_chain (thesis chapter 4; models/control.py)
  *   operations: 28 mul, 39 add, 0 trig, 0 sqrt, 8 other
  *   input domain (else status 1): r_d[0:4] must be non-zero: |v| >= 1e-06 over the entries
  *   checked
@@ -551,26 +306,8 @@ void sdq_test_chain_rac_dq_acceleration_decref(void);
  *       commanded acceleration: DQ spatial [dw; dv_o] (4.39); conventional classical [alpha; a_ee]
  */
 int sdq_test_chain_rac_conventional_acceleration_eval(const double p_d[3], const double v_d[3], const double a_d[3], const double r_d[4], const double w_d[3], const double wd_d[3], const double p_c[3], const double v_c[3], const double r_c[4], const double w_c[3], const double lam[4], double a_cmd_out[6]);
-int sdq_test_chain_rac_conventional_acceleration(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_test_chain_rac_conventional_acceleration_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_rac_conventional_acceleration_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_rac_conventional_acceleration_n_in(void);
-int sdq_test_chain_rac_conventional_acceleration_n_out(void);
-const char* sdq_test_chain_rac_conventional_acceleration_name_in(int i);
-const char* sdq_test_chain_rac_conventional_acceleration_name_out(int i);
-const int* sdq_test_chain_rac_conventional_acceleration_sparsity_in(int i);
-const int* sdq_test_chain_rac_conventional_acceleration_sparsity_out(int i);
-double sdq_test_chain_rac_conventional_acceleration_default_in(int i);
-int sdq_test_chain_rac_conventional_acceleration_checkout(void);
-void sdq_test_chain_rac_conventional_acceleration_release(int mem);
-void sdq_test_chain_rac_conventional_acceleration_incref(void);
-void sdq_test_chain_rac_conventional_acceleration_decref(void);
-#define sdq_test_chain_rac_conventional_acceleration_SZ_ARG 11
-#define sdq_test_chain_rac_conventional_acceleration_SZ_RES 1
-#define sdq_test_chain_rac_conventional_acceleration_SZ_IW 0
-#define sdq_test_chain_rac_conventional_acceleration_SZ_W 16
 
-/* sdq_test_chain_rac_dq_step: rac dq step: dynamics / resolved-acceleration control of test_chain (thesis chapter 4; models/control.py)
+/* sdq_test_chain_rac_dq_step_eval: rac dq step: dynamics / resolved-acceleration control of test_chain (thesis chapter 4; models/control.py)
  *   operations: 1066 mul, 865 add, 13 trig, 1 sqrt, 35 other
  *   in  q [4]:
  *       joint positions (rad or m), model joint order, from the home configuration
@@ -600,26 +337,8 @@ void sdq_test_chain_rac_conventional_acceleration_decref(void);
  *       velocity error: DQ error twist (4.36); conventional [w_e; dp_e]
  */
 int sdq_test_chain_rac_dq_step_eval(const double q[4], const double dq[4], const double x_d[8], const double xi_d[6], const double xid_d[6], const double gains[5], const double q_rest[4], double tau_out[4], double ddq_out[4], double a_cmd_out[6], double e_out[6], double w_e_out[6]);
-int sdq_test_chain_rac_dq_step(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_test_chain_rac_dq_step_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_rac_dq_step_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_rac_dq_step_n_in(void);
-int sdq_test_chain_rac_dq_step_n_out(void);
-const char* sdq_test_chain_rac_dq_step_name_in(int i);
-const char* sdq_test_chain_rac_dq_step_name_out(int i);
-const int* sdq_test_chain_rac_dq_step_sparsity_in(int i);
-const int* sdq_test_chain_rac_dq_step_sparsity_out(int i);
-double sdq_test_chain_rac_dq_step_default_in(int i);
-int sdq_test_chain_rac_dq_step_checkout(void);
-void sdq_test_chain_rac_dq_step_release(int mem);
-void sdq_test_chain_rac_dq_step_incref(void);
-void sdq_test_chain_rac_dq_step_decref(void);
-#define sdq_test_chain_rac_dq_step_SZ_ARG 7
-#define sdq_test_chain_rac_dq_step_SZ_RES 5
-#define sdq_test_chain_rac_dq_step_SZ_IW 0
-#define sdq_test_chain_rac_dq_step_SZ_W 176
 
-/* sdq_test_chain_rac_conventional_step: rac conventional step: dynamics / resolved-acceleration control of test_chain (thesis chapter 4; models/control.py)
+/* sdq_test_chain_rac_conventional_step_eval: rac conventional step: dynamics / resolved-acceleration control of test_chain (thesis chapter 4; models/control.py)
  *   operations: 993 mul, 812 add, 12 trig, 0 sqrt, 8 other
  *   in  q [4]:
  *       joint positions (rad or m), model joint order, from the home configuration
@@ -649,26 +368,8 @@ void sdq_test_chain_rac_dq_step_decref(void);
  *       velocity error: DQ error twist (4.36); conventional [w_e; dp_e]
  */
 int sdq_test_chain_rac_conventional_step_eval(const double q[4], const double dq[4], const double x_d[8], const double xi_d[6], const double xid_d[6], const double gains[7], const double q_rest[4], double tau_out[4], double ddq_out[4], double a_cmd_out[6], double e_out[6], double w_e_out[6]);
-int sdq_test_chain_rac_conventional_step(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_test_chain_rac_conventional_step_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_rac_conventional_step_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_rac_conventional_step_n_in(void);
-int sdq_test_chain_rac_conventional_step_n_out(void);
-const char* sdq_test_chain_rac_conventional_step_name_in(int i);
-const char* sdq_test_chain_rac_conventional_step_name_out(int i);
-const int* sdq_test_chain_rac_conventional_step_sparsity_in(int i);
-const int* sdq_test_chain_rac_conventional_step_sparsity_out(int i);
-double sdq_test_chain_rac_conventional_step_default_in(int i);
-int sdq_test_chain_rac_conventional_step_checkout(void);
-void sdq_test_chain_rac_conventional_step_release(int mem);
-void sdq_test_chain_rac_conventional_step_incref(void);
-void sdq_test_chain_rac_conventional_step_decref(void);
-#define sdq_test_chain_rac_conventional_step_SZ_ARG 7
-#define sdq_test_chain_rac_conventional_step_SZ_RES 5
-#define sdq_test_chain_rac_conventional_step_SZ_IW 0
-#define sdq_test_chain_rac_conventional_step_SZ_W 171
 
-/* sdq_test_chain_setpoint_linear: screw-task set-point, linear (2.38) profile: pose, twist, twist rate
+/* sdq_test_chain_setpoint_linear_eval: screw-task set-point, linear (2.38) profile: pose, twist, twist rate
  *   operations: 126 mul, 87 add, 2 trig, 0 sqrt, 16 other
  *   input domain (else status 1): line must be a unit Pluecker line [l; m]: |l|^2 within 1e-06
  *   of 1 and |l.m| <= 1e-06 max(1, |m|) (A.17)
@@ -698,26 +399,8 @@ void sdq_test_chain_rac_conventional_step_decref(void);
  *       desired twist derivative (fixed axis)
  */
 int sdq_test_chain_setpoint_linear_eval(const double line[6], const double frame[8], const double x0[8], const double theta_f[1], const double d_f[1], const double t[1], const double t_f[1], double x_d_out[8], double twist_d_out[6], double twist_rate_d_out[6]);
-int sdq_test_chain_setpoint_linear(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_test_chain_setpoint_linear_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_setpoint_linear_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_setpoint_linear_n_in(void);
-int sdq_test_chain_setpoint_linear_n_out(void);
-const char* sdq_test_chain_setpoint_linear_name_in(int i);
-const char* sdq_test_chain_setpoint_linear_name_out(int i);
-const int* sdq_test_chain_setpoint_linear_sparsity_in(int i);
-const int* sdq_test_chain_setpoint_linear_sparsity_out(int i);
-double sdq_test_chain_setpoint_linear_default_in(int i);
-int sdq_test_chain_setpoint_linear_checkout(void);
-void sdq_test_chain_setpoint_linear_release(int mem);
-void sdq_test_chain_setpoint_linear_incref(void);
-void sdq_test_chain_setpoint_linear_decref(void);
-#define sdq_test_chain_setpoint_linear_SZ_ARG 7
-#define sdq_test_chain_setpoint_linear_SZ_RES 3
-#define sdq_test_chain_setpoint_linear_SZ_IW 0
-#define sdq_test_chain_setpoint_linear_SZ_W 50
 
-/* sdq_test_chain_setpoint_cubic: screw-task set-point, cubic (4.42-4.43) profile: pose, twist, twist rate
+/* sdq_test_chain_setpoint_cubic_eval: screw-task set-point, cubic (4.42-4.43) profile: pose, twist, twist rate
  *   operations: 156 mul, 96 add, 2 trig, 0 sqrt, 28 other
  *   input domain (else status 1): line must be a unit Pluecker line [l; m]: |l|^2 within 1e-06
  *   of 1 and |l.m| <= 1e-06 max(1, |m|) (A.17)
@@ -747,28 +430,6 @@ void sdq_test_chain_setpoint_linear_decref(void);
  *       desired twist derivative (fixed axis)
  */
 int sdq_test_chain_setpoint_cubic_eval(const double line[6], const double frame[8], const double x0[8], const double theta_f[1], const double d_f[1], const double t[1], const double t_f[1], double x_d_out[8], double twist_d_out[6], double twist_rate_d_out[6]);
-int sdq_test_chain_setpoint_cubic(const double** arg, double** res, int* iw, double* w, int mem);
-int sdq_test_chain_setpoint_cubic_work(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_setpoint_cubic_work_bytes(int* sz_arg, int* sz_res, int* sz_iw, int* sz_w);
-int sdq_test_chain_setpoint_cubic_n_in(void);
-int sdq_test_chain_setpoint_cubic_n_out(void);
-const char* sdq_test_chain_setpoint_cubic_name_in(int i);
-const char* sdq_test_chain_setpoint_cubic_name_out(int i);
-const int* sdq_test_chain_setpoint_cubic_sparsity_in(int i);
-const int* sdq_test_chain_setpoint_cubic_sparsity_out(int i);
-double sdq_test_chain_setpoint_cubic_default_in(int i);
-int sdq_test_chain_setpoint_cubic_checkout(void);
-void sdq_test_chain_setpoint_cubic_release(int mem);
-void sdq_test_chain_setpoint_cubic_incref(void);
-void sdq_test_chain_setpoint_cubic_decref(void);
-#define sdq_test_chain_setpoint_cubic_SZ_ARG 7
-#define sdq_test_chain_setpoint_cubic_SZ_RES 3
-#define sdq_test_chain_setpoint_cubic_SZ_IW 0
-#define sdq_test_chain_setpoint_cubic_SZ_W 53
-
-void sdq_test_chain_casadi_version(int* major, int* minor, int* patch);
-int sdq_test_chain_casadi_int_size(void);
-int sdq_test_chain_casadi_real_size(void);
 
 #ifdef __cplusplus
 } /* extern "C" */
