@@ -669,22 +669,6 @@ def rac_cycle_files(prefix: str, lib: str, entries, n: int) -> dict[str, str]:
 
 
 
-def osqp_version_note(folder: str) -> str:
-    """When ``folder/manifest.json`` records another OSQP than the installed one, a sentence
-    saying both (OSQP's generated solver differs between releases); else ``""``."""
-    import json
-
-    try:
-        with open(os.path.join(folder, "manifest.json"), encoding="utf-8") as fh:
-            made = json.load(fh).get("osqp_version")
-    except (OSError, ValueError, AttributeError):
-        return ""
-    if made and made != osqp_version():
-        return (f"generated with OSQP {made}, installed OSQP is {osqp_version()} "
-                f"(install osqp=={made} to reproduce the files, or regenerate)")
-    return ""
-
-
 def cycle_manifest(n: int) -> dict:
     """What a dual-arm library's manifest records about its QP (OSQP version and settings)."""
     _, settings = _osqp_codegen(n)

@@ -350,13 +350,12 @@ def header_source(lib: str, prefix: str, entries: list[Entry], title: str, notes
         L.append(" */")
         L.append(f"int {sym}_eval({', '.join(_eval_params(ins, outs))});")
         L.append("")
-    L += ["#ifdef __cplusplus",
-          '} /* extern "C" */',
-          "#endif",
-          "",
-          f"#endif /* {guard} */",
-          ""]
-    return "\n".join(L)
+    return "\n".join(L + _header_end(guard))
+
+
+def _header_end(guard: str) -> list[str]:
+    """The closing lines of a generated header (C++ linkage, include guard)."""
+    return ["#ifdef __cplusplus", '} /* extern "C" */', "#endif", "", f"#endif /* {guard} */", ""]
 
 
 def casadi_header_source(prefix: str, entries: list[Entry]) -> str:
@@ -408,14 +407,8 @@ def casadi_header_source(prefix: str, entries: list[Entry]) -> str:
     L += [f"void {prefix}_casadi_version(int* major, int* minor, int* patch);",
           f"int {prefix}_casadi_int_size(void);",
           f"int {prefix}_casadi_real_size(void);",
-          "",
-          "#ifdef __cplusplus",
-          '} /* extern "C" */',
-          "#endif",
-          "",
-          f"#endif /* {guard} */",
           ""]
-    return "\n".join(L)
+    return "\n".join(L + _header_end(guard))
 
 
 def wrapper_source(prefix: str, entries: list[Entry]) -> str:

@@ -16,6 +16,7 @@ from typing import NamedTuple
 import numpy as np
 
 from screwdq.errors import InputError
+from screwdq.symbolic.dual_quaternion import dq_from_rotation_translation
 
 from .clib import CLibrary
 from .emit import CFLAGS
@@ -38,12 +39,7 @@ class Comparison(NamedTuple):
 
 def _unit_dq(rng) -> np.ndarray:
     r = rng.normal(size=4)
-    r /= np.linalg.norm(r)
-    t = rng.uniform(-1, 1, 3)
-    w, x, y, z = r
-    d = 0.5 * np.array([-(t[0] * x + t[1] * y + t[2] * z), t[0] * w + t[1] * z - t[2] * y,
-                        t[1] * w + t[2] * x - t[0] * z, t[2] * w + t[0] * y - t[1] * x])
-    return np.r_[r, d]
+    return np.array(dq_from_rotation_translation(r / np.linalg.norm(r), rng.uniform(-1, 1, 3))).ravel()
 
 
 def _unit_line(rng) -> np.ndarray:

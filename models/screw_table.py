@@ -291,11 +291,12 @@ def make_joint(name, type_, axis, point, lower=None, upper=None, velocity=None,
     if not isinstance(type_, str) or type_ not in JOINT_TYPES:
         raise InputError(f"joint {name!r}: unknown type {_short(type_)} (expected one of {', '.join(JOINT_TYPES)})")
     axis_x, point_x = _exact_in(axis), _exact_in(point)
-    a = _unit(E.to_float(axis_x) if axis_x is not None else axis, 3, f"joint {name!r} axis")
+    a_in = E.to_float(axis_x) if axis_x is not None else axis
+    _unit(a_in, 3, f"joint {name!r} axis")                  # a direction
     p = _vector(E.to_float(point_x) if point_x is not None else point, 3, f"joint {name!r} point")
     # exact: the given decimals (a float is read as the decimal it was parsed from), the
     # axis normalised in exact arithmetic (E8); the floats are their nearest doubles
-    ea = E.normalized(axis_x if axis_x is not None else E.arr([float(v) for v in _vector(axis, 3, "axis")]))
+    ea = E.normalized(axis_x if axis_x is not None else E.arr(_vector(a_in, 3, "axis").tolist()))
     ep = point_x if point_x is not None else E.arr(p)
     a, p = E.to_float(ea), E.to_float(ep)
     if not np.all(np.isfinite(np.cross(p, a))):  # cannot happen within the bounds; kept as the invariant
